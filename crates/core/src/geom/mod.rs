@@ -1,0 +1,67 @@
+//! Vectors, planes, boxes and the named tolerances every stage shares.
+
+pub use glam::DVec3;
+
+mod plane;
+pub use plane::Plane;
+
+/// Shortest edge and thinnest brush q3map2 keeps: windings closer than this weld.
+pub const Q3_WELD: f64 = 0.1;
+
+/// Half the size of the Quake III world: brushes outside +-65536 are dropped.
+pub const WORLD_HALF: f64 = 65536.0;
+
+/// Axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Smallest corner.
+    pub min: DVec3,
+    /// Largest corner.
+    pub max: DVec3,
+}
+
+impl Aabb {
+    /// The empty box (min = +inf, max = -inf); `extend` grows it.
+    pub const EMPTY: Aabb =
+        Aabb { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
+
+    /// The box around `points`, or `EMPTY` for none.
+    pub fn from_points<'a>(points: impl IntoIterator<Item = &'a DVec3>) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for p in points {
+            b.extend(*p);
+        }
+        b
+    }
+
+    /// Grow to hold `p`.
+    pub fn extend(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    /// True when nothing was added.
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x
+    }
+
+    /// max - min (zero for an empty box).
+    pub fn size(&self) -> DVec3 {
+        if self.is_empty() { DVec3::ZERO } else { self.max - self.min }
+    }
+
+    /// Centre of the box.
+    pub fn center(&self) -> DVec3 {
+        (self.min + self.max) * 0.5
+    }
+}
+
+/// Unnormalised normal of triangle a, b, c (counter-clockwise seen from its front).
+pub fn triangle_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    (b - a).cross(c - a)
+}
+
+/// Area of triangle a, b, c.
+pub fn triangle_area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    0.5 * triangle_normal(a, b, c).length()
+}

@@ -1,0 +1,89 @@
+//! Grouped warnings: a big file with 10^5 degenerate faces gives one warning with a
+//! count and the first place, not 10^5 warnings.
+
+use crate::survey::Warning;
+
+/// One kind of recoverable problem, its count and where it was first met.
+struct Note {
+    key: &'static str,
+    count: usize,
+    line: Option<usize>,
+    entity: Option<String>,
+    message: String,
+}
+
+/// Warnings grouped by kind, in the order they were first met.
+#[derive(Default)]
+pub(super) struct Notes {
+    list: Vec<Note>,
+    /// Skipped entity types with counts, in the order first met.
+    skipped: Vec<(String, usize)>,
+    /// Entities skipped because they are in paper space.
+    paper: usize,
+}
+
+impl Notes {
+    /// Records one problem of kind `key`; `what` gives (line, entity, message) and is
+    /// called only for the first of its kind.
+    pub fn add(
+        &mut self,
+        key: &'static str,
+        what: impl FnOnce() -> (Option<usize>, Option<String>, String),
+    ) {
+        if let Some(n) = self.list.iter_mut().find(|n| n.key == key) {
+            n.count += 1;
+            return;
+        }
+        let (line, entity, message) = what();
+        self.list.push(Note { key, count: 1, line, entity, message });
+    }
+
+    /// Counts one skipped entity of type `kind`.
+    pub fn skip(&mut self, kind: &[u8]) {
+        if let Some(s) = self.skipped.iter_mut().find(|s| s.0.as_bytes() == kind) {
+            s.1 += 1;
+        } else {
+            self.skipped.push((String::from_utf8_lossy(kind).into_owned(), 1));
+        }
+    }
+
+    /// Counts one entity skipped because it is in paper space.
+    pub fn paper(&mut self) {
+        self.paper += 1;
+    }
+
+    /// The warnings, one per kind.
+    pub fn finish(self, source: &str) -> Vec<Warning> {
+        let mut out = Vec::new();
+        if !self.skipped.is_empty() {
+            let list: Vec<String> = self.skipped.iter().map(|(k, n)| format!("{n} {k}")).collect();
+            out.push(Warning::new(
+                source,
+                format!(
+                    "skipped {} (not supported: curves, text, solids and annotations carry no \
+                     survey points; explode or convert them to polylines or faces to use them)",
+                    list.join(", ")
+                ),
+            ));
+        }
+        if self.paper > 0 {
+            out.push(Warning::new(
+                source,
+                format!(
+                    "skipped {} entit{} in paper space (layouts are not survey data)",
+                    self.paper,
+                    if self.paper == 1 { "y" } else { "ies" }
+                ),
+            ));
+        }
+        for n in self.list {
+            let message = if n.count == 1 {
+                n.message
+            } else {
+                format!("{} ({} times; the first is shown)", n.message, n.count)
+            };
+            out.push(Warning { source: source.into(), line: n.line, entity: n.entity, message });
+        }
+        out
+    }
+}

@@ -1,0 +1,8 @@
+//! TODO(helper): ply reader.
+use super::ReadError;
+use crate::survey::Survey;
+
+/// Read a ply file.
+pub fn read(name: &str, _bytes: &[u8]) -> Result<Survey, ReadError> {
+    Err(ReadError { file: name.into(), line: None, entity: None, message: "ply reader not written yet".into() })
+}

@@ -1,0 +1,151 @@
+//! Thin-surface solid reconstruction. [`terrain`]: 2.5D Delaunay for open pits and
+//! terrain. (3D Delaunay for closed underground surfaces and k-d regions come later.)
+
+mod terrain;
+
+pub use terrain::{terrain, TerrainOptions};
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+use std::str::FromStr;
+
+/// Why no surface could be built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ReconstructError {
+    /// Fewer than three distinct points in plan view.
+    #[error("only {0} distinct points in plan view: a surface needs at least 3")]
+    TooFewPoints(usize),
+    /// Every point lies on one line in plan view.
+    #[error("all {0} points lie on one line in plan view: nothing to triangulate")]
+    Collinear(usize),
+    /// Faces were asked to be kept but the input has none.
+    #[error("the input has no faces to keep: use the Delaunay mesh (--mesh delaunay)")]
+    NoFaces,
+    /// The triangulator refused a point.
+    #[error("the triangulator refused the points: {0}")]
+    Triangulator(String),
+}
+
+/// A length that is absolute (file units) or relative to a mesh's typical edge (`@x`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Length {
+    /// In file units.
+    Absolute(f64),
+    /// x times a reference length (mean or median edge, per option).
+    Relative(f64),
+}
+
+impl Length {
+    /// The length in file units for a given reference length.
+    pub fn resolve(self, reference: f64) -> f64 {
+        match self {
+            Length::Absolute(x) => x,
+            Length::Relative(x) => x * reference,
+        }
+    }
+}
+
+impl fmt::Display for Length {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Length::Absolute(x) => write!(f, "{x}"),
+            Length::Relative(x) => write!(f, "@{x}"),
+        }
+    }
+}
+
+impl FromStr for Length {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let s = s.trim();
+        let (rel, num) = match s.strip_prefix('@') {
+            Some(rest) => (true, rest),
+            None => (false, s),
+        };
+        let x: f64 = num
+            .parse()
+            .map_err(|_| format!("'{s}' is not a length: write a number (e.g. 2.5) or @factor (e.g. @0.1)"))?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!("'{s}' must be a positive finite number"));
+        }
+        Ok(if rel { Length::Relative(x) } else { Length::Absolute(x) })
+    }
+}
+
+impl Serialize for Length {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Length {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// Longest edge a border triangle of the 2.5D triangulation may have: the long thin
+/// triangles a convex hull adds around the data are peeled off from the border in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MaxEdge {
+    /// Keep the whole convex hull.
+    None,
+    /// Peel border triangles with an edge longer than this (`@x`: x times the median edge).
+    Length(Length),
+}
+
+impl Default for MaxEdge {
+    fn default() -> Self {
+        MaxEdge::Length(Length::Relative(TerrainOptions::DEFAULT_MAX_EDGE_FACTOR))
+    }
+}
+
+impl fmt::Display for MaxEdge {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MaxEdge::None => write!(f, "none"),
+            MaxEdge::Length(l) => l.fmt(f),
+        }
+    }
+}
+
+impl FromStr for MaxEdge {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.trim().eq_ignore_ascii_case("none") {
+            Ok(MaxEdge::None)
+        } else {
+            s.parse().map(MaxEdge::Length)
+        }
+    }
+}
+
+impl Serialize for MaxEdge {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for MaxEdge {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_parse_and_print() {
+        assert_eq!("@0.1".parse::<Length>(), Ok(Length::Relative(0.1)));
+        assert_eq!("2.5".parse::<Length>(), Ok(Length::Absolute(2.5)));
+        assert!("-1".parse::<Length>().is_err());
+        assert!("@x".parse::<Length>().is_err());
+        assert_eq!(Length::Relative(0.1).to_string(), "@0.1");
+        assert_eq!("none".parse::<MaxEdge>(), Ok(MaxEdge::None));
+        assert_eq!(Length::Relative(3.0).resolve(2.0), 6.0);
+    }
+}

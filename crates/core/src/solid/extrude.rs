@@ -1,0 +1,238 @@
+use super::{Brush, BrushSource, Side, Surface};
+use crate::geom::{triangle_normal, DVec3, Plane};
+use crate::mesh::{Adjacency, Mesh, NO_NEIGHBOUR};
+use rayon::prelude::*;
+
+/// The prisms of a mesh and what was done to make them.
+#[derive(Clone, Debug, Default)]
+pub struct Extrusion {
+    /// One brush per non-degenerate triangle, in triangle order.
+    pub brushes: Vec<Brush>,
+    /// Brushes whose containing plane was dropped (the border planes meet first).
+    pub converged: usize,
+    /// Brushes rebuilt with straight (face-normal) border planes because the
+    /// averaged ones would have made them thinner than allowed.
+    pub straightened: usize,
+}
+
+/// Shortest edge of a containing face kept, in map units (q3map2 welds under 0.1).
+const BACK_FACE_MIN_EDGE: f64 = 0.5;
+
+/// Triangles per rayon task: fixed, so the work split never depends on the pool.
+const CHUNK: usize = 4096;
+
+/// Push every triangle back by `depth` (map units) along its own normal into a
+/// convex brush (thesis 3.3.2): the front face (the triangle, visible), the
+/// containing plane parallel to it at `depth`, and per edge a border plane through
+/// the edge along the average of the two adjacent face normals, so neighbours share
+/// their border planes exactly and no gap or overlap opens between them.
+///
+/// The mesh must be oriented with its visible side in front (counter-clockwise).
+/// When the three border planes meet before `depth`, the containing plane is left
+/// out (a four-sided brush). A brush that would be thinner than `min_thickness` is
+/// built with border planes along its own normal instead.
+pub fn extrude(mesh: &Mesh, depth: f64, min_thickness: f64) -> Extrusion {
+    let adj = Adjacency::new(mesh);
+    let normals: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.normal(t)).collect();
+    let parts: Vec<(Vec<Brush>, usize, usize)> = (0..mesh.triangles.len())
+        .collect::<Vec<_>>()
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut out = Vec::with_capacity(chunk.len());
+            let (mut conv, mut straight) = (0, 0);
+            for &t in chunk {
+                if let Some((b, c, s)) = prism(mesh, &adj, &normals, t, depth, min_thickness) {
+                    out.push(b);
+                    conv += c as usize;
+                    straight += s as usize;
+                }
+            }
+            (out, conv, straight)
+        })
+        .collect();
+    let mut ex = Extrusion::default();
+    for (b, c, s) in parts {
+        ex.brushes.extend(b);
+        ex.converged += c;
+        ex.straightened += s;
+    }
+    ex
+}
+
+/// Direction of the border plane between triangle `t` and its neighbour across edge e.
+fn border_direction(adj: &Adjacency, normals: &[DVec3], t: usize, e: usize) -> DVec3 {
+    let n = normals[t];
+    let nb = adj.neighbours[t][e];
+    if nb == NO_NEIGHBOUR {
+        return n;
+    }
+    let sum = n + normals[nb as usize];
+    // A fold of more than ~170 degrees: the average says nothing; stay straight.
+    if sum.length_squared() < 0.03 { n } else { sum.normalize() }
+}
+
+fn prism(
+    mesh: &Mesh,
+    adj: &Adjacency,
+    normals: &[DVec3],
+    t: usize,
+    depth: f64,
+    min_thickness: f64,
+) -> Option<(Brush, bool, bool)> {
+    let tri = mesh.triangles[t];
+    let [a, b, c] = mesh.corners(t);
+    let n = normals[t];
+    if n == DVec3::ZERO || triangle_normal(a, b, c).length() < 1e-9 {
+        return None;
+    }
+    let dirs = [0, 1, 2].map(|e| border_direction(adj, normals, t, e));
+    let built = build(tri, [a, b, c], n, dirs, depth, t as u32);
+    if let Some((brush, converged, thickness)) = built {
+        if thickness >= min_thickness {
+            return Some((brush, converged, false));
+        }
+    }
+    let (brush, converged, _) = build(tri, [a, b, c], n, [n; 3], depth, t as u32)?;
+    Some((brush, converged, true))
+}
+
+/// Build one prism; returns the brush, whether the containing plane was dropped,
+/// and its thickness (depth of its deepest point behind the front face).
+fn build(
+    tri: [u32; 3],
+    p: [DVec3; 3],
+    n: DVec3,
+    dirs: [DVec3; 3],
+    depth: f64,
+    id: u32,
+) -> Option<(Brush, bool, f64)> {
+    let mut sides = Vec::with_capacity(5);
+    // Front (a)(c)(b): clockwise seen from the front, so the normal points out.
+    sides.push(Side { points: [p[0], p[2], p[1]], surface: Surface::Visible });
+    let mut borders = [Plane { normal: n, dist: 0.0 }; 3];
+    for e in 0..3 {
+        let (i, j) = (e, (e + 1) % 3);
+        let (pp, qq) = (p[i], p[j]);
+        // Push the end with the lower vertex index, so both triangles sharing the
+        // edge write the same three points (in opposite order): one plane, exactly.
+        let w = if tri[i] < tri[j] { pp } else { qq };
+        let reach = depth.max(pp.distance(qq));
+        let w2 = w - dirs[e] * reach;
+        let points = [pp, qq, w2];
+        borders[e] = Plane::from_map_points(&points)?;
+        sides.push(Side { points, surface: Surface::Hidden });
+    }
+    let front = Plane { normal: n, dist: n.dot(p[0]) };
+    // Where do the border planes meet? Depth of that apex behind the front face.
+    let apex_depth = Plane::intersect3(&borders[0], &borders[1], &borders[2])
+        .map(|x| -front.distance(x))
+        .filter(|h| *h > 0.0);
+    // Also drop it when the back face would come out so small that q3map2 welds
+    // its corners: the cross-section of the border cone shrinks as (h - depth) / h.
+    let shortest = p[0].distance(p[1]).min(p[1].distance(p[2])).min(p[2].distance(p[0]));
+    let converged = matches!(apex_depth, Some(h) if h <= depth || (h - depth) / h * shortest < BACK_FACE_MIN_EDGE);
+    let thickness = match apex_depth {
+        Some(h) if converged => h,
+        _ => depth,
+    };
+    if !converged {
+        // Containing plane (a')(b')(c').
+        let back = p.map(|x| x - n * depth);
+        sides.push(Side { points: [back[0], back[1], back[2]], surface: Surface::Hidden });
+    }
+    Some((Brush { sides, detail: true, source: BrushSource::Triangle(id) }, converged, thickness))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solid::sanity::check_brush;
+
+    fn flat_grid() -> Mesh {
+        // 3 x 3 vertices, 8 triangles, z = 0, counter-clockwise from above.
+        let mut v = Vec::new();
+        for j in 0..3 {
+            for i in 0..3 {
+                v.push(DVec3::new(i as f64 * 64.0, j as f64 * 64.0, 0.0));
+            }
+        }
+        let mut t = Vec::new();
+        for j in 0..2u32 {
+            for i in 0..2u32 {
+                let k = j * 3 + i;
+                t.push([k, k + 1, k + 4]);
+                t.push([k, k + 4, k + 3]);
+            }
+        }
+        Mesh::new(v, t)
+    }
+
+    #[test]
+    fn flat_surface_gives_upright_prisms_with_outward_planes() {
+        let m = flat_grid();
+        let ex = extrude(&m, 8.0, 0.25);
+        assert_eq!(ex.brushes.len(), 8);
+        assert_eq!(ex.converged, 0);
+        for b in &ex.brushes {
+            assert_eq!(b.sides.len(), 5);
+            let front = Plane::from_map_points(&b.sides[0].points).unwrap();
+            assert!((front.normal - DVec3::Z).length() < 1e-12, "front faces up");
+            let back = Plane::from_map_points(&b.sides[4].points).unwrap();
+            assert!((back.normal + DVec3::Z).length() < 1e-12, "back faces down");
+            assert!((back.dist - 8.0).abs() < 1e-12, "back plane at z = -8");
+            for s in &b.sides[1..4] {
+                let pl = Plane::from_map_points(&s.points).unwrap();
+                assert!(pl.normal.z.abs() < 1e-12, "border planes are vertical on a flat surface");
+            }
+            assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
+        }
+    }
+
+    #[test]
+    fn neighbours_share_border_planes_exactly() {
+        let mut m = flat_grid();
+        m.vertices[4].z = 20.0; // a hill in the middle
+        let ex = extrude(&m, 4.0, 0.25);
+        let adj = Adjacency::new(&m);
+        let planes = |t: usize| -> Vec<Plane> {
+            ex.brushes[t].sides[1..4].iter().map(|s| Plane::from_map_points(&s.points).unwrap()).collect()
+        };
+        let mut shared = 0;
+        for t in 0..m.triangles.len() {
+            for e in 0..3 {
+                let nb = adj.neighbours[t][e];
+                if nb == NO_NEIGHBOUR {
+                    continue;
+                }
+                let mine = planes(t)[e];
+                let opposite = planes(nb as usize)
+                    .iter()
+                    .any(|q| (mine.normal + q.normal).length() < 1e-12 && (mine.dist + q.dist).abs() < 1e-9);
+                assert!(opposite, "triangle {t} edge {e} has no opposite plane in {nb}");
+                shared += 1;
+            }
+        }
+        // A 2 x 2 grid of split squares has 8 interior edges, seen from both sides.
+        assert_eq!(shared, 16);
+        for b in &ex.brushes {
+            assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
+        }
+    }
+
+    #[test]
+    fn sharp_ridge_drops_the_containing_plane() {
+        // Two triangles folded at 30 degrees: a knife edge.
+        let v = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(0.0, 100.0, 0.0),
+            DVec3::new(5.0, 50.0, -60.0),
+            DVec3::new(-5.0, 50.0, -60.0),
+        ];
+        let m = Mesh::new(v, vec![[0, 2, 1], [0, 1, 3]]);
+        let ex = extrude(&m, 40.0, 0.25);
+        assert_eq!(ex.brushes.len(), 2);
+        for b in &ex.brushes {
+            assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
+        }
+    }
+}

@@ -1,0 +1,188 @@
+use super::units::hull_padding;
+use super::{Brush, BrushSource, Entity, Side, Surface};
+use crate::geom::{Aabb, DVec3};
+use crate::mesh::Mesh;
+
+/// Thickness of the hull's slabs, in map units.
+pub const HULL_THICKNESS: f64 = 16.0;
+
+/// Clear height a spot needs above it to hold a player (map units; a player is 56).
+const HEADROOM: f64 = 128.0;
+
+/// What [`seal`] adds to a level.
+#[derive(Clone, Debug, Default)]
+pub struct Sealed {
+    /// Six structural slabs.
+    pub brushes: Vec<Brush>,
+    /// `info_player_start` and lights.
+    pub entities: Vec<Entity>,
+    /// Worldspawn keys (lighting).
+    pub worldspawn: Vec<(String, String)>,
+}
+
+/// An axis-aligned box brush; `surfaces` in the order -x, +x, -y, +y, -z, +z.
+pub fn box_brush(lo: DVec3, hi: DVec3, surfaces: [Surface; 6], detail: bool) -> Brush {
+    // For outward normal N pick tangents u, v with u x v = N; the points
+    // p0 = c, p1 = c + v, p2 = c + u give (p2-p0) x (p1-p0) = N.
+    let d = hi - lo;
+    let (x, y, z) = (DVec3::X * d.x, DVec3::Y * d.y, DVec3::Z * d.z);
+    let faces: [(DVec3, DVec3, DVec3); 6] = [
+        (lo, z, y),  // -x: z x y = -x
+        (hi, -y, -z), // +x: (-y) x (-z) = +x
+        (lo, x, z),  // -y: x x z = -y
+        (hi, -z, -x), // +y: (-z) x (-x) = +y
+        (lo, y, x),  // -z: y x x = -z
+        (hi, -x, -y), // +z: (-x) x (-y) = +z
+    ];
+    let sides = faces
+        .iter()
+        .zip(surfaces)
+        .map(|(&(c, u, v), surface)| Side { points: [c, c + v, c + u], surface })
+        .collect();
+    Brush { sides, detail, source: BrushSource::Hull }
+}
+
+/// Seal a level: six structural slabs around the surface (map units, visible side
+/// in front), the player start on open floor with headroom, and lights.
+/// Over an open pit the slabs' inner faces are sky; around underground workings
+/// they are caulk.
+pub fn seal(mesh: &Mesh, depth: f64, intrude: bool, _scale: f64) -> Sealed {
+    let bounds = mesh.bounds();
+    let (pad, top) = hull_padding(bounds.size(), depth, intrude);
+    let margin = DVec3::splat(HULL_THICKNESS);
+    let lo = (bounds.min - pad - margin).floor();
+    let hi = (bounds.max + top + margin).ceil();
+    let t = HULL_THICKNESS;
+    let inner = if intrude { Surface::Sky } else { Surface::Hidden };
+    let h = Surface::Hidden;
+    let slab = |a: DVec3, b: DVec3, inner_side: usize| {
+        let mut s = [h; 6];
+        s[inner_side] = inner;
+        box_brush(a, b, s, false)
+    };
+    let brushes = vec![
+        slab(DVec3::new(lo.x - t, lo.y - t, lo.z - t), DVec3::new(lo.x, hi.y + t, hi.z + t), 1),
+        slab(DVec3::new(hi.x, lo.y - t, lo.z - t), DVec3::new(hi.x + t, hi.y + t, hi.z + t), 0),
+        slab(DVec3::new(lo.x, lo.y - t, lo.z - t), DVec3::new(hi.x, lo.y, hi.z + t), 3),
+        slab(DVec3::new(lo.x, hi.y, lo.z - t), DVec3::new(hi.x, hi.y + t, hi.z + t), 2),
+        slab(DVec3::new(lo.x, lo.y, lo.z - t), DVec3::new(hi.x, hi.y, lo.z), 5),
+        slab(DVec3::new(lo.x, lo.y, hi.z), DVec3::new(hi.x, hi.y, hi.z + t), 4),
+    ];
+    let spots = standing_spots(mesh, &bounds);
+    let mut entities = Vec::new();
+    let fmt = |p: DVec3| format!("{} {} {}", p.x.round(), p.y.round(), p.z.round());
+    if let Some(&first) = spots.first() {
+        entities.push(Entity {
+            classname: "info_player_start".into(),
+            keys: vec![("origin".into(), fmt(first + DVec3::Z * 32.0)), ("angle".into(), "0".into())],
+        });
+    }
+    for &p in &spots {
+        entities.push(Entity {
+            classname: "light".into(),
+            keys: vec![("origin".into(), fmt(p + DVec3::Z * 96.0)), ("light".into(), "600".into())],
+        });
+    }
+    let worldspawn = vec![("_ambient".to_string(), if intrude { "16" } else { "32" }.to_string())];
+    Sealed { brushes, entities, worldspawn }
+}
+
+/// Open floor spots: centroids of walkable triangles (normal within ~45 degrees of
+/// up) with [`HEADROOM`] of clear space above, one per cell of a 3 x 3 plan grid,
+/// the cell nearest the middle first.
+fn standing_spots(mesh: &Mesh, bounds: &Aabb) -> Vec<DVec3> {
+    const CELLS: usize = 3;
+    const TRIES: usize = 4;
+    let size = bounds.size();
+    let cell_of = |p: DVec3| {
+        let fx = ((p.x - bounds.min.x) / size.x.max(1e-9) * CELLS as f64) as usize;
+        let fy = ((p.y - bounds.min.y) / size.y.max(1e-9) * CELLS as f64) as usize;
+        fx.min(CELLS - 1) + CELLS * fy.min(CELLS - 1)
+    };
+    let mut buckets: Vec<Vec<(f64, usize)>> = vec![Vec::new(); CELLS * CELLS];
+    for t in 0..mesh.triangles.len() {
+        if mesh.normal(t).z < 0.7 {
+            continue;
+        }
+        let [a, b, c] = mesh.corners(t);
+        let g = (a + b + c) / 3.0;
+        let cell = cell_of(g);
+        let (cx, cy) = (cell % CELLS, cell / CELLS);
+        let centre = DVec3::new(
+            bounds.min.x + (cx as f64 + 0.5) * size.x / CELLS as f64,
+            bounds.min.y + (cy as f64 + 0.5) * size.y / CELLS as f64,
+            0.0,
+        );
+        let d = (g - centre).truncate().length_squared();
+        buckets[cell].push((d, t));
+    }
+    // Middle cell first, then the others in order.
+    let middle = CELLS / 2 + CELLS * (CELLS / 2);
+    let order = std::iter::once(middle).chain((0..CELLS * CELLS).filter(|&c| c != middle));
+    let boxes: Vec<Aabb> = (0..mesh.triangles.len()).map(|t| Aabb::from_points(&mesh.corners(t))).collect();
+    let mut spots = Vec::new();
+    for cell in order {
+        let b = &mut buckets[cell];
+        b.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        for &(_, t) in b.iter().take(TRIES) {
+            let [p, q, r] = mesh.corners(t);
+            let g = (p + q + r) / 3.0;
+            if clear_above(mesh, &boxes, t, g, HEADROOM) {
+                spots.push(g);
+                break;
+            }
+        }
+    }
+    spots
+}
+
+/// Whether the vertical segment from `from` up `height` units misses every triangle
+/// except `own`.
+fn clear_above(mesh: &Mesh, boxes: &[Aabb], own: usize, from: DVec3, height: f64) -> bool {
+    let top = from.z + height;
+    for (t, b) in boxes.iter().enumerate() {
+        if t == own || from.x < b.min.x || from.x > b.max.x || from.y < b.min.y || from.y > b.max.y {
+            continue;
+        }
+        if b.max.z < from.z || b.min.z > top {
+            continue;
+        }
+        let [a, bb, c] = mesh.corners(t);
+        // Barycentric test in plan view, then the height at that point.
+        let (v0, v1, v2) = ((bb - a).truncate(), (c - a).truncate(), (from - a).truncate());
+        let den = v0.perp_dot(v1);
+        if den.abs() < 1e-12 {
+            continue;
+        }
+        let s = v2.perp_dot(v1) / den;
+        let u = v0.perp_dot(v2) / den;
+        if s < 0.0 || u < 0.0 || s + u > 1.0 {
+            continue;
+        }
+        let z = a.z + s * (bb.z - a.z) + u * (c.z - a.z);
+        if z > from.z + 1e-6 && z < top {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Plane;
+    use crate::solid::sanity::check_brush;
+
+    #[test]
+    fn box_brush_planes_point_out() {
+        let b = box_brush(DVec3::new(-1.0, -2.0, -3.0), DVec3::new(4.0, 5.0, 6.0), [Surface::Hidden; 6], false);
+        let want = [-DVec3::X, DVec3::X, -DVec3::Y, DVec3::Y, -DVec3::Z, DVec3::Z];
+        let dist = [1.0, 4.0, 2.0, 5.0, 3.0, 6.0];
+        for ((s, w), d) in b.sides.iter().zip(want).zip(dist) {
+            let p = Plane::from_map_points(&s.points).unwrap();
+            assert!((p.normal - w).length() < 1e-12, "{:?} vs {w}", p.normal);
+            assert!((p.dist - d).abs() < 1e-12);
+        }
+        assert!(check_brush(&b).is_empty());
+    }
+}

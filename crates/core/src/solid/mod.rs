@@ -1,0 +1,210 @@
+//! Thin-surface solid -> BSP solid set (thesis 3.3): every triangle becomes a convex
+//! brush (its face, three border planes along the averaged neighbour normals, and the
+//! containing plane at the offset), the level is sealed by a structural hull, and
+//! entities are placed where a player can stand.
+
+mod extrude;
+mod hull;
+mod level;
+mod sanity;
+mod units;
+
+pub use extrude::{extrude, Extrusion};
+pub use hull::{box_brush, seal};
+pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
+pub use sanity::{brush_vertices, sanity_check, BrushProblem};
+pub use units::choose_units;
+
+use crate::geom::{Aabb, DVec3};
+use crate::mesh::{Adjacency, Mesh};
+use crate::reconstruct::Length;
+use crate::survey::Warning;
+use serde::{Deserialize, Serialize};
+
+/// Brush depth (`--offset`): absolute in file units, or `@x` times the mean edge length.
+pub type Offset = Length;
+
+impl Default for Length {
+    fn default() -> Self {
+        Length::Relative(SolidOptions::DEFAULT_OFFSET_FACTOR)
+    }
+}
+
+/// Which side of the surface the brushes go.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SideChoice {
+    /// Intrude an open surface (pit, terrain), extrude a closed one.
+    #[default]
+    Auto,
+    /// Brushes below/inside the oriented surface: the sampled side stays open (open pits).
+    Intrude,
+    /// Brushes outside the oriented surface: the inside stays open (underground workings).
+    Extrude,
+}
+
+/// Options for [`build_level`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct SolidOptions {
+    /// Brush depth.
+    pub offset: Offset,
+    /// Intrude or extrude.
+    pub side: SideChoice,
+    /// Map units per file unit; `None`: [`SolidOptions::DEFAULT_SCALE`] or less so the level fits.
+    pub scale: Option<f64>,
+    /// Shortest edge kept, in map units (shorter edges are collapsed before extrusion).
+    pub min_edge: f64,
+    /// Thinnest brush accepted, in map units.
+    pub min_thickness: f64,
+}
+
+impl SolidOptions {
+    /// The thesis's default offset: a tenth of the mean edge length.
+    pub const DEFAULT_OFFSET_FACTOR: f64 = 0.1;
+    /// 32 map units per metre: a Quake III player (56 units) is 1.75 m tall.
+    pub const DEFAULT_SCALE: f64 = 32.0;
+    /// Edges shorter than this many map units are collapsed (q3map2 welds under 0.1).
+    pub const DEFAULT_MIN_EDGE: f64 = 0.25;
+    /// Brushes thinner than this many map units are rebuilt as straight prisms.
+    pub const DEFAULT_MIN_THICKNESS: f64 = 0.25;
+}
+
+impl Default for SolidOptions {
+    fn default() -> Self {
+        SolidOptions {
+            offset: Offset::default(),
+            side: SideChoice::Auto,
+            scale: None,
+            min_edge: Self::DEFAULT_MIN_EDGE,
+            min_thickness: Self::DEFAULT_MIN_THICKNESS,
+        }
+    }
+}
+
+/// Why no level could be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolidError {
+    /// Nothing to extrude.
+    #[error("the surface has no triangles")]
+    Empty,
+    /// The offset resolves to nothing usable.
+    #[error("the offset {offset} gives a brush depth of {depth} map units; it must be at least {min} (raise --offset)")]
+    TooThin {
+        /// As given.
+        offset: Offset,
+        /// In map units.
+        depth: f64,
+        /// Minimum.
+        min: f64,
+    },
+    /// The level does not fit the engine's world.
+    #[error("at {scale} map units per file unit the level spans {span:.0} units, more than the world's {world:.0}: use --scale {fit:.4} or less")]
+    TooLarge {
+        /// Scale asked for.
+        scale: f64,
+        /// Span of the sealed level.
+        span: f64,
+        /// The world's size.
+        world: f64,
+        /// Largest scale that fits.
+        fit: f64,
+    },
+    /// The scale given is not a positive number.
+    #[error("--scale must be a positive number, not {0}")]
+    BadScale(f64),
+}
+
+/// A built level and what was done to build it.
+#[derive(Clone, Debug)]
+pub struct Built {
+    /// The level.
+    pub level: Level,
+    /// Prism brushes (one per surviving triangle).
+    pub prisms: usize,
+    /// Prisms whose containing plane was dropped because the border planes converge first.
+    pub converged: usize,
+    /// Brush depth in file units.
+    pub offset: f64,
+    /// Intruded (true) or extruded.
+    pub intruded: bool,
+    /// Recoverable problems.
+    pub warnings: Vec<Warning>,
+}
+
+/// Oriented surface (file units, relative to `origin`) -> sealed level in map units.
+///
+/// # Errors
+/// An empty surface, an offset too thin for the engine, or a level too large for
+/// its world at the scale asked for.
+pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result<Built, SolidError> {
+    if surface.triangles.is_empty() {
+        return Err(SolidError::Empty);
+    }
+    let mut warnings = Vec::new();
+    let open = Adjacency::new(surface).border_edges > 0;
+    let intrude = match opts.side {
+        SideChoice::Auto => open,
+        SideChoice::Intrude => true,
+        SideChoice::Extrude => false,
+    };
+    let depth_file = opts.offset.resolve(surface.mean_edge_length());
+    let bounds = surface.bounds();
+    let units = choose_units(&bounds, depth_file, intrude, opts.scale, origin)?;
+    let depth = depth_file * units.scale;
+    if !(depth >= opts.min_thickness) {
+        return Err(SolidError::TooThin { offset: opts.offset, depth, min: opts.min_thickness });
+    }
+    // To map units; extruded surfaces are seen from inside, so flip them: the visible
+    // side is then always the front and brushes always go behind it.
+    let center = DVec3::from_array(units.origin) - origin;
+    let mut mesh = Mesh::new(
+        surface.vertices.iter().map(|p| (*p - center) * units.scale).collect(),
+        surface.triangles.clone(),
+    );
+    if !intrude {
+        mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    let collapsed = units::collapse_short_edges(&mut mesh, opts.min_edge);
+    if collapsed > 0 {
+        warnings.push(Warning::new(
+            "solid",
+            format!(
+                "collapsed {collapsed} edges shorter than {} map units (q3map2 welds windings closer than 0.1)",
+                opts.min_edge
+            ),
+        ));
+    }
+    let ex = extrude(&mesh, depth, opts.min_thickness);
+    if ex.straightened > 0 {
+        warnings.push(Warning::new(
+            "solid",
+            format!(
+                "{} prisms at sharp folds would have been thinner than {} units; they use straight border planes",
+                ex.straightened, opts.min_thickness
+            ),
+        ));
+    }
+    let prisms = ex.brushes.len();
+    let mut brushes = ex.brushes;
+    let sealed = seal(&mesh, depth, intrude, units.scale);
+    brushes.extend(sealed.brushes);
+    let mut level_bounds = Aabb::EMPTY;
+    for b in &brushes {
+        for v in brush_vertices(b) {
+            level_bounds.extend(v);
+        }
+    }
+    let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
+    worldspawn.extend(sealed.worldspawn);
+    let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
+    let problems = sanity_check(&level);
+    if !problems.is_empty() {
+        let first: Vec<String> = problems.iter().take(5).map(|p| p.to_string()).collect();
+        warnings.push(Warning::new(
+            "solid",
+            format!("{} brushes fail the sanity check, e.g. {}", problems.len(), first.join("; ")),
+        ));
+    }
+    Ok(Built { level, prisms, converged: ex.converged, offset: depth_file, intruded: intrude, warnings })
+}

@@ -1,0 +1,114 @@
+use super::{Brush, Level};
+use crate::geom::{DVec3, Plane, Q3_WELD, WORLD_HALF};
+use std::fmt;
+
+/// A brush that q3map2 would break or drop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrushProblem {
+    /// Index of the brush in the level.
+    pub brush: usize,
+    /// What is wrong.
+    pub what: String,
+}
+
+impl fmt::Display for BrushProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "brush {}: {}", self.brush, self.what)
+    }
+}
+
+/// Tolerance for "a point is on a plane", in map units.
+const ON_PLANE: f64 = 1e-6;
+
+fn planes(brush: &Brush) -> Option<Vec<Plane>> {
+    brush.sides.iter().map(|s| Plane::from_map_points(&s.points)).collect()
+}
+
+/// Corners of a brush's polytope (every point where three of its planes meet and
+/// that is inside all others), each once.
+pub fn brush_vertices(brush: &Brush) -> Vec<DVec3> {
+    let Some(pl) = planes(brush) else { return Vec::new() };
+    vertices_of(&pl).into_iter().map(|(p, _)| p).collect()
+}
+
+/// Vertices with the bit set of the planes they lie on.
+fn vertices_of(pl: &[Plane]) -> Vec<(DVec3, u64)> {
+    let n = pl.len().min(64);
+    let mut out: Vec<(DVec3, u64)> = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                let Some(p) = Plane::intersect3(&pl[i], &pl[j], &pl[k]) else { continue };
+                let scale = 1.0 + p.abs().max_element();
+                if pl[..n].iter().any(|q| q.distance(p) > ON_PLANE * scale) {
+                    continue;
+                }
+                let mask = pl[..n]
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| q.distance(p).abs() <= ON_PLANE * scale)
+                    .fold(0u64, |m, (x, _)| m | (1 << x));
+                if let Some(v) = out.iter_mut().find(|(q, _)| q.distance(p) <= ON_PLANE * scale) {
+                    v.1 |= mask;
+                } else {
+                    out.push((p, mask));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every problem of one brush: fewer than 4 sides, a side that is not a face of
+/// the polytope (redundant or collinear points), a polytope thinner than
+/// [`Q3_WELD`] across any side, an edge shorter than that, or a corner outside
+/// the +-65536 world.
+pub fn check_brush(brush: &Brush) -> Vec<String> {
+    let mut out = Vec::new();
+    if brush.sides.len() < 4 {
+        out.push(format!("{} sides (at least 4 needed)", brush.sides.len()));
+        return out;
+    }
+    let Some(pl) = planes(brush) else {
+        out.push("a side's three points are collinear".into());
+        return out;
+    };
+    let verts = vertices_of(&pl);
+    if verts.len() < 4 {
+        out.push(format!("degenerate: {} corners", verts.len()));
+        return out;
+    }
+    for (s, plane) in pl.iter().enumerate() {
+        let on = verts.iter().filter(|(_, m)| m & (1 << s) != 0).count();
+        if on < 3 {
+            out.push(format!("side {s} is not a face of the brush ({on} corners on it)"));
+        }
+        let thick = verts.iter().map(|(p, _)| -plane.distance(*p)).fold(0.0, f64::max);
+        if thick < Q3_WELD {
+            out.push(format!("only {thick:.4} units thick behind side {s} (q3map2 needs {Q3_WELD})"));
+        }
+    }
+    for (i, (p, mp)) in verts.iter().enumerate() {
+        if p.abs().max_element() > WORLD_HALF {
+            out.push(format!("corner {p} is outside the +-{WORLD_HALF} world"));
+        }
+        for (q, mq) in &verts[i + 1..] {
+            // An edge: two corners sharing at least two planes.
+            if (mp & mq).count_ones() >= 2 && p.distance(*q) < Q3_WELD {
+                out.push(format!("edge {p} - {q} is shorter than {Q3_WELD} units"));
+            }
+        }
+    }
+    out
+}
+
+/// Check every brush of a level (in parallel, reported in brush order).
+pub fn sanity_check(level: &Level) -> Vec<BrushProblem> {
+    use rayon::prelude::*;
+    level
+        .brushes
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, b)| check_brush(b).into_iter().map(move |what| BrushProblem { brush: i, what }))
+        .collect()
+}

@@ -1,0 +1,45 @@
+//! Writers: [`Level`](crate::solid::Level) -> Quake III `.map`, Torque pieces and mission
+//! (one `.zip`), and PLY for the intermediate `.points` and `.tss` files.
+//!
+//! Output is deterministic: floats are formatted by [`num`] with fixed rules, so the
+//! same level gives the same bytes on every target and thread count.
+
+pub mod num;
+pub mod ply;
+pub mod quake3;
+pub mod torque;
+
+/// Options shared by the map writers.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct MapOptions {
+    /// Texture of the surveyed surface (Quake III shader name without `textures/`).
+    pub texture: String,
+    /// Texture of the hull's ceiling over an open pit.
+    pub sky: String,
+}
+
+impl Default for MapOptions {
+    fn default() -> Self {
+        MapOptions { texture: "gothic_rock/rock_a".into(), sky: "skies/toxicsky".into() }
+    }
+}
+
+/// A level that cannot be written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum WriteError {
+    /// One brush alone has more sides than the engine takes.
+    #[error("brush {brush} has {planes} planes; Torque takes at most {max} a brush")]
+    BrushTooLarge {
+        /// Index of the brush in the level.
+        brush: usize,
+        /// Its plane count.
+        planes: usize,
+        /// The engine's limit.
+        max: usize,
+    },
+    /// The zip archive could not be built.
+    #[error("could not build the Torque archive: {0}; please report this")]
+    Archive(String),
+}
