@@ -1,1 +1,109 @@
-fn main() {}
+//! `quarry`: the command line of Quarry. Subcommands follow the thesis's tools
+//! (chapter 4): `dxf2points` / `ascii2points` -> `points2tss` -> `tss2map`, plus
+//! `convert` for the whole path and `demo` for the built-in pit.
+//!
+//! Unix conventions (thesis 4.1): input from a file or stdin, output to `--output`
+//! or stdout, status lines and a progress bar on stderr, non-zero exit on error.
+
+mod commands;
+mod files;
+mod obj;
+mod status;
+
+use clap::{Parser, Subcommand};
+use commands::convert::Convert;
+use commands::demo::Demo;
+use commands::points::ToPoints;
+use commands::points2tss::Points2Tss;
+use commands::tss2map::Tss2Map;
+use status::Status;
+use std::process::ExitCode;
+
+/// Mine and pit survey data to game levels (Quake III .map, Torque).
+#[derive(Parser, Debug)]
+#[command(name = "quarry", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Extract the points of DXF (or any readable) files into a .points file.
+    #[command(name = "dxf2points")]
+    Dxf2points(ToPoints),
+    /// Extract the points of ASCII point (or any readable) files into a .points file.
+    #[command(name = "ascii2points")]
+    Ascii2points(ToPoints),
+    /// Triangulate points into a thin-surface solid (.tss) with 2.5D Delaunay.
+    #[command(name = "points2tss")]
+    Points2tss(Points2Tss),
+    /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
+    #[command(name = "tss2map")]
+    Tss2map(Tss2Map),
+    /// The whole path: survey files to a level, with figures and timings.
+    #[command(name = "convert")]
+    Convert(Convert),
+    /// Write the built-in demo pit as an ASCII point file.
+    #[command(name = "demo")]
+    Demo(Demo),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let tool = match &cli.command {
+        Command::Dxf2points(_) => "dxf2points",
+        Command::Ascii2points(_) => "ascii2points",
+        Command::Points2tss(_) => "points2tss",
+        Command::Tss2map(_) => "tss2map",
+        Command::Convert(_) => "convert",
+        Command::Demo(_) => "demo",
+    };
+    let mut status = Status::new(tool);
+    let result = match &cli.command {
+        Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
+        Command::Points2tss(c) => c.run(&mut status),
+        Command::Tss2map(c) => c.run(&mut status),
+        Command::Convert(c) => c.run(&mut status),
+        Command::Demo(c) => c.run(&mut status),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            status.error(&e);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn options_parse() {
+        let cli = Cli::try_parse_from([
+            "quarry",
+            "tss2map",
+            "--offset",
+            "@0.2",
+            "--intrude",
+            "-o",
+            "a.map",
+            "a.tss",
+        ]);
+        assert!(cli.is_ok(), "{cli:?}");
+        let bad = Cli::try_parse_from(["quarry", "tss2map", "--intrude", "--extrude"]);
+        assert!(bad.is_err());
+        let bad = Cli::try_parse_from(["quarry", "points2tss", "--max-edge", "@x"]);
+        assert!(bad.is_err());
+        let ok = Cli::try_parse_from(["quarry", "points2tss", "--max-edge", "none"]);
+        assert!(ok.is_ok());
+    }
+}

@@ -3,6 +3,7 @@
 
 use crate::geom::{Aabb, DVec3};
 use crate::survey::Survey;
+use rayon::prelude::*;
 
 /// Options for [`combine`].
 #[derive(Clone, Debug, PartialEq)]
@@ -59,20 +60,19 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
     let key = |p: DVec3| -> [i64; 3] {
         [(p.x / cell).round() as i64, (p.y / cell).round() as i64, (p.z / cell).round() as i64]
     };
-    // Sort indices by (distance from origin, quantised position, index): repeated
-    // points become neighbours in the sorted run only if their keys match, so group
-    // by key first, then order the survivors by distance.
-    let mut by_key: Vec<u32> = (0..pts.len() as u32).collect();
-    by_key.sort_unstable_by(|&a, &b| key(pts[a as usize]).cmp(&key(pts[b as usize])).then(a.cmp(&b)));
+    // Group repeated points: sort (quantised position, index); keys with the index
+    // are unique, so the parallel sort is deterministic.
+    let mut by_key: Vec<([i64; 3], u32)> =
+        pts.par_iter().enumerate().map(|(i, p)| (key(*p), i as u32)).collect();
+    by_key.par_sort_unstable();
     let mut remap = vec![0u32; pts.len()];
     let mut reps: Vec<u32> = Vec::with_capacity(pts.len());
     let mut i = 0;
     while i < by_key.len() {
-        let k = key(pts[by_key[i] as usize]);
-        let rep = by_key[i];
+        let (k, rep) = by_key[i];
         let mut j = i;
-        while j < by_key.len() && key(pts[by_key[j] as usize]) == k {
-            remap[by_key[j] as usize] = reps.len() as u32;
+        while j < by_key.len() && by_key[j].0 == k {
+            remap[by_key[j].1 as usize] = reps.len() as u32;
             j += 1;
         }
         reps.push(rep);
@@ -81,7 +81,7 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
     let duplicates_removed = pts.len() - reps.len();
     // Order survivors by distance from the origin (ties by position).
     let mut order: Vec<u32> = (0..reps.len() as u32).collect();
-    order.sort_unstable_by(|&a, &b| {
+    order.par_sort_unstable_by(|&a, &b| {
         let pa = pts[reps[a as usize] as usize];
         let pb = pts[reps[b as usize] as usize];
         pa.length_squared()
@@ -89,6 +89,7 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
             .then(pa.x.total_cmp(&pb.x))
             .then(pa.y.total_cmp(&pb.y))
             .then(pa.z.total_cmp(&pb.z))
+            .then(a.cmp(&b))
     });
     let mut rank = vec![0u32; reps.len()];
     for (r, &o) in order.iter().enumerate() {

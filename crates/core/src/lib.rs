@@ -16,6 +16,7 @@
 
 pub mod cloud;
 pub mod demo;
+pub mod digest;
 pub mod geom;
 pub mod mesh;
 pub mod pipeline;

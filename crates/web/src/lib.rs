@@ -1,1 +1,41 @@
-//! placeholder
+//! # quarry-web
+//!
+//! Quarry in the browser. A thin adapter: the pipeline is `quarry-core`, unchanged.
+//!
+//! ```text
+//!  page (www/app.js) ──postMessage──▶ worker (www/worker.js)
+//!      │                                   │ convert(files, options, on_progress)
+//!      │                                   ▼
+//!      │                          quarry_core::pipeline::convert  (rayon pool when threaded)
+//!      │◀── progress, result (Uint8Array, Float32Array, stats, warnings, stage times)
+//!      ▼
+//!  Viewer (wgpu: WebGPU, else WebGL2) on the page's canvas
+//! ```
+//!
+//! Two builds: single-threaded (stable, page + worker, with the viewer) and threaded
+//! (nightly, atomics, `threads` feature, worker only). The worker picks the threaded one
+//! when the page is cross-origin isolated.
+//!
+//! Everything that touches JavaScript is compiled for `wasm32` only; the pure parts
+//! ([`buffers`], [`camera`]) build and test natively too.
+
+pub mod buffers;
+pub mod camera;
+
+#[cfg(target_arch = "wasm32")]
+mod panic;
+#[cfg(target_arch = "wasm32")]
+mod worker;
+#[cfg(all(target_arch = "wasm32", feature = "viewer"))]
+mod viewer;
+
+#[cfg(target_arch = "wasm32")]
+pub use panic::{install_panic_hook, take_panic};
+#[cfg(target_arch = "wasm32")]
+pub use worker::{convert, demo, thread_count, version};
+#[cfg(all(target_arch = "wasm32", feature = "viewer"))]
+pub use viewer::Viewer;
+
+/// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
+#[cfg(all(target_arch = "wasm32", feature = "threads"))]
+pub use wasm_bindgen_rayon::init_thread_pool;

@@ -1,4 +1,5 @@
 use super::Mesh;
+use rayon::prelude::*;
 
 /// Marks an edge with no (manifold) neighbour.
 pub const NO_NEIGHBOUR: u32 = u32::MAX;
@@ -27,7 +28,9 @@ impl Adjacency {
                 half.push((key, (t as u32) * 3 + e as u32));
             }
         }
-        half.sort_unstable();
+        // Keys are unique (edge, half-edge id), so the parallel unstable sort is
+        // deterministic.
+        half.par_sort_unstable();
         let mut neighbours = vec![[NO_NEIGHBOUR; 3]; n];
         let (mut border_edges, mut non_manifold_edges) = (0, 0);
         let mut i = 0;

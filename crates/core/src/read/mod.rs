@@ -7,8 +7,10 @@
 use crate::survey::Survey;
 
 pub mod dxf;
+pub mod obj;
 pub mod ply;
 pub mod points;
+pub mod stl;
 
 /// Input formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -18,8 +20,12 @@ pub enum Format {
     Dxf,
     /// ASCII points: x y z per line, space, comma, semicolon or tab separated.
     Points,
-    /// PLY, ASCII or binary little-endian (the `.points` and `.tss` files).
+    /// PLY, ASCII or binary (the `.points` and `.tss` files).
     Ply,
+    /// Wavefront OBJ (`v` and `f` lines).
+    Obj,
+    /// STL, ASCII or binary.
+    Stl,
 }
 
 /// Options for [`read`].
@@ -53,16 +59,30 @@ pub fn detect(name: &str, bytes: &[u8]) -> Format {
     if lower.ends_with(".ply") || lower.ends_with(".tss") || bytes.starts_with(b"ply") {
         return Format::Ply;
     }
+    if lower.ends_with(".obj") {
+        return Format::Obj;
+    }
+    if lower.ends_with(".stl") {
+        return Format::Stl;
+    }
     if bytes.starts_with(b"AutoCAD Binary DXF") {
         return Format::Dxf;
     }
     let head = &bytes[..bytes.len().min(4096)];
     let text = String::from_utf8_lossy(head);
     let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-    if let (Some(a), Some(b)) = (lines.next(), lines.next()) {
+    let mut first = (lines.next(), lines.next());
+    if first.0 == Some("999") {
+        // A DXF comment (group 999) before the first section.
+        first = (lines.next(), lines.next());
+    }
+    if let (Some(a), Some(b)) = first {
         if a == "0" && (b == "SECTION" || b == "EOF") {
             return Format::Dxf;
         }
+    }
+    if text.trim_start().starts_with("solid") && text.contains("facet") {
+        return Format::Stl;
     }
     Format::Points
 }
@@ -76,5 +96,7 @@ pub fn read(name: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Survey, Read
         Format::Dxf => dxf::read(name, bytes),
         Format::Points => points::read(name, bytes),
         Format::Ply => ply::read(name, bytes),
+        Format::Obj => obj::read(name, bytes),
+        Format::Stl => stl::read(name, bytes),
     }
 }

@@ -63,7 +63,7 @@ pub fn terrain(points: &[DVec3], opts: &TerrainOptions) -> Result<(Mesh, Vec<War
         .enumerate()
         .map(|(i, p)| Vertex { pos: Point2::new(p.x, p.y), index: i as u32 })
         .collect();
-    let dt = DelaunayTriangulation::<Vertex>::bulk_load_stable(verts)
+    let dt = DelaunayTriangulation::<Vertex>::bulk_load(verts)
         .map_err(|e| ReconstructError::Triangulator(format!("{e:?}")))?;
     let kept = dt.num_vertices();
     if kept < 3 {
@@ -205,6 +205,23 @@ mod tests {
         let opts = TerrainOptions { max_edge: MaxEdge::None };
         let (m, _) = terrain(&pts, &opts).unwrap();
         assert!(m.triangles.len() > 2 * 9 * 9);
+    }
+
+    #[test]
+    fn points_sharing_a_plan_position_are_counted_and_output_is_order_free() {
+        let mut pts = grid(6);
+        pts.push(DVec3::new(2.0, 2.0, 9.0));
+        let (m, w) = terrain(&pts, &TerrainOptions::default()).unwrap();
+        assert_eq!(m.triangles.len(), 2 * 5 * 5);
+        assert_eq!(w.len(), 1, "{w:?}");
+        // One of the two points at (2, 2) is kept: the surface is the same grid.
+        let plan_area: f64 = (0..m.triangles.len())
+            .map(|t| {
+                let [a, b, c] = m.corners(t);
+                0.5 * (b - a).truncate().perp_dot((c - a).truncate())
+            })
+            .sum();
+        assert!((plan_area - 25.0).abs() < 1e-9);
     }
 
     #[test]

@@ -27,13 +27,13 @@ const CHUNK: usize = 4096;
 /// the edge along the average of the two adjacent face normals, so neighbours share
 /// their border planes exactly and no gap or overlap opens between them.
 ///
-/// The mesh must be oriented with its visible side in front (counter-clockwise).
+/// The mesh must be oriented with its visible side in front (counter-clockwise);
+/// `adj` is its [`Adjacency`].
 /// When the three border planes meet before `depth`, the containing plane is left
 /// out (a four-sided brush). A brush that would be thinner than `min_thickness` is
 /// built with border planes along its own normal instead.
-pub fn extrude(mesh: &Mesh, depth: f64, min_thickness: f64) -> Extrusion {
-    let adj = Adjacency::new(mesh);
-    let normals: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.normal(t)).collect();
+pub fn extrude(mesh: &Mesh, adj: &Adjacency, depth: f64, min_thickness: f64) -> Extrusion {
+    let normals: Vec<DVec3> = (0..mesh.triangles.len()).into_par_iter().map(|t| mesh.normal(t)).collect();
     let parts: Vec<(Vec<Brush>, usize, usize)> = (0..mesh.triangles.len())
         .collect::<Vec<_>>()
         .par_chunks(CHUNK)
@@ -41,7 +41,7 @@ pub fn extrude(mesh: &Mesh, depth: f64, min_thickness: f64) -> Extrusion {
             let mut out = Vec::with_capacity(chunk.len());
             let (mut conv, mut straight) = (0, 0);
             for &t in chunk {
-                if let Some((b, c, s)) = prism(mesh, &adj, &normals, t, depth, min_thickness) {
+                if let Some((b, c, s)) = prism(mesh, adj, &normals, t, depth, min_thickness) {
                     out.push(b);
                     conv += c as usize;
                     straight += s as usize;
@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn flat_surface_gives_upright_prisms_with_outward_planes() {
         let m = flat_grid();
-        let ex = extrude(&m, 8.0, 0.25);
+        let ex = extrude(&m, &Adjacency::new(&m), 8.0, 0.25);
         assert_eq!(ex.brushes.len(), 8);
         assert_eq!(ex.converged, 0);
         for b in &ex.brushes {
@@ -192,7 +192,7 @@ mod tests {
     fn neighbours_share_border_planes_exactly() {
         let mut m = flat_grid();
         m.vertices[4].z = 20.0; // a hill in the middle
-        let ex = extrude(&m, 4.0, 0.25);
+        let ex = extrude(&m, &Adjacency::new(&m), 4.0, 0.25);
         let adj = Adjacency::new(&m);
         let planes = |t: usize| -> Vec<Plane> {
             ex.brushes[t].sides[1..4].iter().map(|s| Plane::from_map_points(&s.points).unwrap()).collect()
@@ -229,7 +229,7 @@ mod tests {
             DVec3::new(-5.0, 50.0, -60.0),
         ];
         let m = Mesh::new(v, vec![[0, 2, 1], [0, 1, 3]]);
-        let ex = extrude(&m, 40.0, 0.25);
+        let ex = extrude(&m, &Adjacency::new(&m), 40.0, 0.25);
         assert_eq!(ex.brushes.len(), 2);
         for b in &ex.brushes {
             assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));

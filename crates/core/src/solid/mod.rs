@@ -15,7 +15,7 @@ pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
 pub use sanity::{brush_vertices, sanity_check, BrushProblem};
 pub use units::choose_units;
 
-use crate::geom::{Aabb, DVec3};
+use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
 use crate::reconstruct::Length;
 use crate::survey::Warning;
@@ -142,7 +142,8 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         return Err(SolidError::Empty);
     }
     let mut warnings = Vec::new();
-    let open = Adjacency::new(surface).border_edges > 0;
+    let mut adj = Adjacency::new(surface);
+    let open = adj.border_edges > 0;
     let intrude = match opts.side {
         SideChoice::Auto => open,
         SideChoice::Intrude => true,
@@ -163,9 +164,14 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         surface.triangles.clone(),
     );
     if !intrude {
+        // Reverse every triangle: corners (a, c, b), so edges 0 and 2 trade places.
         mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        adj.neighbours.iter_mut().for_each(|n| n.swap(0, 2));
     }
     let collapsed = units::collapse_short_edges(&mut mesh, opts.min_edge);
+    if collapsed > 0 {
+        adj = Adjacency::new(&mesh);
+    }
     if collapsed > 0 {
         warnings.push(Warning::new(
             "solid",
@@ -175,7 +181,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             ),
         ));
     }
-    let ex = extrude(&mesh, depth, opts.min_thickness);
+    let ex = extrude(&mesh, &adj, depth, opts.min_thickness);
     if ex.straightened > 0 {
         warnings.push(Warning::new(
             "solid",
@@ -189,16 +195,10 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let mut brushes = ex.brushes;
     let sealed = seal(&mesh, depth, intrude, units.scale);
     brushes.extend(sealed.brushes);
-    let mut level_bounds = Aabb::EMPTY;
-    for b in &brushes {
-        for v in brush_vertices(b) {
-            level_bounds.extend(v);
-        }
-    }
+    let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
-    let problems = sanity_check(&level);
     if !problems.is_empty() {
         let first: Vec<String> = problems.iter().take(5).map(|p| p.to_string()).collect();
         warnings.push(Warning::new(

@@ -1,5 +1,5 @@
 use super::{Brush, Level};
-use crate::geom::{DVec3, Plane, Q3_WELD, WORLD_HALF};
+use crate::geom::{Aabb, DVec3, Plane, Q3_WELD, WORLD_HALF};
 use std::fmt;
 
 /// A brush that q3map2 would break or drop.
@@ -64,19 +64,28 @@ fn vertices_of(pl: &[Plane]) -> Vec<(DVec3, u64)> {
 /// [`Q3_WELD`] across any side, an edge shorter than that, or a corner outside
 /// the +-65536 world.
 pub fn check_brush(brush: &Brush) -> Vec<String> {
+    inspect_brush(brush).0
+}
+
+/// [`check_brush`] and the brush's bounding box, from one computation of its corners.
+fn inspect_brush(brush: &Brush) -> (Vec<String>, Aabb) {
     let mut out = Vec::new();
+    let mut bounds = Aabb::EMPTY;
     if brush.sides.len() < 4 {
         out.push(format!("{} sides (at least 4 needed)", brush.sides.len()));
-        return out;
+        return (out, bounds);
     }
     let Some(pl) = planes(brush) else {
         out.push("a side's three points are collinear".into());
-        return out;
+        return (out, bounds);
     };
     let verts = vertices_of(&pl);
+    for (p, _) in &verts {
+        bounds.extend(*p);
+    }
     if verts.len() < 4 {
         out.push(format!("degenerate: {} corners", verts.len()));
-        return out;
+        return (out, bounds);
     }
     for (s, plane) in pl.iter().enumerate() {
         let on = verts.iter().filter(|(_, m)| m & (1 << s) != 0).count();
@@ -99,16 +108,42 @@ pub fn check_brush(brush: &Brush) -> Vec<String> {
             }
         }
     }
-    out
+    (out, bounds)
 }
 
 /// Check every brush of a level (in parallel, reported in brush order).
 pub fn sanity_check(level: &Level) -> Vec<BrushProblem> {
+    inspect(&level.brushes).0
+}
+
+/// Every problem of every brush, and the box around all their corners.
+pub(crate) fn inspect(brushes: &[Brush]) -> (Vec<BrushProblem>, Aabb) {
     use rayon::prelude::*;
-    level
-        .brushes
-        .par_iter()
+    let parts: Vec<(Vec<BrushProblem>, Aabb)> = brushes
+        .par_chunks(4096)
         .enumerate()
-        .flat_map_iter(|(i, b)| check_brush(b).into_iter().map(move |what| BrushProblem { brush: i, what }))
-        .collect()
+        .map(|(c, chunk)| {
+            let mut problems = Vec::new();
+            let mut bounds = Aabb::EMPTY;
+            for (i, b) in chunk.iter().enumerate() {
+                let (p, bb) = inspect_brush(b);
+                problems.extend(p.into_iter().map(|what| BrushProblem { brush: c * 4096 + i, what }));
+                if !bb.is_empty() {
+                    bounds.extend(bb.min);
+                    bounds.extend(bb.max);
+                }
+            }
+            (problems, bounds)
+        })
+        .collect();
+    let mut problems = Vec::new();
+    let mut bounds = Aabb::EMPTY;
+    for (p, b) in parts {
+        problems.extend(p);
+        if !b.is_empty() {
+            bounds.extend(b.min);
+            bounds.extend(b.max);
+        }
+    }
+    (problems, bounds)
 }

@@ -78,8 +78,7 @@ pub const MAX_LEN: usize = 24;
 /// values return `None` and write nothing (use [`push_f64`] for those).
 #[inline]
 pub fn write_f64(buf: &mut [u8], pos: usize, v: f64) -> Option<usize> {
-    // `!(a <= b)` is also true for NaN.
-    if !(v.abs() <= FAST_LIMIT) {
+    if v.is_nan() || v.abs() > FAST_LIMIT {
         return None;
     }
     let r = scaled(v);
@@ -105,12 +104,12 @@ pub fn write_f64(buf: &mut [u8], pos: usize, v: f64) -> Option<usize> {
         tmp[DOT + 2] = DIGITS2[hi + 1];
         tmp[DOT + 3] = DIGITS2[lo];
         tmp[DOT + 4] = DIGITS2[lo + 1];
-        let zeros = if frac % 1000 == 0 {
+        let zeros = if frac.is_multiple_of(1000) {
             3
-        } else if frac % 100 == 0 {
+        } else if frac.is_multiple_of(100) {
             2
         } else {
-            usize::from(frac % 10 == 0)
+            usize::from(frac.is_multiple_of(10))
         };
         DOT + 5 - zeros
     };

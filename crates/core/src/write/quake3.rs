@@ -10,7 +10,7 @@
 //! so the bytes do not depend on the number of threads.
 
 use super::MapOptions;
-use super::num::{MAX_LEN, push_f64, push_usize, write_f64};
+use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64};
 use crate::geom::{DVec3, Plane};
 use crate::solid::{Brush, BrushSource, Level, Surface};
 use rayon::prelude::*;
@@ -21,12 +21,12 @@ pub const CONTENTS_DETAIL: u32 = 134_217_728;
 /// Shader of never-seen sides.
 pub const CAULK: &str = "common/caulk";
 
-/// Brushes formatted per parallel task. Fixed, so the output never depends on the
-/// thread count (it would not anyway: chunks are concatenated in order).
-const CHUNK: usize = 2048;
+/// Brushes formatted per parallel task (about 300 kB of text: stays in cache).
+/// Chunks are concatenated in order, so the output never depends on the thread count.
+const CHUNK: usize = 512;
 
-/// Bytes reserved per brush side (a side line is about 120-150 bytes).
-const SIDE_BYTES: usize = 160;
+/// Chunks per thread in one wave of [`push_brushes`].
+const WAVE_PER_THREAD: usize = 4;
 
 /// The Quake III `.map` text of `level`.
 ///
@@ -65,18 +65,6 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
     }
 
     let tails = SideTails::new(opts);
-    let chunks: Vec<Vec<u8>> = level
-        .brushes
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let sides: usize = chunk.iter().map(|b| b.sides.len()).sum();
-            let mut out = Vec::with_capacity(sides * SIDE_BYTES + chunk.len() * 4);
-            for b in chunk {
-                push_brush(&mut out, b, &tails);
-            }
-            out
-        })
-        .collect();
 
     let mut tail = Vec::with_capacity(256 * (level.entities.len() + 1));
     tail.extend_from_slice(b"}\n");
@@ -91,14 +79,71 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
         tail.extend_from_slice(b"}\n");
     }
 
-    let total = head.len() + chunks.iter().map(Vec::len).sum::<usize>() + tail.len();
-    let mut out = Vec::with_capacity(total);
+    // Reserve an upper bound of the size once: untouched capacity costs nothing,
+    // while growing a 100 MB buffer would copy it. The excess is returned at the end.
+    let mut out = Vec::with_capacity(head.len() + brushes_bound(&level.brushes, &tails) + tail.len());
     out.extend_from_slice(&head);
-    for c in &chunks {
-        out.extend_from_slice(c);
-    }
+    push_brushes(&mut out, &level.brushes, &tails);
     out.extend_from_slice(&tail);
+    out.shrink_to_fit();
     out
+}
+
+/// Append every brush. Brushes are formatted in fixed chunks of [`CHUNK`] in
+/// parallel (`par_chunks`), a wave of chunks at a time into buffers reused from
+/// wave to wave (warm in cache, no fresh pages), each wave concatenated in order:
+/// the bytes are the same for any thread count. With one thread the brushes are
+/// formatted straight into `out`.
+fn push_brushes(out: &mut Vec<u8>, brushes: &[Brush], tails: &SideTails) {
+    let threads = rayon::current_num_threads();
+    if threads <= 1 || brushes.len() <= CHUNK {
+        for b in brushes {
+            push_brush(out, b, tails);
+        }
+        return;
+    }
+    let mut bufs: Vec<Vec<u8>> = vec![Vec::new(); threads * WAVE_PER_THREAD];
+    for wave in brushes.chunks(CHUNK * bufs.len()) {
+        wave.par_chunks(CHUNK).zip(bufs.par_iter_mut()).for_each(|(chunk, buf)| {
+            buf.clear();
+            for b in chunk {
+                push_brush(buf, b, tails);
+            }
+        });
+        let used = wave.len().div_ceil(CHUNK);
+        for buf in &bufs[..used] {
+            out.extend_from_slice(buf);
+        }
+    }
+}
+
+/// An upper bound of the bytes [`push_brushes`] writes: every number as long as the
+/// longest coordinate's integer part allows.
+fn brushes_bound(brushes: &[Brush], tails: &SideTails) -> usize {
+    let (sides, max_abs) = brushes
+        .par_iter()
+        .map(|b| {
+            let m = b
+                .sides
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .fold(0.0_f64, |m, p| m.max(p.abs().max_element()));
+            (b.sides.len(), m)
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+    let number = if max_abs.is_finite() && max_abs < FAST_LIMIT {
+        // sign + integer digits + '.' + decimals
+        let mut digits = 1;
+        let mut x = max_abs.round() as u64;
+        while x >= 10 {
+            x /= 10;
+            digits += 1;
+        }
+        2 + digits + DECIMALS as usize
+    } else {
+        MAX_LEN
+    };
+    sides * (9 * number + 21 + tails.max_len()) + brushes.len() * 4
 }
 
 /// The texture-and-flags end of a side line for each surface, for structural and
@@ -123,6 +168,10 @@ impl SideTails {
             [make(&opts.texture, contents), make(CAULK, contents), make(&opts.sky, contents)]
         };
         SideTails { tails: [row(0), row(CONTENTS_DETAIL)] }
+    }
+
+    fn max_len(&self) -> usize {
+        self.tails.iter().flatten().map(Vec::len).max().unwrap_or(0)
     }
 
     #[inline]
@@ -675,7 +724,7 @@ pub(crate) mod tests {
         assert_eq!(map.worldspawn().map(|w| w.brushes.len()), Some(2));
     }
 
-    fn many_brushes(n: usize) -> Level {
+    pub(crate) fn many_brushes(n: usize) -> Level {
         let mut brushes = Vec::with_capacity(n);
         for i in 0..n {
             let x = (i % 400) as f64 * 3.3;
@@ -700,7 +749,7 @@ pub(crate) mod tests {
 
     #[test]
     fn same_bytes_for_any_thread_count() {
-        let lv = many_brushes(3 * CHUNK + 17);
+        let lv = many_brushes(20 * CHUNK + 17);
         let opts = MapOptions::default();
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
         let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().expect("pool");
@@ -708,8 +757,8 @@ pub(crate) mod tests {
         let b = four.install(|| write_map(&lv, &opts));
         assert_eq!(a, b);
         let map = parse(&a);
-        assert_eq!(map.brush_count(), 3 * CHUNK + 17);
-        assert_eq!(map.side_count(), 5 * (3 * CHUNK + 17));
+        assert_eq!(map.brush_count(), 20 * CHUNK + 17);
+        assert_eq!(map.side_count(), 5 * (20 * CHUNK + 17));
     }
 
     #[test]
@@ -744,14 +793,17 @@ pub(crate) mod tests {
         let _ = write_map(&lv, &opts);
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-            let t = std::time::Instant::now();
-            let out = pool.install(|| write_map(&lv, &opts));
-            let dt = t.elapsed();
+            let mut best = f64::INFINITY;
+            let mut len = 0;
+            for _ in 0..5 {
+                let t = std::time::Instant::now();
+                let out = pool.install(|| write_map(&lv, &opts));
+                best = best.min(t.elapsed().as_secs_f64());
+                len = out.len();
+            }
             println!(
-                "write_map: 160000 brushes, {} bytes, {threads} thread(s): {:.3} s ({:.0} MB/s)",
-                out.len(),
-                dt.as_secs_f64(),
-                out.len() as f64 / dt.as_secs_f64() / 1e6
+                "write_map: 160000 brushes, {len} bytes, {threads} thread(s): best of 5 {best:.3} s ({:.0} MB/s)",
+                len as f64 / best / 1e6
             );
         }
     }

@@ -15,6 +15,7 @@ use crate::solid::{Brush, Level, Surface};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::io::Write as _;
+use zip::write::{PreparedZipFile, SimpleFileOptions};
 
 /// Planes `map2dif` takes in one brush.
 pub const MAX_BRUSH_PLANES: usize = 64;
@@ -113,7 +114,10 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     // Two-digit piece numbers, more only when there are more than 100 pieces.
     let width = groups.len().saturating_sub(1).to_string().len().max(2);
     let texture = texture_token(&opts.texture);
-    let pieces: Vec<(PieceInfo, Vec<u8>)> = groups
+    // Each piece is formatted and compressed on its own (in parallel); the zip is
+    // then assembled in piece order, so the bytes do not depend on the thread count.
+    let entry = entry_options();
+    let pieces: Vec<(PieceInfo, PreparedZipFile)> = groups
         .par_iter()
         .enumerate()
         .map(|(n, group)| {
@@ -130,14 +134,18 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
                 planes: group.iter().map(|&i| planes[i]).sum(),
                 origin: origin.to_array(),
             };
-            (info, map)
+            let large = map.len() as u64 >= u64::from(u32::MAX);
+            let file = PreparedZipFile::from_data(&info.file, entry.large_file(large), &map)
+                .map_err(|e| WriteError::Archive(e.to_string()))?;
+            Ok((info, file))
         })
-        .collect();
+        .collect::<Result<_, WriteError>>()?;
+    let (infos, files): (Vec<PieceInfo>, Vec<PreparedZipFile>) = pieces.into_iter().unzip();
 
-    let mission = mission(level, &name, opts, &pieces, width);
-    let readme = readme(&name, &texture, &pieces, width);
-    let zip = build_zip(&name, &mission, &readme, &pieces).map_err(|e| WriteError::Archive(e.to_string()))?;
-    Ok(TorquePackage { zip, mission, pieces: pieces.into_iter().map(|(i, _)| i).collect() })
+    let mission = mission(level, &name, opts, &infos, width);
+    let readme = readme(&name, &texture, &infos, width);
+    let zip = build_zip(&name, &mission, &readme, files).map_err(|e| WriteError::Archive(e.to_string()))?;
+    Ok(TorquePackage { zip, mission, pieces: infos })
 }
 
 /// `name` restricted to characters safe in file names and TorqueScript.
@@ -337,7 +345,7 @@ fn entity_origin(keys: &[(String, String)]) -> Option<DVec3> {
 }
 
 /// The `.mis` mission text.
-fn mission(level: &Level, name: &str, opts: &TorqueOptions, pieces: &[(PieceInfo, Vec<u8>)], width: usize) -> String {
+fn mission(level: &Level, name: &str, opts: &TorqueOptions, pieces: &[PieceInfo], width: usize) -> String {
     let mut bounds = level.bounds;
     if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
         bounds = Aabb::from_points(&[DVec3::ZERO]);
@@ -405,7 +413,7 @@ fn mission(level: &Level, name: &str, opts: &TorqueOptions, pieces: &[(PieceInfo
         b = level.brushes.len(),
         p = pieces.len(),
     );
-    for (n, (info, _)) in pieces.iter().enumerate() {
+    for (n, info) in pieces.iter().enumerate() {
         let o = DVec3::from_array(info.origin) / GEOMETRY_SCALE;
         let _ = write!(
             s,
@@ -452,22 +460,22 @@ fn mission(level: &Level, name: &str, opts: &TorqueOptions, pieces: &[(PieceInfo
     if lights > 0 {
         let _ = writeln!(
             s,
-            "   // {lights} Quake III light entities are left out: map2dif lights the pieces \
-             with the Sun and the interiors' ambient colour."
+            "   // The level's Quake III `light` entities ({lights}) are left out: the pieces \
+             are lit by the Sun and the interiors' ambient colour."
         );
     }
     s.push_str("};\n//--- OBJECT WRITE END ---\n");
     s
 }
 
-fn readme(name: &str, texture: &str, pieces: &[(PieceInfo, Vec<u8>)], width: usize) -> String {
+fn readme(name: &str, texture: &str, pieces: &[PieceInfo], width: usize) -> String {
     let mut s = String::with_capacity(2048);
     let _ = write!(
         s,
         "Quarry level \"{name}\" for the Torque Game Engine\r\n\
          ==============================================\r\n\r\n\
          {name}.mis                 the mission (copy it to <game>/data/missions/)\r\n\
-         interiors/{name}/          {n} interior pieces as Valve 220 .map files\r\n\r\n\
+         interiors/{name}/          the interior pieces as Valve 220 .map files ({n})\r\n\r\n\
          The level is split into pieces of at most {MAX_DIF_PLANES} planes (one .dif each).\r\n\
          Build every piece with map2dif, which reads Valve 220 maps:\r\n\r\n\
          \x20   cd interiors/{name}\r\n",
@@ -489,26 +497,22 @@ fn readme(name: &str, texture: &str, pieces: &[(PieceInfo, Vec<u8>)], width: usi
     s
 }
 
-fn build_zip(
-    name: &str,
-    mission: &str,
-    readme: &str,
-    pieces: &[(PieceInfo, Vec<u8>)],
-) -> zip::result::ZipResult<Vec<u8>> {
-    use zip::write::SimpleFileOptions;
-    let options = SimpleFileOptions::DEFAULT
+/// Options of every zip entry: deflate, 1980-01-01 00:00, `rw-r--r--`, made by Unix
+/// (whatever the host), so the archive's bytes are the same everywhere.
+fn entry_options() -> SimpleFileOptions {
+    SimpleFileOptions::DEFAULT
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::DEFAULT)
         .unix_permissions(0o644)
-        .system(zip::System::Unix);
+        .system(zip::System::Unix)
+}
+
+fn build_zip(name: &str, mission: &str, readme: &str, pieces: Vec<PreparedZipFile>) -> zip::result::ZipResult<Vec<u8>> {
+    let options = entry_options();
     let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     zw.start_file(format!("{name}.mis"), options)?;
     zw.write_all(mission.as_bytes())?;
-    for (info, map) in pieces {
-        let options = options.large_file(map.len() as u64 >= u64::from(u32::MAX));
-        zw.start_file(info.file.as_str(), options)?;
-        zw.write_all(map)?;
-    }
+    zw.add_prepared_files(pieces)?;
     zw.start_file("README.txt", options)?;
     zw.write_all(readme.as_bytes())?;
     Ok(zw.finish()?.into_inner())
@@ -742,5 +746,21 @@ mod tests {
         let pkg = write_package(&level, &o).expect("writes");
         assert_eq!(pkg.pieces[0].file, "interiors/my_pit_2024/my_pit_2024_00.map");
         assert!(pkg.mission.contains("interiorFile = \"~/data/interiors/my_pit_2024/my_pit_2024_00.dif\";"));
+    }
+
+    /// Ad-hoc timing: `cargo test --release -p quarry-core --lib write::torque -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing, run by hand in release"]
+    fn timing_160k_brushes() {
+        let level = crate::write::quake3::tests::many_brushes(160_000);
+        let t = std::time::Instant::now();
+        let pkg = write_package(&level, &TorqueOptions::default()).expect("writes");
+        println!(
+            "write_package: 160000 brushes, {} pieces, {} bytes zipped: {:.3} s",
+            pkg.pieces.len(),
+            pkg.zip.len(),
+            t.elapsed().as_secs_f64()
+        );
+        assert!(pkg.pieces.iter().all(|p| p.planes <= MAX_DIF_PLANES));
     }
 }

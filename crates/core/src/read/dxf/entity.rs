@@ -260,7 +260,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Dispatches one record.
-    fn entity(&mut self, head: Tag<'a>, out: &mut Vec<Ent<'a>>) -> Result<(), ReadError> {
+    pub fn entity(&mut self, head: Tag<'a>, out: &mut Vec<Ent<'a>>) -> Result<(), ReadError> {
         self.count += 1;
         let kind = head.text();
         let index = self.count;

@@ -130,11 +130,6 @@ impl<'a> Tags<'a> {
         self.binary.is_some()
     }
 
-    /// The 1-based line (ASCII) or byte offset + 1 (binary) where reading stands.
-    pub fn pos(&self) -> usize {
-        if self.binary.is_some() { self.at + 1 } else { self.line }
-    }
-
     fn err(&self, pos: usize, message: String) -> ReadError {
         ReadError { file: self.file.into(), line: Some(pos), entity: None, message }
     }

@@ -1,0 +1,126 @@
+//! `convert`: the whole path, survey files -> level, with the figures and the time
+//! each stage took.
+
+use super::{MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level};
+use crate::files::{Output, read_input};
+use crate::status::Status;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use quarry_core::Stage;
+use quarry_core::pipeline::{self, ConvertOptions};
+use std::path::PathBuf;
+
+/// Survey files to a level in one go (dxf2points + points2tss + tss2map).
+#[derive(Args, Debug, Clone)]
+pub struct Convert {
+    /// How the surface is made.
+    #[arg(long, value_enum, default_value_t = MeshChoice::Auto)]
+    pub mesh: MeshChoice,
+    #[command(flatten)]
+    pub mesh_args: MeshArgs,
+    #[command(flatten)]
+    pub solid: SolidArgs,
+    /// The Quake III `.map` to write (`-`: stdout).
+    #[arg(short, long, value_name = "LEVEL.map")]
+    pub output: PathBuf,
+    /// Also write the Torque package (`.mis` and `.map` pieces in a `.zip`).
+    #[arg(long, value_name = "LEVEL.zip")]
+    pub torque: Option<PathBuf>,
+    /// Survey files, combined into one level (`-`: stdin).
+    #[arg(value_name = "INPUT", required = true, num_args = 1..)]
+    pub inputs: Vec<PathBuf>,
+}
+
+impl Convert {
+    /// Run the command.
+    ///
+    /// # Errors
+    /// A file cannot be read or written, or a stage fails.
+    pub fn run(&self, status: &mut Status) -> Result<()> {
+        let map_out = Output::new(Some(&self.output));
+        let torque_out = self.torque.as_deref().map(|p| Output::new(Some(p)));
+        if let Some(t) = &torque_out {
+            if t.path().is_none() && map_out.path().is_none() {
+                bail!(
+                    "the map and the Torque package cannot both go to stdout: give one a file name"
+                );
+            }
+            t.check_binary("a Torque .zip")?;
+        }
+        if self.inputs.iter().filter(|p| p.as_os_str() == "-").count() > 1 {
+            bail!("stdin can be read once only: give the other inputs as files");
+        }
+        let mut inputs = Vec::with_capacity(self.inputs.len());
+        for p in &self.inputs {
+            let input = read_input(Some(p))?;
+            status.line(format_args!("Reading {}...", input.name));
+            inputs.push(input);
+        }
+        let names = inputs
+            .iter()
+            .map(|i| i.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+
+        let mut opts = ConvertOptions::default();
+        opts.mesh = self.mesh.into();
+        opts.torque = torque_out.is_some();
+        opts.name = level_name(
+            torque_out
+                .as_ref()
+                .and_then(Output::stem)
+                .or_else(|| map_out.stem()),
+            &names,
+        );
+        self.mesh_args.apply(&mut opts);
+        self.solid.apply(&mut opts);
+        let mut clock = status.clock(&Stage::ALL);
+        let run = pipeline::convert(&inputs, &opts, &mut clock);
+        let elapsed = clock.total();
+        status.done();
+        let products = run
+            .map_err(|e| explain(e, status.tool(), &names))
+            .with_context(|| format!("cannot convert {names}"))?;
+        let s = &products.stats;
+        status.line(format_args!(
+            "Read {} points and {} faces",
+            s.points_read, s.faces_read
+        ));
+        status.warnings(&products.warnings);
+        if s.duplicates_removed > 0 {
+            status.line(format_args!(
+                "Removed {} repeated points",
+                s.duplicates_removed
+            ));
+        }
+        let [dx, dy, dz] = s.dimensions;
+        status.line(format_args!(
+            "Surface of {} faces on {} points, {dx:.1} x {dy:.1} x {dz:.1} units, area {:.1} square units",
+            s.faces, s.points, s.area
+        ));
+        report_level(status, s, &products.level, s.faces);
+        map_out.write(&products.map)?;
+        status.line(format_args!("{} is complete", map_out.name()));
+        if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
+            t.write(zip)?;
+            status.line(format_args!(
+                "{} is complete ({} pieces)",
+                t.name(),
+                s.torque_pieces
+            ));
+        }
+        for (stage, time) in clock.times() {
+            status.line(format_args!(
+                "{:<12}{:>9.3} s",
+                stage.name(),
+                time.as_secs_f64()
+            ));
+        }
+        status.line(format_args!(
+            "{:<12}{:>9.3} s",
+            "total",
+            elapsed.as_secs_f64()
+        ));
+        Ok(())
+    }
+}

@@ -1,0 +1,71 @@
+//! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
+
+use super::{Engine, SolidArgs, explain, level_name, report_level};
+use crate::files::{Output, read_input};
+use crate::status::Status;
+use anyhow::{Context, Result};
+use clap::Args;
+use quarry_core::Stage;
+use quarry_core::pipeline::{self, ConvertOptions, MeshSource};
+use std::path::PathBuf;
+
+/// Turn a surface into a level: every face becomes a prism brush, the level is sealed.
+#[derive(Args, Debug, Clone)]
+pub struct Tss2Map {
+    #[command(flatten)]
+    pub solid: SolidArgs,
+    /// Game engine to write for.
+    #[arg(long, value_enum, default_value_t = Engine::Quake3)]
+    pub engine: Engine,
+    /// The `.map` (quake3) or `.zip` (torque) to write (default: stdout).
+    #[arg(short, long, value_name = "F")]
+    pub output: Option<PathBuf>,
+    /// The surface: `.tss`, PLY, OBJ, STL or DXF faces (default or `-`: stdin).
+    #[arg(value_name = "INPUT")]
+    pub input: Option<PathBuf>,
+}
+
+impl Tss2Map {
+    /// Run the command.
+    ///
+    /// # Errors
+    /// A file cannot be read or written, it has no faces, or no level can be built.
+    pub fn run(&self, status: &mut Status) -> Result<()> {
+        let out = Output::new(self.output.as_deref());
+        let torque = self.engine == Engine::Torque;
+        if torque {
+            out.check_binary("a Torque .zip")?;
+        }
+        let input = read_input(self.input.as_deref())?;
+        let name = input.name.clone();
+        status.line(format_args!("Reading {name}..."));
+
+        let mut opts = ConvertOptions::default();
+        opts.mesh = MeshSource::Keep;
+        opts.torque = torque;
+        opts.name = level_name(out.stem(), &name);
+        self.solid.apply(&mut opts);
+        let mut clock = status.clock(&Stage::ALL);
+        let run = pipeline::convert(std::slice::from_ref(&input), &opts, &mut clock);
+        status.done();
+        let products = run
+            .map_err(|e| explain(e, status.tool(), &name))
+            .with_context(|| format!("cannot convert {name}"))?;
+        let stats = &products.stats;
+        status.line(format_args!("{name} contains {} faces", stats.faces_read));
+        status.warnings(&products.warnings);
+        report_level(status, stats, &products.level, stats.faces_read);
+        match (torque, &products.torque_zip) {
+            (true, Some(zip)) => {
+                status.line(format_args!(
+                    "Torque package of {} pieces",
+                    stats.torque_pieces
+                ));
+                out.write(zip)?;
+            }
+            _ => out.write(&products.map)?,
+        }
+        status.line(format_args!("{} is complete", out.name()));
+        Ok(())
+    }
+}

@@ -1,0 +1,51 @@
+//! Time each stage of the whole path on one file:
+//! `cargo run --release -p quarry-core --example stages -- FILE [THREADS]`.
+
+use quarry_core::pipeline::{convert, ConvertOptions, Input};
+use quarry_core::{Progress, Stage};
+use std::time::Instant;
+
+struct Timer {
+    start: Instant,
+    last: Option<(Stage, Instant)>,
+    times: Vec<(Stage, f64)>,
+}
+
+impl Progress for Timer {
+    fn report(&mut self, stage: Stage, fraction: f64) {
+        let now = Instant::now();
+        if fraction == 0.0 || self.last.map(|(s, _)| s != stage).unwrap_or(true) {
+            self.last = Some((stage, now));
+        }
+        if fraction >= 1.0 {
+            if let Some((s, t)) = self.last {
+                self.times.push((s, (now - t).as_secs_f64()));
+            }
+        }
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().ok_or("usage: stages FILE [THREADS]")?;
+    let threads: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let bytes = std::fs::read(&path)?;
+    let input = Input { name: path.clone(), bytes };
+    let mut timer = Timer { start: Instant::now(), last: None, times: Vec::new() };
+    let out = pool.install(|| convert(&[input], &ConvertOptions::default(), &mut timer))?;
+    let total = timer.start.elapsed().as_secs_f64();
+    for (s, t) in &timer.times {
+        println!("{:<12} {:>8.3} s", s.name(), t);
+    }
+    println!("{:<12} {:>8.3} s  ({} threads)", "total", total, pool.current_num_threads());
+    let s = &out.stats;
+    println!(
+        "points {} (-{} repeated), faces {}, brushes {} ({} prisms, {} converged), map {} bytes, torque pieces {}",
+        s.points, s.duplicates_removed, s.faces, s.brushes, s.prisms, s.converged, out.map.len(), s.torque_pieces
+    );
+    for w in &out.warnings {
+        println!("warning: {w}");
+    }
+    Ok(())
+}

@@ -1,8 +1,0 @@
-//! TODO(helper): dxf reader.
-use super::ReadError;
-use crate::survey::Survey;
-
-/// Read a dxf file.
-pub fn read(name: &str, _bytes: &[u8]) -> Result<Survey, ReadError> {
-    Err(ReadError { file: name.into(), line: None, entity: None, message: "dxf reader not written yet".into() })
-}

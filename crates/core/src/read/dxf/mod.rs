@@ -1,0 +1,148 @@
+//! AutoCAD DXF, ASCII and binary, read by a group-code reader of our own.
+//!
+//! Read: POINT, LINE, 3DFACE, POLYLINE (3D polyline, polygon mesh, polyface mesh, 2D
+//! polyline in its OCS), LWPOLYLINE, MESH (level 0), and INSERT expanded recursively
+//! (block base point, scale, rotation, OCS, MINSERT arrays; nesting up to
+//! [`MAX_DEPTH`](emit::MAX_DEPTH), self-reference cycles skipped). Entities of
+//! the ENTITIES section (and records found outside any section) are model space;
+//! blocks contribute only through INSERT. Everything else (curves, text, solids,
+//! dimensions ...) is counted in `counts.skipped` and named in one grouped warning.
+//!
+//! Vertices: POINT and LINE end points and polyline vertices are kept as they are
+//! (`counts.points`, `counts.segments`); 3DFACE corners that are exactly equal are
+//! merged so the faces form an indexed mesh; MESH and POLYLINE meshes keep their own
+//! vertices. Triangles with zero area are dropped with a warning. A mirrored INSERT
+//! (negative determinant) reverses the triangles' order so their normals keep the
+//! side the block gave them.
+
+mod emit;
+mod entity;
+mod notes;
+mod tags;
+
+use std::collections::HashMap;
+
+use super::ReadError;
+use crate::survey::{Survey, Warning};
+use entity::{Block, End, Ent, Parser};
+
+/// Read a DXF file (ASCII or binary).
+///
+/// # Errors
+/// [`ReadError`] with the line (byte offset + 1 for binary files), the entity type and
+/// handle, what is wrong and what to do: a group code that is not an integer, a value
+/// missing at the end, a coordinate that is not a finite number, a damaged binary
+/// sentinel, or an INSERT expansion too large to be real.
+pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
+    let mut p = Parser::new(name, bytes)?;
+    let binary = tags::is_binary(bytes);
+    let mut model: Vec<Ent<'_>> = Vec::new();
+    let mut blocks: HashMap<Vec<u8>, Block<'_>> = HashMap::new();
+    let mut eof = false;
+    let mut sections = 0usize;
+    let mut outside = false;
+    let mut unclosed: Option<&'static str> = None;
+    while let Some(head) = p.next_record()? {
+        if head.is("EOF") {
+            eof = true;
+            break;
+        }
+        if head.is("ENDSEC") {
+            continue;
+        }
+        if head.is("SECTION") {
+            sections += 1;
+            let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
+            let end = match section.as_deref() {
+                Some(b"ENTITIES") => p.entities(&mut model, false)?,
+                Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks)?,
+                _ => p.skip_section()?,
+            };
+            match end {
+                End::Eof => {
+                    eof = true;
+                    break;
+                }
+                End::Bytes => {
+                    unclosed = Some("a SECTION is not closed by ENDSEC");
+                    break;
+                }
+                _ => {}
+            }
+            continue;
+        }
+        // A record outside any section: some writers emit bare entities.
+        outside = true;
+        p.entity(head, &mut model)?;
+    }
+    if outside {
+        p.notes.add("outside", || {
+            (None, None, "entities outside any SECTION were read as model space".into())
+        });
+    }
+    let mut extra: Vec<Warning> = Vec::new();
+    if !eof {
+        let why = unclosed.unwrap_or("no '0 EOF' record");
+        extra.push(Warning::new(
+            name,
+            format!("the file ends without its end marker ({why}): it may be truncated and its last entity incomplete; export it again if anything is missing"),
+        ));
+    }
+    let notes = std::mem::take(&mut p.notes);
+    let mut e = emit::Emitter::new(name, binary, &blocks, notes);
+    e.emit(&model, None, false, 0)?;
+    let mut survey = e.survey;
+    survey.warnings = e.notes.finish(name);
+    survey.warnings.extend(extra);
+    if survey.vertices.is_empty() {
+        let what = if sections == 0 && model.is_empty() {
+            "no DXF sections or entities were found".to_string()
+        } else {
+            "no points, lines, polylines or faces were found".to_string()
+        };
+        survey.warnings.push(Warning::new(name, format!("{what}: the file gives no survey data")));
+    }
+    Ok(survey)
+}
+
+/// The BLOCKS section: BLOCK ... ENDBLK definitions.
+fn read_blocks<'a>(p: &mut Parser<'a>, blocks: &mut HashMap<Vec<u8>, Block<'a>>) -> Result<End<'a>, ReadError> {
+    let mut next = p.next_record()?;
+    loop {
+        let Some(head) = next else { return Ok(End::Bytes) };
+        if head.is("ENDSEC") {
+            return Ok(End::EndSec);
+        }
+        if head.is("EOF") {
+            return Ok(End::Eof);
+        }
+        if !head.is("BLOCK") {
+            // ENDBLK without BLOCK, or an entity between blocks: nothing to instance.
+            next = p.next_record()?;
+            continue;
+        }
+        let mut block = p.block_head(head)?;
+        let end = p.entities(&mut block.ents, true)?;
+        let key = block.name.to_ascii_uppercase();
+        if let Some(old) = blocks.get(&key) {
+            let (pos, name, first) = (block.pos, tags::shown(block.name), old.pos);
+            p.notes.add("dup-block", || {
+                (Some(pos), Some(format!("BLOCK {name}")), format!("block '{name}' is defined twice (first at {first}): the first definition was kept"))
+            });
+        } else {
+            blocks.insert(key, block);
+        }
+        next = match end {
+            End::EndBlk => p.next_record()?,
+            End::Block(h) => {
+                let pos = h.pos;
+                p.notes.add("endblk", || (Some(pos), None, "a BLOCK starts before the previous one ended (missing ENDBLK)".into()));
+                Some(h)
+            }
+            other => return Ok(other),
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests;

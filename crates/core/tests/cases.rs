@@ -1,0 +1,95 @@
+//! Case folders under `tests/cases/<name>/`: `case.toml` (input file, optional
+//! generator that must reproduce it, conversion options) and `expected.toml`
+//! (figures and fingerprints of the output). One runner walks them all.
+//! `QUARRY_BLESS=1 cargo test --test cases` rewrites the expected files.
+
+use quarry_core::digest::fnv1a64_hex;
+use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
+use quarry_core::solid::sanity_check;
+use std::path::{Path, PathBuf};
+
+#[derive(serde::Deserialize)]
+struct Case {
+    input: String,
+    generator: Option<Generator>,
+    #[serde(default)]
+    options: toml::Table,
+}
+
+#[derive(serde::Deserialize)]
+struct Generator {
+    demo_pit_grid: usize,
+}
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/cases")
+}
+
+fn expected_text(products: &Products) -> String {
+    let s = &products.stats;
+    let zip = products.torque_zip.as_deref().unwrap_or_default();
+    format!(
+        "# Written by QUARRY_BLESS=1 cargo test --test cases; checked by native and wasm tests.\n\
+         points = {}\nfaces = {}\nbrushes = {}\nprisms = {}\nconverged = {}\ntorque_pieces = {}\n\
+         area = {:.3}\nmap_bytes = {}\nmap_fnv1a64 = \"{}\"\nzip_bytes = {}\nzip_fnv1a64 = \"{}\"\n",
+        s.points,
+        s.faces,
+        s.brushes,
+        s.prisms,
+        s.converged,
+        s.torque_pieces,
+        s.area,
+        products.map.len(),
+        fnv1a64_hex(&products.map),
+        zip.len(),
+        fnv1a64_hex(zip),
+    )
+}
+
+#[test]
+fn every_case_folder_gives_its_expected_output() {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(cases_dir())
+        .expect("tests/cases exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("case.toml").is_file())
+        .collect();
+    names.sort();
+    assert!(!names.is_empty(), "no case folders found");
+    let bless = std::env::var_os("QUARRY_BLESS").is_some();
+    for dir in names {
+        let case: Case = toml::from_str(&std::fs::read_to_string(dir.join("case.toml")).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        if let Some(g) = &case.generator {
+            let made = quarry_core::demo::pit(&quarry_core::demo::PitOptions {
+                grid: g.demo_pit_grid,
+                ..Default::default()
+            });
+            if bless {
+                std::fs::write(dir.join(&case.input), &made).unwrap();
+            }
+        }
+        let bytes = std::fs::read(dir.join(&case.input)).unwrap();
+        if let Some(g) = &case.generator {
+            let made = quarry_core::demo::pit(&quarry_core::demo::PitOptions {
+                grid: g.demo_pit_grid,
+                ..Default::default()
+            });
+            assert!(made == bytes, "{}: the committed input differs from its generator", dir.display());
+        }
+        let opts: ConvertOptions = case.options.clone().try_into().unwrap();
+        let input = Input { name: case.input.clone(), bytes };
+        let out = convert(&[input], &opts, &mut quarry_core::NoProgress).unwrap();
+        let problems = sanity_check(&out.level);
+        assert!(problems.is_empty(), "{}: {:?}", dir.display(), &problems[..problems.len().min(5)]);
+        let got = expected_text(&out);
+        let path = dir.join("expected.toml");
+        if bless {
+            std::fs::write(&path, &got).unwrap();
+            continue;
+        }
+        let want = std::fs::read_to_string(&path).unwrap_or_else(|_| {
+            panic!("{} is missing: run QUARRY_BLESS=1 cargo test --test cases", path.display())
+        });
+        assert_eq!(got, want, "{}", dir.display());
+    }
+}

@@ -1,0 +1,94 @@
+//! The whole path on real third-party files from ../shared/data (read in place).
+//! Each test says plainly on stderr when it skips because the folder is absent.
+
+use quarry_core::geom::Plane;
+use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
+use quarry_core::solid::{sanity_check, BrushSource, Surface};
+use quarry_core::write::quake3::parse_map;
+use std::path::PathBuf;
+
+fn data(rel: &str) -> Option<Vec<u8>> {
+    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel);
+    match std::fs::read(&path) {
+        Ok(b) => Some(b),
+        Err(_) => {
+            eprintln!("skipped: ../shared/data is absent ({} not found)", path.display());
+            None
+        }
+    }
+}
+
+fn run(rel: &str, opts: &ConvertOptions) -> Option<Products> {
+    let bytes = data(rel)?;
+    let name = rel.rsplit('/').next().unwrap_or(rel).to_string();
+    Some(convert(&[Input { name, bytes }], opts, &mut quarry_core::NoProgress).unwrap())
+}
+
+/// Every visible side of every prism faces the way the level is seen from.
+fn visible_normals(p: &Products) -> Vec<quarry_core::DVec3> {
+    p.level
+        .brushes
+        .iter()
+        .filter(|b| matches!(b.source, BrushSource::Triangle(_)))
+        .flat_map(|b| b.sides.iter().filter(|s| s.surface == Surface::Visible))
+        .map(|s| Plane::from_map_points(&s.points).unwrap().normal)
+        .collect()
+}
+
+#[test]
+fn kirra_pit_shell_keeps_its_489_faces_and_area() {
+    let Some(p) = run("dxf/kirra_pitshell_3dface_r2000.dxf", &ConvertOptions::default()) else { return };
+    assert_eq!(p.stats.faces, 489);
+    let want = 273_702.0;
+    assert!((p.stats.area - want).abs() / want < 1e-3, "area {}", p.stats.area);
+    assert!(p.stats.intruded, "an open pit is intruded");
+    assert_eq!(p.stats.prisms, 489);
+    assert_eq!(p.stats.brushes, 489 + 6);
+    assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
+    // The shell is an open pit seen from above: every visible face looks up-ish.
+    let normals = visible_normals(&p);
+    assert_eq!(normals.len(), 489);
+    assert!(normals.iter().all(|n| n.z > 0.0), "a visible face points down");
+    // The written map has exactly those brushes.
+    let text = String::from_utf8(p.map.clone()).unwrap();
+    let parsed = parse_map(&text).unwrap();
+    let brushes: usize = parsed.entities.iter().map(|e| e.brushes.len()).sum();
+    assert_eq!(brushes, 495);
+    // UTM coordinates were shifted: the map sits well inside the world.
+    assert!(p.level.bounds.min.abs().max_element() < 65536.0);
+    assert!(p.level.bounds.max.abs().max_element() < 65536.0);
+    assert!(p.stats.origin[0] > 4.7e5 && p.stats.origin[1] > 6.7e6);
+}
+
+#[test]
+fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
+    let Some(p) = run("points/kirra_pit_cloud_semicolon.xyz", &ConvertOptions::default()) else { return };
+    assert_eq!(p.stats.points_read, 78_690);
+    assert_eq!(p.stats.points + p.stats.duplicates_removed, 78_690);
+    // A 2.5D Delaunay of n points has about 2n faces; a few border ones are peeled.
+    assert!(p.stats.faces > 150_000 && p.stats.faces < 2 * p.stats.points, "{}", p.stats.faces);
+    assert_eq!(p.stats.brushes, p.stats.prisms + 6);
+    assert!(p.stats.prisms >= p.stats.faces - p.stats.faces / 1000, "{} of {}", p.stats.prisms, p.stats.faces);
+    let problems = sanity_check(&p.level);
+    assert!(problems.is_empty(), "{} problems, e.g. {:?}", problems.len(), &problems[..problems.len().min(5)]);
+    assert!(visible_normals(&p).iter().all(|n| n.z > 0.0));
+}
+
+#[test]
+fn closed_sphere_keeps_120_faces_and_is_extruded_outward() {
+    let Some(p) = run("dxf/jscad_sphere_r12_3dface.dxf", &ConvertOptions::default()) else { return };
+    assert_eq!(p.stats.faces, 120);
+    assert!(!p.stats.intruded, "a closed surface is extruded");
+    let v = p.surface.signed_volume();
+    let ball = 4.0 / 3.0 * std::f64::consts::PI * 1000.0;
+    assert!(v > 0.8 * ball && v < ball, "volume {v}");
+    assert_eq!(p.stats.prisms, 120);
+    assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
+    // Extruded: the visible faces look into the sphere (towards its centre).
+    let centre = p.level.units.to_map(quarry_core::DVec3::from_array(p.stats.origin));
+    for b in p.level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))) {
+        let s = b.sides.iter().find(|s| s.surface == Surface::Visible).unwrap();
+        let pl = Plane::from_map_points(&s.points).unwrap();
+        assert!(pl.normal.dot(centre - s.points[0]) > 0.0);
+    }
+}

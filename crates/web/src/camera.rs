@@ -1,0 +1,181 @@
+//! Orbit camera: yaw and pitch around a target, z up. Pure math, no GPU.
+
+use glam::{Mat4, Vec3, Vec4};
+
+/// An orbit camera looking at `target` from `distance` away.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// Point looked at.
+    pub target: Vec3,
+    /// Distance from the target to the eye.
+    pub distance: f32,
+    /// Angle around z, radians (0 = eye on +x).
+    pub yaw: f32,
+    /// Angle above the horizon, radians (pi/2 = looking straight down).
+    pub pitch: f32,
+    /// Vertical field of view, radians.
+    pub fov_y: f32,
+    /// Width / height of the viewport.
+    pub aspect: f32,
+    /// Radius of the scene (for near/far planes and zoom limits).
+    pub radius: f32,
+}
+
+impl Camera {
+    /// Default yaw (radians): looking from the south-east.
+    pub const DEFAULT_YAW: f32 = -0.9;
+    /// Default pitch (radians): about 50 degrees above the horizon.
+    pub const DEFAULT_PITCH: f32 = 0.87;
+    /// Radians per pixel dragged.
+    pub const ORBIT_SPEED: f32 = 0.008;
+    /// Highest pitch: just short of straight down, so "up" stays defined.
+    pub const MAX_PITCH: f32 = 1.5707 - 1e-3;
+
+    /// A camera framing the box `lo..hi`.
+    pub fn framing(lo: Vec3, hi: Vec3, aspect: f32) -> Self {
+        let mut c = Camera {
+            target: Vec3::ZERO,
+            distance: 1.0,
+            yaw: Self::DEFAULT_YAW,
+            pitch: Self::DEFAULT_PITCH,
+            fov_y: 45f32.to_radians(),
+            aspect: aspect.max(1e-3),
+            radius: 1.0,
+        };
+        c.fit(lo, hi);
+        c
+    }
+
+    /// Look at the centre of `lo..hi` from far enough to see all of it.
+    pub fn fit(&mut self, lo: Vec3, hi: Vec3) {
+        self.target = (lo + hi) * 0.5;
+        self.radius = ((hi - lo).length() * 0.5).max(1e-3);
+        // The narrower of the vertical and horizontal half-angles.
+        let half_v = self.fov_y * 0.5;
+        let half = half_v.min((half_v.tan() * self.aspect).atan());
+        self.distance = self.radius / half.sin() * 1.05;
+    }
+
+    /// Unit vector from the target to the eye.
+    pub fn back(&self) -> Vec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        Vec3::new(cp * cy, cp * sy, sp)
+    }
+
+    /// Eye position.
+    pub fn eye(&self) -> Vec3 {
+        self.target + self.back() * self.distance
+    }
+
+    /// Screen-up vector: orthogonal to the view direction, never degenerate.
+    pub fn up(&self) -> Vec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        Vec3::new(-sp * cy, -sp * sy, cp)
+    }
+
+    /// Projection times view, depth 0..1 (wgpu).
+    pub fn view_proj(&self) -> Mat4 {
+        let view = look_at_rh(self.eye(), self.target, self.up());
+        let near = (self.distance - self.radius * 2.0).max(self.distance * 1e-3).max(1e-3);
+        let far = self.distance + self.radius * 2.0;
+        let proj = perspective_rh(self.fov_y, self.aspect, near, far);
+        proj * view
+    }
+
+    /// Rotate by a drag of `dx, dy` pixels.
+    pub fn orbit(&mut self, dx: f32, dy: f32) {
+        self.yaw -= dx * Self::ORBIT_SPEED;
+        self.pitch = (self.pitch + dy * Self::ORBIT_SPEED).clamp(-Self::MAX_PITCH, Self::MAX_PITCH);
+    }
+
+    /// Move the target by a drag of `dx, dy` pixels in a viewport `height` pixels high.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        let per_pixel = 2.0 * self.distance * (self.fov_y * 0.5).tan() / height.max(1.0);
+        let right = self.up().cross(self.back());
+        self.target += (-dx * right + dy * self.up()) * per_pixel;
+    }
+
+    /// Zoom by a wheel `delta` (positive = out), exponential so it feels even.
+    pub fn zoom(&mut self, delta: f32) {
+        let factor = (delta * 0.001).clamp(-1.0, 1.0).exp();
+        self.distance = (self.distance * factor).clamp(self.radius * 0.02, self.radius * 50.0);
+    }
+}
+
+/// Right-handed view matrix (camera looks down -z).
+fn look_at_rh(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
+    let f = (target - eye).normalize();
+    let s = f.cross(up).normalize();
+    let u = s.cross(f);
+    Mat4::from_cols(
+        Vec4::new(s.x, u.x, -f.x, 0.0),
+        Vec4::new(s.y, u.y, -f.y, 0.0),
+        Vec4::new(s.z, u.z, -f.z, 0.0),
+        Vec4::new(-s.dot(eye), -u.dot(eye), f.dot(eye), 1.0),
+    )
+}
+
+/// Right-handed perspective projection with depth 0..1.
+fn perspective_rh(fov_y: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
+    let h = 1.0 / (fov_y * 0.5).tan();
+    let w = h / aspect;
+    let r = far / (near - far);
+    Mat4::from_cols(
+        Vec4::new(w, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, h, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, r, -1.0),
+        Vec4::new(0.0, 0.0, r * near, 0.0),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn near(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-4
+    }
+
+    #[test]
+    fn frames_the_box() {
+        let c = Camera::framing(Vec3::new(-10.0, -10.0, -5.0), Vec3::new(10.0, 10.0, 5.0), 1.5);
+        assert!(near(c.target, Vec3::ZERO));
+        // Every corner projects inside the clip volume.
+        for &x in &[-10.0, 10.0] {
+            for &y in &[-10.0, 10.0] {
+                for &z in &[-5.0, 5.0] {
+                    let p = c.view_proj() * Vec4::new(x, y, z, 1.0);
+                    let n = p / p.w;
+                    assert!(n.x.abs() <= 1.0 && n.y.abs() <= 1.0, "{n}");
+                    assert!((0.0..=1.0).contains(&n.z), "{n}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn target_projects_to_centre_and_up_is_orthogonal() {
+        let mut c = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), 1.0);
+        for pitch in [-1.2, 0.0, 0.5, Camera::MAX_PITCH] {
+            c.pitch = pitch;
+            assert!(c.up().dot(c.back()).abs() < 1e-5);
+            let p = c.view_proj() * c.target.extend(1.0);
+            assert!((p.x / p.w).abs() < 1e-4 && (p.y / p.w).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn orbit_clamps_and_zoom_limits() {
+        let mut c = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), 1.0);
+        c.orbit(0.0, 1e6);
+        assert_eq!(c.pitch, Camera::MAX_PITCH);
+        c.zoom(1e9);
+        assert!(c.distance <= c.radius * 50.0 + 1e-3);
+        let before = c.target;
+        c.pan(10.0, 0.0, 100.0);
+        assert!((c.target - before).length() > 0.0);
+        assert!((c.target - before).dot(c.back()).abs() < 1e-4);
+    }
+}

@@ -1,0 +1,604 @@
+//! The 3D view on the page: WebGPU when the browser gives an adapter, else WebGL2.
+//!
+//! The surface is coloured by height with directional shading; the points can be shown
+//! on top. A WebGPU canvas comes out blank in headless screenshots, so [`Viewer::read_pixels`]
+//! renders the same frame into a texture and reads it back (used by the tests).
+
+use crate::buffers::{bounds_f32, indices_valid};
+use crate::camera::Camera;
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use js_sys::{Float32Array, Uint32Array, Uint8Array};
+use std::cell::Cell;
+use std::rc::Rc;
+use std::sync::Arc;
+use wasm_bindgen::prelude::*;
+use web_sys::HtmlCanvasElement;
+use wgpu::util::DeviceExt;
+
+/// Clear colour (a dark slate), also what the tests call background.
+const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.07, g: 0.08, b: 0.10, a: 1.0 };
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+/// Towards the light: high in the south-east sky.
+const LIGHT: [f32; 3] = [0.45, -0.35, 0.82];
+
+/// One vertex: an origin-shifted position in f32.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+}
+
+/// The shader's uniform block (see `shader.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Uniforms {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    light: [f32; 4],
+    height: [f32; 4],
+}
+
+struct Drawable {
+    vertices: wgpu::Buffer,
+    indices: Option<wgpu::Buffer>,
+    count: u32,
+}
+
+/// The 3D view. Create with `await Viewer.create(canvas)`.
+#[wasm_bindgen]
+pub struct Viewer {
+    canvas: HtmlCanvasElement,
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    depth: wgpu::TextureView,
+    surface_pipeline: wgpu::RenderPipeline,
+    points_pipeline: wgpu::RenderPipeline,
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    mesh: Option<Drawable>,
+    points: Option<Drawable>,
+    show_points: bool,
+    heights: [f32; 2],
+    bounds: Option<([f32; 3], [f32; 3])>,
+    camera: Camera,
+    backend: &'static str,
+}
+
+fn js_err(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+struct Opened {
+    surface: wgpu::Surface<'static>,
+    adapter: wgpu::Adapter,
+    backend: &'static str,
+}
+
+/// WebGPU first (without touching the canvas, so WebGL2 can still take it), then WebGL2.
+async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String> {
+    let mut why = String::new();
+    if prefer != "webgl2" {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::BROWSER_WEBGPU,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        match instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await {
+            Ok(adapter) if adapter.get_info().backend == wgpu::Backend::BrowserWebGpu => {
+                let surface = instance
+                    .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
+                    .map_err(|e| format!("WebGPU canvas: {e}"))?;
+                return Ok(Opened { surface, adapter, backend: "webgpu" });
+            }
+            Ok(_) => why = "no WebGPU adapter".into(),
+            Err(e) => why = format!("no WebGPU adapter: {e}"),
+        }
+        if prefer == "webgpu" {
+            return Err(why);
+        }
+    }
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::GL,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let surface = instance
+        .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
+        .map_err(|e| format!("WebGL2 canvas: {e} ({why})"))?;
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| format!("neither WebGPU nor WebGL2 is available: {e} ({why})"))?;
+    Ok(Opened { surface, adapter, backend: "webgl2" })
+}
+
+fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+fn pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    format: wgpu::TextureFormat,
+    fragment: &str,
+    topology: wgpu::PrimitiveTopology,
+) -> wgpu::RenderPipeline {
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3];
+    let buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as wgpu::BufferAddress,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &attributes,
+    })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(fragment),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Resolve after `ms` milliseconds (window or worker).
+async fn sleep(ms: i32) {
+    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
+        let set_timeout = js_sys::Reflect::get(&js_sys::global(), &JsValue::from_str("setTimeout"))
+            .ok()
+            .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
+        match set_timeout {
+            Some(f) => {
+                let _ = f.call2(&JsValue::NULL, &resolve, &JsValue::from(ms));
+            }
+            None => {
+                let _ = resolve.call0(&JsValue::NULL);
+            }
+        }
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// Open the viewer on `canvas`. `prefer`: `"webgpu"` (WebGPU only), `"webgl2"`
+    /// (WebGL2 only) or anything else / `undefined` (WebGPU, else WebGL2).
+    ///
+    /// # Errors
+    /// When the browser offers neither WebGPU nor WebGL2.
+    #[wasm_bindgen(js_name = create)]
+    pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
+        let prefer = prefer.unwrap_or_default();
+        let Opened { surface, adapter, backend } = open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+        let base = if backend == "webgl2" {
+            wgpu::Limits::downlevel_webgl2_defaults()
+        } else {
+            wgpu::Limits::downlevel_defaults()
+        };
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("quarry viewer"),
+                required_limits: base.using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(js_err)?;
+        device.on_uncaptured_error(Arc::new(|e: wgpu::Error| {
+            web_sys::console::error_1(&JsValue::from_str(&format!("viewer GPU error: {e}")));
+        }));
+
+        let width = canvas.width().max(1);
+        let height = canvas.height().max(1);
+        let mut config = surface
+            .get_default_config(&adapter, width, height)
+            .ok_or_else(|| JsError::new("the canvas cannot be rendered to by this adapter"))?;
+        // A linear (non-sRGB) format, so both backends give the same pixel values.
+        let caps = surface.get_capabilities(&adapter);
+        if let Some(&f) = caps.formats.iter().find(|f| !f.is_srgb()) {
+            config.format = f;
+        }
+        config.view_formats.clear();
+        surface.configure(&device, &config);
+
+        let module = device.create_shader_module(wgpu::include_wgsl!("shader.wgsl"));
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("uniforms"),
+            size: std::mem::size_of::<Uniforms>() as wgpu::BufferAddress,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("uniforms"),
+            layout: &bind_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("viewer"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        let surface_pipeline = pipeline(
+            &device,
+            &layout,
+            &module,
+            config.format,
+            "fs_surface",
+            wgpu::PrimitiveTopology::TriangleList,
+        );
+        let points_pipeline =
+            pipeline(&device, &layout, &module, config.format, "fs_points", wgpu::PrimitiveTopology::PointList);
+        let depth = depth_view(&device, width, height);
+        let camera = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), width as f32 / height as f32);
+        Ok(Viewer {
+            canvas,
+            surface,
+            device,
+            queue,
+            config,
+            depth,
+            surface_pipeline,
+            points_pipeline,
+            uniforms,
+            bind_group,
+            mesh: None,
+            points: None,
+            show_points: false,
+            heights: [-1.0, 1.0],
+            bounds: None,
+            camera,
+            backend,
+        })
+    }
+
+    /// `"webgpu"` or `"webgl2"`.
+    pub fn backend(&self) -> String {
+        self.backend.to_string()
+    }
+
+    /// Show the surface: `positions` xyz (origin-shifted f32), `indices` in triangles.
+    /// Frames the camera on it.
+    ///
+    /// # Errors
+    /// When an index is out of range or the arrays are not whole triples.
+    pub fn set_mesh(&mut self, positions: &Float32Array, indices: &Uint32Array) -> Result<(), JsError> {
+        let p = positions.to_vec();
+        let i = indices.to_vec();
+        if p.len() % 3 != 0 || !indices_valid(&i, p.len() / 3) {
+            return Err(JsError::new("set_mesh: positions must be xyz triples and indices whole triangles within them"));
+        }
+        self.mesh = self.upload(&p, Some(&i), "surface");
+        if let Some((lo, hi)) = bounds_f32(&p) {
+            self.frame(lo, hi);
+        }
+        Ok(())
+    }
+
+    /// Show points (xyz f32); framed only when there is no surface.
+    ///
+    /// # Errors
+    /// When the array is not whole triples.
+    pub fn set_points(&mut self, positions: &Float32Array) -> Result<(), JsError> {
+        let p = positions.to_vec();
+        if p.len() % 3 != 0 {
+            return Err(JsError::new("set_points: positions must be xyz triples"));
+        }
+        self.points = self.upload(&p, None, "points");
+        if self.mesh.is_none() {
+            if let Some((lo, hi)) = bounds_f32(&p) {
+                self.frame(lo, hi);
+            }
+        }
+        Ok(())
+    }
+
+    /// Remove the surface and points.
+    pub fn clear(&mut self) {
+        self.mesh = None;
+        self.points = None;
+        self.bounds = None;
+    }
+
+    /// Draw the points too (they are always drawn when there is no surface).
+    pub fn set_show_points(&mut self, show: bool) {
+        self.show_points = show;
+    }
+
+    /// Rotate by a drag of `dx, dy` CSS pixels.
+    pub fn orbit(&mut self, dx: f32, dy: f32) {
+        self.camera.orbit(dx, dy);
+    }
+
+    /// Pan by a drag of `dx, dy` CSS pixels; `height` is the canvas' CSS height.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        self.camera.pan(dx, dy, height);
+    }
+
+    /// Zoom by a wheel delta (positive = out).
+    pub fn zoom(&mut self, delta: f32) {
+        self.camera.zoom(delta);
+    }
+
+    /// Set the view angles in degrees: yaw around z, pitch above the horizon (90 = top-down).
+    pub fn set_view(&mut self, yaw_deg: f32, pitch_deg: f32) {
+        self.camera.yaw = yaw_deg.to_radians();
+        self.camera.pitch = pitch_deg.to_radians().clamp(-Camera::MAX_PITCH, Camera::MAX_PITCH);
+    }
+
+    /// Back to the default view of what is shown.
+    pub fn reset_view(&mut self) {
+        self.camera.yaw = Camera::DEFAULT_YAW;
+        self.camera.pitch = Camera::DEFAULT_PITCH;
+        if let Some((lo, hi)) = self.bounds {
+            self.camera.fit(Vec3::from(lo), Vec3::from(hi));
+        }
+    }
+
+    /// Follow a new canvas size in device pixels.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        let (width, height) = (width.max(1), height.max(1));
+        if width == self.config.width && height == self.config.height {
+            return;
+        }
+        self.config.width = width;
+        self.config.height = height;
+        self.surface.configure(&self.device, &self.config);
+        self.depth = depth_view(&self.device, width, height);
+        self.camera.aspect = width as f32 / height as f32;
+    }
+
+    /// Draw a frame on the canvas.
+    ///
+    /// # Errors
+    /// When the canvas surface is lost for good.
+    pub fn render(&mut self) -> Result<(), JsError> {
+        self.resize(self.canvas.width(), self.canvas.height());
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return Ok(());
+            }
+            _ => return Ok(()),
+        };
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        self.draw(&mut encoder, &view);
+        self.queue.submit([encoder.finish()]);
+        self.queue.present(frame);
+        Ok(())
+    }
+
+    /// Render the current view into a texture of the canvas' size and read it back:
+    /// resolves to RGBA bytes, row by row from the top (`width * height * 4`).
+    pub fn read_pixels(&mut self) -> js_sys::Promise {
+        let pending = self.read_pixels_future();
+        wasm_bindgen_futures::future_to_promise(async move {
+            match pending.await {
+                Ok(bytes) => Ok(Uint8Array::from(bytes.as_slice()).into()),
+                Err(e) => Err(JsError::new(&e).into()),
+            }
+        })
+    }
+
+    /// Width of the render target in pixels.
+    pub fn width(&self) -> u32 {
+        self.config.width
+    }
+
+    /// Height of the render target in pixels.
+    pub fn height(&self) -> u32 {
+        self.config.height
+    }
+}
+
+impl Viewer {
+    fn upload(&self, positions: &[f32], indices: Option<&[u32]>, label: &str) -> Option<Drawable> {
+        if positions.is_empty() {
+            return None;
+        }
+        let vertices: Vec<Vertex> =
+            positions.chunks_exact(3).map(|p| Vertex { position: [p[0], p[1], p[2]] }).collect();
+        let vbuf = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::cast_slice(&vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let (ibuf, count) = match indices {
+            Some(i) if !i.is_empty() => (
+                Some(self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: bytemuck::cast_slice(i),
+                    usage: wgpu::BufferUsages::INDEX,
+                })),
+                i.len() as u32,
+            ),
+            Some(_) => return None,
+            None => (None, vertices.len() as u32),
+        };
+        Some(Drawable { vertices: vbuf, indices: ibuf, count })
+    }
+
+    fn frame(&mut self, lo: [f32; 3], hi: [f32; 3]) {
+        self.heights = [lo[2], hi[2]];
+        self.bounds = Some((lo, hi));
+        self.camera.fit(Vec3::from(lo), Vec3::from(hi));
+    }
+
+    fn draw(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+        let eye = self.camera.eye();
+        let light = Vec3::from(LIGHT).normalize();
+        let u = Uniforms {
+            view_proj: self.camera.view_proj().to_cols_array_2d(),
+            eye: [eye.x, eye.y, eye.z, 1.0],
+            light: [light.x, light.y, light.z, 0.0],
+            height: [self.heights[0], self.heights[1], 0.0, 0.0],
+        };
+        self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("view"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(BACKGROUND), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        if let Some(m) = &self.mesh {
+            if let Some(ibuf) = &m.indices {
+                pass.set_pipeline(&self.surface_pipeline);
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.count, 0, 0..1);
+            }
+        }
+        if let Some(p) = &self.points {
+            if self.show_points || self.mesh.is_none() {
+                pass.set_pipeline(&self.points_pipeline);
+                pass.set_vertex_buffer(0, p.vertices.slice(..));
+                pass.draw(0..p.count, 0..1);
+            }
+        }
+    }
+
+    /// The read-back of [`Viewer::read_pixels`], for Rust callers (the tests).
+    pub fn read_pixels_future(&mut self) -> impl std::future::Future<Output = Result<Vec<u8>, String>> + 'static {
+        self.resize(self.canvas.width(), self.canvas.height());
+        let (width, height) = (self.config.width, self.config.height);
+        let format = self.config.format;
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("read-back"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let row = width * 4;
+        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: u64::from(padded) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read-back") });
+        self.draw(&mut encoder, &view);
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([encoder.finish()]);
+        let device = self.device.clone();
+        let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
+        async move {
+            let done: Rc<Cell<Option<Result<(), wgpu::BufferAsyncError>>>> = Rc::new(Cell::new(None));
+            let flag = done.clone();
+            buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| flag.set(Some(r)));
+            // WebGL maps only while the device is polled.
+            let mut waited = 0;
+            let mapped = loop {
+                let _ = device.poll(wgpu::PollType::Poll);
+                if let Some(r) = done.take() {
+                    break r;
+                }
+                if waited > 20_000 {
+                    return Err("read-back timed out".to_string());
+                }
+                sleep(4).await;
+                waited += 4;
+            };
+            mapped.map_err(|e| format!("read-back: {e}"))?;
+            let mut out = Vec::with_capacity((row * height) as usize);
+            {
+                let data = buffer.slice(..).get_mapped_range().map_err(|e| format!("read-back: {e:?}"))?;
+                for y in 0..height as usize {
+                    let start = y * padded as usize;
+                    out.extend_from_slice(&data[start..start + row as usize]);
+                }
+            }
+            buffer.unmap();
+            if bgra {
+                for px in out.chunks_exact_mut(4) {
+                    px.swap(0, 2);
+                }
+            }
+            Ok(out)
+        }
+    }
+}

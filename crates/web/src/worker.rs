@@ -1,0 +1,167 @@
+//! The worker's entry points: bytes and options in, typed arrays and figures out.
+
+use crate::buffers::{indices_u32, positions_f32};
+use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint32Array, Uint8Array};
+use quarry_core::demo::{self, PitOptions};
+use quarry_core::pipeline::{self, ConvertOptions, Input};
+use quarry_core::{Progress, Stage};
+use serde::Serialize;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::*;
+
+/// Milliseconds from a monotonic clock (`performance.now()`, else `Date.now()`).
+fn now_ms() -> f64 {
+    let perf = Reflect::get(&js_sys::global(), &JsValue::from_str("performance")).ok();
+    match perf.and_then(|p| p.dyn_into::<web_sys::Performance>().ok()) {
+        Some(p) => p.now(),
+        None => js_sys::Date::now(),
+    }
+}
+
+/// Forwards progress to a JS callback and times each stage.
+struct TimedProgress<'a> {
+    callback: &'a Function,
+    current: Option<(Stage, f64)>,
+    /// Milliseconds per stage, in `Stage::ALL` order.
+    times: [f64; Stage::ALL.len()],
+}
+
+impl TimedProgress<'_> {
+    fn close(&mut self, now: f64) {
+        if let Some((stage, start)) = self.current.take() {
+            if let Some(i) = Stage::ALL.iter().position(|&s| s == stage) {
+                self.times[i] += now - start;
+            }
+        }
+    }
+}
+
+impl Progress for TimedProgress<'_> {
+    fn report(&mut self, stage: Stage, fraction: f64) {
+        let now = now_ms();
+        if self.current.map(|(s, _)| s) != Some(stage) {
+            self.close(now);
+            self.current = Some((stage, now));
+        }
+        // A throwing callback must not stop the conversion.
+        let _ = self.callback.call2(
+            &JsValue::NULL,
+            &JsValue::from_str(stage.name()),
+            &JsValue::from_f64(fraction),
+        );
+    }
+}
+
+fn set(obj: &Object, key: &str, value: &JsValue) -> Result<(), JsError> {
+    Reflect::set(obj, &JsValue::from_str(key), value)
+        .map(|_| ())
+        .map_err(|_| JsError::new(&format!("could not set '{key}' on the result")))
+}
+
+fn to_js<T: Serialize>(value: &T) -> Result<JsValue, JsError> {
+    value
+        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(|e| JsError::new(&format!("could not pass the result to JavaScript: {e}")))
+}
+
+/// `[{name, bytes}]` -> inputs. `bytes` may be a `Uint8Array` or an `ArrayBuffer`.
+fn inputs(files: &Array) -> Result<Vec<Input>, JsError> {
+    let mut out = Vec::with_capacity(files.length() as usize);
+    for (i, file) in files.iter().enumerate() {
+        let name = Reflect::get(&file, &JsValue::from_str("name"))
+            .ok()
+            .and_then(|n| n.as_string())
+            .ok_or_else(|| JsError::new(&format!("file {}: has no name", i + 1)))?;
+        let bytes = Reflect::get(&file, &JsValue::from_str("bytes")).unwrap_or(JsValue::UNDEFINED);
+        let bytes = if let Some(a) = bytes.dyn_ref::<Uint8Array>() {
+            a.to_vec()
+        } else if bytes.is_instance_of::<js_sys::ArrayBuffer>() {
+            Uint8Array::new(&bytes).to_vec()
+        } else {
+            return Err(JsError::new(&format!("{name}: bytes must be a Uint8Array or an ArrayBuffer")));
+        };
+        out.push(Input { name, bytes });
+    }
+    Ok(out)
+}
+
+/// Options from JS (`undefined`/`null` = defaults); same names as the URL query.
+fn options(value: JsValue) -> Result<ConvertOptions, JsError> {
+    if value.is_undefined() || value.is_null() {
+        return Ok(ConvertOptions::default());
+    }
+    serde_wasm_bindgen::from_value(value).map_err(|e| JsError::new(&format!("options: {e}")))
+}
+
+/// Run the whole pipeline.
+///
+/// `files`: `[{name: string, bytes: Uint8Array}]`; `options`: the fields of
+/// `ConvertOptions` (`offset`, `side`, `mesh`, `max_edge`, `scale`, `torque`, `name`,
+/// `map`); `on_progress(stage, fraction)` is called as stages advance.
+///
+/// Returns `{map, torque, stats, warnings, surface: {positions, indices}, points,
+/// times: {read, cloud, reconstruct, repair, solid, write, total} (ms), threads}`.
+///
+/// # Errors
+/// The core's message, unchanged (it names the file, line and what to do).
+#[wasm_bindgen]
+pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) -> Result<JsValue, JsError> {
+    let start = now_ms();
+    let inputs = inputs(files)?;
+    let opts = options(options_value)?;
+    let mut progress = TimedProgress { callback: on_progress, current: None, times: [0.0; Stage::ALL.len()] };
+    let result = pipeline::convert(&inputs, &opts, &mut progress);
+    let end = now_ms();
+    progress.close(end);
+    let products = result.map_err(|e| JsError::new(&e.to_string()))?;
+
+    let out = Object::new();
+    set(&out, "map", &Uint8Array::from(products.map.as_slice()).into())?;
+    let torque = match &products.torque_zip {
+        Some(zip) => Uint8Array::from(zip.as_slice()).into(),
+        None => JsValue::UNDEFINED,
+    };
+    set(&out, "torque", &torque)?;
+    set(&out, "stats", &to_js(&products.stats)?)?;
+    set(&out, "warnings", &to_js(&products.warnings)?)?;
+
+    let surface = Object::new();
+    let positions = positions_f32(&products.surface.vertices);
+    set(&surface, "positions", &Float32Array::from(positions.as_slice()).into())?;
+    let indices = indices_u32(&products.surface.triangles);
+    set(&surface, "indices", &Uint32Array::from(indices.as_slice()).into())?;
+    set(&out, "surface", &surface.into())?;
+    let points = positions_f32(&products.points);
+    set(&out, "points", &Float32Array::from(points.as_slice()).into())?;
+
+    let times = Object::new();
+    for (stage, ms) in Stage::ALL.iter().zip(progress.times) {
+        set(&times, stage.name(), &JsValue::from_f64(ms))?;
+    }
+    set(&times, "total", &JsValue::from_f64(end - start))?;
+    set(&out, "times", &times.into())?;
+    set(&out, "threads", &JsValue::from_f64(thread_count() as f64))?;
+    Ok(out.into())
+}
+
+/// The built-in demo: a benched open pit, `grid` x `grid` points, as an ASCII point file
+/// (name it `demo-pit.xyz`).
+#[wasm_bindgen]
+pub fn demo(grid: u32) -> Uint8Array {
+    let mut o = PitOptions::default();
+    o.grid = (grid as usize).clamp(2, 4096);
+    Uint8Array::from(demo::pit(&o).as_slice())
+}
+
+/// Threads the pipeline runs on (1 in the single-threaded build).
+#[wasm_bindgen(js_name = threadCount)]
+pub fn thread_count() -> usize {
+    if cfg!(feature = "threads") { rayon::current_num_threads() } else { 1 }
+}
+
+/// Crate version and build flavour, e.g. `0.1.0 (threads)`.
+#[wasm_bindgen]
+pub fn version() -> String {
+    let flavour = if cfg!(feature = "threads") { "threads" } else { "single-threaded" };
+    format!("{} ({flavour})", env!("CARGO_PKG_VERSION"))
+}
