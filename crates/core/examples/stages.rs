@@ -1,5 +1,6 @@
 //! Time each stage of the whole path on one file:
-//! `cargo run --release -p quarry-core --example stages -- FILE [THREADS]`.
+//! `cargo run --release -p quarry-core --example stages -- FILE [THREADS]`
+//! (`NO_TORQUE=1` leaves the Torque package out).
 
 use quarry_core::pipeline::{convert, ConvertOptions, Input};
 use quarry_core::{Progress, Stage};
@@ -29,11 +30,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let path = args.next().ok_or("usage: stages FILE [THREADS]")?;
     let threads: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(0);
+    let mut opts = ConvertOptions::default();
+    opts.torque = std::env::var_os("NO_TORQUE").is_none();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bytes = std::fs::read(&path)?;
     let input = Input { name: path.clone(), bytes };
     let mut timer = Timer { start: Instant::now(), last: None, times: Vec::new() };
-    let out = pool.install(|| convert(&[input], &ConvertOptions::default(), &mut timer))?;
+    let out = pool.install(|| convert(&[input], &opts, &mut timer))?;
     let total = timer.start.elapsed().as_secs_f64();
     for (s, t) in &timer.times {
         println!("{:<12} {:>8.3} s", s.name(), t);

@@ -1,24 +1,836 @@
-use quarry_core::read::{read, ReadOptions};
-use std::path::Path;
+//! The readers against real third-party files in `../shared/data` (known answers from
+//! its README, cross-checked with ezdxf 1.4.5 and numpy), and a seeded robustness run:
+//! hundreds of mutated inputs per file must give `Ok` or `Err`, never a panic or a hang.
+//!
+//! When the corpus folder is absent each corpus test says so on stderr and passes.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap what they built
+
+use std::collections::HashMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use quarry_core::read::{self, Format, ReadOptions, dxf, obj, ply, points, stl};
+use quarry_core::{DVec3, Survey};
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+
+/// The corpus file `rel` (e.g. `dxf/x.dxf`), or `None` (after saying so) when the
+/// corpus folder is absent.
+fn data(rel: &str) -> Option<(String, Vec<u8>)> {
+    let root = Path::new(DATA);
+    if !root.is_dir() {
+        eprintln!("skipped: ../shared/data is absent");
+        return None;
+    }
+    let path = root.join(rel);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or(rel)
+        .to_string();
+    Some((name, bytes))
+}
+
+fn read_ok(rel: &str) -> Option<Survey> {
+    let (name, bytes) = data(rel)?;
+    match read::read(&name, &bytes, &ReadOptions::default()) {
+        Ok(s) => Some(s),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn area(s: &Survey) -> f64 {
+    s.triangles
+        .iter()
+        .map(|t| {
+            let v = |i: u32| s.vertices[i as usize];
+            0.5 * (v(t[1]) - v(t[0])).cross(v(t[2]) - v(t[0])).length()
+        })
+        .sum()
+}
+
+/// Signed volume of a closed mesh (positive when counter-clockwise seen from outside).
+fn volume(s: &Survey) -> f64 {
+    s.triangles
+        .iter()
+        .map(|t| {
+            let v = |i: u32| s.vertices[i as usize];
+            v(t[0]).dot(v(t[1]).cross(v(t[2]))) / 6.0
+        })
+        .sum()
+}
+
+/// Directed edges used more than once and undirected edges not used exactly twice.
+fn edge_defects(s: &Survey) -> (usize, usize) {
+    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in &s.triangles {
+        for k in 0..3 {
+            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    let repeated = directed.values().filter(|&&n| n > 1).count();
+    let open = directed
+        .keys()
+        .filter(|&&(a, b)| !directed.contains_key(&(b, a)))
+        .count();
+    (repeated, open)
+}
+
+fn bounds(v: &[DVec3]) -> (DVec3, DVec3) {
+    v.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+fn within(value: f64, want: f64, rel: f64) -> bool {
+    (value - want).abs() <= rel * want.abs()
+}
+
+fn warned(s: &Survey, needle: &str) -> bool {
+    s.warnings.iter().any(|w| w.message.contains(needle))
+}
+
+// ---------------------------------------------------------------- DXF
 
 #[test]
-fn explore() {
-    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"));
-    for sub in ["dxf", "mesh", "points"] {
-        let mut files: Vec<_> = std::fs::read_dir(root.join(sub)).unwrap().map(|e| e.unwrap().path()).collect();
-        files.sort();
-        for f in files {
-            let name = f.file_name().unwrap().to_str().unwrap().to_string();
-            let bytes = std::fs::read(&f).unwrap();
-            let t = std::time::Instant::now();
-            match read(&name, &bytes, &ReadOptions::default()) {
-                Ok(s) => {
-                    let area: f64 = s.triangles.iter().map(|t| { let v = |i: u32| s.vertices[i as usize]; 0.5 * (v(t[1]) - v(t[0])).cross(v(t[2]) - v(t[0])).length() }).sum();
-                    eprintln!("{name}: {:?} v={} t={} area={area:.1} {:?}", t.elapsed(), s.vertices.len(), s.triangles.len(), s.counts);
-                    for w in &s.warnings { eprintln!("    W {w}"); }
+fn kirra_pitshell_3dface_r2000() {
+    let Some(s) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf") else {
+        return;
+    };
+    assert_eq!(s.triangles.len(), 489);
+    assert_eq!(s.counts.faces, 489);
+    assert_eq!(s.vertices.len(), 264, "exactly equal corners are merged");
+    let a = area(&s);
+    assert!(within(a, 273_702.0, 0.001), "area {a}");
+    let (lo, hi) = bounds(&s.vertices);
+    assert!(lo.z >= 225.9 && hi.z <= 274.1, "z {} .. {}", lo.z, hi.z);
+    assert!(
+        lo.x > 4.7e5 && lo.y > 6.77e6,
+        "real UTM coordinates kept in f64"
+    );
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
+#[test]
+fn jscad_sphere_r12_3dface() {
+    let Some(s) = read_ok("dxf/jscad_sphere_r12_3dface.dxf") else {
+        return;
+    };
+    // The file holds 120 3DFACEs, every one a triangle (4th corner = 3rd).
+    assert_eq!(s.counts.faces, 120);
+    assert_eq!(s.triangles.len(), 120);
+    assert_eq!(s.vertices.len(), 62);
+    assert_eq!(
+        edge_defects(&s),
+        (0, 0),
+        "a closed sphere with consistent winding"
+    );
+    // A coarse polyhedron inside the sphere: 0.891 of 4/3 pi 10^3 (numpy on ezdxf's
+    // corners gives the same 3732.0508).
+    let sphere = 4.0 / 3.0 * std::f64::consts::PI * 1000.0;
+    let vol = volume(&s).abs();
+    assert!(
+        within(vol, 3732.050782306133, 1e-9) && vol < sphere,
+        "volume {vol} vs {sphere}"
+    );
+}
+
+#[test]
+fn jscad_pyramid_polygon_meshes() {
+    let Some(s) = read_ok("dxf/jscad_pyramid-base_polygonmesh_r2000.dxf") else {
+        return;
+    };
+    // 60 POLYLINE polygon meshes of M x N = 6 x 3: 18 vertices and 5 x 2 quads each.
+    assert_eq!(s.vertices.len(), 1080);
+    assert_eq!(s.counts.faces, 600);
+    // 1200 triangles, of which 480 have zero area (collapsed grid rows; ezdxf agrees).
+    assert_eq!(s.triangles.len(), 720);
+    assert!(warned(&s, "(480 times"), "{:?}", s.warnings);
+    assert!(within(area(&s), 22_081_527.529, 1e-9), "area {}", area(&s));
+}
+
+#[test]
+fn ezdxf_uncommon_mesh_polyface_r2018() {
+    let Some(s) = read_ok("dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf") else {
+        return;
+    };
+    // MESH 56 v / 54 quads, POLYFACE 8 v / 3 quads, POLYFACE 8 v / 0 faces.
+    assert_eq!(s.counts.faces, 54 + 3);
+    assert_eq!(s.triangles.len(), 108 + 6);
+    assert_eq!(s.counts.points, 6);
+    let skipped = &s.warnings[0].message;
+    for kind in [
+        "3DSOLID",
+        "RAY",
+        "XLINE",
+        "MULTILEADER",
+        "13 DIMENSION",
+        "SPLINE",
+        "19 MTEXT",
+    ] {
+        assert!(skipped.contains(kind), "{kind} missing in {skipped}");
+    }
+    assert!(warned(&s, "paper space"));
+    // The MESH's own 56 vertices come first among the mesh vertices, in file order;
+    // every triangle indexes a vertex that exists.
+    assert!(
+        s.triangles
+            .iter()
+            .flatten()
+            .all(|&i| (i as usize) < s.vertices.len())
+    );
+    // The INSERT of DATE_BLOCK (a 4-vertex LWPOLYLINE, an ATTDEF) is expanded.
+    let want = DVec3::new(53.144127736473244, 45.75947299105849, 0.0);
+    assert!(
+        s.vertices.iter().any(|v| (*v - want).length() < 1e-9),
+        "DATE_BLOCK corner missing"
+    );
+}
+
+#[test]
+fn ezdxf_3dface_r2018() {
+    let Some(s) = read_ok("dxf/ezdxf_3dface_r2018.dxf") else {
+        return;
+    };
+    // 44 3DFACEs in model space: 8 triangles and 36 quads = 80 triangles, 30 of zero
+    // area. The 2 faces inside block A$Cbfa36cea are reached by no INSERT (the file
+    // has none), so they are not model-space geometry.
+    assert_eq!(s.counts.faces, 44);
+    assert_eq!(s.triangles.len(), 50);
+    assert!(within(area(&s), 1_853_203.186, 1e-6), "area {}", area(&s));
+    assert_eq!(s.counts.skipped, 22, "6 TEXT + 16 MTEXT");
+    assert_eq!(s.counts.segments, 20, "5 LWPOLYLINE");
+}
+
+#[test]
+fn ezdxf_minimal_r10_3dface() {
+    let Some(s) = read_ok("dxf/ezdxf_minimal_r10_3dface.dxf") else {
+        return;
+    };
+    assert_eq!(s.counts.faces, 2);
+    assert_eq!(s.triangles.len(), 3, "a triangle and a quad");
+    assert_eq!(s.counts.segments, 1);
+    assert!(within(area(&s), 1.5, 1e-12));
+}
+
+#[test]
+fn ezdxf_bin_dxf_r12_one_byte_codes() {
+    let Some(s) = read_ok("dxf/ezdxf_bin_dxf_r12.dxf") else {
+        return;
+    };
+    assert_eq!(s.counts.segments, 3);
+    assert_eq!(s.vertices.len(), 6);
+    let starts = [
+        DVec3::new(335.7175512218761, 383.1616235910567, 0.0),
+        DVec3::new(533.2468418052385, 304.2703520470918, 0.0),
+        DVec3::new(595.8780802828901, 439.7706275997033, 0.0),
+    ];
+    for (k, p) in starts.iter().enumerate() {
+        assert_eq!(s.vertices[2 * k], *p);
+    }
+}
+
+#[test]
+fn ezdxf_bin_dxf_r2000_two_byte_codes() {
+    let Some(s) = read_ok("dxf/ezdxf_bin_dxf_r2000.dxf") else {
+        return;
+    };
+    assert!(s.vertices.is_empty());
+    assert_eq!(s.counts.skipped, 1);
+    assert!(warned(&s, "skipped 1 TEXT"));
+}
+
+#[test]
+fn dxfrs_diamond_headerless_binary() {
+    let Some(s) = read_ok("dxf/dxfrs_diamond-bin.dxf") else {
+        return;
+    };
+    assert_eq!(s.counts.segments, 12);
+    assert_eq!(s.vertices.len(), 24);
+    assert_eq!(s.vertices[0], DVec3::new(45.0, 45.0, 0.0));
+    assert_eq!(s.vertices[1], DVec3::new(45.0, -45.0, 0.0));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
+#[test]
+fn ezdxf_leica_disto_points() {
+    let Some(s) = read_ok("dxf/ezdxf_Leica_Disto_S910_r12_points.dxf") else {
+        return;
+    };
+    assert_eq!(s.counts.points, 11);
+    assert_eq!(s.counts.segments, 10);
+    assert_eq!(s.counts.skipped, 11);
+    assert_eq!(s.vertices.len(), 11 + 20);
+    assert_eq!(s.vertices[0], DVec3::new(0.0, 0.0, -1.078038));
+}
+
+#[test]
+fn ezdxf_cc_dxflib_3d_polyline() {
+    let Some(s) = read_ok("dxf/ezdxf_cc_dxflib_r12.dxf") else {
+        return;
+    };
+    assert_eq!(s.vertices.len(), 5);
+    assert_eq!(s.counts.segments, 4);
+    assert_eq!(
+        s.vertices[1],
+        DVec3::new(0.3028616905212402, -1.579_475_760_459_9, 0.4912891387939453)
+    );
+}
+
+#[test]
+fn kirra_holes_duplicate_handles() {
+    let Some(s) = read_ok("dxf/kirra_holes_3dpolyline_r12_duphandles.dxf") else {
+        return;
+    };
+    // 324 3D POLYLINEs of 3 vertices each.
+    assert_eq!(s.vertices.len(), 972);
+    assert_eq!(s.counts.segments, 648);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
+#[test]
+fn kirra_pitshell_contours_2d_polylines() {
+    let Some(s) = read_ok("dxf/kirra_pitshell_contours_r12.dxf") else {
+        return;
+    };
+    // 13 2D POLYLINEs (10 closed) with 299 vertices; 4 TEXT skipped.
+    assert_eq!(s.vertices.len(), 299);
+    assert_eq!(s.counts.segments, 295);
+    assert_eq!(s.counts.skipped, 4);
+    let (lo, hi) = bounds(&s.vertices);
+    assert_eq!((lo.z, hi.z), (238.0, 274.0), "contour heights kept");
+    let (shell_lo, shell_hi) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf")
+        .map(|s| bounds(&s.vertices))
+        .unwrap_or((lo, hi));
+    assert!(
+        lo.x > shell_lo.x - 100.0 && hi.x < shell_hi.x + 100.0,
+        "same footprint as the shell"
+    );
+}
+
+#[test]
+fn jscad_malformed_lwpolyline() {
+    let Some(s) = read_ok("dxf/jscad_circle10_malformed_lwpolyline.dxf") else {
+        return;
+    };
+    assert_eq!(s.vertices.len(), 33);
+    assert!(
+        s.vertices.iter().all(|v| (v.length() - 10.0).abs() < 1e-9),
+        "a circle of radius 10"
+    );
+    assert!(warned(&s, "'AcDbPolyline' subclass marker"));
+}
+
+// ---------------------------------------------------------------- points, meshes
+
+#[test]
+fn kirra_pit_cloud_semicolon() {
+    let Some((name, bytes)) = data("points/kirra_pit_cloud_semicolon.xyz") else {
+        return;
+    };
+    let mut best = Duration::MAX;
+    let mut s = Survey::default();
+    for _ in 0..5 {
+        let t = Instant::now();
+        s = read::read(&name, &bytes, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        best = best.min(t.elapsed());
+    }
+    eprintln!(
+        "{name}: {} points in {best:?} (best of 5)",
+        s.vertices.len()
+    );
+    assert_eq!(s.vertices.len(), 78_690);
+    assert_eq!(s.counts.points, 78_690);
+    let (lo, hi) = bounds(&s.vertices);
+    assert!(
+        lo.x >= 477_790.0 && hi.x <= 478_154.0,
+        "x {} .. {}",
+        lo.x,
+        hi.x
+    );
+    assert!(
+        lo.y >= 6_771_620.0 && hi.y <= 6_771_774.0,
+        "y {} .. {}",
+        lo.y,
+        hi.y
+    );
+    assert!(lo.z >= 155.0 && hi.z <= 298.0, "z {} .. {}", lo.z, hi.z);
+    assert_eq!(
+        s.vertices[0],
+        DVec3::new(477791.06843567, 6771773.94158936, 297.07928467)
+    );
+    assert!(s.warnings.is_empty());
+}
+
+#[test]
+fn pdal_gdal_grid_terrain() {
+    let Some(s) = read_ok("points/pdal_gdal_grid_terrain.xyz") else {
+        return;
+    };
+    assert_eq!(s.vertices.len(), 400);
+    assert_eq!(s.vertices[1].x - s.vertices[0].x, 60.0);
+    let (lo, hi) = bounds(&s.vertices);
+    assert_eq!((hi.x - lo.x, hi.y - lo.y), (19.0 * 60.0, 19.0 * 60.0));
+}
+
+#[test]
+fn las_is_refused_clearly() {
+    let Some((name, bytes)) = data("points/pdal_1.2-with-color.las") else {
+        return;
+    };
+    let e = read::read(&name, &bytes, &ReadOptions::default()).unwrap_err();
+    assert!(e.message.contains("not text"), "{e}");
+}
+
+#[test]
+fn kirra_pitshell_cloudcompare_obj() {
+    let Some(s) = read_ok("mesh/kirra_pitshell_cloudcompare.obj") else {
+        return;
+    };
+    assert_eq!(s.vertices.len(), 264);
+    assert_eq!(s.triangles.len(), 489);
+    let a = area(&s);
+    assert!(within(a, 273_702.0, 0.001), "area {a}");
+    // The same shell as the 3DFACE file.
+    if let Some(d) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf") {
+        assert!(within(a, area(&d), 1e-6), "OBJ {a} vs DXF {}", area(&d));
+    }
+}
+
+#[test]
+fn pymeshlab_bunny_watertight() {
+    let Some(s) = read_ok("mesh/pymeshlab_bunny_watertight.obj") else {
+        return;
+    };
+    assert_eq!(s.vertices.len(), 28_088);
+    assert_eq!(s.triangles.len(), 56_172);
+    assert_eq!(edge_defects(&s), (0, 0), "watertight, consistent winding");
+    assert!(volume(&s) > 0.0, "outward normals");
+}
+
+#[test]
+fn trimesh_busted_stl() {
+    let Some(s) = read_ok("mesh/trimesh_busted.STL") else {
+        return;
+    };
+    assert_eq!(s.counts.faces, 3_878);
+    assert_eq!(s.triangles.len(), 3_878);
+    assert_eq!(s.vertices.len(), 1_941, "exactly equal corners merged");
+    assert!(within(area(&s), 349.2798, 1e-5), "area {}", area(&s));
+    // Merged exactly, every one of its 5,817 edges joins two facets with opposite
+    // directions (V - E + F = 2); trimesh calls it not watertight after merging
+    // vertices with a tolerance.
+    assert_eq!(edge_defects(&s), (0, 0));
+    assert!(
+        within(volume(&s), 526.4489099443632, 1e-6),
+        "volume {}",
+        volume(&s)
+    );
+}
+
+#[test]
+fn ply_round_trip_of_corpus_geometry() {
+    let Some(s) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf") else {
+        return;
+    };
+    let bytes = quarry_core::write::ply::write_mesh(
+        &s.vertices,
+        &s.triangles,
+        "quarry origin 477971 6771696 226",
+    );
+    let r =
+        read::read("shell.tss", &bytes, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.vertices, s.vertices);
+    assert_eq!(r.triangles, s.triangles);
+    assert_eq!(
+        ply::read_comments(&bytes),
+        ["quarry origin 477971 6771696 226"]
+    );
+    let p = quarry_core::write::ply::write_points(&s.vertices, "");
+    let mut opts = ReadOptions::default();
+    opts.format = Some(Format::Ply);
+    let r = read::read("shell.points", &p, &opts).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.vertices, s.vertices);
+}
+
+#[test]
+fn same_bytes_same_survey() {
+    for rel in [
+        "dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf",
+        "mesh/trimesh_busted.STL",
+    ] {
+        let Some((name, bytes)) = data(rel) else {
+            return;
+        };
+        let a = read::read(&name, &bytes, &ReadOptions::default());
+        let b = read::read(&name, &bytes, &ReadOptions::default());
+        assert_eq!(a, b);
+    }
+}
+
+// ---------------------------------------------------------------- robustness
+
+/// splitmix64: a tiny seeded generator, so every run mutates the same way.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        if n == 0 {
+            0
+        } else {
+            (self.next() % n as u64) as usize
+        }
+    }
+}
+
+/// Byte ranges of the lines of `b` (without their `\n`).
+fn lines(b: &[u8]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for (i, &c) in b.iter().enumerate() {
+        if c == b'\n' {
+            out.push((start, i));
+            start = i + 1;
+        }
+    }
+    if start < b.len() {
+        out.push((start, b.len()));
+    }
+    out
+}
+
+const NASTY: &[&[u8]] = &[
+    b"NaN",
+    b"nan",
+    b"inf",
+    b"-inf",
+    b"1e308",
+    b"-1e400",
+    b"99999999999999999999999",
+    b"-2147483649",
+    b"4294967296",
+    b"0",
+    b"-1",
+    b"32767",
+    b"",
+    b"\0",
+    b"\xff\xfe",
+    b"0\nSECTION\n2\nENTITIES",
+    b"0\nINSERT\n2\nX\n70\n30000\n71\n30000",
+    b"0\nPOLYLINE\n70\n16\n71\n30000\n72\n30000",
+    b"0\nBLOCK\n2\nX\n0\nINSERT\n2\nX\n0\nENDBLK",
+    b"element vertex 4294967295",
+    b"property list uint uint vertex_indices",
+    b"f 1 2 -99999",
+    b"outer loop",
+];
+
+/// One deterministic mutation of `base`.
+fn mutate(base: &[u8], rng: &mut Rng) -> Vec<u8> {
+    let mut b = base.to_vec();
+    let ls = lines(&b);
+    match rng.below(9) {
+        0 => b.truncate(rng.below(b.len() + 1)),
+        1 => {
+            for _ in 0..1 + rng.below(8) {
+                if !b.is_empty() {
+                    let i = rng.below(b.len());
+                    b[i] ^= 1 << rng.below(8);
                 }
-                Err(e) => eprintln!("{name}: ERR {e}"),
+            }
+        }
+        2 if !ls.is_empty() => {
+            let (s, e) = ls[rng.below(ls.len())];
+            b.drain(s..(e + 1).min(b.len()));
+        }
+        3 if !ls.is_empty() => {
+            let (s, e) = ls[rng.below(ls.len())];
+            let line = b[s..(e + 1).min(b.len())].to_vec();
+            for _ in 0..1 + rng.below(3) {
+                b.splice(s..s, line.iter().copied());
+            }
+        }
+        4 | 5 if !ls.is_empty() => {
+            // Replace a line with something nasty.
+            let (s, e) = ls[rng.below(ls.len())];
+            let nasty = NASTY[rng.below(NASTY.len())];
+            b.splice(s..e, nasty.iter().copied());
+        }
+        6 => {
+            // A very long line.
+            let at = ls.get(rng.below(ls.len() + 1)).map_or(b.len(), |l| l.0);
+            let fill = b"9x .\t"[rng.below(5)];
+            let long = vec![fill; 50_000 + rng.below(100_000)];
+            b.splice(at..at, long.into_iter().chain(*b"\n"));
+        }
+        7 if ls.len() >= 2 => {
+            // Swap two lines.
+            let (i, j) = (rng.below(ls.len()), rng.below(ls.len()));
+            let (a, c) = (ls[i.min(j)], ls[i.max(j)]);
+            if a != c {
+                let mut out = b[..a.0].to_vec();
+                out.extend_from_slice(&b[c.0..c.1]);
+                out.extend_from_slice(&b[a.1..c.0]);
+                out.extend_from_slice(&b[a.0..a.1]);
+                out.extend_from_slice(&b[c.1..]);
+                b = out;
+            }
+        }
+        _ => {
+            // Overwrite a few bytes with random ones (binary formats).
+            let n = 1 + rng.below(8);
+            let at = rng.below(b.len() + 1);
+            for k in 0..n {
+                let v = (rng.next() & 0xff) as u8;
+                if at + k < b.len() {
+                    b[at + k] = v;
+                } else {
+                    b.push(v);
+                }
             }
         }
     }
+    b
+}
+
+type Reader = fn(&str, &[u8]) -> Result<Survey, read::ReadError>;
+
+/// Every reader on `bytes` (the named format first): returns a failure description.
+fn try_all(name: &str, bytes: &[u8], all: bool) -> Option<String> {
+    let run = |what: &str, f: &dyn Fn() -> Result<Survey, read::ReadError>| -> Option<String> {
+        match catch_unwind(AssertUnwindSafe(f)) {
+            Ok(Ok(s)) => {
+                if s.triangles
+                    .iter()
+                    .flatten()
+                    .any(|&i| i as usize >= s.vertices.len())
+                {
+                    return Some(format!("{what}: a triangle indexes past the vertices"));
+                }
+                if s.vertices.iter().any(|v| !v.is_finite()) {
+                    return Some(format!("{what}: a non-finite vertex"));
+                }
+                None
+            }
+            Ok(Err(_)) => None,
+            Err(_) => Some(format!("{what} panicked")),
+        }
+    };
+    if let Some(f) = run("read", &|| read::read(name, bytes, &ReadOptions::default())) {
+        return Some(f);
+    }
+    if all {
+        let readers: [(&str, Reader); 5] = [
+            ("dxf", dxf::read),
+            ("points", points::read),
+            ("ply", ply::read),
+            ("obj", obj::read),
+            ("stl", stl::read),
+        ];
+        for (what, r) in readers {
+            if let Some(f) = run(what, &|| r(name, bytes)) {
+                return Some(f);
+            }
+        }
+    }
+    None
+}
+
+/// Inline samples of every format (small, so they run in full).
+fn samples() -> Vec<(String, Vec<u8>)> {
+    let dxf = "0\nSECTION\n2\nBLOCKS\n0\nBLOCK\n2\nB\n10\n1\n20\n1\n30\n0\n0\n3DFACE\n10\n0\n20\n0\n30\n0\n\
+               11\n1\n21\n0\n31\n0\n12\n1\n22\n1\n32\n0\n13\n0\n23\n1\n33\n1\n0\nINSERT\n2\nC\n0\nENDBLK\n\
+               0\nBLOCK\n2\nC\n0\nLINE\n10\n0\n11\n1\n0\nENDBLK\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n\
+               0\nINSERT\n2\nB\n10\n5\n20\n5\n41\n2\n50\n30\n70\n3\n71\n2\n44\n10\n45\n10\n210\n0\n220\n1\n230\n1\n\
+               0\nPOLYLINE\n66\n1\n70\n64\n0\nVERTEX\n10\n0\n70\n192\n0\nVERTEX\n10\n1\n70\n192\n0\nVERTEX\n20\n1\n70\n192\n\
+               0\nVERTEX\n70\n128\n71\n1\n72\n-2\n73\n3\n0\nSEQEND\n\
+               0\nPOLYLINE\n66\n1\n70\n16\n71\n2\n72\n2\n0\nVERTEX\n10\n0\n0\nVERTEX\n10\n1\n0\nVERTEX\n20\n1\n0\nVERTEX\n10\n1\n20\n1\n0\nSEQEND\n\
+               0\nLWPOLYLINE\n100\nAcDbPolyline\n90\n2\n38\n3\n10\n1\n20\n2\n10\n3\n20\n4\n\
+               0\nMESH\n100\nAcDbSubDMesh\n92\n3\n10\n0\n20\n0\n30\n0\n10\n1\n20\n0\n30\n0\n10\n0\n20\n1\n30\n0\n93\n4\n90\n3\n90\n0\n90\n1\n90\n2\n\
+               0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nCIRCLE\n10\n0\n40\n1\n0\nENDSEC\n0\nEOF\n";
+    let verts = [
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 2.0),
+        DVec3::new(1.0, 1.0, 1.0),
+    ];
+    let tris = [[0, 1, 2], [1, 3, 2]];
+    let stl = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n\
+               facet normal 0 0 1\nouter loop\nvertex 1 0 0\nvertex 1 1 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid s\n";
+    let mut bin_stl = vec![b' '; 80];
+    bin_stl.extend_from_slice(&2u32.to_le_bytes());
+    for t in tris {
+        bin_stl.extend_from_slice(&[0; 12]);
+        for i in t {
+            for c in verts[i as usize].to_array() {
+                bin_stl.extend_from_slice(&(c as f32).to_le_bytes());
+            }
+        }
+        bin_stl.extend_from_slice(&[0, 0]);
+    }
+    let ascii_ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                     element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    vec![
+        ("sample.dxf".into(), dxf.as_bytes().to_vec()),
+        (
+            "sample.xyz".into(),
+            b"//X;Y;Z\n1;2;3\n4;5;6\n7,8,9\n1 2 3 4\n".to_vec(),
+        ),
+        ("sample.ply".into(), ascii_ply.as_bytes().to_vec()),
+        (
+            "sample.tss".into(),
+            quarry_core::write::ply::write_mesh(&verts, &tris, "quarry origin 1 2 3"),
+        ),
+        (
+            "sample.points".into(),
+            quarry_core::write::ply::write_points(&verts, ""),
+        ),
+        (
+            "sample.obj".into(),
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nf 1/1 2/2 3/3\nf -3//1 -1//1 -2//1\n".to_vec(),
+        ),
+        ("sample.stl".into(), stl.as_bytes().to_vec()),
+        ("sample_bin.stl".into(), bin_stl),
+    ]
+}
+
+/// The corpus files (when present), text files cut to their first 48 KB at a line end
+/// so that ~200 mutants each stay fast in debug builds.
+fn corpus() -> Vec<(String, Vec<u8>)> {
+    let root = PathBuf::from(DATA);
+    if !root.is_dir() {
+        eprintln!("skipped: ../shared/data is absent (robustness runs on the inline samples only)");
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for sub in ["dxf", "points", "mesh"] {
+        let Ok(dir) = std::fs::read_dir(root.join(sub)) else {
+            continue;
+        };
+        let mut files: Vec<PathBuf> = dir.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        files.sort();
+        for f in files {
+            let Ok(mut bytes) = std::fs::read(&f) else {
+                continue;
+            };
+            const CAP: usize = 48 * 1024;
+            if bytes.len() > CAP {
+                let cut = bytes[..CAP]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(CAP, |i| i + 1);
+                bytes.truncate(cut);
+            }
+            let name = f
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("file")
+                .to_string();
+            out.push((name, bytes));
+        }
+    }
+    out
+}
+
+#[test]
+fn mutated_inputs_never_panic_or_hang() {
+    // QUARRY_MUTANTS=5000 for a longer local run.
+    let mutants: usize = std::env::var("QUARRY_MUTANTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200);
+    let start = Instant::now();
+    let mut inputs = samples();
+    inputs.extend(corpus());
+    let mut failures = Vec::new();
+    for (k, (name, base)) in inputs.into_iter().enumerate() {
+        let (tx, rx) = mpsc::channel();
+        let seed = 0x5155_4152_5259 ^ (k as u64).wrapping_mul(0x1000_0001);
+        let label = name.clone();
+        std::thread::spawn(move || {
+            let mut rng = Rng(seed);
+            let mut found = Vec::new();
+            if let Some(f) = try_all(&name, &base, true) {
+                found.push(format!("{name} unmutated: {f}"));
+            }
+            for m in 0..mutants {
+                let bytes = mutate(&base, &mut rng);
+                if let Some(f) = try_all(&name, &bytes, m % 8 == 0) {
+                    found.push(format!("{name} mutant {m} (seed {seed:#x}): {f}"));
+                }
+            }
+            let _ = tx.send(found);
+        });
+        match rx.recv_timeout(Duration::from_secs(120)) {
+            Ok(found) => failures.extend(found),
+            Err(_) => failures.push(format!(
+                "{label}: the mutants did not finish within 120 s (a hang?)"
+            )),
+        }
+    }
+    eprintln!("robustness: {:?}", start.elapsed());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Prints what every corpus file reads as (counts, area, warnings):
+/// `cargo test -p quarry-core --test corpus_read -- --ignored --nocapture`.
+#[test]
+#[ignore = "a report, not a check"]
+fn print_corpus_figures() {
+    for (name, bytes) in corpus_full() {
+        let t = Instant::now();
+        match read::read(&name, &bytes, &ReadOptions::default()) {
+            Ok(s) => {
+                eprintln!(
+                    "{name}: {} vertices, {} triangles, area {:.3}, {:?} in {:?}",
+                    s.vertices.len(),
+                    s.triangles.len(),
+                    area(&s),
+                    s.counts,
+                    t.elapsed()
+                );
+                for w in &s.warnings {
+                    eprintln!("    warning: {w}");
+                }
+            }
+            Err(e) => eprintln!("{name}: error: {e}"),
+        }
+    }
+}
+
+/// Every corpus file in full.
+fn corpus_full() -> Vec<(String, Vec<u8>)> {
+    let root = PathBuf::from(DATA);
+    let mut out = Vec::new();
+    for sub in ["dxf", "points", "mesh"] {
+        let Ok(dir) = std::fs::read_dir(root.join(sub)) else {
+            continue;
+        };
+        let mut files: Vec<PathBuf> = dir.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        files.sort();
+        for f in files {
+            if let Ok(bytes) = std::fs::read(&f) {
+                let name = f
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or("file")
+                    .to_string();
+                out.push((name, bytes));
+            }
+        }
+    }
+    out
 }

@@ -27,7 +27,7 @@ pub fn install_panic_hook() {
 }
 
 /// The message of the last panic, once; `undefined` when there was none.
-#[wasm_bindgen(js_name = takePanic)]
+#[wasm_bindgen]
 pub fn take_panic() -> Option<String> {
     LAST.lock().ok().and_then(|mut last| last.take())
 }

@@ -154,7 +154,7 @@ pub fn demo(grid: u32) -> Uint8Array {
 }
 
 /// Threads the pipeline runs on (1 in the single-threaded build).
-#[wasm_bindgen(js_name = threadCount)]
+#[wasm_bindgen]
 pub fn thread_count() -> usize {
     if cfg!(feature = "threads") { rayon::current_num_threads() } else { 1 }
 }

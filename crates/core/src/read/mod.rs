@@ -76,10 +76,10 @@ pub fn detect(name: &str, bytes: &[u8]) -> Format {
         // A DXF comment (group 999) before the first section.
         first = (lines.next(), lines.next());
     }
-    if let (Some(a), Some(b)) = first {
-        if a == "0" && (b == "SECTION" || b == "EOF") {
-            return Format::Dxf;
-        }
+    if let (Some("0"), Some(b)) = first
+        && (b == "SECTION" || b == "EOF")
+    {
+        return Format::Dxf;
     }
     if text.trim_start().starts_with("solid") && text.contains("facet") {
         return Format::Stl;

@@ -103,17 +103,22 @@ pub fn read_comments(bytes: &[u8]) -> Vec<String> {
         if line.trim_ascii() == b"end_header" {
             break;
         }
-        if let Some(rest) = line.strip_prefix(b"comment") {
-            if rest.is_empty() || rest[0] == b' ' || rest[0] == b'\t' {
-                out.push(String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned());
-            }
+        if let Some(rest) = line.strip_prefix(b"comment")
+            && (rest.is_empty() || rest[0] == b' ' || rest[0] == b'\t')
+        {
+            out.push(String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned());
         }
     }
     out
 }
 
 fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
-    let err = |line: usize, message: String| ReadError { file: name.into(), line: Some(line), entity: None, message };
+    let err = |line: usize, message: String| ReadError {
+        file: name.into(),
+        line: Some(line),
+        entity: None,
+        message,
+    };
     let mut at = 0usize;
     let mut line_no = 0usize;
     let mut encoding = None;
@@ -139,7 +144,10 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
         let first = words.next().unwrap_or("");
         if line_no == 1 {
             if first != "ply" {
-                return Err(err(1, "line 1: a PLY file starts with 'ply'; this file does not".into()));
+                return Err(err(
+                    1,
+                    "line 1: a PLY file starts with 'ply'; this file does not".into(),
+                ));
             }
             continue;
         }
@@ -164,24 +172,41 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
             }
             "comment" => {
                 let rest = raw.strip_prefix(b"comment").unwrap_or(raw);
-                comments.push(String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned());
+                comments.push(
+                    String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned(),
+                );
             }
             "obj_info" => {}
             "element" => {
                 let (Some(ename), Some(count)) = (words.next(), words.next()) else {
-                    return Err(err(line_no, format!("line {line_no}: expected 'element <name> <count>', found '{text}'")));
+                    return Err(err(
+                        line_no,
+                        format!(
+                            "line {line_no}: expected 'element <name> <count>', found '{text}'"
+                        ),
+                    ));
                 };
                 let Ok(count) = count.parse::<usize>() else {
                     return Err(err(
                         line_no,
-                        format!("line {line_no}: the count of element '{ename}' is '{count}', not a whole number"),
+                        format!(
+                            "line {line_no}: the count of element '{ename}' is '{count}', not a whole number"
+                        ),
                     ));
                 };
-                elements.push(Element { name: ename.into(), count, props: Vec::new(), line: line_no });
+                elements.push(Element {
+                    name: ename.into(),
+                    count,
+                    props: Vec::new(),
+                    line: line_no,
+                });
             }
             "property" => {
                 let Some(el) = elements.last_mut() else {
-                    return Err(err(line_no, format!("line {line_no}: a property before any element")));
+                    return Err(err(
+                        line_no,
+                        format!("line {line_no}: a property before any element"),
+                    ));
                 };
                 let ty = words.next().unwrap_or("");
                 let kind = if ty == "list" {
@@ -191,7 +216,9 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
                         _ => {
                             return Err(err(
                                 line_no,
-                                format!("line {line_no}: unknown list property types '{c} {i}' (PLY types are char uchar short ushort int uint float double)"),
+                                format!(
+                                    "line {line_no}: unknown list property types '{c} {i}' (PLY types are char uchar short ushort int uint float double)"
+                                ),
                             ));
                         }
                     }
@@ -201,26 +228,43 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
                         None => {
                             return Err(err(
                                 line_no,
-                                format!("line {line_no}: unknown property type '{ty}' (PLY types are char uchar short ushort int uint float double)"),
+                                format!(
+                                    "line {line_no}: unknown property type '{ty}' (PLY types are char uchar short ushort int uint float double)"
+                                ),
                             ));
                         }
                     }
                 };
                 let Some(pname) = words.next() else {
-                    return Err(err(line_no, format!("line {line_no}: the property has no name")));
+                    return Err(err(
+                        line_no,
+                        format!("line {line_no}: the property has no name"),
+                    ));
                 };
-                el.props.push(Property { name: pname.into(), kind });
+                el.props.push(Property {
+                    name: pname.into(),
+                    kind,
+                });
             }
             "end_header" => break,
             other => {
-                return Err(err(line_no, format!("line {line_no}: unknown PLY header keyword '{other}'")));
+                return Err(err(
+                    line_no,
+                    format!("line {line_no}: unknown PLY header keyword '{other}'"),
+                ));
             }
         }
     }
     let Some(encoding) = encoding else {
         return Err(err(line_no, "the PLY header has no 'format' line".into()));
     };
-    Ok(Header { encoding, elements, comments, body: at, lines: line_no })
+    Ok(Header {
+        encoding,
+        elements,
+        comments,
+        body: at,
+        lines: line_no,
+    })
 }
 
 /// Where the vertex coordinates and face indices are.
@@ -257,7 +301,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                     file: name.into(),
                     line: Some(vel.line),
                     entity: None,
-                    message: format!("line {}: element vertex has no scalar property '{axis}'", vel.line),
+                    message: format!(
+                        "line {}: element vertex has no scalar property '{axis}'",
+                        vel.line
+                    ),
                 });
             }
         }
@@ -266,18 +313,19 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     let fi = h.elements.iter().position(|e| e.name == "face");
     let list = fi.and_then(|f| {
         h.elements[f].props.iter().position(|p| {
-            (p.name == "vertex_indices" || p.name == "vertex_index") && matches!(p.kind, Prop::List(..))
+            (p.name == "vertex_indices" || p.name == "vertex_index")
+                && matches!(p.kind, Prop::List(..))
         })
     });
-    if let (Some(f), None) = (fi, list) {
-        if h.elements[f].count > 0 {
-            warnings.push(Warning {
-                source: name.into(),
-                line: Some(h.elements[f].line),
-                entity: None,
-                message: "element face has no list property 'vertex_indices' or 'vertex_index': its faces were skipped".into(),
-            });
-        }
+    if let (Some(f), None) = (fi, list)
+        && h.elements[f].count > 0
+    {
+        warnings.push(Warning {
+            source: name.into(),
+            line: Some(h.elements[f].line),
+            entity: None,
+            message: "element face has no list property 'vertex_indices' or 'vertex_index': its faces were skipped".into(),
+        });
     }
     for e in &h.elements {
         if e.name != "vertex" && e.name != "face" && e.count > 0 {
@@ -285,13 +333,27 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                 source: name.into(),
                 line: Some(e.line),
                 entity: None,
-                message: format!("skipped element '{}' ({} items): only vertex and face are read", e.name, e.count),
+                message: format!(
+                    "skipped element '{}' ({} items): only vertex and face are read",
+                    e.name, e.count
+                ),
             });
         }
     }
     let layout = Layout { xyz, list };
-    let mut s = Survey { name: name.into(), ..Survey::default() };
-    let mut body = Body { name, bytes, at: h.body, line: h.lines, encoding: h.encoding, short: 0, first_short: None };
+    let mut s = Survey {
+        name: name.into(),
+        ..Survey::default()
+    };
+    let mut body = Body {
+        name,
+        bytes,
+        at: h.body,
+        line: h.lines,
+        encoding: h.encoding,
+        short: 0,
+        first_short: None,
+    };
     let remaining = bytes.len().saturating_sub(h.body);
     for (ei, e) in h.elements.iter().enumerate() {
         let role = if ei == vi {
@@ -306,6 +368,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             Role::Face => s.triangles.reserve(e.count.min(remaining / 4 + 1)),
             Role::Skip => {}
         }
+        if e.props.is_empty() {
+            // Items without properties hold no bytes (and would only spin).
+            continue;
+        }
         for index in 0..e.count {
             body.instance(e, index, role, &layout, nverts, &mut s)?;
         }
@@ -314,7 +380,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         body.ascii_tail()?;
     } else if body.at < bytes.len() {
         let extra = bytes.len() - body.at;
-        warnings.push(Warning::new(name, format!("{extra} bytes after the last element were ignored")));
+        warnings.push(Warning::new(
+            name,
+            format!("{extra} bytes after the last element were ignored"),
+        ));
     }
     if body.short > 0 {
         let (face, n) = body.first_short.unwrap_or((0, 0));
@@ -322,12 +391,21 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             source: name.into(),
             line: None,
             entity: Some(format!("face {face}")),
-            message: format!("skipped {} face(s) with fewer than 3 vertices (the first, face {face}, has {n})", body.short),
+            message: format!(
+                "skipped {} face(s) with fewer than 3 vertices (the first, face {face}, has {n})",
+                body.short
+            ),
         });
     }
     s.counts = SurveyCounts {
         points: if fi.is_none() { s.vertices.len() } else { 0 },
-        faces: fi.map_or(0, |f| if list.is_some() { h.elements[f].count } else { 0 }),
+        faces: fi.map_or(0, |f| {
+            if list.is_some() {
+                h.elements[f].count
+            } else {
+                0
+            }
+        }),
         ..SurveyCounts::default()
     };
     s.warnings = warnings;
@@ -389,34 +467,56 @@ impl<'a> Body<'a> {
                 )
             })?;
             let ln = self.line;
-            let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
+            let mut words = line
+                .split(|b| b.is_ascii_whitespace())
+                .filter(|w| !w.is_empty());
             for (pi, p) in e.props.iter().enumerate() {
                 let mut word = |what: &str| -> Result<f64, ReadError> {
                     let w = words.next().ok_or_else(|| {
-                        self.err(Some(ln), &e.name, index, format!("line {ln}: {} {index} ends before its {what}", e.name))
-                    })?;
-                    std::str::from_utf8(w).ok().and_then(|t| t.parse::<f64>().ok()).ok_or_else(|| {
                         self.err(
                             Some(ln),
                             &e.name,
                             index,
-                            format!("line {ln}: {what} of {} {index} is '{}', not a number", e.name, String::from_utf8_lossy(w)),
+                            format!("line {ln}: {} {index} ends before its {what}", e.name),
                         )
-                    })
+                    })?;
+                    std::str::from_utf8(w)
+                        .ok()
+                        .and_then(|t| t.parse::<f64>().ok())
+                        .ok_or_else(|| {
+                            self.err(
+                                Some(ln),
+                                &e.name,
+                                index,
+                                format!(
+                                    "line {ln}: {what} of {} {index} is '{}', not a number",
+                                    e.name,
+                                    String::from_utf8_lossy(w)
+                                ),
+                            )
+                        })
                 };
                 match p.kind {
                     Prop::Scalar(_) => {
                         let v = word(&format!("property '{}'", p.name))?;
-                        if role == Role::Vertex {
-                            if let Some(k) = layout.xyz.iter().position(|&x| x == pi) {
-                                xyz[k] = v;
-                            }
+                        if role == Role::Vertex
+                            && let Some(k) = layout.xyz.iter().position(|&x| x == pi)
+                        {
+                            xyz[k] = v;
                         }
                     }
                     Prop::List(..) => {
                         let n = word(&format!("list '{}' length", p.name))?;
                         if !(n >= 0.0 && n.fract() == 0.0 && n <= line.len() as f64) {
-                            return Err(self.err(Some(ln), &e.name, index, format!("line {ln}: list '{}' of {} {index} has length {n}", p.name, e.name)));
+                            return Err(self.err(
+                                Some(ln),
+                                &e.name,
+                                index,
+                                format!(
+                                    "line {ln}: list '{}' of {} {index} has length {n}",
+                                    p.name, e.name
+                                ),
+                            ));
                         }
                         let take = role == Role::Face && layout.list == Some(pi);
                         for _ in 0..n as usize {
@@ -433,25 +533,37 @@ impl<'a> Body<'a> {
                     Some(ln),
                     &e.name,
                     index,
-                    format!("line {ln}: {} {index} has more values than its {} properties", e.name, e.props.len()),
+                    format!(
+                        "line {ln}: {} {index} has more values than its {} properties",
+                        e.name,
+                        e.props.len()
+                    ),
                 ));
             }
         } else {
             for (pi, p) in e.props.iter().enumerate() {
                 match p.kind {
                     Prop::Scalar(t) => {
-                        if role == Role::Vertex {
-                            if let Some(k) = layout.xyz.iter().position(|&x| x == pi) {
-                                xyz[k] = self.scalar(t, e, index)?;
-                                continue;
-                            }
+                        if role == Role::Vertex
+                            && let Some(k) = layout.xyz.iter().position(|&x| x == pi)
+                        {
+                            xyz[k] = self.scalar(t, e, index)?;
+                            continue;
                         }
                         self.skip(t.size(), e, index)?;
                     }
                     Prop::List(c, t) => {
                         let n = self.scalar(c, e, index)?;
                         if !(n >= 0.0 && n.fract() == 0.0) {
-                            return Err(self.err(Some(self.at + 1), &e.name, index, format!("at byte offset {}: list '{}' of {} {index} has length {n}", self.at, p.name, e.name)));
+                            return Err(self.err(
+                                Some(self.at + 1),
+                                &e.name,
+                                index,
+                                format!(
+                                    "at byte offset {}: list '{}' of {} {index} has length {n}",
+                                    self.at, p.name, e.name
+                                ),
+                            ));
                         }
                         let n = n as usize;
                         if role == Role::Face && layout.list == Some(pi) {
@@ -473,13 +585,21 @@ impl<'a> Body<'a> {
                         None,
                         "vertex",
                         index,
-                        format!("vertex {index}: {} is {}, not a finite number; fix the file", ["x", "y", "z"][k], xyz[k]),
+                        format!(
+                            "vertex {index}: {} is {}, not a finite number; fix the file",
+                            ["x", "y", "z"][k],
+                            xyz[k]
+                        ),
                     ));
                 }
                 s.vertices.push(DVec3::from_array(xyz));
             }
             Role::Face => {
-                let idx: &[i64] = if plen <= poly.len() { &poly[..plen] } else { &long };
+                let idx: &[i64] = if plen <= poly.len() {
+                    &poly[..plen]
+                } else {
+                    &long
+                };
                 if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as u64 >= nverts as u64) {
                     return Err(self.err(
                         None,
@@ -495,7 +615,8 @@ impl<'a> Body<'a> {
                     }
                 } else {
                     for w in 1..idx.len() - 1 {
-                        s.triangles.push([idx[0] as u32, idx[w] as u32, idx[w + 1] as u32]);
+                        s.triangles
+                            .push([idx[0] as u32, idx[w] as u32, idx[w + 1] as u32]);
                     }
                 }
             }
@@ -529,7 +650,9 @@ impl<'a> Body<'a> {
                 file: self.name.into(),
                 line: Some(ln),
                 entity: None,
-                message: format!("line {ln}: more data than the header declares: the element counts are wrong"),
+                message: format!(
+                    "line {ln}: more data than the header declares: the element counts are wrong"
+                ),
             });
         }
         Ok(())
@@ -583,7 +706,11 @@ impl<'a> Body<'a> {
 /// Appends a face index (as read, a float) to the small buffer or the spill vector.
 fn push_index(poly: &mut [i64; 8], long: &mut Vec<i64>, plen: &mut usize, v: f64) {
     // A non-integral or huge index is made -1 so the range check reports it.
-    let i = if v.fract() == 0.0 && v.abs() < 9.0e15 { v as i64 } else { -1 };
+    let i = if v.fract() == 0.0 && v.abs() < 9.0e15 {
+        v as i64
+    } else {
+        -1
+    };
     if *plen < poly.len() {
         poly[*plen] = i;
     } else {
@@ -596,6 +723,7 @@ fn push_index(poly: &mut [i64; 8], long: &mut Vec<i64>, plen: &mut usize, v: f64
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap what they built
 mod tests {
     use super::*;
 
@@ -613,7 +741,10 @@ mod tests {
         assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 2]]);
         assert_eq!(s.counts.faces, 2);
         assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-        assert_eq!(read_comments(ASCII.as_bytes()), vec!["quarry origin 1 2 3".to_string()]);
+        assert_eq!(
+            read_comments(ASCII.as_bytes()),
+            vec!["quarry origin 1 2 3".to_string()]
+        );
     }
 
     fn binary(big: bool) -> Vec<u8> {
@@ -631,7 +762,10 @@ mod tests {
             }
             v
         };
-        for (i, (x, y, z)) in [(1i16, 2.5f64, -1.0f32), (-3, 4.0, 0.25), (7, 8.0, 9.0)].into_iter().enumerate() {
+        for (i, (x, y, z)) in [(1i16, 2.5f64, -1.0f32), (-3, 4.0, 0.25), (7, 8.0, 9.0)]
+            .into_iter()
+            .enumerate()
+        {
             b.extend(e(&x.to_le_bytes()));
             b.push(i as u8);
             b.extend(std::iter::repeat_n(0xAB, i));
@@ -650,15 +784,33 @@ mod tests {
     fn binary_both_endians_any_types() {
         for big in [false, true] {
             let s = read("t.ply", &binary(big)).unwrap();
-            assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.5, -1.0), DVec3::new(-3.0, 4.0, 0.25), DVec3::new(7.0, 8.0, 9.0)]);
+            assert_eq!(
+                s.vertices,
+                vec![
+                    DVec3::new(1.0, 2.5, -1.0),
+                    DVec3::new(-3.0, 4.0, 0.25),
+                    DVec3::new(7.0, 8.0, 9.0)
+                ]
+            );
             assert_eq!(s.triangles, vec![[2, 1, 0]]);
             assert!(s.warnings.is_empty(), "{:?}", s.warnings);
         }
     }
 
     #[test]
+    fn elements_without_properties_do_not_spin() {
+        let b = b"ply\nformat binary_little_endian 1.0\nelement junk 18446744073709551615\nelement vertex 0\nproperty double x\nproperty double y\nproperty double z\nend_header\n";
+        let s = read("t.ply", b).unwrap();
+        assert!(s.vertices.is_empty());
+    }
+
+    #[test]
     fn errors_name_header_line_or_element() {
-        let e = read("t.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n").unwrap_err();
+        let e = read(
+            "t.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n",
+        )
+        .unwrap_err();
         assert_eq!(e.line, Some(4));
         assert!(e.message.contains("'quad'"));
         let e = read("t.ply", b"plx\n").unwrap_err();

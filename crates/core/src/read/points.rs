@@ -28,7 +28,12 @@ enum Row {
 /// started, NaN or infinite coordinates, or a file with no points at all.
 pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    let err = |line: usize, message: String| ReadError { file: name.into(), line: Some(line), entity: None, message };
+    let err = |line: usize, message: String| ReadError {
+        file: name.into(),
+        line: Some(line),
+        entity: None,
+        message,
+    };
     let mut vertices: Vec<DVec3> = Vec::with_capacity(bytes.len() / 32);
     let mut odd_header: Option<(usize, String)> = None;
     let mut headers = 0usize;
@@ -94,7 +99,12 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                  or tabs ({headers} line(s) were read as a header)"
             )
         };
-        return Err(ReadError { file: name.into(), line: None, entity: None, message });
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message,
+        });
     }
     let mut warnings = Vec::new();
     if let Some((line, text)) = odd_header {
@@ -108,8 +118,17 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             ),
         });
     }
-    let counts = SurveyCounts { points: vertices.len(), ..SurveyCounts::default() };
-    Ok(Survey { name: name.into(), vertices, triangles: Vec::new(), counts, warnings })
+    let counts = SurveyCounts {
+        points: vertices.len(),
+        ..SurveyCounts::default()
+    };
+    Ok(Survey {
+        name: name.into(),
+        vertices,
+        triangles: Vec::new(),
+        counts,
+        warnings,
+    })
 }
 
 /// Splits and parses one trimmed, non-empty line.
@@ -147,7 +166,10 @@ fn parse_line(line: &[u8]) -> Row {
             }
         }
         None => {
-            for f in line.split(|&b| b == b' ' || b == b'\t').filter(|f| !f.is_empty()) {
+            for f in line
+                .split(|&b| b == b' ' || b == b'\t')
+                .filter(|f| !f.is_empty())
+            {
                 if !take(f) {
                     break;
                 }
@@ -163,12 +185,58 @@ fn parse_line(line: &[u8]) -> Row {
     }
 }
 
+/// Exact powers of ten (every one up to 10^22 is exact in f64).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Plain decimals (`-477791.06843567`): digits, one optional point, no exponent, at
+/// most 2^53 as an integer mantissa and 22 decimals. Then `m / 10^k` is one correctly
+/// rounded IEEE division of two exact values (Clinger's fast path), so the result has
+/// the same bits as `str::parse`. Anything else gives `None` (the caller falls back).
+fn fast_decimal(f: &[u8]) -> Option<f64> {
+    let (neg, digits) = match f.first()? {
+        b'-' => (true, &f[1..]),
+        b'+' => (false, &f[1..]),
+        _ => (false, f),
+    };
+    let mut m: u64 = 0;
+    let mut frac: Option<usize> = None;
+    let mut any = false;
+    for &c in digits {
+        match c {
+            b'0'..=b'9' => {
+                m = m.checked_mul(10)?.checked_add(u64::from(c - b'0'))?;
+                any = true;
+                if let Some(k) = frac.as_mut() {
+                    *k += 1;
+                }
+            }
+            b'.' if frac.is_none() => frac = Some(0),
+            _ => return None,
+        }
+    }
+    let k = frac.unwrap_or(0);
+    if !any || m > 1 << 53 || k >= POW10.len() {
+        return None;
+    }
+    let v = m as f64 / POW10[k];
+    Some(if neg { -v } else { v })
+}
+
 /// A number, accepting a decimal comma when `comma` is set.
 fn number(f: &[u8], comma: bool) -> Option<f64> {
     if f.is_empty() {
         return None;
     }
-    if let Some(v) = std::str::from_utf8(f).ok().and_then(|s| s.parse::<f64>().ok()) {
+    if let Some(v) = fast_decimal(f) {
+        return Some(v);
+    }
+    if let Some(v) = std::str::from_utf8(f)
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+    {
         return Some(v);
     }
     if comma && f.len() <= 64 && f.iter().filter(|&&b| b == b',').count() == 1 {
@@ -176,7 +244,10 @@ fn number(f: &[u8], comma: bool) -> Option<f64> {
         for (d, &s) in buf.iter_mut().zip(f) {
             *d = if s == b',' { b'.' } else { s };
         }
-        return std::str::from_utf8(&buf[..f.len()]).ok()?.parse::<f64>().ok();
+        return std::str::from_utf8(&buf[..f.len()])
+            .ok()?
+            .parse::<f64>()
+            .ok();
     }
     None
 }
@@ -192,6 +263,7 @@ fn shown(line: &[u8]) -> String {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap what they built
 mod tests {
     use super::*;
 
@@ -206,7 +278,10 @@ mod tests {
     #[test]
     fn separators_headers_comments() {
         let s = ok("//X;Y;Z\n1;2;3\n4.5;5;6\r\n");
-        assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]);
+        assert_eq!(
+            s.vertices,
+            vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]
+        );
         assert_eq!(s.counts.points, 2);
         assert!(s.warnings.is_empty());
         let s = ok("x,y,z\n1, 2, 3\n# note\n% matlab\n\n7,8,9,255,0,0\n");
@@ -220,6 +295,44 @@ mod tests {
     }
 
     #[test]
+    fn fast_path_matches_std_bit_for_bit() {
+        let mut x: u64 = 0x1234_5678_9abc_def0;
+        let mut texts: Vec<String> = vec![
+            "0".into(),
+            "-0".into(),
+            "-0.0".into(),
+            ".5".into(),
+            "5.".into(),
+            "+7.25".into(),
+            "9007199254740992".into(),
+            "9007199254740993".into(),
+            "0.1".into(),
+            "477791.06843567".into(),
+            "6771773.94158936".into(),
+            "1.0000000000000000000001".into(),
+        ];
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let int = x % 10_000_000;
+            let frac = (x >> 24) % 100_000_000;
+            let width = ((x >> 56) % 9) as usize;
+            let sign = if x & 1 == 1 { "-" } else { "" };
+            texts.push(format!("{sign}{int}.{frac:0width$}"));
+        }
+        for t in &texts {
+            let want: f64 = t.parse().unwrap();
+            let got = number(t.as_bytes(), false).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{t}");
+        }
+        for bad in ["", "-", ".", "1.2.3", "1e5x", "--1", "1-"] {
+            assert_eq!(fast_decimal(bad.as_bytes()), None, "{bad}");
+        }
+        assert_eq!(number(b"1e5", false), Some(1e5));
+    }
+
+    #[test]
     fn decimal_comma_with_semicolons() {
         let s = ok("1,5;2,25;-3\n");
         assert_eq!(s.vertices[0], DVec3::new(1.5, 2.25, -3.0));
@@ -229,15 +342,25 @@ mod tests {
     fn errors_name_the_line_and_show_it() {
         let e = bad("//X;Y;Z\n1;2;3\n4;5;6\nabc;1\n");
         assert_eq!(e.line, Some(4));
-        assert_eq!(e.message, "line 4: expected 3 numbers (x y z), found 'abc;1'; fix or delete the line (header lines may only come before the first point)");
+        assert_eq!(
+            e.message,
+            "line 4: expected 3 numbers (x y z), found 'abc;1'; fix or delete the line (header lines may only come before the first point)"
+        );
         let e = bad("1 2 3\n1 2\n");
         assert_eq!(e.line, Some(2));
-        assert!(e.message.starts_with("line 2: expected 3 numbers (x y z), found '1 2'"));
+        assert!(
+            e.message
+                .starts_with("line 2: expected 3 numbers (x y z), found '1 2'")
+        );
         let e = bad("1 2\n");
         assert_eq!(e.line, Some(1));
         let e = bad("1 2 3\n1 nan 3\n");
         assert_eq!(e.line, Some(2));
-        assert!(e.message.contains("coordinate y is not a finite number"), "{}", e.message);
+        assert!(
+            e.message.contains("coordinate y is not a finite number"),
+            "{}",
+            e.message
+        );
         let e = bad("1 2 3\n1e400 0 0\n");
         assert!(e.message.contains("coordinate x"), "{}", e.message);
         let e = bad("x y z\n# nothing\n");

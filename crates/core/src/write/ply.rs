@@ -44,8 +44,12 @@ pub fn write_points(vertices: &[DVec3], comment: &str) -> Vec<u8> {
 /// A triangle mesh as binary PLY. Indices are written as PLY `int` (i32): meshes of
 /// more than 2^31 vertices cannot be written this way.
 pub fn write_mesh(vertices: &[DVec3], triangles: &[[u32; 3]], comment: &str) -> Vec<u8> {
-    debug_assert!(vertices.len() <= i32::MAX as usize, "PLY int indices hold at most 2^31 - 1 vertices");
-    let mut out = Vec::with_capacity(256 + comment.len() + vertices.len() * 24 + triangles.len() * 13);
+    debug_assert!(
+        vertices.len() <= i32::MAX as usize,
+        "PLY int indices hold at most 2^31 - 1 vertices"
+    );
+    let mut out =
+        Vec::with_capacity(256 + comment.len() + vertices.len() * 24 + triangles.len() * 13);
     header(&mut out, vertices.len(), Some(triangles.len()), comment);
     push_vertices(&mut out, vertices);
     for t in triangles {
@@ -58,6 +62,7 @@ pub fn write_mesh(vertices: &[DVec3], triangles: &[[u32; 3]], comment: &str) -> 
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap what they built
 mod tests {
     use super::*;
     use crate::read::ply::{read, read_comments};
@@ -72,7 +77,9 @@ mod tests {
     }
 
     fn bits(v: &[DVec3]) -> Vec<[u64; 3]> {
-        v.iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect()
+        v.iter()
+            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+            .collect()
     }
 
     #[test]
@@ -84,7 +91,10 @@ mod tests {
         assert!(s.triangles.is_empty());
         assert_eq!(s.counts.points, 4);
         assert!(s.warnings.is_empty());
-        assert_eq!(read_comments(&bytes), vec!["quarry origin 477971 6771696 226".to_string()]);
+        assert_eq!(
+            read_comments(&bytes),
+            vec!["quarry origin 477971 6771696 226".to_string()]
+        );
     }
 
     #[test]
@@ -96,7 +106,10 @@ mod tests {
         assert_eq!(bits(&s.vertices), bits(&v));
         assert_eq!(s.triangles, t);
         assert_eq!(s.counts.faces, 3);
-        assert_eq!(read_comments(&bytes), vec!["line one".to_string(), "line two".to_string()]);
+        assert_eq!(
+            read_comments(&bytes),
+            vec!["line one".to_string(), "line two".to_string()]
+        );
     }
 
     #[test]

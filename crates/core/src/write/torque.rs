@@ -505,6 +505,7 @@ fn entry_options() -> SimpleFileOptions {
         .last_modified_time(zip::DateTime::DEFAULT)
         .unix_permissions(0o644)
         .system(zip::System::Unix)
+        .compression_level(Some(4))
 }
 
 fn build_zip(name: &str, mission: &str, readme: &str, pieces: Vec<PreparedZipFile>) -> zip::result::ZipResult<Vec<u8>> {

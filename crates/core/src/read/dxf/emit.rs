@@ -36,12 +36,20 @@ pub(super) struct Emitter<'a, 'b> {
 }
 
 impl<'a, 'b> Emitter<'a, 'b> {
-    pub fn new(file: &'a str, binary: bool, blocks: &'b HashMap<Vec<u8>, Block<'a>>, notes: Notes) -> Self {
+    pub fn new(
+        file: &'a str,
+        binary: bool,
+        blocks: &'b HashMap<Vec<u8>, Block<'a>>,
+        notes: Notes,
+    ) -> Self {
         Emitter {
             file,
             binary,
             blocks,
-            survey: Survey { name: file.into(), ..Survey::default() },
+            survey: Survey {
+                name: file.into(),
+                ..Survey::default()
+            },
             notes,
             corners: HashMap::new(),
             stack: Vec::new(),
@@ -52,11 +60,20 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     fn place(&self, pos: usize) -> String {
-        if self.binary { format!("at byte offset {}", pos.saturating_sub(1)) } else { format!("line {pos}") }
+        if self.binary {
+            format!("at byte offset {}", pos.saturating_sub(1))
+        } else {
+            format!("line {pos}")
+        }
     }
 
     fn error(&self, pos: usize, entity: String, what: String) -> ReadError {
-        ReadError { file: self.file.into(), line: Some(pos), entity: Some(entity), message: format!("{}: {what}", self.place(pos)) }
+        ReadError {
+            file: self.file.into(),
+            line: Some(pos),
+            entity: Some(entity),
+            message: format!("{}: {what}", self.place(pos)),
+        }
     }
 
     fn index(&self) -> Result<u32, ReadError> {
@@ -99,7 +116,11 @@ impl<'a, 'b> Emitter<'a, 'b> {
             None => p,
         };
         // +0.0 turns -0.0 into 0.0 so both merge.
-        let key = [(q.x + 0.0).to_bits(), (q.y + 0.0).to_bits(), (q.z + 0.0).to_bits()];
+        let key = [
+            (q.x + 0.0).to_bits(),
+            (q.y + 0.0).to_bits(),
+            (q.z + 0.0).to_bits(),
+        ];
         if let Some(&i) = self.corners.get(&key) {
             return Ok(i);
         }
@@ -126,7 +147,9 @@ impl<'a, 'b> Emitter<'a, 'b> {
             });
             return;
         }
-        self.survey.triangles.push(if flip { [t[0], t[2], t[1]] } else { t });
+        self.survey
+            .triangles
+            .push(if flip { [t[0], t[2], t[1]] } else { t });
     }
 
     fn segments(&mut self, n: usize, closed: bool) {
@@ -222,7 +245,11 @@ impl<'a, 'b> Emitter<'a, 'b> {
         let key = ins.block.to_ascii_uppercase();
         let Some(block) = self.blocks.get(&key) else {
             self.notes.add("no-block", || {
-                (Some(pos), Some(lab), format!("INSERT of block '{name}', which is not defined in the file: skipped"))
+                (
+                    Some(pos),
+                    Some(lab),
+                    format!("INSERT of block '{name}', which is not defined in the file: skipped"),
+                )
             });
             self.survey.counts.skipped += 1;
             return Ok(());
@@ -236,7 +263,13 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
         if depth >= MAX_DEPTH {
             self.notes.add("depth", || {
-                (Some(pos), Some(lab), format!("INSERT of '{name}' is nested more than {MAX_DEPTH} blocks deep: skipped"))
+                (
+                    Some(pos),
+                    Some(lab),
+                    format!(
+                        "INSERT of '{name}' is nested more than {MAX_DEPTH} blocks deep: skipped"
+                    ),
+                )
             });
             self.survey.counts.skipped += 1;
             return Ok(());
@@ -246,7 +279,10 @@ impl<'a, 'b> Emitter<'a, 'b> {
             // Refuse an expansion too large before doing any of it.
             let mut visiting = vec![key.clone()];
             let (n, v) = self.cost(&key, &mut visiting);
-            let (n, v) = (cells.saturating_mul(n.saturating_add(1)), cells.saturating_mul(v));
+            let (n, v) = (
+                cells.saturating_mul(n.saturating_add(1)),
+                cells.saturating_mul(v),
+            );
             if self.instances.saturating_add(n) > MAX_INSTANCES || v > MAX_EXPANDED as u64 {
                 return Err(self.error(
                     pos,
@@ -288,7 +324,11 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.stack.push(block.name);
         for r in 0..ins.rows {
             for c in 0..ins.cols {
-                let offset = DVec3::new(f64::from(c) * ins.col_spacing, f64::from(r) * ins.row_spacing, 0.0);
+                let offset = DVec3::new(
+                    f64::from(c) * ins.col_spacing,
+                    f64::from(r) * ins.row_spacing,
+                    0.0,
+                );
                 let local = outer * DAffine3::from_translation(offset) * inner;
                 let m = match xf {
                     Some(p) => *p * local,
@@ -303,12 +343,15 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     /// (instances, vertices) one instance of block `key` expands to, saturating;
-    /// cycles and nesting past [`MAX_DEPTH`] count nothing (they are skipped).
+    /// cycles and nesting past [`MAX_DEPTH`] count nothing (they are skipped). Linear in
+    /// the size of the BLOCKS section thanks to the memo.
     fn cost(&mut self, key: &[u8], visiting: &mut Vec<Vec<u8>>) -> (u64, u64) {
         if let Some(&c) = self.costs.get(key) {
             return c;
         }
-        let Some(block) = self.blocks.get(key) else { return (0, 0) };
+        let Some(block) = self.blocks.get(key) else {
+            return (0, 0);
+        };
         let (mut n, mut v) = (0u64, 0u64);
         for ent in &block.ents {
             let verts = match &ent.geom {
@@ -333,10 +376,9 @@ impl<'a, 'b> Emitter<'a, 'b> {
             };
             v = v.saturating_add(verts);
         }
-        // Only memoize results that do not depend on the path (no cycle cut below).
-        if visiting.len() == 1 {
-            self.costs.insert(key.to_vec(), (n, v));
-        }
+        // Memoized even where a cycle was cut below (then the figure depends a little on
+        // the path): it only bounds the work, and emission counts instances itself.
+        self.costs.insert(key.to_vec(), (n, v));
         (n, v)
     }
 }

@@ -21,7 +21,11 @@ pub(super) enum Geom<'a> {
     /// 3DFACE corners; `tri` when the 4th corner repeats the 3rd.
     Face { c: [DVec3; 4], tri: bool },
     /// An indexed mesh (MESH, polyface and polygon-mesh POLYLINE).
-    Mesh { verts: Vec<DVec3>, tris: Vec<[u32; 3]>, faces: usize },
+    Mesh {
+        verts: Vec<DVec3>,
+        tris: Vec<[u32; 3]>,
+        faces: usize,
+    },
     /// INSERT of a block.
     Insert(Box<Insert<'a>>),
     /// An entity that is not supported (counted when it is emitted).
@@ -84,7 +88,7 @@ pub(super) struct Block<'a> {
 }
 
 /// How a run of entities ended.
-pub(super) enum End<'a> {
+pub(super) enum Stop<'a> {
     /// The bytes ended (no ENDSEC / EOF).
     Bytes,
     /// `0 ENDSEC`.
@@ -124,7 +128,14 @@ pub(super) struct Parser<'a> {
 
 impl<'a> Parser<'a> {
     pub fn new(file: &'a str, bytes: &'a [u8]) -> Result<Parser<'a>, ReadError> {
-        Ok(Parser { file, tags: Tags::new(file, bytes)?, peeked: None, buf: Vec::new(), notes: Notes::default(), count: 0 })
+        Ok(Parser {
+            file,
+            tags: Tags::new(file, bytes)?,
+            peeked: None,
+            buf: Vec::new(),
+            notes: Notes::default(),
+            count: 0,
+        })
     }
 
     fn peek(&mut self) -> Result<Option<Tag<'a>>, ReadError> {
@@ -138,7 +149,9 @@ impl<'a> Parser<'a> {
     pub fn next_record(&mut self) -> Result<Option<Tag<'a>>, ReadError> {
         self.buf.clear();
         let head = loop {
-            let Some(t) = self.peek()? else { return Ok(None) };
+            let Some(t) = self.peek()? else {
+                return Ok(None);
+            };
             self.peeked = None;
             if t.code == 0 {
                 break t;
@@ -148,7 +161,10 @@ impl<'a> Parser<'a> {
                 (
                     Some(t.pos),
                     None,
-                    format!("group code {} before the first '0' record was ignored", t.code),
+                    format!(
+                        "group code {} before the first '0' record was ignored",
+                        t.code
+                    ),
                 )
             });
         };
@@ -163,33 +179,41 @@ impl<'a> Parser<'a> {
     }
 
     /// Skips records up to and including ENDSEC (or EOF).
-    pub fn skip_section(&mut self) -> Result<End<'a>, ReadError> {
+    pub fn skip_section(&mut self) -> Result<Stop<'a>, ReadError> {
         loop {
-            let Some(head) = self.next_record()? else { return Ok(End::Bytes) };
+            let Some(head) = self.next_record()? else {
+                return Ok(Stop::Bytes);
+            };
             if head.is("ENDSEC") {
-                return Ok(End::EndSec);
+                return Ok(Stop::EndSec);
             }
             if head.is("EOF") {
-                return Ok(End::Eof);
+                return Ok(Stop::Eof);
             }
         }
     }
 
     /// Entities up to ENDSEC / EOF (and ENDBLK / BLOCK when `in_block`).
-    pub fn entities(&mut self, out: &mut Vec<Ent<'a>>, in_block: bool) -> Result<End<'a>, ReadError> {
+    pub fn entities(
+        &mut self,
+        out: &mut Vec<Ent<'a>>,
+        in_block: bool,
+    ) -> Result<Stop<'a>, ReadError> {
         loop {
-            let Some(head) = self.next_record()? else { return Ok(End::Bytes) };
+            let Some(head) = self.next_record()? else {
+                return Ok(Stop::Bytes);
+            };
             if head.is("ENDSEC") {
-                return Ok(End::EndSec);
+                return Ok(Stop::EndSec);
             }
             if head.is("EOF") {
-                return Ok(End::Eof);
+                return Ok(Stop::Eof);
             }
             if in_block && head.is("ENDBLK") {
-                return Ok(End::EndBlk);
+                return Ok(Stop::EndBlk);
             }
             if in_block && head.is("BLOCK") {
-                return Ok(End::Block(head));
+                return Ok(Stop::Block(head));
             }
             self.entity(head, out)?;
         }
@@ -199,7 +223,11 @@ impl<'a> Parser<'a> {
     pub fn block_head(&self, head: Tag<'a>) -> Result<Block<'a>, ReadError> {
         let mut name: &[u8] = b"";
         let mut base = DVec3::ZERO;
-        let ctx = Ctx { kind: b"BLOCK", handle: None, index: 0 };
+        let ctx = Ctx {
+            kind: b"BLOCK",
+            handle: None,
+            index: 0,
+        };
         for t in &self.buf {
             match t.code {
                 2 => name = t.text(),
@@ -210,7 +238,12 @@ impl<'a> Parser<'a> {
                 _ => {}
             }
         }
-        Ok(Block { name, base, pos: head.pos, ents: Vec::new() })
+        Ok(Block {
+            name,
+            base,
+            pos: head.pos,
+            ents: Vec::new(),
+        })
     }
 
     fn err(&self, pos: usize, entity: String, what: String) -> ReadError {
@@ -219,7 +252,12 @@ impl<'a> Parser<'a> {
         } else {
             format!("line {pos}")
         };
-        ReadError { file: self.file.into(), line: Some(pos), entity: Some(entity), message: format!("{place}: {what}") }
+        ReadError {
+            file: self.file.into(),
+            line: Some(pos),
+            entity: Some(entity),
+            message: format!("{place}: {what}"),
+        }
     }
 
     /// A coordinate value: a finite number.
@@ -254,7 +292,11 @@ impl<'a> Parser<'a> {
             self.err(
                 t.pos,
                 ctx.label(),
-                format!("group {} is '{}', not an integer; fix the value or delete the entity", t.code, value_text(t)),
+                format!(
+                    "group {} is '{}', not an integer; fix the value or delete the entity",
+                    t.code,
+                    value_text(t)
+                ),
             )
         })
     }
@@ -265,15 +307,24 @@ impl<'a> Parser<'a> {
         let kind = head.text();
         let index = self.count;
         let handle = self.buf.iter().find(|t| t.code == 5).map(Tag::text);
-        let ctx = Ctx { kind, handle, index };
+        let ctx = Ctx {
+            kind,
+            handle,
+            index,
+        };
         let mut paper = false;
         for t in &self.buf {
             if t.code == 67 {
                 paper = self.int(t, &ctx)? == 1;
             }
         }
-        let upper = kind.to_ascii_uppercase();
-        let geom = match upper.as_slice() {
+        // Types are upper case in practice; fold only when needed (no allocation).
+        let upper: std::borrow::Cow<'_, [u8]> = if kind.iter().any(u8::is_ascii_lowercase) {
+            kind.to_ascii_uppercase().into()
+        } else {
+            kind.into()
+        };
+        let geom = match upper.as_ref() {
             b"POINT" => Geom::Point(self.point(&ctx)?),
             b"LINE" => self.line(&ctx)?,
             b"3DFACE" => self.face(&ctx, head.pos)?,
@@ -295,7 +346,14 @@ impl<'a> Parser<'a> {
             }
             _ => Geom::Skip,
         };
-        out.push(Ent { kind, handle, index, pos: head.pos, paper, geom });
+        out.push(Ent {
+            kind,
+            handle,
+            index,
+            pos: head.pos,
+            paper,
+            geom,
+        });
         Ok(())
     }
 
@@ -345,7 +403,10 @@ impl<'a> Parser<'a> {
         if !fourth {
             c[3] = c[2];
         }
-        Ok(Geom::Face { tri: c[3] == c[2], c })
+        Ok(Geom::Face {
+            tri: c[3] == c[2],
+            c,
+        })
     }
 
     fn extrusion(&mut self, ctx: &Ctx<'a>, pos: usize) -> Result<Option<[[f64; 3]; 3]>, ReadError> {
@@ -437,7 +498,11 @@ impl<'a> Parser<'a> {
                     format!(
                         "LWPOLYLINE without its 'AcDbPolyline' subclass marker{}: read anyway, its \
                          vertices taken from groups 10/20",
-                        if has_subclasses { "" } else { " (a writer that omits subclass markers)" }
+                        if has_subclasses {
+                            ""
+                        } else {
+                            " (a writer that omits subclass markers)"
+                        }
                     ),
                 )
             });
@@ -518,7 +583,11 @@ impl<'a> Parser<'a> {
                 92 if want_v.is_none() => {
                     let n = self.int(t, ctx)?;
                     let n = usize::try_from(n).map_err(|_| {
-                        self.err(t.pos, ctx.label(), format!("vertex count (group 92) is {n}; fix the entity"))
+                        self.err(
+                            t.pos,
+                            ctx.label(),
+                            format!("vertex count (group 92) is {n}; fix the entity"),
+                        )
                     })?;
                     verts.reserve(n.min(tags.len()));
                     want_v = Some(n);
@@ -542,7 +611,11 @@ impl<'a> Parser<'a> {
                     in_verts = false;
                     let n = self.int(t, ctx)?;
                     let n = usize::try_from(n).map_err(|_| {
-                        self.err(t.pos, ctx.label(), format!("face list size (group 93) is {n}; fix the entity"))
+                        self.err(
+                            t.pos,
+                            ctx.label(),
+                            format!("face list size (group 93) is {n}; fix the entity"),
+                        )
                     })?;
                     list.reserve(n.min(tags.len()));
                     want_f = Some(n);
@@ -559,7 +632,10 @@ impl<'a> Parser<'a> {
             }
         }
         let label = ctx.label();
-        if want_v.is_some_and(|n| n != verts.len()) || short || want_f.is_some_and(|n| n != list.len()) {
+        if want_v.is_some_and(|n| n != verts.len())
+            || short
+            || want_f.is_some_and(|n| n != list.len())
+        {
             let (nv, nf) = (verts.len(), list.len());
             let (dv, df) = (want_v.unwrap_or(0), want_f.unwrap_or(0));
             self.notes.add("mesh-count", || {
@@ -598,7 +674,11 @@ impl<'a> Parser<'a> {
             k += n;
             if n < 3 {
                 self.notes.add("mesh-short", || {
-                    (Some(pos), Some(format!("{label} face {face}")), format!("MESH face {face} has {n} vertices (fewer than 3): skipped"))
+                    (
+                        Some(pos),
+                        Some(format!("{label} face {face}")),
+                        format!("MESH face {face} has {n} vertices (fewer than 3): skipped"),
+                    )
                 });
                 continue;
             }
@@ -655,7 +735,14 @@ impl<'a> Parser<'a> {
     }
 
     fn vertex(&self, ctx: &Ctx<'a>, pos: usize) -> Result<Vertex<'a>, ReadError> {
-        let mut v = Vertex { p: DVec3::ZERO, flags: 0, idx: [0; 4], bulge: false, pos, handle: None };
+        let mut v = Vertex {
+            p: DVec3::ZERO,
+            flags: 0,
+            idx: [0; 4],
+            bulge: false,
+            pos,
+            handle: None,
+        };
         for t in &self.buf {
             match t.code {
                 5 => v.handle = Some(t.text()),
@@ -691,9 +778,15 @@ impl<'a> Parser<'a> {
         loop {
             match self.peek()? {
                 Some(t) if t.is("VERTEX") => {
-                    let Some(head) = self.next_record()? else { break };
+                    let Some(head) = self.next_record()? else {
+                        break;
+                    };
                     let handle = self.buf.iter().find(|t| t.code == 5).map(Tag::text);
-                    let vctx = Ctx { kind: b"VERTEX", handle, index: ctx.index };
+                    let vctx = Ctx {
+                        kind: b"VERTEX",
+                        handle,
+                        index: ctx.index,
+                    };
                     verts.push(self.vertex(&vctx, head.pos)?);
                 }
                 Some(t) if t.is("SEQEND") => {
@@ -725,7 +818,11 @@ impl<'a> Parser<'a> {
         let closed = flags & 1 != 0;
         if verts.is_empty() {
             self.notes.add("poly-empty", || {
-                (Some(pos), Some(label.clone()), "POLYLINE without vertices: nothing to read".into())
+                (
+                    Some(pos),
+                    Some(label.clone()),
+                    "POLYLINE without vertices: nothing to read".into(),
+                )
             });
         }
         if verts.iter().any(|v| v.bulge) && flags & 8 == 0 {
@@ -735,7 +832,11 @@ impl<'a> Parser<'a> {
             // 3D polyline in WCS; a spline-fit one lists its frame control points (flag
             // 16) beside the fitted vertices: keep the fitted curve.
             let spline = flags & 4 != 0 && verts.iter().any(|v| v.flags & 16 == 0);
-            let pts = verts.iter().filter(|v| !(spline && v.flags & 16 != 0)).map(|v| v.p).collect();
+            let pts = verts
+                .iter()
+                .filter(|v| !(spline && v.flags & 16 != 0))
+                .map(|v| v.p)
+                .collect();
             return Ok(Geom::Poly { pts, closed });
         }
         // 2D polyline: OCS x y, z = the vertex's own z when it has one (many writers put
@@ -804,7 +905,13 @@ impl<'a> Parser<'a> {
             if idx.len() < 3 {
                 let k = idx.len();
                 self.notes.add("pface-short", || {
-                    (Some(v.pos), Some(fl()), format!("polyface face {face} has {k} vertices (an edge, not a face): skipped"))
+                    (
+                        Some(v.pos),
+                        Some(fl()),
+                        format!(
+                            "polyface face {face} has {k} vertices (an edge, not a face): skipped"
+                        ),
+                    )
                 });
                 continue;
             }
@@ -814,12 +921,26 @@ impl<'a> Parser<'a> {
             }
         }
         let _ = pos;
-        Geom::Mesh { verts: points, tris, faces }
+        Geom::Mesh {
+            verts: points,
+            tris,
+            faces,
+        }
     }
 
-    fn polymesh(&mut self, label: &str, pos: usize, verts: &[Vertex<'a>], m: i64, n: i64, flags: i64) -> Geom<'a> {
+    fn polymesh(
+        &mut self,
+        label: &str,
+        pos: usize,
+        verts: &[Vertex<'a>],
+        m: i64,
+        n: i64,
+        flags: i64,
+    ) -> Geom<'a> {
         let have = verts.len() as i64;
-        let grid = m.checked_mul(n).filter(|&g| m >= 1 && n >= 1 && g <= MAX_GRID);
+        let grid = m
+            .checked_mul(n)
+            .filter(|&g| m >= 1 && n >= 1 && g <= MAX_GRID);
         let Some(grid) = grid.filter(|&g| g <= have) else {
             self.notes.add("pmesh-size", || {
                 (
@@ -828,7 +949,11 @@ impl<'a> Parser<'a> {
                     format!("polygon mesh of M x N = {m} x {n} vertices has {have} vertices: its faces were skipped and its vertices kept as points"),
                 )
             });
-            return Geom::Mesh { verts: verts.iter().map(|v| v.p).collect(), tris: Vec::new(), faces: 0 };
+            return Geom::Mesh {
+                verts: verts.iter().map(|v| v.p).collect(),
+                tris: Vec::new(),
+                faces: 0,
+            };
         };
         if grid < have {
             self.notes.add("pmesh-extra", || {
@@ -856,7 +981,11 @@ impl<'a> Parser<'a> {
                 faces += 1;
             }
         }
-        Geom::Mesh { verts: pts, tris, faces }
+        Geom::Mesh {
+            verts: pts,
+            tris,
+            faces,
+        }
     }
 }
 
@@ -890,7 +1019,11 @@ pub(super) fn ocs_axes(n: DVec3) -> Option<[[f64; 3]; 3]> {
         return None;
     }
     let n = n / len;
-    let ax = if n.x.abs() < 1.0 / 64.0 && n.y.abs() < 1.0 / 64.0 { DVec3::Y.cross(n) } else { DVec3::Z.cross(n) };
+    let ax = if n.x.abs() < 1.0 / 64.0 && n.y.abs() < 1.0 / 64.0 {
+        DVec3::Y.cross(n)
+    } else {
+        DVec3::Z.cross(n)
+    };
     let ax = ax.normalize();
     let ay = n.cross(ax).normalize();
     Some([ax.to_array(), ay.to_array(), n.to_array()])

@@ -2,11 +2,18 @@
 //!
 //! Read: POINT, LINE, 3DFACE, POLYLINE (3D polyline, polygon mesh, polyface mesh, 2D
 //! polyline in its OCS), LWPOLYLINE, MESH (level 0), and INSERT expanded recursively
-//! (block base point, scale, rotation, OCS, MINSERT arrays; nesting up to
-//! [`MAX_DEPTH`](emit::MAX_DEPTH), self-reference cycles skipped). Entities of
-//! the ENTITIES section (and records found outside any section) are model space;
-//! blocks contribute only through INSERT. Everything else (curves, text, solids,
-//! dimensions ...) is counted in `counts.skipped` and named in one grouped warning.
+//! (block base point, scale, rotation, OCS, MINSERT arrays; nesting up to 32 blocks
+//! deep, self-reference cycles skipped with a warning, an expansion past 10^6 block
+//! instances or 2 x 10^7 vertices refused with an error before it starts). Entities
+//! of the ENTITIES section (and records found outside any section) are model space;
+//! blocks contribute only through INSERT; paper space (group 67 = 1) is skipped.
+//! Everything else (curves, text, solids, dimensions ...) is counted in
+//! `counts.skipped` and named in one grouped warning.
+//!
+//! A 2D POLYLINE's z is its elevation (group 30 of the POLYLINE), except where a
+//! vertex carries a non-zero z of its own: many writers (Kirra's contours among them)
+//! leave the elevation 0 and put each contour's height on its vertices, and AutoCAD's
+//! rule would flatten those to z = 0. A conflict between the two is warned.
 //!
 //! Vertices: POINT and LINE end points and polyline vertices are kept as they are
 //! (`counts.points`, `counts.segments`); 3DFACE corners that are exactly equal are
@@ -24,7 +31,7 @@ use std::collections::HashMap;
 
 use super::ReadError;
 use crate::survey::{Survey, Warning};
-use entity::{Block, End, Ent, Parser};
+use entity::{Block, Ent, Parser, Stop};
 
 /// Read a DXF file (ASCII or binary).
 ///
@@ -52,18 +59,22 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         }
         if head.is("SECTION") {
             sections += 1;
-            let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
+            let section = p
+                .buf
+                .iter()
+                .find(|t| t.code == 2)
+                .map(|t| t.text().to_ascii_uppercase());
             let end = match section.as_deref() {
                 Some(b"ENTITIES") => p.entities(&mut model, false)?,
                 Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks)?,
                 _ => p.skip_section()?,
             };
             match end {
-                End::Eof => {
+                Stop::Eof => {
                     eof = true;
                     break;
                 }
-                End::Bytes => {
+                Stop::Bytes => {
                     unclosed = Some("a SECTION is not closed by ENDSEC");
                     break;
                 }
@@ -77,7 +88,11 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     }
     if outside {
         p.notes.add("outside", || {
-            (None, None, "entities outside any SECTION were read as model space".into())
+            (
+                None,
+                None,
+                "entities outside any SECTION were read as model space".into(),
+            )
         });
     }
     let mut extra: Vec<Warning> = Vec::new();
@@ -100,21 +115,29 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         } else {
             "no points, lines, polylines or faces were found".to_string()
         };
-        survey.warnings.push(Warning::new(name, format!("{what}: the file gives no survey data")));
+        survey.warnings.push(Warning::new(
+            name,
+            format!("{what}: the file gives no survey data"),
+        ));
     }
     Ok(survey)
 }
 
 /// The BLOCKS section: BLOCK ... ENDBLK definitions.
-fn read_blocks<'a>(p: &mut Parser<'a>, blocks: &mut HashMap<Vec<u8>, Block<'a>>) -> Result<End<'a>, ReadError> {
+fn read_blocks<'a>(
+    p: &mut Parser<'a>,
+    blocks: &mut HashMap<Vec<u8>, Block<'a>>,
+) -> Result<Stop<'a>, ReadError> {
     let mut next = p.next_record()?;
     loop {
-        let Some(head) = next else { return Ok(End::Bytes) };
+        let Some(head) = next else {
+            return Ok(Stop::Bytes);
+        };
         if head.is("ENDSEC") {
-            return Ok(End::EndSec);
+            return Ok(Stop::EndSec);
         }
         if head.is("EOF") {
-            return Ok(End::Eof);
+            return Ok(Stop::Eof);
         }
         if !head.is("BLOCK") {
             // ENDBLK without BLOCK, or an entity between blocks: nothing to instance.
@@ -133,10 +156,16 @@ fn read_blocks<'a>(p: &mut Parser<'a>, blocks: &mut HashMap<Vec<u8>, Block<'a>>)
             blocks.insert(key, block);
         }
         next = match end {
-            End::EndBlk => p.next_record()?,
-            End::Block(h) => {
+            Stop::EndBlk => p.next_record()?,
+            Stop::Block(h) => {
                 let pos = h.pos;
-                p.notes.add("endblk", || (Some(pos), None, "a BLOCK starts before the previous one ended (missing ENDBLK)".into()));
+                p.notes.add("endblk", || {
+                    (
+                        Some(pos),
+                        None,
+                        "a BLOCK starts before the previous one ended (missing ENDBLK)".into(),
+                    )
+                });
                 Some(h)
             }
             other => return Ok(other),
@@ -145,4 +174,5 @@ fn read_blocks<'a>(p: &mut Parser<'a>, blocks: &mut HashMap<Vec<u8>, Block<'a>>)
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap what they built
 mod tests;

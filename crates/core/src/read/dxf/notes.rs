@@ -1,7 +1,12 @@
 //! Grouped warnings: a big file with 10^5 degenerate faces gives one warning with a
 //! count and the first place, not 10^5 warnings.
 
+use std::collections::HashMap;
+
 use crate::survey::Warning;
+
+/// Most entity types named in the "skipped" warning; the rest are summed up.
+const MAX_NAMED: usize = 24;
 
 /// One kind of recoverable problem, its count and where it was first met.
 struct Note {
@@ -18,6 +23,8 @@ pub(super) struct Notes {
     list: Vec<Note>,
     /// Skipped entity types with counts, in the order first met.
     skipped: Vec<(String, usize)>,
+    /// Position of each type in `skipped` (a damaged file may invent many types).
+    skipped_at: HashMap<Vec<u8>, usize>,
     /// Entities skipped because they are in paper space.
     paper: usize,
 }
@@ -35,15 +42,22 @@ impl Notes {
             return;
         }
         let (line, entity, message) = what();
-        self.list.push(Note { key, count: 1, line, entity, message });
+        self.list.push(Note {
+            key,
+            count: 1,
+            line,
+            entity,
+            message,
+        });
     }
 
     /// Counts one skipped entity of type `kind`.
     pub fn skip(&mut self, kind: &[u8]) {
-        if let Some(s) = self.skipped.iter_mut().find(|s| s.0.as_bytes() == kind) {
-            s.1 += 1;
+        if let Some(&i) = self.skipped_at.get(kind) {
+            self.skipped[i].1 += 1;
         } else {
-            self.skipped.push((String::from_utf8_lossy(kind).into_owned(), 1));
+            self.skipped_at.insert(kind.to_vec(), self.skipped.len());
+            self.skipped.push((super::tags::shown(kind), 1));
         }
     }
 
@@ -56,7 +70,17 @@ impl Notes {
     pub fn finish(self, source: &str) -> Vec<Warning> {
         let mut out = Vec::new();
         if !self.skipped.is_empty() {
-            let list: Vec<String> = self.skipped.iter().map(|(k, n)| format!("{n} {k}")).collect();
+            let mut list: Vec<String> = self
+                .skipped
+                .iter()
+                .take(MAX_NAMED)
+                .map(|(k, n)| format!("{n} {k}"))
+                .collect();
+            if self.skipped.len() > MAX_NAMED {
+                let rest = &self.skipped[MAX_NAMED..];
+                let n: usize = rest.iter().map(|r| r.1).sum();
+                list.push(format!("{n} of {} other types", rest.len()));
+            }
             out.push(Warning::new(
                 source,
                 format!(
@@ -82,7 +106,12 @@ impl Notes {
             } else {
                 format!("{} ({} times; the first is shown)", n.message, n.count)
             };
-            out.push(Warning { source: source.into(), line: n.line, entity: n.entity, message });
+            out.push(Warning {
+                source: source.into(),
+                line: n.line,
+                entity: n.entity,
+                message,
+            });
         }
         out
     }

@@ -115,13 +115,46 @@ impl<'a> Tags<'a> {
                 });
             }
             at += 3;
-            // The first tag is (0, "SECTION") or (0, "EOF"): a 1-byte code 0 is followed by
-            // the text, a 2-byte code 0 by a second zero byte.
-            let two = bytes.get(at + 1) == Some(&0);
-            Ok(Tags { file, bytes, at, line: 0, binary: Some(two) })
+            // The first record is (0, "SECTION") or (0, "EOF"), perhaps after 999 comments:
+            // take the code width that reads it so. Failing that, a 2-byte code 0 is two
+            // zero bytes, a 1-byte one is followed by text.
+            let reads_as = |two: bool| {
+                let mut t = Tags {
+                    file,
+                    bytes,
+                    at,
+                    line: 0,
+                    binary: Some(two),
+                };
+                matches!(t.next_tag(), Ok(Some(tag)) if tag.code == 0 && (tag.is("SECTION") || tag.is("EOF")))
+            };
+            let two = if reads_as(true) {
+                true
+            } else if reads_as(false) {
+                false
+            } else {
+                bytes.get(at + 1) == Some(&0)
+            };
+            Ok(Tags {
+                file,
+                bytes,
+                at,
+                line: 0,
+                binary: Some(two),
+            })
         } else {
-            let at = if bytes.starts_with(b"\xEF\xBB\xBF") { 3 } else { 0 };
-            Ok(Tags { file, bytes, at, line: 1, binary: None })
+            let at = if bytes.starts_with(b"\xEF\xBB\xBF") {
+                3
+            } else {
+                0
+            };
+            Ok(Tags {
+                file,
+                bytes,
+                at,
+                line: 1,
+                binary: None,
+            })
         }
     }
 
@@ -131,7 +164,12 @@ impl<'a> Tags<'a> {
     }
 
     fn err(&self, pos: usize, message: String) -> ReadError {
-        ReadError { file: self.file.into(), line: Some(pos), entity: None, message }
+        ReadError {
+            file: self.file.into(),
+            line: Some(pos),
+            entity: None,
+            message,
+        }
     }
 
     /// The next tag, `None` at the end of the bytes.
@@ -156,11 +194,16 @@ impl<'a> Tags<'a> {
     fn next_ascii(&mut self) -> Result<Option<Tag<'a>>, ReadError> {
         loop {
             let pos = self.line;
-            let Some(code_line) = self.next_line() else { return Ok(None) };
+            let Some(code_line) = self.next_line() else {
+                return Ok(None);
+            };
             let code_text = code_line.trim_ascii();
             if code_text.is_empty() {
                 // Blank lines at the very end are harmless; elsewhere they break the pairs.
-                if self.bytes[self.at.min(self.bytes.len())..].iter().all(u8::is_ascii_whitespace) {
+                if self.bytes[self.at.min(self.bytes.len())..]
+                    .iter()
+                    .all(u8::is_ascii_whitespace)
+                {
                     return Ok(None);
                 }
                 return Err(self.err(
@@ -198,7 +241,11 @@ impl<'a> Tags<'a> {
             if code == 999 {
                 continue;
             }
-            return Ok(Some(Tag { code, val: Val::Str(value.trim_ascii()), pos }));
+            return Ok(Some(Tag {
+                code,
+                val: Val::Str(value.trim_ascii()),
+                pos,
+            }));
         }
     }
 
@@ -229,7 +276,9 @@ impl<'a> Tags<'a> {
 
     fn one_binary(&mut self, two: bool) -> Result<Option<Tag<'a>>, ReadError> {
         let start = self.at;
-        let Some(&first) = self.bytes.get(self.at) else { return Ok(None) };
+        let Some(&first) = self.bytes.get(self.at) else {
+            return Ok(None);
+        };
         let code = if two {
             let b = self.take(2, 0, start)?;
             i32::from(i16::from_le_bytes([b[0], b[1]]))
@@ -284,7 +333,7 @@ impl<'a> Tags<'a> {
                 Val::Str(s)
             }
         };
-        if code < 0 || code > 1071 {
+        if !(0..=1071).contains(&code) {
             return Err(self.err(
                 start + 1,
                 format!(
@@ -294,7 +343,11 @@ impl<'a> Tags<'a> {
                 ),
             ));
         }
-        Ok(Some(Tag { code, val, pos: start + 1 }))
+        Ok(Some(Tag {
+            code,
+            val,
+            pos: start + 1,
+        }))
     }
 }
 
@@ -309,6 +362,7 @@ pub(super) fn shown(s: &[u8]) -> String {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap what they built
 mod tests {
     use super::*;
 
@@ -323,7 +377,8 @@ mod tests {
 
     #[test]
     fn ascii_crlf_and_padding() {
-        let tags = all(b"  0\r\nSECTION\r\n  2\r\nENTITIES\r\n999\r\ncomment\r\n 10\r\n1.5\r\n").unwrap();
+        let tags =
+            all(b"  0\r\nSECTION\r\n  2\r\nENTITIES\r\n999\r\ncomment\r\n 10\r\n1.5\r\n").unwrap();
         assert_eq!(tags.len(), 3);
         assert_eq!(tags[0].code, 0);
         assert!(tags[0].is("SECTION"));
