@@ -18,10 +18,10 @@ impl Progress for Timer {
         if fraction == 0.0 || self.last.map(|(s, _)| s != stage).unwrap_or(true) {
             self.last = Some((stage, now));
         }
-        if fraction >= 1.0 {
-            if let Some((s, t)) = self.last {
-                self.times.push((s, (now - t).as_secs_f64()));
-            }
+        if fraction >= 1.0
+            && let Some((s, t)) = self.last
+        {
+            self.times.push((s, (now - t).as_secs_f64()));
         }
     }
 }

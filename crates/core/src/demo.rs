@@ -7,7 +7,6 @@ use std::fmt::Write as _;
 
 /// Shape of the generated pit (metres).
 #[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
 pub struct PitOptions {
     /// Samples along each side of the square survey area (grid x grid points).
     pub grid: usize,

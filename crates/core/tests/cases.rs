@@ -3,6 +3,8 @@
 //! (figures and fingerprints of the output). One runner walks them all.
 //! `QUARRY_BLESS=1 cargo test --test cases` rewrites the expected files.
 
+#![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
+
 use quarry_core::digest::fnv1a64_hex;
 use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
 use quarry_core::solid::sanity_check;

@@ -1,6 +1,8 @@
 //! The whole path on real third-party files from ../shared/data (read in place).
 //! Each test says plainly on stderr when it skips because the folder is absent.
 
+#![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
+
 use quarry_core::geom::Plane;
 use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
 use quarry_core::solid::{sanity_check, BrushSource, Surface};

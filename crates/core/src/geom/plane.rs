@@ -15,7 +15,7 @@ impl Plane {
     pub fn from_map_points(p: &[DVec3; 3]) -> Option<Plane> {
         let n = (p[2] - p[0]).cross(p[1] - p[0]);
         let len = n.length();
-        if !(len > 1e-12) || !len.is_finite() {
+        if len.partial_cmp(&1e-12) != Some(std::cmp::Ordering::Greater) || !len.is_finite() {
             return None;
         }
         let normal = n / len;

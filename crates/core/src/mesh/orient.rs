@@ -42,8 +42,7 @@ pub fn orient(mesh: &mut Mesh, adj: &Adjacency) -> Orientation {
             let t = queue[head] as usize;
             head += 1;
             members.push(t as u32);
-            for e in 0..3 {
-                let nb = adj.neighbours[t][e];
+            for &nb in &adj.neighbours[t] {
                 if nb == NO_NEIGHBOUR {
                     closed = false;
                     continue;
@@ -135,7 +134,7 @@ pub fn repair(mut mesh: Mesh) -> (Mesh, Vec<Warning>) {
         let [a, b, c] = mesh.corners(t);
         let n = triangle_normal(a, b, c).length();
         let longest = a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a));
-        if !(n > 1e-12 * longest) {
+        if n.partial_cmp(&(1e-12 * longest)) != Some(std::cmp::Ordering::Greater) {
             *k = false;
             degenerate += 1;
         }

@@ -5,7 +5,7 @@ use crate::survey::Warning;
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 /// Options for [`terrain`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 #[non_exhaustive]
 pub struct TerrainOptions {
     /// Peel long border triangles.
@@ -17,11 +17,6 @@ impl TerrainOptions {
     pub const DEFAULT_MAX_EDGE_FACTOR: f64 = 8.0;
 }
 
-impl Default for TerrainOptions {
-    fn default() -> Self {
-        TerrainOptions { max_edge: MaxEdge::default() }
-    }
-}
 
 #[derive(Clone, Copy)]
 struct Vertex {

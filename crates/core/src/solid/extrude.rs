@@ -87,10 +87,10 @@ fn prism(
     }
     let dirs = [0, 1, 2].map(|e| border_direction(adj, normals, t, e));
     let built = build(tri, [a, b, c], n, dirs, depth, t as u32);
-    if let Some((brush, converged, thickness)) = built {
-        if thickness >= min_thickness {
-            return Some((brush, converged, false));
-        }
+    if let Some((brush, converged, thickness)) = built
+        && thickness >= min_thickness
+    {
+        return Some((brush, converged, false));
     }
     let (brush, converged, _) = build(tri, [a, b, c], n, [n; 3], depth, t as u32)?;
     Some((brush, converged, true))

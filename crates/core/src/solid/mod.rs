@@ -12,7 +12,7 @@ mod units;
 pub use extrude::{extrude, Extrusion};
 pub use hull::{box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
-pub use sanity::{brush_vertices, sanity_check, BrushProblem};
+pub use sanity::{brush_vertices, check_brush, sanity_check, BrushProblem};
 pub use units::choose_units;
 
 use crate::geom::DVec3;
@@ -153,7 +153,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let bounds = surface.bounds();
     let units = choose_units(&bounds, depth_file, intrude, opts.scale, origin)?;
     let depth = depth_file * units.scale;
-    if !(depth >= opts.min_thickness) {
+    if depth.partial_cmp(&opts.min_thickness).is_none_or(|o| o == std::cmp::Ordering::Less) {
         return Err(SolidError::TooThin { offset: opts.offset, depth, min: opts.min_thickness });
     }
     // To map units; extruded surfaces are seen from inside, so flip them: the visible

@@ -138,10 +138,7 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 #[cold]
 #[inline(never)]
 pub fn push_f64_slow(out: &mut Vec<u8>, v: f64) {
-    debug_assert!(
-        v.is_finite() && v.abs() > FAST_LIMIT,
-        "push_f64: {v} cannot occur in a valid level"
-    );
+    debug_assert!(v.is_finite() && v.abs() > FAST_LIMIT, "push_f64: {v} cannot occur in a valid level");
     if !v.is_finite() {
         out.extend_from_slice(format!("{v}").as_bytes());
         return;

@@ -91,9 +91,9 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
 
 /// Append every brush. Brushes are formatted in fixed chunks of [`CHUNK`] in
 /// parallel (`par_chunks`), a wave of chunks at a time into buffers reused from
-/// wave to wave (warm in cache, no fresh pages), each wave concatenated in order:
-/// the bytes are the same for any thread count. With one thread the brushes are
-/// formatted straight into `out`.
+/// wave to wave (warm in cache, no fresh pages); while one wave is formatted the
+/// previous one is appended to `out` in order. The bytes are the same for any
+/// thread count. With one thread the brushes are formatted straight into `out`.
 fn push_brushes(out: &mut Vec<u8>, brushes: &[Brush], tails: &SideTails) {
     let threads = rayon::current_num_threads();
     if threads <= 1 || brushes.len() <= CHUNK {
@@ -102,18 +102,31 @@ fn push_brushes(out: &mut Vec<u8>, brushes: &[Brush], tails: &SideTails) {
         }
         return;
     }
-    let mut bufs: Vec<Vec<u8>> = vec![Vec::new(); threads * WAVE_PER_THREAD];
-    for wave in brushes.chunks(CHUNK * bufs.len()) {
-        wave.par_chunks(CHUNK).zip(bufs.par_iter_mut()).for_each(|(chunk, buf)| {
-            buf.clear();
-            for b in chunk {
-                push_brush(buf, b, tails);
-            }
-        });
-        let used = wave.len().div_ceil(CHUNK);
-        for buf in &bufs[..used] {
-            out.extend_from_slice(buf);
-        }
+    let per_wave = threads * WAVE_PER_THREAD;
+    let mut cur: Vec<Vec<u8>> = vec![Vec::new(); per_wave];
+    let mut prev: Vec<Vec<u8>> = vec![Vec::new(); per_wave];
+    let mut prev_used = 0;
+    for wave in brushes.chunks(CHUNK * per_wave) {
+        rayon::join(
+            || {
+                for buf in &prev[..prev_used] {
+                    out.extend_from_slice(buf);
+                }
+            },
+            || {
+                wave.par_chunks(CHUNK).zip(cur.par_iter_mut()).for_each(|(chunk, buf)| {
+                    buf.clear();
+                    for b in chunk {
+                        push_brush(buf, b, tails);
+                    }
+                });
+            },
+        );
+        std::mem::swap(&mut cur, &mut prev);
+        prev_used = wave.len().div_ceil(CHUNK);
+    }
+    for buf in &prev[..prev_used] {
+        out.extend_from_slice(buf);
     }
 }
 
@@ -164,9 +177,8 @@ impl SideTails {
             t.extend_from_slice(b" 0 0\n");
             t
         };
-        let row = |contents: u32| {
-            [make(&opts.texture, contents), make(CAULK, contents), make(&opts.sky, contents)]
-        };
+        let row =
+            |contents: u32| [make(&opts.texture, contents), make(CAULK, contents), make(&opts.sky, contents)];
         SideTails { tails: [row(0), row(CONTENTS_DETAIL)] }
     }
 
@@ -529,12 +541,17 @@ impl<'a> Parser<'a> {
                 (Tok::Quoted(k), line) => match self.expect_any("a value")? {
                     (Tok::Quoted(v), _) => e.keys.push((k.to_string(), v.to_string())),
                     (t, _) => {
-                        return Err(format!("line {line}: key \"{k}\" has no quoted value, found {}", show(t)));
+                        return Err(format!(
+                            "line {line}: key \"{k}\" has no quoted value, found {}",
+                            show(t)
+                        ));
                     }
                 },
                 (Tok::Open, _) => e.brushes.push(self.brush()?),
                 (Tok::Close, _) => return Ok(e),
-                (t, line) => return Err(format!("line {line}: expected a key, `{{` or `}}`, found {}", show(t))),
+                (t, line) => {
+                    return Err(format!("line {line}: expected a key, `{{` or `}}`, found {}", show(t)));
+                }
             }
         }
     }
@@ -629,10 +646,12 @@ pub(crate) mod tests {
     }
 
     fn unit_cube_level() -> Level {
-        let mut b = cube(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), true, BrushSource::Triangle(0), Surface::Visible);
+        let mut b =
+            cube(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), true, BrushSource::Triangle(0), Surface::Visible);
         b.sides[1].surface = Surface::Hidden;
         b.sides[4].surface = Surface::Sky;
-        let hull = cube(v(-64.0, -64.0, -80.0), v(64.0, 64.0, -64.0), false, BrushSource::Hull, Surface::Hidden);
+        let hull =
+            cube(v(-64.0, -64.0, -80.0), v(64.0, 64.0, -64.0), false, BrushSource::Hull, Surface::Hidden);
         level(vec![b, hull])
     }
 
@@ -647,8 +666,7 @@ pub(crate) mod tests {
         let world = &map.entities[0];
         let cube = &world.brushes[0];
         assert_eq!(cube.sides.len(), 6);
-        let mut normals: Vec<DVec3> =
-            cube.sides.iter().map(|s| s.plane().expect("plane").normal).collect();
+        let mut normals: Vec<DVec3> = cube.sides.iter().map(|s| s.plane().expect("plane").normal).collect();
         let expected = [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z];
         for (n, e) in normals.iter().zip(expected) {
             assert!((*n - e).length() < 1e-12, "{n} != {e}");
@@ -685,7 +703,8 @@ pub(crate) mod tests {
 
     #[test]
     fn coordinates_round_trip() {
-        let mut b = cube(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), true, BrushSource::Triangle(0), Surface::Visible);
+        let mut b =
+            cube(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), true, BrushSource::Triangle(0), Surface::Visible);
         let mut x: u64 = 12345;
         for s in &mut b.sides {
             for p in &mut s.points {
@@ -773,8 +792,10 @@ pub(crate) mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let e = parse_map("{\n\"classname\" \"worldspawn\"\n{\n( 0 0 x ) ( 0 1 1 ) ( 1 0 1 ) t 0 0 0 0.5 0.5 0 0 0\n}\n}\n")
-            .expect_err("bad number");
+        let e = parse_map(
+            "{\n\"classname\" \"worldspawn\"\n{\n( 0 0 x ) ( 0 1 1 ) ( 1 0 1 ) t 0 0 0 0.5 0.5 0 0 0\n}\n}\n",
+        )
+        .expect_err("bad number");
         assert!(e.starts_with("line 4:"), "{e}");
         let e = parse_map("{\n\"classname\" \"worldspawn\"\n{\n").expect_err("eof");
         assert!(e.contains("end of file"), "{e}");

@@ -174,11 +174,8 @@ fn piece_base(name: &str, n: usize, width: usize) -> String {
 /// do not close (which a valid level does not have).
 fn brush_box(b: &Brush) -> Aabb {
     let planes: Vec<Plane> = b.sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect();
-    let scale = b
-        .sides
-        .iter()
-        .flat_map(|s| s.points.iter())
-        .fold(1.0_f64, |m, p| m.max(p.abs().max_element()));
+    let scale =
+        b.sides.iter().flat_map(|s| s.points.iter()).fold(1.0_f64, |m, p| m.max(p.abs().max_element()));
     let eps = 1e-9 * scale + 1e-6;
     let mut bb = Aabb::EMPTY;
     let n = planes.len();
@@ -497,7 +494,7 @@ fn readme(name: &str, texture: &str, pieces: &[PieceInfo], width: usize) -> Stri
     s
 }
 
-/// Options of every zip entry: deflate, 1980-01-01 00:00, `rw-r--r--`, made by Unix
+/// Options of every zip entry: deflate level 4, 1980-01-01 00:00, `rw-r--r--`, made by Unix
 /// (whatever the host), so the archive's bytes are the same everywhere.
 fn entry_options() -> SimpleFileOptions {
     SimpleFileOptions::DEFAULT
@@ -505,10 +502,16 @@ fn entry_options() -> SimpleFileOptions {
         .last_modified_time(zip::DateTime::DEFAULT)
         .unix_permissions(0o644)
         .system(zip::System::Unix)
+        // Level 4 compresses this text as well as the default 6 in about half the time.
         .compression_level(Some(4))
 }
 
-fn build_zip(name: &str, mission: &str, readme: &str, pieces: Vec<PreparedZipFile>) -> zip::result::ZipResult<Vec<u8>> {
+fn build_zip(
+    name: &str,
+    mission: &str,
+    readme: &str,
+    pieces: Vec<PreparedZipFile>,
+) -> zip::result::ZipResult<Vec<u8>> {
     let options = entry_options();
     let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     zw.start_file(format!("{name}.mis"), options)?;
@@ -539,11 +542,18 @@ mod tests {
             let x = (i % 20) as f64 * 40.0 + 1000.0;
             let y = (i / 20) as f64 * 40.0 - 300.0;
             let z = ((i * 7) % 5) as f64 * 8.0;
-            let mut b = cube(v(x, y, z), v(x + 32.0, y + 32.0, z + 16.0), true, BrushSource::Triangle(i as u32), Surface::Hidden);
+            let mut b = cube(
+                v(x, y, z),
+                v(x + 32.0, y + 32.0, z + 16.0),
+                true,
+                BrushSource::Triangle(i as u32),
+                Surface::Hidden,
+            );
             b.sides[4].surface = Surface::Visible;
             brushes.push(b);
         }
-        let mut hull = cube(v(980.0, -320.0, -64.0), v(1820.0, 120.0, -48.0), false, BrushSource::Hull, Surface::Hidden);
+        let mut hull =
+            cube(v(980.0, -320.0, -64.0), v(1820.0, 120.0, -48.0), false, BrushSource::Hull, Surface::Hidden);
         hull.sides[4].surface = Surface::Sky;
         brushes.push(hull);
         let mut bounds = Aabb::EMPTY;
@@ -555,7 +565,10 @@ mod tests {
             brushes,
             worldspawn: vec![("message".into(), "ignored by Torque".into())],
             entities: vec![
-                Entity { classname: "info_player_start".into(), keys: vec![("origin".into(), "1024 -256 64".into())] },
+                Entity {
+                    classname: "info_player_start".into(),
+                    keys: vec![("origin".into(), "1024 -256 64".into())],
+                },
                 Entity { classname: "light".into(), keys: vec![("origin".into(), "0 0 0".into())] },
             ],
             units: MapUnits { origin: [0.0; 3], scale: 32.0 },
@@ -597,7 +610,16 @@ mod tests {
             let keys: Vec<&str> = world.keys.iter().map(|(k, _)| k.as_str()).collect();
             assert_eq!(
                 keys,
-                ["classname", "detail_number", "min_pixels", "geometry_scale", "light_geometry_scale", "ambient_color", "emergency_ambient_color", "mapversion"]
+                [
+                    "classname",
+                    "detail_number",
+                    "min_pixels",
+                    "geometry_scale",
+                    "light_geometry_scale",
+                    "ambient_color",
+                    "emergency_ambient_color",
+                    "mapversion"
+                ]
             );
             assert_eq!(world.get("mapversion"), Some("220"));
             assert_eq!(world.brushes.len(), info.brushes);

@@ -459,6 +459,7 @@ impl<'a> Parser<'a> {
                 90 => declared = Some(self.int(t, ctx)?),
                 70 => closed = self.int(t, ctx)? & 1 != 0,
                 10 => {
+                    stray_y |= !have_y;
                     pts.push(DVec3::new(self.coord(t, ctx)?, 0.0, f64::NAN));
                     have_y = false;
                 }
@@ -479,6 +480,7 @@ impl<'a> Parser<'a> {
                 _ => {}
             }
         }
+        stray_y |= !have_y;
         let ocs = self.extrusion(ctx, pos)?;
         for p in &mut pts {
             if p.z.is_nan() {
@@ -523,8 +525,9 @@ impl<'a> Parser<'a> {
                 (
                     Some(pos),
                     Some(label.clone()),
-                    "LWPOLYLINE has a group 20 (y) without a group 10 (x) before it: that value was \
-                     ignored; check the vertices"
+                    "LWPOLYLINE vertices and y values (groups 10 and 20) do not pair up: a vertex \
+                     without its y was read with y = 0, a y without its vertex was ignored; \
+                     check the vertices"
                         .into(),
                 )
             });

@@ -1,0 +1,24 @@
+//! Same input and options give byte-identical output at any thread count.
+
+#![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
+
+use quarry_core::demo::{pit, PitOptions};
+use quarry_core::pipeline::{convert, ConvertOptions, Input};
+
+fn run(threads: usize, input: &Input) -> (Vec<u8>, Vec<u8>) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let out = pool.install(|| convert(std::slice::from_ref(input), &ConvertOptions::default(), &mut quarry_core::NoProgress)).unwrap();
+    (out.map, out.torque_zip.unwrap())
+}
+
+#[test]
+fn output_does_not_depend_on_the_thread_count() {
+    // Large enough that every parallel stage splits its work into several chunks.
+    let input = Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 110, ..Default::default() }) };
+    let one = run(1, &input);
+    for threads in [2, 3, 8] {
+        let other = run(threads, &input);
+        assert!(one.0 == other.0, "map differs at {threads} threads");
+        assert!(one.1 == other.1, "torque zip differs at {threads} threads");
+    }
+}
