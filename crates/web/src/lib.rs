@@ -32,7 +32,7 @@ mod viewer;
 #[cfg(target_arch = "wasm32")]
 pub use panic::{install_panic_hook, take_panic};
 #[cfg(target_arch = "wasm32")]
-pub use worker::{convert, demo, thread_count, version};
+pub use worker::{convert, default_options, demo, thread_count, version};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 

@@ -14,7 +14,6 @@ use std::rc::Rc;
 use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 use web_sys::HtmlCanvasElement;
-use wgpu::util::DeviceExt;
 
 /// Clear colour (a dark slate), also what the tests call background.
 const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.07, g: 0.08, b: 0.10, a: 1.0 };
@@ -442,26 +441,39 @@ impl Viewer {
 }
 
 impl Viewer {
+    /// A GPU buffer filled by `queue.write_buffer` (not mapped at creation: Chrome's
+    /// WebGPU refuses mapped-at-creation buffers beyond a small size).
+    fn buffer(&self, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let size = (bytes.len() as u64).div_ceil(wgpu::COPY_BUFFER_ALIGNMENT) * wgpu::COPY_BUFFER_ALIGNMENT;
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let whole = bytes.len() - bytes.len() % wgpu::COPY_BUFFER_ALIGNMENT as usize;
+        if whole > 0 {
+            self.queue.write_buffer(&buffer, 0, &bytes[..whole]);
+        }
+        if whole < bytes.len() {
+            let mut tail = [0u8; wgpu::COPY_BUFFER_ALIGNMENT as usize];
+            tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
+            self.queue.write_buffer(&buffer, whole as u64, &tail);
+        }
+        buffer
+    }
+
     fn upload(&self, positions: &[f32], indices: Option<&[u32]>, label: &str) -> Option<Drawable> {
         if positions.is_empty() {
             return None;
         }
         let vertices: Vec<Vertex> =
             positions.chunks_exact(3).map(|p| Vertex { position: [p[0], p[1], p[2]] }).collect();
-        let vbuf = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
+        let vbuf = self.buffer(label, bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
         let (ibuf, count) = match indices {
-            Some(i) if !i.is_empty() => (
-                Some(self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: bytemuck::cast_slice(i),
-                    usage: wgpu::BufferUsages::INDEX,
-                })),
-                i.len() as u32,
-            ),
+            Some(i) if !i.is_empty() => {
+                (Some(self.buffer(label, bytemuck::cast_slice(i), wgpu::BufferUsages::INDEX)), i.len() as u32)
+            }
             Some(_) => return None,
             None => (None, vertices.len() as u32),
         };

@@ -153,6 +153,15 @@ pub fn demo(grid: u32) -> Uint8Array {
     Uint8Array::from(demo::pit(&o).as_slice())
 }
 
+/// The default options, as `convert` takes them (the page fills its form from them).
+///
+/// # Errors
+/// Never in practice (plain data).
+#[wasm_bindgen]
+pub fn default_options() -> Result<JsValue, JsError> {
+    to_js(&ConvertOptions::default())
+}
+
 /// Threads the pipeline runs on (1 in the single-threaded build).
 #[wasm_bindgen]
 pub fn thread_count() -> usize {

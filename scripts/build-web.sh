@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Build the web app: two wasm variants of crates/web and their wasm-bindgen glue.
+#   www/pkg     single-threaded (stable), page + worker, with the wgpu viewer
+#   www/pkg-mt  threaded (nightly, atomics, wasm-bindgen-rayon), worker only
+# plus ./coi-serviceworker.js (a service worker that makes plain static hosts cross-origin
+# isolated; it must sit beside index.html, since a service worker only controls pages at
+# or below its own folder).
+# Idempotent and quick on repeat: cargo caches, wasm-bindgen runs only on a newer .wasm.
+# Env: QUARRY_SKIP_SETUP=1 skips scripts/setup.sh; QUARRY_WEB_ST_ONLY=1 skips the threaded build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ "${QUARRY_SKIP_SETUP:-0}" != 1 ] && [ -f scripts/setup.sh ]; then
+  bash scripts/setup.sh
+fi
+
+NIGHTLY=nightly-2026-05-20
+TARGET=wasm32-unknown-unknown
+MAX_MEMORY=4294967296 # 4 GiB, the wasm32 limit
+say() { printf 'build-web: %s\n' "$*" >&2; }
+
+bindgen() { # wasm out-dir
+  local wasm=$1 out=$2
+  if [ -f "$out/quarry_web_bg.wasm" ] && [ "$out/quarry_web_bg.wasm" -nt "$wasm" ] && [ -f "$out/quarry_web.js" ]; then
+    say "$out is up to date"
+    return
+  fi
+  rm -rf "$out"
+  wasm-bindgen --target web --no-typescript --out-dir "$out" "$wasm"
+  say "$out: $(du -k "$out/quarry_web_bg.wasm" | cut -f1) KiB"
+}
+
+say "single-threaded build (stable)"
+env -u RUSTFLAGS CARGO_TARGET_DIR=target/wasm-st \
+  cargo build -p quarry-web --target "$TARGET" --release --locked
+bindgen target/wasm-st/$TARGET/release/quarry_web.wasm www/pkg
+
+if [ "${QUARRY_WEB_ST_ONLY:-0}" != 1 ]; then
+  say "threaded build ($NIGHTLY, build-std, atomics)"
+  # The threads flags live here only, never in a workspace-wide config.
+  RUSTFLAGS="-C target-feature=+atomics,+bulk-memory \
+-C link-arg=--shared-memory -C link-arg=--max-memory=$MAX_MEMORY -C link-arg=--import-memory \
+-C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size \
+-C link-arg=--export=__tls_align -C link-arg=--export=__tls_base" \
+  CARGO_TARGET_DIR=target/wasm-mt \
+    cargo "+$NIGHTLY" build -p quarry-web --target "$TARGET" --release --locked \
+      --no-default-features --features threads -Z build-std=panic_abort,std
+  bindgen target/wasm-mt/$TARGET/release/quarry_web.wasm www/pkg-mt
+fi
+
+# coi-serviceworker 0.1.7 (MIT) from npm, installed with the e2e test's packages.
+COI=tests/e2e/node_modules/coi-serviceworker/coi-serviceworker.min.js
+if [ ! -f "$COI" ] && command -v npm >/dev/null 2>&1; then
+  say "installing coi-serviceworker (npm, tests/e2e)"
+  (cd tests/e2e && npm ci --no-audit --no-fund --silent)
+fi
+if [ -f "$COI" ]; then
+  cmp -s "$COI" coi-serviceworker.js || cp "$COI" coi-serviceworker.js
+else
+  say "npm missing: no coi-serviceworker.js (fine with scripts/serve.py, which sends COOP/COEP itself)"
+fi
+say "done: python3 scripts/serve.py 8000  ->  http://127.0.0.1:8000/?demo=pit"

@@ -1,0 +1,92 @@
+// Quarry's pipeline worker (a module Worker): the page never runs the pipeline itself.
+//
+// Loads the threaded build (www/pkg-mt, rayon on Web Workers) when the page is
+// cross-origin isolated, else the single-threaded one (www/pkg).
+//
+// page -> worker  {type: 'convert', id, files: [{name, bytes}], demo?: grid, options}
+// worker -> page  {type: 'ready', build, threads, version, defaults, isolated}
+//                 {type: 'progress', id, stage, fraction}
+//                 {type: 'done', id, result, files}
+//                 {type: 'error', id, message, files, fatal}
+//                 {type: 'fatal', message}            (the worker cannot start)
+
+let wasm = null;
+
+async function load() {
+  let build = 'single';
+  let why = self.crossOriginIsolated ? '' : 'the page is not cross-origin isolated';
+  if (self.crossOriginIsolated) {
+    try {
+      const mt = await import('./pkg-mt/quarry_web.js');
+      await mt.default();
+      await mt.initThreadPool(Math.max(1, navigator.hardwareConcurrency || 2));
+      wasm = mt;
+      build = 'threads';
+    } catch (e) {
+      why = `the threaded build failed to start (${e?.message ?? e})`;
+      console.warn(`Quarry: ${why}; using the single-threaded build`);
+    }
+  }
+  if (!wasm) {
+    const st = await import('./pkg/quarry_web.js');
+    await st.default();
+    wasm = st;
+  }
+  postMessage({
+    type: 'ready',
+    build,
+    why,
+    threads: wasm.thread_count(),
+    version: wasm.version(),
+    defaults: wasm.default_options(),
+    isolated: !!self.crossOriginIsolated,
+  });
+}
+
+const ready = load().catch((e) => {
+  postMessage({ type: 'fatal', message: `the converter could not start: ${e?.message ?? e}` });
+  throw e;
+});
+
+function buffersOf(result) {
+  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points];
+  return list.filter((a) => a && a.buffer instanceof ArrayBuffer).map((a) => a.buffer);
+}
+
+function convert({ id, files, demo, options }) {
+  if (demo) {
+    files = [{ name: 'demo-pit.xyz', bytes: wasm.demo(demo) }];
+  }
+  const names = files.map((f) => f.name);
+  // Progress, thinned out: a stage change, its end, or every 1% / 50 ms.
+  let last = { stage: '', fraction: -1, time: 0 };
+  const onProgress = (stage, fraction) => {
+    const now = performance.now();
+    if (stage !== last.stage || fraction >= 1 || fraction - last.fraction >= 0.01 || now - last.time > 50) {
+      last = { stage, fraction, time: now };
+      postMessage({ type: 'progress', id, stage, fraction });
+    }
+  };
+  let result;
+  try {
+    result = wasm.convert(files, options ?? {}, onProgress);
+  } catch (e) {
+    const panic = wasm.take_panic();
+    const fatal = !!panic || e instanceof WebAssembly.RuntimeError;
+    const message = panic ?? (fatal ? `internal error (${e.message}); please report it with the input file` : e?.message ?? String(e));
+    postMessage({ type: 'error', id, message, files: names, fatal });
+    if (fatal) close(); // The module may be broken after a trap: the page starts a new worker.
+    return;
+  }
+  postMessage({ type: 'done', id, result, files: names }, buffersOf(result));
+}
+
+self.onmessage = async (event) => {
+  const msg = event.data;
+  try {
+    await ready;
+  } catch {
+    return;
+  }
+  if (msg?.type === 'convert') convert(msg);
+};
