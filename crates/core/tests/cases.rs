@@ -48,6 +48,30 @@ fn expected_text(products: &Products) -> String {
     )
 }
 
+/// What q3map2 reads is the text, with its rounded coordinates: parse the written
+/// map back and check every brush as it will be compiled.
+fn written_brushes_are_sane(dir: &Path, out: &Products) {
+    use quarry_core::solid::{check_brush, Brush, BrushSource, Side, Surface};
+    let text = std::str::from_utf8(&out.map).unwrap();
+    let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
+    assert_eq!(parsed.entities[0].classname(), Some("worldspawn"));
+    assert_eq!(parsed.brush_count(), out.stats.brushes, "{}", dir.display());
+    let mut detail = 0;
+    for (i, b) in parsed.entities[0].brushes.iter().enumerate() {
+        let brush = Brush {
+            sides: b.sides.iter().map(|s| Side { points: s.points, surface: Surface::Hidden }).collect(),
+            detail: false,
+            source: BrushSource::Hull,
+        };
+        let problems = check_brush(&brush);
+        assert!(problems.is_empty(), "{}: written brush {i}: {problems:?}", dir.display());
+        if b.sides.iter().all(|s| s.numbers.get(5) == Some(&134217728.0)) {
+            detail += 1;
+        }
+    }
+    assert_eq!(detail, out.stats.prisms, "every prism is detail, the hull structural");
+}
+
 #[test]
 fn every_case_folder_gives_its_expected_output() {
     let mut names: Vec<PathBuf> = std::fs::read_dir(cases_dir())
@@ -83,6 +107,7 @@ fn every_case_folder_gives_its_expected_output() {
         let out = convert(&[input], &opts, &mut quarry_core::NoProgress).unwrap();
         let problems = sanity_check(&out.level);
         assert!(problems.is_empty(), "{}: {:?}", dir.display(), &problems[..problems.len().min(5)]);
+        written_brushes_are_sane(&dir, &out);
         let got = expected_text(&out);
         let path = dir.join("expected.toml");
         if bless {

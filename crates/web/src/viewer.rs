@@ -48,6 +48,8 @@ struct Drawable {
 #[wasm_bindgen]
 pub struct Viewer {
     canvas: HtmlCanvasElement,
+    /// Kept alive for the surface's sake.
+    _instance: wgpu::Instance,
     surface: wgpu::Surface<'static>,
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -71,6 +73,7 @@ fn js_err(e: impl std::fmt::Display) -> JsError {
 }
 
 struct Opened {
+    instance: wgpu::Instance,
     surface: wgpu::Surface<'static>,
     adapter: wgpu::Adapter,
     backend: &'static str,
@@ -89,7 +92,7 @@ async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String
                 let surface = instance
                     .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
                     .map_err(|e| format!("WebGPU canvas: {e}"))?;
-                return Ok(Opened { surface, adapter, backend: "webgpu" });
+                return Ok(Opened { instance, surface, adapter, backend: "webgpu" });
             }
             Ok(_) => why = "no WebGPU adapter".into(),
             Err(e) => why = format!("no WebGPU adapter: {e}"),
@@ -112,7 +115,7 @@ async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String
         })
         .await
         .map_err(|e| format!("neither WebGPU nor WebGL2 is available: {e} ({why})"))?;
-    Ok(Opened { surface, adapter, backend: "webgl2" })
+    Ok(Opened { instance, surface, adapter, backend: "webgl2" })
 }
 
 fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
@@ -205,7 +208,7 @@ impl Viewer {
     #[wasm_bindgen(js_name = create)]
     pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
         let prefer = prefer.unwrap_or_default();
-        let Opened { surface, adapter, backend } = open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+        let Opened { instance, surface, adapter, backend } = open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
         let base = if backend == "webgl2" {
             wgpu::Limits::downlevel_webgl2_defaults()
         } else {
@@ -280,6 +283,7 @@ impl Viewer {
         let camera = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), width as f32 / height as f32);
         Ok(Viewer {
             canvas,
+            _instance: instance,
             surface,
             device,
             queue,
