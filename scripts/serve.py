@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """Serve the Quarry web app from the repository root on 127.0.0.1.
 
-    python3 scripts/serve.py [PORT]      (default 8000; 0 picks a free port)
+    python3 scripts/serve.py [--plain] [PORT]   (default 8000; 0 picks a free port)
 
 Sends Cross-Origin-Opener-Policy: same-origin and Cross-Origin-Embedder-Policy:
 require-corp, so the page is cross-origin isolated and the threaded build runs; the
 right MIME types for .wasm and .js; and no caching, so a rebuild shows at once.
 Prints the URL of the demo once it listens.
+
+--plain leaves out COOP/COEP, like a plain static host (the tests use it for the
+single-threaded fallback and the service-worker path).
 """
 
 import http.server
@@ -30,13 +33,17 @@ class Handler(http.server.SimpleHTTPRequestHandler):
         ".svg": "image/svg+xml",
     }
 
+    # Send COOP/COEP (off with --plain).
+    isolate = True
+
     def __init__(self, *args, **kwargs):
         super().__init__(*args, directory=ROOT, **kwargs)
 
     def end_headers(self):
-        self.send_header("Cross-Origin-Opener-Policy", "same-origin")
-        self.send_header("Cross-Origin-Embedder-Policy", "require-corp")
-        self.send_header("Cross-Origin-Resource-Policy", "same-origin")
+        if self.isolate:
+            self.send_header("Cross-Origin-Opener-Policy", "same-origin")
+            self.send_header("Cross-Origin-Embedder-Policy", "require-corp")
+            self.send_header("Cross-Origin-Resource-Policy", "same-origin")
         self.send_header("Cache-Control", "no-store, must-revalidate")
         self.send_header("Expires", "0")
         super().end_headers()
@@ -52,7 +59,11 @@ class Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
 
 
 def main():
-    port = int(sys.argv[1]) if len(sys.argv) > 1 else 8000
+    args = sys.argv[1:]
+    if "--plain" in args:
+        args.remove("--plain")
+        Handler.isolate = False
+    port = int(args[0]) if args else 8000
     with Server(("127.0.0.1", port), Handler) as httpd:
         port = httpd.server_address[1]
         print(f"http://127.0.0.1:{port}/?demo=pit", flush=True)

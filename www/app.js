@@ -26,6 +26,8 @@ const state = {
   runId: 0,
   running: null, // {id, input, started}
   lastInput: null, // {label, files?, demo?}
+  last: null, // figures of the last conversion
+  scene: null, // {positions, indices, points} shown in the view
   viewer: null,
   urls: [],
   renderQueued: false,
@@ -143,6 +145,7 @@ function resetStages() {
 }
 
 function showProgress(stage, fraction) {
+  if (state.running) state.running.stage = stage;
   const index = STAGES.findIndex(([k]) => k === stage);
   STAGES.forEach(([key], i) => {
     const li = $(`stage-${key}`);
@@ -186,10 +189,14 @@ function showConversionError(msg) {
   const label = files.length ? files.join(', ') : 'the input';
   const named = files.some((f) => msg.message.includes(f));
   const detail = named || !files.length ? msg.message : `${files.join(', ')}: ${msg.message}`;
+  // The core's read errors start with the file name and say where and what to fix.
+  const inFile = files.some((f) => msg.message.startsWith(`${f}:`) || msg.message.startsWith(`${f} `));
   const advice = msg.fatal
     ? 'The converter hit an internal error and was restarted. Please report it with the file; other files still work.'
-    : 'Check that the file is a survey export (DXF, XYZ/CSV points, PLY, OBJ, STL) and not damaged, ' +
-      'or change the settings (e.g. Mesh: Delaunay, a different Offset), then convert again.';
+    : inFile
+      ? 'Fix the file at that place or export it again from the survey software, then drop it here again.'
+      : 'Check that the files are survey exports (DXF, XYZ/CSV points, PLY, OBJ, STL), ' +
+        'or change the settings (e.g. Mesh: Delaunay, another Offset or Max edge), then convert again.';
   showError(`Could not convert ${label}.`, detail, advice);
 }
 
@@ -273,6 +280,7 @@ function showResult(msg, opts) {
   const build = state.info?.build === 'threads' ? 'threaded' : 'single-threaded';
   figure(dl, 'threads', 'Threads', `${result.threads} (${build} build)`, result.threads);
 
+  state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files };
   showWarnings(result.warnings);
   showStageTimes(t);
   $('results').hidden = false;
@@ -280,15 +288,9 @@ function showResult(msg, opts) {
   $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
   document.body.dataset.state = 'done';
 
-  if (state.viewer) {
-    try {
-      state.viewer.set_mesh(result.surface.positions, result.surface.indices);
-      state.viewer.set_points(result.points);
-      requestRender();
-    } catch (e) {
-      console.error('viewer', e);
-    }
-  }
+  $('empty').hidden = true;
+  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points };
+  showScene();
 }
 
 // ---------- worker ----------
@@ -344,6 +346,8 @@ function onWorkerMessage(msg) {
     finishRun();
     showResult(msg, opts);
   } else if (msg.type === 'error') {
+    const stage = state.running.stage ?? 'read';
+    $(`stage-${stage}`)?.classList.add('failed');
     finishRun();
     showConversionError(msg);
     $('status').textContent = 'Conversion failed.';
@@ -415,11 +419,22 @@ function requestRender() {
   state.renderQueued = true;
   requestAnimationFrame(() => {
     state.renderQueued = false;
+    const v = state.viewer;
+    if (!v) return;
+    if (v.is_lost()) {
+      recoverViewer();
+      return;
+    }
     try {
-      state.viewer.render();
+      v.render();
     } catch (e) {
       console.error('render', e);
     }
+    // The device may be lost right after a frame (a reset, or headless Chromium on WebGPU).
+    clearTimeout(state.lostCheck);
+    state.lostCheck = setTimeout(() => {
+      if (state.viewer === v && v.is_lost()) recoverViewer();
+    }, 250);
   });
 }
 
@@ -436,31 +451,77 @@ function fitCanvas() {
   requestRender();
 }
 
-async function startViewer() {
+function showScene() {
+  const v = state.viewer;
+  const scene = state.scene;
+  if (!v || !scene) return;
+  try {
+    v.set_mesh(scene.positions, scene.indices);
+    v.set_points(scene.points);
+  } catch (e) {
+    console.error('viewer', e);
+  }
+  requestRender();
+}
+
+/** Open a viewer on the current canvas; `prefer`: 'webgpu', 'webgl2' or undefined. */
+async function openViewer(prefer, note = '') {
   const canvas = $('canvas');
   fitCanvas();
   try {
-    await initViewerModule();
-    const prefer = params.get('backend') ?? undefined;
     state.viewer = await Viewer.create(canvas, prefer);
-    const backend = state.viewer.backend();
-    $('backend').textContent = `3D view: ${backend === 'webgpu' ? 'WebGPU' : 'WebGL2'}`;
-    document.body.dataset.backend = backend;
-    state.viewer.set_show_points($('show-points').checked);
-    fitCanvas();
   } catch (e) {
+    state.viewer = null;
     $('backend').textContent = `3D view unavailable: ${e?.message ?? e}`;
     document.body.dataset.backend = 'none';
     return;
   }
+  const backend = state.viewer.backend();
+  $('backend').textContent = `3D view: ${backend === 'webgpu' ? 'WebGPU' : 'WebGL2'}${note}`;
+  document.body.dataset.backend = backend;
+  const fig = $('fig-backend');
+  if (fig) {
+    fig.textContent = backend === 'webgpu' ? 'WebGPU' : 'WebGL2';
+    fig.dataset.value = backend;
+  }
+  state.viewer.set_show_points($('show-points').checked);
+  bindCanvas(canvas);
+  fitCanvas();
+  showScene();
+}
 
+/** The GPU device is gone: a new canvas (it keeps its first context type) and WebGL2. */
+async function recoverViewer() {
+  if (state.recovering) return;
+  state.recovering = true;
+  const old = state.viewer;
+  const was = old?.backend();
+  state.viewer = null;
+  old?.free();
+  const fresh = $('canvas').cloneNode(false);
+  $('canvas').replaceWith(fresh);
+  state.resizeObserver?.disconnect();
+  state.resizeObserver = new ResizeObserver(fitCanvas);
+  state.resizeObserver.observe(fresh);
+  state.recoveries = (state.recoveries ?? 0) + 1;
+  if (state.recoveries <= 3) {
+    await openViewer('webgl2', was === 'webgpu' ? ' (WebGPU device was lost)' : ' (GPU device was reset)');
+  } else {
+    $('backend').textContent = '3D view unavailable: the GPU device keeps getting lost';
+  }
+  state.recovering = false;
+}
+
+function bindCanvas(canvas) {
+  if (canvas.dataset.bound) return;
+  canvas.dataset.bound = '1';
   let drag = null;
   canvas.addEventListener('pointerdown', (e) => {
     canvas.setPointerCapture(e.pointerId);
     drag = { x: e.clientX, y: e.clientY, pan: e.button === 1 || e.button === 2 || e.shiftKey };
   });
   canvas.addEventListener('pointermove', (e) => {
-    if (!drag) return;
+    if (!drag || !state.viewer) return;
     const dx = e.clientX - drag.x;
     const dy = e.clientY - drag.y;
     drag.x = e.clientX;
@@ -477,6 +538,7 @@ async function startViewer() {
     'wheel',
     (e) => {
       e.preventDefault();
+      if (!state.viewer) return;
       const scale = e.deltaMode === 1 ? 33 : e.deltaMode === 2 ? 400 : 1;
       state.viewer.zoom(e.deltaY * scale);
       requestRender();
@@ -484,10 +546,11 @@ async function startViewer() {
     { passive: false },
   );
   canvas.addEventListener('dblclick', () => {
-    state.viewer.reset_view();
+    state.viewer?.reset_view();
     requestRender();
   });
   canvas.addEventListener('keydown', (e) => {
+    if (!state.viewer) return;
     const step = 20;
     const keys = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, -step], ArrowDown: [0, step] };
     if (keys[e.key]) {
@@ -498,7 +561,19 @@ async function startViewer() {
     else return;
     requestRender();
   });
-  new ResizeObserver(fitCanvas).observe(canvas);
+}
+
+async function startViewer() {
+  fitCanvas();
+  try {
+    await initViewerModule();
+  } catch (e) {
+    $('backend').textContent = `3D view unavailable: ${e?.message ?? e}`;
+    return;
+  }
+  state.resizeObserver = new ResizeObserver(fitCanvas);
+  state.resizeObserver.observe($('canvas'));
+  await openViewer(params.get('backend') ?? undefined);
 }
 
 // ---------- wiring ----------
@@ -546,6 +621,20 @@ function wire() {
     requestRender();
   });
 }
+
+// A read-only handle for the browser tests and the timing script.
+window.quarry = Object.freeze({
+  get viewer() {
+    return state.viewer;
+  },
+  get info() {
+    return state.info;
+  },
+  get last() {
+    return state.last;
+  },
+  requestRender,
+});
 
 settingsFromUrl();
 resetStages();

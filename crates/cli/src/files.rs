@@ -31,18 +31,11 @@ pub fn read_input(path: Option<&Path>) -> Result<Input> {
         _ => {
             let mut stdin = std::io::stdin().lock();
             if stdin.is_terminal() {
-                bail!(
-                    "no input: give a file name, or pipe the data in (e.g. `quarry ... < pit.dxf`)"
-                );
+                bail!("no input: give a file name, or pipe the data in (e.g. `quarry ... < pit.dxf`)");
             }
             let mut bytes = Vec::new();
-            stdin
-                .read_to_end(&mut bytes)
-                .with_context(|| format!("cannot read {STDIN}"))?;
-            Ok(Input {
-                name: STDIN.into(),
-                bytes,
-            })
+            stdin.read_to_end(&mut bytes).with_context(|| format!("cannot read {STDIN}"))?;
+            Ok(Input { name: STDIN.into(), bytes })
         }
     }
 }
@@ -56,9 +49,7 @@ pub struct Output {
 impl Output {
     /// `--output` as given.
     pub fn new(path: Option<&Path>) -> Output {
-        Output {
-            path: path.filter(|p| !is_dash(p)).map(Path::to_path_buf),
-        }
+        Output { path: path.filter(|p| !is_dash(p)).map(Path::to_path_buf) }
     }
 
     /// The file name shown in status lines, or [`STDOUT`].
@@ -71,10 +62,7 @@ impl Output {
 
     /// The file's stem (`pit` for `out/pit.map`), if writing to a file.
     pub fn stem(&self) -> Option<String> {
-        self.path
-            .as_ref()?
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
+        self.path.as_ref()?.file_stem().map(|s| s.to_string_lossy().into_owned())
     }
 
     /// The path, if writing to a file.
@@ -99,9 +87,7 @@ impl Output {
     /// The file or stdout cannot be written.
     pub fn write(&self, bytes: &[u8]) -> Result<()> {
         match &self.path {
-            Some(p) => {
-                std::fs::write(p, bytes).with_context(|| format!("cannot write {}", p.display()))
-            }
+            Some(p) => std::fs::write(p, bytes).with_context(|| format!("cannot write {}", p.display())),
             None => {
                 let mut out = std::io::stdout().lock();
                 out.write_all(bytes)

@@ -26,16 +26,8 @@ mod tests {
 
     #[test]
     fn writes_one_based_faces_and_exact_coordinates() {
-        let v = [
-            DVec3::new(477_971.068_435_67, 0.1, -2.0),
-            DVec3::X,
-            DVec3::Y,
-        ];
-        let text = String::from_utf8(write_mesh(&v, &[[0, 1, 2]], "quarry origin 1 2 3"))
-            .unwrap_or_default();
-        assert_eq!(
-            text,
-            "# quarry origin 1 2 3\nv 477971.06843567 0.1 -2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
-        );
+        let v = [DVec3::new(477_971.068_435_67, 0.1, -2.0), DVec3::X, DVec3::Y];
+        let text = String::from_utf8(write_mesh(&v, &[[0, 1, 2]], "quarry origin 1 2 3")).unwrap_or_default();
+        assert_eq!(text, "# quarry origin 1 2 3\nv 477971.06843567 0.1 -2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     }
 }

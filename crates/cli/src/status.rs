@@ -23,10 +23,7 @@ pub struct Status {
 impl Status {
     /// Status of `tool` (the subcommand's name, the prefix of every line).
     pub fn new(tool: &'static str) -> Status {
-        Status {
-            tool,
-            bar: ProgressBar::hidden(),
-        }
+        Status { tool, bar: ProgressBar::hidden() }
     }
 
     /// The prefix of every line.
@@ -73,12 +70,7 @@ impl Status {
         } else {
             ProgressBar::hidden()
         };
-        Clock {
-            bar: self.bar.clone(),
-            stages: stages.to_vec(),
-            times: Vec::new(),
-            started: Instant::now(),
-        }
+        Clock { bar: self.bar.clone(), stages: stages.to_vec(), times: Vec::new(), started: Instant::now() }
     }
 
     /// Take the bar off the screen (before the final lines).
@@ -106,11 +98,7 @@ pub struct Clock {
 impl Progress for Clock {
     fn report(&mut self, stage: Stage, fraction: f64) {
         let now = Instant::now();
-        let fraction = if fraction.is_finite() {
-            fraction.clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let fraction = if fraction.is_finite() { fraction.clamp(0.0, 1.0) } else { 0.0 };
         match self.times.last_mut() {
             Some(t) if t.stage == stage => {}
             last => {
@@ -118,11 +106,7 @@ impl Progress for Clock {
                 if let Some(t) = last {
                     t.end.get_or_insert(now);
                 }
-                self.times.push(StageTime {
-                    stage,
-                    start: now,
-                    end: None,
-                });
+                self.times.push(StageTime { stage, start: now, end: None });
                 self.bar.set_message(stage.name());
             }
         }
@@ -130,8 +114,7 @@ impl Progress for Clock {
             t.end = Some(now);
         }
         if let Some(i) = self.stages.iter().position(|s| *s == stage) {
-            self.bar
-                .set_position(i as u64 * TICKS + (fraction * TICKS as f64) as u64);
+            self.bar.set_position(i as u64 * TICKS + (fraction * TICKS as f64) as u64);
         }
     }
 }
@@ -140,10 +123,7 @@ impl Clock {
     /// Time spent in each stage, in the order they ran (a stage run twice shows twice).
     pub fn times(&self) -> Vec<(Stage, Duration)> {
         let now = Instant::now();
-        self.times
-            .iter()
-            .map(|t| (t.stage, t.end.unwrap_or(now).duration_since(t.start)))
-            .collect()
+        self.times.iter().map(|t| (t.stage, t.end.unwrap_or(now).duration_since(t.start))).collect()
     }
 
     /// Time since the clock was made.

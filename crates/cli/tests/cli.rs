@@ -13,9 +13,7 @@ const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
 
 /// A fresh scratch folder per test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli")
-        .join(name);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli").join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch folder");
     dir
@@ -52,11 +50,7 @@ fn stderr(out: &Output) -> String {
 /// Run and insist on success; return stderr.
 fn ok(args: &[&str]) -> String {
     let out = run(args);
-    assert!(
-        out.status.success(),
-        "quarry {args:?} failed:\n{}",
-        stderr(&out)
-    );
+    assert!(out.status.success(), "quarry {args:?} failed:\n{}", stderr(&out));
     stderr(&out)
 }
 
@@ -65,10 +59,7 @@ fn corpus(file: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!(
-            "SKIPPED: the corpus file {} is absent (../shared/data beside the project)",
-            p.display()
-        );
+        eprintln!("SKIPPED: the corpus file {} is absent (../shared/data beside the project)", p.display());
         None
     }
 }
@@ -80,82 +71,41 @@ fn s(p: &Path) -> &str {
 #[test]
 fn the_four_steps_give_the_same_map_as_convert() {
     let dir = scratch("steps");
-    let (xyz, points, tss) = (
-        dir.join("pit.xyz"),
-        dir.join("pit.points"),
-        dir.join("pit.tss"),
-    );
+    let (xyz, points, tss) = (dir.join("pit.xyz"), dir.join("pit.points"), dir.join("pit.tss"));
     let (steps_map, convert_map) = (dir.join("steps.map"), dir.join("convert.map"));
     let log = ok(&["demo", "--grid", "40", "-o", s(&xyz)]);
-    assert!(
-        log.contains("demo - ") && log.contains("contains 1600 points"),
-        "{log}"
-    );
+    assert!(log.contains("demo - ") && log.contains("contains 1600 points"), "{log}");
 
     let log = ok(&["ascii2points", "--output", s(&points), s(&xyz)]);
-    assert!(
-        log.contains(&format!("ascii2points - Reading {}...", s(&xyz))),
-        "{log}"
-    );
-    assert!(
-        log.contains(&format!(
-            "ascii2points - {} contains 1600 points, 0 faces",
-            s(&xyz)
-        )),
-        "{log}"
-    );
-    assert!(
-        log.contains(&format!(
-            "ascii2points - {} contains 1600 points",
-            s(&points)
-        )),
-        "{log}"
-    );
+    assert!(log.contains(&format!("ascii2points - Reading {}...", s(&xyz))), "{log}");
+    assert!(log.contains(&format!("ascii2points - {} contains 1600 points, 0 faces", s(&xyz))), "{log}");
+    assert!(log.contains(&format!("ascii2points - {} contains 1600 points", s(&points))), "{log}");
 
     let log = ok(&["points2tss", "-o", s(&tss), s(&points)]);
-    assert!(
-        log.contains(&format!("points2tss - {} contains ", s(&tss))) && log.contains(" faces"),
-        "{log}"
-    );
+    assert!(log.contains(&format!("points2tss - {} contains ", s(&tss))) && log.contains(" faces"), "{log}");
 
     let log = ok(&["tss2map", "-o", s(&steps_map), s(&tss)]);
-    for want in [
-        "tss2map - Offset is ",
-        "tss2map - Scale is 32 map units per unit, origin (",
-        " hull brushes",
-    ] {
+    for want in
+        ["tss2map - Offset is ", "tss2map - Scale is 32 map units per unit, origin (", " hull brushes"]
+    {
         assert!(log.contains(want), "no '{want}' in\n{log}");
     }
-    assert!(
-        log.contains(&format!("tss2map - {} is complete", s(&steps_map))),
-        "{log}"
-    );
+    assert!(log.contains(&format!("tss2map - {} is complete", s(&steps_map))), "{log}");
 
     let log = ok(&["convert", "--output", s(&convert_map), s(&xyz)]);
     assert!(log.contains("convert - total"), "{log}");
     for stage in ["read", "cloud", "reconstruct", "repair", "solid", "write"] {
-        assert!(
-            log.contains(&format!("convert - {stage} ")),
-            "no time for {stage} in\n{log}"
-        );
+        assert!(log.contains(&format!("convert - {stage} ")), "no time for {stage} in\n{log}");
     }
     let a = std::fs::read(&steps_map).expect("steps map");
     let b = std::fs::read(&convert_map).expect("convert map");
     assert!(!a.is_empty());
-    assert!(
-        a == b,
-        "the four steps and convert made different maps ({} and {} bytes)",
-        a.len(),
-        b.len()
-    );
+    assert!(a == b, "the four steps and convert made different maps ({} and {} bytes)", a.len(), b.len());
 
     // The .points and .tss files keep absolute coordinates and say where the origin is.
     let head = std::fs::read(&tss).expect("tss");
     let text = String::from_utf8_lossy(&head[..head.len().min(400)]).into_owned();
-    assert!(
-        text.starts_with("ply\n") && text.contains("comment quarry origin "),
-        "{text}"
-    );
+    assert!(text.starts_with("ply\n") && text.contains("comment quarry origin "), "{text}");
 }
 
 #[test]
@@ -167,10 +117,7 @@ fn stdin_and_stdout_pipe_through_every_step() {
     assert!(points.status.success(), "{}", stderr(&points));
     let log = stderr(&points);
     assert!(log.contains("ascii2points - Reading <stdin>..."), "{log}");
-    assert!(
-        log.contains("ascii2points - <stdout> contains 576 points"),
-        "{log}"
-    );
+    assert!(log.contains("ascii2points - <stdout> contains 576 points"), "{log}");
     let tss = run_with(&["points2tss", "-"], Some(&points.stdout));
     assert!(tss.status.success(), "{}", stderr(&tss));
     assert!(stderr(&tss).contains("points2tss - <stdout> contains "));
@@ -181,14 +128,7 @@ fn stdin_and_stdout_pipe_through_every_step() {
     // The same through files.
     std::fs::write(dir.join("pit.xyz"), &demo.stdout).expect("write");
     let file_map = dir.join("pit.map");
-    ok(&[
-        "convert",
-        "--mesh",
-        "delaunay",
-        "-o",
-        s(&file_map),
-        s(&dir.join("pit.xyz")),
-    ]);
+    ok(&["convert", "--mesh", "delaunay", "-o", s(&file_map), s(&dir.join("pit.xyz"))]);
     let through_files = std::fs::read(&file_map).expect("map");
     assert!(map.stdout == through_files, "piped and file maps differ");
 
@@ -206,18 +146,11 @@ fn bad_input_exits_non_zero_naming_the_file() {
         let out = run(&[tool, "-o", s(&dir.join("out")), s(&missing)]);
         assert!(!out.status.success(), "{tool} accepted a missing file");
         let log = stderr(&out);
-        assert!(
-            log.contains(&format!("{tool} - ERROR - ")) && log.contains("no-such-pit.dxf"),
-            "{log}"
-        );
+        assert!(log.contains(&format!("{tool} - ERROR - ")) && log.contains("no-such-pit.dxf"), "{log}");
         assert!(!log.contains("panicked"), "{log}");
     }
     let out = run(&["convert", "-o", s(&dir.join("out.map")), s(&missing)]);
-    assert!(
-        !out.status.success() && stderr(&out).contains("no-such-pit.dxf"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(!out.status.success() && stderr(&out).contains("no-such-pit.dxf"), "{}", stderr(&out));
 
     // Garbage: random-looking bytes under a few names.
     let mut state = 0x2545_F491_4F6C_DD1D_u64;
@@ -229,48 +162,27 @@ fn bad_input_exits_non_zero_naming_the_file() {
             (state >> 24) as u8
         })
         .collect();
-    for name in [
-        "garbage.bin",
-        "garbage.dxf",
-        "garbage.ply",
-        "garbage.xyz",
-        "garbage.tss",
-    ] {
+    for name in ["garbage.bin", "garbage.dxf", "garbage.ply", "garbage.xyz", "garbage.tss"] {
         let path = dir.join(name);
         std::fs::write(&path, &garbage).expect("write");
         for tool in ["dxf2points", "points2tss", "tss2map"] {
             let out = run(&[tool, "-o", s(&dir.join("out")), s(&path)]);
             let log = stderr(&out);
             assert!(!out.status.success(), "{tool} accepted {name}:\n{log}");
-            assert!(
-                log.contains(&format!("{tool} - ERROR - ")) && log.contains(name),
-                "{log}"
-            );
+            assert!(log.contains(&format!("{tool} - ERROR - ")) && log.contains(name), "{log}");
             assert!(!log.contains("panicked"), "{log}");
         }
     }
     // Garbage on stdin is named <stdin>.
     let out = run_with(&["tss2map"], Some(&garbage));
-    assert!(
-        !out.status.success() && stderr(&out).contains("<stdin>"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(!out.status.success() && stderr(&out).contains("<stdin>"), "{}", stderr(&out));
     // Points where faces are needed.
     let demo = run(&["demo", "--grid", "8"]);
     let out = run_with(&["tss2map"], Some(&demo.stdout));
-    assert!(
-        !out.status.success() && stderr(&out).contains("points2tss"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(!out.status.success() && stderr(&out).contains("points2tss"), "{}", stderr(&out));
     // Bad option values are refused by the parser.
     let out = run(&["tss2map", "--offset=-3", s(&missing)]);
-    assert!(
-        !out.status.success() && stderr(&out).contains("--offset"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(!out.status.success() && stderr(&out).contains("--offset"), "{}", stderr(&out));
 }
 
 #[test]
@@ -282,26 +194,16 @@ fn corpus_pit_shell_dxf_gives_264_points() {
     let points = dir.join("shell.points");
     let log = ok(&["dxf2points", "-o", s(&points), s(&dxf)]);
     assert!(
-        log.contains(&format!(
-            "dxf2points - {} contains 0 points, 0 segments, 489 faces, 0 curves",
-            s(&dxf)
-        )),
+        log.contains(&format!("dxf2points - {} contains 0 points, 0 segments, 489 faces, 0 curves", s(&dxf))),
         "{log}"
     );
-    assert!(
-        log.contains(&format!("dxf2points - {} contains 264 points", s(&points))),
-        "{log}"
-    );
+    assert!(log.contains(&format!("dxf2points - {} contains 264 points", s(&points))), "{log}");
     let bytes = std::fs::read(&points).expect("points");
-    let survey =
-        quarry_core::read::read("shell.points", &bytes, &Default::default()).expect("reads back");
+    let survey = quarry_core::read::read("shell.points", &bytes, &Default::default()).expect("reads back");
     assert_eq!(survey.vertices.len(), 264);
     assert!(survey.triangles.is_empty());
     // Absolute UTM coordinates.
-    assert!(
-        survey.vertices.iter().all(|v| v.x > 4.7e5 && v.y > 6.7e6),
-        "not absolute"
-    );
+    assert!(survey.vertices.iter().all(|v| v.x > 4.7e5 && v.y > 6.7e6), "not absolute");
 }
 
 #[test]
@@ -312,16 +214,10 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
     let dir = scratch("shell-map");
     let map = dir.join("shell.map");
     let log = ok(&["tss2map", "--output", s(&map), s(&dxf)]);
-    assert!(
-        log.contains(&format!("tss2map - {} contains 489 faces", s(&dxf))),
-        "{log}"
-    );
+    assert!(log.contains(&format!("tss2map - {} contains 489 faces", s(&dxf))), "{log}");
 
     // "P prisms (C converged), H hull brushes" and maybe "N of 489 faces made no prism".
-    let figures = log
-        .lines()
-        .find(|l| l.contains(" hull brushes"))
-        .expect("brush line");
+    let figures = log.lines().find(|l| l.contains(" hull brushes")).expect("brush line");
     let figures = figures.split(" - ").nth(1).expect("tool prefix");
     let numbers: Vec<usize> = figures
         .split(|c: char| !c.is_ascii_digit())
@@ -345,17 +241,8 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
     // An open pit is intruded: every prism shows its face to the sky.
     for (i, brush) in world.brushes[..prisms].iter().enumerate() {
         let visible: Vec<_> = brush.sides.iter().filter(|s| s.texture != CAULK).collect();
-        assert_eq!(
-            visible.len(),
-            1,
-            "prism {i} has {} visible sides",
-            visible.len()
-        );
+        assert_eq!(visible.len(), 1, "prism {i} has {} visible sides", visible.len());
         let plane = visible[0].plane().expect("a plane");
-        assert!(
-            plane.normal.z > 0.0,
-            "prism {i} faces down: {:?}",
-            plane.normal
-        );
+        assert!(plane.normal.z > 0.0, "prism {i} faces down: {:?}", plane.normal);
     }
 }

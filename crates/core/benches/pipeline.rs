@@ -24,53 +24,35 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 
-const SCAN: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/points/kirra_pit_cloud_semicolon.xyz"
-);
+const SCAN: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/points/kirra_pit_cloud_semicolon.xyz");
 
 /// The reference input: the scan when the corpus is there, else the demo at grid 280.
 fn reference() -> Input {
     match std::fs::read(SCAN) {
         Ok(bytes) => {
-            eprintln!(
-                "pipeline bench: the 78,690-point Kirra scan ({})",
-                Path::new(SCAN).display()
-            );
-            Input {
-                name: "kirra_pit_cloud_semicolon.xyz".into(),
-                bytes,
-            }
+            eprintln!("pipeline bench: the 78,690-point Kirra scan ({})", Path::new(SCAN).display());
+            Input { name: "kirra_pit_cloud_semicolon.xyz".into(), bytes }
         }
         Err(_) => {
-            eprintln!(
-                "pipeline bench: corpus absent ({SCAN}); using demo::pit grid 280 (78,400 points)"
-            );
-            Input {
-                name: "demo-280.xyz".into(),
-                bytes: demo_pit(280),
-            }
+            eprintln!("pipeline bench: corpus absent ({SCAN}); using demo::pit grid 280 (78,400 points)");
+            Input { name: "demo-280.xyz".into(), bytes: demo_pit(280) }
         }
     }
 }
 
 fn demo_pit(grid: usize) -> Vec<u8> {
-    let mut o = PitOptions::default();
-    o.grid = grid;
-    demo::pit(&o)
+    demo::pit(&PitOptions { grid, ..PitOptions::default() })
 }
 
 fn stages(c: &mut Criterion) {
     let input = reference();
-    let survey = read::read(&input.name, &input.bytes, &ReadOptions::default())
-        .expect("the reference reads");
+    let survey = read::read(&input.name, &input.bytes, &ReadOptions::default()).expect("the reference reads");
     let surveys = std::slice::from_ref(&survey);
     let cloud = cloud::combine(surveys, &CombineOptions::default());
-    let (raw, _) =
-        reconstruct::terrain(&cloud.points, &TerrainOptions::default()).expect("it triangulates");
+    let (raw, _) = reconstruct::terrain(&cloud.points, &TerrainOptions::default()).expect("it triangulates");
     let (surface, _) = mesh::repair(raw.clone());
-    let built =
-        solid::build_level(&surface, cloud.origin, &SolidOptions::default()).expect("a level");
+    let built = solid::build_level(&surface, cloud.origin, &SolidOptions::default()).expect("a level");
     eprintln!(
         "pipeline bench: {} points, {} faces, {} brushes",
         cloud.points.len(),
@@ -81,23 +63,13 @@ fn stages(c: &mut Criterion) {
     let mut g = c.benchmark_group("scan");
     g.throughput(Throughput::Elements(cloud.points.len() as u64));
     g.bench_function("read", |b| {
-        b.iter(|| {
-            read::read(
-                &input.name,
-                black_box(&input.bytes),
-                &ReadOptions::default(),
-            )
-        })
+        b.iter(|| read::read(&input.name, black_box(&input.bytes), &ReadOptions::default()))
     });
-    g.bench_function("cloud", |b| {
-        b.iter(|| cloud::combine(black_box(surveys), &CombineOptions::default()))
-    });
+    g.bench_function("cloud", |b| b.iter(|| cloud::combine(black_box(surveys), &CombineOptions::default())));
     g.bench_function("reconstruct", |b| {
         b.iter(|| reconstruct::terrain(black_box(&cloud.points), &TerrainOptions::default()))
     });
-    g.bench_function("repair", |b| {
-        b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput)
-    });
+    g.bench_function("repair", |b| b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput));
     g.bench_function("solid", |b| {
         b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &SolidOptions::default()))
     });
@@ -110,20 +82,13 @@ fn stages(c: &mut Criterion) {
     // What tss2map does after reading: the peer comparison's counterpart of obj2map.py.
     g.bench_function("solid_and_write_quake3", |b| {
         b.iter(|| {
-            let built =
-                solid::build_level(black_box(&surface), cloud.origin, &SolidOptions::default());
+            let built = solid::build_level(black_box(&surface), cloud.origin, &SolidOptions::default());
             built.map(|b| quake3::write_map(&b.level, &MapOptions::default()))
         })
     });
     let inputs = std::slice::from_ref(&input);
     g.bench_function("convert", |b| {
-        b.iter(|| {
-            pipeline::convert(
-                black_box(inputs),
-                &ConvertOptions::default(),
-                &mut NoProgress,
-            )
-        })
+        b.iter(|| pipeline::convert(black_box(inputs), &ConvertOptions::default(), &mut NoProgress))
     });
     let mut quake_only = ConvertOptions::default();
     quake_only.torque = false;
@@ -136,19 +101,10 @@ fn stages(c: &mut Criterion) {
 fn growth(c: &mut Criterion) {
     let mut g = c.benchmark_group("demo_convert");
     for grid in [40usize, 80, 160] {
-        let inputs = [Input {
-            name: format!("demo-{grid}.xyz"),
-            bytes: demo_pit(grid),
-        }];
+        let inputs = [Input { name: format!("demo-{grid}.xyz"), bytes: demo_pit(grid) }];
         g.throughput(Throughput::Elements((grid * grid) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(grid), &inputs, |b, inputs| {
-            b.iter(|| {
-                pipeline::convert(
-                    black_box(inputs),
-                    &ConvertOptions::default(),
-                    &mut NoProgress,
-                )
-            })
+            b.iter(|| pipeline::convert(black_box(inputs), &ConvertOptions::default(), &mut NoProgress))
         });
     }
     g.finish();

@@ -24,7 +24,7 @@ pub fn bounds_f32(positions: &[f32]) -> Option<([f32; 3], [f32; 3])> {
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
     let mut any = false;
-    for p in positions.chunks_exact(3) {
+    for p in positions.as_chunks::<3>().0 {
         if !p.iter().all(|v| v.is_finite()) {
             continue;
         }
@@ -40,28 +40,31 @@ pub fn bounds_f32(positions: &[f32]) -> Option<([f32; 3], [f32; 3])> {
 /// Whether every index of `indices` points into `vertex_count` vertices and the list
 /// is made of whole triangles.
 pub fn indices_valid(indices: &[u32], vertex_count: usize) -> bool {
-    indices.len() % 3 == 0 && indices.iter().all(|&i| (i as usize) < vertex_count)
+    indices.len().is_multiple_of(3) && indices.iter().all(|&i| (i as usize) < vertex_count)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn flatten() {
         let p = [DVec3::new(1.0, 2.0, 3.0), DVec3::new(-1.5, 0.25, 1e3)];
         assert_eq!(positions_f32(&p), vec![1.0, 2.0, 3.0, -1.5, 0.25, 1000.0]);
         assert_eq!(indices_u32(&[[0, 1, 2], [2, 1, 3]]), vec![0, 1, 2, 2, 1, 3]);
     }
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn bounds_skip_nan() {
         let b = bounds_f32(&[0.0, 1.0, 2.0, f32::NAN, 0.0, 0.0, -1.0, 5.0, 3.0]);
         assert_eq!(b, Some(([-1.0, 1.0, 2.0], [0.0, 5.0, 3.0])));
         assert_eq!(bounds_f32(&[]), None);
     }
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn index_check() {
         assert!(indices_valid(&[0, 1, 2], 3));
         assert!(!indices_valid(&[0, 1, 3], 3));

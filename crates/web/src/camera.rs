@@ -29,7 +29,7 @@ impl Camera {
     /// Radians per pixel dragged.
     pub const ORBIT_SPEED: f32 = 0.008;
     /// Highest pitch: just short of straight down, so "up" stays defined.
-    pub const MAX_PITCH: f32 = 1.5707 - 1e-3;
+    pub const MAX_PITCH: f32 = std::f32::consts::FRAC_PI_2 - 1e-3;
 
     /// A camera framing the box `lo..hi`.
     pub fn framing(lo: Vec3, hi: Vec3, aspect: f32) -> Self {
@@ -138,7 +138,8 @@ mod tests {
         (a - b).length() < 1e-4
     }
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn frames_the_box() {
         let c = Camera::framing(Vec3::new(-10.0, -10.0, -5.0), Vec3::new(10.0, 10.0, 5.0), 1.5);
         assert!(near(c.target, Vec3::ZERO));
@@ -155,7 +156,8 @@ mod tests {
         }
     }
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn target_projects_to_centre_and_up_is_orthogonal() {
         let mut c = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), 1.0);
         for pitch in [-1.2, 0.0, 0.5, Camera::MAX_PITCH] {
@@ -166,7 +168,8 @@ mod tests {
         }
     }
 
-    #[test]
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
     fn orbit_clamps_and_zoom_limits() {
         let mut c = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), 1.0);
         c.orbit(0.0, 1e6);

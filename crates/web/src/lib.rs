@@ -24,17 +24,17 @@ pub mod camera;
 
 #[cfg(target_arch = "wasm32")]
 mod panic;
-#[cfg(target_arch = "wasm32")]
-mod worker;
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 mod viewer;
+#[cfg(target_arch = "wasm32")]
+mod worker;
 
 #[cfg(target_arch = "wasm32")]
 pub use panic::{install_panic_hook, take_panic};
-#[cfg(target_arch = "wasm32")]
-pub use worker::{convert, default_options, demo, thread_count, version};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
+#[cfg(target_arch = "wasm32")]
+pub use worker::{convert, default_options, demo, thread_count, version};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

@@ -8,10 +8,11 @@ use crate::buffers::{bounds_f32, indices_valid};
 use crate::camera::Camera;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use js_sys::{Float32Array, Uint32Array, Uint8Array};
+use js_sys::{Float32Array, Uint8Array, Uint32Array};
 use std::cell::Cell;
 use std::rc::Rc;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use wasm_bindgen::prelude::*;
 use web_sys::HtmlCanvasElement;
 
@@ -66,6 +67,9 @@ pub struct Viewer {
     bounds: Option<([f32; 3], [f32; 3])>,
     camera: Camera,
     backend: &'static str,
+    /// Set when the browser takes the GPU device away (driver reset; headless Chromium
+    /// does it when a WebGPU canvas is presented). The page then opens a new viewer.
+    lost: Arc<AtomicBool>,
 }
 
 fn js_err(e: impl std::fmt::Display) -> JsError {
@@ -208,7 +212,8 @@ impl Viewer {
     #[wasm_bindgen(js_name = create)]
     pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
         let prefer = prefer.unwrap_or_default();
-        let Opened { instance, surface, adapter, backend } = open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+        let Opened { instance, surface, adapter, backend } =
+            open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
         let base = if backend == "webgl2" {
             wgpu::Limits::downlevel_webgl2_defaults()
         } else {
@@ -225,6 +230,14 @@ impl Viewer {
         device.on_uncaptured_error(Arc::new(|e: wgpu::Error| {
             web_sys::console::error_1(&JsValue::from_str(&format!("viewer GPU error: {e}")));
         }));
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            flag.store(true, Ordering::SeqCst);
+            web_sys::console::warn_1(&JsValue::from_str(&format!(
+                "viewer: GPU device lost ({reason:?}): {message}"
+            )));
+        });
 
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
@@ -277,8 +290,14 @@ impl Viewer {
             "fs_surface",
             wgpu::PrimitiveTopology::TriangleList,
         );
-        let points_pipeline =
-            pipeline(&device, &layout, &module, config.format, "fs_points", wgpu::PrimitiveTopology::PointList);
+        let points_pipeline = pipeline(
+            &device,
+            &layout,
+            &module,
+            config.format,
+            "fs_points",
+            wgpu::PrimitiveTopology::PointList,
+        );
         let depth = depth_view(&device, width, height);
         let camera = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), width as f32 / height as f32);
         Ok(Viewer {
@@ -300,12 +319,19 @@ impl Viewer {
             bounds: None,
             camera,
             backend,
+            lost,
         })
     }
 
     /// `"webgpu"` or `"webgl2"`.
     pub fn backend(&self) -> String {
         self.backend.to_string()
+    }
+
+    /// Whether the GPU device is gone: nothing draws any more; open a new viewer on a
+    /// new canvas (a canvas keeps its first context type).
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
     }
 
     /// Show the surface: `positions` xyz (origin-shifted f32), `indices` in triangles.
@@ -316,8 +342,10 @@ impl Viewer {
     pub fn set_mesh(&mut self, positions: &Float32Array, indices: &Uint32Array) -> Result<(), JsError> {
         let p = positions.to_vec();
         let i = indices.to_vec();
-        if p.len() % 3 != 0 || !indices_valid(&i, p.len() / 3) {
-            return Err(JsError::new("set_mesh: positions must be xyz triples and indices whole triangles within them"));
+        if !p.len().is_multiple_of(3) || !indices_valid(&i, p.len() / 3) {
+            return Err(JsError::new(
+                "set_mesh: positions must be xyz triples and indices whole triangles within them",
+            ));
         }
         self.mesh = self.upload(&p, Some(&i), "surface");
         if let Some((lo, hi)) = bounds_f32(&p) {
@@ -332,14 +360,14 @@ impl Viewer {
     /// When the array is not whole triples.
     pub fn set_points(&mut self, positions: &Float32Array) -> Result<(), JsError> {
         let p = positions.to_vec();
-        if p.len() % 3 != 0 {
+        if !p.len().is_multiple_of(3) {
             return Err(JsError::new("set_points: positions must be xyz triples"));
         }
         self.points = self.upload(&p, None, "points");
-        if self.mesh.is_none() {
-            if let Some((lo, hi)) = bounds_f32(&p) {
-                self.frame(lo, hi);
-            }
+        if self.mesh.is_none()
+            && let Some((lo, hi)) = bounds_f32(&p)
+        {
+            self.frame(lo, hi);
         }
         Ok(())
     }
@@ -404,6 +432,9 @@ impl Viewer {
     /// # Errors
     /// When the canvas surface is lost for good.
     pub fn render(&mut self) -> Result<(), JsError> {
+        if self.is_lost() {
+            return Err(JsError::new("the GPU device was lost"));
+        }
         self.resize(self.canvas.width(), self.canvas.height());
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
@@ -414,7 +445,8 @@ impl Viewer {
             _ => return Ok(()),
         };
         let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.draw(&mut encoder, &view);
         self.queue.submit([encoder.finish()]);
         self.queue.present(frame);
@@ -472,7 +504,7 @@ impl Viewer {
             return None;
         }
         let vertices: Vec<Vertex> =
-            positions.chunks_exact(3).map(|p| Vertex { position: [p[0], p[1], p[2]] }).collect();
+            positions.as_chunks::<3>().0.iter().map(|&position| Vertex { position }).collect();
         let vbuf = self.buffer(label, bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
         let (ibuf, count) = match indices {
             Some(i) if !i.is_empty() => {
@@ -510,7 +542,10 @@ impl Viewer {
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes: None,
@@ -518,25 +553,27 @@ impl Viewer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if let Some(m) = &self.mesh {
-            if let Some(ibuf) = &m.indices {
-                pass.set_pipeline(&self.surface_pipeline);
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..m.count, 0, 0..1);
-            }
+        if let Some(m) = &self.mesh
+            && let Some(ibuf) = &m.indices
+        {
+            pass.set_pipeline(&self.surface_pipeline);
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..m.count, 0, 0..1);
         }
-        if let Some(p) = &self.points {
-            if self.show_points || self.mesh.is_none() {
-                pass.set_pipeline(&self.points_pipeline);
-                pass.set_vertex_buffer(0, p.vertices.slice(..));
-                pass.draw(0..p.count, 0..1);
-            }
+        if let Some(p) = &self.points
+            && (self.show_points || self.mesh.is_none())
+        {
+            pass.set_pipeline(&self.points_pipeline);
+            pass.set_vertex_buffer(0, p.vertices.slice(..));
+            pass.draw(0..p.count, 0..1);
         }
     }
 
     /// The read-back of [`Viewer::read_pixels`], for Rust callers (the tests).
-    pub fn read_pixels_future(&mut self) -> impl std::future::Future<Output = Result<Vec<u8>, String>> + 'static {
+    pub fn read_pixels_future(
+        &mut self,
+    ) -> impl std::future::Future<Output = Result<Vec<u8>, String>> + 'static {
         self.resize(self.canvas.width(), self.canvas.height());
         let (width, height) = (self.config.width, self.config.height);
         let format = self.config.format;
@@ -581,8 +618,12 @@ impl Viewer {
         );
         self.queue.submit([encoder.finish()]);
         let device = self.device.clone();
+        let lost = self.lost.clone();
         let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
         async move {
+            if lost.load(Ordering::SeqCst) {
+                return Err("the GPU device was lost".to_string());
+            }
             let done: Rc<Cell<Option<Result<(), wgpu::BufferAsyncError>>>> = Rc::new(Cell::new(None));
             let flag = done.clone();
             buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| flag.set(Some(r)));
@@ -599,7 +640,13 @@ impl Viewer {
                 sleep(4).await;
                 waited += 4;
             };
-            mapped.map_err(|e| format!("read-back: {e}"))?;
+            mapped.map_err(|e| {
+                if lost.load(Ordering::SeqCst) {
+                    "the GPU device was lost".to_string()
+                } else {
+                    format!("read-back: {e}")
+                }
+            })?;
             let mut out = Vec::with_capacity((row * height) as usize);
             {
                 let data = buffer.slice(..).get_mapped_range().map_err(|e| format!("read-back: {e:?}"))?;
@@ -610,7 +657,7 @@ impl Viewer {
             }
             buffer.unmap();
             if bgra {
-                for px in out.chunks_exact_mut(4) {
+                for px in out.as_chunks_mut::<4>().0 {
                     px.swap(0, 2);
                 }
             }

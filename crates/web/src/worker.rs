@@ -1,7 +1,7 @@
 //! The worker's entry points: bytes and options in, typed arrays and figures out.
 
 use crate::buffers::{indices_u32, positions_f32};
-use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint32Array, Uint8Array};
+use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::pipeline::{self, ConvertOptions, Input};
 use quarry_core::{Progress, Stage};
@@ -28,10 +28,10 @@ struct TimedProgress<'a> {
 
 impl TimedProgress<'_> {
     fn close(&mut self, now: f64) {
-        if let Some((stage, start)) = self.current.take() {
-            if let Some(i) = Stage::ALL.iter().position(|&s| s == stage) {
-                self.times[i] += now - start;
-            }
+        if let Some((stage, start)) = self.current.take()
+            && let Some(i) = Stage::ALL.iter().position(|&s| s == stage)
+        {
+            self.times[i] += now - start;
         }
     }
 }
@@ -147,6 +147,7 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
 /// The built-in demo: a benched open pit, `grid` x `grid` points, as an ASCII point file
 /// (name it `demo-pit.xyz`).
 #[wasm_bindgen]
+#[expect(clippy::field_reassign_with_default, reason = "PitOptions is non_exhaustive")]
 pub fn demo(grid: u32) -> Uint8Array {
     let mut o = PitOptions::default();
     o.grid = (grid as usize).clamp(2, 4096);

@@ -8,17 +8,17 @@
 //!   texture: a WebGPU canvas is blank in headless screenshots).
 #![cfg(target_arch = "wasm32")]
 
-use js_sys::{Array, Float32Array, Object, Reflect, Uint32Array, Uint8Array};
+use js_sys::{Array, Float32Array, Object, Reflect, Uint8Array, Uint32Array};
+use quarry_core::NoProgress;
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::pipeline::{self, ConvertOptions, Input};
-use quarry_core::NoProgress;
 use quarry_web::Viewer;
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::*;
 
 wasm_bindgen_test_configure!(run_in_browser);
 
-const EXPECTED: &str = include_str!("/tmp/golden/expected.toml");
+const EXPECTED: &str = include_str!("../../../tests/cases/demo-pit-40/expected.toml");
 
 /// FNV-1a, 64 bits.
 fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -33,15 +33,16 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 /// The value of `key = value` in expected.toml, quotes removed.
 fn expected(key: &str) -> String {
     for line in EXPECTED.lines() {
-        if let Some((k, v)) = line.split_once('=') {
-            if k.trim() == key {
-                return v.trim().trim_matches('"').to_string();
-            }
+        if let Some((k, v)) = line.split_once('=')
+            && k.trim() == key
+        {
+            return v.trim().trim_matches('"').to_string();
         }
     }
     panic!("expected.toml has no `{key}`");
 }
 
+#[expect(clippy::field_reassign_with_default, reason = "PitOptions is non_exhaustive")]
 fn demo_bytes(grid: usize) -> Vec<u8> {
     let mut o = PitOptions::default();
     o.grid = grid;
@@ -175,7 +176,7 @@ async fn renders_surface(viewer: &mut Viewer) {
     let empty = read(viewer).await;
     assert_eq!(empty.len(), SIZE * SIZE * 4);
     let background = [empty[0], empty[1], empty[2], empty[3]];
-    assert!(empty.chunks_exact(4).all(|p| p == background), "an empty view is all background");
+    assert!(empty.as_chunks::<4>().0.iter().all(|p| *p == background), "an empty view is all background");
 
     let (positions, indices) = demo_surface();
     if let Err(e) = viewer.set_mesh(&positions, &indices) {
@@ -184,7 +185,7 @@ async fn renders_surface(viewer: &mut Viewer) {
     // Top-down: the centre pixel is the pit floor, the lowest part (blue end of the ramp).
     viewer.set_view(-90.0, 90.0);
     let px = read(viewer).await;
-    let drawn = px.chunks_exact(4).filter(|p| *p != background).count();
+    let drawn = px.as_chunks::<4>().0.iter().filter(|p| **p != background).count();
     log(&format!("{}: {drawn} of {} pixels drawn (top-down)", viewer.backend(), SIZE * SIZE));
     assert!(drawn > SIZE * SIZE / 3, "top-down view covers the canvas: {drawn}");
     let c = (SIZE / 2 * SIZE + SIZE / 2) * 4;
@@ -195,7 +196,7 @@ async fn renders_surface(viewer: &mut Viewer) {
     // The default view shows the whole pit, with bench faces of several shades.
     viewer.reset_view();
     let px = read(viewer).await;
-    let drawn: Vec<&[u8]> = px.chunks_exact(4).filter(|p| *p != background).collect();
+    let drawn: Vec<&[u8; 4]> = px.as_chunks::<4>().0.iter().filter(|p| **p != background).collect();
     assert!(drawn.len() > SIZE * SIZE / 5, "default view: {}", drawn.len());
     let mut shades: Vec<[u8; 3]> = drawn.iter().map(|p| [p[0] / 16, p[1] / 16, p[2] / 16]).collect();
     shades.sort_unstable();

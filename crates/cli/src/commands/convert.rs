@@ -41,9 +41,7 @@ impl Convert {
         let torque_out = self.torque.as_deref().map(|p| Output::new(Some(p)));
         if let Some(t) = &torque_out {
             if t.path().is_none() && map_out.path().is_none() {
-                bail!(
-                    "the map and the Torque package cannot both go to stdout: give one a file name"
-                );
+                bail!("the map and the Torque package cannot both go to stdout: give one a file name");
             }
             t.check_binary("a Torque .zip")?;
         }
@@ -56,22 +54,12 @@ impl Convert {
             status.line(format_args!("Reading {}...", input.name));
             inputs.push(input);
         }
-        let names = inputs
-            .iter()
-            .map(|i| i.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ");
+        let names = inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ");
 
         let mut opts = ConvertOptions::default();
         opts.mesh = self.mesh.into();
         opts.torque = torque_out.is_some();
-        opts.name = level_name(
-            torque_out
-                .as_ref()
-                .and_then(Output::stem)
-                .or_else(|| map_out.stem()),
-            &names,
-        );
+        opts.name = level_name(torque_out.as_ref().and_then(Output::stem).or_else(|| map_out.stem()), &names);
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
@@ -82,16 +70,10 @@ impl Convert {
             .map_err(|e| explain(e, status.tool(), &names))
             .with_context(|| format!("cannot convert {names}"))?;
         let s = &products.stats;
-        status.line(format_args!(
-            "Read {} points and {} faces",
-            s.points_read, s.faces_read
-        ));
+        status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
-            status.line(format_args!(
-                "Removed {} repeated points",
-                s.duplicates_removed
-            ));
+            status.line(format_args!("Removed {} repeated points", s.duplicates_removed));
         }
         let [dx, dy, dz] = s.dimensions;
         status.line(format_args!(
@@ -103,24 +85,12 @@ impl Convert {
         status.line(format_args!("{} is complete", map_out.name()));
         if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
             t.write(zip)?;
-            status.line(format_args!(
-                "{} is complete ({} pieces)",
-                t.name(),
-                s.torque_pieces
-            ));
+            status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));
         }
         for (stage, time) in clock.times() {
-            status.line(format_args!(
-                "{:<12}{:>9.3} s",
-                stage.name(),
-                time.as_secs_f64()
-            ));
+            status.line(format_args!("{:<12}{:>9.3} s", stage.name(), time.as_secs_f64()));
         }
-        status.line(format_args!(
-            "{:<12}{:>9.3} s",
-            "total",
-            elapsed.as_secs_f64()
-        ));
+        status.line(format_args!("{:<12}{:>9.3} s", "total", elapsed.as_secs_f64()));
         Ok(())
     }
 }

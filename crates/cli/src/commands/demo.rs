@@ -28,15 +28,9 @@ impl Demo {
     /// The output cannot be written.
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
-        let mut opts = PitOptions::default();
-        opts.grid = self.grid as usize;
-        opts.seed = self.seed;
+        let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
         out.write(&demo::pit(&opts))?;
-        status.line(format_args!(
-            "{} contains {} points",
-            out.name(),
-            opts.grid * opts.grid
-        ));
+        status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
         Ok(())
     }
 }

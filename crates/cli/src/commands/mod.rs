@@ -121,21 +121,12 @@ pub fn read_survey(status: &Status, input: &Input) -> Result<Survey> {
 pub fn contents(input: &Input, survey: &Survey) -> String {
     let c = &survey.counts;
     let what = match read::detect(&input.name, &input.bytes) {
-        Format::Dxf => format!(
-            "{} points, {} segments, {} faces, {} curves",
-            c.points, c.segments, c.faces, c.skipped
-        ),
-        Format::Points => format!(
-            "{} points, {} faces",
-            survey.vertices.len(),
-            survey.triangles.len()
-        ),
+        Format::Dxf => {
+            format!("{} points, {} segments, {} faces, {} curves", c.points, c.segments, c.faces, c.skipped)
+        }
+        Format::Points => format!("{} points, {} faces", survey.vertices.len(), survey.triangles.len()),
         _ if survey.triangles.is_empty() => format!("{} points", survey.vertices.len()),
-        _ => format!(
-            "{} points, {} faces",
-            survey.vertices.len(),
-            survey.triangles.len()
-        ),
+        _ => format!("{} points, {} faces", survey.vertices.len(), survey.triangles.len()),
     };
     format!("{} contains {what}", input.name)
 }
@@ -157,10 +148,7 @@ pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
     status.line(format_args!("Offset is {:.4}", stats.offset));
     let [x, y, z] = level.units.origin;
-    status.line(format_args!(
-        "Scale is {} map units per unit, origin ({x}, {y}, {z})",
-        stats.scale
-    ));
+    status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
     status.line(format_args!(
         "{} prisms ({} converged), {} hull brushes",
         stats.prisms,
@@ -168,21 +156,14 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
         stats.brushes - stats.prisms
     ));
     if stats.prisms < faces {
-        status.line(format_args!(
-            "{} of {faces} faces made no prism",
-            faces - stats.prisms
-        ));
+        status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms));
     }
 }
 
 /// Level name for the Torque package: the output's stem, else the input's, else `quarry`.
 pub fn level_name(output: Option<String>, input: &str) -> String {
     output
-        .or_else(|| {
-            std::path::Path::new(input)
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-        })
+        .or_else(|| std::path::Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()))
         .filter(|s| !s.starts_with('<'))
         .unwrap_or_else(|| "quarry".into())
 }

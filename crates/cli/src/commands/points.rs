@@ -54,21 +54,14 @@ impl ToPoints {
         }
         let cloud = cloud::combine(&surveys, &CombineOptions::default());
         if cloud.duplicates_removed > 0 {
-            status.line(format_args!(
-                "Removed {} repeated points",
-                cloud.duplicates_removed
-            ));
+            status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }
         if cloud.points.is_empty() {
             status.warn("no points were found: the output is empty");
         }
         let absolute: Vec<DVec3> = cloud.points.iter().map(|p| *p + cloud.origin).collect();
         out.write(&ply::write_points(&absolute, &origin_comment(cloud.origin)))?;
-        status.line(format_args!(
-            "{} contains {} points",
-            out.name(),
-            absolute.len()
-        ));
+        status.line(format_args!("{} contains {} points", out.name(), absolute.len()));
         Ok(())
     }
 }

@@ -45,15 +45,8 @@ impl Points2Tss {
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
         let format = self.format.unwrap_or_else(|| {
-            let obj = out
-                .path()
-                .and_then(|p| p.extension())
-                .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-            if obj {
-                MeshFormat::Obj
-            } else {
-                MeshFormat::Ply
-            }
+            let obj = out.path().and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+            if obj { MeshFormat::Obj } else { MeshFormat::Ply }
         });
         if format == MeshFormat::Ply {
             out.check_binary("a binary .tss file")?;
@@ -68,20 +61,11 @@ impl Points2Tss {
         self.mesh.apply(&mut opts);
         let mut warnings = Vec::new();
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
-        let surface = pipeline::surface(
-            std::slice::from_ref(&survey),
-            &opts,
-            &mut clock,
-            &mut warnings,
-        );
+        let surface = pipeline::surface(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
         status.done();
-        let (cloud, mesh) =
-            surface.with_context(|| format!("cannot triangulate {}", input.name))?;
+        let (cloud, mesh) = surface.with_context(|| format!("cannot triangulate {}", input.name))?;
         if cloud.duplicates_removed > 0 {
-            status.line(format_args!(
-                "Removed {} repeated points",
-                cloud.duplicates_removed
-            ));
+            status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }
         status.warnings(&warnings);
 
@@ -94,11 +78,7 @@ impl Points2Tss {
             MeshFormat::Obj => obj::write_mesh(&absolute, &mesh.triangles, &comment),
         };
         out.write(&bytes)?;
-        status.line(format_args!(
-            "{} contains {} faces",
-            out.name(),
-            mesh.triangles.len()
-        ));
+        status.line(format_args!("{} contains {} faces", out.name(), mesh.triangles.len()));
         Ok(())
     }
 }

@@ -57,10 +57,7 @@ impl Tss2Map {
         report_level(status, stats, &products.level, stats.faces_read);
         match (torque, &products.torque_zip) {
             (true, Some(zip)) => {
-                status.line(format_args!(
-                    "Torque package of {} pieces",
-                    stats.torque_pieces
-                ));
+                status.line(format_args!("Torque package of {} pieces", stats.torque_pieces));
                 out.write(zip)?;
             }
             _ => out.write(&products.map)?,

@@ -22,7 +22,8 @@ pub struct MapOptions {
 
 impl Default for MapOptions {
     fn default() -> Self {
-        MapOptions { texture: "gothic_rock/rock_a".into(), sky: "skies/toxicsky".into() }
+        // Both ship with Quake III (baseq3): a plain dirt image and a sky shader with a sun.
+        MapOptions { texture: "organics/dirt".into(), sky: "skies/toxicsky".into() }
     }
 }
 

@@ -1,0 +1,191 @@
+// End-to-end test of the web app in headless Chromium (run by tests/e2e/run.sh).
+
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { after, before, test } from 'node:test';
+import {
+  OUTPUT,
+  ROOT,
+  browser,
+  countBrushes,
+  download,
+  fixture,
+  fnv1a64,
+  golden,
+  nonBackgroundShare,
+  server,
+  settled,
+} from './lib.mjs';
+
+const TIMEOUT = { timeout: 240_000 };
+let isolated; // scripts/serve.py: COOP/COEP, threaded build
+let plain; // the same files without the headers, like a plain static host
+
+before(async () => {
+  isolated = await server('QUARRY_URL');
+  plain = await server('QUARRY_PLAIN_URL', { plain: true });
+  fs.mkdirSync(OUTPUT, { recursive: true });
+});
+
+after(() => {
+  isolated?.stop();
+  plain?.stop();
+});
+
+test('a file from the file input converts; the .map matches the page figures and the native run', TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2&name=quarry`);
+    await page.waitForFunction(() => window.quarry?.info, null, { timeout: 60_000 });
+    assert.match(await page.locator('#build').textContent(), /Threaded build/, 'threads when cross-origin isolated');
+
+    await page.setInputFiles('#files', await fixture(page));
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+
+    const pageBrushes = Number(await page.locator('#fig-brushes').getAttribute('data-value'));
+    const map = await download(page, '#download-map');
+    assert.equal(map.name, 'quarry.map');
+    const brushes = countBrushes(map.bytes.toString('utf8'));
+    assert.equal(brushes, pageBrushes, 'brushes in the .map = the figure on the page');
+
+    const zip = await download(page, '#download-torque');
+    assert.equal(zip.name, 'quarry-torque.zip');
+    assert.equal(zip.bytes.subarray(0, 2).toString('latin1'), 'PK', 'the Torque package is a zip');
+
+    const g = golden();
+    if (g) {
+      assert.equal(String(brushes), g.brushes, 'brushes = the native run');
+      assert.equal(String(map.bytes.length), g.map_bytes, 'map size = the native run');
+      assert.equal(fnv1a64(map.bytes), g.map_fnv1a64, '.map bytes = the native run');
+      assert.equal(fnv1a64(zip.bytes), g.zip_fnv1a64, '.zip bytes = the native run');
+    } else {
+      t.diagnostic('tests/cases/demo-pit-40/expected.toml is absent: golden figures not compared');
+    }
+
+    // Every stage finished, with a time.
+    for (const stage of ['read', 'cloud', 'reconstruct', 'repair', 'solid', 'write']) {
+      assert.ok(await page.locator(`#stage-${stage}.done`).count(), `${stage} done`);
+      assert.match(await page.locator(`#stage-${stage} .time`).textContent(), /\d+(\.\d+)? m?s/);
+    }
+
+    // The WebGL2 view shows up in a screenshot (a WebGPU canvas would not).
+    assert.equal(await page.evaluate(() => window.quarry.viewer.backend()), 'webgl2');
+    await page.waitForTimeout(300);
+    const shot = await page.locator('#canvas').screenshot({ path: path.join(OUTPUT, 'webgl2-view.png') });
+    const { share } = await nonBackgroundShare(page, shot);
+    t.diagnostic(`WebGL2 view: ${(share * 100).toFixed(1)}% of the canvas drawn`);
+    assert.ok(share > 0.1, `the view is not blank (${share})`);
+    await page.screenshot({ path: path.join(OUTPUT, 'page.png') });
+
+    // Drag rotates, the wheel zooms, a double click goes back to the default view.
+    const view = async () =>
+      page.evaluate(async () => {
+        const px = await window.quarry.viewer.read_pixels();
+        let h = 0;
+        for (let i = 0; i < px.length; i += 7) h = (h * 31 + px[i]) >>> 0;
+        return h;
+      });
+    const box = await page.locator('#canvas').boundingBox();
+    const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
+    const initial = await view();
+    await page.mouse.move(cx, cy);
+    await page.mouse.down();
+    await page.mouse.move(cx + 120, cy + 30, { steps: 5 });
+    await page.mouse.up();
+    const rotated = await view();
+    assert.notEqual(rotated, initial, 'dragging rotates the view');
+    await page.mouse.wheel(0, -400);
+    assert.notEqual(await view(), rotated, 'the wheel zooms');
+    await page.mouse.dblclick(cx, cy);
+    assert.equal(await view(), initial, 'a double click resets the view');
+  } finally {
+    await b.close();
+  }
+});
+
+test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?demo=pit`);
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '14400');
+    assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > 14400);
+    const url = new URL(page.url());
+    assert.equal(url.searchParams.get('demo'), 'pit');
+    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque']) {
+      assert.ok(url.searchParams.has(key), `the URL keeps ${key}`);
+    }
+    // Whatever backend the page picked, the read-back of the view is drawn.
+    const read = await page.evaluate(async () => {
+      const v = window.quarry.viewer;
+      const px = await v.read_pixels();
+      const bg = [px[0], px[1], px[2]];
+      let drawn = 0;
+      for (let i = 0; i < px.length; i += 4) {
+        if (px[i] !== bg[0] || px[i + 1] !== bg[1] || px[i + 2] !== bg[2]) drawn += 1;
+      }
+      return { backend: v.backend(), share: drawn / (px.length / 4) };
+    });
+    t.diagnostic(`demo view on ${read.backend}: ${(read.share * 100).toFixed(1)}% drawn (read-back)`);
+    assert.ok(read.share > 0.1, `the ${read.backend} view is drawn (${read.share})`);
+  } finally {
+    await b.close();
+  }
+});
+
+test('a bad file shows an error naming it, and the page still works after', TIMEOUT, async () => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2`);
+    const garbage = Buffer.from('0\nSECTION\n2\nENTITIES\n0\n3DFACE\n8\n0\n10\nnot-a-number\n20\n1\n30\n2\n');
+    await page.setInputFiles('#files', { name: 'broken.dxf', mimeType: 'application/dxf', buffer: garbage });
+    assert.equal(await settled(page), 'error');
+    const error = await page.locator('#errors').innerText();
+    assert.match(error, /broken\.dxf/, `the error names the file: ${error}`);
+    assert.ok(await page.locator('#results').isHidden(), 'no results for a failed run');
+
+    await page.setInputFiles('#files', await fixture(page));
+    await page.waitForSelector('body[data-state=done]', { timeout: 120_000 });
+    assert.equal(await page.locator('#errors').innerText(), '', 'the old error is cleared');
+    assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > 0);
+  } finally {
+    await b.close();
+  }
+});
+
+test('without cross-origin isolation the single-threaded build converts the same bytes', TIMEOUT, async (t) => {
+  const b = await browser({ serviceWorkers: 'block' });
+  try {
+    const { page } = b;
+    await page.goto(`${plain.url}/?demo=pit&grid=40&name=quarry&backend=webgl2`);
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+    assert.match(await page.locator('#build').textContent(), /Single-threaded build/);
+    assert.equal(await page.locator('#fig-threads').getAttribute('data-value'), '1');
+    const map = await download(page, '#download-map');
+    const g = golden();
+    if (g) assert.equal(fnv1a64(map.bytes), g.map_fnv1a64, 'single-threaded .map = the native run');
+    else t.diagnostic('expected.toml absent: golden not compared');
+  } finally {
+    await b.close();
+  }
+});
+
+test('on a plain static host coi-serviceworker makes the page isolated (threads)', TIMEOUT, async (t) => {
+  if (!fs.existsSync(path.join(ROOT, 'coi-serviceworker.js'))) {
+    t.skip('coi-serviceworker.js not built (scripts/build-web.sh copies it)');
+    return;
+  }
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${plain.url}/?demo=pit&grid=40`);
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+    assert.match(await page.locator('#build').textContent(), /Threaded build/);
+  } finally {
+    await b.close();
+  }
+});
