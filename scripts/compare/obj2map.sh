@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Side by side: ELF32bit's obj2map.py (github.com/ELF32bit/quake-mapping-tools) and
+# Side by side: ELF32bit's obj2map.py (repository ELF32bit/quake-mapping-tools) and
 # `quarry tss2map`, on the same triangulated mesh of the benchmark scan.
 #
 #   scripts/compare/obj2map.sh PATH/TO/obj2map.py [POINTS_FILE]
@@ -16,6 +16,7 @@
 # Python's clock. Both scale 32 map units per metre (the peer's --unit_size default).
 #
 # Env: QUARRY=path/to/quarry (default: build target/release/quarry), RUNS (default 5),
+# NO_HYPERFINE=1 (use the Python timer even when hyperfine is installed),
 # WORK (scratch folder, default a fresh mktemp -d).
 set -euo pipefail
 
@@ -74,7 +75,7 @@ PEER_CMD="$PYTHON $PEER $WORK/peer.obj --output $WORK/peer.map"
 TSS_CMD="$QUARRY tss2map -o $WORK/quarry-tss.map $WORK/mesh.tss"
 OBJ_CMD="$QUARRY tss2map -o $WORK/quarry-obj.map $WORK/mesh.obj"
 
-if command -v hyperfine >/dev/null; then
+if [[ -z "${NO_HYPERFINE:-}" ]] && command -v hyperfine >/dev/null; then
   hyperfine --warmup 1 --runs "$RUNS" --style basic --export-markdown "$WORK/timings.md" \
     -n "obj2map.py (peer.obj)" "$PEER_CMD" \
     -n "quarry tss2map (mesh.tss)" "$TSS_CMD 2>/dev/null" \

@@ -2,7 +2,7 @@
 //! `cargo run --release -p quarry-core --example stages -- FILE [THREADS]`
 //! (`NO_TORQUE=1` leaves the Torque package out).
 
-use quarry_core::pipeline::{convert, ConvertOptions, Input};
+use quarry_core::pipeline::{ConvertOptions, Input, convert};
 use quarry_core::{Progress, Stage};
 use std::time::Instant;
 
@@ -45,7 +45,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = &out.stats;
     println!(
         "points {} (-{} repeated), faces {}, brushes {} ({} prisms, {} converged), map {} bytes, torque pieces {}",
-        s.points, s.duplicates_removed, s.faces, s.brushes, s.prisms, s.converged, out.map.len(), s.torque_pieces
+        s.points,
+        s.duplicates_removed,
+        s.faces,
+        s.brushes,
+        s.prisms,
+        s.converged,
+        out.map.len(),
+        s.torque_pieces
     );
     for w in &out.warnings {
         println!("warning: {w}");

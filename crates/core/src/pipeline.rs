@@ -240,12 +240,8 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let solid_opts = SolidOptions {
-        offset: opts.offset,
-        side: opts.side,
-        scale: opts.scale,
-        ..SolidOptions::default()
-    };
+    let solid_opts =
+        SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
     let built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
     warnings.extend(built.warnings.iter().cloned());
     progress.report(Stage::Solid, 1.0);
@@ -282,13 +278,5 @@ pub fn convert(
         intruded: built.intruded,
         torque_pieces,
     };
-    Ok(Products {
-        map,
-        torque_zip,
-        surface,
-        points: cloud.points,
-        level: built.level,
-        stats,
-        warnings,
-    })
+    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
 }

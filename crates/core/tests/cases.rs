@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
 use quarry_core::digest::fnv1a64_hex;
-use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
+use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
 use quarry_core::solid::sanity_check;
 use std::path::{Path, PathBuf};
 
@@ -51,7 +51,7 @@ fn expected_text(products: &Products) -> String {
 /// What q3map2 reads is the text, with its rounded coordinates: parse the written
 /// map back and check every brush as it will be compiled.
 fn written_brushes_are_sane(dir: &Path, out: &Products) {
-    use quarry_core::solid::{check_brush, Brush, BrushSource, Side, Surface};
+    use quarry_core::solid::{Brush, BrushSource, Side, Surface, check_brush};
     let text = std::str::from_utf8(&out.map).unwrap();
     let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
     assert_eq!(parsed.entities[0].classname(), Some("worldspawn"));

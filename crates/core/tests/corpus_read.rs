@@ -27,11 +27,7 @@ fn data(rel: &str) -> Option<(String, Vec<u8>)> {
     }
     let path = root.join(rel);
     let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or(rel)
-        .to_string();
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or(rel).to_string();
     Some((name, bytes))
 }
 
@@ -73,18 +69,14 @@ fn edge_defects(s: &Survey) -> (usize, usize) {
         }
     }
     let repeated = directed.values().filter(|&&n| n > 1).count();
-    let open = directed
-        .keys()
-        .filter(|&&(a, b)| !directed.contains_key(&(b, a)))
-        .count();
+    let open = directed.keys().filter(|&&(a, b)| !directed.contains_key(&(b, a))).count();
     (repeated, open)
 }
 
 fn bounds(v: &[DVec3]) -> (DVec3, DVec3) {
-    v.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    )
+    v.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+        (lo.min(*p), hi.max(*p))
+    })
 }
 
 fn within(value: f64, want: f64, rel: f64) -> bool {
@@ -109,10 +101,7 @@ fn kirra_pitshell_3dface_r2000() {
     assert!(within(a, 273_702.0, 0.001), "area {a}");
     let (lo, hi) = bounds(&s.vertices);
     assert!(lo.z >= 225.9 && hi.z <= 274.1, "z {} .. {}", lo.z, hi.z);
-    assert!(
-        lo.x > 4.7e5 && lo.y > 6.77e6,
-        "real UTM coordinates kept in f64"
-    );
+    assert!(lo.x > 4.7e5 && lo.y > 6.77e6, "real UTM coordinates kept in f64");
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
@@ -125,19 +114,12 @@ fn jscad_sphere_r12_3dface() {
     assert_eq!(s.counts.faces, 120);
     assert_eq!(s.triangles.len(), 120);
     assert_eq!(s.vertices.len(), 62);
-    assert_eq!(
-        edge_defects(&s),
-        (0, 0),
-        "a closed sphere with consistent winding"
-    );
+    assert_eq!(edge_defects(&s), (0, 0), "a closed sphere with consistent winding");
     // A coarse polyhedron inside the sphere: 0.891 of 4/3 pi 10^3 (numpy on ezdxf's
     // corners gives the same 3732.0508).
     let sphere = 4.0 / 3.0 * std::f64::consts::PI * 1000.0;
     let vol = volume(&s).abs();
-    assert!(
-        within(vol, 3732.050782306133, 1e-9) && vol < sphere,
-        "volume {vol} vs {sphere}"
-    );
+    assert!(within(vol, 3732.050782306133, 1e-9) && vol < sphere, "volume {vol} vs {sphere}");
 }
 
 #[test]
@@ -164,32 +146,16 @@ fn ezdxf_uncommon_mesh_polyface_r2018() {
     assert_eq!(s.triangles.len(), 108 + 6);
     assert_eq!(s.counts.points, 6);
     let skipped = &s.warnings[0].message;
-    for kind in [
-        "3DSOLID",
-        "RAY",
-        "XLINE",
-        "MULTILEADER",
-        "13 DIMENSION",
-        "SPLINE",
-        "19 MTEXT",
-    ] {
+    for kind in ["3DSOLID", "RAY", "XLINE", "MULTILEADER", "13 DIMENSION", "SPLINE", "19 MTEXT"] {
         assert!(skipped.contains(kind), "{kind} missing in {skipped}");
     }
     assert!(warned(&s, "paper space"));
     // The MESH's own 56 vertices come first among the mesh vertices, in file order;
     // every triangle indexes a vertex that exists.
-    assert!(
-        s.triangles
-            .iter()
-            .flatten()
-            .all(|&i| (i as usize) < s.vertices.len())
-    );
+    assert!(s.triangles.iter().flatten().all(|&i| (i as usize) < s.vertices.len()));
     // The INSERT of DATE_BLOCK (a 4-vertex LWPOLYLINE, an ATTDEF) is expanded.
     let want = DVec3::new(53.144127736473244, 45.75947299105849, 0.0);
-    assert!(
-        s.vertices.iter().any(|v| (*v - want).length() < 1e-9),
-        "DATE_BLOCK corner missing"
-    );
+    assert!(s.vertices.iter().any(|v| (*v - want).length() < 1e-9), "DATE_BLOCK corner missing");
 }
 
 #[test]
@@ -276,10 +242,7 @@ fn ezdxf_cc_dxflib_3d_polyline() {
     };
     assert_eq!(s.vertices.len(), 5);
     assert_eq!(s.counts.segments, 4);
-    assert_eq!(
-        s.vertices[1],
-        DVec3::new(0.3028616905212402, -1.579_475_760_459_9, 0.4912891387939453)
-    );
+    assert_eq!(s.vertices[1], DVec3::new(0.3028616905212402, -1.579_475_760_459_9, 0.4912891387939453));
 }
 
 #[test]
@@ -304,13 +267,9 @@ fn kirra_pitshell_contours_2d_polylines() {
     assert_eq!(s.counts.skipped, 4);
     let (lo, hi) = bounds(&s.vertices);
     assert_eq!((lo.z, hi.z), (238.0, 274.0), "contour heights kept");
-    let (shell_lo, shell_hi) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf")
-        .map(|s| bounds(&s.vertices))
-        .unwrap_or((lo, hi));
-    assert!(
-        lo.x > shell_lo.x - 100.0 && hi.x < shell_hi.x + 100.0,
-        "same footprint as the shell"
-    );
+    let (shell_lo, shell_hi) =
+        read_ok("dxf/kirra_pitshell_3dface_r2000.dxf").map(|s| bounds(&s.vertices)).unwrap_or((lo, hi));
+    assert!(lo.x > shell_lo.x - 100.0 && hi.x < shell_hi.x + 100.0, "same footprint as the shell");
 }
 
 #[test]
@@ -319,10 +278,7 @@ fn jscad_malformed_lwpolyline() {
         return;
     };
     assert_eq!(s.vertices.len(), 33);
-    assert!(
-        s.vertices.iter().all(|v| (v.length() - 10.0).abs() < 1e-9),
-        "a circle of radius 10"
-    );
+    assert!(s.vertices.iter().all(|v| (v.length() - 10.0).abs() < 1e-9), "a circle of radius 10");
     assert!(warned(&s, "'AcDbPolyline' subclass marker"));
 }
 
@@ -340,30 +296,14 @@ fn kirra_pit_cloud_semicolon() {
         s = read::read(&name, &bytes, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         best = best.min(t.elapsed());
     }
-    eprintln!(
-        "{name}: {} points in {best:?} (best of 5)",
-        s.vertices.len()
-    );
+    eprintln!("{name}: {} points in {best:?} (best of 5)", s.vertices.len());
     assert_eq!(s.vertices.len(), 78_690);
     assert_eq!(s.counts.points, 78_690);
     let (lo, hi) = bounds(&s.vertices);
-    assert!(
-        lo.x >= 477_790.0 && hi.x <= 478_154.0,
-        "x {} .. {}",
-        lo.x,
-        hi.x
-    );
-    assert!(
-        lo.y >= 6_771_620.0 && hi.y <= 6_771_774.0,
-        "y {} .. {}",
-        lo.y,
-        hi.y
-    );
+    assert!(lo.x >= 477_790.0 && hi.x <= 478_154.0, "x {} .. {}", lo.x, hi.x);
+    assert!(lo.y >= 6_771_620.0 && hi.y <= 6_771_774.0, "y {} .. {}", lo.y, hi.y);
     assert!(lo.z >= 155.0 && hi.z <= 298.0, "z {} .. {}", lo.z, hi.z);
-    assert_eq!(
-        s.vertices[0],
-        DVec3::new(477791.06843567, 6771773.94158936, 297.07928467)
-    );
+    assert_eq!(s.vertices[0], DVec3::new(477791.06843567, 6771773.94158936, 297.07928467));
     assert!(s.warnings.is_empty());
 }
 
@@ -426,11 +366,7 @@ fn trimesh_busted_stl() {
     // directions (V - E + F = 2); trimesh calls it not watertight after merging
     // vertices with a tolerance.
     assert_eq!(edge_defects(&s), (0, 0));
-    assert!(
-        within(volume(&s), 526.4489099443632, 1e-6),
-        "volume {}",
-        volume(&s)
-    );
+    assert!(within(volume(&s), 526.4489099443632, 1e-6), "volume {}", volume(&s));
 }
 
 #[test]
@@ -438,19 +374,12 @@ fn ply_round_trip_of_corpus_geometry() {
     let Some(s) = read_ok("dxf/kirra_pitshell_3dface_r2000.dxf") else {
         return;
     };
-    let bytes = quarry_core::write::ply::write_mesh(
-        &s.vertices,
-        &s.triangles,
-        "quarry origin 477971 6771696 226",
-    );
-    let r =
-        read::read("shell.tss", &bytes, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let bytes =
+        quarry_core::write::ply::write_mesh(&s.vertices, &s.triangles, "quarry origin 477971 6771696 226");
+    let r = read::read("shell.tss", &bytes, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(r.vertices, s.vertices);
     assert_eq!(r.triangles, s.triangles);
-    assert_eq!(
-        ply::read_comments(&bytes),
-        ["quarry origin 477971 6771696 226"]
-    );
+    assert_eq!(ply::read_comments(&bytes), ["quarry origin 477971 6771696 226"]);
     let p = quarry_core::write::ply::write_points(&s.vertices, "");
     let mut opts = ReadOptions::default();
     opts.format = Some(Format::Ply);
@@ -460,10 +389,7 @@ fn ply_round_trip_of_corpus_geometry() {
 
 #[test]
 fn same_bytes_same_survey() {
-    for rel in [
-        "dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf",
-        "mesh/trimesh_busted.STL",
-    ] {
+    for rel in ["dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf", "mesh/trimesh_busted.STL"] {
         let Some((name, bytes)) = data(rel) else {
             return;
         };
@@ -488,11 +414,7 @@ impl Rng {
     }
 
     fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            (self.next() % n as u64) as usize
-        }
+        if n == 0 { 0 } else { (self.next() % n as u64) as usize }
     }
 }
 
@@ -613,11 +535,7 @@ fn try_all(name: &str, bytes: &[u8], all: bool) -> Option<String> {
     let run = |what: &str, f: &dyn Fn() -> Result<Survey, read::ReadError>| -> Option<String> {
         match catch_unwind(AssertUnwindSafe(f)) {
             Ok(Ok(s)) => {
-                if s.triangles
-                    .iter()
-                    .flatten()
-                    .any(|&i| i as usize >= s.vertices.len())
-                {
+                if s.triangles.iter().flatten().any(|&i| i as usize >= s.vertices.len()) {
                     return Some(format!("{what}: a triangle indexes past the vertices"));
                 }
                 if s.vertices.iter().any(|v| !v.is_finite()) {
@@ -685,19 +603,10 @@ fn samples() -> Vec<(String, Vec<u8>)> {
                      element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
     vec![
         ("sample.dxf".into(), dxf.as_bytes().to_vec()),
-        (
-            "sample.xyz".into(),
-            b"//X;Y;Z\n1;2;3\n4;5;6\n7,8,9\n1 2 3 4\n".to_vec(),
-        ),
+        ("sample.xyz".into(), b"//X;Y;Z\n1;2;3\n4;5;6\n7,8,9\n1 2 3 4\n".to_vec()),
         ("sample.ply".into(), ascii_ply.as_bytes().to_vec()),
-        (
-            "sample.tss".into(),
-            quarry_core::write::ply::write_mesh(&verts, &tris, "quarry origin 1 2 3"),
-        ),
-        (
-            "sample.points".into(),
-            quarry_core::write::ply::write_points(&verts, ""),
-        ),
+        ("sample.tss".into(), quarry_core::write::ply::write_mesh(&verts, &tris, "quarry origin 1 2 3")),
+        ("sample.points".into(), quarry_core::write::ply::write_points(&verts, "")),
         (
             "sample.obj".into(),
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nf 1/1 2/2 3/3\nf -3//1 -1//1 -2//1\n".to_vec(),
@@ -728,17 +637,10 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
             };
             const CAP: usize = 48 * 1024;
             if bytes.len() > CAP {
-                let cut = bytes[..CAP]
-                    .iter()
-                    .rposition(|&b| b == b'\n')
-                    .map_or(CAP, |i| i + 1);
+                let cut = bytes[..CAP].iter().rposition(|&b| b == b'\n').map_or(CAP, |i| i + 1);
                 bytes.truncate(cut);
             }
-            let name = f
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or("file")
-                .to_string();
+            let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("file").to_string();
             out.push((name, bytes));
         }
     }
@@ -748,10 +650,7 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
 #[test]
 fn mutated_inputs_never_panic_or_hang() {
     // QUARRY_MUTANTS=5000 for a longer local run.
-    let mutants: usize = std::env::var("QUARRY_MUTANTS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(200);
+    let mutants: usize = std::env::var("QUARRY_MUTANTS").ok().and_then(|v| v.parse().ok()).unwrap_or(200);
     let start = Instant::now();
     let mut inputs = samples();
     inputs.extend(corpus());
@@ -776,9 +675,7 @@ fn mutated_inputs_never_panic_or_hang() {
         });
         match rx.recv_timeout(Duration::from_secs(120)) {
             Ok(found) => failures.extend(found),
-            Err(_) => failures.push(format!(
-                "{label}: the mutants did not finish within 120 s (a hang?)"
-            )),
+            Err(_) => failures.push(format!("{label}: the mutants did not finish within 120 s (a hang?)")),
         }
     }
     eprintln!("robustness: {:?}", start.elapsed());
@@ -823,11 +720,7 @@ fn corpus_full() -> Vec<(String, Vec<u8>)> {
         files.sort();
         for f in files {
             if let Ok(bytes) = std::fs::read(&f) {
-                let name = f
-                    .file_name()
-                    .and_then(|n| n.to_str())
-                    .unwrap_or("file")
-                    .to_string();
+                let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("file").to_string();
                 out.push((name, bytes));
             }
         }

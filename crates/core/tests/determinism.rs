@@ -2,19 +2,24 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
-use quarry_core::demo::{pit, PitOptions};
-use quarry_core::pipeline::{convert, ConvertOptions, Input};
+use quarry_core::demo::{PitOptions, pit};
+use quarry_core::pipeline::{ConvertOptions, Input, convert};
 
 fn run(threads: usize, input: &Input) -> (Vec<u8>, Vec<u8>) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let out = pool.install(|| convert(std::slice::from_ref(input), &ConvertOptions::default(), &mut quarry_core::NoProgress)).unwrap();
+    let out = pool
+        .install(|| {
+            convert(std::slice::from_ref(input), &ConvertOptions::default(), &mut quarry_core::NoProgress)
+        })
+        .unwrap();
     (out.map, out.torque_zip.unwrap())
 }
 
 #[test]
 fn output_does_not_depend_on_the_thread_count() {
     // Large enough that every parallel stage splits its work into several chunks.
-    let input = Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 110, ..Default::default() }) };
+    let input =
+        Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 110, ..Default::default() }) };
     let one = run(1, &input);
     for threads in [2, 3, 8] {
         let other = run(threads, &input);

@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
 use quarry_core::geom::Plane;
-use quarry_core::pipeline::{convert, ConvertOptions, Input, Products};
-use quarry_core::solid::{sanity_check, BrushSource, Surface};
+use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
+use quarry_core::solid::{BrushSource, Surface, sanity_check};
 use quarry_core::write::quake3::parse_map;
 use std::path::PathBuf;
 
@@ -70,9 +70,19 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     // A 2.5D Delaunay of n points has about 2n faces; a few border ones are peeled.
     assert!(p.stats.faces > 150_000 && p.stats.faces < 2 * p.stats.points, "{}", p.stats.faces);
     assert_eq!(p.stats.brushes, p.stats.prisms + 6);
-    assert!(p.stats.prisms >= p.stats.faces - p.stats.faces / 1000, "{} of {}", p.stats.prisms, p.stats.faces);
+    assert!(
+        p.stats.prisms >= p.stats.faces - p.stats.faces / 1000,
+        "{} of {}",
+        p.stats.prisms,
+        p.stats.faces
+    );
     let problems = sanity_check(&p.level);
-    assert!(problems.is_empty(), "{} problems, e.g. {:?}", problems.len(), &problems[..problems.len().min(5)]);
+    assert!(
+        problems.is_empty(),
+        "{} problems, e.g. {:?}",
+        problems.len(),
+        &problems[..problems.len().min(5)]
+    );
     assert!(visible_normals(&p).iter().all(|n| n.z > 0.0));
 }
 

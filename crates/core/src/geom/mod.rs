@@ -22,8 +22,7 @@ pub struct Aabb {
 
 impl Aabb {
     /// The empty box (min = +inf, max = -inf); `extend` grows it.
-    pub const EMPTY: Aabb =
-        Aabb { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
+    pub const EMPTY: Aabb = Aabb { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
 
     /// The box around `points`, or `EMPTY` for none.
     pub fn from_points<'a>(points: impl IntoIterator<Item = &'a DVec3>) -> Aabb {

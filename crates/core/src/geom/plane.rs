@@ -34,8 +34,7 @@ impl Plane {
         if det.abs() < 1e-12 {
             return None;
         }
-        let p = (bc * a.dist + c.normal.cross(a.normal) * b.dist + a.normal.cross(b.normal) * c.dist)
-            / det;
+        let p = (bc * a.dist + c.normal.cross(a.normal) * b.dist + a.normal.cross(b.normal) * c.dist) / det;
         p.is_finite().then_some(p)
     }
 }

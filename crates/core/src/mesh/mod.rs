@@ -4,9 +4,9 @@ mod adjacency;
 mod orient;
 
 pub use adjacency::{Adjacency, NO_NEIGHBOUR};
-pub use orient::{orient, repair, Orientation};
+pub use orient::{Orientation, orient, repair};
 
-use crate::geom::{triangle_area, triangle_normal, Aabb, DVec3};
+use crate::geom::{Aabb, DVec3, triangle_area, triangle_normal};
 
 /// An indexed triangle mesh, counter-clockwise triangles seen from the front.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -1,5 +1,5 @@
 use super::{Adjacency, Mesh, NO_NEIGHBOUR};
-use crate::geom::{triangle_normal, DVec3};
+use crate::geom::{DVec3, triangle_normal};
 use crate::survey::Warning;
 
 /// What [`orient`] found and did.
@@ -52,8 +52,7 @@ pub fn orient(mesh: &mut Mesh, adj: &Adjacency) -> Orientation {
                 // adjacency's edge numbering is not used for direction).
                 let tt = mesh.triangles[t];
                 let tn = mesh.triangles[nb];
-                let Some(k) = (0..3).find(|&k| tn.contains(&tt[k]) && tn.contains(&tt[(k + 1) % 3]))
-                else {
+                let Some(k) = (0..3).find(|&k| tn.contains(&tt[k]) && tn.contains(&tt[(k + 1) % 3])) else {
                     continue;
                 };
                 let (a, b) = (tt[k], tt[(k + 1) % 3]);
@@ -148,10 +147,8 @@ pub fn repair(mut mesh: Mesh) -> (Mesh, Vec<Warning>) {
         warnings.push(Warning::new("repair", format!("removed {repeated} repeated triangles")));
     }
     if degenerate > 0 {
-        warnings.push(Warning::new(
-            "repair",
-            format!("removed {degenerate} degenerate (zero-area) triangles"),
-        ));
+        warnings
+            .push(Warning::new("repair", format!("removed {degenerate} degenerate (zero-area) triangles")));
     }
     debug_assert_eq!(before, mesh.triangles.len() + repeated + degenerate);
     let adj = Adjacency::new(&mesh);
@@ -168,7 +165,10 @@ pub fn repair(mut mesh: Mesh) -> (Mesh, Vec<Warning>) {
     if o.conflicts > 0 {
         warnings.push(Warning::new(
             "repair",
-            format!("{} edges join triangles that cannot be oriented consistently (non-orientable surface)", o.conflicts),
+            format!(
+                "{} edges join triangles that cannot be oriented consistently (non-orientable surface)",
+                o.conflicts
+            ),
         ));
     }
     (mesh, warnings)
@@ -184,12 +184,18 @@ mod tests {
             .collect();
         // Outward CCW faces.
         let t = vec![
-            [0, 2, 1], [1, 2, 3], // z = 0
-            [4, 5, 6], [5, 7, 6], // z = 1
-            [0, 1, 4], [1, 5, 4], // y = 0
-            [2, 6, 3], [3, 6, 7], // y = 1
-            [0, 4, 2], [2, 4, 6], // x = 0
-            [1, 3, 5], [3, 7, 5], // x = 1
+            [0, 2, 1],
+            [1, 2, 3], // z = 0
+            [4, 5, 6],
+            [5, 7, 6], // z = 1
+            [0, 1, 4],
+            [1, 5, 4], // y = 0
+            [2, 6, 3],
+            [3, 6, 7], // y = 1
+            [0, 4, 2],
+            [2, 4, 6], // x = 0
+            [1, 3, 5],
+            [3, 7, 5], // x = 1
         ];
         Mesh::new(v, t)
     }

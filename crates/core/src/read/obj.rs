@@ -19,10 +19,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         entity: None,
         message,
     };
-    let mut s = Survey {
-        name: name.into(),
-        ..Survey::default()
-    };
+    let mut s = Survey { name: name.into(), ..Survey::default() };
     s.vertices.reserve(bytes.len() / 64);
     s.triangles.reserve(bytes.len() / 64);
     let mut face: Vec<u32> = Vec::new();
@@ -36,9 +33,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = i + 1;
         let line = raw.trim_ascii();
-        let mut words = line
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty());
+        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
         let Some(key) = words.next() else { continue };
         match key {
             b"v" => {
@@ -53,10 +48,8 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                             ),
                         )
                     })?;
-                    let v = std::str::from_utf8(w)
-                        .ok()
-                        .and_then(|t| t.parse::<f64>().ok())
-                        .ok_or_else(|| {
+                    let v =
+                        std::str::from_utf8(w).ok().and_then(|t| t.parse::<f64>().ok()).ok_or_else(|| {
                             err(
                                 line_no,
                                 format!(
@@ -86,10 +79,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                 let count = s.vertices.len() as i64;
                 for w in words {
                     let first = w.split(|&b| b == b'/').next().unwrap_or(w);
-                    let Some(i) = std::str::from_utf8(first)
-                        .ok()
-                        .and_then(|t| t.parse::<i64>().ok())
-                    else {
+                    let Some(i) = std::str::from_utf8(first).ok().and_then(|t| t.parse::<i64>().ok()) else {
                         return Err(err(
                             line_no,
                             format!("line {line_no}: face vertex '{}' is not an index", shown(w)),
@@ -149,9 +139,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         if line.ends_with(b"\\") {
             return Err(err(
                 line_no,
-                format!(
-                    "line {line_no}: a line continued with '\\' is not supported; join the lines"
-                ),
+                format!("line {line_no}: a line continued with '\\' is not supported; join the lines"),
             ));
         }
     }
@@ -160,11 +148,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     {
         return Err(err(
             line,
-            format!(
-                "line {line}: face index {} is outside the file's {} vertices",
-                k + 1,
-                s.vertices.len()
-            ),
+            format!("line {line}: face index {} is outside the file's {} vertices", k + 1, s.vertices.len()),
         ));
     }
     let warn = |(n, line): (usize, usize), what: &str| Warning {
@@ -174,14 +158,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         message: format!("{what} ({n} in all; the first is at line {line})"),
     };
     if short.0 > 0 {
-        s.warnings
-            .push(warn(short, "skipped faces with fewer than 3 vertices"));
+        s.warnings.push(warn(short, "skipped faces with fewer than 3 vertices"));
     }
     if degenerate.0 > 0 {
-        s.warnings.push(warn(
-            degenerate,
-            "dropped triangles that repeat a vertex (no area)",
-        ));
+        s.warnings.push(warn(degenerate, "dropped triangles that repeat a vertex (no area)"));
     }
     if other_geometry.0 > 0 {
         s.warnings.push(warn(
@@ -190,17 +170,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         ));
     }
     if s.vertices.is_empty() {
-        s.warnings.push(Warning::new(
-            name,
-            "no vertices ('v' lines) were found: the file gives no survey data",
-        ));
+        s.warnings
+            .push(Warning::new(name, "no vertices ('v' lines) were found: the file gives no survey data"));
     }
-    s.counts = SurveyCounts {
-        points: 0,
-        segments: 0,
-        faces,
-        skipped: other_geometry.0,
-    };
+    s.counts = SurveyCounts { points: 0, segments: 0, faces, skipped: other_geometry.0 };
     Ok(s)
 }
 
@@ -225,17 +198,7 @@ mod tests {
                     g x\nusemtl m\nl 1 2\n";
         let s = read("t.obj", text.as_bytes()).unwrap();
         assert_eq!(s.vertices.len(), 4);
-        assert_eq!(
-            s.triangles,
-            vec![
-                [0, 1, 2],
-                [0, 2, 3],
-                [0, 1, 2],
-                [0, 2, 3],
-                [0, 1, 2],
-                [0, 2, 3]
-            ]
-        );
+        assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 2], [0, 2, 3], [0, 1, 2], [0, 2, 3]]);
         assert_eq!(s.counts.faces, 5);
         assert_eq!(s.warnings.len(), 1);
         assert_eq!(s.warnings[0].line, Some(15));
@@ -260,11 +223,7 @@ mod tests {
 
     #[test]
     fn forward_references_and_degenerates() {
-        let s = read(
-            "t.obj",
-            b"f 1 2 3\nf 1 1 2\nf 1 2\nv 0 0 0\nv 1 0 0\nv 0 1 0\n",
-        )
-        .unwrap();
+        let s = read("t.obj", b"f 1 2 3\nf 1 1 2\nf 1 2\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
         assert_eq!(s.triangles, vec![[0, 1, 2]]);
         assert_eq!(s.warnings.len(), 2);
     }

@@ -144,10 +144,7 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
         let first = words.next().unwrap_or("");
         if line_no == 1 {
             if first != "ply" {
-                return Err(err(
-                    1,
-                    "line 1: a PLY file starts with 'ply'; this file does not".into(),
-                ));
+                return Err(err(1, "line 1: a PLY file starts with 'ply'; this file does not".into()));
             }
             continue;
         }
@@ -172,18 +169,14 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
             }
             "comment" => {
                 let rest = raw.strip_prefix(b"comment").unwrap_or(raw);
-                comments.push(
-                    String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned(),
-                );
+                comments.push(String::from_utf8_lossy(rest.strip_prefix(b" ").unwrap_or(rest)).into_owned());
             }
             "obj_info" => {}
             "element" => {
                 let (Some(ename), Some(count)) = (words.next(), words.next()) else {
                     return Err(err(
                         line_no,
-                        format!(
-                            "line {line_no}: expected 'element <name> <count>', found '{text}'"
-                        ),
+                        format!("line {line_no}: expected 'element <name> <count>', found '{text}'"),
                     ));
                 };
                 let Ok(count) = count.parse::<usize>() else {
@@ -194,19 +187,11 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
                         ),
                     ));
                 };
-                elements.push(Element {
-                    name: ename.into(),
-                    count,
-                    props: Vec::new(),
-                    line: line_no,
-                });
+                elements.push(Element { name: ename.into(), count, props: Vec::new(), line: line_no });
             }
             "property" => {
                 let Some(el) = elements.last_mut() else {
-                    return Err(err(
-                        line_no,
-                        format!("line {line_no}: a property before any element"),
-                    ));
+                    return Err(err(line_no, format!("line {line_no}: a property before any element")));
                 };
                 let ty = words.next().unwrap_or("");
                 let kind = if ty == "list" {
@@ -236,35 +221,20 @@ fn header(name: &str, bytes: &[u8]) -> Result<Header, ReadError> {
                     }
                 };
                 let Some(pname) = words.next() else {
-                    return Err(err(
-                        line_no,
-                        format!("line {line_no}: the property has no name"),
-                    ));
+                    return Err(err(line_no, format!("line {line_no}: the property has no name")));
                 };
-                el.props.push(Property {
-                    name: pname.into(),
-                    kind,
-                });
+                el.props.push(Property { name: pname.into(), kind });
             }
             "end_header" => break,
             other => {
-                return Err(err(
-                    line_no,
-                    format!("line {line_no}: unknown PLY header keyword '{other}'"),
-                ));
+                return Err(err(line_no, format!("line {line_no}: unknown PLY header keyword '{other}'")));
             }
         }
     }
     let Some(encoding) = encoding else {
         return Err(err(line_no, "the PLY header has no 'format' line".into()));
     };
-    Ok(Header {
-        encoding,
-        elements,
-        comments,
-        body: at,
-        lines: line_no,
-    })
+    Ok(Header { encoding, elements, comments, body: at, lines: line_no })
 }
 
 /// Where the vertex coordinates and face indices are.
@@ -301,10 +271,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                     file: name.into(),
                     line: Some(vel.line),
                     entity: None,
-                    message: format!(
-                        "line {}: element vertex has no scalar property '{axis}'",
-                        vel.line
-                    ),
+                    message: format!("line {}: element vertex has no scalar property '{axis}'", vel.line),
                 });
             }
         }
@@ -313,8 +280,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     let fi = h.elements.iter().position(|e| e.name == "face");
     let list = fi.and_then(|f| {
         h.elements[f].props.iter().position(|p| {
-            (p.name == "vertex_indices" || p.name == "vertex_index")
-                && matches!(p.kind, Prop::List(..))
+            (p.name == "vertex_indices" || p.name == "vertex_index") && matches!(p.kind, Prop::List(..))
         })
     });
     if let (Some(f), None) = (fi, list)
@@ -324,7 +290,9 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             source: name.into(),
             line: Some(h.elements[f].line),
             entity: None,
-            message: "element face has no list property 'vertex_indices' or 'vertex_index': its faces were skipped".into(),
+            message:
+                "element face has no list property 'vertex_indices' or 'vertex_index': its faces were skipped"
+                    .into(),
         });
     }
     for e in &h.elements {
@@ -341,19 +309,9 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         }
     }
     let layout = Layout { xyz, list };
-    let mut s = Survey {
-        name: name.into(),
-        ..Survey::default()
-    };
-    let mut body = Body {
-        name,
-        bytes,
-        at: h.body,
-        line: h.lines,
-        encoding: h.encoding,
-        short: 0,
-        first_short: None,
-    };
+    let mut s = Survey { name: name.into(), ..Survey::default() };
+    let mut body =
+        Body { name, bytes, at: h.body, line: h.lines, encoding: h.encoding, short: 0, first_short: None };
     let remaining = bytes.len().saturating_sub(h.body);
     for (ei, e) in h.elements.iter().enumerate() {
         let role = if ei == vi {
@@ -380,10 +338,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         body.ascii_tail()?;
     } else if body.at < bytes.len() {
         let extra = bytes.len() - body.at;
-        warnings.push(Warning::new(
-            name,
-            format!("{extra} bytes after the last element were ignored"),
-        ));
+        warnings.push(Warning::new(name, format!("{extra} bytes after the last element were ignored")));
     }
     if body.short > 0 {
         let (face, n) = body.first_short.unwrap_or((0, 0));
@@ -399,13 +354,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     }
     s.counts = SurveyCounts {
         points: if fi.is_none() { s.vertices.len() } else { 0 },
-        faces: fi.map_or(0, |f| {
-            if list.is_some() {
-                h.elements[f].count
-            } else {
-                0
-            }
-        }),
+        faces: fi.map_or(0, |f| if list.is_some() { h.elements[f].count } else { 0 }),
         ..SurveyCounts::default()
     };
     s.warnings = warnings;
@@ -433,12 +382,7 @@ struct Body<'a> {
 
 impl<'a> Body<'a> {
     fn err(&self, line: Option<usize>, element: &str, index: usize, message: String) -> ReadError {
-        ReadError {
-            file: self.name.into(),
-            line,
-            entity: Some(format!("{element} {index}")),
-            message,
-        }
+        ReadError { file: self.name.into(), line, entity: Some(format!("{element} {index}")), message }
     }
 
     fn instance(
@@ -467,9 +411,7 @@ impl<'a> Body<'a> {
                 )
             })?;
             let ln = self.line;
-            let mut words = line
-                .split(|b| b.is_ascii_whitespace())
-                .filter(|w| !w.is_empty());
+            let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
             for (pi, p) in e.props.iter().enumerate() {
                 let mut word = |what: &str| -> Result<f64, ReadError> {
                     let w = words.next().ok_or_else(|| {
@@ -480,21 +422,18 @@ impl<'a> Body<'a> {
                             format!("line {ln}: {} {index} ends before its {what}", e.name),
                         )
                     })?;
-                    std::str::from_utf8(w)
-                        .ok()
-                        .and_then(|t| t.parse::<f64>().ok())
-                        .ok_or_else(|| {
-                            self.err(
-                                Some(ln),
-                                &e.name,
-                                index,
-                                format!(
-                                    "line {ln}: {what} of {} {index} is '{}', not a number",
-                                    e.name,
-                                    String::from_utf8_lossy(w)
-                                ),
-                            )
-                        })
+                    std::str::from_utf8(w).ok().and_then(|t| t.parse::<f64>().ok()).ok_or_else(|| {
+                        self.err(
+                            Some(ln),
+                            &e.name,
+                            index,
+                            format!(
+                                "line {ln}: {what} of {} {index} is '{}', not a number",
+                                e.name,
+                                String::from_utf8_lossy(w)
+                            ),
+                        )
+                    })
                 };
                 match p.kind {
                     Prop::Scalar(_) => {
@@ -512,10 +451,7 @@ impl<'a> Body<'a> {
                                 Some(ln),
                                 &e.name,
                                 index,
-                                format!(
-                                    "line {ln}: list '{}' of {} {index} has length {n}",
-                                    p.name, e.name
-                                ),
+                                format!("line {ln}: list '{}' of {} {index} has length {n}", p.name, e.name),
                             ));
                         }
                         let take = role == Role::Face && layout.list == Some(pi);
@@ -595,11 +531,7 @@ impl<'a> Body<'a> {
                 s.vertices.push(DVec3::from_array(xyz));
             }
             Role::Face => {
-                let idx: &[i64] = if plen <= poly.len() {
-                    &poly[..plen]
-                } else {
-                    &long
-                };
+                let idx: &[i64] = if plen <= poly.len() { &poly[..plen] } else { &long };
                 if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as u64 >= nverts as u64) {
                     return Err(self.err(
                         None,
@@ -615,8 +547,7 @@ impl<'a> Body<'a> {
                     }
                 } else {
                     for w in 1..idx.len() - 1 {
-                        s.triangles
-                            .push([idx[0] as u32, idx[w] as u32, idx[w + 1] as u32]);
+                        s.triangles.push([idx[0] as u32, idx[w] as u32, idx[w + 1] as u32]);
                     }
                 }
             }
@@ -706,11 +637,7 @@ impl<'a> Body<'a> {
 /// Appends a face index (as read, a float) to the small buffer or the spill vector.
 fn push_index(poly: &mut [i64; 8], long: &mut Vec<i64>, plen: &mut usize, v: f64) {
     // A non-integral or huge index is made -1 so the range check reports it.
-    let i = if v.fract() == 0.0 && v.abs() < 9.0e15 {
-        v as i64
-    } else {
-        -1
-    };
+    let i = if v.fract() == 0.0 && v.abs() < 9.0e15 { v as i64 } else { -1 };
     if *plen < poly.len() {
         poly[*plen] = i;
     } else {
@@ -741,10 +668,7 @@ mod tests {
         assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 2]]);
         assert_eq!(s.counts.faces, 2);
         assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-        assert_eq!(
-            read_comments(ASCII.as_bytes()),
-            vec!["quarry origin 1 2 3".to_string()]
-        );
+        assert_eq!(read_comments(ASCII.as_bytes()), vec!["quarry origin 1 2 3".to_string()]);
     }
 
     fn binary(big: bool) -> Vec<u8> {
@@ -762,9 +686,8 @@ mod tests {
             }
             v
         };
-        for (i, (x, y, z)) in [(1i16, 2.5f64, -1.0f32), (-3, 4.0, 0.25), (7, 8.0, 9.0)]
-            .into_iter()
-            .enumerate()
+        for (i, (x, y, z)) in
+            [(1i16, 2.5f64, -1.0f32), (-3, 4.0, 0.25), (7, 8.0, 9.0)].into_iter().enumerate()
         {
             b.extend(e(&x.to_le_bytes()));
             b.push(i as u8);
@@ -786,11 +709,7 @@ mod tests {
             let s = read("t.ply", &binary(big)).unwrap();
             assert_eq!(
                 s.vertices,
-                vec![
-                    DVec3::new(1.0, 2.5, -1.0),
-                    DVec3::new(-3.0, 4.0, 0.25),
-                    DVec3::new(7.0, 8.0, 9.0)
-                ]
+                vec![DVec3::new(1.0, 2.5, -1.0), DVec3::new(-3.0, 4.0, 0.25), DVec3::new(7.0, 8.0, 9.0)]
             );
             assert_eq!(s.triangles, vec![[2, 1, 0]]);
             assert!(s.warnings.is_empty(), "{:?}", s.warnings);
@@ -806,11 +725,8 @@ mod tests {
 
     #[test]
     fn errors_name_header_line_or_element() {
-        let e = read(
-            "t.ply",
-            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n",
-        )
-        .unwrap_err();
+        let e = read("t.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n")
+            .unwrap_err();
         assert_eq!(e.line, Some(4));
         assert!(e.message.contains("'quad'"));
         let e = read("t.ply", b"plx\n").unwrap_err();
@@ -825,7 +741,11 @@ mod tests {
         let e = read("t.ply", &b).unwrap_err();
         assert_eq!(e.entity.as_deref(), Some("face 0"));
         assert!(e.message.contains("truncated"));
-        let e = read("t.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n").unwrap_err();
+        let e = read(
+            "t.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n",
+        )
+        .unwrap_err();
         assert!(e.message.contains("'z'"));
     }
 }

@@ -99,12 +99,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                  or tabs ({headers} line(s) were read as a header)"
             )
         };
-        return Err(ReadError {
-            file: name.into(),
-            line: None,
-            entity: None,
-            message,
-        });
+        return Err(ReadError { file: name.into(), line: None, entity: None, message });
     }
     let mut warnings = Vec::new();
     if let Some((line, text)) = odd_header {
@@ -118,17 +113,8 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             ),
         });
     }
-    let counts = SurveyCounts {
-        points: vertices.len(),
-        ..SurveyCounts::default()
-    };
-    Ok(Survey {
-        name: name.into(),
-        vertices,
-        triangles: Vec::new(),
-        counts,
-        warnings,
-    })
+    let counts = SurveyCounts { points: vertices.len(), ..SurveyCounts::default() };
+    Ok(Survey { name: name.into(), vertices, triangles: Vec::new(), counts, warnings })
 }
 
 /// Splits and parses one trimmed, non-empty line.
@@ -166,10 +152,7 @@ fn parse_line(line: &[u8]) -> Row {
             }
         }
         None => {
-            for f in line
-                .split(|&b| b == b' ' || b == b'\t')
-                .filter(|f| !f.is_empty())
-            {
+            for f in line.split(|&b| b == b' ' || b == b'\t').filter(|f| !f.is_empty()) {
                 if !take(f) {
                     break;
                 }
@@ -187,8 +170,8 @@ fn parse_line(line: &[u8]) -> Row {
 
 /// Exact powers of ten (every one up to 10^22 is exact in f64).
 const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
+    1e19, 1e20, 1e21, 1e22,
 ];
 
 /// Plain decimals (`-477791.06843567`): digits, one optional point, no exponent, at
@@ -233,10 +216,7 @@ fn number(f: &[u8], comma: bool) -> Option<f64> {
     if let Some(v) = fast_decimal(f) {
         return Some(v);
     }
-    if let Some(v) = std::str::from_utf8(f)
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-    {
+    if let Some(v) = std::str::from_utf8(f).ok().and_then(|s| s.parse::<f64>().ok()) {
         return Some(v);
     }
     if comma && f.len() <= 64 && f.iter().filter(|&&b| b == b',').count() == 1 {
@@ -244,10 +224,7 @@ fn number(f: &[u8], comma: bool) -> Option<f64> {
         for (d, &s) in buf.iter_mut().zip(f) {
             *d = if s == b',' { b'.' } else { s };
         }
-        return std::str::from_utf8(&buf[..f.len()])
-            .ok()?
-            .parse::<f64>()
-            .ok();
+        return std::str::from_utf8(&buf[..f.len()]).ok()?.parse::<f64>().ok();
     }
     None
 }
@@ -278,10 +255,7 @@ mod tests {
     #[test]
     fn separators_headers_comments() {
         let s = ok("//X;Y;Z\n1;2;3\n4.5;5;6\r\n");
-        assert_eq!(
-            s.vertices,
-            vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]
-        );
+        assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]);
         assert_eq!(s.counts.points, 2);
         assert!(s.warnings.is_empty());
         let s = ok("x,y,z\n1, 2, 3\n# note\n% matlab\n\n7,8,9,255,0,0\n");
@@ -348,19 +322,12 @@ mod tests {
         );
         let e = bad("1 2 3\n1 2\n");
         assert_eq!(e.line, Some(2));
-        assert!(
-            e.message
-                .starts_with("line 2: expected 3 numbers (x y z), found '1 2'")
-        );
+        assert!(e.message.starts_with("line 2: expected 3 numbers (x y z), found '1 2'"));
         let e = bad("1 2\n");
         assert_eq!(e.line, Some(1));
         let e = bad("1 2 3\n1 nan 3\n");
         assert_eq!(e.line, Some(2));
-        assert!(
-            e.message.contains("coordinate y is not a finite number"),
-            "{}",
-            e.message
-        );
+        assert!(e.message.contains("coordinate y is not a finite number"), "{}", e.message);
         let e = bad("1 2 3\n1e400 0 0\n");
         assert!(e.message.contains("coordinate x"), "{}", e.message);
         let e = bad("x y z\n# nothing\n");

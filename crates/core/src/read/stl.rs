@@ -17,9 +17,8 @@ use crate::survey::{Survey, Warning};
 /// [`ReadError`] naming the line (ASCII) or byte offset (binary): a truncated binary
 /// file, a vertex without 3 finite numbers, a facet without 3 vertices.
 pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
-    let binary_size = bytes
-        .get(80..84)
-        .map(|b| 84u64 + 50 * u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])));
+    let binary_size =
+        bytes.get(80..84).map(|b| 84u64 + 50 * u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])));
     // "solid" starts ASCII STL, and the 80-byte header of many binary ones: text has no
     // zero bytes, binary facets (small counts, f32 coordinates) nearly always do.
     let ascii_like =
@@ -41,26 +40,14 @@ struct Welder {
 
 impl Welder {
     fn new(name: &str, facets: usize) -> Self {
-        let mut s = Survey {
-            name: name.into(),
-            ..Survey::default()
-        };
+        let mut s = Survey { name: name.into(), ..Survey::default() };
         s.triangles.reserve(facets);
         s.vertices.reserve(facets / 2 + 3);
-        Welder {
-            map: HashMap::with_capacity(facets / 2 + 3),
-            s,
-            degenerate: 0,
-            first_degenerate: None,
-        }
+        Welder { map: HashMap::with_capacity(facets / 2 + 3), s, degenerate: 0, first_degenerate: None }
     }
 
     fn vertex(&mut self, p: DVec3) -> u32 {
-        let key = [
-            (p.x + 0.0).to_bits(),
-            (p.y + 0.0).to_bits(),
-            (p.z + 0.0).to_bits(),
-        ];
+        let key = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
         let next = self.s.vertices.len() as u32;
         let i = *self.map.entry(key).or_insert(next);
         if i == next {
@@ -100,10 +87,7 @@ impl Welder {
         }
         if self.s.vertices.is_empty() {
             let name = self.s.name.clone();
-            self.s.warnings.push(Warning::new(
-                name,
-                "the STL holds no facets: no survey data",
-            ));
+            self.s.warnings.push(Warning::new(name, "the STL holds no facets: no survey data"));
         }
         self.s
     }
@@ -116,10 +100,7 @@ fn binary(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         entity: None,
         message,
     };
-    let Some(count) = bytes
-        .get(80..84)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
-    else {
+    let Some(count) = bytes.get(80..84).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize) else {
         return Err(err(
             0,
             format!(
@@ -149,12 +130,7 @@ fn binary(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             let mut v = [0.0; 3];
             for (j, x) in v.iter_mut().enumerate() {
                 let o = 12 + 12 * k + 4 * j;
-                *x = f64::from(f32::from_le_bytes([
-                    rec[o],
-                    rec[o + 1],
-                    rec[o + 2],
-                    rec[o + 3],
-                ]));
+                *x = f64::from(f32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]));
             }
             if v.iter().any(|x| !x.is_finite()) {
                 let off = at + 12 + 12 * k;
@@ -175,10 +151,7 @@ fn binary(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     let mut s = w.finish();
     if (bytes.len() as u64) > need {
         let extra = bytes.len() as u64 - need;
-        s.warnings.push(Warning::new(
-            name,
-            format!("{extra} bytes after the {count} facets were ignored"),
-        ));
+        s.warnings.push(Warning::new(name, format!("{extra} bytes after the {count} facets were ignored")));
     }
     Ok(s)
 }
@@ -196,9 +169,7 @@ fn ascii(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     let mut facet = 0usize;
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = i + 1;
-        let mut words = raw
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty());
+        let mut words = raw.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
         let Some(key) = words.next() else { continue };
         match key.to_ascii_lowercase().as_slice() {
             b"vertex" => {
@@ -252,10 +223,7 @@ fn ascii(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         }
     }
     if let Some(start) = in_loop {
-        return Err(err(
-            start,
-            format!("line {start}: the file ends inside a facet: it is truncated"),
-        ));
+        return Err(err(start, format!("line {start}: the file ends inside a facet: it is truncated")));
     }
     Ok(w.finish())
 }
@@ -281,21 +249,9 @@ mod tests {
         let mut b = b"solid but binary".to_vec();
         b.resize(80, b' ');
         b.extend_from_slice(&3u32.to_le_bytes());
-        b.extend(facet_bytes([
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-        ]));
-        b.extend(facet_bytes([
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0],
-        ]));
-        b.extend(facet_bytes([
-            [1.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [-0.0, 1.0, 0.0],
-        ]));
+        b.extend(facet_bytes([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]));
+        b.extend(facet_bytes([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]));
+        b.extend(facet_bytes([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-0.0, 1.0, 0.0]]));
         let s = read("t.stl", &b).unwrap();
         assert_eq!(s.vertices.len(), 4);
         assert_eq!(s.triangles, vec![[0, 1, 2], [1, 3, 2]]);
@@ -304,11 +260,7 @@ mod tests {
         assert_eq!(s.warnings[0].entity.as_deref(), Some("facet 2"));
         b.truncate(b.len() - 1);
         let e = read("t.stl", &b).unwrap_err();
-        assert!(
-            e.message.contains("truncated") || e.message.contains("finite"),
-            "{}",
-            e.message
-        );
+        assert!(e.message.contains("truncated") || e.message.contains("finite"), "{}", e.message);
     }
 
     #[test]
@@ -318,17 +270,11 @@ mod tests {
         let s = read("t.stl", t.as_bytes()).unwrap();
         assert_eq!(s.vertices.len(), 4);
         assert_eq!(s.triangles, vec![[0, 1, 2], [1, 3, 2]]);
-        let e = read(
-            "t.stl",
-            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\n",
-        )
-        .unwrap_err();
+        let e = read("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\n")
+            .unwrap_err();
         assert_eq!(e.line, Some(5));
-        let e = read(
-            "t.stl",
-            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\n",
-        )
-        .unwrap_err();
+        let e =
+            read("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\n").unwrap_err();
         assert_eq!(e.line, Some(3));
     }
 }

@@ -3,7 +3,7 @@
 
 mod terrain;
 
-pub use terrain::{terrain, TerrainOptions};
+pub use terrain::{TerrainOptions, terrain};
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -62,9 +62,9 @@ impl FromStr for Length {
             Some(rest) => (true, rest),
             None => (false, s),
         };
-        let x: f64 = num
-            .parse()
-            .map_err(|_| format!("'{s}' is not a length: write a number (e.g. 2.5) or @factor (e.g. @0.1)"))?;
+        let x: f64 = num.parse().map_err(|_| {
+            format!("'{s}' is not a length: write a number (e.g. 2.5) or @factor (e.g. @0.1)")
+        })?;
         if !(x.is_finite() && x > 0.0) {
             return Err(format!("'{s}' must be a positive finite number"));
         }
@@ -113,11 +113,7 @@ impl fmt::Display for MaxEdge {
 impl FromStr for MaxEdge {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        if s.trim().eq_ignore_ascii_case("none") {
-            Ok(MaxEdge::None)
-        } else {
-            s.parse().map(MaxEdge::Length)
-        }
+        if s.trim().eq_ignore_ascii_case("none") { Ok(MaxEdge::None) } else { s.parse().map(MaxEdge::Length) }
     }
 }
 

@@ -17,7 +17,6 @@ impl TerrainOptions {
     pub const DEFAULT_MAX_EDGE_FACTOR: f64 = 8.0;
 }
 
-
 #[derive(Clone, Copy)]
 struct Vertex {
     pos: Point2<f64>,
@@ -76,10 +75,8 @@ pub fn terrain(points: &[DVec3], opts: &TerrainOptions) -> Result<(Mesh, Vec<War
             ),
         ));
     }
-    let mut triangles: Vec<[u32; 3]> = dt
-        .inner_faces()
-        .map(|f| f.vertices().map(|v| v.data().index))
-        .collect();
+    let mut triangles: Vec<[u32; 3]> =
+        dt.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect();
     // Face order from spade is deterministic for a given input; sort anyway so the
     // output depends only on the triangle set.
     for t in &mut triangles {
@@ -94,7 +91,9 @@ pub fn terrain(points: &[DVec3], opts: &TerrainOptions) -> Result<(Mesh, Vec<War
         if peeled > 0 {
             warnings.push(Warning::new(
                 "reconstruct",
-                format!("peeled {peeled} border triangles with an edge longer than {limit:.3} (max edge {len})"),
+                format!(
+                    "peeled {peeled} border triangles with an edge longer than {limit:.3} (max edge {len})"
+                ),
             ));
         }
     }

@@ -1,5 +1,5 @@
 use super::{Brush, BrushSource, Side, Surface};
-use crate::geom::{triangle_normal, DVec3, Plane};
+use crate::geom::{DVec3, Plane, triangle_normal};
 use crate::mesh::{Adjacency, Mesh, NO_NEIGHBOUR};
 use rayon::prelude::*;
 
@@ -130,7 +130,8 @@ fn build(
     // Also drop it when the back face would come out so small that q3map2 welds
     // its corners: the cross-section of the border cone shrinks as (h - depth) / h.
     let shortest = p[0].distance(p[1]).min(p[1].distance(p[2])).min(p[2].distance(p[0]));
-    let converged = matches!(apex_depth, Some(h) if h <= depth || (h - depth) / h * shortest < BACK_FACE_MIN_EDGE);
+    let converged =
+        matches!(apex_depth, Some(h) if h <= depth || (h - depth) / h * shortest < BACK_FACE_MIN_EDGE);
     let thickness = match apex_depth {
         Some(h) if converged => h,
         _ => depth,

@@ -27,11 +27,11 @@ pub fn box_brush(lo: DVec3, hi: DVec3, surfaces: [Surface; 6], detail: bool) -> 
     let d = hi - lo;
     let (x, y, z) = (DVec3::X * d.x, DVec3::Y * d.y, DVec3::Z * d.z);
     let faces: [(DVec3, DVec3, DVec3); 6] = [
-        (lo, z, y),  // -x: z x y = -x
+        (lo, z, y),   // -x: z x y = -x
         (hi, -y, -z), // +x: (-y) x (-z) = +x
-        (lo, x, z),  // -y: x x z = -y
+        (lo, x, z),   // -y: x x z = -y
         (hi, -z, -x), // +y: (-z) x (-x) = +y
-        (lo, y, x),  // -z: y x x = -z
+        (lo, y, x),   // -z: y x x = -z
         (hi, -x, -y), // +z: (-x) x (-y) = +z
     ];
     let sides = faces
@@ -175,7 +175,8 @@ mod tests {
 
     #[test]
     fn box_brush_planes_point_out() {
-        let b = box_brush(DVec3::new(-1.0, -2.0, -3.0), DVec3::new(4.0, 5.0, 6.0), [Surface::Hidden; 6], false);
+        let b =
+            box_brush(DVec3::new(-1.0, -2.0, -3.0), DVec3::new(4.0, 5.0, 6.0), [Surface::Hidden; 6], false);
         let want = [-DVec3::X, DVec3::X, -DVec3::Y, DVec3::Y, -DVec3::Z, DVec3::Z];
         let dist = [1.0, 4.0, 2.0, 5.0, 3.0, 6.0];
         for ((s, w), d) in b.sides.iter().zip(want).zip(dist) {

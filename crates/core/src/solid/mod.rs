@@ -9,10 +9,10 @@ mod level;
 mod sanity;
 mod units;
 
-pub use extrude::{extrude, Extrusion};
+pub use extrude::{Extrusion, extrude};
 pub use hull::{box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
-pub use sanity::{brush_vertices, check_brush, sanity_check, BrushProblem};
+pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
 
 use crate::geom::DVec3;
@@ -89,7 +89,9 @@ pub enum SolidError {
     #[error("the surface has no triangles")]
     Empty,
     /// The offset resolves to nothing usable.
-    #[error("the offset {offset} gives a brush depth of {depth} map units; it must be at least {min} (raise --offset)")]
+    #[error(
+        "the offset {offset} gives a brush depth of {depth} map units; it must be at least {min} (raise --offset)"
+    )]
     TooThin {
         /// As given.
         offset: Offset,
@@ -99,7 +101,9 @@ pub enum SolidError {
         min: f64,
     },
     /// The level does not fit the engine's world.
-    #[error("at {scale} map units per file unit the level spans {span:.0} units, more than the world's {world:.0}: use --scale {fit:.4} or less")]
+    #[error(
+        "at {scale} map units per file unit the level spans {span:.0} units, more than the world's {world:.0}: use --scale {fit:.4} or less"
+    )]
     TooLarge {
         /// Scale asked for.
         scale: f64,

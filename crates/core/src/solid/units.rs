@@ -43,7 +43,12 @@ pub fn choose_units(
     let scale = match scale {
         Some(s) if !(s.is_finite() && s > 0.0) => return Err(SolidError::BadScale(s)),
         Some(s) if s > fit => {
-            return Err(SolidError::TooLarge { scale: s, span: 2.0 * half * s, world: 2.0 * WORLD_HALF, fit });
+            return Err(SolidError::TooLarge {
+                scale: s,
+                span: 2.0 * half * s,
+                world: 2.0 * WORLD_HALF,
+                fit,
+            });
         }
         Some(s) => s,
         None => SolidOptions::DEFAULT_SCALE.min(fit),
@@ -129,7 +134,10 @@ mod tests {
         let u = choose_units(&big, 1.0, false, None, origin).unwrap();
         // Half-span 3000 + 2 (pad) -> (65536 - 512) / 3002.
         assert!((u.scale - 65024.0 / 3002.0).abs() < 1e-9, "{}", u.scale);
-        assert!(matches!(choose_units(&big, 1.0, false, Some(32.0), origin), Err(SolidError::TooLarge { .. })));
+        assert!(matches!(
+            choose_units(&big, 1.0, false, Some(32.0), origin),
+            Err(SolidError::TooLarge { .. })
+        ));
         assert!(matches!(choose_units(&big, 1.0, false, Some(-1.0), origin), Err(SolidError::BadScale(_))));
     }
 

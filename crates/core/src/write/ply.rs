@@ -44,12 +44,8 @@ pub fn write_points(vertices: &[DVec3], comment: &str) -> Vec<u8> {
 /// A triangle mesh as binary PLY. Indices are written as PLY `int` (i32): meshes of
 /// more than 2^31 vertices cannot be written this way.
 pub fn write_mesh(vertices: &[DVec3], triangles: &[[u32; 3]], comment: &str) -> Vec<u8> {
-    debug_assert!(
-        vertices.len() <= i32::MAX as usize,
-        "PLY int indices hold at most 2^31 - 1 vertices"
-    );
-    let mut out =
-        Vec::with_capacity(256 + comment.len() + vertices.len() * 24 + triangles.len() * 13);
+    debug_assert!(vertices.len() <= i32::MAX as usize, "PLY int indices hold at most 2^31 - 1 vertices");
+    let mut out = Vec::with_capacity(256 + comment.len() + vertices.len() * 24 + triangles.len() * 13);
     header(&mut out, vertices.len(), Some(triangles.len()), comment);
     push_vertices(&mut out, vertices);
     for t in triangles {
@@ -77,9 +73,7 @@ mod tests {
     }
 
     fn bits(v: &[DVec3]) -> Vec<[u64; 3]> {
-        v.iter()
-            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-            .collect()
+        v.iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect()
     }
 
     #[test]
@@ -91,10 +85,7 @@ mod tests {
         assert!(s.triangles.is_empty());
         assert_eq!(s.counts.points, 4);
         assert!(s.warnings.is_empty());
-        assert_eq!(
-            read_comments(&bytes),
-            vec!["quarry origin 477971 6771696 226".to_string()]
-        );
+        assert_eq!(read_comments(&bytes), vec!["quarry origin 477971 6771696 226".to_string()]);
     }
 
     #[test]
@@ -106,10 +97,7 @@ mod tests {
         assert_eq!(bits(&s.vertices), bits(&v));
         assert_eq!(s.triangles, t);
         assert_eq!(s.counts.faces, 3);
-        assert_eq!(
-            read_comments(&bytes),
-            vec!["line one".to_string(), "line two".to_string()]
-        );
+        assert_eq!(read_comments(&bytes), vec!["line one".to_string(), "line two".to_string()]);
     }
 
     #[test]

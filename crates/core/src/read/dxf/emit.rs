@@ -36,20 +36,12 @@ pub(super) struct Emitter<'a, 'b> {
 }
 
 impl<'a, 'b> Emitter<'a, 'b> {
-    pub fn new(
-        file: &'a str,
-        binary: bool,
-        blocks: &'b HashMap<Vec<u8>, Block<'a>>,
-        notes: Notes,
-    ) -> Self {
+    pub fn new(file: &'a str, binary: bool, blocks: &'b HashMap<Vec<u8>, Block<'a>>, notes: Notes) -> Self {
         Emitter {
             file,
             binary,
             blocks,
-            survey: Survey {
-                name: file.into(),
-                ..Survey::default()
-            },
+            survey: Survey { name: file.into(), ..Survey::default() },
             notes,
             corners: HashMap::new(),
             stack: Vec::new(),
@@ -60,11 +52,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     fn place(&self, pos: usize) -> String {
-        if self.binary {
-            format!("at byte offset {}", pos.saturating_sub(1))
-        } else {
-            format!("line {pos}")
-        }
+        if self.binary { format!("at byte offset {}", pos.saturating_sub(1)) } else { format!("line {pos}") }
     }
 
     fn error(&self, pos: usize, entity: String, what: String) -> ReadError {
@@ -116,11 +104,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
             None => p,
         };
         // +0.0 turns -0.0 into 0.0 so both merge.
-        let key = [
-            (q.x + 0.0).to_bits(),
-            (q.y + 0.0).to_bits(),
-            (q.z + 0.0).to_bits(),
-        ];
+        let key = [(q.x + 0.0).to_bits(), (q.y + 0.0).to_bits(), (q.z + 0.0).to_bits()];
         if let Some(&i) = self.corners.get(&key) {
             return Ok(i);
         }
@@ -140,16 +124,12 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 (
                     Some(pos),
                     Some(lab),
-                    format!(
-                        "dropped a zero-area triangle of a {kind} (corners coincide or lie on a line)"
-                    ),
+                    format!("dropped a zero-area triangle of a {kind} (corners coincide or lie on a line)"),
                 )
             });
             return;
         }
-        self.survey
-            .triangles
-            .push(if flip { [t[0], t[2], t[1]] } else { t });
+        self.survey.triangles.push(if flip { [t[0], t[2], t[1]] } else { t });
     }
 
     fn segments(&mut self, n: usize, closed: bool) {
@@ -266,9 +246,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 (
                     Some(pos),
                     Some(lab),
-                    format!(
-                        "INSERT of '{name}' is nested more than {MAX_DEPTH} blocks deep: skipped"
-                    ),
+                    format!("INSERT of '{name}' is nested more than {MAX_DEPTH} blocks deep: skipped"),
                 )
             });
             self.survey.counts.skipped += 1;
@@ -279,10 +257,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
             // Refuse an expansion too large before doing any of it.
             let mut visiting = vec![key.clone()];
             let (n, v) = self.cost(&key, &mut visiting);
-            let (n, v) = (
-                cells.saturating_mul(n.saturating_add(1)),
-                cells.saturating_mul(v),
-            );
+            let (n, v) = (cells.saturating_mul(n.saturating_add(1)), cells.saturating_mul(v));
             if self.instances.saturating_add(n) > MAX_INSTANCES || v > MAX_EXPANDED as u64 {
                 return Err(self.error(
                     pos,
@@ -313,7 +288,12 @@ impl<'a, 'b> Emitter<'a, 'b> {
             DMat3::from_cols_array_2d(&m)
         } else {
             self.notes.add("extrusion", || {
-                (Some(pos), Some(lab.clone()), "INSERT extrusion direction (groups 210/220/230) has no length: (0, 0, 1) was used".into())
+                (
+                    Some(pos),
+                    Some(lab.clone()),
+                    "INSERT extrusion direction (groups 210/220/230) has no length: (0, 0, 1) was used"
+                        .into(),
+                )
             });
             DMat3::IDENTITY
         };
@@ -324,11 +304,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.stack.push(block.name);
         for r in 0..ins.rows {
             for c in 0..ins.cols {
-                let offset = DVec3::new(
-                    f64::from(c) * ins.col_spacing,
-                    f64::from(r) * ins.row_spacing,
-                    0.0,
-                );
+                let offset = DVec3::new(f64::from(c) * ins.col_spacing, f64::from(r) * ins.row_spacing, 0.0);
                 let local = outer * DAffine3::from_translation(offset) * inner;
                 let m = match xf {
                     Some(p) => *p * local,

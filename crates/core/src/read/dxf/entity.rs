@@ -21,11 +21,7 @@ pub(super) enum Geom<'a> {
     /// 3DFACE corners; `tri` when the 4th corner repeats the 3rd.
     Face { c: [DVec3; 4], tri: bool },
     /// An indexed mesh (MESH, polyface and polygon-mesh POLYLINE).
-    Mesh {
-        verts: Vec<DVec3>,
-        tris: Vec<[u32; 3]>,
-        faces: usize,
-    },
+    Mesh { verts: Vec<DVec3>, tris: Vec<[u32; 3]>, faces: usize },
     /// INSERT of a block.
     Insert(Box<Insert<'a>>),
     /// An entity that is not supported (counted when it is emitted).
@@ -158,14 +154,7 @@ impl<'a> Parser<'a> {
             }
             // Only possible before the first record.
             self.notes.add("stray", || {
-                (
-                    Some(t.pos),
-                    None,
-                    format!(
-                        "group code {} before the first '0' record was ignored",
-                        t.code
-                    ),
-                )
+                (Some(t.pos), None, format!("group code {} before the first '0' record was ignored", t.code))
             });
         };
         while let Some(t) = self.peek()? {
@@ -194,11 +183,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Entities up to ENDSEC / EOF (and ENDBLK / BLOCK when `in_block`).
-    pub fn entities(
-        &mut self,
-        out: &mut Vec<Ent<'a>>,
-        in_block: bool,
-    ) -> Result<Stop<'a>, ReadError> {
+    pub fn entities(&mut self, out: &mut Vec<Ent<'a>>, in_block: bool) -> Result<Stop<'a>, ReadError> {
         loop {
             let Some(head) = self.next_record()? else {
                 return Ok(Stop::Bytes);
@@ -223,11 +208,7 @@ impl<'a> Parser<'a> {
     pub fn block_head(&self, head: Tag<'a>) -> Result<Block<'a>, ReadError> {
         let mut name: &[u8] = b"";
         let mut base = DVec3::ZERO;
-        let ctx = Ctx {
-            kind: b"BLOCK",
-            handle: None,
-            index: 0,
-        };
+        let ctx = Ctx { kind: b"BLOCK", handle: None, index: 0 };
         for t in &self.buf {
             match t.code {
                 2 => name = t.text(),
@@ -238,12 +219,7 @@ impl<'a> Parser<'a> {
                 _ => {}
             }
         }
-        Ok(Block {
-            name,
-            base,
-            pos: head.pos,
-            ents: Vec::new(),
-        })
+        Ok(Block { name, base, pos: head.pos, ents: Vec::new() })
     }
 
     fn err(&self, pos: usize, entity: String, what: String) -> ReadError {
@@ -307,11 +283,7 @@ impl<'a> Parser<'a> {
         let kind = head.text();
         let index = self.count;
         let handle = self.buf.iter().find(|t| t.code == 5).map(Tag::text);
-        let ctx = Ctx {
-            kind,
-            handle,
-            index,
-        };
+        let ctx = Ctx { kind, handle, index };
         let mut paper = false;
         for t in &self.buf {
             if t.code == 67 {
@@ -336,24 +308,13 @@ impl<'a> Parser<'a> {
             b"SEQEND" => return Ok(()),
             b"VERTEX" => {
                 self.notes.add("vertex", || {
-                    (
-                        Some(head.pos),
-                        Some(ctx.label()),
-                        "a VERTEX outside any POLYLINE was ignored".into(),
-                    )
+                    (Some(head.pos), Some(ctx.label()), "a VERTEX outside any POLYLINE was ignored".into())
                 });
                 return Ok(());
             }
             _ => Geom::Skip,
         };
-        out.push(Ent {
-            kind,
-            handle,
-            index,
-            pos: head.pos,
-            paper,
-            geom,
-        });
+        out.push(Ent { kind, handle, index, pos: head.pos, paper, geom });
         Ok(())
     }
 
@@ -403,10 +364,7 @@ impl<'a> Parser<'a> {
         if !fourth {
             c[3] = c[2];
         }
-        Ok(Geom::Face {
-            tri: c[3] == c[2],
-            c,
-        })
+        Ok(Geom::Face { tri: c[3] == c[2], c })
     }
 
     fn extrusion(&mut self, ctx: &Ctx<'a>, pos: usize) -> Result<Option<[[f64; 3]; 3]>, ReadError> {
@@ -500,11 +458,7 @@ impl<'a> Parser<'a> {
                     format!(
                         "LWPOLYLINE without its 'AcDbPolyline' subclass marker{}: read anyway, its \
                          vertices taken from groups 10/20",
-                        if has_subclasses {
-                            ""
-                        } else {
-                            " (a writer that omits subclass markers)"
-                        }
+                        if has_subclasses { "" } else { " (a writer that omits subclass markers)" }
                     ),
                 )
             });
@@ -538,7 +492,9 @@ impl<'a> Parser<'a> {
                 (
                     Some(pos),
                     Some(label.clone()),
-                    format!("LWPOLYLINE declares {n} vertices (group 90) but has {found}: all {found} were read"),
+                    format!(
+                        "LWPOLYLINE declares {n} vertices (group 90) but has {found}: all {found} were read"
+                    ),
                 )
             });
         }
@@ -563,11 +519,7 @@ impl<'a> Parser<'a> {
     fn mesh(&mut self, ctx: &Ctx<'a>, pos: usize) -> Result<Geom<'a>, ReadError> {
         // Geometry codes count only after the AcDbSubDMesh marker (AcDbEntity uses 92 for
         // proxy graphics); a file without subclass markers is read from the start.
-        let start = self
-            .buf
-            .iter()
-            .position(|t| t.code == 100 && t.is("AcDbSubDMesh"))
-            .map_or(0, |i| i + 1);
+        let start = self.buf.iter().position(|t| t.code == 100 && t.is("AcDbSubDMesh")).map_or(0, |i| i + 1);
         let mut verts: Vec<DVec3> = Vec::new();
         let mut list: Vec<i64> = Vec::new();
         let mut want_v: Option<usize> = None;
@@ -635,10 +587,7 @@ impl<'a> Parser<'a> {
             }
         }
         let label = ctx.label();
-        if want_v.is_some_and(|n| n != verts.len())
-            || short
-            || want_f.is_some_and(|n| n != list.len())
-        {
+        if want_v.is_some_and(|n| n != verts.len()) || short || want_f.is_some_and(|n| n != list.len()) {
             let (nv, nf) = (verts.len(), list.len());
             let (dv, df) = (want_v.unwrap_or(0), want_f.unwrap_or(0));
             self.notes.add("mesh-count", || {
@@ -738,14 +687,7 @@ impl<'a> Parser<'a> {
     }
 
     fn vertex(&self, ctx: &Ctx<'a>, pos: usize) -> Result<Vertex<'a>, ReadError> {
-        let mut v = Vertex {
-            p: DVec3::ZERO,
-            flags: 0,
-            idx: [0; 4],
-            bulge: false,
-            pos,
-            handle: None,
-        };
+        let mut v = Vertex { p: DVec3::ZERO, flags: 0, idx: [0; 4], bulge: false, pos, handle: None };
         for t in &self.buf {
             match t.code {
                 5 => v.handle = Some(t.text()),
@@ -785,11 +727,7 @@ impl<'a> Parser<'a> {
                         break;
                     };
                     let handle = self.buf.iter().find(|t| t.code == 5).map(Tag::text);
-                    let vctx = Ctx {
-                        kind: b"VERTEX",
-                        handle,
-                        index: ctx.index,
-                    };
+                    let vctx = Ctx { kind: b"VERTEX", handle, index: ctx.index };
                     verts.push(self.vertex(&vctx, head.pos)?);
                 }
                 Some(t) if t.is("SEQEND") => {
@@ -821,11 +759,7 @@ impl<'a> Parser<'a> {
         let closed = flags & 1 != 0;
         if verts.is_empty() {
             self.notes.add("poly-empty", || {
-                (
-                    Some(pos),
-                    Some(label.clone()),
-                    "POLYLINE without vertices: nothing to read".into(),
-                )
+                (Some(pos), Some(label.clone()), "POLYLINE without vertices: nothing to read".into())
             });
         }
         if verts.iter().any(|v| v.bulge) && flags & 8 == 0 {
@@ -835,11 +769,7 @@ impl<'a> Parser<'a> {
             // 3D polyline in WCS; a spline-fit one lists its frame control points (flag
             // 16) beside the fitted vertices: keep the fitted curve.
             let spline = flags & 4 != 0 && verts.iter().any(|v| v.flags & 16 == 0);
-            let pts = verts
-                .iter()
-                .filter(|v| !(spline && v.flags & 16 != 0))
-                .map(|v| v.p)
-                .collect();
+            let pts = verts.iter().filter(|v| !(spline && v.flags & 16 != 0)).map(|v| v.p).collect();
             return Ok(Geom::Poly { pts, closed });
         }
         // 2D polyline: OCS x y, z = the vertex's own z when it has one (many writers put
@@ -911,9 +841,7 @@ impl<'a> Parser<'a> {
                     (
                         Some(v.pos),
                         Some(fl()),
-                        format!(
-                            "polyface face {face} has {k} vertices (an edge, not a face): skipped"
-                        ),
+                        format!("polyface face {face} has {k} vertices (an edge, not a face): skipped"),
                     )
                 });
                 continue;
@@ -924,11 +852,7 @@ impl<'a> Parser<'a> {
             }
         }
         let _ = pos;
-        Geom::Mesh {
-            verts: points,
-            tris,
-            faces,
-        }
+        Geom::Mesh { verts: points, tris, faces }
     }
 
     fn polymesh(
@@ -941,9 +865,7 @@ impl<'a> Parser<'a> {
         flags: i64,
     ) -> Geom<'a> {
         let have = verts.len() as i64;
-        let grid = m
-            .checked_mul(n)
-            .filter(|&g| m >= 1 && n >= 1 && g <= MAX_GRID);
+        let grid = m.checked_mul(n).filter(|&g| m >= 1 && n >= 1 && g <= MAX_GRID);
         let Some(grid) = grid.filter(|&g| g <= have) else {
             self.notes.add("pmesh-size", || {
                 (
@@ -952,11 +874,7 @@ impl<'a> Parser<'a> {
                     format!("polygon mesh of M x N = {m} x {n} vertices has {have} vertices: its faces were skipped and its vertices kept as points"),
                 )
             });
-            return Geom::Mesh {
-                verts: verts.iter().map(|v| v.p).collect(),
-                tris: Vec::new(),
-                faces: 0,
-            };
+            return Geom::Mesh { verts: verts.iter().map(|v| v.p).collect(), tris: Vec::new(), faces: 0 };
         };
         if grid < have {
             self.notes.add("pmesh-extra", || {
@@ -984,11 +902,7 @@ impl<'a> Parser<'a> {
                 faces += 1;
             }
         }
-        Geom::Mesh {
-            verts: pts,
-            tris,
-            faces,
-        }
+        Geom::Mesh { verts: pts, tris, faces }
     }
 }
 
@@ -1022,11 +936,8 @@ pub(super) fn ocs_axes(n: DVec3) -> Option<[[f64; 3]; 3]> {
         return None;
     }
     let n = n / len;
-    let ax = if n.x.abs() < 1.0 / 64.0 && n.y.abs() < 1.0 / 64.0 {
-        DVec3::Y.cross(n)
-    } else {
-        DVec3::Z.cross(n)
-    };
+    let ax =
+        if n.x.abs() < 1.0 / 64.0 && n.y.abs() < 1.0 / 64.0 { DVec3::Y.cross(n) } else { DVec3::Z.cross(n) };
     let ax = ax.normalize();
     let ay = n.cross(ax).normalize();
     Some([ax.to_array(), ay.to_array(), n.to_array()])

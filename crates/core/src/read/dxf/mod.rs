@@ -59,11 +59,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         }
         if head.is("SECTION") {
             sections += 1;
-            let section = p
-                .buf
-                .iter()
-                .find(|t| t.code == 2)
-                .map(|t| t.text().to_ascii_uppercase());
+            let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
             let end = match section.as_deref() {
                 Some(b"ENTITIES") => p.entities(&mut model, false)?,
                 Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks)?,
@@ -87,13 +83,8 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         p.entity(head, &mut model)?;
     }
     if outside {
-        p.notes.add("outside", || {
-            (
-                None,
-                None,
-                "entities outside any SECTION were read as model space".into(),
-            )
-        });
+        p.notes
+            .add("outside", || (None, None, "entities outside any SECTION were read as model space".into()));
     }
     let mut extra: Vec<Warning> = Vec::new();
     if !eof {
@@ -115,10 +106,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         } else {
             "no points, lines, polylines or faces were found".to_string()
         };
-        survey.warnings.push(Warning::new(
-            name,
-            format!("{what}: the file gives no survey data"),
-        ));
+        survey.warnings.push(Warning::new(name, format!("{what}: the file gives no survey data")));
     }
     Ok(survey)
 }
@@ -150,7 +138,13 @@ fn read_blocks<'a>(
         if let Some(old) = blocks.get(&key) {
             let (pos, name, first) = (block.pos, tags::shown(block.name), old.pos);
             p.notes.add("dup-block", || {
-                (Some(pos), Some(format!("BLOCK {name}")), format!("block '{name}' is defined twice (first at {first}): the first definition was kept"))
+                (
+                    Some(pos),
+                    Some(format!("BLOCK {name}")),
+                    format!(
+                        "block '{name}' is defined twice (first at {first}): the first definition was kept"
+                    ),
+                )
             });
         } else {
             blocks.insert(key, block);
@@ -160,11 +154,7 @@ fn read_blocks<'a>(
             Stop::Block(h) => {
                 let pos = h.pos;
                 p.notes.add("endblk", || {
-                    (
-                        Some(pos),
-                        None,
-                        "a BLOCK starts before the previous one ended (missing ENDBLK)".into(),
-                    )
+                    (Some(pos), None, "a BLOCK starts before the previous one ended (missing ENDBLK)".into())
                 });
                 Some(h)
             }

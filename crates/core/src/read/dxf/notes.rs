@@ -32,23 +32,13 @@ pub(super) struct Notes {
 impl Notes {
     /// Records one problem of kind `key`; `what` gives (line, entity, message) and is
     /// called only for the first of its kind.
-    pub fn add(
-        &mut self,
-        key: &'static str,
-        what: impl FnOnce() -> (Option<usize>, Option<String>, String),
-    ) {
+    pub fn add(&mut self, key: &'static str, what: impl FnOnce() -> (Option<usize>, Option<String>, String)) {
         if let Some(n) = self.list.iter_mut().find(|n| n.key == key) {
             n.count += 1;
             return;
         }
         let (line, entity, message) = what();
-        self.list.push(Note {
-            key,
-            count: 1,
-            line,
-            entity,
-            message,
-        });
+        self.list.push(Note { key, count: 1, line, entity, message });
     }
 
     /// Counts one skipped entity of type `kind`.
@@ -70,12 +60,8 @@ impl Notes {
     pub fn finish(self, source: &str) -> Vec<Warning> {
         let mut out = Vec::new();
         if !self.skipped.is_empty() {
-            let mut list: Vec<String> = self
-                .skipped
-                .iter()
-                .take(MAX_NAMED)
-                .map(|(k, n)| format!("{n} {k}"))
-                .collect();
+            let mut list: Vec<String> =
+                self.skipped.iter().take(MAX_NAMED).map(|(k, n)| format!("{n} {k}")).collect();
             if self.skipped.len() > MAX_NAMED {
                 let rest = &self.skipped[MAX_NAMED..];
                 let n: usize = rest.iter().map(|r| r.1).sum();
@@ -106,12 +92,7 @@ impl Notes {
             } else {
                 format!("{} ({} times; the first is shown)", n.message, n.count)
             };
-            out.push(Warning {
-                source: source.into(),
-                line: n.line,
-                entity: n.entity,
-                message,
-            });
+            out.push(Warning { source: source.into(), line: n.line, entity: n.entity, message });
         }
         out
     }

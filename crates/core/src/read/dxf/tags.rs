@@ -70,9 +70,7 @@ impl<'a> Tag<'a> {
                     (x.is_finite() && x.fract() == 0.0 && x.abs() < 9.0e15).then_some(x as i64)
                 })
             }
-            Val::F64(x) => {
-                (x.is_finite() && x.fract() == 0.0 && x.abs() < 9.0e15).then_some(x as i64)
-            }
+            Val::F64(x) => (x.is_finite() && x.fract() == 0.0 && x.abs() < 9.0e15).then_some(x as i64),
             Val::Bytes(_) => None,
         }
     }
@@ -119,13 +117,7 @@ impl<'a> Tags<'a> {
             // take the code width that reads it so. Failing that, a 2-byte code 0 is two
             // zero bytes, a 1-byte one is followed by text.
             let reads_as = |two: bool| {
-                let mut t = Tags {
-                    file,
-                    bytes,
-                    at,
-                    line: 0,
-                    binary: Some(two),
-                };
+                let mut t = Tags { file, bytes, at, line: 0, binary: Some(two) };
                 matches!(t.next_tag(), Ok(Some(tag)) if tag.code == 0 && (tag.is("SECTION") || tag.is("EOF")))
             };
             let two = if reads_as(true) {
@@ -135,26 +127,10 @@ impl<'a> Tags<'a> {
             } else {
                 bytes.get(at + 1) == Some(&0)
             };
-            Ok(Tags {
-                file,
-                bytes,
-                at,
-                line: 0,
-                binary: Some(two),
-            })
+            Ok(Tags { file, bytes, at, line: 0, binary: Some(two) })
         } else {
-            let at = if bytes.starts_with(b"\xEF\xBB\xBF") {
-                3
-            } else {
-                0
-            };
-            Ok(Tags {
-                file,
-                bytes,
-                at,
-                line: 1,
-                binary: None,
-            })
+            let at = if bytes.starts_with(b"\xEF\xBB\xBF") { 3 } else { 0 };
+            Ok(Tags { file, bytes, at, line: 1, binary: None })
         }
     }
 
@@ -164,12 +140,7 @@ impl<'a> Tags<'a> {
     }
 
     fn err(&self, pos: usize, message: String) -> ReadError {
-        ReadError {
-            file: self.file.into(),
-            line: Some(pos),
-            entity: None,
-            message,
-        }
+        ReadError { file: self.file.into(), line: Some(pos), entity: None, message }
     }
 
     /// The next tag, `None` at the end of the bytes.
@@ -200,10 +171,7 @@ impl<'a> Tags<'a> {
             let code_text = code_line.trim_ascii();
             if code_text.is_empty() {
                 // Blank lines at the very end are harmless; elsewhere they break the pairs.
-                if self.bytes[self.at.min(self.bytes.len())..]
-                    .iter()
-                    .all(u8::is_ascii_whitespace)
-                {
+                if self.bytes[self.at.min(self.bytes.len())..].iter().all(u8::is_ascii_whitespace) {
                     return Ok(None);
                 }
                 return Err(self.err(
@@ -241,11 +209,7 @@ impl<'a> Tags<'a> {
             if code == 999 {
                 continue;
             }
-            return Ok(Some(Tag {
-                code,
-                val: Val::Str(value.trim_ascii()),
-                pos,
-            }));
+            return Ok(Some(Tag { code, val: Val::Str(value.trim_ascii()), pos }));
         }
     }
 
@@ -343,11 +307,7 @@ impl<'a> Tags<'a> {
                 ),
             ));
         }
-        Ok(Some(Tag {
-            code,
-            val,
-            pos: start + 1,
-        }))
+        Ok(Some(Tag { code, val, pos: start + 1 }))
     }
 }
 
@@ -377,8 +337,7 @@ mod tests {
 
     #[test]
     fn ascii_crlf_and_padding() {
-        let tags =
-            all(b"  0\r\nSECTION\r\n  2\r\nENTITIES\r\n999\r\ncomment\r\n 10\r\n1.5\r\n").unwrap();
+        let tags = all(b"  0\r\nSECTION\r\n  2\r\nENTITIES\r\n999\r\ncomment\r\n 10\r\n1.5\r\n").unwrap();
         assert_eq!(tags.len(), 3);
         assert_eq!(tags[0].code, 0);
         assert!(tags[0].is("SECTION"));

@@ -193,53 +193,27 @@ fn polyline(
     entities(&p)
 }
 
-fn v(
-    x: &'static str,
-    y: &'static str,
-    z: &'static str,
-    flags: &'static str,
-) -> [(i32, &'static str); 5] {
+fn v(x: &'static str, y: &'static str, z: &'static str, flags: &'static str) -> [(i32, &'static str); 5] {
     [(0, "VERTEX"), (10, x), (20, y), (30, z), (70, flags)]
 }
 
 #[test]
 fn polyline_3d_and_2d() {
-    let verts: Vec<(i32, &str)> = [
-        v("0", "0", "1", "32"),
-        v("1", "0", "2", "32"),
-        v("1", "1", "3", "32"),
-    ]
-    .concat();
+    let verts: Vec<(i32, &str)> =
+        [v("0", "0", "1", "32"), v("1", "0", "2", "32"), v("1", "1", "3", "32")].concat();
     let s = ok(&polyline("9", &[], &verts));
     assert_eq!(
         s.vertices,
-        vec![
-            DVec3::new(0.0, 0.0, 1.0),
-            DVec3::new(1.0, 0.0, 2.0),
-            DVec3::new(1.0, 1.0, 3.0)
-        ]
+        vec![DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 2.0), DVec3::new(1.0, 1.0, 3.0)]
     );
     assert_eq!(s.counts.segments, 3);
 
     // 2D: z is the elevation (group 30 of the POLYLINE) in the OCS of extrusion (0,0,-1):
     // the arbitrary axis algorithm gives Ax = (-1,0,0), Ay = (0,1,0), so (x,y,z) -> (-x,y,-z).
     let verts: Vec<(i32, &str)> = [v("1", "2", "0", "0"), v("3", "4", "0", "0")].concat();
-    let s = ok(&polyline(
-        "0",
-        &[
-            (10, "0"),
-            (20, "0"),
-            (30, "5"),
-            (210, "0"),
-            (220, "0"),
-            (230, "-1"),
-        ],
-        &verts,
-    ));
-    assert_eq!(
-        s.vertices,
-        vec![DVec3::new(-1.0, 2.0, -5.0), DVec3::new(-3.0, 4.0, -5.0)]
-    );
+    let s =
+        ok(&polyline("0", &[(10, "0"), (20, "0"), (30, "5"), (210, "0"), (220, "0"), (230, "-1")], &verts));
+    assert_eq!(s.vertices, vec![DVec3::new(-1.0, 2.0, -5.0), DVec3::new(-3.0, 4.0, -5.0)]);
     assert_eq!(s.counts.segments, 1);
 
     // A 2D polyline without elevation but with vertex heights keeps them (contours).
@@ -264,10 +238,7 @@ fn polygon_mesh_grid() {
     let s = ok(&polyline("16", &[(71, "3"), (72, "2")], &verts));
     assert_eq!(s.vertices.len(), 6);
     assert_eq!(s.counts.faces, 2);
-    assert_eq!(
-        s.triangles,
-        vec![[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4]]
-    );
+    assert_eq!(s.triangles, vec![[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4]]);
     // Closed in M: the last row joins the first.
     let s = ok(&polyline("17", &[(71, "3"), (72, "2")], &verts));
     assert_eq!(s.counts.faces, 3);
@@ -281,13 +252,9 @@ fn polygon_mesh_grid() {
 
 #[test]
 fn polyface_mesh() {
-    let mut verts: Vec<(i32, &str)> = [
-        v("0", "0", "0", "192"),
-        v("1", "0", "0", "192"),
-        v("1", "1", "0", "192"),
-        v("0", "1", "0", "192"),
-    ]
-    .concat();
+    let mut verts: Vec<(i32, &str)> =
+        [v("0", "0", "0", "192"), v("1", "0", "0", "192"), v("1", "1", "0", "192"), v("0", "1", "0", "192")]
+            .concat();
     // A quad with an invisible edge (negative index), a triangle, a bad index, an edge.
     verts.extend_from_slice(&[
         (0, "VERTEX"),
@@ -301,36 +268,19 @@ fn polyface_mesh() {
         (74, "4"),
     ]);
     verts.extend_from_slice(&[(0, "VERTEX"), (70, "128"), (71, "1"), (72, "2"), (73, "3")]);
-    verts.extend_from_slice(&[
-        (0, "VERTEX"),
-        (5, "F3"),
-        (70, "128"),
-        (71, "1"),
-        (72, "2"),
-        (73, "9"),
-    ]);
+    verts.extend_from_slice(&[(0, "VERTEX"), (5, "F3"), (70, "128"), (71, "1"), (72, "2"), (73, "9")]);
     verts.extend_from_slice(&[(0, "VERTEX"), (70, "128"), (71, "1"), (72, "2")]);
     let s = ok(&polyline("64", &[(71, "4"), (72, "4")], &verts));
     assert_eq!(s.vertices.len(), 4);
     assert_eq!(s.counts.faces, 4);
     assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 2]]);
-    let w = s
-        .warnings
-        .iter()
-        .find(|w| w.message.contains("uses vertex 9"))
-        .unwrap();
-    assert_eq!(
-        w.entity.as_deref(),
-        Some("POLYLINE #A1 face 3 (VERTEX #F3)")
-    );
+    let w = s.warnings.iter().find(|w| w.message.contains("uses vertex 9")).unwrap();
+    assert_eq!(w.entity.as_deref(), Some("POLYLINE #A1 face 3 (VERTEX #F3)"));
     assert!(warned(&s, "has 2 vertices (an edge"));
     // No faces at all is fine.
     let verts: Vec<(i32, &str)> = [v("0", "0", "0", "192"), v("1", "0", "0", "192")].concat();
     let s = ok(&polyline("64", &[], &verts));
-    assert_eq!(
-        (s.vertices.len(), s.triangles.len(), s.counts.faces),
-        (2, 0, 0)
-    );
+    assert_eq!((s.vertices.len(), s.triangles.len(), s.counts.faces), (2, 0, 0));
 }
 
 #[test]
@@ -356,11 +306,7 @@ fn lwpolyline_elevation_extrusion_and_malformed() {
     ]));
     assert_eq!(
         s.vertices,
-        vec![
-            DVec3::new(-1.0, 2.0, -5.0),
-            DVec3::new(-3.0, 4.0, -5.0),
-            DVec3::new(-5.0, 6.0, -5.0)
-        ]
+        vec![DVec3::new(-1.0, 2.0, -5.0), DVec3::new(-3.0, 4.0, -5.0), DVec3::new(-5.0, 6.0, -5.0)]
     );
     assert_eq!(s.counts.segments, 3);
     assert_eq!(s.warnings.len(), 1);
@@ -376,10 +322,7 @@ fn lwpolyline_elevation_extrusion_and_malformed() {
         (20, "5"),
         (30, "6"),
     ]));
-    assert_eq!(
-        s.vertices,
-        vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.0, 5.0, 6.0)]
-    );
+    assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.0, 5.0, 6.0)]);
     assert!(warned(&s, "'AcDbPolyline' subclass marker"));
     assert!(warned(&s, "declares 5 vertices (group 90) but has 2"));
     assert!(warned(&s, "group 30 (z) per vertex"));
@@ -559,15 +502,7 @@ fn minsert_array() {
 #[test]
 fn mirrored_insert_keeps_face_sides() {
     let p = [
-        vec![
-            (0, "SECTION"),
-            (2, "BLOCKS"),
-            (0, "BLOCK"),
-            (2, "F"),
-            (10, "0"),
-            (20, "0"),
-            (30, "0"),
-        ],
+        vec![(0, "SECTION"), (2, "BLOCKS"), (0, "BLOCK"), (2, "F"), (10, "0"), (20, "0"), (30, "0")],
         LINE_AND_FACES[9..23].to_vec(),
         vec![(0, "ENDBLK"), (0, "ENDSEC")],
         entities(&[(0, "INSERT"), (2, "F"), (41, "-1"), (0, "INSERT"), (2, "F")]),
@@ -587,34 +522,15 @@ fn block_cycles_depth_and_bombs_end() {
     // A inserts B, B inserts A; model space inserts A.
     let p = [
         vec![(0, "SECTION"), (2, "BLOCKS")],
-        vec![
-            (0, "BLOCK"),
-            (2, "A"),
-            (0, "POINT"),
-            (10, "1"),
-            (0, "INSERT"),
-            (2, "B"),
-            (0, "ENDBLK"),
-        ],
-        vec![
-            (0, "BLOCK"),
-            (2, "B"),
-            (0, "INSERT"),
-            (5, "77"),
-            (2, "A"),
-            (0, "ENDBLK"),
-        ],
+        vec![(0, "BLOCK"), (2, "A"), (0, "POINT"), (10, "1"), (0, "INSERT"), (2, "B"), (0, "ENDBLK")],
+        vec![(0, "BLOCK"), (2, "B"), (0, "INSERT"), (5, "77"), (2, "A"), (0, "ENDBLK")],
         vec![(0, "ENDSEC")],
         entities(&[(0, "INSERT"), (2, "A"), (0, "INSERT"), (2, "MISSING")]),
     ]
     .concat();
     let s = ok(&p);
     assert_eq!(s.vertices.len(), 1);
-    let w = s
-        .warnings
-        .iter()
-        .find(|w| w.message.contains("inserts itself"))
-        .unwrap();
+    let w = s.warnings.iter().find(|w| w.message.contains("inserts itself")).unwrap();
     assert_eq!(w.entity.as_deref(), Some("INSERT #77"));
     assert!(warned(&s, "'MISSING', which is not defined"));
 
@@ -678,9 +594,7 @@ fn unsupported_entities_are_grouped() {
     assert_eq!(s.counts.skipped, 8);
     assert_eq!(s.vertices.len(), 1);
     assert!(
-        s.warnings[0]
-            .message
-            .starts_with("skipped 3 3DSOLID, 1 RAY, 2 DIMENSION (not supported"),
+        s.warnings[0].message.starts_with("skipped 3 3DSOLID, 1 RAY, 2 DIMENSION (not supported"),
         "{:?}",
         s.warnings
     );
@@ -696,22 +610,14 @@ fn many_unknown_types_stay_one_short_warning() {
     text.push_str("0\nENDSEC\n0\nEOF\n");
     let s = read("t.dxf", text.as_bytes()).unwrap();
     assert_eq!(s.counts.skipped, 20_000);
-    assert!(
-        s.warnings[0].message.contains("19976 of 19976 other types"),
-        "{}",
-        s.warnings[0]
-    );
+    assert!(s.warnings[0].message.contains("19976 of 19976 other types"), "{}", s.warnings[0]);
     assert!(s.warnings[0].message.len() < 1000);
 }
 
 #[test]
 fn headerless_and_unterminated_files() {
     // Only an ENTITIES section, LF line ends, no EOF: read, with a warning.
-    let s = read(
-        "t.dxf",
-        b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nENDSEC\n",
-    )
-    .unwrap();
+    let s = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nENDSEC\n").unwrap();
     assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.0, 3.0)]);
     assert!(warned(&s, "no '0 EOF' record"));
     let s = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n").unwrap();
@@ -722,14 +628,7 @@ fn headerless_and_unterminated_files() {
     assert_eq!(s.vertices.len(), 2);
     assert!(warned(&s, "not closed by SEQEND (ENDSEC follows"));
     // Duplicate handles do not matter.
-    let s = ok(&entities(&[
-        (0, "POINT"),
-        (5, "1"),
-        (10, "1"),
-        (0, "POINT"),
-        (5, "1"),
-        (10, "2"),
-    ]));
+    let s = ok(&entities(&[(0, "POINT"), (5, "1"), (10, "1"), (0, "POINT"), (5, "1"), (10, "2")]));
     assert_eq!(s.vertices.len(), 2);
     // Empty input: nothing, said so.
     let s = read("t.dxf", b"").unwrap();
@@ -743,12 +642,7 @@ fn errors_name_line_entity_and_code() {
     let e = read("t.dxf", &ascii(&p)).unwrap_err();
     assert_eq!(e.line, Some(13));
     assert_eq!(e.entity.as_deref(), Some("LINE #2F"));
-    assert!(
-        e.message
-            .starts_with("line 13: group 20 is 'nan': coordinates must be finite"),
-        "{}",
-        e.message
-    );
+    assert!(e.message.starts_with("line 13: group 20 is 'nan': coordinates must be finite"), "{}", e.message);
     assert_eq!(
         e.to_string(),
         "t.dxf:13 (LINE #2F): line 13: group 20 is 'nan': coordinates must be finite numbers (NaN \
