@@ -9,7 +9,8 @@ const STAGES = [
   ['reconstruct', 'Mesh'],
   ['repair', 'Orient'],
   ['solid', 'Brushes'],
-  ['write', 'Write'],
+  ['write', 'Write .map'],
+  ['torque', 'Torque'],
 ];
 const SETTINGS = ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque', 'name'];
 const DEMO_GRID = 120;
@@ -167,7 +168,8 @@ function showStageTimes(times) {
     if (!li) continue;
     li.classList.add('done');
     li.querySelector('.bar > span').style.width = '100%';
-    li.querySelector('.time').textContent = fmtMs(times[key] ?? 0);
+    // The Torque package is optional: a stage that did not run says so.
+    li.querySelector('.time').textContent = key === 'torque' && !times[key] ? 'off' : fmtMs(times[key] ?? 0);
   }
 }
 

@@ -15,7 +15,7 @@ const argv = process.argv.slice(2);
 const runsAt = argv.indexOf('--runs');
 const RUNS = runsAt >= 0 ? Number(argv.splice(runsAt, 2)[1]) : 3;
 const FILE = path.resolve(argv[0] ?? path.join(ROOT, '../shared/data/points/kirra_pit_cloud_semicolon.xyz'));
-const STAGES = ['read', 'cloud', 'reconstruct', 'repair', 'solid', 'write', 'total'];
+const STAGES = ['read', 'cloud', 'reconstruct', 'repair', 'solid', 'write', 'torque', 'total'];
 const median = (xs) => {
   const s = [...xs].sort((a, b) => a - b);
   return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;

@@ -249,16 +249,16 @@ pub fn convert(
 
     progress.report(Stage::Write, 0.0);
     let map = write::quake3::write_map(&built.level, &opts.map);
-    progress.report(Stage::Write, 0.5);
+    progress.report(Stage::Write, 1.0);
     let (torque_zip, torque_pieces) = if opts.torque {
+        progress.report(Stage::Torque, 0.0);
         let t = TorqueOptions { name: opts.name.clone(), ..TorqueOptions::default() };
         let pkg = torque::write_package(&built.level, &t)?;
-        let n = pkg.pieces.len();
-        (Some(pkg.zip), n)
+        progress.report(Stage::Torque, 1.0);
+        (Some(pkg.zip), pkg.pieces.len())
     } else {
         (None, 0)
     };
-    progress.report(Stage::Write, 1.0);
 
     let bounds = Aabb::from_points(&surface.vertices);
     let stats = Stats {

@@ -16,14 +16,23 @@ pub enum Stage {
     Repair,
     /// Extruding or intruding triangles into brushes, sealing.
     Solid,
-    /// Writing the Quake III map and the Torque files.
+    /// Writing the Quake III map.
     Write,
+    /// Writing the Torque package (pieces, mission, zip).
+    Torque,
 }
 
 impl Stage {
     /// Every stage in pipeline order.
-    pub const ALL: [Stage; 6] =
-        [Stage::Read, Stage::Cloud, Stage::Reconstruct, Stage::Repair, Stage::Solid, Stage::Write];
+    pub const ALL: [Stage; 7] = [
+        Stage::Read,
+        Stage::Cloud,
+        Stage::Reconstruct,
+        Stage::Repair,
+        Stage::Solid,
+        Stage::Write,
+        Stage::Torque,
+    ];
 
     /// Lower-case name, as shown to users.
     pub fn name(self) -> &'static str {
@@ -34,6 +43,7 @@ impl Stage {
             Stage::Repair => "repair",
             Stage::Solid => "solid",
             Stage::Write => "write",
+            Stage::Torque => "torque",
         }
     }
 }

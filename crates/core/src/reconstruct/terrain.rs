@@ -46,7 +46,8 @@ impl HasPosition for Vertex {
 /// use quarry_core::{DVec3, reconstruct::{terrain, TerrainOptions, MaxEdge}};
 /// let pts = vec![DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 2.0),
 ///                DVec3::new(0.0, 1.0, 3.0), DVec3::new(1.0, 1.0, 4.0)];
-/// let opts = TerrainOptions { max_edge: MaxEdge::None, ..Default::default() };
+/// let mut opts = TerrainOptions::default();
+/// opts.max_edge = MaxEdge::None;
 /// let (mesh, _) = terrain(&pts, &opts).unwrap();
 /// assert_eq!(mesh.triangles.len(), 2);
 /// ```
