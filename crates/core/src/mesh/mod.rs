@@ -8,6 +8,34 @@ pub use orient::{Orientation, orient, repair};
 
 use crate::geom::{Aabb, DVec3, triangle_area, triangle_normal};
 
+/// Remove every triangle that uses the same three corners as an earlier one (in any
+/// order or winding), keeping the first. Returns how many were removed.
+pub fn remove_repeated_triangles(triangles: &mut Vec<[u32; 3]>) -> usize {
+    let mut keys: Vec<([u32; 3], u32)> = triangles
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut k = *t;
+            k.sort_unstable();
+            (k, i as u32)
+        })
+        .collect();
+    keys.sort_unstable();
+    let mut keep = vec![true; triangles.len()];
+    for w in keys.windows(2) {
+        if w[0].0 == w[1].0 {
+            keep[w[1].1 as usize] = false;
+        }
+    }
+    let before = triangles.len();
+    let mut i = 0;
+    triangles.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
+    before - triangles.len()
+}
+
 /// An indexed triangle mesh, counter-clockwise triangles seen from the front.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {

@@ -1,4 +1,4 @@
-use super::{Adjacency, Mesh, NO_NEIGHBOUR};
+use super::{Adjacency, Mesh, NO_NEIGHBOUR, remove_repeated_triangles};
 use crate::geom::{DVec3, triangle_normal};
 use crate::survey::Warning;
 
@@ -107,42 +107,15 @@ pub fn orient(mesh: &mut Mesh, adj: &Adjacency) -> Orientation {
 pub fn repair(mut mesh: Mesh) -> (Mesh, Vec<Warning>) {
     let mut warnings = Vec::new();
     let before = mesh.triangles.len();
-    let mut seen: Vec<([u32; 3], u32)> = mesh
-        .triangles
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let mut k = *t;
-            k.sort_unstable();
-            (k, i as u32)
-        })
-        .collect();
-    seen.sort_unstable();
-    let mut keep = vec![true; mesh.triangles.len()];
-    for w in seen.windows(2) {
-        if w[0].0 == w[1].0 {
-            keep[w[1].1 as usize] = false;
-        }
-    }
-    let repeated = keep.iter().filter(|k| !**k).count();
-    let mut degenerate = 0;
-    for (t, k) in keep.iter_mut().enumerate() {
-        if !*k {
-            continue;
-        }
-        let [a, b, c] = mesh.corners(t);
+    let repeated = remove_repeated_triangles(&mut mesh.triangles);
+    let vertices = &mesh.vertices;
+    mesh.triangles.retain(|t| {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
         let n = triangle_normal(a, b, c).length();
         let longest = a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a));
-        if n.partial_cmp(&(1e-12 * longest)) != Some(std::cmp::Ordering::Greater) {
-            *k = false;
-            degenerate += 1;
-        }
-    }
-    let mut i = 0;
-    mesh.triangles.retain(|_| {
-        i += 1;
-        keep[i - 1]
+        n.partial_cmp(&(1e-12 * longest)) == Some(std::cmp::Ordering::Greater)
     });
+    let degenerate = before - repeated - mesh.triangles.len();
     if repeated > 0 {
         warnings.push(Warning::new("repair", format!("removed {repeated} repeated triangles")));
     }
@@ -150,7 +123,6 @@ pub fn repair(mut mesh: Mesh) -> (Mesh, Vec<Warning>) {
         warnings
             .push(Warning::new("repair", format!("removed {degenerate} degenerate (zero-area) triangles")));
     }
-    debug_assert_eq!(before, mesh.triangles.len() + repeated + degenerate);
     let adj = Adjacency::new(&mesh);
     if adj.non_manifold_edges > 0 {
         warnings.push(Warning::new(

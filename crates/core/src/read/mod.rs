@@ -50,6 +50,16 @@ pub struct ReadError {
     pub message: String,
 }
 
+/// Up to 80 characters of an input line or value, for an error message.
+pub(crate) fn shown(s: &[u8]) -> String {
+    let s = String::from_utf8_lossy(s);
+    let mut out: String = s.chars().take(80).collect();
+    if s.chars().count() > 80 {
+        out.push_str("...");
+    }
+    out
+}
+
 /// Guess the format from the file name, then from the content.
 pub fn detect(name: &str, bytes: &[u8]) -> Format {
     let lower = name.to_ascii_lowercase();

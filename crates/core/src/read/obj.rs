@@ -3,7 +3,7 @@
 //! statements (normals, texture coordinates, groups, materials) are ignored; `l`,
 //! `p`, `curv` and `surf` geometry is counted in a warning.
 
-use super::ReadError;
+use super::{ReadError, shown};
 use crate::geom::DVec3;
 use crate::survey::{Survey, SurveyCounts, Warning};
 
@@ -175,15 +175,6 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
     }
     s.counts = SurveyCounts { points: 0, segments: 0, faces, skipped: other_geometry.0 };
     Ok(s)
-}
-
-fn shown(s: &[u8]) -> String {
-    let s = String::from_utf8_lossy(s);
-    let mut out: String = s.chars().take(80).collect();
-    if s.chars().count() > 80 {
-        out.push_str("...");
-    }
-    out
 }
 
 #[cfg(test)]

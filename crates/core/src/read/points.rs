@@ -7,7 +7,7 @@
 //! A line with fewer than 3 numbers, or a non-numeric line once points have started,
 //! is an error naming the line and showing it.
 
-use super::ReadError;
+use super::{ReadError, shown};
 use crate::geom::DVec3;
 use crate::survey::{Survey, SurveyCounts, Warning};
 
@@ -227,16 +227,6 @@ fn number(f: &[u8], comma: bool) -> Option<f64> {
         return std::str::from_utf8(&buf[..f.len()]).ok()?.parse::<f64>().ok();
     }
     None
-}
-
-/// Up to 80 characters of a line for a message.
-fn shown(line: &[u8]) -> String {
-    let s = String::from_utf8_lossy(line);
-    let mut out: String = s.chars().take(80).collect();
-    if s.chars().count() > 80 {
-        out.push_str("...");
-    }
-    out
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 use super::{MapUnits, SolidError, SolidOptions};
 use crate::geom::{Aabb, DVec3, WORLD_HALF};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, remove_repeated_triangles};
 
 /// Room kept between the sealed level and the world's edge, in map units.
 const WORLD_MARGIN: f64 = 512.0;
@@ -95,28 +95,7 @@ pub(super) fn collapse_short_edges(mesh: &mut Mesh, min_edge: f64) -> usize {
     }
     mesh.triangles.retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
     // Two triangles that now share all three corners: keep the first.
-    let mut keys: Vec<([u32; 3], usize)> = mesh
-        .triangles
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let mut k = *t;
-            k.sort_unstable();
-            (k, i)
-        })
-        .collect();
-    keys.sort_unstable();
-    let mut keep = vec![true; mesh.triangles.len()];
-    for w in keys.windows(2) {
-        if w[0].0 == w[1].0 {
-            keep[w[1].1] = false;
-        }
-    }
-    let mut i = 0;
-    mesh.triangles.retain(|_| {
-        i += 1;
-        keep[i - 1]
-    });
+    remove_repeated_triangles(&mut mesh.triangles);
     collapsed
 }
 

@@ -8,9 +8,9 @@ use glam::{DAffine3, DMat3};
 
 use super::entity::{Block, Ent, Geom, Insert, ocs_axes};
 use super::notes::Notes;
-use super::tags::shown;
 use crate::geom::DVec3;
 use crate::read::ReadError;
+use crate::read::shown;
 use crate::survey::Survey;
 
 /// Deepest nesting of INSERTs followed.

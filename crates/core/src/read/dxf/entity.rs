@@ -5,9 +5,10 @@
 //! object coordinate system (OCS), so that blocks can be instanced by INSERT later.
 
 use super::notes::Notes;
-use super::tags::{Tag, Tags, Val, shown};
+use super::tags::{Tag, Tags, Val};
 use crate::geom::DVec3;
 use crate::read::ReadError;
+use crate::read::shown;
 
 /// Geometry of one entity, in the coordinates of the block (or model space) it is in.
 #[derive(Debug)]

@@ -136,7 +136,7 @@ fn read_blocks<'a>(
         let end = p.entities(&mut block.ents, true)?;
         let key = block.name.to_ascii_uppercase();
         if let Some(old) = blocks.get(&key) {
-            let (pos, name, first) = (block.pos, tags::shown(block.name), old.pos);
+            let (pos, name, first) = (block.pos, crate::read::shown(block.name), old.pos);
             p.notes.add("dup-block", || {
                 (
                     Some(pos),

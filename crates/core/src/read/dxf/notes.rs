@@ -47,7 +47,7 @@ impl Notes {
             self.skipped[i].1 += 1;
         } else {
             self.skipped_at.insert(kind.to_vec(), self.skipped.len());
-            self.skipped.push((super::tags::shown(kind), 1));
+            self.skipped.push((crate::read::shown(kind), 1));
         }
     }
 

@@ -7,6 +7,7 @@
 //! apart by the bytes after the sentinel, and values typed by their group code.
 
 use super::super::ReadError;
+use crate::read::shown;
 
 /// Sentinel of a binary DXF without its line end.
 const SENTINEL: &[u8] = b"AutoCAD Binary DXF";
@@ -309,16 +310,6 @@ impl<'a> Tags<'a> {
         }
         Ok(Some(Tag { code, val, pos: start + 1 }))
     }
-}
-
-/// Up to 60 characters of `s` for a message.
-pub(super) fn shown(s: &[u8]) -> String {
-    let s = String::from_utf8_lossy(s);
-    let mut out: String = s.chars().take(60).collect();
-    if s.chars().count() > 60 {
-        out.push_str("...");
-    }
-    out
 }
 
 #[cfg(test)]
