@@ -28,6 +28,8 @@ const state = {
   running: null, // {id, input, started}
   lastInput: null, // {label, files?, demo?}
   last: null, // figures of the last conversion
+  shownId: 0, // the run whose results are on the page (its Torque package may follow)
+  torqueName: '',
   scene: null, // {positions, indices, points} shown in the view
   viewer: null,
   urls: [],
@@ -259,6 +261,9 @@ function showResult(msg, opts) {
 
   download('download-map', result.map, `${opts.name}.map`, 'text/plain');
   download('download-torque', result.torque, `${opts.name}-torque.zip`, 'application/zip');
+  state.torqueName = `${opts.name}-torque.zip`;
+  $('torque-status').hidden = !msg.torque;
+  $('torque-status').textContent = msg.torque ? 'Packing the Torque pieces…' : '';
 
   const dl = $('figures');
   dl.replaceChildren();
@@ -274,7 +279,6 @@ function showResult(msg, opts) {
   figure(dl, 'area', 'Area', `${fmtNum(s.area, 0)} m²`, s.area);
   figure(dl, 'offset', 'Offset', `${fmtNum(s.offset, 3)} m, ${s.intruded ? 'intruded' : 'extruded'}`, s.offset);
   figure(dl, 'scale', 'Scale', `${fmtNum(s.scale, 4)} units per m`, s.scale);
-  if (result.torque) figure(dl, 'torque', 'Torque pieces', fmtInt(s.torque_pieces), s.torque_pieces);
   const t = result.times;
   figure(dl, 'time', 'Time', `${fmtMs(t.total)} (per stage under Progress)`, t.total);
   const backend = state.viewer?.backend();
@@ -293,6 +297,26 @@ function showResult(msg, opts) {
   $('empty').hidden = true;
   state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points };
   showScene();
+}
+
+/** The Torque package arrives after the map: enable its download, add its figures. */
+function showTorque(msg) {
+  const status = $('torque-status');
+  if (msg.type === 'torque-error') {
+    status.hidden = false;
+    status.textContent = `No Torque package: ${msg.message}`;
+    return;
+  }
+  status.hidden = true;
+  download('download-torque', msg.zip, state.torqueName, 'application/zip');
+  figure($('figures'), 'torque', 'Torque pieces', fmtInt(msg.pieces), msg.pieces);
+  const li = $('stage-torque');
+  if (li) {
+    li.classList.add('done');
+    li.querySelector('.bar > span').style.width = '100%';
+    li.querySelector('.time').textContent = fmtMs(msg.ms);
+  }
+  if (state.last) state.last.times = { ...state.last.times, torque: msg.ms };
 }
 
 // ---------- worker ----------
@@ -340,11 +364,16 @@ function showBuild(info) {
 }
 
 function onWorkerMessage(msg) {
+  if (msg.type === 'torque' || msg.type === 'torque-error') {
+    if (msg.id === state.shownId) showTorque(msg);
+    return;
+  }
   if (!state.running || msg.id !== state.running.id) return;
   if (msg.type === 'progress') {
     showProgress(msg.stage, msg.fraction);
   } else if (msg.type === 'done') {
     const opts = state.running.opts;
+    state.shownId = msg.id;
     finishRun();
     showResult(msg, opts);
   } else if (msg.type === 'error') {

@@ -6,7 +6,8 @@
 // page -> worker  {type: 'convert', id, files: [{name, bytes}], demo?: grid, options}
 // worker -> page  {type: 'ready', build, threads, version, defaults, isolated}
 //                 {type: 'progress', id, stage, fraction}
-//                 {type: 'done', id, result, files}
+//                 {type: 'done', id, result, files, torque}  (torque: a package follows)
+//                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
 //                 {type: 'error', id, message, files, fatal}
 //                 {type: 'fatal', message}            (the worker cannot start)
 
@@ -67,9 +68,11 @@ function convert({ id, files, demo, options }) {
       postMessage({ type: 'progress', id, stage, fraction });
     }
   };
+  // The Torque package is made after the map is posted, so the figures show first.
+  const torque = (options?.torque ?? true) !== false;
   let result;
   try {
-    result = wasm.convert(files, options ?? {}, onProgress);
+    result = wasm.convert(files, { ...(options ?? {}), torque: false }, onProgress);
   } catch (e) {
     const panic = wasm.take_panic();
     const fatal = !!panic || e instanceof WebAssembly.RuntimeError;
@@ -78,7 +81,14 @@ function convert({ id, files, demo, options }) {
     if (fatal) close(); // The module may be broken after a trap: the page starts a new worker.
     return;
   }
-  postMessage({ type: 'done', id, result, files: names }, buffersOf(result));
+  postMessage({ type: 'done', id, result, files: names, torque }, buffersOf(result));
+  if (!torque) return;
+  try {
+    const t = wasm.torque_package(options?.name ?? 'quarry');
+    postMessage({ type: 'torque', id, zip: t.zip, pieces: t.pieces, ms: t.ms }, [t.zip.buffer]);
+  } catch (e) {
+    postMessage({ type: 'torque-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
 }
 
 self.onmessage = async (event) => {

@@ -44,6 +44,8 @@ async function measure(mode) {
       if ((await page.evaluate(() => document.body.dataset.state)) !== 'done') {
         throw new Error(`${mode}: ${await page.locator('#errors').innerText()}`);
       }
+      // The Torque package follows the figures: wait for its download link.
+      await page.waitForSelector('#download-torque:not([hidden])', { timeout: 900_000 });
       const last = await page.evaluate(() => window.quarry.last);
       runs.push({ wall, ...last });
       console.error(`measure: ${mode} run ${i + 1}: ${Math.round(last.times.total)} ms in the worker, ${wall} ms on the page`);

@@ -34,7 +34,7 @@ pub use panic::{install_panic_hook, take_panic};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
-pub use worker::{convert, default_options, demo, thread_count, version};
+pub use worker::{convert, default_options, demo, thread_count, torque_package, version};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

@@ -4,10 +4,19 @@ use crate::buffers::{indices_u32, positions_f32};
 use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::pipeline::{self, ConvertOptions, Input};
+use quarry_core::solid::Level;
+use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::{Progress, Stage};
 use serde::Serialize;
+use std::cell::RefCell;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
+
+thread_local! {
+    /// The level of the last conversion, kept so [`torque_package`] can package it
+    /// after the page already shows the map (the worker's own thread only).
+    static LAST_LEVEL: RefCell<Option<Level>> = const { RefCell::new(None) };
+}
 
 /// Milliseconds from a monotonic clock (`performance.now()`, else `Date.now()`).
 fn now_ms() -> f64 {
@@ -141,6 +150,30 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&times, "total", &JsValue::from_f64(end - start))?;
     set(&out, "times", &times.into())?;
     set(&out, "threads", &JsValue::from_f64(thread_count() as f64))?;
+    LAST_LEVEL.with(|last| *last.borrow_mut() = Some(products.level));
+    Ok(out.into())
+}
+
+/// The Torque package (pieces + mission, zipped) of the last [`convert`]'s level:
+/// the worker calls it right after posting the map, so the page shows the figures
+/// first. Returns `{zip: Uint8Array, pieces: number, ms: number}`; the same bytes as
+/// `convert` with `torque: true`.
+///
+/// # Errors
+/// When nothing was converted yet, or the core's message (a brush over 64 planes).
+#[wasm_bindgen]
+pub fn torque_package(name: &str) -> Result<JsValue, JsError> {
+    let start = now_ms();
+    let mut opts = TorqueOptions::default();
+    opts.name = name.to_string();
+    let pkg = LAST_LEVEL.with(|last| match last.borrow().as_ref() {
+        Some(level) => torque::write_package(level, &opts).map_err(|e| JsError::new(&e.to_string())),
+        None => Err(JsError::new("there is no level to package: convert a file first")),
+    })?;
+    let out = Object::new();
+    set(&out, "zip", &Uint8Array::from(pkg.zip.as_slice()).into())?;
+    set(&out, "pieces", &JsValue::from_f64(pkg.pieces.len() as f64))?;
+    set(&out, "ms", &JsValue::from_f64(now_ms() - start))?;
     Ok(out.into())
 }
 

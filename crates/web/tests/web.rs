@@ -120,6 +120,26 @@ fn worker_api_matches_native_and_reports_progress() {
     }
 }
 
+/// The page's path: convert without Torque, then package the kept level: the same zip.
+#[wasm_bindgen_test]
+fn torque_package_after_convert_matches_native() {
+    let cb = wasm_bindgen::closure::Closure::<dyn FnMut(String, f64)>::new(|_: String, _: f64| {});
+    let options = Object::new();
+    let _ = Reflect::set(&options, &"torque".into(), &JsValue::FALSE);
+    let result = match quarry_web::convert(&demo_files(), options.into(), cb.as_ref().unchecked_ref()) {
+        Ok(r) => r,
+        Err(e) => panic!("convert failed: {:?}", JsValue::from(e)),
+    };
+    assert!(get(&result, "torque").is_undefined(), "no package when torque is off");
+    let pkg = match quarry_web::torque_package("quarry") {
+        Ok(p) => p,
+        Err(e) => panic!("torque_package failed: {:?}", JsValue::from(e)),
+    };
+    let zip = Uint8Array::new(&get(&pkg, "zip")).to_vec();
+    assert_eq!(format!("{:016x}", fnv1a64(&zip)), expected("zip_fnv1a64"));
+    assert_eq!(get(&pkg, "pieces").as_f64().map(|p| p.to_string()), Some(expected("torque_pieces")));
+}
+
 #[wasm_bindgen_test]
 fn worker_api_error_names_the_file() {
     let file = Object::new();
