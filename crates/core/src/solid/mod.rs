@@ -86,7 +86,9 @@ impl Default for SolidOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolidError {
     /// Nothing to extrude.
-    #[error("the surface has no triangles")]
+    #[error(
+        "the surface has no triangles (left): every one was degenerate, or a sliver narrower than the shortest edge kept"
+    )]
     Empty,
     /// The offset resolves to nothing usable.
     #[error(
@@ -173,7 +175,8 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         adj.neighbours.iter_mut().for_each(|n| n.swap(0, 2));
     }
     let collapsed = units::collapse_short_edges(&mut mesh, opts.min_edge);
-    if collapsed > 0 {
+    let slivers = units::drop_slivers(&mut mesh, opts.min_edge);
+    if collapsed + slivers > 0 {
         adj = Adjacency::new(&mesh);
     }
     if collapsed > 0 {
@@ -184,6 +187,18 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
                 opts.min_edge
             ),
         ));
+    }
+    if slivers > 0 {
+        warnings.push(Warning::new(
+            "solid",
+            format!(
+                "dropped {slivers} sliver triangles narrower than {} map units (q3map2 would weld their brushes flat)",
+                opts.min_edge
+            ),
+        ));
+    }
+    if mesh.triangles.is_empty() {
+        return Err(SolidError::Empty);
     }
     let ex = extrude(&mesh, &adj, depth, opts.min_thickness);
     if ex.straightened > 0 {

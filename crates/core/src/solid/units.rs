@@ -99,6 +99,21 @@ pub(super) fn collapse_short_edges(mesh: &mut Mesh, min_edge: f64) -> usize {
     collapsed
 }
 
+/// Drop the slivers: triangles narrower than `min_width` (their smallest altitude),
+/// whose brushes q3map2 would weld flat. Returns how many were dropped. The gap they
+/// leave is thinner than `min_width` and the hull still seals the level.
+pub(super) fn drop_slivers(mesh: &mut Mesh, min_width: f64) -> usize {
+    let before = mesh.triangles.len();
+    let vertices = &mesh.vertices;
+    mesh.triangles.retain(|t| {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+        let twice_area = (b - a).cross(c - a).length();
+        twice_area >= min_width * longest
+    });
+    before - mesh.triangles.len()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,6 +133,14 @@ mod tests {
             Err(SolidError::TooLarge { .. })
         ));
         assert!(matches!(choose_units(&big, 1.0, false, Some(-1.0), origin), Err(SolidError::BadScale(_))));
+    }
+
+    #[test]
+    fn slivers_are_dropped() {
+        let v = vec![DVec3::ZERO, DVec3::X * 100.0, DVec3::new(50.0, 0.05, 0.0), DVec3::new(50.0, 30.0, 0.0)];
+        let mut m = Mesh::new(v, vec![[0, 1, 2], [0, 1, 3]]);
+        assert_eq!(drop_slivers(&mut m, 0.25), 1);
+        assert_eq!(m.triangles, vec![[0, 1, 3]]);
     }
 
     #[test]
