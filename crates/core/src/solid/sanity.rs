@@ -20,21 +20,41 @@ impl fmt::Display for BrushProblem {
 /// Tolerance for "a point is on a plane", in map units.
 const ON_PLANE: f64 = 1e-6;
 
-fn planes(brush: &Brush) -> Option<Vec<Plane>> {
-    brush.sides.iter().map(|s| Plane::from_map_points(&s.points)).collect()
+/// Buffers reused from brush to brush (no allocation per brush on the hot path:
+/// in the threaded wasm build every allocation takes the allocator's lock).
+#[derive(Default)]
+struct Scratch {
+    planes: Vec<Plane>,
+    vertices: Vec<(DVec3, u64)>,
+}
+
+/// The brush's planes into `out`; false when a side's points are collinear.
+fn planes_into(brush: &Brush, out: &mut Vec<Plane>) -> bool {
+    out.clear();
+    for s in &brush.sides {
+        match Plane::from_map_points(&s.points) {
+            Some(p) => out.push(p),
+            None => return false,
+        }
+    }
+    true
 }
 
 /// Corners of a brush's polytope (every point where three of its planes meet and
 /// that is inside all others), each once.
 pub fn brush_vertices(brush: &Brush) -> Vec<DVec3> {
-    let Some(pl) = planes(brush) else { return Vec::new() };
-    vertices_of(&pl).into_iter().map(|(p, _)| p).collect()
+    let mut scratch = Scratch::default();
+    if !planes_into(brush, &mut scratch.planes) {
+        return Vec::new();
+    }
+    vertices_of(&scratch.planes, &mut scratch.vertices);
+    scratch.vertices.iter().map(|(p, _)| *p).collect()
 }
 
 /// Vertices with the bit set of the planes they lie on.
-fn vertices_of(pl: &[Plane]) -> Vec<(DVec3, u64)> {
+fn vertices_of(pl: &[Plane], out: &mut Vec<(DVec3, u64)>) {
     let n = pl.len().min(64);
-    let mut out: Vec<(DVec3, u64)> = Vec::new();
+    out.clear();
     for i in 0..n {
         for j in i + 1..n {
             for k in j + 1..n {
@@ -56,7 +76,6 @@ fn vertices_of(pl: &[Plane]) -> Vec<(DVec3, u64)> {
             }
         }
     }
-    out
 }
 
 /// Every problem of one brush: fewer than 4 sides, a side that is not a face of
@@ -64,23 +83,25 @@ fn vertices_of(pl: &[Plane]) -> Vec<(DVec3, u64)> {
 /// [`Q3_WELD`] across any side, an edge shorter than that, or a corner outside
 /// the +-65536 world.
 pub fn check_brush(brush: &Brush) -> Vec<String> {
-    inspect_brush(brush).0
+    inspect_brush(brush, &mut Scratch::default()).0
 }
 
 /// [`check_brush`] and the brush's bounding box, from one computation of its corners.
-fn inspect_brush(brush: &Brush) -> (Vec<String>, Aabb) {
+fn inspect_brush(brush: &Brush, scratch: &mut Scratch) -> (Vec<String>, Aabb) {
     let mut out = Vec::new();
     let mut bounds = Aabb::EMPTY;
     if brush.sides.len() < 4 {
         out.push(format!("{} sides (at least 4 needed)", brush.sides.len()));
         return (out, bounds);
     }
-    let Some(pl) = planes(brush) else {
+    if !planes_into(brush, &mut scratch.planes) {
         out.push("a side's three points are collinear".into());
         return (out, bounds);
-    };
-    let verts = vertices_of(&pl);
-    for (p, _) in &verts {
+    }
+    let pl = &scratch.planes;
+    vertices_of(pl, &mut scratch.vertices);
+    let verts = &scratch.vertices;
+    for (p, _) in verts {
         bounds.extend(*p);
     }
     if verts.len() < 4 {
@@ -125,8 +146,9 @@ pub(crate) fn inspect(brushes: &[Brush]) -> (Vec<BrushProblem>, Aabb) {
         .map(|(c, chunk)| {
             let mut problems = Vec::new();
             let mut bounds = Aabb::EMPTY;
+            let mut scratch = Scratch::default();
             for (i, b) in chunk.iter().enumerate() {
-                let (p, bb) = inspect_brush(b);
+                let (p, bb) = inspect_brush(b, &mut scratch);
                 problems.extend(p.into_iter().map(|what| BrushProblem { brush: c * 4096 + i, what }));
                 if !bb.is_empty() {
                     bounds.extend(bb.min);
