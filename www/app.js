@@ -376,6 +376,11 @@ function onWorkerMessage(msg) {
     state.shownId = msg.id;
     finishRun();
     showResult(msg, opts);
+    // Then let the worker pack the Torque package (it waits, so the page gets the cores first).
+    if (msg.torque) {
+      const worker = state.worker;
+      setTimeout(() => worker.postMessage({ type: 'torque', id: msg.id }), 0);
+    }
   } else if (msg.type === 'error') {
     const stage = state.running.stage ?? 'read';
     $(`stage-${stage}`)?.classList.add('failed');

@@ -8,10 +8,12 @@
 //                 {type: 'progress', id, stage, fraction}
 //                 {type: 'done', id, result, files, torque}  (torque: a package follows)
 //                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
+// page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
 //                 {type: 'error', id, message, files, fatal}
 //                 {type: 'fatal', message}            (the worker cannot start)
 
 let wasm = null;
+let pending = null; // {id, name}: the level of run `id` waits to be packed for Torque
 
 async function load() {
   let build = 'single';
@@ -55,6 +57,7 @@ function buffersOf(result) {
 }
 
 function convert({ id, files, demo, options }) {
+  pending = null;
   if (demo) {
     files = [{ name: 'demo-pit.xyz', bytes: wasm.demo(demo) }];
   }
@@ -82,9 +85,17 @@ function convert({ id, files, demo, options }) {
     return;
   }
   postMessage({ type: 'done', id, result, files: names, torque }, buffersOf(result));
-  if (!torque) return;
+  // Packed when the page asks, after it has shown the map: on a small machine the
+  // packing would otherwise take the cores the page needs to show the results.
+  pending = torque ? { id, name: options?.name ?? 'quarry' } : null;
+}
+
+function packTorque({ id }) {
+  if (!pending || pending.id !== id) return;
+  const { name } = pending;
+  pending = null;
   try {
-    const t = wasm.torque_package(options?.name ?? 'quarry');
+    const t = wasm.torque_package(name);
     postMessage({ type: 'torque', id, zip: t.zip, pieces: t.pieces, ms: t.ms }, [t.zip.buffer]);
   } catch (e) {
     postMessage({ type: 'torque-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
@@ -99,4 +110,5 @@ self.onmessage = async (event) => {
     return;
   }
   if (msg?.type === 'convert') convert(msg);
+  else if (msg?.type === 'torque') packTorque(msg);
 };
