@@ -6,7 +6,7 @@
 //! times every stage with [`Instant`] (the core reads no clocks).
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use quarry_core::{Progress, Stage, Warning};
+use quarry_core::{Progress, Stage, StageTimes, Warning};
 use std::fmt::Display;
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -70,7 +70,12 @@ impl Status {
         } else {
             ProgressBar::hidden()
         };
-        Clock { bar: self.bar.clone(), stages: stages.to_vec(), times: Vec::new(), started: Instant::now() }
+        Clock {
+            bar: self.bar.clone(),
+            stages: stages.to_vec(),
+            times: StageTimes::default(),
+            started: Instant::now(),
+        }
     }
 
     /// Take the bar off the screen (before the final lines).
@@ -79,56 +84,45 @@ impl Status {
     }
 }
 
-/// When one stage ran.
-#[derive(Clone, Copy, Debug)]
-struct StageTime {
-    stage: Stage,
-    start: Instant,
-    end: Option<Instant>,
-}
-
 /// The progress sink handed to the core: moves the bar, times every stage.
 pub struct Clock {
     bar: ProgressBar,
     stages: Vec<Stage>,
-    times: Vec<StageTime>,
+    times: StageTimes,
     started: Instant,
 }
 
-impl Progress for Clock {
-    fn report(&mut self, stage: Stage, fraction: f64) {
-        let now = Instant::now();
-        let fraction = if fraction.is_finite() { fraction.clamp(0.0, 1.0) } else { 0.0 };
-        match self.times.last_mut() {
-            Some(t) if t.stage == stage => {}
-            last => {
-                // A new stage: the previous one ends here if it did not say so.
-                if let Some(t) = last {
-                    t.end.get_or_insert(now);
-                }
-                self.times.push(StageTime { stage, start: now, end: None });
-                self.bar.set_message(stage.name());
-            }
-        }
-        if let (true, Some(t)) = (fraction >= 1.0, self.times.last_mut()) {
-            t.end = Some(now);
-        }
-        if let Some(i) = self.stages.iter().position(|s| *s == stage) {
-            self.bar.set_position(i as u64 * TICKS + (fraction * TICKS as f64) as u64);
-        }
-    }
-}
-
 impl Clock {
+    fn now(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
     /// Time spent in each stage, in the order they ran (a stage run twice shows twice).
     pub fn times(&self) -> Vec<(Stage, Duration)> {
-        let now = Instant::now();
-        self.times.iter().map(|t| (t.stage, t.end.unwrap_or(now).duration_since(t.start))).collect()
+        self.times
+            .times(self.now())
+            .into_iter()
+            .map(|(s, t)| (s, Duration::from_secs_f64(t.max(0.0))))
+            .collect()
     }
 
     /// Time since the clock was made.
     pub fn total(&self) -> Duration {
         self.started.elapsed()
+    }
+}
+
+impl Progress for Clock {
+    fn report(&mut self, stage: Stage, fraction: f64) {
+        let fraction = if fraction.is_finite() { fraction.clamp(0.0, 1.0) } else { 0.0 };
+        if self.times.last() != Some(stage) {
+            self.bar.set_message(stage.name());
+        }
+        let now = self.now();
+        self.times.record(stage, fraction, now);
+        if let Some(i) = self.stages.iter().position(|s| *s == stage) {
+            self.bar.set_position(i as u64 * TICKS + (fraction * TICKS as f64) as u64);
+        }
     }
 }
 

@@ -3,26 +3,17 @@
 //! (`NO_TORQUE=1` leaves the Torque package out).
 
 use quarry_core::pipeline::{ConvertOptions, Input, convert};
-use quarry_core::{Progress, Stage};
+use quarry_core::{Progress, Stage, StageTimes};
 use std::time::Instant;
 
 struct Timer {
     start: Instant,
-    last: Option<(Stage, Instant)>,
-    times: Vec<(Stage, f64)>,
+    times: StageTimes,
 }
 
 impl Progress for Timer {
     fn report(&mut self, stage: Stage, fraction: f64) {
-        let now = Instant::now();
-        if fraction == 0.0 || self.last.map(|(s, _)| s != stage).unwrap_or(true) {
-            self.last = Some((stage, now));
-        }
-        if fraction >= 1.0
-            && let Some((s, t)) = self.last
-        {
-            self.times.push((s, (now - t).as_secs_f64()));
-        }
+        self.times.record(stage, fraction, self.start.elapsed().as_secs_f64());
     }
 }
 
@@ -35,10 +26,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bytes = std::fs::read(&path)?;
     let input = Input { name: path.clone(), bytes };
-    let mut timer = Timer { start: Instant::now(), last: None, times: Vec::new() };
+    let mut timer = Timer { start: Instant::now(), times: StageTimes::default() };
     let out = pool.install(|| convert(&[input], &opts, &mut timer))?;
     let total = timer.start.elapsed().as_secs_f64();
-    for (s, t) in &timer.times {
+    for (s, t) in &timer.times.times(total) {
         println!("{:<12} {:>8.3} s", s.name(), t);
     }
     println!("{:<12} {:>8.3} s  ({} threads)", "total", total, pool.current_num_threads());

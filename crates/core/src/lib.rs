@@ -29,5 +29,5 @@ pub mod write;
 
 pub use geom::DVec3;
 pub use mesh::Mesh;
-pub use progress::{NoProgress, Progress, Stage};
+pub use progress::{NoProgress, Progress, Stage, StageTimes};
 pub use survey::{Survey, SurveyCounts, Warning};

@@ -6,7 +6,7 @@ use quarry_core::demo::{self, PitOptions};
 use quarry_core::pipeline::{self, ConvertOptions, Input};
 use quarry_core::solid::Level;
 use quarry_core::write::torque::{self, TorqueOptions};
-use quarry_core::{Progress, Stage};
+use quarry_core::{Progress, Stage, StageTimes};
 use serde::Serialize;
 use std::cell::RefCell;
 use wasm_bindgen::JsCast;
@@ -30,28 +30,12 @@ fn now_ms() -> f64 {
 /// Forwards progress to a JS callback and times each stage.
 struct TimedProgress<'a> {
     callback: &'a Function,
-    current: Option<(Stage, f64)>,
-    /// Milliseconds per stage, in `Stage::ALL` order.
-    times: [f64; Stage::ALL.len()],
-}
-
-impl TimedProgress<'_> {
-    fn close(&mut self, now: f64) {
-        if let Some((stage, start)) = self.current.take()
-            && let Some(i) = Stage::ALL.iter().position(|&s| s == stage)
-        {
-            self.times[i] += now - start;
-        }
-    }
+    times: StageTimes,
 }
 
 impl Progress for TimedProgress<'_> {
     fn report(&mut self, stage: Stage, fraction: f64) {
-        let now = now_ms();
-        if self.current.map(|(s, _)| s) != Some(stage) {
-            self.close(now);
-            self.current = Some((stage, now));
-        }
+        self.times.record(stage, fraction, now_ms());
         // A throwing callback must not stop the conversion.
         let _ = self.callback.call2(
             &JsValue::NULL,
@@ -118,10 +102,9 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     let start = now_ms();
     let inputs = inputs(files)?;
     let opts = options(options_value)?;
-    let mut progress = TimedProgress { callback: on_progress, current: None, times: [0.0; Stage::ALL.len()] };
+    let mut progress = TimedProgress { callback: on_progress, times: StageTimes::default() };
     let result = pipeline::convert(&inputs, &opts, &mut progress);
     let end = now_ms();
-    progress.close(end);
     let products = result.map_err(|e| JsError::new(&e.to_string()))?;
 
     let out = Object::new();
@@ -144,8 +127,8 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&out, "points", &Float32Array::from(points.as_slice()).into())?;
 
     let times = Object::new();
-    for (stage, ms) in Stage::ALL.iter().zip(progress.times) {
-        set(&times, stage.name(), &JsValue::from_f64(ms))?;
+    for stage in Stage::ALL {
+        set(&times, stage.name(), &JsValue::from_f64(progress.times.of(stage, end)))?;
     }
     set(&times, "total", &JsValue::from_f64(end - start))?;
     set(&out, "times", &times.into())?;
