@@ -85,22 +85,18 @@ fn every_case_folder_gives_its_expected_output() {
     for dir in names {
         let case: Case = toml::from_str(&std::fs::read_to_string(dir.join("case.toml")).unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-        if let Some(g) = &case.generator {
-            let made = quarry_core::demo::pit(&quarry_core::demo::PitOptions {
+        let made = case.generator.as_ref().map(|g| {
+            quarry_core::demo::pit(&quarry_core::demo::PitOptions {
                 grid: g.demo_pit_grid,
                 ..Default::default()
-            });
-            if bless {
-                std::fs::write(dir.join(&case.input), &made).unwrap();
-            }
+            })
+        });
+        if let (true, Some(made)) = (bless, &made) {
+            std::fs::write(dir.join(&case.input), made).unwrap();
         }
         let bytes = std::fs::read(dir.join(&case.input)).unwrap();
-        if let Some(g) = &case.generator {
-            let made = quarry_core::demo::pit(&quarry_core::demo::PitOptions {
-                grid: g.demo_pit_grid,
-                ..Default::default()
-            });
-            assert!(made == bytes, "{}: the committed input differs from its generator", dir.display());
+        if let Some(made) = &made {
+            assert!(*made == bytes, "{}: the committed input differs from its generator", dir.display());
         }
         let opts: ConvertOptions = case.options.clone().try_into().unwrap();
         let input = Input { name: case.input.clone(), bytes };

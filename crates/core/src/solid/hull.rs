@@ -46,7 +46,7 @@ pub fn box_brush(lo: DVec3, hi: DVec3, surfaces: [Surface; 6], detail: bool) -> 
 /// in front), the player start on open floor with headroom, and lights.
 /// Over an open pit the slabs' inner faces are sky; around underground workings
 /// they are caulk.
-pub fn seal(mesh: &Mesh, depth: f64, intrude: bool, _scale: f64) -> Sealed {
+pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
     let bounds = mesh.bounds();
     let (pad, top) = hull_padding(bounds.size(), depth, intrude);
     let margin = DVec3::splat(HULL_THICKNESS);

@@ -10,7 +10,7 @@ mod sanity;
 mod units;
 
 pub use extrude::{Extrusion, extrude};
-pub use hull::{box_brush, seal};
+pub use hull::{Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
 pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
@@ -212,7 +212,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     }
     let prisms = ex.brushes.len();
     let mut brushes = ex.brushes;
-    let sealed = seal(&mesh, depth, intrude, units.scale);
+    let sealed = seal(&mesh, depth, intrude);
     brushes.extend(sealed.brushes);
     let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
