@@ -24,6 +24,7 @@ pub mod progress;
 pub mod read;
 pub mod reconstruct;
 pub mod solid;
+pub mod spatial;
 pub mod survey;
 pub mod write;
 
