@@ -72,8 +72,8 @@ FACES=$(grep -c '^f ' "$WORK/peer.obj")
 echo "compare - mesh: $FACES faces ($WORK)" >&2
 
 PEER_CMD="$PYTHON $PEER $WORK/peer.obj --output $WORK/peer.map"
-TSS_CMD="$QUARRY tss2map -o $WORK/quarry-tss.map $WORK/mesh.tss"
-OBJ_CMD="$QUARRY tss2map -o $WORK/quarry-obj.map $WORK/mesh.obj"
+TSS_CMD="$QUARRY tss2map --overlap deform -o $WORK/quarry-tss.map $WORK/mesh.tss"
+OBJ_CMD="$QUARRY tss2map --overlap deform -o $WORK/quarry-obj.map $WORK/mesh.obj"
 
 if [[ -z "${NO_HYPERFINE:-}" ]] && command -v hyperfine >/dev/null; then
   hyperfine --warmup 1 --runs "$RUNS" --style basic --export-markdown "$WORK/timings.md" \

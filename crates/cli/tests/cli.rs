@@ -246,3 +246,76 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
         assert!(plane.normal.z > 0.0, "prism {i} faces down: {:?}", plane.normal);
     }
 }
+
+/// Compile a map with the real q3map2 (`../shared/tools/q3map2/compile.sh`); `None`
+/// (and a line saying so) when the tool cannot run here.
+fn q3map2(map: &Path) -> Option<String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    if !script.exists() {
+        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
+        return None;
+    }
+    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    match out.status.code() {
+        Some(3) => {
+            eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
+            None
+        }
+        Some(0) => Some(text),
+        _ => panic!("q3map2 rejected {}:\n{text}", map.display()),
+    }
+}
+
+#[test]
+fn the_narrow_channel_is_refused_then_fixed_by_each_handler_and_compiles() {
+    let dir = scratch("channel");
+    let obj = dir.join("channel.obj");
+    let log = ok(&["demo", "--shape", "channel", "-o", s(&obj)]);
+    assert!(log.contains("contains 840 points, 1560 faces"), "{log}");
+    // Without --overlap: the thesis's error (4.4), the option to set, nothing written.
+    let refused = dir.join("refused.map");
+    let out = run(&["tss2map", "--offset", "1", "-o", s(&refused), s(&obj)]);
+    let log = stderr(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(log.contains("tss2map - ERROR - Found 60 overlap faces. (Minimum separation: 0.4000)"), "{log}");
+    assert!(log.contains("--overlap deform|dynamicoffset|merge|any"), "{log}");
+    assert!(!refused.exists(), "a refused level was written");
+    // --precalc names the largest offset that needs no fixing.
+    let out = run(&["tss2map", "--offset", "1", "--precalc", "-o", s(&refused), s(&obj)]);
+    assert!(
+        stderr(&out).contains("an --offset below 0.4000 (the narrowest channel, from --precalc)"),
+        "{}",
+        stderr(&out)
+    );
+    for how in ["deform", "dynamicoffset", "merge", "any"] {
+        let map = dir.join(format!("channel-{how}.map"));
+        let log = ok(&["tss2map", "--offset", "1", "--overlap", how, "-o", s(&map), s(&obj)]);
+        assert!(log.contains(&format!("tss2map - Overlap will be handled by: {how}")), "{log}");
+        assert!(
+            log.contains("tss2map - WARNING - Found 60 overlap faces. (Minimum separation: 0.4000)"),
+            "{log}"
+        );
+        assert!(log.contains("Starting over..."), "{log}");
+        assert!(log.contains(&format!("{} has altered geometry", s(&map))), "{log}");
+        if how == "any" {
+            assert!(log.contains("Evaluating possible changes... choosing deform"), "{log}");
+        }
+        if let Some(compiled) = q3map2(&map) {
+            assert!(compiled.contains("leaked=no") && compiled.contains("bad_planes=0"), "{how}: {compiled}");
+        }
+    }
+}
+
+#[test]
+fn the_sharp_ridge_is_handled_by_convergence_propagation() {
+    let dir = scratch("ridge");
+    let obj = dir.join("ridge.obj");
+    ok(&["demo", "--shape", "ridge", "-o", s(&obj)]);
+    let map = dir.join("ridge.map");
+    let log = ok(&["tss2map", "--offset", "4", "-o", s(&map), s(&obj)]);
+    assert!(log.contains("convergence propagation: 120 prisms"), "{log}");
+    assert!(!log.contains("altered geometry"), "{log}");
+    let out = run(&["tss2map", "--offset", "4", "--no-propagation", "-o", s(&map), s(&obj)]);
+    assert!(!out.status.success() && stderr(&out).contains("overlap faces"), "{}", stderr(&out));
+}

@@ -17,7 +17,7 @@ use quarry_core::mesh;
 use quarry_core::pipeline::{self, ConvertOptions, Input};
 use quarry_core::read::{self, ReadOptions};
 use quarry_core::reconstruct::{self, TerrainOptions};
-use quarry_core::solid::{self, SolidOptions};
+use quarry_core::solid::{self, OverlapHandler, SolidOptions};
 use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::write::{MapOptions, quake3};
 use std::hint::black_box;
@@ -52,7 +52,10 @@ fn stages(c: &mut Criterion) {
     let cloud = cloud::combine(surveys, &CombineOptions::default());
     let (raw, _) = reconstruct::terrain(&cloud.points, &TerrainOptions::default()).expect("it triangulates");
     let (surface, _) = mesh::repair(raw.clone());
-    let built = solid::build_level(&surface, cloud.origin, &SolidOptions::default()).expect("a level");
+    // The scan's mesh folds over itself on a few steep faces (offset overlap): deform them.
+    let mut solid_opts = SolidOptions::default();
+    solid_opts.overlap.handler = Some(OverlapHandler::Deform);
+    let built = solid::build_level(&surface, cloud.origin, &solid_opts).expect("a level");
     eprintln!(
         "pipeline bench: {} points, {} faces, {} brushes",
         cloud.points.len(),
@@ -71,7 +74,7 @@ fn stages(c: &mut Criterion) {
     });
     g.bench_function("repair", |b| b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput));
     g.bench_function("solid", |b| {
-        b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &SolidOptions::default()))
+        b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &solid_opts))
     });
     g.bench_function("write_quake3", |b| {
         b.iter(|| quake3::write_map(black_box(&built.level), &MapOptions::default()))
@@ -82,15 +85,15 @@ fn stages(c: &mut Criterion) {
     // What tss2map does after reading: the peer comparison's counterpart of obj2map.py.
     g.bench_function("solid_and_write_quake3", |b| {
         b.iter(|| {
-            let built = solid::build_level(black_box(&surface), cloud.origin, &SolidOptions::default());
+            let built = solid::build_level(black_box(&surface), cloud.origin, &solid_opts);
             built.map(|b| quake3::write_map(&b.level, &MapOptions::default()))
         })
     });
     let inputs = std::slice::from_ref(&input);
-    g.bench_function("convert", |b| {
-        b.iter(|| pipeline::convert(black_box(inputs), &ConvertOptions::default(), &mut NoProgress))
-    });
-    let mut quake_only = ConvertOptions::default();
+    let mut whole = ConvertOptions::default();
+    whole.overlap = Some(OverlapHandler::Deform);
+    g.bench_function("convert", |b| b.iter(|| pipeline::convert(black_box(inputs), &whole, &mut NoProgress)));
+    let mut quake_only = whole.clone();
     quake_only.torque = false;
     g.bench_function("convert_quake3_only", |b| {
         b.iter(|| pipeline::convert(black_box(inputs), &quake_only, &mut NoProgress))

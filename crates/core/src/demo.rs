@@ -5,6 +5,9 @@
 use crate::geom::DVec3;
 use std::fmt::Write as _;
 
+mod shapes;
+pub use shapes::{ChannelOptions, RidgeOptions, channel, ridge};
+
 /// Shape of the generated pit (metres).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PitOptions {

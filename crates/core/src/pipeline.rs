@@ -6,7 +6,9 @@ use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, ReadError, ReadOptions};
 use crate::reconstruct::{self, MaxEdge, TerrainOptions};
-use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
+use crate::solid::{
+    self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
+};
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
 use crate::write::{self, MapOptions, WriteError};
@@ -55,6 +57,13 @@ pub struct ConvertOptions {
     pub name: String,
     /// Textures.
     pub map: MapOptions,
+    /// How offset-overlap faces are resolved (`--overlap`); `None` refuses to build
+    /// a level with any (thesis 4.4).
+    pub overlap: Option<OverlapHandler>,
+    /// Convergence propagation at sharp features (on unless turned off).
+    pub propagate: bool,
+    /// Find channels with the exterior medial balls before extruding (`--precalc`).
+    pub precalc: bool,
 }
 
 impl Default for ConvertOptions {
@@ -68,6 +77,9 @@ impl Default for ConvertOptions {
             torque: true,
             name: "quarry".into(),
             map: MapOptions::default(),
+            overlap: None,
+            propagate: true,
+            precalc: false,
         }
     }
 }
@@ -105,6 +117,10 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// Offset overlap found and what handling did (lengths in file units).
+    pub overlap: OverlapReport,
+    /// The exterior medial balls, with `precalc` (file units).
+    pub precalc: Option<Precalc>,
 }
 
 /// What [`convert`] makes.
@@ -114,7 +130,8 @@ pub struct Products {
     pub map: Vec<u8>,
     /// The Torque package (.mis + .map pieces) as a .zip, when asked for.
     pub torque_zip: Option<Vec<u8>>,
-    /// The oriented surface, in file units relative to `stats.origin`.
+    /// The oriented surface, in file units relative to `stats.origin`; as altered by
+    /// the overlap handler when it changed the surface (`stats.overlap`).
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
@@ -240,9 +257,13 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let solid_opts =
+    let mut solid_opts =
         SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
-    let built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    solid_opts.overlap.handler = opts.overlap;
+    solid_opts.overlap.propagate = opts.propagate;
+    solid_opts.overlap.precalc = opts.precalc;
+    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
     progress.report(Stage::Solid, 1.0);
     check(progress)?;
@@ -277,6 +298,8 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        overlap: built.overlap,
+        precalc: built.precalc,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
 }

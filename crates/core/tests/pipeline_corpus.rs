@@ -64,7 +64,31 @@ fn kirra_pit_shell_keeps_its_489_faces_and_area() {
 
 #[test]
 fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
-    let Some(p) = run("points/kirra_pit_cloud_semicolon.xyz", &ConvertOptions::default()) else { return };
+    // The 2.5D mesh of the scan folds over itself on near-vertical faces: left as it
+    // is, 7 prisms there reach through other faces (two of them 3 mm apart) after
+    // convergence propagation has cut 219 others short.
+    let Some(bytes) = data("points/kirra_pit_cloud_semicolon.xyz") else { return };
+    let input = Input { name: "kirra_pit_cloud_semicolon.xyz".into(), bytes };
+    let refused =
+        convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut quarry_core::NoProgress);
+    match refused {
+        Err(quarry_core::pipeline::ConvertError::Solid(quarry_core::solid::SolidError::Overlap {
+            faces,
+            min_separation,
+            handler: None,
+            ..
+        })) => {
+            assert_eq!(faces, 7);
+            assert!((min_separation - 0.0033).abs() < 5e-5, "{min_separation}");
+        }
+        other => panic!("the scan's overlap went unreported: {:?}", other.map(|p| p.stats)),
+    }
+    let mut opts = ConvertOptions::default();
+    opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
+    let p = convert(&[input], &opts, &mut quarry_core::NoProgress).unwrap();
+    assert_eq!((p.stats.overlap.found_faces, p.stats.overlap.propagated), (442, 219));
+    assert_eq!(p.stats.overlap.handler, Some(quarry_core::solid::OverlapHandler::Deform));
+    assert!(p.stats.overlap.max_displacement < 1.0, "{:?}", p.stats.overlap);
     assert_eq!(p.stats.points_read, 78_690);
     assert_eq!(p.stats.points + p.stats.duplicates_removed, 78_690);
     // A 2.5D Delaunay of n points has about 2n faces; a few border ones are peeled.
@@ -83,7 +107,10 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
         problems.len(),
         &problems[..problems.len().min(5)]
     );
-    assert!(visible_normals(&p).iter().all(|n| n.z > 0.0));
+    // Seen from above, except where deform tilted a face of a fold past vertical
+    // (a face has three corners; at most every face round a moved vertex).
+    let down = visible_normals(&p).iter().filter(|n| n.z <= 0.0).count();
+    assert!(down <= 6 * p.stats.overlap.moved_vertices, "{down} faces look down");
 }
 
 #[test]

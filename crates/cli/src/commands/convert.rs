@@ -1,10 +1,12 @@
 //! `convert`: the whole path, survey files -> level, with the figures and the time
 //! each stage took.
 
-use super::{MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level};
+use super::{
+    MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_altered, report_level, report_overlap,
+};
 use crate::files::{Output, read_input};
 use crate::status::Status;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions};
@@ -62,13 +64,12 @@ impl Convert {
         opts.name = level_name(torque_out.as_ref().and_then(Output::stem).or_else(|| map_out.stem()), &names);
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
+        self.solid.announce(status);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
         let elapsed = clock.total();
         status.done();
-        let products = run
-            .map_err(|e| explain(e, status.tool(), &names))
-            .with_context(|| format!("cannot convert {names}"))?;
+        let products = run.map_err(|e| explain(e, status.tool(), &names))?;
         let s = &products.stats;
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
         status.warnings(&products.warnings);
@@ -81,8 +82,10 @@ impl Convert {
             s.faces, s.points, s.area
         ));
         report_level(status, s, &products.level, s.faces);
+        report_overlap(status, s, self.solid.overlap);
         map_out.write(&products.map)?;
         status.line(format_args!("{} is complete", map_out.name()));
+        report_altered(status, s, &map_out.name());
         if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
             t.write(zip)?;
             status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));

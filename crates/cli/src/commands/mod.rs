@@ -12,8 +12,7 @@ use clap::{Args, ValueEnum};
 use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
 use quarry_core::read::{self, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
-use quarry_core::solid::Level;
-use quarry_core::solid::SideChoice;
+use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
 use quarry_core::{DVec3, Survey};
 
 /// Options of the 2.5D triangulation (`points2tss`, `convert`).
@@ -82,6 +81,18 @@ pub struct SolidArgs {
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
+    /// Resolve offset overlap (prisms reaching through other faces in narrow places):
+    /// deform, dynamicoffset, merge, or any (the least change). Without it nothing is
+    /// written when there is overlap.
+    #[arg(long, value_name = "HOW")]
+    pub overlap: Option<OverlapHandler>,
+    /// Find channels with the exterior medial balls before extruding: the largest
+    /// offset that needs no overlap handling.
+    #[arg(long)]
+    pub precalc: bool,
+    /// Do not let prisms beside sharp folds take their converged neighbours' depth.
+    #[arg(long)]
+    pub no_propagation: bool,
 }
 
 impl SolidArgs {
@@ -98,6 +109,16 @@ impl SolidArgs {
         opts.scale = self.scale;
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
+        }
+        opts.overlap = self.overlap;
+        opts.precalc = self.precalc;
+        opts.propagate = !self.no_propagation;
+    }
+
+    /// The thesis's line before the run (4.4): `Overlap will be handled by: any`.
+    pub fn announce(&self, status: &Status) {
+        if let Some(h) = self.overlap {
+            status.line(format_args!("Overlap will be handled by: {h}"));
         }
     }
 }
@@ -131,7 +152,9 @@ pub fn contents(input: &Input, survey: &Survey) -> String {
     format!("{} contains {what}", input.name)
 }
 
-/// Say where to go next when a conversion that keeps faces got none.
+/// The error of a failed conversion of `names`, in the command line's words: where to
+/// go next when a conversion that keeps faces got none; offset overlap as the thesis
+/// reports it (`Found 6 overlap faces. (Minimum separation: 0.0155)...`).
 pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
     match e {
         ConvertError::Reconstruct(ReconstructError::NoFaces) if tool == "tss2map" => {
@@ -139,7 +162,61 @@ pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
                 "{names} has no faces: {tool} needs a surface; make one with `quarry points2tss` first"
             )
         }
-        e => anyhow::Error::new(e),
+        ConvertError::Solid(e @ SolidError::Overlap { .. }) => anyhow::Error::new(e),
+        e => anyhow::Error::new(e).context(format!("cannot convert {names}")),
+    }
+}
+
+/// What overlap handling and `--precalc` did, in the thesis's words (4.4).
+pub fn report_overlap(status: &Status, stats: &Stats, asked: Option<OverlapHandler>) {
+    if let Some(p) = &stats.precalc {
+        match p.largest_offset() {
+            Some(d) => status.line(format_args!(
+                "Precalc: {} exterior balls; the narrowest channel is {d:.4} across: offsets below it need no overlap handling",
+                p.balls
+            )),
+            None => status.line(format_args!(
+                "Precalc: {} exterior balls; no channel narrower than twice the offset",
+                p.balls
+            )),
+        }
+        if let Some(s) = p.sharp {
+            status.line(format_args!(
+                "Precalc: the narrowest sharp feature is {:.4} across ({} faces where prisms may reach through)",
+                s.diameter, p.overlap_faces
+            ));
+        }
+    }
+    let o = &stats.overlap;
+    let Some(h) = o.handler else { return };
+    status
+        .warn(format_args!("Found {} overlap faces. (Minimum separation: {:.4})", o.faces, o.min_separation));
+    if asked == Some(OverlapHandler::Any) {
+        let each: Vec<String> = o
+            .evaluated
+            .iter()
+            .map(|(h, c)| match c {
+                Some(c) => format!("{h} changes {c:.4}"),
+                None => format!("{h} cannot"),
+            })
+            .collect();
+        status.line(format_args!("Evaluating possible changes... choosing {h} ({})", each.join(", ")));
+    }
+    status.line(format_args!("Applying {h} to overlap faces..."));
+    for _ in 0..o.rounds {
+        status.line("Starting over...");
+    }
+}
+
+/// The thesis's closing warning when overlap handling changed the level.
+pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
+    match stats.overlap.handler {
+        Some(OverlapHandler::DynamicOffset) => status.warn(format_args!(
+            "{out} has altered geometry ({} brushes are shallower; the surface is as surveyed)",
+            stats.overlap.shortened
+        )),
+        Some(_) => status.warn(format_args!("{out} has altered geometry")),
+        None => {}
     }
 }
 

@@ -1,9 +1,9 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, SolidArgs, explain, level_name, report_level};
+use super::{Engine, SolidArgs, explain, level_name, report_altered, report_level, report_overlap};
 use crate::files::{Output, read_input};
 use crate::status::Status;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions, MeshSource};
@@ -45,16 +45,18 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        self.solid.announce(status);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(std::slice::from_ref(&input), &opts, &mut clock);
         status.done();
-        let products = run
-            .map_err(|e| explain(e, status.tool(), &name))
-            .with_context(|| format!("cannot convert {name}"))?;
+        let products = run.map_err(|e| explain(e, status.tool(), &name))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
         status.warnings(&products.warnings);
-        report_level(status, stats, &products.level, stats.faces_read);
+        // Merging across a channel changes the faces: count those then extruded.
+        let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };
+        report_level(status, stats, &products.level, faces);
+        report_overlap(status, stats, self.solid.overlap);
         match (torque, &products.torque_zip) {
             (true, Some(zip)) => {
                 status.line(format_args!("Torque package of {} pieces", stats.torque_pieces));
@@ -63,6 +65,7 @@ impl Tss2Map {
             _ => out.write(&products.map)?,
         }
         status.line(format_args!("{} is complete", out.name()));
+        report_altered(status, stats, &out.name());
         Ok(())
     }
 }

@@ -13,6 +13,9 @@ pub struct Extrusion {
     /// Brushes rebuilt with straight (face-normal) border planes because the
     /// averaged ones would have made them thinner than allowed.
     pub straightened: usize,
+    /// Per brush: `Some(h)` when its containing plane was left out and its border
+    /// planes meet `h` units behind its face (the depth it implies), else `None`.
+    pub converged_at: Vec<Option<f64>>,
 }
 
 /// Shortest edge of a containing face kept, in map units (q3map2 welds under 0.1).
@@ -33,30 +36,76 @@ const CHUNK: usize = 4096;
 /// out (a four-sided brush). A brush that would be thinner than `min_thickness` is
 /// built with border planes along its own normal instead.
 pub fn extrude(mesh: &Mesh, adj: &Adjacency, depth: f64, min_thickness: f64) -> Extrusion {
+    extrude_to(mesh, adj, depth, None, min_thickness)
+}
+
+/// [`extrude`] with the containing plane of triangle `t` at `depths[t]` (at most
+/// `depth`, which still places the border planes' points, so neighbours keep sharing
+/// them exactly) where `depths` is given: offset-overlap handling and convergence
+/// propagation shorten single prisms this way.
+pub(crate) fn extrude_to(
+    mesh: &Mesh,
+    adj: &Adjacency,
+    depth: f64,
+    depths: Option<&[f64]>,
+    min_thickness: f64,
+) -> Extrusion {
     let normals: Vec<DVec3> = (0..mesh.triangles.len()).into_par_iter().map(|t| mesh.normal(t)).collect();
-    let parts: Vec<(Vec<Brush>, usize, usize)> = (0..mesh.triangles.len())
+    type Part = (Vec<Brush>, Vec<Option<f64>>, usize, usize);
+    let parts: Vec<Part> = (0..mesh.triangles.len())
         .collect::<Vec<_>>()
         .par_chunks(CHUNK)
         .map(|chunk| {
             let mut out = Vec::with_capacity(chunk.len());
+            let mut apex = Vec::with_capacity(chunk.len());
             let (mut conv, mut straight) = (0, 0);
             for &t in chunk {
-                if let Some((b, c, s)) = prism(mesh, adj, &normals, t, depth, min_thickness) {
+                let back = depths.map_or(depth, |d| d[t].min(depth));
+                if let Some((b, c, s)) = prism(mesh, adj, &normals, t, (depth, back), min_thickness) {
                     out.push(b);
-                    conv += c as usize;
+                    conv += c.is_some() as usize;
+                    apex.push(c);
                     straight += s as usize;
                 }
             }
-            (out, conv, straight)
+            (out, apex, conv, straight)
         })
         .collect();
     let mut ex = Extrusion::default();
-    for (b, c, s) in parts {
+    for (b, a, c, s) in parts {
         ex.brushes.extend(b);
+        ex.converged_at.extend(a);
         ex.converged += c;
         ex.straightened += s;
     }
     ex
+}
+
+/// Rebuild, in `ex` (an extrusion of this mesh), the prisms of `triangles` whose
+/// containing depths changed to `depths` (`brush_of[t]`: the index of t's brush).
+pub(crate) fn reextrude(
+    mesh: &Mesh,
+    adj: &Adjacency,
+    (depth, depths): (f64, &[f64]),
+    min_thickness: f64,
+    ex: &mut Extrusion,
+    brush_of: &[u32],
+    triangles: &[u32],
+) {
+    let normals: Vec<DVec3> = (0..mesh.triangles.len()).into_par_iter().map(|t| mesh.normal(t)).collect();
+    for &t in triangles {
+        let b = brush_of[t as usize];
+        if b == u32::MAX {
+            continue;
+        }
+        let back = depths[t as usize].min(depth);
+        if let Some((brush, c, _)) = prism(mesh, adj, &normals, t as usize, (depth, back), min_thickness) {
+            let b = b as usize;
+            ex.converged = ex.converged + c.is_some() as usize - ex.converged_at[b].is_some() as usize;
+            ex.brushes[b] = brush;
+            ex.converged_at[b] = c;
+        }
+    }
 }
 
 /// Direction of the border plane between triangle `t` and its neighbour across edge e.
@@ -71,14 +120,17 @@ fn border_direction(adj: &Adjacency, normals: &[DVec3], t: usize, e: usize) -> D
     if sum.length_squared() < 0.03 { n } else { sum.normalize() }
 }
 
+/// One prism: `(depth, back)` are the depth that places the border planes' points and
+/// the depth of the containing plane. Returns the brush, the apex depth when the
+/// containing plane was left out, and whether the border planes were straightened.
 fn prism(
     mesh: &Mesh,
     adj: &Adjacency,
     normals: &[DVec3],
     t: usize,
-    depth: f64,
+    (depth, back): (f64, f64),
     min_thickness: f64,
-) -> Option<(Brush, bool, bool)> {
+) -> Option<(Brush, Option<f64>, bool)> {
     let tri = mesh.triangles[t];
     let [a, b, c] = mesh.corners(t);
     let n = normals[t];
@@ -86,14 +138,14 @@ fn prism(
         return None;
     }
     let dirs = [0, 1, 2].map(|e| border_direction(adj, normals, t, e));
-    let built = build(tri, [a, b, c], n, dirs, depth, t as u32);
+    let built = build(tri, [a, b, c], n, dirs, (depth, back), t as u32);
     if let Some((brush, converged, thickness)) = built
         && thickness >= min_thickness
     {
-        return Some((brush, converged, false));
+        return Some((brush, converged.then_some(thickness), false));
     }
-    let (brush, converged, _) = build(tri, [a, b, c], n, [n; 3], depth, t as u32)?;
-    Some((brush, converged, true))
+    let (brush, converged, thickness) = build(tri, [a, b, c], n, [n; 3], (depth, back), t as u32)?;
+    Some((brush, converged.then_some(thickness), true))
 }
 
 /// Build one prism; returns the brush, whether the containing plane was dropped,
@@ -103,7 +155,7 @@ fn build(
     p: [DVec3; 3],
     n: DVec3,
     dirs: [DVec3; 3],
-    depth: f64,
+    (depth, back): (f64, f64),
     id: u32,
 ) -> Option<(Brush, bool, f64)> {
     let mut sides = Vec::with_capacity(5);
@@ -131,15 +183,15 @@ fn build(
     // its corners: the cross-section of the border cone shrinks as (h - depth) / h.
     let shortest = p[0].distance(p[1]).min(p[1].distance(p[2])).min(p[2].distance(p[0]));
     let converged =
-        matches!(apex_depth, Some(h) if h <= depth || (h - depth) / h * shortest < BACK_FACE_MIN_EDGE);
+        matches!(apex_depth, Some(h) if h <= back || (h - back) / h * shortest < BACK_FACE_MIN_EDGE);
     let thickness = match apex_depth {
         Some(h) if converged => h,
-        _ => depth,
+        _ => back,
     };
     if !converged {
         // Containing plane (a')(b')(c').
-        let back = p.map(|x| x - n * depth);
-        sides.push(Side { points: [back[0], back[1], back[2]], surface: Surface::Hidden });
+        let q = p.map(|x| x - n * back);
+        sides.push(Side { points: [q[0], q[1], q[2]], surface: Surface::Hidden });
     }
     Some((Brush { sides, detail: true, source: BrushSource::Triangle(id) }, converged, thickness))
 }

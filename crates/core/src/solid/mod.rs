@@ -6,12 +6,14 @@
 mod extrude;
 mod hull;
 mod level;
+pub mod overlap;
 mod sanity;
 mod units;
 
 pub use extrude::{Extrusion, extrude};
 pub use hull::{Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
+pub use overlap::{OverlapHandler, OverlapOptions, OverlapReport, Precalc};
 pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
 
@@ -57,6 +59,8 @@ pub struct SolidOptions {
     pub min_edge: f64,
     /// Thinnest brush accepted, in map units.
     pub min_thickness: f64,
+    /// Offset-overlap detection and handling (thesis 3.3.4).
+    pub overlap: OverlapOptions,
 }
 
 impl SolidOptions {
@@ -78,6 +82,7 @@ impl Default for SolidOptions {
             scale: None,
             min_edge: Self::DEFAULT_MIN_EDGE,
             min_thickness: Self::DEFAULT_MIN_THICKNESS,
+            overlap: OverlapOptions::default(),
         }
     }
 }
@@ -119,6 +124,51 @@ pub enum SolidError {
     /// The scale given is not a positive number.
     #[error("--scale must be a positive number, not {0}")]
     BadScale(f64),
+    /// Prisms reach through to other faces and no handler was chosen, or it failed.
+    #[error("{}", overlap_message(*.faces, *.min_separation, *.offset, *.handler, *.largest_offset, .first))]
+    Overlap {
+        /// Overlap faces (after convergence propagation).
+        faces: usize,
+        /// Smallest distance between two faces of a pair, in file units.
+        min_separation: f64,
+        /// The offset, in file units.
+        offset: f64,
+        /// The handler that could not resolve them (`None`: none was chosen).
+        handler: Option<OverlapHandler>,
+        /// With `--precalc`: the largest offset that needs no handling, in file units.
+        largest_offset: Option<f64>,
+        /// The first few overlap faces (triangles of the surface as extruded).
+        first: Vec<u32>,
+    },
+}
+
+fn overlap_message(
+    faces: usize,
+    min_separation: f64,
+    offset: f64,
+    handler: Option<OverlapHandler>,
+    largest: Option<f64>,
+    first: &[u32],
+) -> String {
+    let first: Vec<String> = first.iter().map(|f| f.to_string()).collect();
+    let found = format!(
+        "Found {faces} overlap faces. (Minimum separation: {min_separation:.4}); the brushes of these faces \
+         ({}{}) reach through other faces at offset {offset:.4}",
+        first.join(", "),
+        if faces > first.len() { ", ..." } else { "" }
+    );
+    let smaller = match largest {
+        Some(l) => format!("an --offset below {l:.4} (the narrowest channel, from --precalc)"),
+        None => "a smaller --offset (--precalc finds the largest that needs no fixing)".to_string(),
+    };
+    match handler {
+        None => format!(
+            "{found}; nothing was written: choose a handler with --overlap deform|dynamicoffset|merge|any, or {smaller}"
+        ),
+        Some(h) => {
+            format!("{found}; --overlap {h} could not resolve them: try another handler, or {smaller}")
+        }
+    }
 }
 
 /// A built level and what was done to build it.
@@ -134,6 +184,13 @@ pub struct Built {
     pub offset: f64,
     /// Intruded (true) or extruded.
     pub intruded: bool,
+    /// Offset overlap found and handled, lengths in file units (volumes in file units cubed).
+    pub overlap: OverlapReport,
+    /// The exterior medial balls (`--precalc`), lengths in file units.
+    pub precalc: Option<Precalc>,
+    /// The surface as extruded, when overlap handling changed it (file units relative
+    /// to the origin given, oriented like the input surface).
+    pub altered_surface: Option<Mesh>,
     /// Recoverable problems.
     pub warnings: Vec<Warning>,
 }
@@ -200,7 +257,32 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     if mesh.triangles.is_empty() {
         return Err(SolidError::Empty);
     }
-    let ex = extrude(&mesh, &adj, depth, opts.min_thickness);
+    let precalc = opts.overlap.precalc.then(|| {
+        overlap::precalc(&mesh, depth, &overlap::PrecalcOptions::default())
+            .in_units(1.0 / units.scale, center)
+    });
+    let work = overlap::Work::new(mesh, adj, depth, opts.min_thickness, opts.overlap.touch);
+    let resolved = overlap::resolve(work, &opts.overlap).map_err(|u| SolidError::Overlap {
+        faces: u.faces,
+        min_separation: u.min_separation / units.scale,
+        offset: depth_file,
+        handler: u.handler,
+        largest_offset: precalc.as_ref().and_then(Precalc::largest_offset),
+        first: u.first,
+    })?;
+    let (mesh, ex) = (resolved.work.mesh, resolved.extrusion);
+    let overlap = resolved.report.in_units(1.0 / units.scale);
+    warnings.extend(overlap.warnings());
+    let altered_surface = overlap.altered_surface().then(|| {
+        let mut m = Mesh::new(
+            mesh.vertices.iter().map(|p| *p / units.scale + center).collect(),
+            mesh.triangles.clone(),
+        );
+        if !intrude {
+            m.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        }
+        m
+    });
     if ex.straightened > 0 {
         warnings.push(Warning::new(
             "solid",
@@ -225,5 +307,15 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             format!("{} brushes fail the sanity check, e.g. {}", problems.len(), first.join("; ")),
         ));
     }
-    Ok(Built { level, prisms, converged: ex.converged, offset: depth_file, intruded: intrude, warnings })
+    Ok(Built {
+        level,
+        prisms,
+        converged: ex.converged,
+        offset: depth_file,
+        intruded: intrude,
+        overlap,
+        precalc,
+        altered_surface,
+        warnings,
+    })
 }

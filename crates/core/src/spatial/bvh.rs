@@ -64,12 +64,22 @@ fn bounds_of(items: &[u32], boxes: &[Aabb]) -> Aabb {
     items.iter().fold(Aabb::EMPTY, |b, &i| b.union(&boxes[i as usize]))
 }
 
-fn build(items: &mut [u32], first: u32, nodes: &mut [Node], base: u32, boxes: &[Aabb], centres: &[DVec3]) {
-    let bounds = bounds_of(items, boxes);
-    let Some((node, rest)) = nodes.split_first_mut() else { return };
+/// Build the subtree over `items` (which start at `first` in the item order) into
+/// `nodes` (whose first entry is node number `base`); returns its box. Boxes are
+/// gathered bottom-up, so each level costs one pass over its items' centres only.
+fn build(
+    items: &mut [u32],
+    first: u32,
+    nodes: &mut [Node],
+    base: u32,
+    boxes: &[Aabb],
+    centres: &[DVec3],
+) -> Aabb {
+    let Some((node, rest)) = nodes.split_first_mut() else { return Aabb::EMPTY };
     if items.len() <= LEAF_SIZE {
+        let bounds = bounds_of(items, boxes);
         *node = Node { bounds, index: first, count: items.len() as u32 };
-        return;
+        return bounds;
     }
     // Split at the median centre along the longest axis of the centres' box.
     let mut cb = Aabb::EMPTY;
@@ -89,20 +99,24 @@ fn build(items: &mut [u32], first: u32, nodes: &mut [Node], base: u32, boxes: &[
         centres[a as usize][axis].total_cmp(&centres[b as usize][axis]).then(a.cmp(&b))
     });
     let left_nodes = node_count(mid);
-    *node = Node { bounds, index: base + 1 + left_nodes as u32, count: 0 };
     let (li, ri) = items.split_at_mut(mid);
     let (ln, rn) = rest.split_at_mut(left_nodes);
     let right_first = first + mid as u32;
     let right_base = base + 1 + left_nodes as u32;
-    if li.len() + ri.len() >= PARALLEL_ITEMS {
+    let (lb, rb) = if li.len() + ri.len() >= PARALLEL_ITEMS {
         rayon::join(
             || build(li, first, ln, base + 1, boxes, centres),
             || build(ri, right_first, rn, right_base, boxes, centres),
-        );
+        )
     } else {
-        build(li, first, ln, base + 1, boxes, centres);
-        build(ri, right_first, rn, right_base, boxes, centres);
-    }
+        (
+            build(li, first, ln, base + 1, boxes, centres),
+            build(ri, right_first, rn, right_base, boxes, centres),
+        )
+    };
+    let bounds = lb.union(&rb);
+    *node = Node { bounds, index: right_base, count: 0 };
+    bounds
 }
 
 /// Parameter interval `[t0, t1]` in which the ray `origin + t * dir` (with `inv` =
@@ -145,6 +159,12 @@ impl Bvh {
         self.items.is_empty()
     }
 
+    /// Item numbers in the tree's leaf order: neighbours in space are close in this
+    /// order, so walking items in it keeps queries on nearby nodes (and in cache).
+    pub fn order(&self) -> &[u32] {
+        &self.items
+    }
+
     /// The box around every item.
     pub fn bounds(&self) -> Aabb {
         self.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds)
@@ -152,7 +172,16 @@ impl Bvh {
 
     /// Call `visit` with every item whose box overlaps `b` (closed boxes: touching
     /// counts), in tree order, until it returns `Break`.
-    pub fn query_box<F>(&self, b: &Aabb, visit: F) -> ControlFlow<()>
+    pub fn query_box<F>(&self, b: &Aabb, mut visit: F) -> ControlFlow<()>
+    where
+        F: FnMut(u32) -> ControlFlow<()>,
+    {
+        self.walk(|n| n.overlaps(b), |slot| visit(self.items[slot as usize]))
+    }
+
+    /// [`Bvh::query_box`] giving each item's position in [`Bvh::order`] instead of its
+    /// number: data kept in that order is read in sequence.
+    pub fn query_box_slots<F>(&self, b: &Aabb, visit: F) -> ControlFlow<()>
     where
         F: FnMut(u32) -> ControlFlow<()>,
     {
@@ -167,7 +196,8 @@ impl Bvh {
         self.query_box(&Aabb { min: p, max: p }, visit)
     }
 
-    /// Depth-first walk into nodes whose box passes `enter`, visiting leaf items.
+    /// Depth-first walk into nodes whose box passes `enter`, visiting the leaf-order
+    /// positions of the items whose boxes pass it.
     fn walk<E, V>(&self, enter: E, mut visit: V) -> ControlFlow<()>
     where
         E: Fn(&Aabb) -> bool,
@@ -176,27 +206,32 @@ impl Bvh {
         if self.nodes.is_empty() {
             return ControlFlow::Continue(());
         }
+        if !enter(&self.nodes[0].bounds) {
+            return ControlFlow::Continue(());
+        }
         let mut stack = [0u32; STACK];
         let mut top = 1;
         while top > 0 {
             top -= 1;
             let id = stack[top];
             let node = &self.nodes[id as usize];
-            if !enter(&node.bounds) {
-                continue;
-            }
             if node.count > 0 {
-                let range = node.index as usize..(node.index + node.count) as usize;
-                for (item, b) in self.items[range.clone()].iter().zip(&self.boxes[range]) {
-                    if enter(b) {
-                        visit(*item)?;
+                for slot in node.index..node.index + node.count {
+                    if enter(&self.boxes[slot as usize]) {
+                        visit(slot)?;
                     }
                 }
-            } else {
-                // Left child (the next node) on top, so leaves come out in item order.
+                continue;
+            }
+            // Children whose boxes pass go on the stack, the left one on top, so
+            // leaves come out in item order.
+            if enter(&self.nodes[node.index as usize].bounds) {
                 stack[top] = node.index;
-                stack[top + 1] = id + 1;
-                top += 2;
+                top += 1;
+            }
+            if enter(&self.nodes[id as usize + 1].bounds) {
+                stack[top] = id + 1;
+                top += 1;
             }
         }
         ControlFlow::Continue(())

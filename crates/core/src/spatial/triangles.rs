@@ -43,6 +43,8 @@ pub struct Closest {
 pub struct TriangleBvh {
     bvh: Bvh,
     corners: Vec<[DVec3; 3]>,
+    /// Corners and vertex numbers in the tree's leaf order (read in sequence by queries).
+    leaves: Vec<([DVec3; 3], [u32; 3])>,
 }
 
 /// Möller-Trumbore, two-sided: the `t` where `origin + t * dir` crosses the triangle.
@@ -73,7 +75,9 @@ impl TriangleBvh {
     pub fn new(mesh: &Mesh) -> TriangleBvh {
         let corners: Vec<[DVec3; 3]> = (0..mesh.triangles.len()).map(|t| mesh.corners(t)).collect();
         let boxes: Vec<Aabb> = corners.iter().map(Aabb::from_points).collect();
-        TriangleBvh { bvh: Bvh::new(&boxes), corners }
+        let bvh = Bvh::new(&boxes);
+        let leaves = bvh.order().iter().map(|&t| (corners[t as usize], mesh.triangles[t as usize])).collect();
+        TriangleBvh { bvh, corners, leaves }
     }
 
     /// The tree itself, for queries of its own kind.
@@ -102,6 +106,19 @@ impl TriangleBvh {
         F: FnMut(u32) -> ControlFlow<()>,
     {
         self.bvh.query_box(b, visit)
+    }
+
+    /// [`TriangleBvh::overlapping`] handing over each triangle's corners and vertex
+    /// numbers too (stored beside the tree, so they come without a lookup).
+    pub fn overlapping_with<F>(&self, b: &Aabb, mut visit: F) -> ControlFlow<()>
+    where
+        F: FnMut(u32, &[DVec3; 3], [u32; 3]) -> ControlFlow<()>,
+    {
+        let order = self.bvh.order();
+        self.bvh.query_box_slots(b, |slot| {
+            let (corners, indices) = &self.leaves[slot as usize];
+            visit(order[slot as usize], corners, *indices)
+        })
     }
 
     /// The first triangle (not `skip`ped) that the ray `origin + t * dir` meets with
