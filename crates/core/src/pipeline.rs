@@ -1,5 +1,6 @@
 //! The whole path in one call: input files -> Quake III map (+ Torque package).
 
+use crate::bsp::{self, BrushTree, LeakOptions, LeakQuery, Outside};
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
@@ -121,6 +122,45 @@ pub struct Stats {
     pub overlap: OverlapReport,
     /// The exterior medial balls, with `precalc` (file units).
     pub precalc: Option<Precalc>,
+    /// The leak search flooded from the player start to the outside of the playable
+    /// space (`Products::leak` has the path).
+    pub leaked: bool,
+    /// Holes in the surface (border loops other than an open surface's outer rim).
+    pub openings: usize,
+    /// Cells of the leak search's octree, and how many empty ones the flood reached.
+    pub leak_cells: [usize; 2],
+}
+
+/// One hole in the surface, for the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OpeningReport {
+    /// Edges round it.
+    pub edges: usize,
+    /// The first faces along it (triangles of the surface as extruded).
+    pub faces: Vec<u32>,
+    /// Its centre, in the surface's coordinates (file units relative to `stats.origin`).
+    pub centre: [f64; 3],
+}
+
+/// A level that leaks: the path from the outside of the playable space to the player
+/// start, and the holes it may have come through.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LeakReport {
+    /// The path in map units, from the outside to the player start (q3map2's `.lin`).
+    pub path: Vec<[f64; 3]>,
+    /// The same points in the surface's coordinates (file units relative to `stats.origin`).
+    pub surface_path: Vec<[f64; 3]>,
+    /// Holes in the surface, largest first (at most five).
+    pub openings: Vec<OpeningReport>,
+    /// How many holes the surface has in all.
+    pub opening_count: usize,
+}
+
+impl LeakReport {
+    /// The path as a q3map2 `.lin` point file.
+    pub fn lin(&self) -> Vec<u8> {
+        write::lin::write_lin(&self.path.iter().map(|p| DVec3::from_array(*p)).collect::<Vec<_>>())
+    }
 }
 
 /// What [`convert`] makes.
@@ -137,6 +177,9 @@ pub struct Products {
     pub points: Vec<DVec3>,
     /// The level that was written.
     pub level: Level,
+    /// Its leak, when the flood from the player start reached the outside of the
+    /// playable space: such a level must not be reported as fine.
+    pub leak: Option<LeakReport>,
     /// Figures.
     pub stats: Stats,
     /// Recoverable problems of every stage.
@@ -268,6 +311,13 @@ pub fn convert(
     progress.report(Stage::Solid, 1.0);
     check(progress)?;
 
+    progress.report(Stage::Bsp, 0.0);
+    let to_surface =
+        |p: DVec3| p / built.level.units.scale + DVec3::from_array(built.level.units.origin) - cloud.origin;
+    let (leak, leak_cells) = search_leak(&built, &to_surface, &mut warnings);
+    progress.report(Stage::Bsp, 1.0);
+    check(progress)?;
+
     progress.report(Stage::Write, 0.0);
     let map = write::quake3::write_map(&built.level, &opts.map);
     progress.report(Stage::Write, 1.0);
@@ -300,6 +350,196 @@ pub fn convert(
         torque_pieces,
         overlap: built.overlap,
         precalc: built.precalc,
+        leaked: leak.is_some(),
+        openings: built.limits.openings.len(),
+        leak_cells,
     };
-    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
+    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
+}
+
+/// The player start of a level (its `info_player_start` origin, map units).
+fn player_start(level: &Level) -> Option<DVec3> {
+    let e = level.entities.iter().find(|e| e.classname == "info_player_start")?;
+    let (_, origin) = e.keys.iter().find(|(k, _)| k == "origin")?;
+    let v: Vec<f64> = origin.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2]))
+}
+
+/// Flood the level from its player start (thesis 2.7): the leak, if any, and the
+/// octree's figures. Problems that stop the search are warnings.
+fn search_leak(
+    built: &solid::Built,
+    to_surface: &dyn Fn(DVec3) -> DVec3,
+    warnings: &mut Vec<Warning>,
+) -> (Option<LeakReport>, [usize; 2]) {
+    let level = &built.level;
+    let Some(start) = player_start(level) else {
+        warnings.push(Warning::new("bsp", "no player start: the leak search was not made"));
+        return (None, [0, 0]);
+    };
+    let tree = BrushTree::new(&level.brushes);
+    let curtain = (!built.limits.curtain.is_empty()).then(|| BrushTree::new(&built.limits.curtain));
+    let opts = LeakOptions::default();
+    let reach = 2.0 * built.offset * level.units.scale + opts.cell;
+    let refine: Vec<Aabb> = built.limits.openings.iter().map(|o| o.bounds.expanded(reach)).collect();
+    let query = LeakQuery {
+        start,
+        domain: level.bounds.expanded(-solid::HULL_THICKNESS),
+        outside: if built.intruded { Outside::BelowSurface } else { Outside::Boundary },
+        refine: &refine,
+        blockers: curtain.as_ref(),
+    };
+    let search = match bsp::find_leak(&tree, &query, &opts) {
+        Ok(s) => s,
+        Err(e) => {
+            warnings.push(Warning::new("bsp", format!("{e}: the leak search was not made")));
+            return (None, [0, 0]);
+        }
+    };
+    let cells = [search.cells, search.flooded];
+    let Some(leak) = search.leak else {
+        if !built.limits.openings.is_empty() {
+            warnings.push(Warning::new(
+                "bsp",
+                format!(
+                    "the surface has {} holes, but the flood from the player start passed none of them (narrower than {} units)",
+                    built.limits.openings.len(),
+                    2.0 * opts.fine
+                ),
+            ));
+        }
+        return (None, cells);
+    };
+    let openings = built
+        .limits
+        .openings
+        .iter()
+        .take(5)
+        .map(|o| OpeningReport {
+            edges: o.edges,
+            faces: o.faces.iter().take(5).copied().collect(),
+            centre: to_surface(o.centre).to_array(),
+        })
+        .collect();
+    let report = LeakReport {
+        path: leak.path.iter().map(|p| p.to_array()).collect(),
+        surface_path: leak.path.iter().map(|p| to_surface(*p).to_array()).collect(),
+        openings,
+        opening_count: built.limits.openings.len(),
+    };
+    (Some(report), cells)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NoProgress;
+    use std::collections::BTreeMap;
+
+    /// A closed box room `size` metres, of `step`-metre squares, outward faces; the
+    /// squares whose centres `hole` accepts are left out.
+    fn room(size: [u32; 3], step: f64, hole: &dyn Fn(DVec3) -> bool) -> Vec<u8> {
+        let [w, d, h] = size;
+        let mut index: BTreeMap<[u32; 3], u32> = BTreeMap::new();
+        let mut vertices = Vec::new();
+        let mut id = |k: [u32; 3]| {
+            *index.entry(k).or_insert_with(|| {
+                vertices.push(DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * step);
+                vertices.len() as u32 - 1
+            })
+        };
+        // (origin, u axis, v axis, u cells, v cells) with u x v pointing out.
+        let e = |a: usize| {
+            let mut k = [0u32; 3];
+            k[a] = 1;
+            k
+        };
+        let faces = [
+            ([0, 0, 0], e(1), e(0), d, w),
+            ([0, 0, h], e(0), e(1), w, d),
+            ([0, 0, 0], e(2), e(1), h, d),
+            ([w, 0, 0], e(1), e(2), d, h),
+            ([0, 0, 0], e(0), e(2), w, h),
+            ([0, d, 0], e(2), e(0), h, w),
+        ];
+        let mut triangles = Vec::new();
+        for (o, u, v, nu, nv) in faces {
+            for i in 0..nu {
+                for j in 0..nv {
+                    let at = |a: u32, b: u32| [0, 1, 2].map(|c| o[c] + u[c] * (i + a) + v[c] * (j + b));
+                    let centre = (0..3).fold(DVec3::ZERO, |s, c| {
+                        let q = at(0, 0)[c] as f64 + 0.5 * (u[c] + v[c]) as f64;
+                        s + DVec3::from_array(e(c).map(|x| x as f64)) * q
+                    }) * step;
+                    if hole(centre) {
+                        continue;
+                    }
+                    let (p00, p10, p11, p01) = (id(at(0, 0)), id(at(1, 0)), id(at(1, 1)), id(at(0, 1)));
+                    triangles.push([p00, p10, p11]);
+                    triangles.push([p00, p11, p01]);
+                }
+            }
+        }
+        write::ply::write_mesh(&vertices, &triangles, "room")
+    }
+
+    fn run(name: &str, bytes: Vec<u8>, side: SideChoice) -> Products {
+        let opts =
+            ConvertOptions { side, mesh: MeshSource::Keep, torque: false, ..ConvertOptions::default() };
+        convert(&[Input { name: name.into(), bytes }], &opts, &mut NoProgress).unwrap()
+    }
+
+    #[test]
+    fn a_sealed_pit_and_a_sealed_room_do_not_leak() {
+        let demo = crate::demo::pit(&crate::demo::PitOptions { grid: 24, ..Default::default() });
+        let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
+        let pit = convert(&[Input { name: "pit.xyz".into(), bytes: demo }], &opts, &mut NoProgress).unwrap();
+        assert!(pit.stats.intruded);
+        assert_eq!((pit.leak.is_none(), pit.stats.leaked, pit.stats.openings), (true, false, 0));
+        assert!(pit.stats.leak_cells[1] > 0 && pit.stats.leak_cells[0] > pit.stats.leak_cells[1]);
+        let closed = run("room.ply", room([20, 16, 8], 2.0, &|_| false), SideChoice::Extrude);
+        assert!(!closed.stats.intruded);
+        assert_eq!((closed.leak.is_none(), closed.stats.openings), (true, 0));
+        assert!(closed.stats.leak_cells[1] > 0);
+    }
+
+    #[test]
+    fn a_holed_room_leaks_through_its_hole_to_the_void() {
+        // One 2 m square missing from the +x wall (x = 40), at y 16..18, z 4..6.
+        let in_hole = |c: DVec3| c.x == 40.0 && (16.0..18.0).contains(&c.y) && (4.0..6.0).contains(&c.z);
+        let out = run("room.ply", room([20, 16, 8], 2.0, &in_hole), SideChoice::Extrude);
+        assert_eq!(out.stats.openings, 1);
+        let leak = out.leak.as_ref().expect("the hole leaks");
+        assert!(out.stats.leaked);
+        assert_eq!((leak.opening_count, leak.openings[0].edges), (1, 4));
+        // From the void (next to the hull) to the player start.
+        let start = player_start(&out.level).unwrap();
+        assert_eq!(*leak.path.last().unwrap(), start.to_array());
+        let tree = BrushTree::new(&out.level.brushes);
+        let first = DVec3::from_array(leak.path[0]);
+        let inside = out.level.bounds.expanded(-solid::HULL_THICKNESS);
+        let to_wall = (first - inside.min).min(inside.max - first).min_element();
+        assert!(to_wall < LeakOptions::DEFAULT_CELL, "{first} is {to_wall} from the hull");
+        // Every step is free space, and the path crosses the wall's plane inside the hole.
+        for w in leak.path.windows(2) {
+            let (a, b) = (DVec3::from_array(w[0]), DVec3::from_array(w[1]));
+            assert!(tree.solid_at(a).is_none() && tree.trace(a, b, DVec3::ZERO).is_none(), "{a} -> {b}");
+        }
+        let s = &leak.surface_path;
+        let origin = DVec3::from_array(out.stats.origin);
+        let cross =
+            s.windows(2).find(|w| (w[0][0] + origin.x - 40.0) * (w[1][0] + origin.x - 40.0) <= 0.0).unwrap();
+        for p in cross {
+            let p = DVec3::from_array(*p) + origin;
+            assert!((16.0..=18.0).contains(&p.y) && (4.0..=6.0).contains(&p.z), "{p}");
+        }
+        // The .lin: one "x y z" line a point, q3map2's %f.
+        let lin = String::from_utf8(leak.lin()).unwrap();
+        assert_eq!(lin.lines().count(), leak.path.len());
+        let last: Vec<f64> = lin.lines().last().unwrap().split(' ').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(last, start.to_array().to_vec());
+        assert!(
+            lin.lines().all(|l| l.split(' ').all(|x| x.split_once('.').is_some_and(|(_, f)| f.len() == 6)))
+        );
+    }
 }

@@ -16,6 +16,8 @@ pub enum Stage {
     Repair,
     /// Extruding or intruding triangles into brushes, sealing.
     Solid,
+    /// The tree of brushes and the leak search.
+    Bsp,
     /// Writing the Quake III map.
     Write,
     /// Writing the Torque package (pieces, mission, zip).
@@ -24,12 +26,13 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage in pipeline order.
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Read,
         Stage::Cloud,
         Stage::Reconstruct,
         Stage::Repair,
         Stage::Solid,
+        Stage::Bsp,
         Stage::Write,
         Stage::Torque,
     ];
@@ -42,6 +45,7 @@ impl Stage {
             Stage::Reconstruct => "reconstruct",
             Stage::Repair => "repair",
             Stage::Solid => "solid",
+            Stage::Bsp => "bsp",
             Stage::Write => "write",
             Stage::Torque => "torque",
         }

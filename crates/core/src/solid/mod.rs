@@ -3,6 +3,7 @@
 //! containing plane at the offset), the level is sealed by a structural hull, and
 //! entities are placed where a player can stand.
 
+mod border;
 mod extrude;
 mod hull;
 mod level;
@@ -10,8 +11,9 @@ pub mod overlap;
 mod sanity;
 mod units;
 
+pub use border::{Limits, Opening};
 pub use extrude::{Extrusion, extrude};
-pub use hull::{Sealed, box_brush, seal};
+pub use hull::{HULL_THICKNESS, Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
 pub use overlap::{OverlapHandler, OverlapOptions, OverlapReport, Precalc};
 pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
@@ -191,6 +193,9 @@ pub struct Built {
     /// The surface as extruded, when overlap handling changed it (file units relative
     /// to the origin given, oriented like the input surface).
     pub altered_surface: Option<Mesh>,
+    /// The limits of the playable space for the leak search (map units): the
+    /// surface's openings and the curtain under an open surface's rim.
+    pub limits: Limits,
     /// Recoverable problems.
     pub warnings: Vec<Warning>,
 }
@@ -270,7 +275,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         largest_offset: precalc.as_ref().and_then(Precalc::largest_offset),
         first: u.first,
     })?;
-    let (mesh, ex) = (resolved.work.mesh, resolved.extrusion);
+    let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
     warnings.extend(overlap.warnings());
     let altered_surface = overlap.altered_surface().then(|| {
@@ -299,6 +304,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
+    let limits = border::limits(&mesh, &adj, intrude, level_bounds.min.z, depth + HULL_THICKNESS);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
     if !problems.is_empty() {
         let first: Vec<String> = problems.iter().take(5).map(|p| p.to_string()).collect();
@@ -316,6 +322,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         overlap,
         precalc,
         altered_surface,
+        limits,
         warnings,
     })
 }

@@ -241,19 +241,36 @@ impl Bvh {
     /// `hit(item, best)` returns the item's own hit parameter when it is hit before
     /// `best`; the search keeps the smallest. Children are visited near first, and
     /// subtrees entered after the best hit so far are skipped.
-    pub fn ray<H>(&self, origin: DVec3, dir: DVec3, t_max: f64, mut hit: H) -> Option<(u32, f64)>
+    pub fn ray<H>(&self, origin: DVec3, dir: DVec3, t_max: f64, hit: H) -> Option<(u32, f64)>
+    where
+        H: FnMut(u32, f64) -> Option<f64>,
+    {
+        self.sweep(origin, dir, t_max, DVec3::ZERO, hit)
+    }
+
+    /// [`Bvh::ray`] for a box of half extents `half` moved along the ray: every box
+    /// is grown by `half` before it is tested (a swept-box trace, as collision needs).
+    pub fn sweep<H>(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        half: DVec3,
+        mut hit: H,
+    ) -> Option<(u32, f64)>
     where
         H: FnMut(u32, f64) -> Option<f64>,
     {
         if self.nodes.is_empty() {
             return None;
         }
+        let grow = |b: &Aabb| Aabb { min: b.min - half, max: b.max + half };
         let inv = dir.recip();
         let mut best: Option<(u32, f64)> = None;
         let mut limit = t_max;
         let mut stack = [(0u32, 0.0f64); STACK];
         let mut top = 0;
-        if let Some(t) = slab(&self.nodes[0].bounds, origin, inv, limit) {
+        if let Some(t) = slab(&grow(&self.nodes[0].bounds), origin, inv, limit) {
             stack[0] = (0, t);
             top = 1;
         }
@@ -277,8 +294,8 @@ impl Bvh {
                 continue;
             }
             let (l, r) = (id + 1, node.index);
-            let tl = slab(&self.nodes[l as usize].bounds, origin, inv, limit);
-            let tr = slab(&self.nodes[r as usize].bounds, origin, inv, limit);
+            let tl = slab(&grow(&self.nodes[l as usize].bounds), origin, inv, limit);
+            let tr = slab(&grow(&self.nodes[r as usize].bounds), origin, inv, limit);
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     // Far child first on the stack, so the near one is popped next.

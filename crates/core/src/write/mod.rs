@@ -1,9 +1,11 @@
 //! Writers: [`Level`](crate::solid::Level) -> Quake III `.map`, Torque pieces and mission
-//! (one `.zip`), and PLY for the intermediate `.points` and `.tss` files.
+//! (one `.zip`), PLY for the intermediate `.points` and `.tss` files, and q3map2's
+//! `.lin` leak point file.
 //!
 //! Output is deterministic: floats are formatted by [`num`] with fixed rules, so the
 //! same level gives the same bytes on every target and thread count.
 
+pub mod lin;
 pub mod num;
 pub mod ply;
 pub mod quake3;

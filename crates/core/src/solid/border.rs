@@ -1,0 +1,188 @@
+//! The limits of the playable space, for the leak search: the surface's openings (its
+//! border loops other than an open surface's outer rim) and, under that rim, a curtain
+//! of blocking brushes that are not written to the level. The hull stands a little way
+//! off the rim of an open pit, so without the curtain the space under the prisms would
+//! always be reachable round the rim (through a slot too narrow for a player).
+
+use super::{Brush, BrushSource, Side, Surface};
+use crate::geom::{Aabb, DVec3, Plane};
+use crate::mesh::{Adjacency, Mesh, NO_NEIGHBOUR};
+
+/// A hole in the surface: a loop of edges with a face on one side only.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Opening {
+    /// Edges round it.
+    pub edges: usize,
+    /// The faces along it (triangles of the surface as extruded), in loop order.
+    pub faces: Vec<u32>,
+    /// Mean of its corners (map units).
+    pub centre: DVec3,
+    /// Box of its corners (map units).
+    pub bounds: Aabb,
+}
+
+/// What [`limits`] finds.
+#[derive(Clone, Debug, Default)]
+pub struct Limits {
+    /// The openings, largest first.
+    pub openings: Vec<Opening>,
+    /// Blocking brushes under an open surface's outer rim (not part of the level).
+    pub curtain: Vec<Brush>,
+}
+
+/// Loops of border half-edges `(from, to, face)`: each followed from its lowest edge.
+fn loops(mesh: &Mesh, adj: &Adjacency) -> Vec<Vec<(u32, u32, u32)>> {
+    let mut edges: Vec<(u32, u32, u32)> = Vec::new();
+    for (f, t) in mesh.triangles.iter().enumerate() {
+        for e in 0..3 {
+            if adj.neighbours[f][e] == NO_NEIGHBOUR {
+                edges.push((t[e], t[(e + 1) % 3], f as u32));
+            }
+        }
+    }
+    edges.sort_unstable();
+    let mut used = vec![false; edges.len()];
+    let mut out = Vec::new();
+    for first in 0..edges.len() {
+        if used[first] {
+            continue;
+        }
+        used[first] = true;
+        let mut ring = vec![edges[first]];
+        let home = edges[first].0;
+        let mut at = edges[first].1;
+        while at != home {
+            let from = edges.partition_point(|e| e.0 < at);
+            let Some(k) = (from..edges.len()).take_while(|&k| edges[k].0 == at).find(|&k| !used[k]) else {
+                break;
+            };
+            used[k] = true;
+            ring.push(edges[k]);
+            at = edges[k].1;
+        }
+        out.push(ring);
+    }
+    out
+}
+
+/// A brush from outward planes, each side written as three points near `near`.
+fn brush_of_planes(planes: &[Plane], near: DVec3) -> Brush {
+    let sides = planes
+        .iter()
+        .map(|p| {
+            let c = near - p.normal * p.distance(near);
+            let u = p.normal.any_orthonormal_vector();
+            let v = p.normal.cross(u);
+            // (p2 - p0) x (p1 - p0) = u x v = normal.
+            Side { points: [c, c + v * 64.0, c + u * 64.0], surface: Surface::Hidden }
+        })
+        .collect();
+    Brush { sides, detail: true, source: BrushSource::Hull }
+}
+
+/// Find the openings of `mesh` (map units, visible side in front) and, for an
+/// intruded surface, the curtain under its outer rim down to `floor` (z), `thickness`
+/// wide.
+pub fn limits(mesh: &Mesh, adj: &Adjacency, intrude: bool, floor: f64, thickness: f64) -> Limits {
+    let mut out = Limits::default();
+    for ring in loops(mesh, adj) {
+        let pos = |v: u32| mesh.vertices[v as usize];
+        // Twice the area in plan view, counter-clockwise positive: the outer rim of a
+        // surface seen from above runs counter-clockwise along its faces.
+        let area: f64 = ring.iter().map(|&(a, b, _)| pos(a).truncate().perp_dot(pos(b).truncate())).sum();
+        if intrude && area > 0.0 {
+            for &(a, b, _) in &ring {
+                if let Some(brush) = curtain(pos(a), pos(b), floor, thickness) {
+                    out.curtain.push(brush);
+                }
+            }
+            continue;
+        }
+        let corners: Vec<DVec3> = ring.iter().map(|e| pos(e.0)).collect();
+        let centre = corners.iter().copied().sum::<DVec3>() / corners.len() as f64;
+        let mut faces: Vec<u32> = ring.iter().map(|e| e.2).collect();
+        faces.dedup();
+        out.openings.push(Opening { edges: ring.len(), faces, centre, bounds: Aabb::from_points(&corners) });
+    }
+    out.openings.sort_by(|a, b| b.edges.cmp(&a.edges).then(a.faces.cmp(&b.faces)));
+    out
+}
+
+/// The curtain brush under rim edge `a -> b` (the surface to its left in plan view).
+fn curtain(a: DVec3, b: DVec3, floor: f64, thickness: f64) -> Option<Brush> {
+    let plan = (b - a).truncate();
+    let len = plan.length();
+    if len < 1e-6 {
+        return None;
+    }
+    let dir = (plan / len).extend(0.0);
+    let left = DVec3::new(-dir.y, dir.x, 0.0);
+    // Past each end by a unit, so neighbours overlap at the corners.
+    let reach = 1.0;
+    let lift = DVec3::Z * 0.5;
+    let mut top = (-left).cross(b - a).normalize_or_zero();
+    if top.z < 0.0 {
+        top = -top;
+    }
+    if top.z < 1e-6 {
+        return None;
+    }
+    let planes = [
+        Plane { normal: left, dist: left.dot(a) },
+        Plane { normal: -left, dist: -left.dot(a) + thickness },
+        Plane { normal: -dir, dist: -dir.dot(a) + reach },
+        Plane { normal: dir, dist: dir.dot(b) + reach },
+        Plane { normal: top, dist: top.dot(a + lift) },
+        Plane { normal: -DVec3::Z, dist: -(floor - 1.0) },
+    ];
+    Some(brush_of_planes(&planes, (a + b) * 0.5 - left * thickness * 0.5))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solid::sanity::check_brush;
+
+    fn grid(n: u32, skip: Option<usize>) -> Mesh {
+        let mut v = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                v.push(DVec3::new(i as f64 * 32.0, j as f64 * 32.0, ((i + j) % 3) as f64));
+            }
+        }
+        let mut t = Vec::new();
+        let w = n + 1;
+        for j in 0..n {
+            for i in 0..n {
+                let k = j * w + i;
+                t.push([k, k + 1, k + w + 1]);
+                t.push([k, k + w + 1, k + w]);
+            }
+        }
+        if let Some(s) = skip {
+            t.remove(s);
+        }
+        Mesh::new(v, t)
+    }
+
+    #[test]
+    fn an_open_sheet_has_a_curtain_and_a_missing_face_is_an_opening() {
+        let m = grid(4, None);
+        let l = limits(&m, &Adjacency::new(&m), true, -100.0, 8.0);
+        assert!(l.openings.is_empty());
+        assert_eq!(l.curtain.len(), 16);
+        for b in &l.curtain {
+            assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
+        }
+        let m = grid(4, Some(12));
+        let l = limits(&m, &Adjacency::new(&m), true, -100.0, 8.0);
+        assert_eq!(l.openings.len(), 1);
+        assert_eq!(l.openings[0].edges, 3);
+        assert_eq!(l.openings[0].faces.len(), 3);
+        assert_eq!(l.curtain.len(), 16);
+        // Extruded, the rim is an opening too.
+        let l = limits(&m, &Adjacency::new(&m), false, -100.0, 8.0);
+        assert_eq!(l.openings.iter().map(|o| o.edges).collect::<Vec<_>>(), vec![16, 3]);
+        assert!(l.curtain.is_empty());
+    }
+}
