@@ -1,6 +1,6 @@
 //! The whole path in one call: input files -> Quake III map (+ Torque package).
 
-use crate::bsp::{self, BrushTree, LeakOptions, LeakQuery, Outside};
+use crate::bsp::{self, LeakOptions};
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
@@ -65,6 +65,8 @@ pub struct ConvertOptions {
     pub propagate: bool,
     /// Find channels with the exterior medial balls before extruding (`--precalc`).
     pub precalc: bool,
+    /// The leak search (thesis 2.7): whether to make it and its cell sizes.
+    pub leak: LeakOptions,
 }
 
 impl Default for ConvertOptions {
@@ -81,6 +83,7 @@ impl Default for ConvertOptions {
             overlap: None,
             propagate: true,
             precalc: false,
+            leak: LeakOptions::default(),
         }
     }
 }
@@ -127,8 +130,9 @@ pub struct Stats {
     pub leaked: bool,
     /// Holes in the surface (border loops other than an open surface's outer rim).
     pub openings: usize,
-    /// Cells of the leak search's octree, and how many empty ones the flood reached.
-    pub leak_cells: [usize; 2],
+    /// Cells of the leak search's octree, and how many empty ones the flood reached
+    /// (`None`: no search was made; a warning says why).
+    pub leak_cells: Option<[usize; 2]>,
 }
 
 /// One hole in the surface, for the report.
@@ -314,7 +318,7 @@ pub fn convert(
     progress.report(Stage::Bsp, 0.0);
     let to_surface =
         |p: DVec3| p / built.level.units.scale + DVec3::from_array(built.level.units.origin) - cloud.origin;
-    let (leak, leak_cells) = search_leak(&built, &to_surface, &mut warnings);
+    let (leak, leak_cells) = search_leak(&built, &opts.leak, &to_surface, &mut warnings);
     progress.report(Stage::Bsp, 1.0);
     check(progress)?;
 
@@ -357,52 +361,32 @@ pub fn convert(
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }
 
-/// The player start of a level (its `info_player_start` origin, map units).
-fn player_start(level: &Level) -> Option<DVec3> {
-    let e = level.entities.iter().find(|e| e.classname == "info_player_start")?;
-    let (_, origin) = e.keys.iter().find(|(k, _)| k == "origin")?;
-    let v: Vec<f64> = origin.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-    (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2]))
-}
-
 /// Flood the level from its player start (thesis 2.7): the leak, if any, and the
-/// octree's figures. Problems that stop the search are warnings.
+/// octree's figures (`None` when no search was made). Problems that stop the search
+/// are warnings.
 fn search_leak(
     built: &solid::Built,
+    opts: &LeakOptions,
     to_surface: &dyn Fn(DVec3) -> DVec3,
     warnings: &mut Vec<Warning>,
-) -> (Option<LeakReport>, [usize; 2]) {
-    let level = &built.level;
-    let Some(start) = player_start(level) else {
-        warnings.push(Warning::new("bsp", "no player start: the leak search was not made"));
-        return (None, [0, 0]);
-    };
-    let tree = BrushTree::new(&level.brushes);
-    let curtain = (!built.limits.curtain.is_empty()).then(|| BrushTree::new(&built.limits.curtain));
-    let opts = LeakOptions::default();
-    let reach = 2.0 * built.offset * level.units.scale + opts.cell;
-    let refine: Vec<Aabb> = built.limits.openings.iter().map(|o| o.bounds.expanded(reach)).collect();
-    let query = LeakQuery {
-        start,
-        domain: level.bounds.expanded(-solid::HULL_THICKNESS),
-        outside: if built.intruded { Outside::BelowSurface } else { Outside::Boundary },
-        refine: &refine,
-        blockers: curtain.as_ref(),
-    };
-    let search = match bsp::find_leak(&tree, &query, &opts) {
+) -> (Option<LeakReport>, Option<[usize; 2]>) {
+    if !opts.search {
+        return (None, None);
+    }
+    let search = match bsp::search_level(built, opts) {
         Ok(s) => s,
         Err(e) => {
             warnings.push(Warning::new("bsp", format!("{e}: the leak search was not made")));
-            return (None, [0, 0]);
+            return (None, None);
         }
     };
-    let cells = [search.cells, search.flooded];
+    let cells = Some([search.cells, search.flooded]);
     let Some(leak) = search.leak else {
         if !built.limits.openings.is_empty() {
             warnings.push(Warning::new(
                 "bsp",
                 format!(
-                    "the surface has {} holes, but the flood from the player start passed none of them (narrower than {} units)",
+                    "the surface has {} holes, but the flood from the player start passed none of them (narrower than {} units, twice leak fine)",
                     built.limits.openings.len(),
                     2.0 * opts.fine
                 ),
@@ -496,11 +480,51 @@ mod tests {
         let pit = convert(&[Input { name: "pit.xyz".into(), bytes: demo }], &opts, &mut NoProgress).unwrap();
         assert!(pit.stats.intruded);
         assert_eq!((pit.leak.is_none(), pit.stats.leaked, pit.stats.openings), (true, false, 0));
-        assert!(pit.stats.leak_cells[1] > 0 && pit.stats.leak_cells[0] > pit.stats.leak_cells[1]);
+        let [cells, flooded] = pit.stats.leak_cells.unwrap();
+        assert!(flooded > 0 && cells > flooded);
         let closed = run("room.ply", room([20, 16, 8], 2.0, &|_| false), SideChoice::Extrude);
         assert!(!closed.stats.intruded);
         assert_eq!((closed.leak.is_none(), closed.stats.openings), (true, 0));
-        assert!(closed.stats.leak_cells[1] > 0);
+        assert!(closed.stats.leak_cells.unwrap()[1] > 0);
+        // Turned off: no search, no figures.
+        let mut opts =
+            ConvertOptions { side: SideChoice::Extrude, torque: false, ..ConvertOptions::default() };
+        opts.leak.search = false;
+        let bytes = room([20, 16, 8], 2.0, &|c| c.x == 40.0);
+        let off = convert(&[Input { name: "room.ply".into(), bytes }], &opts, &mut NoProgress).unwrap();
+        assert_eq!((off.leak.is_none(), off.stats.leak_cells, off.stats.openings), (true, None, 1));
+    }
+
+    #[test]
+    fn a_pit_with_a_missing_face_leaks_under_its_surface() {
+        let demo = crate::demo::pit(&crate::demo::PitOptions { grid: 24, ..Default::default() });
+        let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
+        let surveys = read_all(&[Input { name: "pit.xyz".into(), bytes: demo }], &mut NoProgress).unwrap();
+        let (cloud, mut mesh) = surface(&surveys, &opts, &mut NoProgress, &mut Vec::new()).unwrap();
+        // Take out the face nearest the middle of the pit.
+        let mid = mesh.bounds().center();
+        let centre = |t: &[u32; 3]| t.iter().map(|&v| mesh.vertices[v as usize]).sum::<DVec3>() / 3.0;
+        let dist = |t: &[u32; 3]| (centre(t) - mid).truncate().length();
+        let k = (0..mesh.triangles.len())
+            .min_by(|&a, &b| dist(&mesh.triangles[a]).total_cmp(&dist(&mesh.triangles[b])))
+            .unwrap();
+        let hole = centre(&mesh.triangles[k]);
+        mesh.triangles.remove(k);
+        let points: Vec<DVec3> = mesh.vertices.iter().map(|&v| v + cloud.origin).collect();
+        let bytes = write::ply::write_mesh(&points, &mesh.triangles, "holed pit");
+        let out = run("pit.ply", bytes, SideChoice::Intrude);
+        assert_eq!(out.stats.openings, 1);
+        let leak =
+            out.leak.unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
+        // The path leaves the surface through the hole: its surface-coordinate points
+        // pass within a few metres of the missing face's centre.
+        let origin = DVec3::from_array(out.stats.origin) - cloud.origin;
+        let near = leak
+            .surface_path
+            .iter()
+            .map(|p| (DVec3::from_array(*p) + origin - hole).length())
+            .fold(f64::MAX, f64::min);
+        assert!(near < 10.0, "the path passes {near} m from the hole");
     }
 
     #[test]
@@ -513,9 +537,9 @@ mod tests {
         assert!(out.stats.leaked);
         assert_eq!((leak.opening_count, leak.openings[0].edges), (1, 4));
         // From the void (next to the hull) to the player start.
-        let start = player_start(&out.level).unwrap();
+        let start = bsp::player_start(&out.level).unwrap();
         assert_eq!(*leak.path.last().unwrap(), start.to_array());
-        let tree = BrushTree::new(&out.level.brushes);
+        let tree = bsp::BrushTree::new(&out.level.brushes);
         let first = DVec3::from_array(leak.path[0]);
         let inside = out.level.bounds.expanded(-solid::HULL_THICKNESS);
         let to_wall = (first - inside.min).min(inside.max - first).min_element();

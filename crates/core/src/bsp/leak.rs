@@ -3,8 +3,8 @@
 //!
 //! The space inside the `domain` (the hull's inside) is cut into an octree: a cell that
 //! no brush overlaps is empty, one inside a brush is solid, and any other is split until
-//! it is [`LeakOptions::cell`] across ([`LeakOptions::fine`] inside the boxes given to
-//! refine, where gaps can open), when it counts as solid. Empty cells are flooded
+//! it is [`LeakOptions::cell`] across (less inside the boxes given to refine, where
+//! gaps can open, down to [`LeakOptions::fine`]), when it counts as solid. Empty cells are flooded
 //! breadth-first across shared faces, so a reported path runs through empty cells only
 //! and is free space; gaps narrower than about two cells are not found (q3map2 sees
 //! any gap over 0.1 unit).
@@ -12,16 +12,21 @@
 use super::{BrushTree, Contact};
 use crate::geom::{Aabb, DVec3};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Options of [`find_leak`] (map units).
-#[derive(Clone, Debug, PartialEq)]
+/// Options of [`find_leak`] (map units). Part of the pipeline's options (`leak`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 #[non_exhaustive]
 pub struct LeakOptions {
+    /// Search at all (`--no-leak-search` turns it off; [`find_leak`] itself ignores it).
+    pub search: bool,
     /// Smallest cell away from the boxes to refine.
     pub cell: f64,
-    /// Smallest cell inside them (and round the start).
+    /// Smallest cell anywhere: inside the boxes to refine (and round the start).
     pub fine: f64,
     /// Cells the octree may hold before the search gives up.
     pub max_cells: usize,
@@ -38,7 +43,12 @@ impl LeakOptions {
 
 impl Default for LeakOptions {
     fn default() -> Self {
-        LeakOptions { cell: Self::DEFAULT_CELL, fine: Self::DEFAULT_FINE, max_cells: Self::DEFAULT_MAX_CELLS }
+        LeakOptions {
+            search: true,
+            cell: Self::DEFAULT_CELL,
+            fine: Self::DEFAULT_FINE,
+            max_cells: Self::DEFAULT_MAX_CELLS,
+        }
     }
 }
 
@@ -62,11 +72,22 @@ pub struct LeakQuery<'a> {
     pub domain: Aabb,
     /// Where the outside is.
     pub outside: Outside,
-    /// Boxes where gaps may open (holes in the surface): cells there go down to `fine`.
-    pub refine: &'a [Aabb],
+    /// Boxes where gaps may open (holes in the surface), each with the cell size it
+    /// needs (at least [`LeakOptions::fine`]).
+    pub refine: &'a [Refine],
     /// Brushes that block the flood but are not part of the level (the limits of the
     /// intended playable space, e.g. a curtain under an open surface's border).
     pub blockers: Option<&'a BrushTree>,
+}
+
+/// A box where cells go down to `cell` across (rounded down to a power of two times
+/// [`LeakOptions::fine`]): a gap of about twice that is found there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refine {
+    /// Where.
+    pub bounds: Aabb,
+    /// Largest cell allowed there.
+    pub cell: f64,
 }
 
 /// A leak: a free path from the outside to the start.
@@ -91,6 +112,9 @@ pub struct LeakSearch {
 /// Why no search could be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LeakError {
+    /// The level has no `info_player_start` to flood from.
+    #[error("the level has no player start to flood from")]
+    NoStart,
     /// The start is outside the domain.
     #[error("the player start {0} is outside the level's hull")]
     StartOutside(DVec3),
@@ -102,8 +126,20 @@ pub enum LeakError {
         /// The brush.
         brush: u32,
     },
+    /// The start's finest cell touches a brush: there is no empty cell to flood from.
+    #[error(
+        "the player start {start} is within {fine} units of a brush (the leak search's finest cell, leak fine)"
+    )]
+    StartTooClose {
+        /// Where.
+        start: DVec3,
+        /// The finest cell's size.
+        fine: f64,
+    },
     /// The octree grew past its limit.
-    #[error("the leak search gave up after {0} cells: the level is too large for its cell size")]
+    #[error(
+        "the leak search gave up after {0} cells (leak max_cells): the level is too large for its cell size (leak cell)"
+    )]
     TooLarge(usize),
 }
 
@@ -134,7 +170,10 @@ struct Grid<'a> {
     coarse: u8,
     level: &'a BrushTree,
     blockers: Option<&'a BrushTree>,
-    refine: Vec<Aabb>,
+    /// Refine boxes with the octree level they go down to.
+    refine: Vec<(Aabb, u8)>,
+    /// Cells made so far, by every top cell (the limit is on the total).
+    made: AtomicUsize,
 }
 
 impl Grid<'_> {
@@ -159,6 +198,9 @@ impl Grid<'_> {
     /// Build the subtree of cell (`level`, `c`) into `out[at]` (children appended),
     /// with the brushes `cands` may touch.
     fn build(&self, at: usize, level: u8, c: [u32; 3], cands: &[u32], out: &mut Vec<Node>, limit: usize) {
+        if self.made.load(Ordering::Relaxed) > limit {
+            return;
+        }
         let b = self.cell(level, c);
         let mut near = Vec::new();
         let mut kind = Kind::Empty;
@@ -177,11 +219,12 @@ impl Grid<'_> {
         if kind == Kind::Solid || near.is_empty() {
             return;
         }
-        let floor = if self.refine.iter().any(|r| r.overlaps(&b)) { 0 } else { self.coarse };
-        if level <= floor || out.len() > limit {
+        let floor = self.refine.iter().filter(|r| r.0.overlaps(&b)).fold(self.coarse, |f, r| f.min(r.1));
+        if level <= floor {
             out[at].kind = Kind::Solid;
             return;
         }
+        self.made.fetch_add(8, Ordering::Relaxed);
         let first = out.len();
         out.resize(first + 8, Node { level: level - 1, coord: [0; 3], kind: Kind::Empty });
         out[at].kind = Kind::Split(first as u32);
@@ -328,8 +371,9 @@ pub fn find_leak(tree: &BrushTree, q: &LeakQuery, opts: &LeakOptions) -> Result<
         size.y / (counts[1] as u64 * (1u64 << top)) as f64,
         size.z / (counts[2] as u64 * (1u64 << top)) as f64,
     );
-    let mut refine: Vec<Aabb> = q.refine.to_vec();
-    refine.push(Aabb { min: q.start, max: q.start }.expanded(opts.cell));
+    let level_of = |cell: f64| ((cell / fine).max(1.0).log2().floor() as u8).min(coarse);
+    let mut refine: Vec<(Aabb, u8)> = q.refine.iter().map(|r| (r.bounds, level_of(r.cell))).collect();
+    refine.push((Aabb { min: q.start, max: q.start }.expanded(opts.cell), 0));
     let grid = Grid {
         origin: d.min,
         fine: finesize,
@@ -339,13 +383,16 @@ pub fn find_leak(tree: &BrushTree, q: &LeakQuery, opts: &LeakOptions) -> Result<
         level: tree,
         blockers: q.blockers,
         refine,
+        made: AtomicUsize::new(0),
     };
 
     // Every top cell on its own (in parallel), then joined in order.
     let tops: Vec<[u32; 3]> = (0..counts[2])
         .flat_map(|z| (0..counts[1]).flat_map(move |y| (0..counts[0]).map(move |x| [x, y, z])))
         .collect();
-    let per_top = opts.max_cells / tops.len().max(1) + 64;
+    // Whether the limit is passed does not depend on the order the top cells are built
+    // in: the count only stops growing once it is past.
+    let limit = opts.max_cells;
     let parts: Vec<Vec<Node>> = tops
         .par_iter()
         .map(|&c| {
@@ -362,12 +409,12 @@ pub fn find_leak(tree: &BrushTree, q: &LeakQuery, opts: &LeakOptions) -> Result<
                 });
             }
             let mut out = vec![Node { level: top, coord: c, kind: Kind::Empty }];
-            grid.build(0, top, c, &cands, &mut out, per_top);
+            grid.build(0, top, c, &cands, &mut out, limit);
             out
         })
         .collect();
     let total: usize = parts.iter().map(Vec::len).sum();
-    if parts.iter().any(|p| p.len() > per_top) {
+    if grid.made.load(Ordering::Relaxed) > limit {
         return Err(LeakError::TooLarge(total));
     }
     let mut nodes = Vec::with_capacity(total);
@@ -395,7 +442,7 @@ fn flood(oct: &Octree, tree: &BrushTree, q: &LeakQuery) -> Result<LeakSearch, Le
     let mut search = LeakSearch { leak: None, cells: oct.nodes.len(), flooded: 0 };
     if oct.nodes[start as usize].kind != Kind::Empty {
         // The start's cell is too close to a brush to be empty even at the finest size.
-        return Ok(search);
+        return Err(LeakError::StartTooClose { start: q.start, fine: g.fine.max_element() });
     }
     let outside = |id: u32| match q.outside {
         Outside::Boundary => oct.touches_boundary(id),

@@ -11,8 +11,10 @@
 //! exactly against those planes, refined near the places a gap can open.
 
 mod leak;
+mod level;
 
-pub use leak::{Leak, LeakError, LeakOptions, LeakQuery, LeakSearch, Outside, find_leak};
+pub use leak::{Leak, LeakError, LeakOptions, LeakQuery, LeakSearch, Outside, Refine, find_leak};
+pub use level::{player_start, search_level};
 
 use crate::geom::{Aabb, DVec3, Plane};
 use crate::solid::Brush;

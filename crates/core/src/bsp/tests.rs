@@ -66,7 +66,7 @@ fn room(hole: bool) -> Vec<Brush> {
 fn a_sealed_room_does_not_leak_and_a_holed_one_does() {
     let domain = Aabb { min: DVec3::splat(-64.0), max: DVec3::splat(576.0) };
     let start = DVec3::new(256.0, 256.0, 100.0);
-    let q = |refine: &'static [Aabb]| LeakQuery {
+    let q = |refine: &'static [Refine]| LeakQuery {
         start,
         domain,
         outside: Outside::Boundary,
@@ -80,8 +80,10 @@ fn a_sealed_room_does_not_leak_and_a_holed_one_does() {
     // A 10-unit hole is narrower than the 32-unit cells: found only where refined.
     let holed = BrushTree::new(&room(true));
     assert!(find_leak(&holed, &q(&[]), &LeakOptions::default()).unwrap().leak.is_none());
-    static HOLE: [Aabb; 1] =
-        [Aabb { min: DVec3::new(290.0, 90.0, -10.0), max: DVec3::new(320.0, 120.0, 26.0) }];
+    static HOLE: [Refine; 1] = [Refine {
+        bounds: Aabb { min: DVec3::new(290.0, 90.0, -10.0), max: DVec3::new(320.0, 120.0, 26.0) },
+        cell: 2.5,
+    }];
     let s = find_leak(&holed, &q(&HOLE), &LeakOptions::default()).unwrap();
     let path = s.leak.unwrap().path;
     assert_eq!(*path.last().unwrap(), start);

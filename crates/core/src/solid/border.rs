@@ -19,6 +19,9 @@ pub struct Opening {
     pub centre: DVec3,
     /// Box of its corners (map units).
     pub bounds: Aabb,
+    /// Its width: twice its area over its perimeter (a slot's width, half a round
+    /// hole's diameter; map units).
+    pub width: f64,
 }
 
 /// What [`limits`] finds.
@@ -102,7 +105,18 @@ pub fn limits(mesh: &Mesh, adj: &Adjacency, intrude: bool, floor: f64, thickness
         let centre = corners.iter().copied().sum::<DVec3>() / corners.len() as f64;
         let mut faces: Vec<u32> = ring.iter().map(|e| e.2).collect();
         faces.dedup();
-        out.openings.push(Opening { edges: ring.len(), faces, centre, bounds: Aabb::from_points(&corners) });
+        // Newell's vector area and the perimeter.
+        let vector_area: DVec3 =
+            ring.iter().map(|&(a, b, _)| (pos(a) - centre).cross(pos(b) - centre)).sum::<DVec3>() * 0.5;
+        let perimeter: f64 = ring.iter().map(|&(a, b, _)| pos(a).distance(pos(b))).sum();
+        let width = if perimeter > 0.0 { 2.0 * vector_area.length() / perimeter } else { 0.0 };
+        out.openings.push(Opening {
+            edges: ring.len(),
+            faces,
+            centre,
+            bounds: Aabb::from_points(&corners),
+            width,
+        });
     }
     out.openings.sort_by(|a, b| b.edges.cmp(&a.edges).then(a.faces.cmp(&b.faces)));
     out
@@ -179,6 +193,10 @@ mod tests {
         assert_eq!(l.openings.len(), 1);
         assert_eq!(l.openings[0].edges, 3);
         assert_eq!(l.openings[0].faces.len(), 3);
+        // A right triangle of legs 32 (area 512, perimeter 32 + 32 + 45.25), flat to
+        // within the grid's unit steps.
+        let w = 2.0 * 512.0 / (64.0 + 32.0 * 2f64.sqrt());
+        assert!((l.openings[0].width - w).abs() < 0.2, "{}", l.openings[0].width);
         assert_eq!(l.curtain.len(), 16);
         // Extruded, the rim is an opening too.
         let l = limits(&m, &Adjacency::new(&m), false, -100.0, 8.0);
