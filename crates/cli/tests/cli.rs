@@ -250,21 +250,9 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
 /// Compile a map with the real q3map2 (`../shared/tools/q3map2/compile.sh`); `None`
 /// (and a line saying so) when the tool cannot run here.
 fn q3map2(map: &Path) -> Option<String> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
-    if !script.exists() {
-        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
-        return None;
-    }
-    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    match out.status.code() {
-        Some(3) => {
-            eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
-            None
-        }
-        Some(0) => Some(text),
-        _ => panic!("q3map2 rejected {}:\n{text}", map.display()),
-    }
+    let (code, text) = q3map2_run(map)?;
+    assert_eq!(code, Some(0), "q3map2 rejected {}:\n{text}", map.display());
+    Some(text)
 }
 
 #[test]
@@ -318,4 +306,107 @@ fn the_sharp_ridge_is_handled_by_convergence_propagation() {
     assert!(!log.contains("altered geometry"), "{log}");
     let out = run(&["tss2map", "--offset", "4", "--no-propagation", "-o", s(&map), s(&obj)]);
     assert!(!out.status.success() && stderr(&out).contains("overlap faces"), "{}", stderr(&out));
+}
+
+#[test]
+fn a_holed_room_is_a_leak_with_its_lin_and_a_sealed_one_is_complete() {
+    let dir = scratch("leak");
+    let sealed = dir.join("room.obj");
+    let log = ok(&["demo", "--shape", "room", "-o", s(&sealed)]);
+    assert!(log.contains("contains 1218 points, 2432 faces"), "{log}");
+    let map = dir.join("room.map");
+    let log = ok(&["tss2map", "--extrude", "-o", s(&map), s(&sealed)]);
+    assert!(log.contains("cells flooded from the player start; no leak"), "{log}");
+    assert!(log.contains(&format!("{} is complete", s(&map))), "{log}");
+    assert!(!dir.join("room.lin").exists());
+
+    let holed = dir.join("holed.obj");
+    ok(&["demo", "--shape", "holed-room", "-o", s(&holed)]);
+    let map = dir.join("holed.map");
+    let out = run(&["tss2map", "--extrude", "-o", s(&map), s(&holed)]);
+    let log = stderr(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(!log.contains("is complete"), "{log}");
+    let lin = dir.join("holed.lin");
+    assert!(
+        log.contains(&format!("tss2map - ERROR - {} leaks: the flood from the player start", s(&map))),
+        "{log}"
+    );
+    assert!(log.contains(&format!("the path is in {}", s(&lin))), "{log}");
+    // The hole: 4 edges round the middle of the +x wall (x 40, y 17, z 9 metres).
+    assert!(log.contains("the surface has 1 hole, the largest 4 edges round (40.0 17.0 9.0)"), "{log}");
+    assert!(log.contains("--no-leak-search"), "{log}");
+    // The map is there to look at, with the path beside it: q3map2's "%f %f %f" lines.
+    assert!(map.exists());
+    let text = std::fs::read_to_string(&lin).unwrap();
+    let points: Vec<Vec<f64>> =
+        text.lines().map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect()).collect();
+    assert!(points.len() >= 3 && points.iter().all(|p| p.len() == 3), "{text}");
+    assert!(text.lines().all(lin_line), "{text}");
+    // q3map2's own .lin, of the sealed room with one hull slab taken out, has the same lines.
+    let room = std::fs::read_to_string(dir.join("room.map")).unwrap();
+    let cut = dir.join("hull-cut.map");
+    std::fs::write(&cut, without_a_structural_brush(&room)).unwrap();
+    if let Some((_, log)) = q3map2_run(&cut) {
+        assert!(log.contains("leaked=yes"), "{log}");
+        let theirs = std::fs::read_to_string(dir.join("hull-cut.lin")).unwrap();
+        assert!(theirs.lines().count() >= 2 && theirs.lines().all(lin_line), "{theirs}");
+    }
+    // Turned off, the level is written and called complete, and says so.
+    let log = ok(&["tss2map", "--extrude", "--no-leak-search", "-o", s(&map), s(&holed)]);
+    assert!(log.contains("Leak search: not made") && log.contains("is complete"), "{log}");
+}
+
+/// A `.lin` line as q3map2 writes it (`%f %f %f`).
+fn lin_line(l: &str) -> bool {
+    let xs: Vec<&str> = l.split(' ').collect();
+    xs.len() == 3
+        && xs.iter().all(|x| {
+            x.split_once('.').is_some_and(|(i, f)| {
+                f.len() == 6
+                    && f.bytes().all(|b| b.is_ascii_digit())
+                    && i.trim_start_matches('-').bytes().all(|b| b.is_ascii_digit())
+                    && !i.trim_start_matches('-').is_empty()
+            })
+        })
+}
+
+/// The map's text with its first structural (non-detail) worldspawn brush left out.
+fn without_a_structural_brush(map: &str) -> String {
+    let lines: Vec<&str> = map.lines().collect();
+    let (mut depth, mut open) = (0, 0);
+    for (i, l) in lines.iter().enumerate() {
+        match *l {
+            "{" => {
+                depth += 1;
+                if depth == 2 {
+                    open = i;
+                }
+            }
+            "}" => {
+                if depth == 2 && !lines[open..i].iter().any(|s| s.contains("134217728")) {
+                    return [&lines[..open], &lines[i + 1..]].concat().join("\n");
+                }
+                depth -= 1;
+            }
+            _ => {}
+        }
+    }
+    panic!("no structural brush")
+}
+
+/// compile.sh's exit status and output for `map` (`None`: q3map2 cannot run here).
+fn q3map2_run(map: &Path) -> Option<(Option<i32>, String)> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    if !script.exists() {
+        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
+        return None;
+    }
+    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
+        return None;
+    }
+    Some((out.status.code(), text))
 }

@@ -5,7 +5,9 @@
 use crate::geom::DVec3;
 use std::fmt::Write as _;
 
+mod room;
 mod shapes;
+pub use room::{RoomOptions, room};
 pub use shapes::{ChannelOptions, RidgeOptions, channel, ridge};
 
 /// Shape of the generated pit (metres).

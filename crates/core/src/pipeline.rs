@@ -418,53 +418,11 @@ fn search_leak(
 mod tests {
     use super::*;
     use crate::NoProgress;
-    use std::collections::BTreeMap;
+    use crate::demo::RoomOptions;
 
-    /// A closed box room `size` metres, of `step`-metre squares, outward faces; the
-    /// squares whose centres `hole` accepts are left out.
-    fn room(size: [u32; 3], step: f64, hole: &dyn Fn(DVec3) -> bool) -> Vec<u8> {
-        let [w, d, h] = size;
-        let mut index: BTreeMap<[u32; 3], u32> = BTreeMap::new();
-        let mut vertices = Vec::new();
-        let mut id = |k: [u32; 3]| {
-            *index.entry(k).or_insert_with(|| {
-                vertices.push(DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * step);
-                vertices.len() as u32 - 1
-            })
-        };
-        // (origin, u axis, v axis, u cells, v cells) with u x v pointing out.
-        let e = |a: usize| {
-            let mut k = [0u32; 3];
-            k[a] = 1;
-            k
-        };
-        let faces = [
-            ([0, 0, 0], e(1), e(0), d, w),
-            ([0, 0, h], e(0), e(1), w, d),
-            ([0, 0, 0], e(2), e(1), h, d),
-            ([w, 0, 0], e(1), e(2), d, h),
-            ([0, 0, 0], e(0), e(2), w, h),
-            ([0, d, 0], e(2), e(0), h, w),
-        ];
-        let mut triangles = Vec::new();
-        for (o, u, v, nu, nv) in faces {
-            for i in 0..nu {
-                for j in 0..nv {
-                    let at = |a: u32, b: u32| [0, 1, 2].map(|c| o[c] + u[c] * (i + a) + v[c] * (j + b));
-                    let centre = (0..3).fold(DVec3::ZERO, |s, c| {
-                        let q = at(0, 0)[c] as f64 + 0.5 * (u[c] + v[c]) as f64;
-                        s + DVec3::from_array(e(c).map(|x| x as f64)) * q
-                    }) * step;
-                    if hole(centre) {
-                        continue;
-                    }
-                    let (p00, p10, p11, p01) = (id(at(0, 0)), id(at(1, 0)), id(at(1, 1)), id(at(0, 1)));
-                    triangles.push([p00, p10, p11]);
-                    triangles.push([p00, p11, p01]);
-                }
-            }
-        }
-        write::ply::write_mesh(&vertices, &triangles, "room")
+    fn room(o: &crate::demo::RoomOptions) -> Vec<u8> {
+        let m = crate::demo::room(o);
+        write::ply::write_mesh(&m.vertices, &m.triangles, "room")
     }
 
     fn run(name: &str, bytes: Vec<u8>, side: SideChoice) -> Products {
@@ -475,14 +433,23 @@ mod tests {
 
     #[test]
     fn a_sealed_pit_and_a_sealed_room_do_not_leak() {
-        let demo = crate::demo::pit(&crate::demo::PitOptions { grid: 24, ..Default::default() });
-        let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
-        let pit = convert(&[Input { name: "pit.xyz".into(), bytes: demo }], &opts, &mut NoProgress).unwrap();
-        assert!(pit.stats.intruded);
-        assert_eq!((pit.leak.is_none(), pit.stats.leaked, pit.stats.openings), (true, false, 0));
-        let [cells, flooded] = pit.stats.leak_cells.unwrap();
-        assert!(flooded > 0 && cells > flooded);
-        let closed = run("room.ply", room([20, 16, 8], 2.0, &|_| false), SideChoice::Extrude);
+        // At grid 40 the rim's prisms lean out over the gap between the curtain and
+        // the hull: that space is not under the surface.
+        for grid in [24, 40] {
+            let demo = crate::demo::pit(&crate::demo::PitOptions { grid, ..Default::default() });
+            let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
+            let pit =
+                convert(&[Input { name: "pit.xyz".into(), bytes: demo }], &opts, &mut NoProgress).unwrap();
+            assert!(pit.stats.intruded);
+            assert_eq!(
+                (pit.leak.is_none(), pit.stats.leaked, pit.stats.openings),
+                (true, false, 0),
+                "grid {grid}"
+            );
+            let [cells, flooded] = pit.stats.leak_cells.unwrap();
+            assert!(flooded > 0 && cells > flooded);
+        }
+        let closed = run("room.ply", room(&RoomOptions::default()), SideChoice::Extrude);
         assert!(!closed.stats.intruded);
         assert_eq!((closed.leak.is_none(), closed.stats.openings), (true, 0));
         assert!(closed.stats.leak_cells.unwrap()[1] > 0);
@@ -490,7 +457,7 @@ mod tests {
         let mut opts =
             ConvertOptions { side: SideChoice::Extrude, torque: false, ..ConvertOptions::default() };
         opts.leak.search = false;
-        let bytes = room([20, 16, 8], 2.0, &|c| c.x == 40.0);
+        let bytes = room(&RoomOptions::holed());
         let off = convert(&[Input { name: "room.ply".into(), bytes }], &opts, &mut NoProgress).unwrap();
         assert_eq!((off.leak.is_none(), off.stats.leak_cells, off.stats.openings), (true, None, 1));
     }
@@ -529,9 +496,8 @@ mod tests {
 
     #[test]
     fn a_holed_room_leaks_through_its_hole_to_the_void() {
-        // One 2 m square missing from the +x wall (x = 40), at y 16..18, z 4..6.
-        let in_hole = |c: DVec3| c.x == 40.0 && (16.0..18.0).contains(&c.y) && (4.0..6.0).contains(&c.z);
-        let out = run("room.ply", room([20, 16, 8], 2.0, &in_hole), SideChoice::Extrude);
+        // One 2 m square missing from the +x wall (x = 40), at y 16..18, z 8..10.
+        let out = run("room.ply", room(&RoomOptions::holed()), SideChoice::Extrude);
         assert_eq!(out.stats.openings, 1);
         let leak = out.leak.as_ref().expect("the hole leaks");
         assert!(out.stats.leaked);
@@ -555,7 +521,7 @@ mod tests {
             s.windows(2).find(|w| (w[0][0] + origin.x - 40.0) * (w[1][0] + origin.x - 40.0) <= 0.0).unwrap();
         for p in cross {
             let p = DVec3::from_array(*p) + origin;
-            assert!((16.0..=18.0).contains(&p.y) && (4.0..=6.0).contains(&p.z), "{p}");
+            assert!((16.0..=18.0).contains(&p.y) && (8.0..=10.0).contains(&p.z), "{p}");
         }
         // The .lin: one "x y z" line a point, q3map2's %f.
         let lin = String::from_utf8(leak.lin()).unwrap();

@@ -2,7 +2,8 @@
 //! each stage took.
 
 use super::{
-    MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_altered, report_level, report_overlap,
+    MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_altered, report_leak, report_level,
+    report_overlap,
 };
 use crate::files::{Output, read_input};
 use crate::status::Status;
@@ -84,10 +85,14 @@ impl Convert {
         report_level(status, s, &products.level, s.faces);
         report_overlap(status, s, self.solid.overlap);
         map_out.write(&products.map)?;
-        status.line(format_args!("{} is complete", map_out.name()));
-        report_altered(status, s, &map_out.name());
         if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
             t.write(zip)?;
+        }
+        // A leaking level is written (to look at with its .lin) but not reported complete.
+        report_leak(status, &products, &map_out)?;
+        status.line(format_args!("{} is complete", map_out.name()));
+        report_altered(status, s, &map_out.name());
+        if let Some(t) = &torque_out {
             status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));
         }
         for (stage, time) in clock.times() {

@@ -1,11 +1,12 @@
 //! `demo`: the built-in benched pit as an ASCII point file (fixtures, benchmarks), or
-//! the surfaces that provoke offset overlap as OBJ (a narrow channel, a sharp ridge).
+//! the surfaces that provoke offset overlap as OBJ (a narrow channel, a sharp ridge),
+//! or a closed room, sealed or holed, for the leak search.
 
 use crate::files::Output;
 use crate::status::Status;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use quarry_core::demo::{self, ChannelOptions, PitOptions, RidgeOptions};
+use quarry_core::demo::{self, ChannelOptions, PitOptions, RidgeOptions, RoomOptions};
 use std::path::PathBuf;
 
 /// Which demo to write.
@@ -18,6 +19,10 @@ pub enum Shape {
     Channel,
     /// A knife-edge ridge 20 m high and 4 m wide at its foot (OBJ surface).
     Ridge,
+    /// A closed 40 x 32 x 16 m room (OBJ surface, faces out: `tss2map --extrude`).
+    Room,
+    /// The room with a 2 m square missing from its +x wall: it leaks.
+    HoledRoom,
 }
 
 /// Write the built-in demo: a benched open pit with a haul ramp, as `x y z` points.
@@ -53,6 +58,8 @@ impl Demo {
             }
             Shape::Channel => demo::channel(&ChannelOptions::default()),
             Shape::Ridge => demo::ridge(&RidgeOptions::default()),
+            Shape::Room => demo::room(&RoomOptions::default()),
+            Shape::HoledRoom => demo::room(&RoomOptions::holed()),
         };
         let comment = format!("Quarry demo: {:?} (metres)", self.shape).to_lowercase();
         out.write(&crate::obj::write_mesh(&mesh.vertices, &mesh.triangles, &comment))?;

@@ -6,10 +6,12 @@ pub mod points;
 pub mod points2tss;
 pub mod tss2map;
 
+use crate::files::Output;
 use crate::status::Status;
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
+use quarry_core::bsp::LeakOptions;
+use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Products, Stats};
 use quarry_core::read::{self, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
@@ -93,6 +95,24 @@ pub struct SolidArgs {
     /// Do not let prisms beside sharp folds take their converged neighbours' depth.
     #[arg(long)]
     pub no_propagation: bool,
+    /// Write the level without flooding it from the player start to look for leaks.
+    #[arg(long)]
+    pub no_leak_search: bool,
+    /// Cell of the leak search away from holes in the surface (map units).
+    #[arg(long, value_name = "U", default_value_t = LeakOptions::DEFAULT_CELL, value_parser = positive)]
+    pub leak_cell: f64,
+    /// Smallest cell of the leak search, near holes (map units): gaps under about
+    /// twice it are not found.
+    #[arg(long, value_name = "U", default_value_t = LeakOptions::DEFAULT_FINE, value_parser = positive)]
+    pub leak_fine: f64,
+}
+
+/// A finite length over zero.
+fn positive(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a length over 0")),
+    }
 }
 
 impl SolidArgs {
@@ -113,6 +133,9 @@ impl SolidArgs {
         opts.overlap = self.overlap;
         opts.precalc = self.precalc;
         opts.propagate = !self.no_propagation;
+        opts.leak.search = !self.no_leak_search;
+        opts.leak.cell = self.leak_cell;
+        opts.leak.fine = self.leak_fine.min(self.leak_cell);
     }
 
     /// The thesis's line before the run (4.4): `Overlap will be handled by: any`.
@@ -243,4 +266,58 @@ pub fn level_name(output: Option<String>, input: &str) -> String {
         .or_else(|| std::path::Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()))
         .filter(|s| !s.starts_with('<'))
         .unwrap_or_else(|| "quarry".into())
+}
+
+/// The leak search's verdict (thesis 2.7): one line when the level is sealed; when it
+/// leaks, the `.lin` beside the map (`out`) and an error, so the level is never
+/// reported complete.
+///
+/// # Errors
+/// The level leaks, or its `.lin` cannot be written.
+pub fn report_leak(status: &Status, products: &Products, out: &Output) -> Result<()> {
+    let stats = &products.stats;
+    let Some(leak) = &products.leak else {
+        match stats.leak_cells {
+            Some([cells, flooded]) => status.line(format_args!(
+                "Leak search: {flooded} of {cells} cells flooded from the player start; no leak"
+            )),
+            None if products.level.brushes.is_empty() => {}
+            None => status.line("Leak search: not made"),
+        }
+        return Ok(());
+    };
+    let at = |p: [f64; 3]| format!("({:.1} {:.1} {:.1})", p[0], p[1], p[2]);
+    let (first, last) = (leak.path[0], leak.path[leak.path.len() - 1]);
+    let lin = match out.path() {
+        Some(p) => {
+            let lin = p.with_extension("lin");
+            std::fs::write(&lin, leak.lin())
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", lin.display()))?;
+            format!("the path is in {} (load it in Radiant as the pointfile)", lin.display())
+        }
+        None => "give --output LEVEL.map to get the path as LEVEL.lin beside it".into(),
+    };
+    let origin = DVec3::from_array(stats.origin);
+    let holes = match leak.openings.first() {
+        Some(o) => {
+            let c = (DVec3::from_array(o.centre) + origin).to_array();
+            let faces: Vec<String> = o.faces.iter().map(u32::to_string).collect();
+            format!(
+                "; the surface has {} hole{}, the largest {} edges round {} in the survey's units (faces {}): close them in the survey",
+                leak.opening_count,
+                if leak.opening_count == 1 { "" } else { "s" },
+                o.edges,
+                at(c),
+                faces.join(", ")
+            )
+        }
+        None => String::new(),
+    };
+    bail!(
+        "{} leaks: the flood from the player start {} reached the outside of the level at {} in {} steps (map units); {lin}{holes}; or give --no-leak-search to write it unchecked",
+        out.name(),
+        at(last),
+        at(first),
+        leak.path.len() - 1
+    )
 }

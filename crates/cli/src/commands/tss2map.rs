@@ -1,6 +1,8 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, SolidArgs, explain, level_name, report_altered, report_level, report_overlap};
+use super::{
+    Engine, SolidArgs, explain, level_name, report_altered, report_leak, report_level, report_overlap,
+};
 use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::Result;
@@ -64,6 +66,8 @@ impl Tss2Map {
             }
             _ => out.write(&products.map)?,
         }
+        // A leaking level is written (to look at with its .lin) but not reported complete.
+        report_leak(status, &products, &out)?;
         status.line(format_args!("{} is complete", out.name()));
         report_altered(status, stats, &out.name());
         Ok(())

@@ -78,6 +78,10 @@ pub struct LeakQuery<'a> {
     /// Brushes that block the flood but are not part of the level (the limits of the
     /// intended playable space, e.g. a curtain under an open surface's border).
     pub blockers: Option<&'a BrushTree>,
+    /// For [`Outside::BelowSurface`]: plan-view loops (x, y) the outside lies within
+    /// (even-odd; none: anywhere). Prisms leaning out past an open surface's rim
+    /// overhang the space between its curtain and the hull, which is not under it.
+    pub within: &'a [Vec<[f64; 2]>],
 }
 
 /// A box where cells go down to `cell` across (rounded down to a power of two times
@@ -343,7 +347,7 @@ impl Octree<'_> {
 /// walls.push(w([496.0, 0.0, 264.0], [512.0, 512.0, 512.0])); // and above it
 /// let tree = BrushTree::new(&walls);
 /// let domain = Aabb { min: DVec3::splat(-64.0), max: DVec3::splat(576.0) };
-/// let q = LeakQuery { start: DVec3::splat(256.0), domain, outside: Outside::Boundary, refine: &[], blockers: None };
+/// let q = LeakQuery { start: DVec3::splat(256.0), domain, outside: Outside::Boundary, refine: &[], blockers: None, within: &[] };
 /// let found = find_leak(&tree, &q, &LeakOptions::default()).unwrap();
 /// let path = found.leak.unwrap().path;
 /// assert_eq!(*path.last().unwrap(), DVec3::splat(256.0));
@@ -454,6 +458,7 @@ fn flood(oct: &Octree, tree: &BrushTree, q: &LeakQuery) -> Result<LeakSearch, Le
             let from = DVec3::new((b.min.x + b.max.x) * 0.5, (b.min.y + b.max.y) * 0.5, b.min.z);
             let up = q.domain.max.z - from.z - 1e-6 * (1.0 + q.domain.max.z.abs());
             tree.ray(from, DVec3::Z, up.max(0.0)).is_some()
+                && (q.within.is_empty() || inside_loops(q.within, from))
         }
     };
     let mut parent = vec![u32::MAX; oct.nodes.len()];
@@ -479,6 +484,20 @@ fn flood(oct: &Octree, tree: &BrushTree, q: &LeakQuery) -> Result<LeakSearch, Le
         }
     }
     Ok(search)
+}
+
+/// Whether `p` (x, y) is inside the loops, even-odd.
+fn inside_loops(loops: &[Vec<[f64; 2]>], p: DVec3) -> bool {
+    let mut inside = false;
+    for ring in loops {
+        for (i, a) in ring.iter().enumerate() {
+            let b = ring[(i + 1) % ring.len()];
+            if (a[1] > p.y) != (b[1] > p.y) && p.x < a[0] + (p.y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+                inside = !inside;
+            }
+        }
+    }
+    inside
 }
 
 /// The cells' chain from `end` back to the start, through cell and shared-face centres.

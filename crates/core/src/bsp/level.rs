@@ -43,6 +43,7 @@ pub fn search_level(built: &Built, opts: &LeakOptions) -> Result<LeakSearch, Lea
         outside: if built.intruded { Outside::BelowSurface } else { Outside::Boundary },
         refine: &refine,
         blockers: curtain.as_ref(),
+        within: &built.limits.rim,
     };
     find_leak(&tree, &query, opts)
 }

@@ -72,6 +72,7 @@ fn a_sealed_room_does_not_leak_and_a_holed_one_does() {
         outside: Outside::Boundary,
         refine,
         blockers: None,
+        within: &[],
     };
     let sealed = BrushTree::new(&room(false));
     let s = find_leak(&sealed, &q(&[]), &LeakOptions::default()).unwrap();
@@ -106,7 +107,14 @@ fn tree_free(t: &BrushTree, a: DVec3, b: DVec3) -> bool {
 fn the_start_must_be_in_empty_space_inside_the_domain() {
     let tree = BrushTree::new(&room(false));
     let domain = Aabb { min: DVec3::splat(-64.0), max: DVec3::splat(576.0) };
-    let q = |start| LeakQuery { start, domain, outside: Outside::Boundary, refine: &[], blockers: None };
+    let q = |start| LeakQuery {
+        start,
+        domain,
+        outside: Outside::Boundary,
+        refine: &[],
+        blockers: None,
+        within: &[],
+    };
     assert_eq!(
         find_leak(&tree, &q(DVec3::new(100.0, 100.0, 8.0)), &LeakOptions::default()),
         Err(LeakError::StartInSolid { start: DVec3::new(100.0, 100.0, 8.0), brush: 5 })

@@ -31,6 +31,9 @@ pub struct Limits {
     pub openings: Vec<Opening>,
     /// Blocking brushes under an open surface's outer rim (not part of the level).
     pub curtain: Vec<Brush>,
+    /// The outer rim loops in plan view (x, y; map units): the space under the
+    /// surface lies inside them, that between the curtain and the hull outside.
+    pub rim: Vec<Vec<[f64; 2]>>,
 }
 
 /// Loops of border half-edges `(from, to, face)`: each followed from its lowest edge.
@@ -94,6 +97,7 @@ pub fn limits(mesh: &Mesh, adj: &Adjacency, intrude: bool, floor: f64, thickness
         // surface seen from above runs counter-clockwise along its faces.
         let area: f64 = ring.iter().map(|&(a, b, _)| pos(a).truncate().perp_dot(pos(b).truncate())).sum();
         if intrude && area > 0.0 {
+            out.rim.push(ring.iter().map(|&(a, _, _)| [pos(a).x, pos(a).y]).collect());
             for &(a, b, _) in &ring {
                 if let Some(brush) = curtain(pos(a), pos(b), floor, thickness) {
                     out.curtain.push(brush);
@@ -185,6 +189,7 @@ mod tests {
         let l = limits(&m, &Adjacency::new(&m), true, -100.0, 8.0);
         assert!(l.openings.is_empty());
         assert_eq!(l.curtain.len(), 16);
+        assert_eq!((l.rim.len(), l.rim[0].len()), (1, 16));
         for b in &l.curtain {
             assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
         }
