@@ -11,13 +11,14 @@
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use quarry_core::NoProgress;
+use quarry_core::bsp::{self, BrushTree, LeakOptions};
 use quarry_core::cloud::{self, CombineOptions};
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::mesh;
 use quarry_core::pipeline::{self, ConvertOptions, Input};
 use quarry_core::read::{self, ReadOptions};
 use quarry_core::reconstruct::{self, TerrainOptions};
-use quarry_core::solid::{self, OverlapHandler, SolidOptions};
+use quarry_core::solid::{self, OverlapHandler, OverlapOptions, SolidOptions};
 use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::write::{MapOptions, quake3};
 use std::hint::black_box;
@@ -75,6 +76,32 @@ fn stages(c: &mut Criterion) {
     g.bench_function("repair", |b| b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput));
     g.bench_function("solid", |b| {
         b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &solid_opts))
+    });
+    // Offset-overlap detection (thesis 3.3.4) on the scan's surface as extruded at the
+    // level's offset (file units), and the brush tree and leak search (2.7) of its level.
+    let adj = mesh::Adjacency::new(&surface);
+    let ex = solid::extrude(
+        &surface,
+        &adj,
+        built.offset,
+        SolidOptions::DEFAULT_MIN_THICKNESS / built.level.units.scale,
+    );
+    let touch = OverlapOptions::DEFAULT_TOUCH / built.level.units.scale;
+    let pairs = solid::overlap::detect(&surface, &ex, touch);
+    let leak = bsp::search_level(&built, &LeakOptions::default()).expect("the leak search runs");
+    eprintln!(
+        "pipeline bench: {} overlap pairs; leak search {} cells, {} flooded, leaked {}",
+        pairs.len(),
+        leak.cells,
+        leak.flooded,
+        leak.leak.is_some()
+    );
+    g.bench_function("overlap_detect", |b| {
+        b.iter(|| solid::overlap::detect(black_box(&surface), &ex, touch))
+    });
+    g.bench_function("bsp_tree", |b| b.iter(|| BrushTree::new(black_box(&built.level.brushes))));
+    g.bench_function("leak_search", |b| {
+        b.iter(|| bsp::search_level(black_box(&built), &LeakOptions::default()))
     });
     g.bench_function("write_quake3", |b| {
         b.iter(|| quake3::write_map(black_box(&built.level), &MapOptions::default()))

@@ -1,6 +1,7 @@
 //! Time each stage of the whole path on one file:
 //! `cargo run --release -p quarry-core --example stages -- FILE [THREADS]`
-//! (`NO_TORQUE=1` leaves the Torque package out).
+//! (`NO_TORQUE=1` leaves the Torque package out; `OVERLAP=deform` etc. sets the overlap
+//! handler, which the scan needs).
 
 use quarry_core::pipeline::{ConvertOptions, Input, convert};
 use quarry_core::{Progress, Stage, StageTimes};
@@ -23,6 +24,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let threads: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(0);
     let mut opts = ConvertOptions::default();
     opts.torque = std::env::var_os("NO_TORQUE").is_none();
+    if let Ok(h) = std::env::var("OVERLAP") {
+        opts.overlap = Some(h.parse()?);
+    }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bytes = std::fs::read(&path)?;
     let input = Input { name: path.clone(), bytes };
@@ -45,6 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         out.map.len(),
         s.torque_pieces
     );
+    println!("leak search: {:?} cells/flooded, leaked {}, openings {}", s.leak_cells, s.leaked, s.openings);
     for w in &out.warnings {
         println!("warning: {w}");
     }
