@@ -185,6 +185,29 @@ fn bad_input_exits_non_zero_naming_the_file() {
     assert!(!out.status.success() && stderr(&out).contains("--offset"), "{}", stderr(&out));
 }
 
+/// The core names the setting; the command line words the fix as its flag.
+#[test]
+fn setting_errors_name_the_flag() {
+    let dir = scratch("setting-errors");
+    let pit = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "8", "-o", s(&pit)]);
+    let map = dir.join("pit.map");
+    let convert = |flags: &[&str]| run(&[&["convert", "-o", s(&map)], flags, &[s(&pit)]].concat());
+    let out = convert(&["--offset", "0.00001"]);
+    let log = stderr(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(
+        log.contains("convert - ERROR - ") && log.contains("under the minimum of 0.25: raise --offset"),
+        "{log}"
+    );
+    let out = convert(&["--scale", "1000000"]);
+    let log = stderr(&out);
+    assert!(!out.status.success() && log.contains("or less") && log.contains(": use --scale "), "{log}");
+    let out = convert(&["--mesh", "keep"]);
+    let log = stderr(&out);
+    assert!(!out.status.success() && log.contains(": use --mesh delaunay"), "{log}");
+}
+
 #[test]
 fn corpus_pit_shell_dxf_gives_264_points() {
     let Some(dxf) = corpus("dxf/kirra_pitshell_3dface_r2000.dxf") else {

@@ -149,6 +149,47 @@ pub enum ConvertError {
     Cancelled,
 }
 
+/// What to change so a failed conversion may succeed: a setting of [`ConvertOptions`]
+/// by its serde name (the page's URL key: `offset`, `scale`, `mesh`, ...) and which way.
+/// The core names the setting; each interface words the fix in its own terms (a flag
+/// on the CLI, a field on the page).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fix {
+    /// The [`ConvertOptions`] field, as serialised.
+    pub setting: &'static str,
+    /// Which way to change it.
+    pub change: Change,
+}
+
+/// How a [`Fix`] changes its setting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Change {
+    /// A larger value.
+    Raise,
+    /// This value or less.
+    AtMost(f64),
+    /// This value instead, as the setting is written (e.g. `delaunay`).
+    Use(&'static str),
+    /// A positive number.
+    Positive,
+}
+
+impl ConvertError {
+    /// The setting to change, when a setting (not the input) is what failed.
+    pub fn fix(&self) -> Option<Fix> {
+        let (setting, change) = match self {
+            ConvertError::Solid(SolidError::TooThin { .. }) => ("offset", Change::Raise),
+            ConvertError::Solid(SolidError::TooLarge { fit, .. }) => ("scale", Change::AtMost(*fit)),
+            ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
+            ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
+                ("mesh", Change::Use("delaunay"))
+            }
+            _ => return None,
+        };
+        Some(Fix { setting, change })
+    }
+}
+
 fn check(progress: &mut dyn Progress) -> Result<(), ConvertError> {
     if progress.keep_going() { Ok(()) } else { Err(ConvertError::Cancelled) }
 }
@@ -279,4 +320,73 @@ pub fn convert(
         torque_pieces,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NoProgress;
+    use crate::demo::{self, PitOptions};
+
+    fn demo_input() -> Input {
+        Input { name: "demo.xyz".into(), bytes: demo::pit(&PitOptions { grid: 12, ..Default::default() }) }
+    }
+
+    fn fails(opts: &ConvertOptions) -> ConvertError {
+        match convert(&[demo_input()], opts, &mut NoProgress) {
+            Ok(_) => panic!("converted with {opts:?}"),
+            Err(e) => e,
+        }
+    }
+
+    /// Settings errors name the setting in the core's words (no CLI flags) and say
+    /// which way to change it; following the fix converts.
+    #[test]
+    fn setting_errors_name_the_setting_and_the_fix_works() {
+        let thin = ConvertOptions { offset: Offset::Absolute(1e-5), ..ConvertOptions::default() };
+        let e = fails(&thin);
+        let text = e.to_string();
+        assert!(
+            text.starts_with(
+                "the offset 0.00001 gives a brush depth of 0.00032 map units, under the minimum of 0.25"
+            ),
+            "{text}"
+        );
+        assert!(!text.contains("--"), "CLI words in the core: {text}");
+        assert_eq!(e.fix(), Some(Fix { setting: "offset", change: Change::Raise }));
+        let raised = ConvertOptions { offset: Offset::Absolute(1.0), ..thin };
+        assert!(convert(&[demo_input()], &raised, &mut NoProgress).is_ok());
+
+        let huge = ConvertOptions { scale: Some(1e6), ..ConvertOptions::default() };
+        let e = fails(&huge);
+        assert!(!e.to_string().contains("--"), "{e}");
+        let Some(Fix { setting: "scale", change: Change::AtMost(fit) }) = e.fix() else {
+            panic!("no scale fix: {:?}", e.fix());
+        };
+        assert!(fit > 1.0 && fit < 1e6, "{fit}");
+        let fitted = ConvertOptions { scale: Some(fit * 0.999), ..huge };
+        assert!(convert(&[demo_input()], &fitted, &mut NoProgress).is_ok());
+
+        let e = fails(&ConvertOptions { scale: Some(-2.0), ..ConvertOptions::default() });
+        assert_eq!(e.to_string(), "the scale must be a positive number, not -2");
+        assert_eq!(e.fix(), Some(Fix { setting: "scale", change: Change::Positive }));
+
+        let keep = ConvertOptions { mesh: MeshSource::Keep, ..ConvertOptions::default() };
+        let e = fails(&keep);
+        assert!(!e.to_string().contains("--"), "{e}");
+        assert_eq!(e.fix(), Some(Fix { setting: "mesh", change: Change::Use("delaunay") }));
+        let mesh: MeshSource = serde::Deserialize::deserialize(serde::de::value::StrDeserializer::<
+            serde::de::value::Error,
+        >::new("delaunay"))
+        .expect("the fix's value is a valid mesh setting");
+        assert!(convert(&[demo_input()], &ConvertOptions { mesh, ..keep }, &mut NoProgress).is_ok());
+
+        // A file's fault names no setting.
+        let broken = Input {
+            name: "broken.dxf".into(),
+            bytes: b"0\nSECTION\n2\nENTITIES\n0\n3DFACE\n10\nx\n".to_vec(),
+        };
+        let e = convert(&[broken], &ConvertOptions::default(), &mut NoProgress).err();
+        assert_eq!(e.as_ref().and_then(ConvertError::fix), None, "{e:?}");
+    }
 }

@@ -9,7 +9,7 @@ pub mod tss2map;
 use crate::status::Status;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
+use quarry_core::pipeline::{Change, ConvertError, ConvertOptions, Fix, Input, MeshSource, Stats};
 use quarry_core::read::{self, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::solid::Level;
@@ -131,15 +131,28 @@ pub fn contents(input: &Input, survey: &Survey) -> String {
     format!("{} contains {what}", input.name)
 }
 
-/// Say where to go next when a conversion that keeps faces got none.
+/// Say where to go next: a conversion that keeps faces got none, or a setting to
+/// change, worded as this command line's flag (the core names the setting).
 pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
-    match e {
-        ConvertError::Reconstruct(ReconstructError::NoFaces) if tool == "tss2map" => {
+    match (&e, e.fix()) {
+        (ConvertError::Reconstruct(ReconstructError::NoFaces), _) if tool == "tss2map" => {
             anyhow::anyhow!(
                 "{names} has no faces: {tool} needs a surface; make one with `quarry points2tss` first"
             )
         }
-        e => anyhow::Error::new(e),
+        (_, Some(fix)) => anyhow::anyhow!("{e}: {}", flag_fix(&fix)),
+        _ => anyhow::Error::new(e),
+    }
+}
+
+/// A core [`Fix`] in the command line's words: `raise --offset`, `use --scale 12.5 or less`.
+pub fn flag_fix(fix: &Fix) -> String {
+    let flag = format!("--{}", fix.setting.replace('_', "-"));
+    match fix.change {
+        Change::Raise => format!("raise {flag}"),
+        Change::AtMost(x) => format!("use {flag} {} or less", (x * 1e4).floor() / 1e4),
+        Change::Use(value) => format!("use {flag} {value}"),
+        Change::Positive => format!("give {flag} a positive number"),
     }
 }
 

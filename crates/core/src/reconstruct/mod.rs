@@ -18,8 +18,8 @@ pub enum ReconstructError {
     /// Every point lies on one line in plan view.
     #[error("all {0} points lie on one line in plan view: nothing to triangulate")]
     Collinear(usize),
-    /// Faces were asked to be kept but the input has none.
-    #[error("the input has no faces to keep: use the Delaunay mesh (--mesh delaunay)")]
+    /// Faces were asked to be kept (the setting `mesh` is `keep`) but the input has none.
+    #[error("the input has no faces to keep, only points (mesh: keep)")]
     NoFaces,
     /// The triangulator refused a point.
     #[error("the triangulator refused the points: {0}")]

@@ -90,10 +90,8 @@ pub enum SolidError {
         "the surface has no triangles (left): every one was degenerate, or a sliver narrower than the shortest edge kept"
     )]
     Empty,
-    /// The offset resolves to nothing usable.
-    #[error(
-        "the offset {offset} gives a brush depth of {depth} map units; it must be at least {min} (raise --offset)"
-    )]
+    /// The offset resolves to nothing usable (the setting `offset` must be larger).
+    #[error("the offset {offset} gives a brush depth of {} map units, under the minimum of {min}", Sig3(*.depth))]
     TooThin {
         /// As given.
         offset: Offset,
@@ -102,9 +100,9 @@ pub enum SolidError {
         /// Minimum.
         min: f64,
     },
-    /// The level does not fit the engine's world.
+    /// The level does not fit the engine's world (the setting `scale` must be at most `fit`).
     #[error(
-        "at {scale} map units per file unit the level spans {span:.0} units, more than the world's {world:.0}: use --scale {fit:.4} or less"
+        "at a scale of {scale} map units per file unit the level spans {span:.0} units, more than the world's {world:.0}; the largest scale that fits is {fit:.4}"
     )]
     TooLarge {
         /// Scale asked for.
@@ -116,9 +114,25 @@ pub enum SolidError {
         /// Largest scale that fits.
         fit: f64,
     },
-    /// The scale given is not a positive number.
-    #[error("--scale must be a positive number, not {0}")]
+    /// The scale given is not a positive number (the setting `scale`).
+    #[error("the scale must be a positive number, not {0}")]
     BadScale(f64),
+}
+
+/// A number to three significant digits, never in exponent form (for messages).
+struct Sig3(f64);
+
+impl std::fmt::Display for Sig3 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        let decimals = (2 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+        let text = format!("{x:.decimals$}");
+        let text = if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.') } else { &text };
+        f.write_str(text)
+    }
 }
 
 /// A built level and what was done to build it.
