@@ -1,7 +1,8 @@
 // Quarry web app: the page. The pipeline runs in www/worker.js; the 3D view is the
-// wgpu Viewer of the single-threaded build (www/pkg). No bundler.
+// wgpu Viewer of the single-threaded build (www/pkg), which listens to its canvas
+// itself (mouse, wheel, keys) and recovers from a lost GPU device. No bundler.
 
-import initViewerModule, { Viewer } from './pkg/quarry_web.js';
+import initWasm, { Viewer, check_setting, default_options } from './pkg/quarry_web.js';
 
 const STAGES = [
   ['read', 'Read'],
@@ -13,35 +14,93 @@ const STAGES = [
   ['torque', 'Torque'],
 ];
 const SETTINGS = ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque', 'name'];
+/** The settings as the page calls them (the core and the URL use the keys). */
+const FIELDS = {
+  offset: 'Offset',
+  max_edge: 'Max edge',
+  side: 'Side',
+  mesh: 'Mesh',
+  scale: 'Scale',
+  name: 'Level name',
+  torque: 'Torque package',
+};
 const DEMO_GRID = 120;
 const MAX_WARNINGS_SHOWN = 500;
 
 const $ = (id) => document.getElementById(id);
 const form = $('settings');
 const params = new URLSearchParams(location.search);
+const demoGrid = Number(params.get('grid')) || DEMO_GRID;
+// The wasm module on this thread: the viewer, and the core's own setting parsers.
+const wasmReady = initWasm().then(
+  () => true,
+  (e) => {
+    console.error('quarry: the wasm module did not load', e);
+    return false;
+  },
+);
 
 const state = {
   worker: null,
   ready: null,
   info: null,
   runId: 0,
-  running: null, // {id, input, started}
+  running: null, // {id, opts, files, stage}
   lastInput: null, // {label, files?, demo?}
-  last: null, // figures of the last conversion
-  shownId: 0, // the run whose results are on the page (its Torque package may follow)
+  last: null, // figures of the level on the page
+  shownId: 0, // the run whose level is on the page (its Torque package may follow)
   torqueName: '',
   scene: null, // {positions, indices, points} shown in the view
   viewer: null,
   urls: [],
-  renderQueued: false,
 };
 
 // ---------- formatting ----------
 
 const fmtInt = (n) => Math.round(n).toLocaleString('en-US');
-const fmtNum = (x, digits = 2) =>
-  Number(x).toLocaleString('en-US', { maximumFractionDigits: digits, minimumFractionDigits: 0 });
-const fmtMs = (ms) => (ms >= 1000 ? `${fmtNum(ms / 1000, 2)} s` : `${fmtNum(ms, ms < 10 ? 1 : 0)} ms`);
+const fmtMs = (ms) => (ms >= 1000 ? `${sig(ms / 1000)} s` : `${sig(ms)} ms`);
+
+/** `x` to `digits` significant digits (whole numbers keep all their digits). */
+function sig(x, digits = 3) {
+  if (!Number.isFinite(x)) return String(x);
+  if (x === 0) return '0';
+  const magnitude = Math.floor(Math.log10(Math.abs(x)));
+  const decimals = Math.min(20, Math.max(0, digits - 1 - magnitude));
+  const rounded = Number(x.toFixed(decimals));
+  return rounded.toLocaleString('en-US', { maximumFractionDigits: decimals });
+}
+
+/** The unit for lengths around `m` metres: [name, metres per unit]. */
+function lengthUnit(m) {
+  const a = Math.abs(m);
+  if (a >= 1 || a === 0) return ['m', 1];
+  if (a >= 0.01) return ['cm', 0.01];
+  return ['mm', 0.001];
+}
+
+const fmtLength = (m) => {
+  const [unit, per] = lengthUnit(m);
+  return `${sig(m / per)} ${unit}`;
+};
+
+function fmtArea(m2) {
+  const a = Math.abs(m2);
+  if (a >= 1e6) return `${sig(m2 / 1e6)} km²`;
+  if (a >= 1 || a === 0) return `${sig(m2)} m²`;
+  if (a >= 1e-4) return `${sig(m2 * 1e4)} cm²`;
+  return `${sig(m2 * 1e6)} mm²`;
+}
+
+function fmtDims(dims) {
+  const [unit, per] = lengthUnit(Math.max(...dims.map(Math.abs)));
+  return `${dims.map((d) => sig(d / per)).join(' × ')} ${unit}`;
+}
+
+function fmtBytes(n) {
+  if (n >= 1 << 20) return `${sig(n / (1 << 20))} MB`;
+  if (n >= 1 << 10) return `${sig(n / (1 << 10))} KB`;
+  return `${n} B`;
+}
 
 function el(tag, attrs = {}, ...children) {
   const e = document.createElement(tag);
@@ -56,28 +115,71 @@ function el(tag, attrs = {}, ...children) {
 
 // ---------- settings <-> URL ----------
 
-function settingsFromUrl() {
-  for (const key of SETTINGS) {
-    if (!params.has(key)) continue;
-    const field = form.elements[key];
-    const value = params.get(key);
-    if (field.type === 'checkbox') field.checked = !['0', 'false', 'no', 'off'].includes(value.toLowerCase());
-    else field.value = value;
+/** The HTML's defaults, replaced by the converter's own when the wasm module loads. */
+const defaults = {};
+for (const key of SETTINGS) {
+  const f = form.elements[key];
+  defaults[key] = f.type === 'checkbox' ? f.defaultChecked : f.tagName === 'SELECT' ? f.options[0].value : f.defaultValue;
+}
+
+function loadDefaults() {
+  try {
+    const d = default_options();
+    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'torque']) if (key in d) defaults[key] = d[key];
+    defaults.scale = d.scale == null ? 'auto' : String(d.scale);
+  } catch (e) {
+    console.warn('quarry: no default options from the converter', e);
   }
 }
 
-function applyDefaults(defaults) {
-  // The converter's own defaults fill what the URL does not set.
-  if (!defaults) return;
-  for (const key of SETTINGS) {
-    if (params.has(key) || !(key in defaults)) continue;
-    const field = form.elements[key];
-    const value = defaults[key];
-    if (key === 'name') continue; // empty = from the input file
-    if (field.type === 'checkbox') field.checked = !!value;
-    else if (key === 'scale') field.value = value == null ? 'auto' : String(value);
-    else field.value = String(value);
+function setField(key, value) {
+  const field = form.elements[key];
+  if (field.type === 'checkbox') field.checked = !!value;
+  else field.value = String(value);
+}
+
+const shownDefault = (key) => (key === 'torque' ? (defaults.torque ? 'on' : 'off') : String(defaults[key]));
+
+/** Why `value` is not a valid value of the field `key`, in the core's words; '' when it is. */
+function settingProblem(key, value, haveWasm) {
+  const field = form.elements[key];
+  if (key === 'name' || value.trim() === '') return ''; // empty: the default
+  if (key === 'torque') return /^(1|0|true|false|yes|no|on|off)$/i.test(value) ? '' : 'it is neither on (1) nor off (0)';
+  if (key === 'scale') {
+    if (value.trim() === '' || value.trim().toLowerCase() === 'auto') return '';
+    const x = Number(value);
+    return Number.isFinite(x) && x > 0 ? '' : 'it is neither a positive number nor auto';
   }
+  if (field.tagName === 'SELECT' && ![...field.options].some((o) => o.value === value)) {
+    const known = [...field.options].map((o) => o.value).join(', ');
+    return `it is not one of ${known}`;
+  }
+  if (haveWasm) return check_setting(key, value) ?? '';
+  return '';
+}
+
+/** The URL's settings into the form; a bad value is named and replaced by the default. */
+function settingsFromUrl(haveWasm) {
+  const notices = [];
+  for (const key of SETTINGS) {
+    if (!params.has(key)) {
+      if (key !== 'name') setField(key, defaults[key]);
+      continue;
+    }
+    const value = params.get(key);
+    const why = value.trim() === '' && key !== 'name' ? 'it is empty' : settingProblem(key, value, haveWasm);
+    if (why) {
+      setField(key, defaults[key]);
+      notices.push(
+        `The link's ${key}=${value} is not a valid ${FIELDS[key]} (${why}); ${FIELDS[key]} is back to its default, ${shownDefault(key)}.`,
+      );
+    } else if (key === 'torque') {
+      setField(key, /^(1|true|yes|on)$/i.test(value));
+    } else {
+      setField(key, value);
+    }
+  }
+  $('notices').replaceChildren(...notices.map((n) => el('p', {}, n)));
 }
 
 function stem(name) {
@@ -87,23 +189,29 @@ function stem(name) {
   return s || 'quarry';
 }
 
-/** The form as ConvertOptions, or throws a message for the user. */
-function options(input) {
-  const f = form.elements;
-  const scaleText = f.scale.value.trim();
-  let scale = null;
-  if (scaleText !== '' && scaleText.toLowerCase() !== 'auto') {
-    scale = Number(scaleText);
-    if (!Number.isFinite(scale) || scale <= 0) {
-      throw new Error(`Scale '${scaleText}' is not a positive number: write e.g. 32, or auto.`);
-    }
+class SettingsError extends Error {
+  constructor(key, message) {
+    super(message);
+    this.key = key;
   }
+}
+
+/** The form as ConvertOptions, or throws a SettingsError naming the field. */
+function options(input, haveWasm) {
+  const f = form.elements;
+  for (const key of ['offset', 'max_edge', 'scale']) {
+    const value = f[key].value.trim();
+    const why = settingProblem(key, value, haveWasm);
+    if (why) throw new SettingsError(key, `${FIELDS[key]} '${value}': ${why}.`);
+  }
+  const scaleText = f.scale.value.trim();
+  const scale = scaleText === '' || scaleText.toLowerCase() === 'auto' ? null : Number(scaleText);
   const name = f.name.value.trim() || (input.demo ? 'demo-pit' : stem(input.files[0].name));
   return {
-    offset: f.offset.value.trim() || '@0.1',
+    offset: f.offset.value.trim() || String(defaults.offset),
     side: f.side.value,
     mesh: f.mesh.value,
-    max_edge: f.max_edge.value.trim() || '@8',
+    max_edge: f.max_edge.value.trim() || String(defaults.max_edge),
     scale,
     torque: f.torque.checked,
     name,
@@ -115,29 +223,31 @@ function settingsQuery(demo) {
   if (demo) q.set('demo', 'pit');
   const f = form.elements;
   q.set('offset', f.offset.value.trim());
-  q.set('side', f.side.value);
-  q.set('mesh', f.mesh.value);
+  q.set('side', f.side.value || String(defaults.side));
+  q.set('mesh', f.mesh.value || String(defaults.mesh));
   q.set('max_edge', f.max_edge.value.trim());
   q.set('scale', f.scale.value.trim() || 'auto');
   q.set('torque', f.torque.checked ? '1' : '0');
   if (f.name.value.trim()) q.set('name', f.name.value.trim());
-  for (const keep of ['backend']) if (params.has(keep)) q.set(keep, params.get(keep));
+  for (const keep of ['backend', 'grid']) if (params.has(keep)) q.set(keep, params.get(keep));
   return q;
 }
 
 function updateUrl() {
   const demo = !!state.lastInput?.demo || (!state.lastInput && params.get('demo') === 'pit');
-  const q = settingsQuery(demo);
-  history.replaceState(null, '', `${location.pathname}?${q}`);
-  const link = settingsQuery(true);
-  $('link').href = `${location.pathname}?${link}`;
+  history.replaceState(null, '', `${location.pathname}?${settingsQuery(demo)}`);
+  $('link').href = `${location.pathname}?${settingsQuery(true)}`;
+}
+
+function markField(key) {
+  for (const k of SETTINGS) form.elements[k].removeAttribute('aria-invalid');
+  if (key && form.elements[key]) form.elements[key].setAttribute('aria-invalid', 'true');
 }
 
 // ---------- progress ----------
 
 function resetStages() {
-  const list = $('stages');
-  list.replaceChildren(
+  $('stages').replaceChildren(
     ...STAGES.map(([key, label]) =>
       el('li', { id: `stage-${key}`, dataset: { stage: key } },
         el('span', { class: 'label' }, label),
@@ -186,11 +296,39 @@ function showError(what, detail, advice) {
   box.append(el('p', { class: 'what' }, what));
   if (detail) box.append(el('p', { class: 'detail' }, detail));
   if (advice) box.append(el('p', { class: 'advice' }, advice));
+  box.scrollIntoView({ block: 'nearest' });
+}
+
+/** A setting the converter could not use, in the page's words: which field, which way. */
+function fixAdvice(msg) {
+  const label = FIELDS[msg.setting] ?? msg.setting;
+  const field = form.elements[msg.setting];
+  const now = field ? ` (now ${field.type === 'checkbox' ? (field.checked ? 'on' : 'off') : field.value.trim() || 'empty'})` : '';
+  const again = 'then press Convert again.';
+  switch (msg.change) {
+    case 'raise':
+      return `Raise ${label} under Settings${now}, e.g. to @0.2 or a larger length in metres, ${again}`;
+    case 'at_most':
+      return `Set ${label} under Settings${now} to ${sig(Math.floor(msg.value * 1e4) / 1e4, 4)} or less, or to auto, ${again}`;
+    case 'use': {
+      const option = field?.tagName === 'SELECT' ? [...field.options].find((o) => o.value === msg.value) : null;
+      return `Set ${label} under Settings${now} to ${option ? option.textContent.trim() : msg.value}, ${again}`;
+    }
+    case 'positive':
+      return `Set ${label} under Settings${now} to a positive number or auto, ${again}`;
+    default:
+      return `Correct ${label} under Settings${now}, ${again}`;
+  }
 }
 
 function showConversionError(msg) {
   const files = msg.files ?? [];
   const label = files.length ? files.join(', ') : 'the input';
+  if (msg.kind === 'settings' && msg.setting) {
+    markField(msg.setting);
+    showError(`Could not convert ${label} with these settings: ${FIELDS[msg.setting] ?? msg.setting}.`, msg.message, fixAdvice(msg));
+    return;
+  }
   const named = files.some((f) => msg.message.includes(f));
   const detail = named || !files.length ? msg.message : `${files.join(', ')}: ${msg.message}`;
   // The core's read errors start with the file name and say where and what to fix.
@@ -201,7 +339,8 @@ function showConversionError(msg) {
       ? 'Fix the file at that place or export it again from the survey software, then drop it here again.'
       : 'Check that the files are survey exports (DXF, XYZ/CSV points, PLY, OBJ, STL), ' +
         'or change the settings (e.g. Mesh: Delaunay, another Offset or Max edge), then convert again.';
-  showError(`Could not convert ${label}.`, detail, advice);
+  // The detail names the file and the place; the title need not repeat a long name.
+  showError(inFile ? 'Could not read the file.' : `Could not convert ${label}.`, detail, advice);
 }
 
 function showWarnings(warnings) {
@@ -247,17 +386,28 @@ function download(id, bytes, name, type) {
   a.textContent = `Download ${name} (${fmtBytes(bytes.byteLength)})`;
 }
 
-function fmtBytes(n) {
-  if (n >= 1 << 20) return `${fmtNum(n / (1 << 20), 1)} MB`;
-  if (n >= 1 << 10) return `${fmtNum(n / (1 << 10), 0)} KB`;
-  return `${n} B`;
+/** No level on the page: figures, downloads and the view go (a run starts, fails or is cancelled). */
+function clearResults() {
+  for (const url of state.urls) URL.revokeObjectURL(url);
+  state.urls = [];
+  download('download-map', null);
+  download('download-torque', null);
+  $('torque-status').hidden = true;
+  $('figures').replaceChildren();
+  showWarnings([]);
+  $('results').hidden = true;
+  state.last = null;
+  state.shownId = 0;
+  state.scene = null;
+  state.viewer?.clear();
+  $('empty').hidden = false;
 }
 
 function showResult(msg, opts) {
   const { result } = msg;
   const s = result.stats;
-  for (const url of state.urls) URL.revokeObjectURL(url);
-  state.urls = [];
+  clearResults();
+  state.shownId = msg.id;
 
   download('download-map', result.map, `${opts.name}.map`, 'text/plain');
   download('download-torque', result.torque, `${opts.name}-torque.zip`, 'application/zip');
@@ -266,7 +416,6 @@ function showResult(msg, opts) {
   $('torque-status').textContent = msg.torque ? 'Packing the Torque pieces…' : '';
 
   const dl = $('figures');
-  dl.replaceChildren();
   figure(dl, 'files', 'Input', msg.files.join(', '));
   figure(dl, 'points-read', 'Points read', fmtInt(s.points_read), s.points_read);
   figure(dl, 'duplicates', 'Duplicates removed', fmtInt(s.duplicates_removed), s.duplicates_removed);
@@ -274,15 +423,14 @@ function showResult(msg, opts) {
   figure(dl, 'faces', 'Faces', fmtInt(s.faces), s.faces);
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
-  const [dx, dy, dz] = s.dimensions;
-  figure(dl, 'dimensions', 'Dimensions', `${fmtNum(dx, 1)} × ${fmtNum(dy, 1)} × ${fmtNum(dz, 1)} m`);
-  figure(dl, 'area', 'Area', `${fmtNum(s.area, 0)} m²`, s.area);
-  figure(dl, 'offset', 'Offset', `${fmtNum(s.offset, 3)} m, ${s.intruded ? 'intruded' : 'extruded'}`, s.offset);
-  figure(dl, 'scale', 'Scale', `${fmtNum(s.scale, 4)} units per m`, s.scale);
+  figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));
+  figure(dl, 'area', 'Area', fmtArea(s.area), s.area);
+  figure(dl, 'offset', 'Offset', `${fmtLength(s.offset)}, ${s.intruded ? 'intruded' : 'extruded'}`, s.offset);
+  figure(dl, 'scale', 'Scale', `${sig(s.scale)} units per m`, s.scale);
   const t = result.times;
   figure(dl, 'time', 'Time', `${fmtMs(t.total)} (per stage under Progress)`, t.total);
-  const backend = state.viewer?.backend();
-  figure(dl, 'backend', '3D view', backend === 'webgpu' ? 'WebGPU' : backend === 'webgl2' ? 'WebGL2' : 'none', backend ?? 'none');
+  const backend = state.viewer?.backend() ?? 'none';
+  figure(dl, 'backend', '3D view', backendName(backend), backend);
   const build = state.info?.build === 'threads' ? 'threaded' : 'single-threaded';
   figure(dl, 'threads', 'Threads', `${result.threads} (${build} build)`, result.threads);
 
@@ -290,7 +438,6 @@ function showResult(msg, opts) {
   showWarnings(result.warnings);
   showStageTimes(t);
   $('results').hidden = false;
-  $('results').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
   $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
   document.body.dataset.state = 'done';
 
@@ -331,7 +478,6 @@ function startWorker() {
       if (msg.type === 'ready') {
         state.info = msg;
         showBuild(msg);
-        applyDefaults(msg.defaults);
         resolve(msg);
       } else if (msg.type === 'fatal') {
         $('build').textContent = 'The converter could not start.';
@@ -373,7 +519,6 @@ function onWorkerMessage(msg) {
     showProgress(msg.stage, msg.fraction);
   } else if (msg.type === 'done') {
     const opts = state.running.opts;
-    state.shownId = msg.id;
     finishRun();
     showResult(msg, opts);
     // Then let the worker pack the Torque package (it waits, so the page gets the cores first).
@@ -385,8 +530,10 @@ function onWorkerMessage(msg) {
     const stage = state.running.stage ?? 'read';
     $(`stage-${stage}`)?.classList.add('failed');
     finishRun();
+    clearResults();
     showConversionError(msg);
-    $('status').textContent = 'Conversion failed.';
+    const label = STAGES.find(([k]) => k === stage)?.[1] ?? stage;
+    $('status').textContent = `Conversion failed (${label}).`;
     document.body.dataset.state = 'error';
     if (msg.fatal) startWorker();
   }
@@ -396,26 +543,31 @@ function finishRun() {
   state.running = null;
   $('cancel').hidden = true;
   $('convert').disabled = !state.lastInput;
-  $('demo').disabled = false;
 }
 
 async function run(input) {
   clearErrors();
+  markField(null);
+  const haveWasm = await wasmReady;
   let opts;
   try {
-    opts = options(input);
+    opts = options(input, haveWasm);
   } catch (e) {
-    showError('Check the settings.', e.message);
+    if (e instanceof SettingsError) markField(e.key);
+    showError('Check the settings.', e.message, e.key ? `Correct ${FIELDS[e.key]} under Settings, then convert again.` : '');
+    document.body.dataset.state = 'error';
     return;
   }
   if (state.running) cancel(false);
+  clearResults();
   state.lastInput = input;
   updateUrl();
   resetStages();
   const id = ++state.runId;
   const files = input.demo ? ['demo-pit.xyz'] : input.files.map((f) => f.name);
-  state.running = { id, opts, files, started: performance.now() };
+  state.running = { id, opts, files };
   document.body.dataset.state = 'running';
+  document.body.dataset.run = String(id);
   $('status').textContent = `Converting ${files.join(', ')}…`;
   $('cancel').hidden = false;
   $('convert').disabled = true;
@@ -436,6 +588,7 @@ function cancel(announce = true) {
   startWorker(); // Terminating is the only way to stop wasm mid-run.
   finishRun();
   if (announce) {
+    clearResults();
     $('status').textContent = 'Cancelled.';
     document.body.dataset.state = 'cancelled';
   }
@@ -450,41 +603,18 @@ async function runFiles(fileList) {
 
 // ---------- viewer ----------
 
-function requestRender() {
-  if (!state.viewer || state.renderQueued) return;
-  state.renderQueued = true;
-  requestAnimationFrame(() => {
-    state.renderQueued = false;
-    const v = state.viewer;
-    if (!v) return;
-    if (v.is_lost()) {
-      recoverViewer();
-      return;
-    }
-    try {
-      v.render();
-    } catch (e) {
-      console.error('render', e);
-    }
-    // The device may be lost right after a frame (a reset, or headless Chromium on WebGPU).
-    clearTimeout(state.lostCheck);
-    state.lostCheck = setTimeout(() => {
-      if (state.viewer === v && v.is_lost()) recoverViewer();
-    }, 250);
-  });
-}
+const backendName = (b) => (b === 'webgpu' ? 'WebGPU' : b === 'webgl2' ? 'WebGL2' : 'none');
 
-function fitCanvas() {
-  const canvas = $('canvas');
-  const dpr = Math.min(window.devicePixelRatio || 1, 2);
-  const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
-  const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
-  if (canvas.width !== w || canvas.height !== h) {
-    canvas.width = w;
-    canvas.height = h;
-    state.viewer?.resize(w, h);
+/** The view moved to another device (or gave up): say so. */
+function showBackend(backend, note) {
+  $('backend').textContent =
+    backend === 'none' ? `3D view unavailable${note ? `: ${note}` : ''}` : `3D view: ${backendName(backend)}${note ? ` (${note})` : ''}`;
+  document.body.dataset.backend = backend;
+  const fig = $('fig-backend');
+  if (fig) {
+    fig.textContent = backendName(backend);
+    fig.dataset.value = backend;
   }
-  requestRender();
 }
 
 function showScene() {
@@ -497,119 +627,23 @@ function showScene() {
   } catch (e) {
     console.error('viewer', e);
   }
-  requestRender();
-}
-
-/** Open a viewer on the current canvas; `prefer`: 'webgpu', 'webgl2' or undefined. */
-async function openViewer(prefer, note = '') {
-  const canvas = $('canvas');
-  fitCanvas();
-  try {
-    state.viewer = await Viewer.create(canvas, prefer);
-  } catch (e) {
-    state.viewer = null;
-    $('backend').textContent = `3D view unavailable: ${e?.message ?? e}`;
-    document.body.dataset.backend = 'none';
-    return;
-  }
-  const backend = state.viewer.backend();
-  $('backend').textContent = `3D view: ${backend === 'webgpu' ? 'WebGPU' : 'WebGL2'}${note}`;
-  document.body.dataset.backend = backend;
-  const fig = $('fig-backend');
-  if (fig) {
-    fig.textContent = backend === 'webgpu' ? 'WebGPU' : 'WebGL2';
-    fig.dataset.value = backend;
-  }
-  state.viewer.set_show_points($('show-points').checked);
-  bindCanvas(canvas);
-  fitCanvas();
-  showScene();
-}
-
-/** The GPU device is gone: a new canvas (it keeps its first context type) and WebGL2. */
-async function recoverViewer() {
-  if (state.recovering) return;
-  state.recovering = true;
-  const old = state.viewer;
-  const was = old?.backend();
-  state.viewer = null;
-  old?.free();
-  const fresh = $('canvas').cloneNode(false);
-  $('canvas').replaceWith(fresh);
-  state.resizeObserver?.disconnect();
-  state.resizeObserver = new ResizeObserver(fitCanvas);
-  state.resizeObserver.observe(fresh);
-  state.recoveries = (state.recoveries ?? 0) + 1;
-  if (state.recoveries <= 3) {
-    await openViewer('webgl2', was === 'webgpu' ? ' (WebGPU device was lost)' : ' (GPU device was reset)');
-  } else {
-    $('backend').textContent = '3D view unavailable: the GPU device keeps getting lost';
-  }
-  state.recovering = false;
-}
-
-function bindCanvas(canvas) {
-  if (canvas.dataset.bound) return;
-  canvas.dataset.bound = '1';
-  let drag = null;
-  canvas.addEventListener('pointerdown', (e) => {
-    canvas.setPointerCapture(e.pointerId);
-    drag = { x: e.clientX, y: e.clientY, pan: e.button === 1 || e.button === 2 || e.shiftKey };
-  });
-  canvas.addEventListener('pointermove', (e) => {
-    if (!drag || !state.viewer) return;
-    const dx = e.clientX - drag.x;
-    const dy = e.clientY - drag.y;
-    drag.x = e.clientX;
-    drag.y = e.clientY;
-    if (drag.pan || e.shiftKey) state.viewer.pan(dx, dy, canvas.clientHeight);
-    else state.viewer.orbit(dx, dy);
-    requestRender();
-  });
-  const end = () => (drag = null);
-  canvas.addEventListener('pointerup', end);
-  canvas.addEventListener('pointercancel', end);
-  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
-  canvas.addEventListener(
-    'wheel',
-    (e) => {
-      e.preventDefault();
-      if (!state.viewer) return;
-      const scale = e.deltaMode === 1 ? 33 : e.deltaMode === 2 ? 400 : 1;
-      state.viewer.zoom(e.deltaY * scale);
-      requestRender();
-    },
-    { passive: false },
-  );
-  canvas.addEventListener('dblclick', () => {
-    state.viewer?.reset_view();
-    requestRender();
-  });
-  canvas.addEventListener('keydown', (e) => {
-    if (!state.viewer) return;
-    const step = 20;
-    const keys = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, -step], ArrowDown: [0, step] };
-    if (keys[e.key]) {
-      e.preventDefault();
-      state.viewer.orbit(...keys[e.key]);
-    } else if (e.key === '+' || e.key === '=') state.viewer.zoom(-200);
-    else if (e.key === '-') state.viewer.zoom(200);
-    else return;
-    requestRender();
-  });
 }
 
 async function startViewer() {
-  fitCanvas();
-  try {
-    await initViewerModule();
-  } catch (e) {
-    $('backend').textContent = `3D view unavailable: ${e?.message ?? e}`;
+  if (!(await wasmReady)) {
+    showBackend('none', 'the WebAssembly module did not load');
     return;
   }
-  state.resizeObserver = new ResizeObserver(fitCanvas);
-  state.resizeObserver.observe($('canvas'));
-  await openViewer(params.get('backend') ?? undefined);
+  try {
+    state.viewer = await Viewer.create($('canvas'), params.get('backend') ?? undefined);
+  } catch (e) {
+    showBackend('none', e?.message ?? String(e));
+    return;
+  }
+  state.viewer.on_change(showBackend);
+  showBackend(state.viewer.backend(), state.viewer.note());
+  state.viewer.set_show_points($('show-points').checked);
+  showScene();
 }
 
 // ---------- wiring ----------
@@ -621,6 +655,7 @@ function wire() {
     runFiles(input.files);
     input.value = '';
   });
+  $('choose').addEventListener('click', () => input.click());
   for (const type of ['dragenter', 'dragover']) {
     document.addEventListener(type, (e) => {
       e.preventDefault();
@@ -635,27 +670,19 @@ function wire() {
     drop.classList.remove('over');
     if (e.dataTransfer?.files?.length) runFiles(e.dataTransfer.files);
   });
-  drop.addEventListener('keydown', (e) => {
-    if (e.key === 'Enter' || e.key === ' ') {
-      e.preventDefault();
-      input.click();
-    }
-  });
-  $('demo').addEventListener('click', () => run({ label: 'demo pit', demo: DEMO_GRID }));
+  $('demo').addEventListener('click', () => run({ label: 'demo pit', demo: demoGrid }));
   form.addEventListener('submit', (e) => {
     e.preventDefault();
     if (state.lastInput) run(state.lastInput);
   });
-  form.addEventListener('change', updateUrl);
+  form.addEventListener('change', (e) => {
+    e.target.removeAttribute?.('aria-invalid');
+    $('notices').replaceChildren();
+    updateUrl();
+  });
   $('cancel').addEventListener('click', () => cancel());
-  $('show-points').addEventListener('change', (e) => {
-    state.viewer?.set_show_points(e.target.checked);
-    requestRender();
-  });
-  $('reset-view').addEventListener('click', () => {
-    state.viewer?.reset_view();
-    requestRender();
-  });
+  $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
+  $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
 }
 
 // A read-only handle for the browser tests and the timing script.
@@ -669,16 +696,18 @@ window.quarry = Object.freeze({
   get last() {
     return state.last;
   },
-  requestRender,
+  requestRender: () => state.viewer?.request_render(),
+  checkSetting: (key, value) => check_setting(key, value),
 });
 
-settingsFromUrl();
 resetStages();
 wire();
-updateUrl();
 startWorker();
 startViewer();
-if (params.get('demo') === 'pit') {
-  const grid = Number(params.get('grid')) || DEMO_GRID;
-  run({ label: 'demo pit', demo: grid });
-}
+wasmReady.then((haveWasm) => {
+  if (haveWasm) loadDefaults();
+  settingsFromUrl(haveWasm);
+  updateUrl();
+  document.body.dataset.settings = 'ready';
+  if (params.get('demo') === 'pit') run({ label: 'demo pit', demo: demoGrid });
+});

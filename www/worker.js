@@ -9,7 +9,9 @@
 //                 {type: 'done', id, result, files, torque}  (torque: a package follows)
 //                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
 // page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
-//                 {type: 'error', id, message, files, fatal}
+//                 {type: 'error', id, message, files, fatal, kind, setting?, change?, value?}
+//                   (kind 'settings': the setting named, as in the URL, is at fault; see
+//                   crates/web/src/worker.rs)
 //                 {type: 'fatal', message}            (the worker cannot start)
 
 let wasm = null;
@@ -80,7 +82,9 @@ function convert({ id, files, demo, options }) {
     const panic = wasm.take_panic();
     const fatal = !!panic || e instanceof WebAssembly.RuntimeError;
     const message = panic ?? (fatal ? `internal error (${e.message}); please report it with the input file` : e?.message ?? String(e));
-    postMessage({ type: 'error', id, message, files: names, fatal });
+    // kind 'settings': the setting named (as in the URL) is at fault, not the file.
+    const fix = fatal ? {} : { kind: e?.kind, setting: e?.setting, change: e?.change, value: e?.value };
+    postMessage({ type: 'error', id, message, files: names, fatal, ...fix });
     if (fatal) close(); // The module may be broken after a trap: the page starts a new worker.
     return;
   }

@@ -16,6 +16,7 @@ import {
   nonBackgroundShare,
   server,
   settled,
+  viewHash,
 } from './lib.mjs';
 
 const TIMEOUT = { timeout: 240_000 };
@@ -80,13 +81,7 @@ test('a file from the file input converts; the .map matches the page figures and
     await page.screenshot({ path: path.join(OUTPUT, 'page.png') });
 
     // Drag rotates, the wheel zooms, a double click goes back to the default view.
-    const view = async () =>
-      page.evaluate(async () => {
-        const px = await window.quarry.viewer.read_pixels();
-        let h = 0;
-        for (let i = 0; i < px.length; i += 7) h = (h * 31 + px[i]) >>> 0;
-        return h;
-      });
+    const view = () => viewHash(page);
     const box = await page.locator('#canvas').boundingBox();
     const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
     const initial = await view();

@@ -157,3 +157,42 @@ export async function download(page, selector) {
   const file = await dl.path();
   return { name: dl.suggestedFilename(), bytes: fs.readFileSync(file) };
 }
+
+/**
+ * A generated pit as an ASCII point file: `n` x `n` points `spacing` metres apart, a
+ * bowl `depth` metres deep (the tests' small, tiny and large inputs).
+ */
+export function pitPoints(n, spacing = 1, depth = n / 4) {
+  const lines = [];
+  const c = (n - 1) / 2;
+  for (let i = 0; i < n; i++) {
+    for (let j = 0; j < n; j++) {
+      const r2 = ((i - c) ** 2 + (j - c) ** 2) / (c * c);
+      // A little deterministic jitter keeps the Delaunay mesh out of grid ties.
+      const jx = (((i * 7919 + j * 104729) % 97) / 97 - 0.5) * 0.1 * spacing;
+      const jy = (((i * 104729 + j * 7919) % 89) / 89 - 0.5) * 0.1 * spacing;
+      const z = -depth * Math.max(0, 1 - r2);
+      lines.push(`${(i * spacing + jx).toPrecision(9)} ${(j * spacing + jy).toPrecision(9)} ${z.toPrecision(9)}`);
+    }
+  }
+  return Buffer.from(`${lines.join('\n')}\n`);
+}
+
+/** Wait until the page has read its URL, started its converter and opened its view. */
+export async function pageReady(page) {
+  await page.waitForFunction(
+    () => document.body.dataset.settings === 'ready' && window.quarry?.info && window.quarry.viewer && !window.quarry.viewer.is_lost(),
+    null,
+    { timeout: 60_000 },
+  );
+}
+
+/** A hash of the view, read back from the GPU (a WebGPU canvas is blank in screenshots). */
+export function viewHash(page) {
+  return page.evaluate(async () => {
+    const px = await window.quarry.viewer.read_pixels();
+    let h = 0;
+    for (let i = 0; i < px.length; i += 7) h = (h * 31 + px[i]) >>> 0;
+    return h;
+  });
+}

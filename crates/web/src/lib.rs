@@ -9,7 +9,8 @@
 //!      │                          quarry_core::pipeline::convert  (rayon pool when threaded)
 //!      │◀── progress, result (Uint8Array, Float32Array, stats, warnings, stage times)
 //!      ▼
-//!  Viewer (wgpu: WebGPU, else WebGL2) on the page's canvas
+//!  Viewer (wgpu: WebGPU, else WebGL2) on the page's canvas: it listens to the canvas
+//!  itself (gloo-events) and recovers from a lost GPU device on a new canvas
 //! ```
 //!
 //! Two builds: single-threaded (stable, page + worker, with the viewer) and threaded
@@ -17,10 +18,11 @@
 //! when the page is cross-origin isolated.
 //!
 //! Everything that touches JavaScript is compiled for `wasm32` only; the pure parts
-//! ([`buffers`], [`camera`]) build and test natively too.
+//! ([`buffers`], [`camera`], [`controls`]) build and test natively too.
 
 pub mod buffers;
 pub mod camera;
+pub mod controls;
 
 #[cfg(target_arch = "wasm32")]
 mod panic;
@@ -34,7 +36,7 @@ pub use panic::{install_panic_hook, take_panic};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
-pub use worker::{convert, default_options, demo, thread_count, torque_package, version};
+pub use worker::{check_setting, convert, default_options, demo, thread_count, torque_package, version};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

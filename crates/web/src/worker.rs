@@ -3,7 +3,7 @@
 use crate::buffers::{indices_u32, positions_f32};
 use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
 use quarry_core::demo::{self, PitOptions};
-use quarry_core::pipeline::{self, ConvertOptions, Input};
+use quarry_core::pipeline::{self, Change, ConvertError, ConvertOptions, Fix, Input};
 use quarry_core::solid::Level;
 use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::{Progress, Stage, StageTimes};
@@ -78,12 +78,75 @@ fn inputs(files: &Array) -> Result<Vec<Input>, JsError> {
     Ok(out)
 }
 
-/// Options from JS (`undefined`/`null` = defaults); same names as the URL query.
-fn options(value: JsValue) -> Result<ConvertOptions, JsError> {
+/// An `Error` with the message, and what the page needs to word the fix itself:
+/// `kind` (`"settings"` or `"input"`), and for a setting its name (`setting`, as in
+/// the URL), `change` (`"raise"`, `"at_most"`, `"use"`, `"positive"`, `"valid"`) and
+/// `value` (the limit or the value to use).
+fn error(message: &str, fix: Option<(&str, &str, JsValue)>) -> JsValue {
+    let e = js_sys::Error::new(message);
+    let _ = Reflect::set(&e, &"kind".into(), &(if fix.is_some() { "settings" } else { "input" }).into());
+    if let Some((setting, change, value)) = fix {
+        let _ = Reflect::set(&e, &"setting".into(), &setting.into());
+        let _ = Reflect::set(&e, &"change".into(), &change.into());
+        let _ = Reflect::set(&e, &"value".into(), &value);
+    }
+    e.into()
+}
+
+fn convert_error(e: &ConvertError) -> JsValue {
+    let fix = e.fix().map(|Fix { setting, change }| match change {
+        Change::Raise => (setting, "raise", JsValue::UNDEFINED),
+        Change::AtMost(x) => (setting, "at_most", JsValue::from_f64(x)),
+        Change::Use(v) => (setting, "use", JsValue::from_str(v)),
+        Change::Positive => (setting, "positive", JsValue::UNDEFINED),
+    });
+    error(&e.to_string(), fix)
+}
+
+/// The settings' names (the fields of `ConvertOptions`, as serialised).
+fn setting_names() -> Vec<String> {
+    match to_js(&ConvertOptions::default()) {
+        Ok(defaults) => js_sys::Object::keys(&defaults.into()).iter().filter_map(|k| k.as_string()).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// Why `value` is not a valid `name` setting, in the core's words; `None` when it is.
+fn setting_problem(name: &str, value: &JsValue) -> Option<String> {
+    if !setting_names().iter().any(|n| n == name) {
+        return Some(format!("there is no setting called {name}"));
+    }
+    let one = Object::new();
+    let _ = Reflect::set(&one, &JsValue::from_str(name), value);
+    serde_wasm_bindgen::from_value::<ConvertOptions>(one.into()).err().map(|e| e.to_string())
+}
+
+/// Options from JS (`undefined`/`null` = defaults); same names as the URL query. A bad
+/// value is named by its setting.
+fn options(value: JsValue) -> Result<ConvertOptions, JsValue> {
     if value.is_undefined() || value.is_null() {
         return Ok(ConvertOptions::default());
     }
-    serde_wasm_bindgen::from_value(value).map_err(|e| JsError::new(&format!("options: {e}")))
+    serde_wasm_bindgen::from_value(value.clone()).map_err(|e| {
+        let object: Object = value.unchecked_into();
+        let bad = js_sys::Object::entries(&object).iter().find_map(|entry| {
+            let entry: Array = entry.unchecked_into();
+            let name = entry.get(0).as_string()?;
+            setting_problem(&name, &entry.get(1)).map(|why| (name, why))
+        });
+        match bad {
+            Some((name, why)) => error(&format!("{name}: {why}"), Some((&name, "valid", JsValue::UNDEFINED))),
+            None => error(&format!("options: {e}"), None),
+        }
+    })
+}
+
+/// Check one setting as the converter reads it: `name` as in the URL (`offset`,
+/// `side`, `mesh`, `max_edge`, `scale`, `torque`, `name`), `value` as `convert` takes
+/// it. Returns why it is not valid, in the core's words, or `undefined` when it is.
+#[wasm_bindgen]
+pub fn check_setting(name: &str, value: JsValue) -> Option<String> {
+    setting_problem(name, &value)
 }
 
 /// Run the whole pipeline.
@@ -96,16 +159,18 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsError> {
 /// times: {read, cloud, reconstruct, repair, solid, write, total} (ms), threads}`.
 ///
 /// # Errors
-/// The core's message, unchanged (it names the file, line and what to do).
+/// An `Error` with the core's message, unchanged (it names the file, line and what is
+/// wrong), and for a setting at fault `kind: "settings"`, `setting`, `change` and `value`
+/// (see [`ConvertError::fix`]), so the page can word the fix as its own field.
 #[wasm_bindgen]
-pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) -> Result<JsValue, JsError> {
+pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) -> Result<JsValue, JsValue> {
     let start = now_ms();
     let inputs = inputs(files)?;
     let opts = options(options_value)?;
     let mut progress = TimedProgress { callback: on_progress, times: StageTimes::default() };
     let result = pipeline::convert(&inputs, &opts, &mut progress);
     let end = now_ms();
-    let products = result.map_err(|e| JsError::new(&e.to_string()))?;
+    let products = result.map_err(|e| convert_error(&e))?;
 
     let out = Object::new();
     set(&out, "map", &Uint8Array::from(products.map.as_slice()).into())?;

@@ -5,7 +5,11 @@
 //! - the .map and Torque .zip made in wasm are byte-identical to the native run
 //!   (figures in tests/cases/demo-pit-40/expected.toml, written from the native CLI);
 //! - the viewer draws the demo surface on WebGL2 and WebGPU (pixels read back from a
-//!   texture: a WebGPU canvas is blank in headless screenshots).
+//!   texture: a WebGPU canvas is blank in headless screenshots);
+//! - the viewer listens to its canvas itself (keys, drags, the wheel), and after a lost
+//!   device it draws on a new canvas with WebGL2 and listens to that one;
+//! - settings errors carry the setting's name for the page; `check_setting` uses the
+//!   core's own parsers.
 #![cfg(target_arch = "wasm32")]
 
 use js_sys::{Array, Float32Array, Object, Reflect, Uint8Array, Uint32Array};
@@ -97,7 +101,7 @@ fn worker_api_matches_native_and_reports_progress() {
     let options = Object::new();
     let result = match quarry_web::convert(&demo_files(), options.into(), cb.as_ref().unchecked_ref()) {
         Ok(r) => r,
-        Err(e) => panic!("convert failed: {:?}", JsValue::from(e)),
+        Err(e) => panic!("convert failed: {:?}", e),
     };
     let map = Uint8Array::new(&get(&result, "map")).to_vec();
     assert_eq!(format!("{:016x}", fnv1a64(&map)), expected("map_fnv1a64"));
@@ -128,7 +132,7 @@ fn torque_package_after_convert_matches_native() {
     let _ = Reflect::set(&options, &"torque".into(), &JsValue::FALSE);
     let result = match quarry_web::convert(&demo_files(), options.into(), cb.as_ref().unchecked_ref()) {
         Ok(r) => r,
-        Err(e) => panic!("convert failed: {:?}", JsValue::from(e)),
+        Err(e) => panic!("convert failed: {:?}", e),
     };
     assert!(get(&result, "torque").is_undefined(), "no package when torque is off");
     let pkg = match quarry_web::torque_package("quarry") {
@@ -150,7 +154,7 @@ fn worker_api_error_names_the_file() {
     match quarry_web::convert(&Array::of1(&file), JsValue::UNDEFINED, &noop) {
         Ok(_) => panic!("garbage converted"),
         Err(e) => {
-            let msg = get(&JsValue::from(e), "message").as_string().unwrap_or_default();
+            let msg = get(&e, "message").as_string().unwrap_or_default();
             assert!(msg.contains("broken.dxf"), "{msg}");
         }
     }
@@ -159,16 +163,23 @@ fn worker_api_error_names_the_file() {
     assert!(quarry_web::convert(&demo_files(), bad.into(), &noop).is_err(), "a bad option is an error");
 }
 
-fn canvas(size: u32) -> web_sys::HtmlCanvasElement {
+/// A canvas of `size` x `size` pixels, on the page or (`shown: false`) off it: the viewer
+/// draws only what is shown, and headless Chromium loses a WebGPU device that presents
+/// a frame, so the drawing tests read back from canvases off the page.
+fn canvas_of(size: u32, shown: bool) -> web_sys::HtmlCanvasElement {
     let document = web_sys::window().and_then(|w| w.document()).expect("a document");
     let canvas: web_sys::HtmlCanvasElement =
         document.create_element("canvas").expect("canvas").dyn_into().expect("a canvas element");
     canvas.set_width(size);
     canvas.set_height(size);
-    if let Some(body) = document.body() {
+    if shown && let Some(body) = document.body() {
         let _ = body.append_child(&canvas);
     }
     canvas
+}
+
+fn canvas(size: u32) -> web_sys::HtmlCanvasElement {
+    canvas_of(size, true)
 }
 
 /// The demo surface (grid 40) as GPU arrays.
@@ -226,7 +237,7 @@ async fn renders_surface(viewer: &mut Viewer) {
 
 #[wasm_bindgen_test]
 async fn viewer_webgl2_draws_the_pit() {
-    let mut viewer = match Viewer::new(canvas(160), Some("webgl2".into())).await {
+    let mut viewer = match Viewer::new(canvas_of(160, false), Some("webgl2".into())).await {
         Ok(v) => v,
         Err(e) => panic!("no WebGL2 viewer: {:?}", JsValue::from(e)),
     };
@@ -236,7 +247,7 @@ async fn viewer_webgl2_draws_the_pit() {
 
 #[wasm_bindgen_test]
 async fn viewer_webgpu_draws_the_pit() {
-    let mut viewer = match Viewer::new(canvas(160), Some("webgpu".into())).await {
+    let mut viewer = match Viewer::new(canvas_of(160, false), Some("webgpu".into())).await {
         Ok(v) => v,
         Err(e) => {
             let msg = get(&JsValue::from(e), "message").as_string().unwrap_or_default();
@@ -246,4 +257,178 @@ async fn viewer_webgpu_draws_the_pit() {
     };
     assert_eq!(viewer.backend(), "webgpu");
     renders_surface(&mut viewer).await;
+}
+
+/// Dispatch a DOM event on `target`: `kind` is the constructor (`KeyboardEvent`,
+/// `PointerEvent`, `WheelEvent`, `MouseEvent`), `init` its options as JSON.
+fn dispatch(target: &web_sys::HtmlCanvasElement, kind: &str, event: &str, init: &str) {
+    let f = js_sys::Function::new_with_args(
+        "t, kind, type, init",
+        "t.dispatchEvent(new globalThis[kind](type, Object.assign({bubbles: true, cancelable: true}, JSON.parse(init))))",
+    );
+    let args = Array::of4(&target.into(), &kind.into(), &event.into(), &init.into());
+    if let Err(e) = f.apply(&JsValue::NULL, &args) {
+        panic!("dispatch {kind} {event}: {e:?}");
+    }
+}
+
+fn yaw(viewer: &Viewer) -> f32 {
+    viewer.camera()[0]
+}
+
+async fn sleep_ms(ms: u32) {
+    let promise = js_sys::Promise::new(&mut |resolve, _| {
+        let f = js_sys::Function::new_with_args("r, ms", "setTimeout(r, ms)");
+        let _ = f.call2(&JsValue::NULL, &resolve, &JsValue::from(ms));
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}
+
+/// Keys, drags, the wheel and double clicks on the canvas move the camera.
+async fn input_turns_the_view(viewer: &Viewer, canvas: &web_sys::HtmlCanvasElement) {
+    let before = viewer.camera();
+    dispatch(canvas, "KeyboardEvent", "keydown", r#"{"key":"ArrowLeft"}"#);
+    let step = quarry_web::controls::KEY_STEP * quarry_web::camera::Camera::ORBIT_SPEED;
+    assert!(
+        (yaw(viewer) - (before[0] + step)).abs() < 1e-5,
+        "ArrowLeft turns: {:?} -> {:?}",
+        before,
+        viewer.camera()
+    );
+    let turned = yaw(viewer);
+    dispatch(
+        canvas,
+        "PointerEvent",
+        "pointerdown",
+        r#"{"pointerId":7,"clientX":10,"clientY":10,"button":0}"#,
+    );
+    dispatch(canvas, "PointerEvent", "pointermove", r#"{"pointerId":7,"clientX":60,"clientY":10}"#);
+    dispatch(canvas, "PointerEvent", "pointerup", r#"{"pointerId":7,"clientX":60,"clientY":10}"#);
+    let dragged = turned - 50.0 * quarry_web::camera::Camera::ORBIT_SPEED;
+    assert!((yaw(viewer) - dragged).abs() < 1e-5, "a drag turns: {} -> {}", turned, yaw(viewer));
+    dispatch(canvas, "PointerEvent", "pointermove", r#"{"pointerId":7,"clientX":90,"clientY":10}"#);
+    assert!((yaw(viewer) - dragged).abs() < 1e-5, "no turning after the button is up");
+    let distance = viewer.camera()[2];
+    dispatch(canvas, "WheelEvent", "wheel", r#"{"deltaY":120}"#);
+    assert!(viewer.camera()[2] > distance, "the wheel zooms out");
+    dispatch(canvas, "MouseEvent", "dblclick", "{}");
+    assert!((yaw(viewer) - quarry_web::camera::Camera::DEFAULT_YAW).abs() < 1e-6, "a double click resets");
+}
+
+#[wasm_bindgen_test]
+async fn viewer_listens_to_its_canvas() {
+    let canvas = canvas(160);
+    let mut viewer = match Viewer::new(canvas.clone(), Some("webgl2".into())).await {
+        Ok(v) => v,
+        Err(e) => panic!("no WebGL2 viewer: {:?}", JsValue::from(e)),
+    };
+    let (positions, indices) = demo_surface();
+    if let Err(e) = viewer.set_mesh(&positions, &indices) {
+        panic!("set_mesh: {:?}", JsValue::from(e));
+    }
+    input_turns_the_view(&viewer, &canvas).await;
+    // Keys the view does not use are left to the page.
+    let before = viewer.camera();
+    dispatch(&canvas, "KeyboardEvent", "keydown", r#"{"key":"Tab"}"#);
+    dispatch(&canvas, "KeyboardEvent", "keydown", r#"{"key":"ArrowLeft","ctrlKey":true}"#);
+    assert_eq!(viewer.camera(), before);
+}
+
+/// Wait until the viewer has recovered `n` times and draws again.
+async fn recovered(viewer: &Viewer, n: u32) {
+    for _ in 0..500 {
+        if viewer.recoveries() >= n && !viewer.is_lost() {
+            return;
+        }
+        sleep_ms(20).await;
+    }
+    panic!("no recovery {n} after 10 s: backend {}, note {}", viewer.backend(), viewer.note());
+}
+
+/// After a lost device the view draws on a new canvas with WebGL2, in the old one's
+/// place, and listens to the new canvas (the old one's listeners are gone with it).
+async fn recovers_and_listens(mut viewer: Viewer) -> Viewer {
+    // Headless Chromium may lose a presented WebGPU device by itself: start settled.
+    recovered(&viewer, viewer.recoveries()).await;
+    let old = viewer.canvas();
+    let was = viewer.backend();
+    let n = viewer.recoveries() + 1;
+    viewer.lose_device();
+    recovered(&viewer, n).await;
+    assert_eq!(viewer.backend(), "webgl2", "after losing {was}");
+    assert_eq!(
+        viewer.note(),
+        if was == "webgpu" { "WebGPU device was lost" } else { "GPU device was reset" }
+    );
+    let fresh = viewer.canvas();
+    assert!(JsValue::from(&fresh) != JsValue::from(&old), "a new canvas");
+    assert!(old.parent_node().is_none(), "the old canvas left the page");
+    assert_eq!(fresh.id(), old.id(), "the new canvas keeps the old one's attributes");
+    assert!(fresh.parent_node().is_some(), "in the old one's place");
+
+    let before = viewer.camera();
+    dispatch(&old, "KeyboardEvent", "keydown", r#"{"key":"ArrowLeft"}"#);
+    assert_eq!(viewer.camera(), before, "the old canvas no longer drives the view");
+    input_turns_the_view(&viewer, &fresh).await;
+
+    // The same scene, drawn: top-down, the centre is the blue pit floor.
+    viewer.set_view(-90.0, 90.0);
+    let px = read(&mut viewer).await;
+    let c = (80 * 160 + 80) * 4;
+    assert!(px[c + 2] > px[c] + 40, "the pit floor is drawn after recovery: {:?}", &px[c..c + 4]);
+    viewer
+}
+
+#[wasm_bindgen_test]
+async fn viewer_recovers_from_a_lost_device_with_its_input() {
+    let canvas = canvas(160);
+    canvas.set_id("recovering-view");
+    let _ = canvas.set_attribute("tabindex", "0");
+    // WebGPU when the browser has it (the loss the page meets in headless Chromium),
+    // then WebGL2 lost in turn.
+    let mut viewer = match Viewer::new(canvas, None).await {
+        Ok(v) => v,
+        Err(e) => panic!("no viewer: {:?}", JsValue::from(e)),
+    };
+    log(&format!("recovery test starts on {}", viewer.backend()));
+    let (positions, indices) = demo_surface();
+    if let Err(e) = viewer.set_mesh(&positions, &indices) {
+        panic!("set_mesh: {:?}", JsValue::from(e));
+    }
+    let viewer = recovers_and_listens(viewer).await;
+    let viewer = recovers_and_listens(viewer).await;
+    assert!(viewer.recoveries() >= 2);
+}
+
+#[wasm_bindgen_test]
+fn settings_errors_name_the_setting() {
+    let noop = js_sys::Function::new_no_args("");
+    let thin = Object::new();
+    let _ = Reflect::set(&thin, &"offset".into(), &"0.00001".into());
+    let e = match quarry_web::convert(&demo_files(), thin.into(), &noop) {
+        Ok(_) => panic!("converted with a 0.00001 offset"),
+        Err(e) => e,
+    };
+    assert_eq!(get(&e, "kind").as_string().as_deref(), Some("settings"));
+    assert_eq!(get(&e, "setting").as_string().as_deref(), Some("offset"));
+    assert_eq!(get(&e, "change").as_string().as_deref(), Some("raise"));
+    let message = get(&e, "message").as_string().unwrap_or_default();
+    assert!(message.contains("offset 0.00001") && !message.contains("--"), "{message}");
+
+    let bad = Object::new();
+    let _ = Reflect::set(&bad, &"side".into(), &"sideways".into());
+    let e = match quarry_web::convert(&demo_files(), bad.into(), &noop) {
+        Ok(_) => panic!("converted sideways"),
+        Err(e) => e,
+    };
+    assert_eq!(get(&e, "setting").as_string().as_deref(), Some("side"), "{:?}", get(&e, "message"));
+
+    assert_eq!(quarry_web::check_setting("offset", "@0.2".into()), None);
+    assert_eq!(quarry_web::check_setting("max_edge", "none".into()), None);
+    assert_eq!(quarry_web::check_setting("side", "intrude".into()), None);
+    let why = quarry_web::check_setting("offset", "abc".into()).unwrap_or_default();
+    assert!(why.contains("'abc' is not a length"), "{why}");
+    let why = quarry_web::check_setting("side", "sideways".into()).unwrap_or_default();
+    assert!(why.contains("sideways") && why.contains("intrude"), "{why}");
+    assert!(quarry_web::check_setting("colour", "red".into()).is_some());
 }

@@ -1,20 +1,40 @@
-//! The 3D view on the page: WebGPU when the browser gives an adapter, else WebGL2.
+//! wgpu on one canvas: WebGPU when the browser gives an adapter, else WebGL2.
 //!
-//! The surface is coloured by height with directional shading; the points can be shown
-//! on top. A WebGPU canvas comes out blank in headless screenshots, so [`Viewer::read_pixels`]
-//! renders the same frame into a texture and reads it back (used by the tests).
+//! Draws the [`Scene`] from a [`Camera`]: the surface coloured by height with directional
+//! shading, the points on top. Knows nothing of input or of the page; the [`super::Viewer`]
+//! opens a new one (on a new canvas) when the device is lost. A WebGPU canvas comes out
+//! blank in headless screenshots, so [`Gpu::read_pixels`] renders the same frame into a
+//! texture and reads it back (used by the tests).
 
-use crate::buffers::{bounds_f32, indices_valid};
 use crate::camera::Camera;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use js_sys::{Float32Array, Uint8Array, Uint32Array};
+use js_sys::Reflect;
 use std::cell::Cell;
 use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use wasm_bindgen::prelude::*;
+use wasm_bindgen::{JsCast, JsValue};
 use web_sys::HtmlCanvasElement;
+
+/// The window event the device-lost callback sends (the callback must be `Send`, so it
+/// cannot reach the viewer itself; the viewer listens and checks its own device).
+pub(super) const LOST_EVENT: &str = "quarry-gpu-lost";
+
+/// What is shown, kept on the CPU so a new device (after a loss) can show it again.
+#[derive(Default)]
+pub(super) struct Scene {
+    /// Surface vertices, xyz f32 (origin-shifted).
+    pub positions: Vec<f32>,
+    /// Surface triangles.
+    pub indices: Vec<u32>,
+    /// Points, xyz f32.
+    pub points: Vec<f32>,
+    /// Draw the points over the surface (they are always drawn when there is none).
+    pub show_points: bool,
+    /// Lowest and highest z, for the colour ramp.
+    pub heights: [f32; 2],
+}
 
 /// Clear colour (a dark slate), also what the tests call background.
 const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.07, g: 0.08, b: 0.10, a: 1.0 };
@@ -43,37 +63,6 @@ struct Drawable {
     vertices: wgpu::Buffer,
     indices: Option<wgpu::Buffer>,
     count: u32,
-}
-
-/// The 3D view. Create with `await Viewer.create(canvas)`.
-#[wasm_bindgen]
-pub struct Viewer {
-    canvas: HtmlCanvasElement,
-    /// Kept alive for the surface's sake.
-    _instance: wgpu::Instance,
-    surface: wgpu::Surface<'static>,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    config: wgpu::SurfaceConfiguration,
-    depth: wgpu::TextureView,
-    surface_pipeline: wgpu::RenderPipeline,
-    points_pipeline: wgpu::RenderPipeline,
-    uniforms: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    mesh: Option<Drawable>,
-    points: Option<Drawable>,
-    show_points: bool,
-    heights: [f32; 2],
-    bounds: Option<([f32; 3], [f32; 3])>,
-    camera: Camera,
-    backend: &'static str,
-    /// Set when the browser takes the GPU device away (driver reset; headless Chromium
-    /// does it when a WebGPU canvas is presented). The page then opens a new viewer.
-    lost: Arc<AtomicBool>,
-}
-
-fn js_err(e: impl std::fmt::Display) -> JsError {
-    JsError::new(&e.to_string())
 }
 
 struct Opened {
@@ -184,36 +173,37 @@ fn pipeline(
     })
 }
 
-/// Resolve after `ms` milliseconds (window or worker).
-async fn sleep(ms: i32) {
-    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
-        let set_timeout = js_sys::Reflect::get(&js_sys::global(), &JsValue::from_str("setTimeout"))
-            .ok()
-            .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
-        match set_timeout {
-            Some(f) => {
-                let _ = f.call2(&JsValue::NULL, &resolve, &JsValue::from(ms));
-            }
-            None => {
-                let _ = resolve.call0(&JsValue::NULL);
-            }
-        }
-    });
-    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+/// The GPU side of the view on one canvas.
+pub(super) struct Gpu {
+    /// Kept alive for the surface's and the device's sake.
+    _instance: wgpu::Instance,
+    _adapter: wgpu::Adapter,
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    depth: wgpu::TextureView,
+    surface_pipeline: wgpu::RenderPipeline,
+    points_pipeline: wgpu::RenderPipeline,
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    mesh: Option<Drawable>,
+    points: Option<Drawable>,
+    /// `"webgpu"` or `"webgl2"`.
+    pub backend: &'static str,
+    /// Set when the browser takes the device away (a driver reset, `device.destroy()`,
+    /// a lost WebGL context).
+    lost: Arc<AtomicBool>,
 }
 
-#[wasm_bindgen]
-impl Viewer {
-    /// Open the viewer on `canvas`. `prefer`: `"webgpu"` (WebGPU only), `"webgl2"`
-    /// (WebGL2 only) or anything else / `undefined` (WebGPU, else WebGL2).
+impl Gpu {
+    /// Open the GPU on `canvas`. `prefer`: `"webgpu"` (WebGPU only), `"webgl2"` (WebGL2
+    /// only) or anything else (WebGPU, else WebGL2).
     ///
     /// # Errors
-    /// When the browser offers neither WebGPU nor WebGL2.
-    #[wasm_bindgen(js_name = create)]
-    pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
-        let prefer = prefer.unwrap_or_default();
-        let Opened { instance, surface, adapter, backend } =
-            open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+    /// When the browser offers neither, or the device cannot be made.
+    pub async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Gpu, String> {
+        let Opened { instance, surface, adapter, backend } = open(canvas, prefer).await?;
         let base = if backend == "webgl2" {
             wgpu::Limits::downlevel_webgl2_defaults()
         } else {
@@ -226,7 +216,7 @@ impl Viewer {
                 ..Default::default()
             })
             .await
-            .map_err(js_err)?;
+            .map_err(|e| e.to_string())?;
         device.on_uncaptured_error(Arc::new(|e: wgpu::Error| {
             web_sys::console::error_1(&JsValue::from_str(&format!("viewer GPU error: {e}")));
         }));
@@ -237,13 +227,18 @@ impl Viewer {
             web_sys::console::warn_1(&JsValue::from_str(&format!(
                 "viewer: GPU device lost ({reason:?}): {message}"
             )));
+            if let Some(window) = web_sys::window()
+                && let Ok(event) = web_sys::Event::new(LOST_EVENT)
+            {
+                let _ = window.dispatch_event(&event);
+            }
         });
 
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
         let mut config = surface
             .get_default_config(&adapter, width, height)
-            .ok_or_else(|| JsError::new("the canvas cannot be rendered to by this adapter"))?;
+            .ok_or_else(|| "the canvas cannot be rendered to by this adapter".to_string())?;
         // A linear (non-sRGB) format, so both backends give the same pixel values.
         let caps = surface.get_capabilities(&adapter);
         if let Some(&f) = caps.formats.iter().find(|f| !f.is_srgb()) {
@@ -299,10 +294,9 @@ impl Viewer {
             wgpu::PrimitiveTopology::PointList,
         );
         let depth = depth_view(&device, width, height);
-        let camera = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), width as f32 / height as f32);
-        Ok(Viewer {
-            canvas,
+        Ok(Gpu {
             _instance: instance,
+            _adapter: adapter,
             surface,
             device,
             queue,
@@ -314,104 +308,52 @@ impl Viewer {
             bind_group,
             mesh: None,
             points: None,
-            show_points: false,
-            heights: [-1.0, 1.0],
-            bounds: None,
-            camera,
             backend,
             lost,
         })
     }
 
-    /// `"webgpu"` or `"webgl2"`.
-    pub fn backend(&self) -> String {
-        self.backend.to_string()
-    }
-
-    /// Whether the GPU device is gone: nothing draws any more; open a new viewer on a
-    /// new canvas (a canvas keeps its first context type).
+    /// Whether the device is gone: nothing draws any more.
     pub fn is_lost(&self) -> bool {
         self.lost.load(Ordering::SeqCst)
     }
 
-    /// Show the surface: `positions` xyz (origin-shifted f32), `indices` in triangles.
-    /// Frames the camera on it.
-    ///
-    /// # Errors
-    /// When an index is out of range or the arrays are not whole triples.
-    pub fn set_mesh(&mut self, positions: &Float32Array, indices: &Uint32Array) -> Result<(), JsError> {
-        let p = positions.to_vec();
-        let i = indices.to_vec();
-        if !p.len().is_multiple_of(3) || !indices_valid(&i, p.len() / 3) {
-            return Err(JsError::new(
-                "set_mesh: positions must be xyz triples and indices whole triangles within them",
-            ));
+    /// Note a loss the device itself does not report (a lost WebGL context).
+    pub fn mark_lost(&self) {
+        self.lost.store(true, Ordering::SeqCst);
+    }
+
+    /// Take the device away as a driver reset would (a debug hook for the tests):
+    /// `device.destroy()` on WebGPU, `WEBGL_lose_context` on WebGL2.
+    pub fn lose(&self, canvas: &HtmlCanvasElement) {
+        if self.backend == "webgpu" {
+            self.device.destroy();
+            return;
         }
-        self.mesh = self.upload(&p, Some(&i), "surface");
-        if let Some((lo, hi)) = bounds_f32(&p) {
-            self.frame(lo, hi);
+        let context = canvas.get_context("webgl2").ok().flatten().map(JsValue::from);
+        let call = |target: &JsValue, name: &str, arg: Option<&JsValue>| -> Option<JsValue> {
+            let f =
+                Reflect::get(target, &JsValue::from_str(name)).ok()?.dyn_into::<js_sys::Function>().ok()?;
+            match arg {
+                Some(a) => f.call1(target, a).ok(),
+                None => f.call0(target).ok(),
+            }
+        };
+        let extension =
+            context.and_then(|c| call(&c, "getExtension", Some(&JsValue::from_str("WEBGL_lose_context"))));
+        match extension.filter(|e| !e.is_null() && !e.is_undefined()) {
+            Some(e) => {
+                let _ = call(&e, "loseContext", None);
+            }
+            // No extension: at least stop drawing, so the viewer opens a new context.
+            None => self.mark_lost(),
         }
-        Ok(())
     }
 
-    /// Show points (xyz f32); framed only when there is no surface.
-    ///
-    /// # Errors
-    /// When the array is not whole triples.
-    pub fn set_points(&mut self, positions: &Float32Array) -> Result<(), JsError> {
-        let p = positions.to_vec();
-        if !p.len().is_multiple_of(3) {
-            return Err(JsError::new("set_points: positions must be xyz triples"));
-        }
-        self.points = self.upload(&p, None, "points");
-        if self.mesh.is_none()
-            && let Some((lo, hi)) = bounds_f32(&p)
-        {
-            self.frame(lo, hi);
-        }
-        Ok(())
-    }
-
-    /// Remove the surface and points.
-    pub fn clear(&mut self) {
-        self.mesh = None;
-        self.points = None;
-        self.bounds = None;
-    }
-
-    /// Draw the points too (they are always drawn when there is no surface).
-    pub fn set_show_points(&mut self, show: bool) {
-        self.show_points = show;
-    }
-
-    /// Rotate by a drag of `dx, dy` CSS pixels.
-    pub fn orbit(&mut self, dx: f32, dy: f32) {
-        self.camera.orbit(dx, dy);
-    }
-
-    /// Pan by a drag of `dx, dy` CSS pixels; `height` is the canvas' CSS height.
-    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
-        self.camera.pan(dx, dy, height);
-    }
-
-    /// Zoom by a wheel delta (positive = out).
-    pub fn zoom(&mut self, delta: f32) {
-        self.camera.zoom(delta);
-    }
-
-    /// Set the view angles in degrees: yaw around z, pitch above the horizon (90 = top-down).
-    pub fn set_view(&mut self, yaw_deg: f32, pitch_deg: f32) {
-        self.camera.yaw = yaw_deg.to_radians();
-        self.camera.pitch = pitch_deg.to_radians().clamp(-Camera::MAX_PITCH, Camera::MAX_PITCH);
-    }
-
-    /// Back to the default view of what is shown.
-    pub fn reset_view(&mut self) {
-        self.camera.yaw = Camera::DEFAULT_YAW;
-        self.camera.pitch = Camera::DEFAULT_PITCH;
-        if let Some((lo, hi)) = self.bounds {
-            self.camera.fit(Vec3::from(lo), Vec3::from(hi));
-        }
+    /// Upload what `scene` shows.
+    pub fn show(&mut self, scene: &Scene) {
+        self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
+        self.points = self.upload(&scene.points, None, "points");
     }
 
     /// Follow a new canvas size in device pixels.
@@ -424,18 +366,21 @@ impl Viewer {
         self.config.height = height;
         self.surface.configure(&self.device, &self.config);
         self.depth = depth_view(&self.device, width, height);
-        self.camera.aspect = width as f32 / height as f32;
+    }
+
+    /// Width and height of the render target in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.config.width, self.config.height)
     }
 
     /// Draw a frame on the canvas.
     ///
     /// # Errors
-    /// When the canvas surface is lost for good.
-    pub fn render(&mut self) -> Result<(), JsError> {
+    /// When the device is lost.
+    pub fn render(&mut self, camera: &Camera, scene: &Scene) -> Result<(), String> {
         if self.is_lost() {
-            return Err(JsError::new("the GPU device was lost"));
+            return Err("the GPU device was lost".into());
         }
-        self.resize(self.canvas.width(), self.canvas.height());
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
@@ -447,36 +392,12 @@ impl Viewer {
         let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        self.draw(&mut encoder, &view);
+        self.draw(&mut encoder, &view, camera, scene);
         self.queue.submit([encoder.finish()]);
         self.queue.present(frame);
         Ok(())
     }
 
-    /// Render the current view into a texture of the canvas' size and read it back:
-    /// resolves to RGBA bytes, row by row from the top (`width * height * 4`).
-    pub fn read_pixels(&mut self) -> js_sys::Promise {
-        let pending = self.read_pixels_future();
-        wasm_bindgen_futures::future_to_promise(async move {
-            match pending.await {
-                Ok(bytes) => Ok(Uint8Array::from(bytes.as_slice()).into()),
-                Err(e) => Err(JsError::new(&e).into()),
-            }
-        })
-    }
-
-    /// Width of the render target in pixels.
-    pub fn width(&self) -> u32 {
-        self.config.width
-    }
-
-    /// Height of the render target in pixels.
-    pub fn height(&self) -> u32 {
-        self.config.height
-    }
-}
-
-impl Viewer {
     /// A GPU buffer filled by `queue.write_buffer` (not mapped at creation: Chrome's
     /// WebGPU refuses mapped-at-creation buffers beyond a small size).
     fn buffer(&self, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -516,20 +437,20 @@ impl Viewer {
         Some(Drawable { vertices: vbuf, indices: ibuf, count })
     }
 
-    fn frame(&mut self, lo: [f32; 3], hi: [f32; 3]) {
-        self.heights = [lo[2], hi[2]];
-        self.bounds = Some((lo, hi));
-        self.camera.fit(Vec3::from(lo), Vec3::from(hi));
-    }
-
-    fn draw(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
-        let eye = self.camera.eye();
+    fn draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        camera: &Camera,
+        scene: &Scene,
+    ) {
+        let eye = camera.eye();
         let light = Vec3::from(LIGHT).normalize();
         let u = Uniforms {
-            view_proj: self.camera.view_proj().to_cols_array_2d(),
+            view_proj: camera.view_proj().to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light: [light.x, light.y, light.z, 0.0],
-            height: [self.heights[0], self.heights[1], 0.0, 0.0],
+            height: [scene.heights[0], scene.heights[1], 0.0, 0.0],
         };
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -562,7 +483,7 @@ impl Viewer {
             pass.draw_indexed(0..m.count, 0, 0..1);
         }
         if let Some(p) = &self.points
-            && (self.show_points || self.mesh.is_none())
+            && (scene.show_points || self.mesh.is_none())
         {
             pass.set_pipeline(&self.points_pipeline);
             pass.set_vertex_buffer(0, p.vertices.slice(..));
@@ -570,11 +491,13 @@ impl Viewer {
         }
     }
 
-    /// The read-back of [`Viewer::read_pixels`], for Rust callers (the tests).
-    pub fn read_pixels_future(
+    /// Render the view into a texture of the current size and read it back: RGBA bytes,
+    /// row by row from the top (`width * height * 4`).
+    pub fn read_pixels(
         &mut self,
-    ) -> impl std::future::Future<Output = Result<Vec<u8>, String>> + 'static {
-        self.resize(self.canvas.width(), self.canvas.height());
+        camera: &Camera,
+        scene: &Scene,
+    ) -> impl std::future::Future<Output = Result<Vec<u8>, String>> + use<> {
         let (width, height) = (self.config.width, self.config.height);
         let format = self.config.format;
         let texture = self.device.create_texture(&wgpu::TextureDescriptor {
@@ -598,7 +521,7 @@ impl Viewer {
         });
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read-back") });
-        self.draw(&mut encoder, &view);
+        self.draw(&mut encoder, &view, camera, scene);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
@@ -634,10 +557,13 @@ impl Viewer {
                 if let Some(r) = done.take() {
                     break r;
                 }
+                if lost.load(Ordering::SeqCst) {
+                    return Err("the GPU device was lost".to_string());
+                }
                 if waited > 20_000 {
                     return Err("read-back timed out".to_string());
                 }
-                sleep(4).await;
+                gloo_timers::future::TimeoutFuture::new(4).await;
                 waited += 4;
             };
             mapped.map_err(|e| {
