@@ -36,19 +36,30 @@ if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$WASM_BINDGE
   cargo "+$CLI_TOOLCHAIN" install wasm-bindgen-cli --version "$WASM_BINDGEN" --force
 fi
 
+# Debian packages: only what is named and what it depends on. Recommends (printer
+# dialogs, avahi, udev and the systemd upgrades udev pulls in, 90 packages for
+# chromium alone) are not installed: headless Chromium does not use them.
+apt_install() {
+  apt-get update -q
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$@"
+}
+
 if ! command -v python3 >/dev/null 2>&1; then
   say "installing python3 (the local server)"
-  apt-get update -q && apt-get install -y -q python3
+  apt_install python3
 fi
 
 if [ "${1:-}" = "--browser" ]; then
-  if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
-    say "installing Debian's chromium and chromium-driver"
-    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver
+  # fonts-liberation (a Recommends of chromium, named here): the layout tests measure
+  # text in the metrics of Arial and Times, as most users see it.
+  if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1 ||
+    [ ! -d /usr/share/fonts/truetype/liberation ]; then
+    say "installing Debian's chromium, chromium-driver and fonts-liberation (about 27 packages)"
+    apt_install chromium chromium-driver fonts-liberation
   fi
   if ! command -v node >/dev/null 2>&1; then
-    say "installing nodejs and npm"
-    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q nodejs npm
+    say "installing Debian's nodejs and npm (npm brings about 350 node-* packages)"
+    apt_install nodejs npm
   fi
   if [ -f tests/e2e/package.json ] && [ ! -d tests/e2e/node_modules ]; then
     say "installing the e2e test's npm packages"
