@@ -59,6 +59,12 @@ test('keyboard alone reaches and drives every control, each with a visible focus
   const b = await browser();
   try {
     const { page } = b;
+    // Playwright turns file-chooser interception on without waiting for the browser
+    // (updateSubscription is fire-and-forget), so a waitForEvent('filechooser') made in
+    // the same breath as the key press can lose the race on a loaded machine and the
+    // chooser opens un-intercepted (CI, 2026-12-16). A listener held from the start has
+    // interception on long before Enter is pressed.
+    page.on('filechooser', () => {});
     await page.goto(`${site.url}/?backend=webgl2&grid=40`);
     await pageReady(page);
 
