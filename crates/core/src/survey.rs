@@ -49,6 +49,12 @@ pub struct SurveyCounts {
     pub faces: usize,
     /// Curves and other entities that were skipped (arcs, splines, solids, text ...).
     pub skipped: usize,
+    /// Polylines (Surpac string segments) among the segments.
+    pub polylines: usize,
+    /// Curves (arcs, circles, ellipses, splines, polyline bulges) turned into points.
+    pub curves: usize,
+    /// Points in the file that were left out (classification filter, thinning).
+    pub left_out: usize,
 }
 
 /// One input data set in its own coordinates.

@@ -318,13 +318,127 @@ fn pdal_gdal_grid_terrain() {
     assert_eq!((hi.x - lo.x, hi.y - lo.y), (19.0 * 60.0, 19.0 * 60.0));
 }
 
+// ---------------------------------------------------------------- LAS, LAZ
+
+fn las_bounds_check(s: &Survey, n: usize) {
+    assert_eq!(s.vertices.len(), n, "{}", s.name);
+    assert_eq!(s.counts.points, n);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
 #[test]
-fn las_is_refused_clearly() {
-    let Some((name, bytes)) = data("points/pdal_1.2-with-color.las") else {
+fn pdal_las_1_2_point_format_3() {
+    let Some(s) = read_ok("points/pdal_1.2-with-color.las") else {
         return;
     };
-    let e = read::read(&name, &bytes, &ReadOptions::default()).unwrap_err();
-    assert!(e.message.contains("not text"), "{e}");
+    las_bounds_check(&s, 1065);
+    // laspy 2.7: the first point is (637012.24, 849028.31, 431.66) in the header's
+    // scale (0.01) and offset.
+    assert_eq!(s.vertices[0], DVec3::new(637012.24, 849028.31, 431.66));
+    let (lo, hi) = bounds(&s.vertices);
+    assert!(lo.x >= 635619.85 && hi.x <= 638982.55 && lo.y >= 848899.70 && hi.y <= 853535.43, "{lo} {hi}");
+}
+
+#[test]
+fn pdal_laz_decompresses_to_the_same_points() {
+    let (Some(las), Some(laz)) =
+        (read_ok("points/pdal_1.2-with-color.las"), read_ok("points/pdal_simple.laz"))
+    else {
+        return;
+    };
+    las_bounds_check(&laz, 1065);
+    assert_eq!(laz.vertices, las.vertices, "LAZ and LAS give the same coordinates, bit for bit");
+}
+
+#[test]
+fn pdal_4_6_crop_terrain() {
+    let Some(s) = read_ok("points/pdal_4_6_crop.las") else {
+        return;
+    };
+    las_bounds_check(&s, 23_875);
+    let (lo, hi) = bounds(&s.vertices);
+    assert!(lo.x >= 1_639_600.0 && hi.x <= 1_639_800.0, "x {} .. {}", lo.x, hi.x);
+    assert!(lo.y >= 1_454_500.0 && hi.y <= 1_454_700.0, "y {} .. {}", lo.y, hi.y);
+    // The README's 7078-7140 rounded: 7077.92 .. 7139.70.
+    assert!(lo.z.round() == 7078.0 && hi.z.round() == 7140.0, "z {} .. {}", lo.z, hi.z);
+    // Ground only keeps class 2.
+    let (name, bytes) = data("points/pdal_4_6_crop.las").unwrap();
+    let mut o = ReadOptions::default();
+    o.classes = read::Classes::Ground;
+    let g = read::read(&name, &bytes, &o).unwrap();
+    assert!(g.vertices.len() < s.vertices.len() && !g.vertices.is_empty(), "{} ground", g.vertices.len());
+    assert_eq!(g.vertices.len() + g.counts.left_out, 23_875);
+    o.classes = read::Classes::All;
+    o.thin = 10;
+    let t = read::read(&name, &bytes, &o).unwrap();
+    assert_eq!(t.vertices.len(), 2388);
+    assert_eq!(t.vertices[1], s.vertices[10]);
+}
+
+#[test]
+fn pdal_las_1_4_point_formats_6_and_7() {
+    if let Some(s) = read_ok("points/pdal_test1_4_pf6.las") {
+        las_bounds_check(&s, 1000);
+    }
+    // Its legacy 32-bit count is 0: only the 1.4 count holds the number.
+    if let Some(s) = read_ok("points/pdal_autzen_bmx_2010_pf7.las") {
+        las_bounds_check(&s, 829);
+    }
+}
+
+// ---------------------------------------------------------------- Surpac
+
+#[test]
+fn surpac_text_and_binary_strings_agree() {
+    let (Some(t), Some(b)) = (read_ok("surpac/test310text.str"), read_ok("surpac/test310binary.str")) else {
+        return;
+    };
+    // 417 points of string 511 in 21 strings (the README's 22 counts the END record
+    // with the 21 segment ends).
+    assert_eq!(t.vertices.len(), 417);
+    assert_eq!(t.counts.polylines + t.counts.points, 21);
+    assert_eq!(b.vertices, t.vertices);
+    assert_eq!(b.counts, t.counts);
+    // Northing before easting: x is the easting (~4.78e5), y the northing (~6.77e6).
+    assert_eq!(t.vertices[0], DVec3::new(478337.755, 6772122.145, 310.0));
+    assert!(t.vertices.iter().all(|v| v.z == 310.0));
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+}
+
+#[test]
+fn surpac_binary_dtm_with_its_string_file() {
+    let (Some((dn, db)), Some((sn, sb))) =
+        (data("surpac/mka_pd_stg4_202406_v1.dtm"), data("surpac/mka_pd_stg4_202406_v1.str"))
+    else {
+        return;
+    };
+    let alone = read::read(&sn, &sb, &ReadOptions::default()).unwrap();
+    assert_eq!(alone.vertices.len(), 12_677);
+    let e = read::read(&dn, &db, &ReadOptions::default()).unwrap_err();
+    assert!(e.message.contains("'mka_pd_stg4_202406_v1.str'"), "{e}");
+    let set = read::read_set(&[(&dn, &db), (&sn, &sb)], &ReadOptions::default()).unwrap();
+    assert_eq!(set.len(), 1, "the string file is read with its DTM, not again alone");
+    let s = &set[0].1;
+    assert_eq!(s.counts.faces, 18_528);
+    assert_eq!(s.triangles.len(), 18_528);
+    assert_eq!(s.vertices.len(), 12_677);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // Every triangle counter-clockwise seen from above (x east, y north): a pit
+    // surface whose faces look up.
+    let plan: Vec<f64> = s
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| s.vertices[i as usize]);
+            (b - a).x * (c - a).y - (b - a).y * (c - a).x
+        })
+        .collect();
+    assert!(plan.iter().all(|&a| a > 0.0));
+    let plan_area: f64 = plan.iter().sum::<f64>() / 2.0;
+    assert!(within(plan_area, 1_193_020.075, 1e-6), "plan area {plan_area}");
+    assert!(within(area(s), 1_519_248.354, 1e-6), "area {}", area(s));
+    let (lo, hi) = bounds(&s.vertices);
+    assert!(lo.x > 477_581.0 && hi.x < 478_657.0 && lo.y > 6_770_716.0 && hi.y < 6_772_554.0, "{lo} {hi}");
 }
 
 #[test]
@@ -625,7 +739,7 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
         return Vec::new();
     }
     let mut out = Vec::new();
-    for sub in ["dxf", "points", "mesh"] {
+    for sub in ["dxf", "points", "mesh", "surpac"] {
         let Ok(dir) = std::fs::read_dir(root.join(sub)) else {
             continue;
         };
@@ -712,7 +826,7 @@ fn print_corpus_figures() {
 fn corpus_full() -> Vec<(String, Vec<u8>)> {
     let root = PathBuf::from(DATA);
     let mut out = Vec::new();
-    for sub in ["dxf", "points", "mesh"] {
+    for sub in ["dxf", "points", "mesh", "surpac"] {
         let Ok(dir) = std::fs::read_dir(root.join(sub)) else {
             continue;
         };

@@ -173,7 +173,7 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         s.warnings
             .push(Warning::new(name, "no vertices ('v' lines) were found: the file gives no survey data"));
     }
-    s.counts = SurveyCounts { points: 0, segments: 0, faces, skipped: other_geometry.0 };
+    s.counts = SurveyCounts { faces, skipped: other_geometry.0, ..SurveyCounts::default() };
     Ok(s)
 }
 

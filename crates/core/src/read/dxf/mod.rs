@@ -29,7 +29,8 @@ mod tags;
 
 use std::collections::HashMap;
 
-use super::ReadError;
+use super::{ReadError, ReadOptions};
+use crate::progress::{NoProgress, Progress};
 use crate::survey::{Survey, Warning};
 use entity::{Block, Ent, Parser, Stop};
 
@@ -41,6 +42,20 @@ use entity::{Block, Ent, Parser, Stop};
 /// missing at the end, a coordinate that is not a finite number, a damaged binary
 /// sentinel, or an INSERT expansion too large to be real.
 pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
+    read_with(name, bytes, &ReadOptions::default(), &mut NoProgress)
+}
+
+/// [`read`] with options (the chord tolerance for curves) and progress.
+///
+/// # Errors
+/// As [`read`].
+pub fn read_with(
+    name: &str,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    progress: &mut dyn Progress,
+) -> Result<Survey, ReadError> {
+    let _ = (opts, &progress);
     let mut p = Parser::new(name, bytes)?;
     let binary = tags::is_binary(bytes);
     let mut model: Vec<Ent<'_>> = Vec::new();
