@@ -146,9 +146,36 @@ fn ezdxf_uncommon_mesh_polyface_r2018() {
     assert_eq!(s.triangles.len(), 108 + 6);
     assert_eq!(s.counts.points, 6);
     let skipped = &s.warnings[0].message;
-    for kind in ["3DSOLID", "RAY", "XLINE", "MULTILEADER", "13 DIMENSION", "SPLINE", "19 MTEXT"] {
+    for kind in ["3DSOLID", "RAY", "XLINE", "MULTILEADER", "13 DIMENSION", "19 MTEXT"] {
         assert!(skipped.contains(kind), "{kind} missing in {skipped}");
     }
+    assert!(
+        warned(&s, "skipped 3 curves (1 SPLINE, 1 CIRCLE, 1 ARC): give a chord tolerance"),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(s.counts.curves, 3);
+    // With a chord tolerance the spline becomes points.
+    let (name, bytes) = data("dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf").unwrap();
+    let mut o = ReadOptions::default();
+    o.chord = Some(0.01);
+    let c = read::read(&name, &bytes, &o).unwrap();
+    assert!(!warned(&c, "curve"));
+    // ezdxf 1.4.5's flattening(0.01) of the same curves: the SPLINE runs from
+    // (26.24452338423296, 52.12407284762216) to (28.569773167589197, 57.50420326482517);
+    // the ARC from (68.11342579170096, 51.14722058669589) to (63.13537936201241, 57.093297216864215).
+    let new: Vec<DVec3> = c.vertices.iter().filter(|v| !s.vertices.contains(v)).copied().collect();
+    for want in [
+        DVec3::new(26.24452338423296, 52.12407284762216, 0.0),
+        DVec3::new(28.569773167589197, 57.50420326482517, 0.0),
+        DVec3::new(68.11342579170096, 51.14722058669589, 0.0),
+        DVec3::new(63.13537936201241, 57.093297216864215, 0.0),
+        DVec3::new(49.65942820059196, 54.16002082875706, 0.0),
+    ] {
+        assert!(new.iter().any(|v| (*v - want).length() < 1e-9), "no curve point at {want}");
+    }
+    eprintln!("curve points at chord 0.01: {} (ezdxf: 109 + 40 + 14)", new.len());
+    assert!(new.len() > 100 && new.len() < 400, "{}", new.len());
     assert!(warned(&s, "paper space"));
     // The MESH's own 56 vertices come first among the mesh vertices, in file order;
     // every triangle indexes a vertex that exists.

@@ -305,14 +305,14 @@ pub fn read(
             let yi = i32::from_le_bytes([rec[4], rec[5], rec[6], rec[7]]);
             let zi = i32::from_le_bytes([rec[8], rec[9], rec[10], rec[11]]);
             let p = DVec3::new(t.x.direct(xi), t.y.direct(yi), t.z.direct(zi));
-            if !p.is_finite() {
+            if !p.to_array().iter().all(|&v| crate::read::survey_sized(v)) {
                 let index = first + k as u64;
                 return Err(err(
                     name,
                     if raw.compressed { start } else { start + index as usize * len },
                     format!(
-                        "point {} has a coordinate that is not finite (the header's scale or offset is \
-                         NaN or infinite): the file is damaged",
+                        "point {} has a coordinate that is not a finite number of survey size (the \
+                         header's scale or offset is NaN, infinite or huge): the file is damaged",
                         index + 1
                     ),
                 ));

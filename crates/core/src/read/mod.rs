@@ -133,6 +133,15 @@ pub struct ReadOptions {
     pub max_points: Option<u64>,
 }
 
+/// Largest coordinate a reader accepts (file units): a millimetre grid of the whole
+/// Earth fits; anything larger is a damaged value, and would overflow the later stages.
+pub const MAX_COORDINATE: f64 = 1.0e12;
+
+/// Whether `v` is a finite number no larger than [`MAX_COORDINATE`].
+pub(crate) fn survey_sized(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_COORDINATE
+}
+
 impl ReadOptions {
     /// Keep every point.
     pub const DEFAULT_THIN: u32 = 1;
@@ -304,6 +313,7 @@ pub fn read_with(
         Format::Str => surpac::read_str(name, bytes)?,
         Format::Dtm => return Err(surpac::missing_companion(name, bytes)),
     };
+    check_coordinates(&survey)?;
     thin(&mut survey, opts.thin);
     if let Some(max) = opts.max_points
         && survey.vertices.len() as u64 > max
@@ -323,6 +333,30 @@ pub(crate) fn too_many(name: &str, n: u64, max: u64) -> ReadError {
             "{n} points are more than this conversion can hold ({max} points: see max_points); \
              thin the cloud"
         ),
+    }
+}
+
+/// The readers without their own bound check it here: the first vertex beyond
+/// [`MAX_COORDINATE`] is an error.
+fn check_coordinates(s: &Survey) -> Result<(), ReadError> {
+    match s.vertices.iter().position(|v| v.abs().max_element() > MAX_COORDINATE) {
+        None => Ok(()),
+        Some(i) => {
+            let v = s.vertices[i];
+            Err(ReadError {
+                file: s.name.clone(),
+                line: None,
+                entity: Some(format!("vertex {}", i + 1)),
+                message: format!(
+                    "vertex {} is ({:e}, {:e}, {:e}): beyond +-{MAX_COORDINATE:e}, larger than any \
+                     survey; the file is damaged",
+                    i + 1,
+                    v.x,
+                    v.y,
+                    v.z
+                ),
+            })
+        }
     }
 }
 

@@ -15,7 +15,7 @@
 //! without numbers in those columns once the points have started is an error naming the
 //! line and showing it.
 
-use super::{Columns, ReadError, ReadOptions, shown, too_many};
+use super::{Columns, MAX_COORDINATE, ReadError, ReadOptions, shown, too_many};
 use crate::geom::DVec3;
 use crate::progress::{NoProgress, Progress, Stage};
 use crate::survey::{Survey, SurveyCounts, Warning};
@@ -279,13 +279,17 @@ pub fn read_with(
         let get = |k: usize| fields.get(k).and_then(|f| number(f, comma));
         match (get(cx), get(cy), get(cz)) {
             (Some(x), Some(y), Some(z)) => {
-                if let Some(bad) = [x, y, z].iter().position(|v| !v.is_finite()) {
+                if let Some(bad) = [x, y, z].iter().position(|&v| !super::survey_sized(v)) {
+                    let what = if [x, y, z][bad].is_finite() {
+                        format!("is beyond +-{MAX_COORDINATE:e}, larger than any survey")
+                    } else {
+                        "is not a finite number (NaN and infinity are not allowed)".to_string()
+                    };
                     return Err(err(
                         name,
                         line_no,
                         format!(
-                            "coordinate {} is not a finite number in '{}' (NaN and infinity are not \
-                             allowed); fix or delete the line",
+                            "coordinate {} {what} in '{}'; fix or delete the line",
                             ["x", "y", "z"][bad],
                             shown(line)
                         ),

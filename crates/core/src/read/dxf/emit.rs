@@ -6,8 +6,9 @@ use std::collections::HashMap;
 
 use glam::{DAffine3, DMat3};
 
-use super::entity::{Block, Ent, Geom, Insert, ocs_axes};
+use super::entity::{Block, Ent, Geom, Insert};
 use super::notes::Notes;
+use super::ocs::ocs_axes;
 use crate::geom::DVec3;
 use crate::read::ReadError;
 use crate::read::shown;
@@ -169,15 +170,35 @@ impl<'a, 'b> Emitter<'a, 'b> {
                     }
                     self.segments(pts.len(), *closed);
                 }
-                Geom::Face { c, tri } => {
+                Geom::Face { c, n } => {
                     self.survey.counts.faces += 1;
-                    let a = self.corner(c[0], xf, ent)?;
-                    let b = self.corner(c[1], xf, ent)?;
-                    let cc = self.corner(c[2], xf, ent)?;
-                    self.triangle([a, b, cc], flip, ent);
-                    if !tri {
-                        let d = self.corner(c[3], xf, ent)?;
-                        self.triangle([a, cc, d], flip, ent);
+                    let mut k = [0u32; 4];
+                    for (i, p) in c.iter().take((*n).max(1)).enumerate() {
+                        k[i] = self.corner(*p, xf, ent)?;
+                    }
+                    match n {
+                        4 => {
+                            self.triangle([k[0], k[1], k[2]], flip, ent);
+                            self.triangle([k[0], k[2], k[3]], flip, ent);
+                        }
+                        3 => self.triangle([k[0], k[1], k[2]], flip, ent),
+                        // Two or one distinct corners: no area (noted by `triangle`).
+                        _ => self.triangle([k[0], k[1], k[1]], flip, ent),
+                    }
+                }
+                Geom::Curve { pts } => {
+                    self.survey.counts.curves += 1;
+                    match pts {
+                        Some(pts) => {
+                            self.survey.vertices.reserve(pts.len());
+                            for p in pts {
+                                self.push(*p, xf, ent)?;
+                            }
+                        }
+                        None => {
+                            self.notes.skip_curve(ent.kind);
+                            self.survey.counts.skipped += 1;
+                        }
                     }
                 }
                 Geom::Mesh { verts, tris, faces } => {
@@ -336,6 +357,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 Geom::Poly { pts, .. } => pts.len() as u64,
                 Geom::Face { .. } => 4,
                 Geom::Mesh { verts, .. } => verts.len() as u64,
+                Geom::Curve { pts } => pts.as_ref().map_or(0, |p| p.len() as u64),
                 Geom::Skip => 0,
                 Geom::Insert(ins) => {
                     let child = ins.block.to_ascii_uppercase();

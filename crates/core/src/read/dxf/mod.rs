@@ -22,9 +22,14 @@
 //! (negative determinant) reverses the triangles' order so their normals keep the
 //! side the block gave them.
 
+mod curves;
 mod emit;
 mod entity;
+mod mesh;
 mod notes;
+mod ocs;
+mod polyline;
+mod simple;
 mod tags;
 
 use std::collections::HashMap;
@@ -55,15 +60,32 @@ pub fn read_with(
     opts: &ReadOptions,
     progress: &mut dyn Progress,
 ) -> Result<Survey, ReadError> {
-    let _ = (opts, &progress);
+    if bytes.trim_ascii().is_empty() {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: format!("the file is empty ({} bytes): expected a DXF drawing", bytes.len()),
+        });
+    }
+    if let Some(c) = opts.chord
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: format!("chord tolerance {c}: it must be a length greater than 0 (file units)"),
+        });
+    }
     let mut p = Parser::new(name, bytes)?;
+    p.chord = opts.chord;
     let binary = tags::is_binary(bytes);
     let mut model: Vec<Ent<'_>> = Vec::new();
     let mut blocks: HashMap<Vec<u8>, Block<'_>> = HashMap::new();
     let mut eof = false;
     let mut sections = 0usize;
     let mut outside = false;
-    let mut unclosed: Option<&'static str> = None;
     while let Some(head) = p.next_record()? {
         if head.is("EOF") {
             eof = true;
@@ -76,9 +98,9 @@ pub fn read_with(
             sections += 1;
             let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
             let end = match section.as_deref() {
-                Some(b"ENTITIES") => p.entities(&mut model, false)?,
-                Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks)?,
-                _ => p.skip_section()?,
+                Some(b"ENTITIES") => p.entities(&mut model, false, progress)?,
+                Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks, progress)?,
+                _ => p.skip_section(progress)?,
             };
             match end {
                 Stop::Eof => {
@@ -86,8 +108,11 @@ pub fn read_with(
                     break;
                 }
                 Stop::Bytes => {
-                    unclosed = Some("a SECTION is not closed by ENDSEC");
-                    break;
+                    let what = match &section {
+                        Some(s) => format!("its {} section", crate::read::shown(s)),
+                        None => "a SECTION".to_string(),
+                    };
+                    return Err(p.truncated(&what));
                 }
                 _ => {}
             }
@@ -97,16 +122,24 @@ pub fn read_with(
         outside = true;
         p.entity(head, &mut model)?;
     }
+    if sections == 0 && model.is_empty() {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: "no DXF sections or entities were found: the file is not a DXF drawing".into(),
+        });
+    }
     if outside {
         p.notes
             .add("outside", || (None, None, "entities outside any SECTION were read as model space".into()));
     }
     let mut extra: Vec<Warning> = Vec::new();
     if !eof {
-        let why = unclosed.unwrap_or("no '0 EOF' record");
         extra.push(Warning::new(
             name,
-            format!("the file ends without its end marker ({why}): it may be truncated and its last entity incomplete; export it again if anything is missing"),
+            "the file ends without its end marker (no '0 EOF' record) after its last section: it may \
+             be truncated; export it again if anything is missing",
         ));
     }
     let notes = std::mem::take(&mut p.notes);
@@ -116,12 +149,10 @@ pub fn read_with(
     survey.warnings = e.notes.finish(name);
     survey.warnings.extend(extra);
     if survey.vertices.is_empty() {
-        let what = if sections == 0 && model.is_empty() {
-            "no DXF sections or entities were found".to_string()
-        } else {
-            "no points, lines, polylines or faces were found".to_string()
-        };
-        survey.warnings.push(Warning::new(name, format!("{what}: the file gives no survey data")));
+        survey.warnings.push(Warning::new(
+            name,
+            "no points, lines, polylines, curves or faces were found: the file gives no survey data",
+        ));
     }
     Ok(survey)
 }
@@ -130,6 +161,7 @@ pub fn read_with(
 fn read_blocks<'a>(
     p: &mut Parser<'a>,
     blocks: &mut HashMap<Vec<u8>, Block<'a>>,
+    progress: &mut dyn Progress,
 ) -> Result<Stop<'a>, ReadError> {
     let mut next = p.next_record()?;
     loop {
@@ -148,7 +180,7 @@ fn read_blocks<'a>(
             continue;
         }
         let mut block = p.block_head(head)?;
-        let end = p.entities(&mut block.ents, true)?;
+        let end = p.entities(&mut block.ents, true, progress)?;
         let key = block.name.to_ascii_uppercase();
         if let Some(old) = blocks.get(&key) {
             let (pos, name, first) = (block.pos, crate::read::shown(block.name), old.pos);

@@ -27,6 +27,8 @@ pub(super) struct Notes {
     skipped_at: HashMap<Vec<u8>, usize>,
     /// Entities skipped because they are in paper space.
     paper: usize,
+    /// Curves skipped for want of a chord tolerance, by type, in the order first met.
+    curves: Vec<(String, usize)>,
 }
 
 impl Notes {
@@ -51,6 +53,15 @@ impl Notes {
         }
     }
 
+    /// Counts one curve (ARC, CIRCLE, ELLIPSE, SPLINE) skipped without a chord tolerance.
+    pub fn skip_curve(&mut self, kind: &[u8]) {
+        let kind = crate::read::shown(kind);
+        match self.curves.iter_mut().find(|c| c.0 == kind) {
+            Some(c) => c.1 += 1,
+            None => self.curves.push((kind, 1)),
+        }
+    }
+
     /// Counts one entity skipped because it is in paper space.
     pub fn paper(&mut self) {
         self.paper += 1;
@@ -70,8 +81,21 @@ impl Notes {
             out.push(Warning::new(
                 source,
                 format!(
-                    "skipped {} (not supported: curves, text, solids and annotations carry no \
-                     survey points; explode or convert them to polylines or faces to use them)",
+                    "skipped {} (not supported: text, solids and annotations carry no survey \
+                     points; explode or convert them to polylines or faces to use them)",
+                    list.join(", ")
+                ),
+            ));
+        }
+        if !self.curves.is_empty() {
+            let n: usize = self.curves.iter().map(|c| c.1).sum();
+            let list: Vec<String> = self.curves.iter().map(|(k, n)| format!("{n} {k}")).collect();
+            out.push(Warning::new(
+                source,
+                format!(
+                    "skipped {n} curve{} ({}): give a chord tolerance (the chord setting, in file \
+                     units) to read curves as points",
+                    if n == 1 { "" } else { "s" },
                     list.join(", ")
                 ),
             ));

@@ -91,6 +91,8 @@ pub(super) struct Tags<'a> {
     line: usize,
     /// `None` for ASCII, else whether group codes take 2 bytes.
     binary: Option<bool>,
+    /// Whether a tag was read (an error before the first one means: not a DXF).
+    started: bool,
 }
 
 impl<'a> Tags<'a> {
@@ -118,7 +120,7 @@ impl<'a> Tags<'a> {
             // take the code width that reads it so. Failing that, a 2-byte code 0 is two
             // zero bytes, a 1-byte one is followed by text.
             let reads_as = |two: bool| {
-                let mut t = Tags { file, bytes, at, line: 0, binary: Some(two) };
+                let mut t = Tags { file, bytes, at, line: 0, binary: Some(two), started: true };
                 matches!(t.next_tag(), Ok(Some(tag)) if tag.code == 0 && (tag.is("SECTION") || tag.is("EOF")))
             };
             let two = if reads_as(true) {
@@ -128,16 +130,31 @@ impl<'a> Tags<'a> {
             } else {
                 bytes.get(at + 1) == Some(&0)
             };
-            Ok(Tags { file, bytes, at, line: 0, binary: Some(two) })
+            Ok(Tags { file, bytes, at, line: 0, binary: Some(two), started: true })
         } else {
             let at = if bytes.starts_with(b"\xEF\xBB\xBF") { 3 } else { 0 };
-            Ok(Tags { file, bytes, at, line: 1, binary: None })
+            Ok(Tags { file, bytes, at, line: 1, binary: None, started: false })
         }
     }
 
     /// Whether the file is binary.
     pub fn binary(&self) -> bool {
         self.binary.is_some()
+    }
+
+    /// Bytes read so far.
+    pub fn offset(&self) -> usize {
+        self.at
+    }
+
+    /// Where the reader stands: the next line (ASCII) or byte offset + 1 (binary).
+    pub fn pos(&self) -> usize {
+        if self.binary.is_some() { self.at + 1 } else { self.line }
+    }
+
+    /// Total bytes.
+    pub fn len(&self) -> usize {
+        self.bytes.len()
     }
 
     fn err(&self, pos: usize, message: String) -> ReadError {
@@ -189,6 +206,19 @@ impl<'a> Tags<'a> {
                 .and_then(|s| s.parse::<i32>().ok())
                 .filter(|c| (-5..=1071).contains(c))
             else {
+                if !self.started {
+                    return Err(self.err(
+                        pos,
+                        format!(
+                            "line {pos}: the file is not a DXF: a DXF starts with group code 0 and \
+                             SECTION, this one with '{}'{}",
+                            shown(code_text),
+                            crate::read::sniff(self.bytes)
+                                .map(|k| format!(" (it looks like {k})"))
+                                .unwrap_or_default()
+                        ),
+                    ));
+                }
                 return Err(self.err(
                     pos,
                     format!(
@@ -207,6 +237,7 @@ impl<'a> Tags<'a> {
                     ),
                 ));
             };
+            self.started = true;
             if code == 999 {
                 continue;
             }

@@ -620,9 +620,10 @@ fn headerless_and_unterminated_files() {
     let s = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nENDSEC\n").unwrap();
     assert_eq!(s.vertices, vec![DVec3::new(1.0, 2.0, 3.0)]);
     assert!(warned(&s, "no '0 EOF' record"));
-    let s = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n").unwrap();
-    assert_eq!(s.vertices.len(), 1);
-    assert!(warned(&s, "SECTION is not closed"));
+    // Cut inside a section: an error that says so, at the end of the file.
+    let e = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1\n").unwrap_err();
+    assert_eq!(e.line, Some(9));
+    assert!(e.message.starts_with("line 9: the file ends inside its ENTITIES section"), "{e}");
     // A POLYLINE cut off before SEQEND keeps its vertices.
     let s = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOLYLINE\n70\n8\n0\nVERTEX\n10\n1\n0\nVERTEX\n10\n2\n0\nENDSEC\n0\nEOF\n").unwrap();
     assert_eq!(s.vertices.len(), 2);
@@ -630,9 +631,11 @@ fn headerless_and_unterminated_files() {
     // Duplicate handles do not matter.
     let s = ok(&entities(&[(0, "POINT"), (5, "1"), (10, "1"), (0, "POINT"), (5, "1"), (10, "2")]));
     assert_eq!(s.vertices.len(), 2);
-    // Empty input: nothing, said so.
-    let s = read("t.dxf", b"").unwrap();
-    assert!(warned(&s, "no DXF sections or entities"));
+    // Empty input, or only comments: an error.
+    assert!(read("t.dxf", b"").unwrap_err().message.starts_with("the file is empty"));
+    assert!(read("t.dxf", b" \r\n").unwrap_err().message.starts_with("the file is empty"));
+    let e = read("t.dxf", b"999\njust a comment\n").unwrap_err();
+    assert!(e.message.contains("no DXF sections or entities"), "{e}");
 }
 
 #[test]
@@ -658,4 +661,123 @@ fn errors_name_line_entity_and_code() {
     assert!(e.message.contains("expected a DXF group code"));
     let e = read("t.dxf", b"AutoCAD Binary DXF\r\n\x1a").unwrap_err();
     assert!(e.message.contains("sentinel"));
+}
+
+#[test]
+fn a_3dface_with_any_repeated_corner_is_one_triangle() {
+    let face = |c: [[&'static str; 3]; 4]| {
+        let mut v = vec![(0, "3DFACE")];
+        for (i, p) in c.iter().enumerate() {
+            for (k, x) in p.iter().enumerate() {
+                v.push((10 * (k as i32 + 1) + i as i32, *x));
+            }
+        }
+        v
+    };
+    let (a, b, c) = (["0", "0", "0"], ["4", "0", "0"], ["0", "3", "1"]);
+    for corners in [[a, b, c, c], [a, b, c, a], [a, b, b, c], [a, a, b, c], [a, b, a, c]] {
+        let s = ok(&entities(&face(corners)));
+        assert_eq!(s.counts.faces, 1);
+        assert_eq!(s.triangles.len(), 1, "{corners:?}");
+        assert_eq!(s.vertices.len(), 3);
+        assert!(s.warnings.is_empty(), "{corners:?}: {:?}", s.warnings);
+    }
+    // Two distinct corners: no area, one warning.
+    let s = ok(&entities(&face([a, b, a, b])));
+    assert!(s.triangles.is_empty());
+    assert!(warned(&s, "zero-area triangle of a 3DFACE"));
+}
+
+#[test]
+fn curves_become_points_at_the_chord_tolerance_or_are_counted_and_skipped() {
+    let body = [
+        (0, "CIRCLE"),
+        (10, "100"),
+        (20, "200"),
+        (30, "5"),
+        (40, "10"),
+        (0, "ARC"),
+        (10, "0"),
+        (20, "0"),
+        (30, "0"),
+        (40, "10"),
+        (50, "0"),
+        (51, "90"),
+        // A circle in a plane facing +x: its OCS (x, y) span world (y, z).
+        (0, "CIRCLE"),
+        (10, "0"),
+        (20, "0"),
+        (30, "7"),
+        (40, "2"),
+        (210, "1"),
+        (220, "0"),
+        (230, "0"),
+        (0, "ELLIPSE"),
+        (10, "0"),
+        (20, "0"),
+        (30, "0"),
+        (11, "10"),
+        (21, "0"),
+        (31, "0"),
+        (40, "0.5"),
+        (41, "0"),
+        (42, "6.283185307179586"),
+        (0, "LWPOLYLINE"),
+        (100, "AcDbPolyline"),
+        (90, "2"),
+        (10, "0"),
+        (20, "0"),
+        (42, "1"),
+        (10, "2"),
+        (20, "0"),
+    ];
+    let skipped = ok(&entities(&body));
+    assert_eq!(skipped.counts.curves, 4);
+    assert_eq!(skipped.counts.skipped, 4);
+    assert_eq!(skipped.vertices.len(), 2, "the polyline's two vertices");
+    assert!(
+        warned(&skipped, "skipped 4 curves (2 CIRCLE, 1 ARC, 1 ELLIPSE): give a chord tolerance"),
+        "{:?}",
+        skipped.warnings
+    );
+    assert!(warned(&skipped, "arcs read as straight segments"));
+
+    let opts = crate::read::ReadOptions { chord: Some(0.01), ..Default::default() };
+    let s = super::read_with("t.dxf", &ascii(&entities(&body)), &opts, &mut crate::NoProgress).unwrap();
+    assert_eq!(s.counts.curves, 4);
+    assert_eq!(s.counts.skipped, 0);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let near = |p: DVec3, c: DVec3, r: f64| ((p - c).length() - r).abs() < 1e-9;
+    let circle: Vec<&DVec3> = s.vertices.iter().filter(|v| v.z == 5.0).collect();
+    assert!(circle.len() > 50 && circle.iter().all(|v| near(**v, DVec3::new(100.0, 200.0, 5.0), 10.0)));
+    let facing_x: Vec<&DVec3> = s.vertices.iter().filter(|v| (v.x - 7.0).abs() < 1e-12).collect();
+    assert!(facing_x.len() > 10 && facing_x.iter().all(|v| near(**v, DVec3::new(7.0, 0.0, 0.0), 2.0)));
+    // The bulge of 1 from (0,0) to (2,0) is a half circle through (1,-1).
+    assert!(s.vertices.iter().any(|v| (*v - DVec3::new(1.0, -1.0, 0.0)).length() < 0.01));
+    let e = super::read_with(
+        "t.dxf",
+        &ascii(&entities(&body)),
+        &{
+            let mut o = opts.clone();
+            o.chord = Some(0.0);
+            o
+        },
+        &mut crate::NoProgress,
+    )
+    .unwrap_err();
+    assert!(e.message.contains("chord tolerance 0"), "{e}");
+}
+
+#[test]
+fn not_a_dxf_says_so_printably() {
+    let e = read("t.dxf", b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR").unwrap_err();
+    assert_eq!(e.line, Some(1));
+    assert!(e.message.contains("the file is not a DXF") && e.message.contains("looks like an image"), "{e}");
+    assert!(e.message.chars().all(|c| !c.is_control()), "{e:?}");
+    let e = read("t.dxf", b"LASF\x01\x02 whatever").unwrap_err();
+    assert!(e.message.contains("LAS/LAZ"), "{e}");
+    let e = read("t.dxf", b"1.0 2.0 3.0\n4 5 6\n").unwrap_err();
+    assert!(e.message.contains("not a DXF"), "{e}");
+    let e = read("t.dxf", b"0\nSECTION\n2\nENTITIES\n0\nPOINT\n10\n1e300\n").unwrap_err();
+    assert!(e.message.contains("beyond +-1e12"), "{e}");
 }

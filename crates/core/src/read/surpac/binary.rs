@@ -134,12 +134,12 @@ impl<'a> Cursor<'a> {
                 out.push(Record { string: 0, p: DVec3::ZERO, pos: start + 1 });
                 continue;
             }
-            if let Some(bad) = [y, x, z].iter().position(|v| !v.is_finite()) {
+            if let Some(bad) = [y, x, z].iter().position(|&v| !crate::read::survey_sized(v)) {
                 return Err(self.err(
                     start + 4 + 8 * bad,
                     format!(
-                        "string record {k} (string {string}): {} is not a finite number (NaN or \
-                         infinity): the file is damaged",
+                        "string record {k} (string {string}): {} is not a finite number of survey \
+                         size (NaN, infinity or beyond 1e12): the file is damaged",
                         ["Y (northing)", "X (easting)", "Z"][bad]
                     ),
                 ));

@@ -120,13 +120,13 @@ pub(super) fn strings(name: &str, bytes: &[u8]) -> Result<Strings, ReadError> {
                 ),
             ));
         };
-        if let Some(bad) = [y, x, z].iter().position(|v| !v.is_finite()) {
+        if let Some(bad) = [y, x, z].iter().position(|&v| !crate::read::survey_sized(v)) {
             return Err(err(
                 name,
                 n,
                 format!(
-                    "string {string}: {} is not a finite number in '{}' (NaN and infinity are not \
-                     allowed); fix or delete the record",
+                    "string {string}: {} is not a finite number of survey size in '{}' (NaN, \
+                     infinity and values beyond 1e12 are not allowed); fix or delete the record",
                     ["Y (northing)", "X (easting)", "Z"][bad],
                     shown(line)
                 ),
