@@ -26,7 +26,7 @@ pub fn read_input(path: Option<&Path>) -> Result<Input> {
         Some(p) if !is_dash(p) => {
             let name = p.display().to_string();
             let bytes = std::fs::read(p).with_context(|| format!("cannot read {name}"))?;
-            Ok(Input { name, bytes })
+            Ok(Input::new(name, bytes))
         }
         _ => {
             let mut stdin = std::io::stdin().lock();
@@ -35,7 +35,7 @@ pub fn read_input(path: Option<&Path>) -> Result<Input> {
             }
             let mut bytes = Vec::new();
             stdin.read_to_end(&mut bytes).with_context(|| format!("cannot read {STDIN}"))?;
-            Ok(Input { name: STDIN.into(), bytes })
+            Ok(Input::new(STDIN, bytes))
         }
     }
 }

@@ -37,9 +37,9 @@ impl Status {
         self.bar.suspend(|| eprintln!("{text}"));
     }
 
-    /// `tool - WARNING - warning`.
+    /// `tool - WARNING - warning` (settings worded as flags, as in [`Status::error`]).
     pub fn warn(&self, warning: impl Display) {
-        self.line(format_args!("WARNING - {warning}"));
+        self.line(format_args!("WARNING - {}", flags(&warning.to_string())));
     }
 
     /// Every warning, in order.
@@ -49,10 +49,11 @@ impl Status {
         }
     }
 
-    /// `tool - ERROR - error` (the error's whole chain of causes).
+    /// `tool - ERROR - error` (the error's whole chain of causes), the core's
+    /// "the `x_y` setting" worded as the flag `--x-y`.
     pub fn error(&self, error: &anyhow::Error) {
         self.bar.finish_and_clear();
-        eprintln!("{} - ERROR - {error:#}", self.tool);
+        eprintln!("{} - ERROR - {}", self.tool, flags(&format!("{error:#}")));
     }
 
     /// A progress sink over `stages` that draws the bar (when stderr is a terminal)
@@ -82,6 +83,30 @@ impl Status {
     pub fn done(&self) {
         self.bar.finish_and_clear();
     }
+}
+
+/// The core names settings "the `max_edge` setting"; on the command line they are
+/// flags: `--max-edge`.
+pub fn flags(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find("the `") {
+        let after = &rest[i + 5..];
+        match after.find("` setting") {
+            Some(j) if after[..j].chars().all(|c| c.is_ascii_lowercase() || c == '_') => {
+                out.push_str(&rest[..i]);
+                out.push_str("--");
+                out.push_str(&after[..j].replace('_', "-"));
+                rest = &after[j + 9..];
+            }
+            _ => {
+                out.push_str(&rest[..i + 5]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// The progress sink handed to the core: moves the bar, times every stage.
@@ -129,6 +154,15 @@ impl Progress for Clock {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn settings_become_flags() {
+        assert_eq!(
+            flags("thin it with the `thin` setting or the `max_edge` setting."),
+            "thin it with --thin or --max-edge."
+        );
+        assert_eq!(flags("the `x` thing and the `Y` setting"), "the `x` thing and the `Y` setting");
+    }
 
     #[test]
     fn clock_times_stages_in_order() {

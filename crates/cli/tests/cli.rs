@@ -4,69 +4,10 @@
 //! `../shared/data` (beside the project) is optional and its tests say when they skip.
 
 use quarry_core::write::quake3::{CAULK, parse_map};
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 
-const QUARRY: &str = env!("CARGO_BIN_EXE_quarry");
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+mod common;
 
-/// A fresh scratch folder per test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
-/// Run `quarry args...` with `stdin` piped in (empty when `None`).
-fn run_with(args: &[&str], stdin: Option<&[u8]>) -> Output {
-    let mut child = Command::new(QUARRY)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("quarry runs");
-    let input = stdin.unwrap_or_default().to_vec();
-    let mut pipe = child.stdin.take().expect("stdin");
-    let writer = std::thread::spawn(move || {
-        // The child may exit without reading (an error): a broken pipe is fine.
-        let _ = pipe.write_all(&input);
-    });
-    let out = child.wait_with_output().expect("quarry finishes");
-    let _ = writer.join();
-    out
-}
-
-fn run(args: &[&str]) -> Output {
-    run_with(args, None)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Run and insist on success; return stderr.
-fn ok(args: &[&str]) -> String {
-    let out = run(args);
-    assert!(out.status.success(), "quarry {args:?} failed:\n{}", stderr(&out));
-    stderr(&out)
-}
-
-fn corpus(file: &str) -> Option<PathBuf> {
-    let p = Path::new(DATA).join(file);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: the corpus file {} is absent (../shared/data beside the project)", p.display());
-        None
-    }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use common::*;
 
 #[test]
 fn the_four_steps_give_the_same_map_as_convert() {

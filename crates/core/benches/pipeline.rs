@@ -32,11 +32,11 @@ fn reference() -> Input {
     match std::fs::read(SCAN) {
         Ok(bytes) => {
             eprintln!("pipeline bench: the 78,690-point Kirra scan ({})", Path::new(SCAN).display());
-            Input { name: "kirra_pit_cloud_semicolon.xyz".into(), bytes }
+            Input::new("kirra_pit_cloud_semicolon.xyz", bytes)
         }
         Err(_) => {
             eprintln!("pipeline bench: corpus absent ({SCAN}); using demo::pit grid 280 (78,400 points)");
-            Input { name: "demo-280.xyz".into(), bytes: demo_pit(280) }
+            Input::new("demo-280.xyz", demo_pit(280))
         }
     }
 }
@@ -101,7 +101,7 @@ fn stages(c: &mut Criterion) {
 fn growth(c: &mut Criterion) {
     let mut g = c.benchmark_group("demo_convert");
     for grid in [40usize, 80, 160] {
-        let inputs = [Input { name: format!("demo-{grid}.xyz"), bytes: demo_pit(grid) }];
+        let inputs = [Input::new(format!("demo-{grid}.xyz"), demo_pit(grid))];
         g.throughput(Throughput::Elements((grid * grid) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(grid), &inputs, |b, inputs| {
             b.iter(|| pipeline::convert(black_box(inputs), &ConvertOptions::default(), &mut NoProgress))

@@ -25,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     opts.torque = std::env::var_os("NO_TORQUE").is_none();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bytes = std::fs::read(&path)?;
-    let input = Input { name: path.clone(), bytes };
+    let input = Input::new(path.clone(), bytes);
     let mut timer = Timer { start: Instant::now(), times: StageTimes::default() };
     let out = pool.install(|| convert(&[input], &opts, &mut timer))?;
     let total = timer.start.elapsed().as_secs_f64();

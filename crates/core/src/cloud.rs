@@ -2,7 +2,7 @@
 //! order by distance from the origin (thesis 4.2).
 
 use crate::geom::{Aabb, DVec3};
-use crate::survey::Survey;
+use crate::survey::{Survey, Warning};
 use rayon::prelude::*;
 
 /// Options for [`combine`].
@@ -36,6 +36,8 @@ pub struct Cloud {
     pub origin: DVec3,
     /// Points removed as repeats.
     pub duplicates_removed: usize,
+    /// For each point, the survey it first came from (index into the surveys combined).
+    pub sources: Vec<u32>,
 }
 
 /// Pick the origin shift for a set of surveys: the centre of their bounding box,
@@ -45,23 +47,14 @@ pub fn origin_of(surveys: &[Survey]) -> DVec3 {
     if b.is_empty() { DVec3::ZERO } else { b.center().round() }
 }
 
-/// Combine surveys (already registered into one frame).
-pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
-    let origin = origin_of(surveys);
-    let total: usize = surveys.iter().map(|s| s.vertices.len()).sum();
-    let mut pts: Vec<DVec3> = Vec::with_capacity(total);
-    let mut tris: Vec<[u32; 3]> = Vec::new();
-    for s in surveys {
-        let base = pts.len() as u32;
-        pts.extend(s.vertices.iter().map(|p| *p - origin));
-        tris.extend(s.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
-    }
-    let cell = if opts.merge_distance > 0.0 { opts.merge_distance } else { f64::MIN_POSITIVE };
+/// Repeated points (the default tolerance: float noise): points in the same cell of a
+/// grid of `tol` are one. Returns (point -> slot, the slots' points). A sort of
+/// (cell, index) keys, unique, so the parallel sort is deterministic.
+fn merge_repeated(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
+    let cell = if tol > 0.0 { tol } else { f64::MIN_POSITIVE };
     let key = |p: DVec3| -> [i64; 3] {
         [(p.x / cell).round() as i64, (p.y / cell).round() as i64, (p.z / cell).round() as i64]
     };
-    // Group repeated points: sort (quantised position, index); keys with the index
-    // are unique, so the parallel sort is deterministic.
     let mut by_key: Vec<([i64; 3], u32)> =
         pts.par_iter().enumerate().map(|(i, p)| (key(*p), i as u32)).collect();
     by_key.par_sort_unstable();
@@ -78,6 +71,76 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
         reps.push(rep);
         i = j;
     }
+    (remap, reps)
+}
+
+/// Points within `tol` of an earlier kept point on every axis are that point (a
+/// coarser tolerance than float noise, e.g. two registered scans of one wall): each
+/// point, in input order, joins the first kept point within `tol` in its own or a
+/// neighbouring grid cell, or is kept. No merged point is farther than `tol` from the
+/// point it became (no chains). Returns (point -> slot, the slots' points).
+fn merge_within(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
+    let key = |p: DVec3| -> [i64; 3] {
+        [(p.x / tol).floor() as i64, (p.y / tol).floor() as i64, (p.z / tol).floor() as i64]
+    };
+    let mut by_key: Vec<([i64; 3], u32)> =
+        pts.par_iter().enumerate().map(|(i, p)| (key(*p), i as u32)).collect();
+    by_key.par_sort_unstable();
+    let mut rep_of = vec![u32::MAX; pts.len()];
+    for i in 0..pts.len() {
+        let p = pts[i];
+        let k = key(p);
+        let mut best = u32::MAX;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let kk = [k[0] + dx, k[1] + dy, k[2] + dz];
+                    let mut j = by_key.partition_point(|e| e.0 < kk);
+                    while j < by_key.len() && by_key[j].0 == kk && (by_key[j].1 as usize) < i {
+                        let m = by_key[j].1;
+                        if rep_of[m as usize] == m
+                            && m < best
+                            && (pts[m as usize] - p).abs().max_element() <= tol
+                        {
+                            best = m;
+                        }
+                        j += 1;
+                    }
+                }
+            }
+        }
+        rep_of[i] = if best == u32::MAX { i as u32 } else { best };
+    }
+    let mut slot = vec![u32::MAX; pts.len()];
+    let mut reps = Vec::new();
+    for i in 0..pts.len() {
+        if rep_of[i] == i as u32 {
+            slot[i] = reps.len() as u32;
+            reps.push(i as u32);
+        }
+    }
+    let remap = rep_of.iter().map(|&r| slot[r as usize]).collect();
+    (remap, reps)
+}
+
+/// Combine surveys (already registered into one frame).
+pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
+    let origin = origin_of(surveys);
+    let total: usize = surveys.iter().map(|s| s.vertices.len()).sum();
+    let mut pts: Vec<DVec3> = Vec::with_capacity(total);
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let mut starts: Vec<usize> = Vec::with_capacity(surveys.len());
+    for s in surveys {
+        starts.push(pts.len());
+        let base = pts.len() as u32;
+        pts.extend(s.vertices.iter().map(|p| *p - origin));
+        tris.extend(s.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+    }
+    let (remap, reps) = if opts.merge_distance > CombineOptions::DEFAULT_MERGE_DISTANCE {
+        merge_within(&pts, opts.merge_distance)
+    } else {
+        merge_repeated(&pts, opts.merge_distance)
+    };
     let duplicates_removed = pts.len() - reps.len();
     // Order survivors by distance from the origin (ties by position).
     let mut order: Vec<u32> = (0..reps.len() as u32).collect();
@@ -96,6 +159,9 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
         rank[o as usize] = r as u32;
     }
     let points: Vec<DVec3> = order.iter().map(|&o| pts[reps[o as usize] as usize]).collect();
+    // Representatives are the smallest index of their group: the first survey's point.
+    let source_of = |i: u32| (starts.partition_point(|&s| s <= i as usize) - 1) as u32;
+    let sources: Vec<u32> = order.iter().map(|&o| source_of(reps[o as usize])).collect();
     let mut triangles = Vec::with_capacity(tris.len());
     for t in tris {
         let m = t.map(|v| rank[remap[v as usize] as usize]);
@@ -103,7 +169,104 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
             triangles.push(m);
         }
     }
-    Cloud { points, triangles, origin, duplicates_removed }
+    Cloud { points, triangles, origin, duplicates_removed, sources }
+}
+
+/// The plan-view box (x, y) of a survey's vertices.
+fn plan_box(s: &Survey) -> Aabb {
+    let mut b = Aabb::from_points(&s.vertices);
+    if !b.is_empty() {
+        b.min.z = 0.0;
+        b.max.z = 0.0;
+    }
+    b
+}
+
+/// Warnings for pairs of surveys whose plan-view boxes do not meet: a 2.5D surface of
+/// both joins them by long border triangles only, which the triangulation peels off.
+pub fn plan_overlaps(surveys: &[Survey]) -> Vec<Warning> {
+    let boxes: Vec<Aabb> = surveys.iter().map(plan_box).collect();
+    let mut out = Vec::new();
+    for i in 0..surveys.len() {
+        for j in i + 1..surveys.len() {
+            let (a, b) = (boxes[i], boxes[j]);
+            if a.is_empty() || b.is_empty() {
+                continue;
+            }
+            let apart = a.max.x < b.min.x || b.max.x < a.min.x || a.max.y < b.min.y || b.max.y < a.min.y;
+            if apart {
+                let show =
+                    |b: Aabb| format!("x {:.1}..{:.1}, y {:.1}..{:.1}", b.min.x, b.max.x, b.min.y, b.max.y);
+                out.push(Warning::new(
+                    surveys[i].name.clone(),
+                    format!(
+                        "does not overlap {} in plan view ({} and {}): are they in the same frame? \
+                         (register one onto the other)",
+                        surveys[j].name,
+                        show(a),
+                        show(b)
+                    ),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// For each of `n` surveys, how many of its cloud points are in none of `triangles`.
+pub fn unused(cloud: &Cloud, triangles: &[[u32; 3]], n: usize) -> Vec<usize> {
+    let mut used = vec![false; cloud.points.len()];
+    for t in triangles {
+        for &i in t {
+            used[i as usize] = true;
+        }
+    }
+    let mut out = vec![0usize; n];
+    for (i, &u) in used.iter().enumerate() {
+        if !u && let Some(k) = cloud.sources.get(i) {
+            out[*k as usize] += 1;
+        }
+    }
+    out
+}
+
+/// Warnings for surveys that the re-meshed surface leaves out: most of their points in
+/// no face (peeled off with the long border triangles), and faces of theirs that lost a
+/// corner.
+pub fn left_out(surveys: &[Survey], cloud: &Cloud, triangles: &[[u32; 3]]) -> Vec<Warning> {
+    let unused = unused(cloud, triangles, surveys.len());
+    let mut have = vec![0usize; surveys.len()];
+    for &k in &cloud.sources {
+        have[k as usize] += 1;
+    }
+    let mut out = Vec::new();
+    for (k, s) in surveys.iter().enumerate() {
+        let (n, gone) = (have[k], unused[k]);
+        if n == 0 || gone == 0 {
+            continue;
+        }
+        let faces = if s.triangles.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " its {} faces were re-meshed from their points with the other inputs';",
+                s.triangles.len()
+            )
+        };
+        if gone * 2 > n || (!s.triangles.is_empty() && gone * 10 > n) {
+            out.push(Warning::new(
+                s.name.clone(),
+                format!(
+                    "{gone} of its {n} points are in no face of the surface:{faces} the 2.5D \
+                     triangulation peeled them off with its long border triangles, so this input \
+                     does not overlap the others where it matters; convert it on its own, keep \
+                     the input faces (set the `mesh` setting to keep) or allow longer border edges \
+                     (the `max_edge` setting)"
+                ),
+            ));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -120,6 +283,28 @@ mod tests {
     }
 
     #[test]
+    fn points_within_a_coarse_tolerance_merge_across_cell_borders() {
+        // Pairs 0.004 apart, placed to straddle grid lines of 0.01 in every way.
+        let mut v = Vec::new();
+        for i in 0..50 {
+            let base = [i as f64 * 1.003, 7.0 + i as f64 * 0.0371, 3.0];
+            v.push(base);
+            v.push([base[0] + 0.004, base[1] - 0.004, base[2] + 0.004]);
+        }
+        let c = combine(&[survey(&v, &[])], &CombineOptions { merge_distance: 0.01 });
+        assert_eq!(c.points.len(), 50);
+        assert_eq!(c.duplicates_removed, 50);
+        // Chains do not collapse: points 0.006 apart in a row keep every other one.
+        let row: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 0.006, 0.0, 0.0]).collect();
+        let c = combine(&[survey(&row, &[])], &CombineOptions { merge_distance: 0.01 });
+        assert_eq!(
+            c.points.len(),
+            5,
+            "0, 0.012, 0.024, 0.036, 0.048 are kept; each other point joins the one before"
+        );
+    }
+
+    #[test]
     fn repeated_points_are_removed_and_faces_reindexed() {
         let a = survey(&[[1e6, 0.0, 0.0], [1e6 + 1.0, 0.0, 0.0], [1e6, 1.0, 0.0]], &[[0, 1, 2]]);
         let b = survey(&[[1e6, 0.0, 0.0], [1e6 + 1.0, 1.0, 0.0]], &[]);
@@ -132,6 +317,9 @@ mod tests {
         for w in c.points.windows(2) {
             assert!(w[0].length() <= w[1].length());
         }
+        // The repeated point is credited to the first survey.
+        assert_eq!(c.sources.iter().filter(|&&k| k == 0).count(), 3);
+        assert_eq!(c.sources.iter().filter(|&&k| k == 1).count(), 1);
         let t = c.triangles[0].map(|i| c.points[i as usize] + c.origin);
         assert_eq!(t[0], DVec3::new(1e6, 0.0, 0.0));
         assert_eq!(t[1], DVec3::new(1e6 + 1.0, 0.0, 0.0));

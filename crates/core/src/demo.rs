@@ -119,6 +119,82 @@ pub fn pit(o: &PitOptions) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// Points as a LAS 1.2 file of point format 0 (millimetre scale, the offset at the
+/// lowest corner), or LAZ when `laz` is set: the same points every LAS reader sees,
+/// for tests, benchmarks and the page's demo. `class` gives each point's ASPRS class
+/// (2 ground; missing ones are 1, unclassified).
+///
+/// # Errors
+/// The LAZ compressor's, which does not fail on in-memory output in practice.
+pub fn las(points: &[DVec3], class: &[u8], laz: bool) -> std::io::Result<Vec<u8>> {
+    const HEADER: usize = 227;
+    const RECORD: usize = 20;
+    let lo = points.iter().fold(DVec3::splat(f64::INFINITY), |m, p| m.min(*p));
+    let hi = points.iter().fold(DVec3::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
+    let (lo, hi) = if points.is_empty() { (DVec3::ZERO, DVec3::ZERO) } else { (lo, hi) };
+    let offset = lo.floor();
+    let scale = 0.001;
+    let mut records = Vec::with_capacity(points.len() * RECORD);
+    for (i, p) in points.iter().enumerate() {
+        for v in ((*p - offset) / scale).round().to_array() {
+            records.extend_from_slice(&(v as i32).to_le_bytes());
+        }
+        records.extend_from_slice(&[0, 0, 0x09, class.get(i).copied().unwrap_or(1), 0, 0, 0, 0]);
+    }
+    let mut vlr = Vec::new();
+    if laz {
+        let items =
+            ::laz::LazItemRecordBuilder::default_for_point_format_id(0, 0).map_err(std::io::Error::other)?;
+        let v = ::laz::LazVlr::from_laz_items(items);
+        let mut data = Vec::new();
+        v.write_to(&mut data)?;
+        vlr.extend_from_slice(&0u16.to_le_bytes());
+        let mut user = [0u8; 16];
+        user[..14].copy_from_slice(b"laszip encoded");
+        vlr.extend_from_slice(&user);
+        vlr.extend_from_slice(&22204u16.to_le_bytes());
+        vlr.extend_from_slice(&(data.len() as u16).to_le_bytes());
+        let mut desc = [0u8; 32];
+        desc[..18].copy_from_slice(b"https://laszip.org");
+        vlr.extend_from_slice(&desc);
+        vlr.extend_from_slice(&data);
+    }
+    let start = HEADER + vlr.len();
+    let mut out = vec![0u8; start];
+    if laz {
+        let items =
+            ::laz::LazItemRecordBuilder::default_for_point_format_id(0, 0).map_err(std::io::Error::other)?;
+        let mut cursor = std::io::Cursor::new(std::mem::take(&mut out));
+        cursor.set_position(start as u64);
+        let mut c = ::laz::LasZipCompressor::new(&mut cursor, ::laz::LazVlr::from_laz_items(items))
+            .map_err(std::io::Error::other)?;
+        c.compress_many(&records)?;
+        c.done()?;
+        drop(c);
+        out = cursor.into_inner();
+    } else {
+        out.extend_from_slice(&records);
+    }
+    let h = &mut out[..HEADER];
+    h[..4].copy_from_slice(b"LASF");
+    h[24] = 1;
+    h[25] = 2;
+    h[26..58].copy_from_slice(b"quarry demo\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0");
+    h[94..96].copy_from_slice(&(HEADER as u16).to_le_bytes());
+    h[96..100].copy_from_slice(&(start as u32).to_le_bytes());
+    h[100..104].copy_from_slice(&u32::from(laz).to_le_bytes());
+    h[104] = if laz { 0x80 } else { 0 };
+    h[105..107].copy_from_slice(&(RECORD as u16).to_le_bytes());
+    h[107..111].copy_from_slice(&(points.len() as u32).to_le_bytes());
+    h[111..115].copy_from_slice(&(points.len() as u32).to_le_bytes());
+    let doubles = [scale, scale, scale, offset.x, offset.y, offset.z, hi.x, lo.x, hi.y, lo.y, hi.z, lo.z];
+    for (k, v) in doubles.iter().enumerate() {
+        h[131 + 8 * k..139 + 8 * k].copy_from_slice(&v.to_le_bytes());
+    }
+    out[HEADER..start].copy_from_slice(&vlr);
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,5 +213,24 @@ mod tests {
         assert_eq!(height(&o, 0.0, 0.0), -60.0);
         assert!((height(&o, -42.5, 0.0) + 55.0).abs() < 1e-9);
         assert_eq!(height(&o, -50.0, 0.0), -50.0);
+    }
+
+    #[test]
+    fn las_and_laz_of_the_pit_read_back_to_the_millimetre() {
+        let o = PitOptions { grid: 30, ..Default::default() };
+        let pts = pit_points(&o);
+        let class: Vec<u8> = (0..pts.len()).map(|i| if i % 3 == 0 { 2 } else { 1 }).collect();
+        for laz in [false, true] {
+            let bytes = las(&pts, &class, laz).unwrap_or_else(|e| panic!("{e}"));
+            let name = if laz { "pit.laz" } else { "pit.las" };
+            let s = crate::read::read(name, &bytes, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(s.vertices.len(), pts.len());
+            for (a, b) in s.vertices.iter().zip(&pts) {
+                assert!((*a - *b).abs().max_element() <= 0.0005 + 1e-9, "{a} vs {b}");
+            }
+            let g = crate::read::ReadOptions { classes: crate::read::Classes::Ground, ..Default::default() };
+            let s = crate::read::read(name, &bytes, &g).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(s.vertices.len(), pts.len().div_ceil(3));
+        }
     }
 }

@@ -23,6 +23,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod read;
 pub mod reconstruct;
+pub mod register;
 pub mod solid;
 pub mod survey;
 pub mod write;

@@ -4,8 +4,9 @@ use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
-use crate::read::{self, ReadError, ReadOptions};
+use crate::read::{self, Part, ReadError, ReadOptions};
 use crate::reconstruct::{self, MaxEdge, TerrainOptions};
+use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
@@ -15,10 +16,22 @@ use serde::{Deserialize, Serialize};
 /// One input file.
 #[derive(Clone, Debug)]
 pub struct Input {
-    /// File name, used for format detection and in messages.
+    /// File name, used for format detection, for pairing a Surpac DTM with its string
+    /// file, and in messages.
     pub name: String,
     /// Its bytes.
     pub bytes: Vec<u8>,
+    /// How this data set is placed into the global frame (`None`: it is already there).
+    /// The page sends it as the file's `registration` field (serde, see
+    /// [`Registration`]).
+    pub registration: Option<Registration>,
+}
+
+impl Input {
+    /// An input in the global frame already.
+    pub fn new(name: impl Into<String>, bytes: Vec<u8>) -> Input {
+        Input { name: name.into(), bytes, registration: None }
+    }
 }
 
 /// How the surface is made.
@@ -55,6 +68,20 @@ pub struct ConvertOptions {
     pub name: String,
     /// Textures.
     pub map: MapOptions,
+    /// How files are read (formats, LAS classes, thinning, curves, text columns).
+    pub read: ReadOptions,
+    /// Points of the combined inputs closer than this on every axis (file units) are one
+    /// point ("Removed 21 repeated points").
+    pub merge_distance: f64,
+    /// Memory the conversion may use, in bytes (the page: what is left of the wasm 4 GiB);
+    /// inputs estimated to need more are refused before they are read in full.
+    pub memory_limit: Option<u64>,
+}
+
+impl ConvertOptions {
+    /// Bytes a conversion needs per input point, end to end (measured: see
+    /// docs/benchmarks.md, "Large files"), for [`ConvertOptions::memory_limit`].
+    pub const BYTES_PER_POINT: u64 = 1500;
 }
 
 impl Default for ConvertOptions {
@@ -68,6 +95,9 @@ impl Default for ConvertOptions {
             torque: true,
             name: "quarry".into(),
             map: MapOptions::default(),
+            read: ReadOptions::default(),
+            merge_distance: CombineOptions::DEFAULT_MERGE_DISTANCE,
+            memory_limit: None,
         }
     }
 }
@@ -105,6 +135,35 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// Each input as read (a Surpac DTM with its string file counts once).
+    pub inputs: Vec<InputStats>,
+}
+
+/// What one input gave.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct InputStats {
+    /// File name (a DTM's, for a DTM with its string file).
+    pub name: String,
+    /// The files read for it (the DTM and its string file).
+    pub files: Vec<String>,
+    /// Format read.
+    pub format: String,
+    /// What the reader found.
+    pub counts: crate::survey::SurveyCounts,
+    /// Vertices and points kept.
+    pub vertices: usize,
+    /// Triangles kept.
+    pub triangles: usize,
+    /// `frame`, `similarity` or `affine` when it was registered.
+    pub registration: Option<Kind>,
+    /// Reference pairs of its registration (0 for a frame).
+    pub pairs: usize,
+    /// Root mean square of the registration's pair residuals (global units).
+    pub residual_rms: f64,
+    /// Largest pair residual.
+    pub residual_max: f64,
+    /// Points of this input in no face of the surface.
+    pub unused: usize,
 }
 
 /// What [`convert`] makes.
@@ -135,6 +194,20 @@ pub enum ConvertError {
     /// A file could not be read.
     #[error(transparent)]
     Read(#[from] ReadError),
+    /// An input's registration determines no transform.
+    #[error("{input}: registration: {error}")]
+    Register {
+        /// The input.
+        input: String,
+        /// Why.
+        error: RegisterError,
+    },
+    /// The inputs hold no survey data at all.
+    #[error("{0}")]
+    Empty(String),
+    /// The conversion would need more memory than it may use.
+    #[error("{0}")]
+    TooBig(String),
     /// The surface could not be built.
     #[error(transparent)]
     Reconstruct(#[from] reconstruct::ReconstructError),
@@ -153,25 +226,172 @@ fn check(progress: &mut dyn Progress) -> Result<(), ConvertError> {
     if progress.keep_going() { Ok(()) } else { Err(ConvertError::Cancelled) }
 }
 
-/// Read every input.
+/// Reports a sub-range of the read stage: one input's 0..1 as `base .. base + span`.
+struct Scaled<'a> {
+    inner: &'a mut dyn Progress,
+    base: f64,
+    span: f64,
+}
+
+impl Progress for Scaled<'_> {
+    fn report(&mut self, stage: Stage, fraction: f64) {
+        self.inner.report(stage, self.base + self.span * fraction.clamp(0.0, 1.0));
+    }
+
+    fn keep_going(&mut self) -> bool {
+        self.inner.keep_going()
+    }
+}
+
+/// Read every input with the default options.
 ///
 /// # Errors
 /// The first file that cannot be read.
 pub fn read_all(inputs: &[Input], progress: &mut dyn Progress) -> Result<Vec<Survey>, ConvertError> {
+    read_inputs(inputs, &ConvertOptions::default(), progress).map(|r| r.0)
+}
+
+/// How many points the memory limit leaves room for.
+fn point_budget(inputs: &[Input], opts: &ConvertOptions) -> Option<u64> {
+    let limit = opts.memory_limit?;
+    let held: u64 = inputs.iter().map(|i| i.bytes.len() as u64).sum();
+    Some(limit.saturating_sub(held) / ConvertOptions::BYTES_PER_POINT)
+}
+
+fn gb(bytes: u64) -> String {
+    format!("{:.1} GB", bytes as f64 / 1e9)
+}
+
+/// How a set of inputs will be read: the [`Part`]s (a Surpac DTM with its string file
+/// is one) and the read options with the memory budget applied.
+///
+/// # Errors
+/// No inputs, or a DTM whose string file is not among them.
+pub fn plan(inputs: &[Input], opts: &ConvertOptions) -> Result<(Vec<Part>, ReadOptions), ConvertError> {
     if inputs.is_empty() {
         return Err(ConvertError::NoInput);
     }
-    let mut surveys = Vec::with_capacity(inputs.len());
-    for (i, input) in inputs.iter().enumerate() {
-        progress.report(Stage::Read, i as f64 / inputs.len() as f64);
-        check(progress)?;
-        surveys.push(read::read(&input.name, &input.bytes, &ReadOptions::default())?);
+    let files: Vec<(&str, &[u8])> = inputs.iter().map(|i| (i.name.as_str(), i.bytes.as_slice())).collect();
+    let mut ropts = opts.read.clone();
+    if let Some(b) = point_budget(inputs, opts) {
+        ropts.max_points = Some(ropts.max_points.map_or(b, |m| m.min(b)));
     }
-    progress.report(Stage::Read, 1.0);
-    Ok(surveys)
+    Ok((read::plan(&files, &ropts)?, ropts))
 }
 
-/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair.
+/// Reads one part of [`plan`] and places it into the global frame by its registration
+/// (the DTM's, else its string file's).
+///
+/// # Errors
+/// The file cannot be read, or its registration determines no transform.
+pub fn read_part(
+    inputs: &[Input],
+    part: Part,
+    ropts: &ReadOptions,
+    progress: &mut dyn Progress,
+) -> Result<(Survey, InputStats), ConvertError> {
+    let files: Vec<(&str, &[u8])> = inputs.iter().map(|i| (i.name.as_str(), i.bytes.as_slice())).collect();
+    let members = part.inputs();
+    let mut survey = read::read_part(&files, part, ropts, progress)?;
+    let first = &inputs[members[0]];
+    let format = match part {
+        Part::Pair { .. } => "dtm+str".to_string(),
+        Part::One(i) => {
+            ropts.format.unwrap_or_else(|| read::detect(&inputs[i].name, &inputs[i].bytes)).name().into()
+        }
+    };
+    let mut st = InputStats {
+        name: first.name.clone(),
+        files: members.iter().map(|&i| inputs[i].name.clone()).collect(),
+        format,
+        counts: survey.counts.clone(),
+        ..InputStats::default()
+    };
+    if let Some(reg) = members.iter().find_map(|&i| inputs[i].registration.as_ref()) {
+        let fit = register::fit(reg)
+            .map_err(|error| ConvertError::Register { input: first.name.clone(), error })?;
+        register::apply(&mut survey, &fit.transform);
+        st.registration = Some(fit.kind);
+        st.pairs = fit.residuals.len();
+        st.residual_rms = fit.rms();
+        st.residual_max = fit.max();
+    }
+    st.vertices = survey.vertices.len();
+    st.triangles = survey.triangles.len();
+    Ok((survey, st))
+}
+
+/// After every part is read: refuse more points than the memory limit leaves room for,
+/// or no survey data at all.
+///
+/// # Errors
+/// [`ConvertError::TooBig`], [`ConvertError::Empty`].
+pub fn check_read(inputs: &[Input], surveys: &[Survey], opts: &ConvertOptions) -> Result<(), ConvertError> {
+    let points: u64 = surveys.iter().map(|s| s.vertices.len() as u64).sum();
+    let names: Vec<&str> = inputs.iter().map(|i| i.name.as_str()).collect();
+    if let (Some(b), Some(limit)) = (point_budget(inputs, opts), opts.memory_limit)
+        && points > b
+    {
+        return Err(ConvertError::TooBig(format!(
+            "{}: {points} points need about {} to convert, more than the {} this conversion may use \
+             (the `memory_limit` setting): thin the clouds (the `thin` setting), keep ground points \
+             only (the `classes` setting) or convert them in parts",
+            names.join(", "),
+            gb(points * ConvertOptions::BYTES_PER_POINT),
+            gb(limit)
+        )));
+    }
+    if points == 0 {
+        let why: Vec<String> = surveys
+            .iter()
+            .flat_map(|s| s.warnings.iter())
+            .filter(|w| w.message.contains("no survey data") || w.message.contains("holds no"))
+            .map(ToString::to_string)
+            .collect();
+        return Err(ConvertError::Empty(format!(
+            "{}: no points, lines or faces to make a surface of{}",
+            names.join(", "),
+            if why.is_empty() { String::new() } else { format!(" ({})", why.join("; ")) }
+        )));
+    }
+    Ok(())
+}
+
+/// Read every input (a Surpac DTM together with the string file its header names) and
+/// place each into the global frame by its registration: [`plan`], [`read_part`] for
+/// each part, [`check_read`]. Returns the surveys and what each gave.
+///
+/// # Errors
+/// The first file that cannot be read, a registration that determines no transform,
+/// or more points than [`ConvertOptions::memory_limit`] leaves room for.
+pub fn read_inputs(
+    inputs: &[Input],
+    opts: &ConvertOptions,
+    progress: &mut dyn Progress,
+) -> Result<(Vec<Survey>, Vec<InputStats>), ConvertError> {
+    let (parts, ropts) = plan(inputs, opts)?;
+    let total: f64 = inputs.iter().map(|i| i.bytes.len() as f64).sum::<f64>().max(1.0);
+    let mut done = 0.0;
+    let mut surveys = Vec::with_capacity(parts.len());
+    let mut stats = Vec::with_capacity(parts.len());
+    for part in parts {
+        check(progress)?;
+        let size: f64 = part.inputs().iter().map(|&i| inputs[i].bytes.len() as f64).sum();
+        progress.report(Stage::Read, done / total);
+        let mut scaled = Scaled { inner: &mut *progress, base: done / total, span: size / total };
+        let (survey, st) = read_part(inputs, part, &ropts, &mut scaled)?;
+        done += size;
+        stats.push(st);
+        surveys.push(survey);
+    }
+    progress.report(Stage::Read, 1.0);
+    check_read(inputs, &surveys, opts)?;
+    Ok((surveys, stats))
+}
+
+/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Inputs
+/// that do not overlap in plan view, and inputs whose points the 2.5D re-mesh leaves
+/// out, are reported by name.
 ///
 /// # Errors
 /// When there are too few points or no faces where faces were asked for.
@@ -188,7 +408,11 @@ pub fn surface(
         MeshSource::Delaunay => false,
         MeshSource::Keep => true,
     };
-    let cloud = cloud::combine(surveys, &CombineOptions::default());
+    if surveys.len() > 1 {
+        warnings.extend(cloud::plan_overlaps(surveys));
+    }
+    let copts = CombineOptions { merge_distance: opts.merge_distance };
+    let cloud = cloud::combine(surveys, &copts);
     progress.report(Stage::Cloud, 1.0);
     check(progress)?;
 
@@ -210,6 +434,9 @@ pub fn surface(
     progress.report(Stage::Repair, 0.0);
     let (oriented, w) = mesh::repair(raw);
     warnings.extend(w);
+    if !keep {
+        warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
+    }
     progress.report(Stage::Repair, 1.0);
     Ok((cloud, oriented))
 }
@@ -223,7 +450,7 @@ pub fn surface(
 /// ```
 /// use quarry_core::pipeline::{convert, ConvertOptions, Input};
 /// let demo = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 24, ..Default::default() });
-/// let input = Input { name: "demo.xyz".into(), bytes: demo };
+/// let input = Input::new("demo.xyz", demo);
 /// let out = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
 /// assert!(out.stats.brushes > out.stats.faces);
 /// ```
@@ -232,11 +459,14 @@ pub fn convert(
     opts: &ConvertOptions,
     progress: &mut dyn Progress,
 ) -> Result<Products, ConvertError> {
-    let surveys = read_all(inputs, progress)?;
+    let (surveys, mut input_stats) = read_inputs(inputs, opts, progress)?;
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
     let (cloud, surface) = surface(&surveys, opts, progress, &mut warnings)?;
+    for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
+        st.unused = unused;
+    }
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
@@ -277,6 +507,7 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        inputs: input_stats,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
 }

@@ -5,7 +5,7 @@
 use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, convert};
 
 fn run(name: &str, text: &str) -> Result<quarry_core::pipeline::Products, ConvertError> {
-    let input = Input { name: name.into(), bytes: text.as_bytes().to_vec() };
+    let input = Input::new(name, text.as_bytes().to_vec());
     let caught = std::panic::catch_unwind(|| {
         convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress)
     });

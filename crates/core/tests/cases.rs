@@ -99,7 +99,7 @@ fn every_case_folder_gives_its_expected_output() {
             assert!(*made == bytes, "{}: the committed input differs from its generator", dir.display());
         }
         let opts: ConvertOptions = case.options.clone().try_into().unwrap();
-        let input = Input { name: case.input.clone(), bytes };
+        let input = Input::new(case.input.clone(), bytes);
         let out = convert(&[input], &opts, &mut quarry_core::NoProgress).unwrap();
         let problems = sanity_check(&out.level);
         assert!(problems.is_empty(), "{}: {:?}", dir.display(), &problems[..problems.len().min(5)]);

@@ -18,8 +18,7 @@ fn run(threads: usize, input: &Input) -> (Vec<u8>, Vec<u8>) {
 #[test]
 fn output_does_not_depend_on_the_thread_count() {
     // Large enough that every parallel stage splits its work into several chunks.
-    let input =
-        Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 110, ..Default::default() }) };
+    let input = Input::new("demo.xyz", pit(&PitOptions { grid: 110, ..Default::default() }));
     let one = run(1, &input);
     for threads in [2, 3, 8] {
         let other = run(threads, &input);

@@ -23,7 +23,7 @@ fn data(rel: &str) -> Option<Vec<u8>> {
 fn run(rel: &str, opts: &ConvertOptions) -> Option<Products> {
     let bytes = data(rel)?;
     let name = rel.rsplit('/').next().unwrap_or(rel).to_string();
-    Some(convert(&[Input { name, bytes }], opts, &mut quarry_core::NoProgress).unwrap())
+    Some(convert(&[Input::new(name, bytes)], opts, &mut quarry_core::NoProgress).unwrap())
 }
 
 /// Every visible side of every prism faces the way the level is seen from.

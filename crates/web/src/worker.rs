@@ -57,7 +57,10 @@ fn to_js<T: Serialize>(value: &T) -> Result<JsValue, JsError> {
         .map_err(|e| JsError::new(&format!("could not pass the result to JavaScript: {e}")))
 }
 
-/// `[{name, bytes}]` -> inputs. `bytes` may be a `Uint8Array` or an `ArrayBuffer`.
+/// `[{name, bytes, registration?}]` -> inputs. `bytes` may be a `Uint8Array` or an
+/// `ArrayBuffer`; `registration` is `{frame: {origin, x, y, z}}` or `{pairs: {pairs:
+/// [{local, global}], model}}` (see `quarry_core::register::Registration`). Several
+/// files may come together: a Surpac DTM finds its string file among them by name.
 fn inputs(files: &Array) -> Result<Vec<Input>, JsError> {
     let mut out = Vec::with_capacity(files.length() as usize);
     for (i, file) in files.iter().enumerate() {
@@ -73,9 +76,34 @@ fn inputs(files: &Array) -> Result<Vec<Input>, JsError> {
         } else {
             return Err(JsError::new(&format!("{name}: bytes must be a Uint8Array or an ArrayBuffer")));
         };
-        out.push(Input { name, bytes });
+        let reg = Reflect::get(&file, &JsValue::from_str("registration")).unwrap_or(JsValue::UNDEFINED);
+        let registration = if reg.is_undefined() || reg.is_null() {
+            None
+        } else {
+            Some(
+                serde_wasm_bindgen::from_value(reg)
+                    .map_err(|e| JsError::new(&format!("{name}: registration: {e}")))?,
+            )
+        };
+        let mut input = Input::new(name, bytes);
+        input.registration = registration;
+        out.push(input);
     }
     Ok(out)
+}
+
+/// The wasm32 address space the conversion may still fill: 4 GiB less what the
+/// module's memory already holds (the inputs are in it).
+fn memory_left() -> Option<u64> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let used = core::arch::wasm32::memory_size(0) as u64 * 65_536;
+        Some((4u64 << 30).saturating_sub(used))
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        None
+    }
 }
 
 /// Options from JS (`undefined`/`null` = defaults); same names as the URL query.
@@ -88,9 +116,12 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsError> {
 
 /// Run the whole pipeline.
 ///
-/// `files`: `[{name: string, bytes: Uint8Array}]`; `options`: the fields of
+/// `files`: `[{name: string, bytes: Uint8Array, registration?}]` (several at once: a
+/// Surpac DTM with its string file, data sets to combine); `options`: the fields of
 /// `ConvertOptions` (`offset`, `side`, `mesh`, `max_edge`, `scale`, `torque`, `name`,
-/// `map`); `on_progress(stage, fraction)` is called as stages advance.
+/// `map`, `read: {classes, thin, chord, columns, format}`, `merge_distance`,
+/// `memory_limit`: by default what is left of the wasm 4 GiB); `on_progress(stage,
+/// fraction)` is called as stages advance, through each file while it is read.
 ///
 /// Returns `{map, torque, stats, warnings, surface: {positions, indices}, points,
 /// times: {read, cloud, reconstruct, repair, solid, write, total} (ms), threads}`.
@@ -101,7 +132,14 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsError> {
 pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) -> Result<JsValue, JsError> {
     let start = now_ms();
     let inputs = inputs(files)?;
-    let opts = options(options_value)?;
+    let mut opts = options(options_value)?;
+    if opts.memory_limit.is_none()
+        && let Some(left) = memory_left()
+    {
+        // The pipeline subtracts the inputs it holds from the limit: they are in `left`'s
+        // complement already, so add them back.
+        opts.memory_limit = Some(left + inputs.iter().map(|i| i.bytes.len() as u64).sum::<u64>());
+    }
     let mut progress = TimedProgress { callback: on_progress, times: StageTimes::default() };
     let result = pipeline::convert(&inputs, &opts, &mut progress);
     let end = now_ms();

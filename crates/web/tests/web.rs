@@ -62,7 +62,7 @@ fn fnv_reference_values() {
 
 #[wasm_bindgen_test]
 fn core_in_wasm_matches_native() {
-    let input = Input { name: "demo-pit.xyz".into(), bytes: demo_bytes(40) };
+    let input = Input::new("demo-pit.xyz", demo_bytes(40));
     let out = match pipeline::convert(&[input], &ConvertOptions::default(), &mut NoProgress) {
         Ok(out) => out,
         Err(e) => panic!("convert failed: {e}"),
@@ -173,7 +173,7 @@ fn canvas(size: u32) -> web_sys::HtmlCanvasElement {
 
 /// The demo surface (grid 40) as GPU arrays.
 fn demo_surface() -> (Float32Array, Uint32Array) {
-    let input = Input { name: "demo-pit.xyz".into(), bytes: demo_bytes(40) };
+    let input = Input::new("demo-pit.xyz", demo_bytes(40));
     let out = match pipeline::convert(&[input], &ConvertOptions::default(), &mut NoProgress) {
         Ok(out) => out,
         Err(e) => panic!("convert failed: {e}"),

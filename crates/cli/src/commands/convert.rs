@@ -1,14 +1,17 @@
 //! `convert`: the whole path, survey files -> level, with the figures and the time
 //! each stage took.
 
-use super::{MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level};
-use crate::files::{Output, read_input};
+use super::{
+    MeshArgs, MeshChoice, ReadArgs, SolidArgs, companion_hint, contents, explain, load, registration_line,
+    report_level,
+};
+use crate::files::Output;
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Survey files to a level in one go (dxf2points + points2tss + tss2map).
 #[derive(Args, Debug, Clone)]
@@ -20,13 +23,21 @@ pub struct Convert {
     pub mesh_args: MeshArgs,
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Level name (file names inside the Torque package; default: the first input's name).
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
+    /// Another data set to combine with the inputs (repeatable; the same as another INPUT).
+    #[arg(long, value_name = "F")]
+    pub combine: Vec<PathBuf>,
     /// The Quake III `.map` to write (`-`: stdout).
     #[arg(short, long, value_name = "LEVEL.map")]
     pub output: PathBuf,
     /// Also write the Torque package (`.mis` and `.map` pieces in a `.zip`).
     #[arg(long, value_name = "LEVEL.zip")]
     pub torque: Option<PathBuf>,
-    /// Survey files, combined into one level (`-`: stdin).
+    /// Survey files in any format, combined into one level (`-`: stdin).
     #[arg(value_name = "INPUT", required = true, num_args = 1..)]
     pub inputs: Vec<PathBuf>,
 }
@@ -45,31 +56,41 @@ impl Convert {
             }
             t.check_binary("a Torque .zip")?;
         }
-        if self.inputs.iter().filter(|p| p.as_os_str() == "-").count() > 1 {
-            bail!("stdin can be read once only: give the other inputs as files");
-        }
-        let mut inputs = Vec::with_capacity(self.inputs.len());
-        for p in &self.inputs {
-            let input = read_input(Some(p))?;
+        let paths: Vec<Option<&Path>> =
+            self.inputs.iter().chain(&self.combine).map(|p| Some(p.as_path())).collect();
+        let inputs = load(status, &paths, &self.read)?;
+        for input in &inputs {
             status.line(format_args!("Reading {}...", input.name));
-            inputs.push(input);
         }
         let names = inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ");
 
         let mut opts = ConvertOptions::default();
         opts.mesh = self.mesh.into();
         opts.torque = torque_out.is_some();
-        opts.name = level_name(torque_out.as_ref().and_then(Output::stem).or_else(|| map_out.stem()), &names);
+        opts.name = match &self.name {
+            Some(n) => n.clone(),
+            None => stem(&inputs[0].name).unwrap_or_else(|| "quarry".into()),
+        };
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
+        self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
         let elapsed = clock.total();
         status.done();
         let products = run
-            .map_err(|e| explain(e, status.tool(), &names))
+            .map_err(|e| match e {
+                e @ pipeline::ConvertError::Read(_) => companion_hint(e, &inputs),
+                e => explain(e, status.tool(), &names),
+            })
             .with_context(|| format!("cannot convert {names}"))?;
         let s = &products.stats;
+        for st in &s.inputs {
+            status.line(contents(st));
+            if let Some(line) = registration_line(st) {
+                status.line(line);
+            }
+        }
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
@@ -93,4 +114,9 @@ impl Convert {
         status.line(format_args!("{:<12}{:>9.3} s", "total", elapsed.as_secs_f64()));
         Ok(())
     }
+}
+
+/// The file stem of an input name (`pit` for `data/pit.dxf`), unless it is stdin.
+fn stem(name: &str) -> Option<String> {
+    Path::new(name).file_stem().map(|s| s.to_string_lossy().into_owned()).filter(|s| !s.starts_with('<'))
 }

@@ -6,15 +6,19 @@ pub mod points;
 pub mod points2tss;
 pub mod tss2map;
 
+use crate::files::read_input;
 use crate::status::Status;
-use anyhow::Result;
+use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
-use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
-use quarry_core::read::{self, Format, ReadOptions};
+use quarry_core::cloud::CombineOptions;
+use quarry_core::pipeline::{self, ConvertError, ConvertOptions, Input, InputStats, MeshSource, Stats};
+use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
+use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::Level;
 use quarry_core::solid::SideChoice;
-use quarry_core::{DVec3, Survey};
+use quarry_core::{DVec3, Stage, Survey};
+use std::path::Path;
 
 /// Options of the 2.5D triangulation (`points2tss`, `convert`).
 #[derive(Args, Clone, Debug)]
@@ -108,27 +112,324 @@ pub fn origin_comment(origin: DVec3) -> String {
     format!("quarry origin {} {} {}", origin.x, origin.y, origin.z)
 }
 
-/// Read one input into a survey, saying so on the status lines.
-pub fn read_survey(status: &Status, input: &Input) -> Result<Survey> {
-    status.line(format_args!("Reading {}...", input.name));
-    let survey = read::read(&input.name, &input.bytes, &ReadOptions::default())?;
-    Ok(survey)
+/// The thesis's "contains" line for what a reader found: DXF counts its entities
+/// (`0 points, 0 segments, 489 faces, 0 curves`), text point files their points and
+/// faces (`1626 points, 0 faces`), the other formats their points (and faces).
+pub fn contents(st: &InputStats) -> String {
+    let c = &st.counts;
+    let what = match st.format.as_str() {
+        "dxf" => {
+            format!("{} points, {} segments, {} faces, {} curves", c.points, c.segments, c.faces, c.curves)
+        }
+        "points" => format!("{} points, {} faces", st.vertices, st.triangles),
+        "las" if c.left_out > 0 => format!("{} points, {} of them kept", c.points, st.vertices),
+        "las" => format!("{} points", c.points),
+        "str" => format!("{} points in {} strings", st.vertices, c.polylines + c.points),
+        "dtm+str" => format!(
+            "{} faces on the {} points of {}",
+            c.faces,
+            st.vertices,
+            st.files.get(1).map_or("its string file", String::as_str)
+        ),
+        _ if st.triangles == 0 => format!("{} points", st.vertices),
+        _ => format!("{} points, {} faces", st.vertices, st.triangles),
+    };
+    let thinned = if c.left_out > 0 && st.format != "las" {
+        format!(" ({} left out)", c.left_out)
+    } else {
+        String::new()
+    };
+    format!("{} contains {what}{thinned}", st.name)
 }
 
-/// The thesis's "contains" line for what a reader found: DXF counts its entities
-/// (`0 points, 0 segments, 489 faces, 0 curves`), point files their points and faces,
-/// PLY files their points (and faces, when there are any).
-pub fn contents(input: &Input, survey: &Survey) -> String {
-    let c = &survey.counts;
-    let what = match read::detect(&input.name, &input.bytes) {
-        Format::Dxf => {
-            format!("{} points, {} segments, {} faces, {} curves", c.points, c.segments, c.faces, c.skipped)
-        }
-        Format::Points => format!("{} points, {} faces", survey.vertices.len(), survey.triangles.len()),
-        _ if survey.triangles.is_empty() => format!("{} points", survey.vertices.len()),
-        _ => format!("{} points, {} faces", survey.vertices.len(), survey.triangles.len()),
+/// The status line of an input's registration, if it has one.
+pub fn registration_line(st: &InputStats) -> Option<String> {
+    Some(match st.registration? {
+        Kind::Frame => format!("{} placed into the global frame by its 4-point frame", st.name),
+        kind => format!(
+            "{} registered by {} reference pairs ({}): residuals rms {:.4}, largest {:.4}",
+            st.name,
+            st.pairs,
+            if kind == Kind::Affine { "affine" } else { "rotation, scale, translation" },
+            st.residual_rms,
+            st.residual_max
+        ),
+    })
+}
+
+/// Which LAS points are kept.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClassChoice {
+    /// Every point.
+    All,
+    /// Ground points only (ASPRS class 2).
+    Ground,
+}
+
+/// Transform reference pairs give.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelChoice {
+    /// Affine with 4+ non-coplanar pairs, else rotation + scale + translation.
+    Auto,
+    /// Rotation, uniform scale and translation (3+ pairs).
+    Similarity,
+    /// Full affine (4+ non-coplanar pairs).
+    Affine,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a length greater than 0")),
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a length of 0 or more")),
+    }
+}
+
+/// How survey files are read and placed into one frame (every tool that reads them).
+#[derive(Args, Clone, Debug)]
+pub struct ReadArgs {
+    /// Text points: the columns that hold x, y and z (1-based), e.g. `2,3,4` for
+    /// `id x y z` or `3,2,4` for Surpac's `string y x z`.
+    #[arg(long, value_name = "X,Y,Z")]
+    pub columns: Option<Columns>,
+    /// LAS/LAZ points to keep.
+    #[arg(long, value_enum, default_value_t = ClassChoice::All)]
+    pub classes: ClassChoice,
+    /// Keep every N-th point of a point cloud (LAS, text points, PLY points).
+    #[arg(long, value_name = "N", default_value_t = ReadOptions::DEFAULT_THIN,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub thin: u32,
+    /// Read DXF curves (arcs, circles, ellipses, splines, bulges) as points no farther
+    /// than D from the curve, in file units; without it curves are skipped.
+    #[arg(long, value_name = "D", value_parser = positive)]
+    pub chord: Option<f64>,
+    /// Read every input as this format, whatever its name says: dxf, points, ply, obj,
+    /// stl, las, str or dtm.
+    #[arg(long, value_name = "FORMAT")]
+    pub input_format: Option<Format>,
+    /// Place INPUT into the global frame by the thesis's 4-point frame: the local
+    /// coordinates of the global origin and of the global X, Y and Z unit-segment ends,
+    /// 12 numbers (repeatable, one per input).
+    #[arg(long, value_name = "INPUT=OX,OY,OZ,XX,XY,XZ,YX,YY,YZ,ZX,ZY,ZZ")]
+    pub frame: Vec<String>,
+    /// Place INPUT by reference pairs: FILE holds lines `local-x local-y local-z
+    /// global-x global-y global-z` (3 or more; repeatable, one per input).
+    #[arg(long, value_name = "INPUT=FILE")]
+    pub pairs: Vec<String>,
+    /// The transform reference pairs give.
+    #[arg(long, value_enum, default_value_t = ModelChoice::Auto)]
+    pub pairs_model: ModelChoice,
+    /// Points of the combined inputs closer than D on every axis are one point.
+    #[arg(long, value_name = "D", default_value_t = CombineOptions::DEFAULT_MERGE_DISTANCE, value_parser = non_negative)]
+    pub merge_distance: f64,
+    /// Refuse inputs estimated to need more memory than this (bytes; K, M, G suffixes).
+    #[arg(long, value_name = "BYTES", value_parser = bytes)]
+    pub memory_limit: Option<u64>,
+}
+
+fn bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, mul) = match t.char_indices().last() {
+        Some((i, 'K' | 'k')) => (&t[..i], 1u64 << 10),
+        Some((i, 'M' | 'm')) => (&t[..i], 1 << 20),
+        Some((i, 'G' | 'g')) => (&t[..i], 1 << 30),
+        _ => (t, 1),
     };
-    format!("{} contains {what}", input.name)
+    num.trim()
+        .parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(mul))
+        .ok_or_else(|| format!("'{s}': expected a number of bytes, e.g. 4G or 512M"))
+}
+
+impl ReadArgs {
+    /// Into the pipeline's options.
+    pub fn apply(&self, opts: &mut ConvertOptions) {
+        opts.read.columns = self.columns;
+        opts.read.classes = match self.classes {
+            ClassChoice::All => Classes::All,
+            ClassChoice::Ground => Classes::Ground,
+        };
+        opts.read.thin = self.thin;
+        opts.read.chord = self.chord;
+        opts.read.format = self.input_format;
+        opts.merge_distance = self.merge_distance;
+        opts.memory_limit = self.memory_limit;
+    }
+
+    /// The registration `--frame` / `--pairs` give the input named `name` (as given).
+    fn registration(&self, name: &str) -> Result<Option<Registration>> {
+        let model = match self.pairs_model {
+            ModelChoice::Auto => Model::Auto,
+            ModelChoice::Similarity => Model::Similarity,
+            ModelChoice::Affine => Model::Affine,
+        };
+        let mut found = None;
+        for f in &self.frame {
+            let Some((input, nums)) = f.rsplit_once('=') else {
+                bail!("--frame {f}: expected INPUT=12 numbers");
+            };
+            if input != name {
+                continue;
+            }
+            let v: Vec<f64> = nums
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| anyhow!("--frame {f}: expected 12 numbers separated by commas"))?;
+            let [ox, oy, oz, xx, xy, xz, yx, yy, yz, zx, zy, zz] = v[..] else {
+                bail!("--frame {f}: expected 12 numbers (origin, X end, Y end, Z end), found {}", v.len());
+            };
+            found = Some(Registration::Frame(Frame {
+                origin: [ox, oy, oz],
+                x: [xx, xy, xz],
+                y: [yx, yy, yz],
+                z: [zx, zy, zz],
+            }));
+        }
+        for p in &self.pairs {
+            let Some((input, file)) = p.rsplit_once('=') else {
+                bail!("--pairs {p}: expected INPUT=FILE");
+            };
+            if input != name {
+                continue;
+            }
+            if found.is_some() {
+                bail!("{name} has both --frame and --pairs: give one");
+            }
+            let text = std::fs::read_to_string(file)
+                .with_context(|| format!("cannot read the pairs file {file}"))?;
+            let mut pairs = Vec::new();
+            for (i, line) in text.lines().enumerate() {
+                let line = line.trim();
+                if line.is_empty() || line.starts_with('#') {
+                    continue;
+                }
+                let v: Vec<f64> = line
+                    .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+                    .filter(|x| !x.is_empty())
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| {
+                        anyhow!(
+                            "{file}:{}: expected 6 numbers (local x y z, global x y z), found '{line}'",
+                            i + 1
+                        )
+                    })?;
+                let [lx, ly, lz, gx, gy, gz] = v[..] else {
+                    bail!(
+                        "{file}:{}: expected 6 numbers (local x y z, global x y z), found {}",
+                        i + 1,
+                        v.len()
+                    );
+                };
+                pairs.push(Pair { local: [lx, ly, lz], global: [gx, gy, gz] });
+            }
+            found = Some(Registration::Pairs { pairs, model });
+        }
+        Ok(found)
+    }
+
+    /// Checks that every `--frame` and `--pairs` names one of `names`.
+    fn check_names(&self, names: &[String]) -> Result<()> {
+        for (flag, list) in [("--frame", &self.frame), ("--pairs", &self.pairs)] {
+            for f in list {
+                let input = f.rsplit_once('=').map_or(f.as_str(), |(i, _)| i);
+                if !names.iter().any(|n| n == input) {
+                    bail!("{flag} {f}: '{input}' is not one of the inputs ({})", names.join(", "));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Read the files at `paths` (`None` or `-`: stdin) as inputs with their registrations;
+/// a Surpac DTM whose string file is not among them gets it from beside the DTM.
+///
+/// # Errors
+/// A file cannot be read, stdin is asked for twice, or a registration flag is wrong.
+pub fn load(status: &Status, paths: &[Option<&Path>], args: &ReadArgs) -> Result<Vec<Input>> {
+    if paths.iter().filter(|p| p.is_none_or(|p| p.as_os_str() == "-")).count() > 1 {
+        bail!("stdin can be read once only: give the other data sets as files");
+    }
+    let mut inputs = Vec::with_capacity(paths.len());
+    for p in paths {
+        let mut input = read_input(*p)?;
+        input.registration = args.registration(&input.name)?;
+        inputs.push(input);
+    }
+    args.check_names(&inputs.iter().map(|i| i.name.clone()).collect::<Vec<_>>())?;
+    // A DTM's string file, from beside it when it was not given.
+    let mut extra = Vec::new();
+    for (input, path) in inputs.iter().zip(paths) {
+        let format = args.input_format.unwrap_or_else(|| read::detect(&input.name, &input.bytes));
+        let (Format::Dtm, Some(path), Some(wanted)) = (format, path, read::surpac::companion(&input.bytes))
+        else {
+            continue;
+        };
+        let given = inputs.iter().chain(&extra).any(|i: &Input| {
+            Path::new(&i.name).file_name().is_some_and(|n| n.to_string_lossy().eq_ignore_ascii_case(&wanted))
+        });
+        let beside = path.parent().map(|d| d.join(&wanted)).filter(|p| p.is_file());
+        if let (false, Some(beside)) = (given, beside) {
+            status.line(format_args!(
+                "{} names its string file {wanted}: reading {} too",
+                input.name,
+                beside.display()
+            ));
+            extra.push(read_input(Some(&beside))?);
+        }
+    }
+    inputs.extend(extra);
+    Ok(inputs)
+}
+
+/// Read `inputs` as the pipeline does, saying for each what it contains.
+///
+/// # Errors
+/// The first input that cannot be read or placed, or no survey data at all.
+pub fn read_surveys(status: &mut Status, inputs: &[Input], opts: &ConvertOptions) -> Result<Vec<Survey>> {
+    let (parts, ropts) = pipeline::plan(inputs, opts).map_err(|e| companion_hint(e, inputs))?;
+    let mut surveys = Vec::with_capacity(parts.len());
+    for part in parts {
+        let names: Vec<&str> = part.inputs().iter().map(|&i| inputs[i].name.as_str()).collect();
+        status.line(format_args!("Reading {}...", names.join(" and ")));
+        let mut clock = status.clock(&[Stage::Read]);
+        let read = pipeline::read_part(inputs, part, &ropts, &mut clock);
+        status.done();
+        let (survey, st) = read?;
+        status.line(contents(&st));
+        if let Some(line) = registration_line(&st) {
+            status.line(line);
+        }
+        status.warnings(&survey.warnings);
+        surveys.push(survey);
+    }
+    pipeline::check_read(inputs, &surveys, opts)?;
+    Ok(surveys)
+}
+
+/// A DTM without its string file: say where it has to be.
+pub fn companion_hint(e: ConvertError, inputs: &[Input]) -> anyhow::Error {
+    match &e {
+        ConvertError::Read(r) if r.message.contains("give both files together") => {
+            let dir = Path::new(&r.file).parent().map(|d| d.display().to_string()).filter(|d| !d.is_empty());
+            let hint = match dir {
+                Some(d) => format!(" (put it in {d}, beside the DTM, or give it as another input)"),
+                None => " (put it beside the DTM, or give it as another input)".to_string(),
+            };
+            let _ = inputs;
+            anyhow!("{e}{hint}")
+        }
+        _ => anyhow::Error::new(e),
+    }
 }
 
 /// Say where to go next when a conversion that keeps faces got none.

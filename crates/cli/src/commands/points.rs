@@ -1,13 +1,15 @@
-//! `dxf2points` and `ascii2points` (thesis 4.2): read survey files, combine them,
+//! `dxf2points` and `ascii2points` (thesis 4.2): read survey files in any format,
+//! place each into the global frame (4-point frame or reference pairs), combine them,
 //! remove repeated points, order by distance from the origin, write a `.points` file.
 
-use super::{contents, origin_comment, read_survey};
-use crate::files::{Output, read_input};
+use super::{ReadArgs, load, origin_comment, read_surveys};
+use crate::files::Output;
 use crate::status::Status;
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 use quarry_core::DVec3;
 use quarry_core::cloud::{self, CombineOptions};
+use quarry_core::pipeline::ConvertOptions;
 use quarry_core::write::ply;
 use std::path::{Path, PathBuf};
 
@@ -15,19 +17,18 @@ use std::path::{Path, PathBuf};
 /// coordinates, doubles).
 #[derive(Args, Debug, Clone)]
 pub struct ToPoints {
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Another data set to combine with the input, in any readable format (repeatable).
     #[arg(long, value_name = "F")]
     pub combine: Vec<PathBuf>,
     /// The `.points` file to write (default: stdout).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
-    /// The survey file: DXF, ASCII points, PLY (default or `-`: stdin).
+    /// The survey file: DXF, text points, LAS/LAZ, Surpac STR/DTM, PLY, OBJ, STL
+    /// (default or `-`: stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
-}
-
-fn is_stdin(p: Option<&Path>) -> bool {
-    p.is_none_or(|p| p.as_os_str() == "-")
 }
 
 impl ToPoints {
@@ -41,23 +42,18 @@ impl ToPoints {
         let paths: Vec<Option<&Path>> = std::iter::once(self.input.as_deref())
             .chain(self.combine.iter().map(|p| Some(p.as_path())))
             .collect();
-        if paths.iter().filter(|p| is_stdin(**p)).count() > 1 {
-            bail!("stdin can be read once only: give the other data sets as files");
+        let inputs = load(status, &paths, &self.read)?;
+        let mut opts = ConvertOptions::default();
+        self.read.apply(&mut opts);
+        let surveys = read_surveys(status, &inputs, &opts)?;
+        if surveys.len() > 1 {
+            status.warnings(&cloud::plan_overlaps(&surveys));
         }
-        let mut surveys = Vec::with_capacity(paths.len());
-        for path in paths {
-            let input = read_input(path)?;
-            let survey = read_survey(status, &input)?;
-            status.line(contents(&input, &survey));
-            status.warnings(&survey.warnings);
-            surveys.push(survey);
-        }
-        let cloud = cloud::combine(&surveys, &CombineOptions::default());
+        let mut combine = CombineOptions::default();
+        combine.merge_distance = opts.merge_distance;
+        let cloud = cloud::combine(&surveys, &combine);
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
-        }
-        if cloud.points.is_empty() {
-            status.warn("no points were found: the output is empty");
         }
         let absolute: Vec<DVec3> = cloud.points.iter().map(|p| *p + cloud.origin).collect();
         out.write(&ply::write_points(&absolute, &origin_comment(cloud.origin)))?;

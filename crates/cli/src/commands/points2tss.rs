@@ -1,8 +1,8 @@
 //! `points2tss` (thesis 4.3): points -> 2.5D Delaunay surface, repaired and oriented,
 //! written as a `.tss` file (binary PLY mesh, absolute coordinates).
 
-use super::{MeshArgs, contents, origin_comment, read_survey};
-use crate::files::{Output, read_input};
+use super::{MeshArgs, ReadArgs, load, origin_comment, read_surveys};
+use crate::files::Output;
 use crate::obj;
 use crate::status::Status;
 use anyhow::{Context, Result};
@@ -26,13 +26,16 @@ pub enum MeshFormat {
 pub struct Points2Tss {
     #[command(flatten)]
     pub mesh: MeshArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Output format (default: `obj` when the output ends in `.obj`, else `ply`).
     #[arg(long, value_enum)]
     pub format: Option<MeshFormat>,
     /// The `.tss` file to write (default: stdout).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
-    /// The points: `.points`, ASCII points, DXF, PLY (default or `-`: stdin).
+    /// The points: `.points`, text points, LAS/LAZ, Surpac STR/DTM, DXF, PLY, OBJ, STL
+    /// (default or `-`: stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
 }
@@ -51,19 +54,18 @@ impl Points2Tss {
         if format == MeshFormat::Ply {
             out.check_binary("a binary .tss file")?;
         }
-        let input = read_input(self.input.as_deref())?;
-        let survey = read_survey(status, &input)?;
-        status.line(contents(&input, &survey));
-        status.warnings(&survey.warnings);
-
+        let inputs = load(status, &[self.input.as_deref()], &self.read)?;
         let mut opts = ConvertOptions::default();
         opts.mesh = MeshSource::Delaunay;
         self.mesh.apply(&mut opts);
+        self.read.apply(&mut opts);
+        let surveys = read_surveys(status, &inputs, &opts)?;
+
         let mut warnings = Vec::new();
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
-        let surface = pipeline::surface(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
+        let surface = pipeline::surface(&surveys, &opts, &mut clock, &mut warnings);
         status.done();
-        let (cloud, mesh) = surface.with_context(|| format!("cannot triangulate {}", input.name))?;
+        let (cloud, mesh) = surface.with_context(|| format!("cannot triangulate {}", inputs[0].name))?;
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }

@@ -1,7 +1,7 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, SolidArgs, explain, level_name, report_level};
-use crate::files::{Output, read_input};
+use super::{Engine, ReadArgs, SolidArgs, companion_hint, explain, level_name, load, report_level};
+use crate::files::Output;
 use crate::status::Status;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -14,13 +14,16 @@ use std::path::PathBuf;
 pub struct Tss2Map {
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Game engine to write for.
     #[arg(long, value_enum, default_value_t = Engine::Quake3)]
     pub engine: Engine,
     /// The `.map` (quake3) or `.zip` (torque) to write (default: stdout).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
-    /// The surface: `.tss`, PLY, OBJ, STL or DXF faces (default or `-`: stdin).
+    /// The surface: `.tss`, PLY, OBJ, STL, DXF faces or a Surpac DTM (default or `-`:
+    /// stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
 }
@@ -36,8 +39,8 @@ impl Tss2Map {
         if torque {
             out.check_binary("a Torque .zip")?;
         }
-        let input = read_input(self.input.as_deref())?;
-        let name = input.name.clone();
+        let inputs = load(status, &[self.input.as_deref()], &self.read)?;
+        let name = inputs[0].name.clone();
         status.line(format_args!("Reading {name}..."));
 
         let mut opts = ConvertOptions::default();
@@ -45,11 +48,15 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
-        let run = pipeline::convert(std::slice::from_ref(&input), &opts, &mut clock);
+        let run = pipeline::convert(&inputs, &opts, &mut clock);
         status.done();
         let products = run
-            .map_err(|e| explain(e, status.tool(), &name))
+            .map_err(|e| match e {
+                e @ pipeline::ConvertError::Read(_) => companion_hint(e, &inputs),
+                e => explain(e, status.tool(), &name),
+            })
             .with_context(|| format!("cannot convert {name}"))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));

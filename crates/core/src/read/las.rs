@@ -275,8 +275,9 @@ pub fn read(
             line: None,
             entity: None,
             message: format!(
-                "{n} points ({estimate} after thinning) are more than this conversion can hold \
-                 ({max} points: see max_points); thin the cloud or keep ground points only"
+                "{n} points ({estimate} after thinning) are more than the {max} this conversion \
+                 may hold (its memory limit): thin the cloud with the `thin` setting or keep ground \
+                 points only with the `classes` setting"
             ),
         });
     }
@@ -374,7 +375,7 @@ pub fn read(
             name,
             format!(
                 "none of its {n} points was kept ({ground} ground points of class 2): the \
-                 classification filter left nothing; read all classes"
+                 classification filter left nothing; read all classes (the `classes` setting)"
             ),
         ));
     }
@@ -504,6 +505,6 @@ mod tests {
         let mut o = opts();
         o.max_points = Some(1);
         let e = read("t.las", &b, &o, &mut NoProgress).unwrap_err();
-        assert!(e.message.contains("more than this conversion can hold (1 points"), "{e}");
+        assert!(e.message.contains("more than the 1 this conversion may hold"), "{e}");
     }
 }

@@ -59,6 +59,18 @@ impl Format {
         }
     }
 
+    /// Every format.
+    pub const ALL: [Format; 8] = [
+        Format::Dxf,
+        Format::Points,
+        Format::Ply,
+        Format::Obj,
+        Format::Stl,
+        Format::Las,
+        Format::Str,
+        Format::Dtm,
+    ];
+
     /// The format a file extension names (`None`: generic text or unknown).
     pub fn of_extension(name: &str) -> Option<Format> {
         let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase())?;
@@ -71,6 +83,17 @@ impl Format {
             "str" => Format::Str,
             "dtm" => Format::Dtm,
             _ => return None,
+        })
+    }
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Format, String> {
+        let s = s.trim().to_ascii_lowercase();
+        Format::ALL.into_iter().find(|f| f.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+            format!("'{s}': expected one of {}", names.join(", "))
         })
     }
 }
@@ -330,8 +353,8 @@ pub(crate) fn too_many(name: &str, n: u64, max: u64) -> ReadError {
         line: None,
         entity: None,
         message: format!(
-            "{n} points are more than this conversion can hold ({max} points: see max_points); \
-             thin the cloud"
+            "{n} points are more than the {max} this conversion may hold (its memory limit): thin \
+             the cloud with the `thin` setting"
         ),
     }
 }

@@ -160,8 +160,9 @@ fn layout(name: &str, lines: &[(usize, &[u8])], opts: &ReadOptions) -> Result<La
             line,
             format!(
                 "'{}' is a record of zeros before points such as '{}': that is the header record of \
-                 another format (a Surpac string file starts so), not a point; if it is one, set the \
-                 columns (e.g. 1,2,3) or remove the line; a Surpac string file should be named .str",
+                 another format (a Surpac string file starts so), not a point; if it is one, name the \
+                 columns with the `columns` setting (e.g. 1,2,3) or remove the line; a Surpac string \
+                 file should be named .str",
                 shown(text),
                 shown(data[1].1)
             ),
@@ -187,8 +188,8 @@ fn layout(name: &str, lines: &[(usize, &[u8])], opts: &ReadOptions) -> Result<La
                 line,
                 format!(
                     "the first of its {width} number columns holds small integers ({}) beside \
-                     coordinates ('{}'): that is a point number{}, not a coordinate; set the columns \
-                     that hold x, y and z (e.g. 2,3,4 for 'number x y z'{})",
+                     coordinates ('{}'): that is a point number{}, not a coordinate; name the x, y and \
+                     z columns with the `columns` setting (e.g. 2,3,4 for 'number x y z'{})",
                     values.join(", "),
                     shown(text),
                     if surpac { " or a Surpac string number" } else { "" },

@@ -93,7 +93,7 @@ impl Notes {
             out.push(Warning::new(
                 source,
                 format!(
-                    "skipped {n} curve{} ({}): give a chord tolerance (the chord setting, in file \
+                    "skipped {n} curve{} ({}): give a chord tolerance (the `chord` setting, in file \
                      units) to read curves as points",
                     if n == 1 { "" } else { "s" },
                     list.join(", ")
