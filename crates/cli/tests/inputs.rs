@@ -6,6 +6,10 @@
 
 mod common;
 
+/// The core's generators and its corpus of broken files.
+#[path = "../../core/tests/common/mod.rs"]
+mod surveys;
+
 use common::*;
 
 /// The number before `what` in the line of `log` that contains `key`.
@@ -189,4 +193,42 @@ fn combined_data_sets_are_registered_by_frame_and_by_pairs() {
     let log =
         fails(&["ascii2points", "--frame", "nothing.xyz=1,2,3,4,5,6,7,8,9,10,11,12", "-o", s(&out), s(&xyz)]);
     assert!(log.contains("'nothing.xyz' is not one of the inputs"), "{log}");
+}
+
+#[test]
+fn broken_files_are_refused_naming_the_file_the_place_and_what_was_expected() {
+    let root = scratch("broken");
+    let mut failures = Vec::new();
+    for (k, c) in surveys::broken::cases().iter().enumerate() {
+        let dir = root.join(k.to_string());
+        std::fs::create_dir_all(&dir).expect("folder");
+        let path = dir.join(&c.name);
+        std::fs::write(&path, &c.bytes).expect("write");
+        let mut args =
+            vec!["convert".to_string(), "-o".into(), s(&dir.join("out.map")).into(), s(&path).into()];
+        for (n, b) in &c.with {
+            std::fs::write(dir.join(n), b).expect("write");
+            args.push(s(&dir.join(n)).into());
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = run(&args);
+        let log = stderr(&out);
+        let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
+        if out.status.success() || log.contains("panicked") {
+            failures.push(format!("{}: exit {:?}\n{log}", c.name, out.status.code()));
+            continue;
+        }
+        if !error.contains(&c.name) || (!c.bytes.is_empty() && !surveys::broken::placed(error)) {
+            failures.push(format!("{}: no file name or place in: {error}", c.name));
+        }
+        for want in &c.expect {
+            if !error.contains(want) {
+                failures.push(format!("{}: no '{want}' in: {error}", c.name));
+            }
+        }
+        if error.chars().any(char::is_control) || std::fs::metadata(dir.join("out.map")).is_ok() {
+            failures.push(format!("{}: control characters, or a map was written: {error:?}", c.name));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -271,7 +271,10 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                     file: name.into(),
                     line: Some(vel.line),
                     entity: None,
-                    message: format!("line {}: element vertex has no scalar property '{axis}'", vel.line),
+                    message: format!(
+                        "line {}: element vertex has no scalar property '{axis}': expected x, y and z vertex properties",
+                        vel.line
+                    ),
                 });
             }
         }

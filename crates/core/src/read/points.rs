@@ -305,7 +305,8 @@ pub fn read_with(
             }
             _ if vertices.is_empty() => {
                 let numeric = fields.iter().any(|f| number(f, comma).is_some());
-                if fields.len() >= 2 && fields.iter().all(|f| number(f, comma).is_some()) {
+                let starts_numeric = fields.first().is_some_and(|f| number(f, comma).is_some());
+                if fields.len() >= 2 && starts_numeric {
                     return Err(err(
                         name,
                         line_no,
@@ -336,16 +337,21 @@ pub fn read_with(
                 return Err(err(
                     name,
                     line_no,
-                    format!("{hint}, found '{}'; fix or delete the line{why}", shown(line)),
+                    super::surpac::cut_note(
+                        bytes,
+                        line_no,
+                        format!("{hint}, found '{}'; fix or delete the line{why}", shown(line)),
+                    ),
                 ));
             }
         }
     }
     if vertices.is_empty() {
-        let binary = bytes.iter().take(4096).any(|&b| b == 0);
-        let message = if binary {
+        let zero = bytes.iter().take(4096).position(|&b| b == 0);
+        let message = if let Some(at) = zero {
             format!(
-                "no points: the file is not text; expected lines of x y z numbers{}",
+                "no points: at byte offset {at} a zero byte: the file is not text; expected lines of \
+                 x y z numbers{}",
                 super::sniff(bytes)
                     .map(|k| format!(" (it looks like {k}: give it the right extension)"))
                     .unwrap_or_default()
@@ -587,8 +593,11 @@ mod tests {
     }
 
     #[test]
-    fn header_with_numbers_is_warned() {
-        let s = ok("1 abc 3\n1 2 3\n");
+    fn a_first_point_with_text_in_it_is_an_error_and_a_header_with_numbers_a_warning() {
+        let e = bad("1 abc 3\n1 2 3\n");
+        assert_eq!(e.line, Some(1));
+        assert!(e.message.contains("expected 3 numbers (x y z), found '1 abc 3'"), "{}", e.message);
+        let s = ok("pit scan 2 of 3\n1 2 3\n");
         assert_eq!(s.vertices.len(), 1);
         assert_eq!(s.warnings.len(), 1);
         assert_eq!(s.warnings[0].line, Some(1));

@@ -115,8 +115,8 @@ fn binary(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         return Err(err(
             bytes.len(),
             format!(
-                "binary STL declares {count} facets ({need} bytes) but the file has {} bytes: it is \
-                 truncated (or not an STL file)",
+                "at byte offset {}: binary STL declares {count} facets ({need} bytes) but the file \
+                 ends here: it is truncated (or not an STL file)",
                 bytes.len()
             ),
         ));

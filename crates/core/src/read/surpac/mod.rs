@@ -24,6 +24,8 @@
 mod binary;
 mod text;
 
+pub(crate) use text::cut_note;
+
 use super::{ReadError, shown};
 use crate::geom::DVec3;
 use crate::survey::{Survey, SurveyCounts, Warning};

@@ -38,6 +38,21 @@ fn err(file: &str, line: usize, message: String) -> ReadError {
     }
 }
 
+/// The number of the last line when the file does not end with a line end (it may
+/// have been cut there).
+fn cut_line(bytes: &[u8]) -> Option<usize> {
+    (!bytes.is_empty() && !bytes.ends_with(b"\n")).then(|| bytes.iter().filter(|&&b| b == b'\n').count() + 1)
+}
+
+/// `message`, plus that the file was cut, when `line` is its unfinished last line.
+pub(crate) fn cut_note(bytes: &[u8], line: usize, message: String) -> String {
+    if cut_line(bytes) == Some(line) {
+        format!("{message}; the file ends in the middle of this record: it is truncated, export it again")
+    } else {
+        message
+    }
+}
+
 /// A text string file.
 pub(super) fn strings(name: &str, bytes: &[u8]) -> Result<Strings, ReadError> {
     let mut out = Strings::default();
@@ -94,10 +109,14 @@ pub(super) fn strings(name: &str, bytes: &[u8]) -> Result<Strings, ReadError> {
             return Err(err(
                 name,
                 n,
-                format!(
-                    "expected a string record 'string, Y, X, Z[, description]' (a string number from \
+                cut_note(
+                    bytes,
+                    n,
+                    format!(
+                        "expected a string record 'string, Y, X, Z[, description]' (a string number from \
                      0, then northing, easting and height), found '{}'",
-                    shown(line)
+                        shown(line)
+                    ),
                 ),
             ));
         };
@@ -113,10 +132,14 @@ pub(super) fn strings(name: &str, bytes: &[u8]) -> Result<Strings, ReadError> {
             return Err(err(
                 name,
                 n,
-                format!(
-                    "string {string}: expected Y, X and Z numbers after the string number (northing \
-                     before easting), found '{}'",
-                    shown(line)
+                cut_note(
+                    bytes,
+                    n,
+                    format!(
+                        "string {string}: expected Y, X and Z numbers after the string number \
+                         (northing before easting), found '{}'",
+                        shown(line)
+                    ),
                 ),
             ));
         };
