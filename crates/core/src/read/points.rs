@@ -257,7 +257,18 @@ pub fn read_with(
     let need = cx.max(cy).max(cz) + 1;
     let comma = lay.sep != Sep::Comma;
 
-    let mut vertices: Vec<DVec3> = Vec::with_capacity(bytes.len() / 32);
+    // Room for every point at once (no doubling of a 10-million-point buffer): the file's
+    // size over the mean length of its first data lines.
+    let mean_line = {
+        let data: Vec<usize> = sample
+            .iter()
+            .filter(|(_, l)| l.first().is_some_and(|c| c.is_ascii_digit() || matches!(c, b'-' | b'+' | b'.')))
+            .map(|(_, l)| l.len() + 1)
+            .collect();
+        if data.is_empty() { 32 } else { (data.iter().sum::<usize>() / data.len()).max(8) }
+    };
+    let mut vertices: Vec<DVec3> =
+        Vec::with_capacity(bytes.len() / mean_line + bytes.len() / mean_line / 16 + 16);
     let mut odd_header: Option<(usize, String)> = None;
     let mut headers = 0usize;
     let mut fields: Vec<&[u8]> = Vec::with_capacity(8);

@@ -21,27 +21,28 @@ pub(super) const MAX_INSTANCES: u64 = 1_000_000;
 /// Most vertices INSERT expansion may produce.
 pub(super) const MAX_EXPANDED: usize = 20_000_000;
 
-pub(super) struct Emitter<'a, 'b> {
+/// Block definitions by upper-case name.
+pub(super) type Blocks<'a> = HashMap<Vec<u8>, Block<'a>>;
+
+pub(super) struct Emitter<'a> {
     file: &'a str,
     binary: bool,
-    blocks: &'b HashMap<Vec<u8>, Block<'a>>,
     pub survey: Survey,
     pub notes: Notes,
     /// 3DFACE corners by their bits, so faces sharing a corner share the vertex.
     corners: HashMap<[u64; 3], u32>,
-    stack: Vec<&'b [u8]>,
+    stack: Vec<&'a [u8]>,
     instances: u64,
     expanded: usize,
     /// Block instances and vertices one instance of a block expands to.
     costs: HashMap<Vec<u8>, (u64, u64)>,
 }
 
-impl<'a, 'b> Emitter<'a, 'b> {
-    pub fn new(file: &'a str, binary: bool, blocks: &'b HashMap<Vec<u8>, Block<'a>>, notes: Notes) -> Self {
+impl<'a> Emitter<'a> {
+    pub fn new(file: &'a str, binary: bool, notes: Notes) -> Self {
         Emitter {
             file,
             binary,
-            blocks,
             survey: Survey { name: file.into(), ..Survey::default() },
             notes,
             corners: HashMap::new(),
@@ -142,7 +143,8 @@ impl<'a, 'b> Emitter<'a, 'b> {
     /// Emits `ents` under transform `xf` (`None`: model space, no transform).
     pub fn emit(
         &mut self,
-        ents: &'b [Ent<'a>],
+        blocks: &Blocks<'a>,
+        ents: &[Ent<'a>],
         xf: Option<&DAffine3>,
         flip: bool,
         depth: usize,
@@ -212,7 +214,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                         self.triangle([first + t[0], first + t[1], first + t[2]], flip, ent);
                     }
                 }
-                Geom::Insert(ins) => self.insert(ent, ins, xf, flip, depth)?,
+                Geom::Insert(ins) => self.insert(blocks, ent, ins, xf, flip, depth)?,
                 Geom::Skip => {
                     self.notes.skip(ent.kind);
                     self.survey.counts.skipped += 1;
@@ -234,6 +236,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
 
     fn insert(
         &mut self,
+        blocks: &Blocks<'a>,
         ent: &Ent<'a>,
         ins: &Insert<'a>,
         xf: Option<&DAffine3>,
@@ -244,7 +247,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         let lab = ent.label();
         let pos = ent.pos;
         let key = ins.block.to_ascii_uppercase();
-        let Some(block) = self.blocks.get(&key) else {
+        let Some(block) = blocks.get(&key) else {
             self.notes.add("no-block", || {
                 (
                     Some(pos),
@@ -277,7 +280,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         if depth == 0 {
             // Refuse an expansion too large before doing any of it.
             let mut visiting = vec![key.clone()];
-            let (n, v) = self.cost(&key, &mut visiting);
+            let (n, v) = self.cost(blocks, &key, &mut visiting);
             let (n, v) = (cells.saturating_mul(n.saturating_add(1)), cells.saturating_mul(v));
             if self.instances.saturating_add(n) > MAX_INSTANCES || v > MAX_EXPANDED as u64 {
                 return Err(self.error(
@@ -332,7 +335,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                     None => local,
                 };
                 let mirrored = m.matrix3.determinant() < 0.0;
-                self.emit(&block.ents, Some(&m), flip ^ mirrored, depth + 1)?;
+                self.emit(blocks, &block.ents, Some(&m), flip ^ mirrored, depth + 1)?;
             }
         }
         self.stack.pop();
@@ -342,11 +345,11 @@ impl<'a, 'b> Emitter<'a, 'b> {
     /// (instances, vertices) one instance of block `key` expands to, saturating;
     /// cycles and nesting past [`MAX_DEPTH`] count nothing (they are skipped). Linear in
     /// the size of the BLOCKS section thanks to the memo.
-    fn cost(&mut self, key: &[u8], visiting: &mut Vec<Vec<u8>>) -> (u64, u64) {
+    fn cost(&mut self, blocks: &Blocks<'a>, key: &[u8], visiting: &mut Vec<Vec<u8>>) -> (u64, u64) {
         if let Some(&c) = self.costs.get(key) {
             return c;
         }
-        let Some(block) = self.blocks.get(key) else {
+        let Some(block) = blocks.get(key) else {
             return (0, 0);
         };
         let (mut n, mut v) = (0u64, 0u64);
@@ -365,7 +368,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                         continue;
                     }
                     visiting.push(child.clone());
-                    let (cn, cv) = self.cost(&child, visiting);
+                    let (cn, cv) = self.cost(blocks, &child, visiting);
                     visiting.pop();
                     let cells = u64::from(ins.cols) * u64::from(ins.rows);
                     n = n.saturating_add(cells.saturating_mul(cn.saturating_add(1)));

@@ -180,10 +180,11 @@ impl<'a> Parser<'a> {
         }
     }
 
-    /// Entities up to ENDSEC / EOF (and ENDBLK / BLOCK when `in_block`).
+    /// Entities up to ENDSEC / EOF (and ENDBLK / BLOCK when `in_block`), each handed to
+    /// `sink` as soon as it is parsed.
     pub fn entities(
         &mut self,
-        out: &mut Vec<Ent<'a>>,
+        sink: &mut dyn FnMut(Ent<'a>) -> Result<(), ReadError>,
         in_block: bool,
         progress: &mut dyn Progress,
     ) -> Result<Stop<'a>, ReadError> {
@@ -204,7 +205,9 @@ impl<'a> Parser<'a> {
             if in_block && head.is("BLOCK") {
                 return Ok(Stop::Block(head));
             }
-            self.entity(head, out)?;
+            if let Some(ent) = self.entity(head)? {
+                sink(ent)?;
+            }
         }
     }
 
@@ -315,8 +318,8 @@ impl<'a> Parser<'a> {
         })
     }
 
-    /// Dispatches one record.
-    pub fn entity(&mut self, head: Tag<'a>, out: &mut Vec<Ent<'a>>) -> Result<(), ReadError> {
+    /// Parses one record (`None`: nothing to keep, e.g. a lone SEQEND).
+    pub fn entity(&mut self, head: Tag<'a>) -> Result<Option<Ent<'a>>, ReadError> {
         self.count += 1;
         let kind = head.text();
         let index = self.count;
@@ -347,17 +350,16 @@ impl<'a> Parser<'a> {
             b"ELLIPSE" => self.ellipse(&ctx)?,
             b"SPLINE" => self.spline(&ctx, head.pos)?,
             // Closing records met on their own: nothing to read.
-            b"SEQEND" => return Ok(()),
+            b"SEQEND" => return Ok(None),
             b"VERTEX" => {
                 self.notes.add("vertex", || {
                     (Some(head.pos), Some(ctx.label()), "a VERTEX outside any POLYLINE was ignored".into())
                 });
-                return Ok(());
+                return Ok(None);
             }
             _ => Geom::Skip,
         };
-        out.push(Ent { kind, handle, index, pos: head.pos, paper, geom });
-        Ok(())
+        Ok(Some(Ent { kind, handle, index, pos: head.pos, paper, geom }))
     }
 
     pub(super) fn extrusion(

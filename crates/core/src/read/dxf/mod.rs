@@ -37,7 +37,9 @@ use std::collections::HashMap;
 use super::{ReadError, ReadOptions};
 use crate::progress::{NoProgress, Progress};
 use crate::survey::{Survey, Warning};
-use entity::{Block, Ent, Parser, Stop};
+use emit::Blocks;
+use entity::{Ent, Geom, Parser, Stop};
+use notes::Notes;
 
 /// Read a DXF file (ASCII or binary).
 ///
@@ -81,8 +83,13 @@ pub fn read_with(
     let mut p = Parser::new(name, bytes)?;
     p.chord = opts.chord;
     let binary = tags::is_binary(bytes);
-    let mut model: Vec<Ent<'_>> = Vec::new();
-    let mut blocks: HashMap<Vec<u8>, Block<'_>> = HashMap::new();
+    // Model space is emitted as it is parsed (memory: the result, not the file's
+    // entities); INSERTs met before any BLOCKS section wait for the blocks.
+    let mut e = emit::Emitter::new(name, binary, Notes::default());
+    let mut deferred: Vec<Ent<'_>> = Vec::new();
+    let mut blocks: Blocks<'_> = HashMap::new();
+    let mut blocks_seen = false;
+    let mut any_entity = false;
     let mut eof = false;
     let mut sections = 0usize;
     let mut outside = false;
@@ -98,8 +105,18 @@ pub fn read_with(
             sections += 1;
             let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
             let end = match section.as_deref() {
-                Some(b"ENTITIES") => p.entities(&mut model, false, progress)?,
-                Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks, progress)?,
+                Some(b"ENTITIES") => p.entities(
+                    &mut |ent| {
+                        any_entity = true;
+                        accept(&mut e, &blocks, &mut deferred, blocks_seen, ent)
+                    },
+                    false,
+                    progress,
+                )?,
+                Some(b"BLOCKS") => {
+                    blocks_seen = true;
+                    read_blocks(&mut p, &mut blocks, progress)?
+                }
                 _ => p.skip_section(progress)?,
             };
             match end {
@@ -120,9 +137,12 @@ pub fn read_with(
         }
         // A record outside any section: some writers emit bare entities.
         outside = true;
-        p.entity(head, &mut model)?;
+        if let Some(ent) = p.entity(head)? {
+            any_entity = true;
+            accept(&mut e, &blocks, &mut deferred, blocks_seen, ent)?;
+        }
     }
-    if sections == 0 && model.is_empty() {
+    if sections == 0 && !any_entity {
         return Err(ReadError {
             file: name.into(),
             line: None,
@@ -134,6 +154,7 @@ pub fn read_with(
         p.notes
             .add("outside", || (None, None, "entities outside any SECTION were read as model space".into()));
     }
+    e.emit(&blocks, &deferred, None, false, 0)?;
     let mut extra: Vec<Warning> = Vec::new();
     if !eof {
         extra.push(Warning::new(
@@ -142,11 +163,10 @@ pub fn read_with(
              be truncated; export it again if anything is missing",
         ));
     }
-    let notes = std::mem::take(&mut p.notes);
-    let mut e = emit::Emitter::new(name, binary, &blocks, notes);
-    e.emit(&model, None, false, 0)?;
+    let mut notes = std::mem::take(&mut p.notes);
+    notes.absorb(e.notes);
     let mut survey = e.survey;
-    survey.warnings = e.notes.finish(name);
+    survey.warnings = notes.finish(name);
     survey.warnings.extend(extra);
     if survey.vertices.is_empty() {
         survey.warnings.push(Warning::new(
@@ -157,10 +177,27 @@ pub fn read_with(
     Ok(survey)
 }
 
+/// A model-space entity: emitted now, or kept for the end when it is an INSERT and the
+/// blocks are not read yet.
+fn accept<'a>(
+    e: &mut emit::Emitter<'a>,
+    blocks: &Blocks<'a>,
+    deferred: &mut Vec<Ent<'a>>,
+    blocks_seen: bool,
+    ent: Ent<'a>,
+) -> Result<(), ReadError> {
+    if !blocks_seen && matches!(ent.geom, Geom::Insert(_)) {
+        deferred.push(ent);
+        Ok(())
+    } else {
+        e.emit(blocks, std::slice::from_ref(&ent), None, false, 0)
+    }
+}
+
 /// The BLOCKS section: BLOCK ... ENDBLK definitions.
 fn read_blocks<'a>(
     p: &mut Parser<'a>,
-    blocks: &mut HashMap<Vec<u8>, Block<'a>>,
+    blocks: &mut Blocks<'a>,
     progress: &mut dyn Progress,
 ) -> Result<Stop<'a>, ReadError> {
     let mut next = p.next_record()?;
@@ -180,7 +217,16 @@ fn read_blocks<'a>(
             continue;
         }
         let mut block = p.block_head(head)?;
-        let end = p.entities(&mut block.ents, true, progress)?;
+        let mut ents = Vec::new();
+        let end = p.entities(
+            &mut |ent| {
+                ents.push(ent);
+                Ok(())
+            },
+            true,
+            progress,
+        )?;
+        block.ents = ents;
         let key = block.name.to_ascii_uppercase();
         if let Some(old) = blocks.get(&key) {
             let (pos, name, first) = (block.pos, crate::read::shown(block.name), old.pos);

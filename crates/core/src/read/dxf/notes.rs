@@ -62,6 +62,29 @@ impl Notes {
         }
     }
 
+    /// Adds the notes of `later` (met after these), keeping first-met order.
+    pub fn absorb(&mut self, later: Notes) {
+        for note in later.list {
+            match self.list.iter_mut().find(|n| n.key == note.key) {
+                Some(n) => n.count += note.count,
+                None => self.list.push(note),
+            }
+        }
+        for (kind, n) in later.skipped {
+            match self.skipped.iter_mut().find(|s| s.0 == kind) {
+                Some(s) => s.1 += n,
+                None => self.skipped.push((kind, n)),
+            }
+        }
+        for (kind, n) in later.curves {
+            match self.curves.iter_mut().find(|c| c.0 == kind) {
+                Some(c) => c.1 += n,
+                None => self.curves.push((kind, n)),
+            }
+        }
+        self.paper += later.paper;
+    }
+
     /// Counts one entity skipped because it is in paper space.
     pub fn paper(&mut self) {
         self.paper += 1;
