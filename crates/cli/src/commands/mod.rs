@@ -11,7 +11,9 @@ use crate::status::Status;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::cloud::CombineOptions;
-use quarry_core::pipeline::{self, ConvertError, ConvertOptions, Input, InputStats, MeshSource, Stats};
+use quarry_core::pipeline::{
+    self, Change, ConvertError, ConvertOptions, Fix, Input, InputStats, MeshSource, Stats,
+};
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
@@ -432,15 +434,28 @@ pub fn companion_hint(e: ConvertError, inputs: &[Input]) -> anyhow::Error {
     }
 }
 
-/// Say where to go next when a conversion that keeps faces got none.
+/// Say where to go next: a conversion that keeps faces got none, or a setting to
+/// change, worded as this command line's flag (the core names the setting).
 pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
-    match e {
-        ConvertError::Reconstruct(ReconstructError::NoFaces) if tool == "tss2map" => {
+    match (&e, e.fix()) {
+        (ConvertError::Reconstruct(ReconstructError::NoFaces), _) if tool == "tss2map" => {
             anyhow::anyhow!(
                 "{names} has no faces: {tool} needs a surface; make one with `quarry points2tss` first"
             )
         }
-        e => anyhow::Error::new(e),
+        (_, Some(fix)) => anyhow::anyhow!("{e}: {}", flag_fix(&fix)),
+        _ => anyhow::Error::new(e),
+    }
+}
+
+/// A core [`Fix`] in the command line's words: `raise --offset`, `use --scale 12.5 or less`.
+pub fn flag_fix(fix: &Fix) -> String {
+    let flag = format!("--{}", fix.setting.replace('_', "-"));
+    match fix.change {
+        Change::Raise => format!("raise {flag}"),
+        Change::AtMost(x) => format!("use {flag} {} or less", (x * 1e4).floor() / 1e4),
+        Change::Use(value) => format!("use {flag} {value}"),
+        Change::Positive => format!("give {flag} a positive number"),
     }
 }
 
