@@ -24,6 +24,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod read;
 pub mod reconstruct;
+pub mod register;
 pub mod solid;
 pub mod spatial;
 pub mod survey;

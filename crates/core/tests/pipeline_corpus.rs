@@ -23,7 +23,7 @@ fn data(rel: &str) -> Option<Vec<u8>> {
 fn run(rel: &str, opts: &ConvertOptions) -> Option<Products> {
     let bytes = data(rel)?;
     let name = rel.rsplit('/').next().unwrap_or(rel).to_string();
-    Some(convert(&[Input { name, bytes }], opts, &mut quarry_core::NoProgress).unwrap())
+    Some(convert(&[Input::new(name, bytes)], opts, &mut quarry_core::NoProgress).unwrap())
 }
 
 /// Every visible side of every prism faces the way the level is seen from.
@@ -68,7 +68,7 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     // is, 7 prisms there reach through other faces (two of them 3 mm apart) after
     // convergence propagation has cut 219 others short.
     let Some(bytes) = data("points/kirra_pit_cloud_semicolon.xyz") else { return };
-    let input = Input { name: "kirra_pit_cloud_semicolon.xyz".into(), bytes };
+    let input = Input::new("kirra_pit_cloud_semicolon.xyz", bytes);
     let refused =
         convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut quarry_core::NoProgress);
     match refused {

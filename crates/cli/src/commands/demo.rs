@@ -1,10 +1,11 @@
-//! `demo`: the built-in benched pit as an ASCII point file (fixtures, benchmarks), or
-//! the surfaces that provoke offset overlap as OBJ (a narrow channel, a sharp ridge),
-//! or a closed room, sealed or holed, for the leak search.
+//! `demo`: the built-in benched pit as an ASCII point file, or LAS/LAZ when the output
+//! is named so (fixtures, benchmarks); the surfaces that provoke offset overlap as OBJ
+//! (a narrow channel, a sharp ridge); or a closed room, sealed or holed, for the leak
+//! search.
 
 use crate::files::Output;
 use crate::status::Status;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use quarry_core::demo::{self, ChannelOptions, PitOptions, RidgeOptions, RoomOptions};
 use std::path::PathBuf;
@@ -37,7 +38,9 @@ pub struct Demo {
     /// Seed of the jitter (the pit).
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// The file to write (default: stdout).
+    /// The file to write (default: stdout). The pit: `x y z` text, or LAS / LAZ when it
+    /// ends in `.las` / `.laz` (its ground points: the pit's floor and berms are class 2);
+    /// the other shapes: OBJ.
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
 }
@@ -50,12 +53,7 @@ impl Demo {
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
         let mesh = match self.shape {
-            Shape::Pit => {
-                let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
-                out.write(&demo::pit(&opts))?;
-                status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
-                return Ok(());
-            }
+            Shape::Pit => return self.pit(&out, status),
             Shape::Channel => demo::channel(&ChannelOptions::default()),
             Shape::Ridge => demo::ridge(&RidgeOptions::default()),
             Shape::Room => demo::room(&RoomOptions::default()),
@@ -69,6 +67,32 @@ impl Demo {
             mesh.vertices.len(),
             mesh.triangles.len()
         ));
+        Ok(())
+    }
+
+    /// The pit's points, as text or LAS / LAZ.
+    fn pit(&self, out: &Output, status: &Status) -> Result<()> {
+        let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
+        let ext = out.path().and_then(|p| p.extension()).map(|e| e.to_ascii_lowercase());
+        match ext.as_ref().and_then(|e| e.to_str()) {
+            Some(kind @ ("las" | "laz")) => {
+                let pts = demo::pit_points(&opts);
+                // Level ground (floor and berms: a flat neighbourhood) is class 2.
+                let z0 = opts.origin[2];
+                let class: Vec<u8> = pts
+                    .iter()
+                    .map(|p| {
+                        let z = p.z - z0;
+                        let on_level = (z / opts.bench_height - (z / opts.bench_height).round()).abs() < 0.02;
+                        if on_level { 2 } else { 1 }
+                    })
+                    .collect();
+                let bytes = demo::las(&pts, &class, kind == "laz").context("cannot compress the points")?;
+                out.write(&bytes)?;
+            }
+            _ => out.write(&demo::pit(&opts))?,
+        }
+        status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
         Ok(())
     }
 }

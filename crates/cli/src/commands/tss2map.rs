@@ -1,9 +1,10 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
 use super::{
-    Engine, SolidArgs, explain, level_name, report_altered, report_leak, report_level, report_overlap,
+    Engine, ReadArgs, SolidArgs, failed, level_name, load, report_altered, report_leak, report_level,
+    report_overlap,
 };
-use crate::files::{Output, read_input};
+use crate::files::Output;
 use crate::status::Status;
 use anyhow::Result;
 use clap::Args;
@@ -16,13 +17,16 @@ use std::path::PathBuf;
 pub struct Tss2Map {
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Game engine to write for.
     #[arg(long, value_enum, default_value_t = Engine::Quake3)]
     pub engine: Engine,
     /// The `.map` (quake3) or `.zip` (torque) to write (default: stdout).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
-    /// The surface: `.tss`, PLY, OBJ, STL or DXF faces (default or `-`: stdin).
+    /// The surface: `.tss`, PLY, OBJ, STL, DXF faces or a Surpac DTM (default or `-`:
+    /// stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
 }
@@ -38,8 +42,8 @@ impl Tss2Map {
         if torque {
             out.check_binary("a Torque .zip")?;
         }
-        let input = read_input(self.input.as_deref())?;
-        let name = input.name.clone();
+        let inputs = load(status, &[self.input.as_deref()], &self.read)?;
+        let name = inputs[0].name.clone();
         status.line(format_args!("Reading {name}..."));
 
         let mut opts = ConvertOptions::default();
@@ -48,10 +52,11 @@ impl Tss2Map {
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
         self.solid.announce(status);
+        self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
-        let run = pipeline::convert(std::slice::from_ref(&input), &opts, &mut clock);
+        let run = pipeline::convert(&inputs, &opts, &mut clock);
         status.done();
-        let products = run.map_err(|e| explain(e, status.tool(), &name))?;
+        let products = run.map_err(|e| failed(e, status.tool(), &name, &inputs))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
         status.warnings(&products.warnings);
