@@ -14,6 +14,7 @@
 //!
 //! [`pipeline::convert`] runs every stage with one [`pipeline::ConvertOptions`].
 
+pub mod bsp;
 pub mod cloud;
 pub mod demo;
 pub mod digest;
@@ -25,6 +26,7 @@ pub mod read;
 pub mod reconstruct;
 pub mod register;
 pub mod solid;
+pub mod spatial;
 pub mod survey;
 pub mod write;
 

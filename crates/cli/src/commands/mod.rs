@@ -6,19 +6,19 @@ pub mod points;
 pub mod points2tss;
 pub mod tss2map;
 
-use crate::files::read_input;
+use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
+use quarry_core::bsp::LeakOptions;
 use quarry_core::cloud::CombineOptions;
 use quarry_core::pipeline::{
-    self, Change, ConvertError, ConvertOptions, Fix, Input, InputStats, MeshSource, Stats,
+    self, Change, ConvertError, ConvertOptions, Fix, Input, InputStats, MeshSource, Products, Stats,
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
-use quarry_core::solid::Level;
-use quarry_core::solid::SideChoice;
+use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
 use quarry_core::{DVec3, Stage, Survey};
 use std::path::Path;
 
@@ -88,6 +88,28 @@ pub struct SolidArgs {
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
+    /// Resolve offset overlap (prisms reaching through other faces in narrow places):
+    /// deform, dynamicoffset, merge, or any (the least change). Without it nothing is
+    /// written when there is overlap.
+    #[arg(long, value_name = "HOW")]
+    pub overlap: Option<OverlapHandler>,
+    /// Find channels with the exterior medial balls before extruding: the largest
+    /// offset that needs no overlap handling.
+    #[arg(long)]
+    pub precalc: bool,
+    /// Do not let prisms beside sharp folds take their converged neighbours' depth.
+    #[arg(long)]
+    pub no_propagation: bool,
+    /// Write the level without flooding it from the player start to look for leaks.
+    #[arg(long)]
+    pub no_leak_search: bool,
+    /// Cell of the leak search away from holes in the surface (map units).
+    #[arg(long, value_name = "U", default_value_t = LeakOptions::DEFAULT_CELL, value_parser = positive)]
+    pub leak_cell: f64,
+    /// Smallest cell of the leak search, near holes (map units): gaps under about
+    /// twice it are not found.
+    #[arg(long, value_name = "U", default_value_t = LeakOptions::DEFAULT_FINE, value_parser = positive)]
+    pub leak_fine: f64,
 }
 
 impl SolidArgs {
@@ -104,6 +126,19 @@ impl SolidArgs {
         opts.scale = self.scale;
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
+        }
+        opts.overlap = self.overlap;
+        opts.precalc = self.precalc;
+        opts.propagate = !self.no_propagation;
+        opts.leak.search = !self.no_leak_search;
+        opts.leak.cell = self.leak_cell;
+        opts.leak.fine = self.leak_fine.min(self.leak_cell);
+    }
+
+    /// The thesis's line before the run (4.4): `Overlap will be handled by: any`.
+    pub fn announce(&self, status: &Status) {
+        if let Some(h) = self.overlap {
+            status.line(format_args!("Overlap will be handled by: {h}"));
         }
     }
 }
@@ -443,8 +478,20 @@ pub fn explain(e: ConvertError, tool: &str, names: &str) -> anyhow::Error {
                 "{names} has no faces: {tool} needs a surface; make one with `quarry points2tss` first"
             )
         }
+        // Offset overlap as the thesis reports it (`Found 6 overlap faces. (Minimum separation: 0.0155)...`).
+        (ConvertError::Solid(SolidError::Overlap { .. }), _) => anyhow::Error::new(e),
         (_, Some(fix)) => anyhow::anyhow!("{e}: {}", flag_fix(&fix)),
         _ => anyhow::Error::new(e),
+    }
+}
+
+/// A failed conversion of `names` in the command line's words, naming the inputs
+/// (offset overlap stands alone, as the thesis prints it: `ERROR - Found 6 overlap faces...`).
+pub fn failed(e: ConvertError, tool: &str, names: &str, inputs: &[Input]) -> anyhow::Error {
+    match e {
+        e @ ConvertError::Solid(SolidError::Overlap { .. }) => explain(e, tool, names),
+        e @ ConvertError::Read(_) => companion_hint(e, inputs).context(format!("cannot convert {names}")),
+        e => explain(e, tool, names).context(format!("cannot convert {names}")),
     }
 }
 
@@ -456,6 +503,59 @@ pub fn flag_fix(fix: &Fix) -> String {
         Change::AtMost(x) => format!("use {flag} {} or less", (x * 1e4).floor() / 1e4),
         Change::Use(value) => format!("use {flag} {value}"),
         Change::Positive => format!("give {flag} a positive number"),
+    }
+}
+
+/// What overlap handling and `--precalc` did, in the thesis's words (4.4).
+pub fn report_overlap(status: &Status, stats: &Stats, asked: Option<OverlapHandler>) {
+    if let Some(p) = &stats.precalc {
+        match p.largest_offset() {
+            Some(d) => status.line(format_args!(
+                "Precalc: {} exterior balls; the narrowest channel is {d:.4} across: offsets below it need no overlap handling",
+                p.balls
+            )),
+            None => status.line(format_args!(
+                "Precalc: {} exterior balls; no channel narrower than twice the offset",
+                p.balls
+            )),
+        }
+        if let Some(s) = p.sharp {
+            status.line(format_args!(
+                "Precalc: the narrowest sharp feature is {:.4} across ({} faces where prisms may reach through)",
+                s.diameter, p.overlap_faces
+            ));
+        }
+    }
+    let o = &stats.overlap;
+    let Some(h) = o.handler else { return };
+    status
+        .warn(format_args!("Found {} overlap faces. (Minimum separation: {:.4})", o.faces, o.min_separation));
+    if asked == Some(OverlapHandler::Any) {
+        let each: Vec<String> = o
+            .evaluated
+            .iter()
+            .map(|(h, c)| match c {
+                Some(c) => format!("{h} changes {c:.4}"),
+                None => format!("{h} cannot"),
+            })
+            .collect();
+        status.line(format_args!("Evaluating possible changes... choosing {h} ({})", each.join(", ")));
+    }
+    status.line(format_args!("Applying {h} to overlap faces..."));
+    for _ in 0..o.rounds {
+        status.line("Starting over...");
+    }
+}
+
+/// The thesis's closing warning when overlap handling changed the level.
+pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
+    match stats.overlap.handler {
+        Some(OverlapHandler::DynamicOffset) => status.warn(format_args!(
+            "{out} has altered geometry ({} brushes are shallower; the surface is as surveyed)",
+            stats.overlap.shortened
+        )),
+        Some(_) => status.warn(format_args!("{out} has altered geometry")),
+        None => {}
     }
 }
 
@@ -482,4 +582,58 @@ pub fn level_name(output: Option<String>, input: &str) -> String {
         .or_else(|| std::path::Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()))
         .filter(|s| !s.starts_with('<'))
         .unwrap_or_else(|| "quarry".into())
+}
+
+/// The leak search's verdict (thesis 2.7): one line when the level is sealed; when it
+/// leaks, the `.lin` beside the map (`out`) and an error, so the level is never
+/// reported complete.
+///
+/// # Errors
+/// The level leaks, or its `.lin` cannot be written.
+pub fn report_leak(status: &Status, products: &Products, out: &Output) -> Result<()> {
+    let stats = &products.stats;
+    let Some(leak) = &products.leak else {
+        match stats.leak_cells {
+            Some([cells, flooded]) => status.line(format_args!(
+                "Leak search: {flooded} of {cells} cells flooded from the player start; no leak"
+            )),
+            None if products.level.brushes.is_empty() => {}
+            None => status.line("Leak search: not made"),
+        }
+        return Ok(());
+    };
+    let at = |p: [f64; 3]| format!("({:.1} {:.1} {:.1})", p[0], p[1], p[2]);
+    let (first, last) = (leak.path[0], leak.path[leak.path.len() - 1]);
+    let lin = match out.path() {
+        Some(p) => {
+            let lin = p.with_extension("lin");
+            std::fs::write(&lin, leak.lin())
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", lin.display()))?;
+            format!("the path is in {} (load it in Radiant as the pointfile)", lin.display())
+        }
+        None => "give --output LEVEL.map to get the path as LEVEL.lin beside it".into(),
+    };
+    let origin = DVec3::from_array(stats.origin);
+    let holes = match leak.openings.first() {
+        Some(o) => {
+            let c = (DVec3::from_array(o.centre) + origin).to_array();
+            let faces: Vec<String> = o.faces.iter().map(u32::to_string).collect();
+            format!(
+                "; the surface has {} hole{}, the largest {} edges round {} in the survey's units (faces {}): close them in the survey",
+                leak.opening_count,
+                if leak.opening_count == 1 { "" } else { "s" },
+                o.edges,
+                at(c),
+                faces.join(", ")
+            )
+        }
+        None => String::new(),
+    };
+    bail!(
+        "{} leaks: the flood from the player start {} reached the outside of the level at {} in {} steps (map units); {lin}{holes}; or give --no-leak-search to write it unchecked",
+        out.name(),
+        at(last),
+        at(first),
+        leak.path.len() - 1
+    )
 }
