@@ -227,21 +227,27 @@ fn the_narrow_channel_is_refused_then_fixed_by_each_handler_and_compiles() {
     let obj = dir.join("channel.obj");
     let log = ok(&["demo", "--shape", "channel", "-o", s(&obj)]);
     assert!(log.contains("contains 840 points, 1560 faces"), "{log}");
-    // Without --overlap: the thesis's error (4.4), the option to set, nothing written.
+    // With --overlap none: the thesis's error (4.4), the option to set, nothing written.
     let refused = dir.join("refused.map");
-    let out = run(&["tss2map", "--offset", "1", "-o", s(&refused), s(&obj)]);
+    let out = run(&["tss2map", "--offset", "1", "--overlap", "none", "-o", s(&refused), s(&obj)]);
     let log = stderr(&out);
     assert!(!out.status.success(), "{log}");
     assert!(log.contains("tss2map - ERROR - Found 60 overlap faces. (Minimum separation: 0.4000)"), "{log}");
     assert!(log.contains("--overlap deform|dynamicoffset|merge|any"), "{log}");
     assert!(!refused.exists(), "a refused level was written");
     // --precalc names the largest offset that needs no fixing.
-    let out = run(&["tss2map", "--offset", "1", "--precalc", "-o", s(&refused), s(&obj)]);
+    let out =
+        run(&["tss2map", "--offset", "1", "--overlap", "none", "--precalc", "-o", s(&refused), s(&obj)]);
     assert!(
         stderr(&out).contains("an --offset below 0.4000 (the narrowest channel, from --precalc)"),
         "{}",
         stderr(&out)
     );
+    // Without --overlap it is handled by `any`, the default.
+    let default = dir.join("channel-default.map");
+    let log = ok(&["tss2map", "--offset", "1", "-o", s(&default), s(&obj)]);
+    assert!(log.contains("tss2map - Overlap will be handled by: any"), "{log}");
+    assert!(log.contains("Evaluating possible changes... choosing deform"), "{log}");
     for how in ["deform", "dynamicoffset", "merge", "any"] {
         let map = dir.join(format!("channel-{how}.map"));
         let log = ok(&["tss2map", "--offset", "1", "--overlap", how, "-o", s(&map), s(&obj)]);
@@ -270,7 +276,8 @@ fn the_sharp_ridge_is_handled_by_convergence_propagation() {
     let log = ok(&["tss2map", "--offset", "4", "-o", s(&map), s(&obj)]);
     assert!(log.contains("convergence propagation: 120 prisms"), "{log}");
     assert!(!log.contains("altered geometry"), "{log}");
-    let out = run(&["tss2map", "--offset", "4", "--no-propagation", "-o", s(&map), s(&obj)]);
+    let out =
+        run(&["tss2map", "--offset", "4", "--no-propagation", "--overlap", "none", "-o", s(&map), s(&obj)]);
     assert!(!out.status.success() && stderr(&out).contains("overlap faces"), "{}", stderr(&out));
 }
 

@@ -57,14 +57,25 @@ fn las_and_laz_convert_end_to_end() {
     assert!(log.contains(&format!("{} contains 250 points", s(&dir.join("t.points")))), "{log}");
     // A real LAS 1.4 file from PDAL.
     if let Some(pf6) = corpus("points/pdal_test1_4_pf6.las") {
-        let log = ok(&["points2tss", "-o", s(&dir.join("pf6.tss")), s(&pf6)]);
-        assert!(log.contains("contains 1000 points"), "{log}");
-        // Its 2.5D surface folds over itself: 225 offset-overlap faces 0.0009 apart that
-        // no handler resolves yet, so convert refuses it (thesis 4.4) and writes nothing.
+        // Its 2.5D surface folds over itself at its cliffs: 113 offset-overlap faces
+        // 0.0012 apart that no handler clears alone; by default (--overlap any) the
+        // prisms left are thinned until no face reaches 0.1 map units into them.
         let pf6_map = dir.join("pf6.map");
-        let log = fails(&["convert", "--overlap", "any", "-o", s(&pf6_map), s(&pf6)]);
-        assert!(log.contains("ERROR - Found 225 overlap faces"), "{log}");
-        assert!(!pf6_map.exists());
+        let log = ok(&["convert", "-o", s(&pf6_map), s(&pf6)]);
+        assert!(log.contains("contains 1000 points"), "{log}");
+        assert!(log.contains("WARNING - Found 113 overlap faces. (Minimum separation: 0.0012)"), "{log}");
+        assert!(
+            log.contains("none clears them all (deform cannot, dynamicoffset cannot, merge cannot)"),
+            "{log}"
+        );
+        assert!(log.contains("pf6.map has altered geometry"), "{log}");
+        assert!(std::fs::read(&pf6_map).expect("map").starts_with(b"// "), "a map was written");
+        // The thesis's behaviour: --overlap none refuses it and writes nothing.
+        let refused = dir.join("pf6-none.map");
+        let log = fails(&["convert", "--overlap", "none", "-o", s(&refused), s(&pf6)]);
+        assert!(log.contains("ERROR - Found 113 overlap faces. (Minimum separation: 0.0012)"), "{log}");
+        assert!(log.contains("nothing was written (--overlap none)"), "{log}");
+        assert!(!refused.exists());
     }
 }
 
@@ -78,15 +89,18 @@ fn a_surpac_pair_converts_and_a_dtm_alone_names_its_string_file() {
     let dir = scratch("surpac");
     // Only the DTM given: its string file is read from beside it.
     let map = dir.join("pit.map");
-    // Its steep benches have 10 offset-overlap faces: without --overlap nothing is written.
-    let log = ok(&["convert", "--overlap", "deform", "-o", s(&map), s(&dtm)]);
+    // Its long slivers on the steep benches no longer fan their prisms across the pit
+    // (they are built straight), so it converts by default with no overlap handling.
+    let log = ok(&["convert", "-o", s(&map), s(&dtm)]);
+    assert!(!log.contains("overlap faces. (Minimum separation"), "no handler was needed: {log}");
+    assert!(!log.contains("outside the"), "no brush leaves the world: {log}");
     assert!(log.contains("names its string file mka_pd_stg4_202406_v1.str: reading"), "{log}");
     assert!(log.contains("contains 18528 faces on the 12677 points of"), "{log}");
     assert!(log.contains("convert - Surface of "), "{log}");
     assert!(std::fs::read(&map).expect("map").starts_with(b"// "), "a map was written");
     // Both given: the same map.
     let both = dir.join("both.map");
-    ok(&["convert", "--overlap", "deform", "-o", s(&both), s(&dtm), s(&strings)]);
+    ok(&["convert", "-o", s(&both), s(&dtm), s(&strings)]);
     assert!(std::fs::read(&map).expect("map") == std::fs::read(&both).expect("map"));
     // The DTM copied away from its string file.
     let lonely = dir.join("lonely.dtm");

@@ -74,8 +74,9 @@ pub struct ConvertOptions {
     pub name: String,
     /// Textures.
     pub map: MapOptions,
-    /// How offset-overlap faces are resolved (`--overlap`); `None` refuses to build
-    /// a level with any (thesis 4.4).
+    /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
+    /// `None` (written `none`) refuses to build a level with any (thesis 4.4).
+    #[serde(with = "crate::solid::overlap::serde_choice")]
     pub overlap: Option<OverlapHandler>,
     /// Convergence propagation at sharp features (on unless turned off).
     pub propagate: bool,
@@ -110,7 +111,7 @@ impl Default for ConvertOptions {
             torque: true,
             name: "quarry".into(),
             map: MapOptions::default(),
-            overlap: None,
+            overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
             leak: LeakOptions::default(),

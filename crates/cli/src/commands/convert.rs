@@ -98,7 +98,7 @@ impl Convert {
             s.faces, s.points, s.area
         ));
         report_level(status, s, &products.level, s.faces);
-        report_overlap(status, s, self.solid.overlap);
+        report_overlap(status, s, self.solid.overlap.0);
         map_out.write(&products.map)?;
         if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
             t.write(zip)?;

@@ -88,11 +88,12 @@ pub struct SolidArgs {
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
-    /// Resolve offset overlap (prisms reaching through other faces in narrow places):
-    /// deform, dynamicoffset, merge, or any (the least change). Without it nothing is
-    /// written when there is overlap.
-    #[arg(long, value_name = "HOW")]
-    pub overlap: Option<OverlapHandler>,
+    /// Resolve offset overlap (prisms reaching more than 0.1 map units through other
+    /// faces in narrow places): any (the least change, then thinning what is left),
+    /// deform, dynamicoffset, merge, or none (write nothing when there is overlap, as
+    /// the thesis does).
+    #[arg(long, value_name = "HOW", default_value = "any", value_parser = parse_overlap)]
+    pub overlap: OverlapChoice,
     /// Find channels with the exterior medial balls before extruding: the largest
     /// offset that needs no overlap handling.
     #[arg(long)]
@@ -112,6 +113,14 @@ pub struct SolidArgs {
     pub leak_fine: f64,
 }
 
+/// `--overlap`: a handler, or none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OverlapChoice(pub Option<OverlapHandler>);
+
+fn parse_overlap(s: &str) -> Result<OverlapChoice, String> {
+    quarry_core::solid::overlap::parse_choice(s).map(OverlapChoice)
+}
+
 impl SolidArgs {
     /// Into the pipeline's options.
     pub fn apply(&self, opts: &mut ConvertOptions) {
@@ -127,7 +136,7 @@ impl SolidArgs {
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
         }
-        opts.overlap = self.overlap;
+        opts.overlap = self.overlap.0;
         opts.precalc = self.precalc;
         opts.propagate = !self.no_propagation;
         opts.leak.search = !self.no_leak_search;
@@ -137,8 +146,9 @@ impl SolidArgs {
 
     /// The thesis's line before the run (4.4): `Overlap will be handled by: any`.
     pub fn announce(&self, status: &Status) {
-        if let Some(h) = self.overlap {
-            status.line(format_args!("Overlap will be handled by: {h}"));
+        match self.overlap.0 {
+            Some(h) => status.line(format_args!("Overlap will be handled by: {h}")),
+            None => status.line("Overlap will not be handled (--overlap none): any refuses the level"),
         }
     }
 }
@@ -539,7 +549,13 @@ pub fn report_overlap(status: &Status, stats: &Stats, asked: Option<OverlapHandl
                 None => format!("{h} cannot"),
             })
             .collect();
-        status.line(format_args!("Evaluating possible changes... choosing {h} ({})", each.join(", ")));
+        match o.thinned {
+            Some(floor) => status.line(format_args!(
+                "Evaluating possible changes... none clears them all ({}): thinning the prisms left, down to {floor:.2} map units",
+                each.join(", ")
+            )),
+            None => status.line(format_args!("Evaluating possible changes... choosing {h} ({})", each.join(", "))),
+        }
     }
     status.line(format_args!("Applying {h} to overlap faces..."));
     for _ in 0..o.rounds {

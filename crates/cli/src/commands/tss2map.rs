@@ -63,7 +63,7 @@ impl Tss2Map {
         // Merging across a channel changes the faces: count those then extruded.
         let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };
         report_level(status, stats, &products.level, faces);
-        report_overlap(status, stats, self.solid.overlap);
+        report_overlap(status, stats, self.solid.overlap.0);
         match (torque, &products.torque_zip) {
             (true, Some(zip)) => {
                 status.line(format_args!("Torque package of {} pieces", stats.torque_pieces));

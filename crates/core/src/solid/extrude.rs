@@ -141,11 +141,42 @@ fn prism(
     let built = build(tri, [a, b, c], n, dirs, (depth, back), t as u32);
     if let Some((brush, converged, thickness)) = built
         && thickness >= min_thickness
+        && !splayed(&brush, [a, b, c], back)
     {
         return Some((brush, converged.then_some(thickness), false));
     }
     let (brush, converged, thickness) = build(tri, [a, b, c], n, [n; 3], (depth, back), t as u32)?;
     Some((brush, converged.then_some(thickness), true))
+}
+
+/// How far (times its depth) a corner of a prism's containing face may lie sideways
+/// from the corner of its front face: beyond that the border planes fan out (as at
+/// the long edges of a sliver, whose border planes are nearly parallel) and the
+/// brush would reach far across the level.
+const MAX_SPLAY: f64 = 4.0;
+
+/// Whether a corner behind the front face of a prism lies more than [`MAX_SPLAY`]
+/// times `back` sideways from the front corner it comes from (the apex, when the
+/// containing plane was left out: from every front corner).
+fn splayed(brush: &Brush, p: [DVec3; 3], back: f64) -> bool {
+    let planes: Vec<Plane> = brush.sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect();
+    let far = MAX_SPLAY * back.max(1e-9) + back;
+    if planes.len() == 4 {
+        return match Plane::intersect3(&planes[1], &planes[2], &planes[3]) {
+            Some(q) => p.iter().any(|c| q.distance(*c) > far),
+            None => true,
+        };
+    }
+    if planes.len() != 5 {
+        return false;
+    }
+    (0..3).any(|i| {
+        let (prev, next) = (planes[1 + (i + 2) % 3], planes[1 + i]);
+        match Plane::intersect3(&prev, &next, &planes[4]) {
+            Some(q) => q.distance(p[i]) > far,
+            None => true,
+        }
+    })
 }
 
 /// Build one prism; returns the brush, whether the containing plane was dropped,
@@ -287,5 +318,34 @@ mod tests {
         for b in &ex.brushes {
             assert!(check_brush(b).is_empty(), "{:?}", check_brush(b));
         }
+    }
+
+    #[test]
+    fn a_sliver_between_folds_is_built_straight_not_fanned_across_the_level() {
+        // A sliver 100 long and 0.5 wide between two faces folded down at about 80
+        // degrees on either side: its long border planes along the averaged normals
+        // lean towards each other at nearly the same angle, so their line of meeting
+        // (a corner of the containing face) runs far off sideways.
+        let v = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(100.0, 0.0, 0.0),
+            DVec3::new(50.0, 0.5, 0.0),
+            DVec3::new(50.0, -2.0, -12.0),
+            DVec3::new(50.0, 2.6, -11.0),
+        ];
+        let m = Mesh::new(v, vec![[0, 1, 2], [0, 3, 1], [1, 4, 2]]);
+        let depth = 4.0;
+        let ex = extrude(&m, &Adjacency::new(&m), depth, 0.25);
+        let sliver = ex.brushes.iter().find(|b| b.source == BrushSource::Triangle(0)).unwrap();
+        let corners = crate::solid::brush_vertices(sliver);
+        assert!(!corners.is_empty());
+        let front = m.corners(0);
+        let far = corners
+            .iter()
+            .map(|c| front.iter().map(|f| f.distance(*c)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
+        assert!(far <= (MAX_SPLAY + 1.0) * depth, "a corner {far} units from the sliver");
+        assert!(ex.straightened >= 1);
+        assert!(check_brush(sliver).is_empty(), "{:?}", check_brush(sliver));
     }
 }

@@ -125,7 +125,7 @@ pub enum SolidError {
     #[error("the scale must be a positive number, not {0}")]
     BadScale(f64),
     /// Prisms reach through to other faces and no handler was chosen, or it failed.
-    #[error("{}", overlap_message(*.faces, *.min_separation, *.offset, *.handler, *.largest_offset, .first))]
+    #[error("{}", overlap_message(self))]
     Overlap {
         /// Overlap faces (after convergence propagation).
         faces: usize,
@@ -139,34 +139,42 @@ pub enum SolidError {
         largest_offset: Option<f64>,
         /// The first few overlap faces (triangles of the surface as extruded).
         first: Vec<u32>,
+        /// Overlap faces the handler was given (equal to `faces` without a handler).
+        found: usize,
+        /// Where the first few are (their centroids, survey coordinates).
+        at: Vec<[f64; 3]>,
     },
 }
 
-fn overlap_message(
-    faces: usize,
-    min_separation: f64,
-    offset: f64,
-    handler: Option<OverlapHandler>,
-    largest: Option<f64>,
-    first: &[u32],
-) -> String {
+fn overlap_message(e: &SolidError) -> String {
+    let SolidError::Overlap { faces, min_separation, offset, handler, largest_offset, first, found, at } = e
+    else {
+        return String::new();
+    };
     let first: Vec<String> = first.iter().map(|f| f.to_string()).collect();
-    let found = format!(
-        "Found {faces} overlap faces. (Minimum separation: {min_separation:.4}); the brushes of these faces \
-         ({}{}) reach through other faces at offset {offset:.4}",
-        first.join(", "),
-        if faces > first.len() { ", ..." } else { "" }
-    );
-    let smaller = match largest {
+    let more = if *faces > first.len() { ", ..." } else { "" };
+    let smaller = match largest_offset {
         Some(l) => format!("an --offset below {l:.4} (the narrowest channel, from --precalc)"),
         None => "a smaller --offset (--precalc finds the largest that needs no fixing)".to_string(),
     };
     match handler {
         None => format!(
-            "{found}; nothing was written: choose a handler with --overlap deform|dynamicoffset|merge|any, or {smaller}"
+            "Found {faces} overlap faces. (Minimum separation: {min_separation:.4}); the brushes of these faces \
+             ({}{more}) reach through other faces at offset {offset:.4}; nothing was written (--overlap none): \
+             choose a handler with --overlap deform|dynamicoffset|merge|any, or {smaller}",
+            first.join(", ")
         ),
         Some(h) => {
-            format!("{found}; --overlap {h} could not resolve them: try another handler, or {smaller}")
+            let at: Vec<String> = at.iter().map(|[x, y, z]| format!("({x:.2}, {y:.2}, {z:.2})")).collect();
+            format!(
+                "Found {found} overlap faces; --overlap {h} and thinning their prisms down to the thinnest brush \
+                 left {faces} of them reaching more than {} map units (what q3map2 keeps) through other faces \
+                 (minimum separation {min_separation:.4}, offset {offset:.4}): faces {} at {}{more}; nothing was \
+                 written: try {smaller}, another --overlap handler, or a coarser surface there",
+                crate::geom::Q3_WELD,
+                first.join(", "),
+                at.join(", ")
+            )
         }
     }
 }
@@ -281,6 +289,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             .in_units(1.0 / units.scale, center)
     });
     let work = overlap::Work::new(mesh, adj, depth, opts.min_thickness, opts.overlap.touch);
+    let survey = DVec3::from_array(units.origin);
     let resolved = overlap::resolve(work, &opts.overlap).map_err(|u| SolidError::Overlap {
         faces: u.faces,
         min_separation: u.min_separation / units.scale,
@@ -288,6 +297,8 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         handler: u.handler,
         largest_offset: precalc.as_ref().and_then(Precalc::largest_offset),
         first: u.first,
+        found: u.found,
+        at: u.at.iter().map(|p| (*p / units.scale + survey).to_array()).collect(),
     })?;
     let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
@@ -306,7 +317,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         warnings.push(Warning::new(
             "solid",
             format!(
-                "{} prisms at sharp folds would have been thinner than {} units; they use straight border planes",
+                "{} prisms at sharp folds or on slivers would have been thinner than {} units or fanned out across the level; they use straight border planes",
                 ex.straightened, opts.min_thickness
             ),
         ));

@@ -147,6 +147,60 @@ fn dynamic_offset(mut work: Work, ex: &Extrusion, pairs: &[Pair], opts: &Overlap
     None
 }
 
+/// The last resort after a handler failed: dynamic offsets that stop at the depth
+/// [`thin_floor`] instead of failing. No point of a brush that thin lies more than
+/// `touch` behind both its front and its back, so no face can reach farther into it:
+/// what is left over is only what a prism's border planes still cross (none in
+/// practice). Returns the work, its extrusion, the pairs left, the rounds and the
+/// prisms shortened.
+pub(crate) fn thin_out(
+    mut work: Work,
+    ex: &Extrusion,
+    pairs: &[Pair],
+    opts: &OverlapOptions,
+) -> (Work, Extrusion, Vec<Pair>, usize, usize, f64) {
+    let (mut ex, mut pairs) = (ex.clone(), pairs.to_vec());
+    let before = work.depths.clone();
+    let mut rounds = 0;
+    while rounds < opts.max_rounds && !pairs.is_empty() {
+        let brush_of = work.brush_of(&ex);
+        let margin = work.touch;
+        let mut changed = Vec::new();
+        for p in &pairs {
+            let t = p.owner as usize;
+            let reach = work.reach(&ex, &brush_of, t);
+            let target = p.first_contact - work.touch - margin;
+            let new = if target < reach { target } else { reach * 0.8 }.max(thin_floor(&work));
+            if new < work.depths[t] - 1e-9 {
+                work.depths[t] = new;
+                changed.push(p.owner);
+            }
+        }
+        if changed.is_empty() {
+            break;
+        }
+        changed.sort_unstable();
+        changed.dedup();
+        rounds += 1;
+        work.depths_changed(&mut ex, &mut pairs, &changed);
+    }
+    let shortened = work.depths.iter().zip(&before).filter(|(a, b)| a < b).count();
+    let change = (0..work.mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = work.mesh.corners(t);
+            triangle_area(a, b, c) * (before[t] - work.depths[t]).max(0.0)
+        })
+        .sum();
+    (work, ex, pairs, rounds, shortened, change)
+}
+
+/// The depth the last resort thins prisms to: 1.5 times `touch` (under twice it,
+/// so nothing reaches deeper than `touch` into the brush), never more than
+/// `min_thickness` nor less than 1.2 times q3map2's weld (the sanity check's floor).
+pub(crate) fn thin_floor(work: &Work) -> f64 {
+    (1.5 * work.touch).min(work.min_thickness).max(1.2 * crate::geom::Q3_WELD)
+}
+
 /// Give the prism of each pair's owner a containing plane just short of where the
 /// other face first enters it (a fifth shallower when it already is, as when its
 /// small back face was dropped). Returns the owners changed (sorted); `None` when one

@@ -74,26 +74,74 @@ impl FromStr for OverlapHandler {
     }
 }
 
+/// `--overlap` as written: a handler's name, or `none` (refuse, as the thesis does).
+///
+/// # Errors
+/// A word that names no handler.
+pub fn parse_choice(s: &str) -> Result<Option<OverlapHandler>, String> {
+    if s.trim().eq_ignore_ascii_case("none") { Ok(None) } else { s.parse().map(Some) }
+}
+
+/// The name of a choice of handler (`none` for none).
+pub fn choice_name(h: Option<OverlapHandler>) -> &'static str {
+    h.map_or("none", OverlapHandler::name)
+}
+
+/// Serde for `Option<OverlapHandler>` as the URL writes it: `none` or a handler's name
+/// (`null` is read as `none` too).
+pub mod serde_choice {
+    use super::{OverlapHandler, choice_name, parse_choice};
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// As `none` or the handler's name.
+    ///
+    /// # Errors
+    /// The serializer's.
+    pub fn serialize<S: Serializer>(h: &Option<OverlapHandler>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(choice_name(*h))
+    }
+
+    /// From `none`, a handler's name, or `null`.
+    ///
+    /// # Errors
+    /// A word that names no handler.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<OverlapHandler>, D::Error> {
+        match Option::<String>::deserialize(d)? {
+            None => Ok(None),
+            Some(s) => parse_choice(&s).map_err(serde::de::Error::custom),
+        }
+    }
+}
+
 /// Options of offset-overlap detection and handling.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct OverlapOptions {
-    /// How to resolve overlap faces; `None`: refuse to build the level.
+    /// How to resolve overlap faces; `None` (`--overlap none`): refuse to build the
+    /// level when there is any, as the thesis does.
     pub handler: Option<OverlapHandler>,
     /// Convergence propagation: prisms next to a converged one (a sharp feature) take
     /// the depth it implies when they reach too far.
     pub propagate: bool,
     /// Run the exterior medial balls before extruding (`--precalc`).
     pub precalc: bool,
-    /// A face must reach this far into a prism (map units) to count as crossing it.
+    /// A face must reach this far into a prism (map units, after the scale) to count as
+    /// crossing it: some point of the face lies deeper than this behind every side of
+    /// the brush. A shallower penetration is within q3map2's weld, which the engine
+    /// never shows, so it is no overlap.
     pub touch: f64,
     /// Re-extrusions a handler may take before it gives up.
     pub max_rounds: usize,
 }
 
 impl OverlapOptions {
-    /// q3map2 welds points closer than 0.1 unit: contact within that reaches through nothing.
+    /// The rule of what counts: q3map2 welds windings closer than 0.1 map unit, so a
+    /// face reaching less than that into a brush (in map units, after the scale)
+    /// reaches through nothing the engine can show and is not an overlap.
     pub const DEFAULT_TOUCH: f64 = crate::geom::Q3_WELD;
+    /// The handler by default: whichever changes the level least; what none clears is
+    /// thinned down to the thinnest brush kept, and only what is left refuses the level.
+    pub const DEFAULT_HANDLER: Option<OverlapHandler> = Some(OverlapHandler::Any);
     /// Rounds of handling before giving up.
     pub const DEFAULT_MAX_ROUNDS: usize = 12;
     /// Faces at most this many corner-sharing steps apart form a sharp feature (the
@@ -104,7 +152,7 @@ impl OverlapOptions {
 impl Default for OverlapOptions {
     fn default() -> Self {
         OverlapOptions {
-            handler: None,
+            handler: Self::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
             touch: Self::DEFAULT_TOUCH,
@@ -145,6 +193,9 @@ pub struct OverlapReport {
     pub removed_faces: usize,
     /// Faces added (merge).
     pub added_faces: usize,
+    /// The handler chosen could not clear them all, so dynamic offsets stopping at
+    /// this depth (map units) did (`handler` is then `dynamicoffset`).
+    pub thinned: Option<f64>,
 }
 
 impl OverlapReport {
@@ -189,10 +240,17 @@ impl OverlapReport {
                     self.removed_faces, self.added_faces
                 ),
             };
+            let how = if let Some(floor) = self.thinned {
+                format!(
+                    "{h} (the handler asked for could not clear them all: the prisms left were thinned, down to {floor:.2} map units at most)"
+                )
+            } else {
+                h.to_string()
+            };
             out.push(Warning::new(
                 "solid",
                 format!(
-                    "offset overlap: {} overlap faces (minimum separation {:.4}) resolved by {h} in {} rounds: {what} \
+                    "offset overlap: {} overlap faces (minimum separation {:.4}) resolved by {how} in {} rounds: {what} \
                      (volume changed {:.4})",
                     self.faces, self.min_separation, self.rounds, self.change
                 ),
@@ -213,6 +271,15 @@ pub struct Unresolved {
     pub min_separation: f64,
     /// The first few faces involved.
     pub first: Vec<u32>,
+    /// Overlap faces the handler was given (before it ran).
+    pub found: usize,
+    /// Where the first few are: their centroids (map units).
+    pub at: Vec<DVec3>,
+}
+
+fn centroid(mesh: &Mesh, f: u32) -> DVec3 {
+    let [a, b, c] = mesh.corners(f as usize);
+    (a + b + c) / 3.0
 }
 
 /// The surface being fixed, in map units, with its per-triangle containing depths.
@@ -478,6 +545,8 @@ pub(crate) fn resolve(mut work: Work, opts: &OverlapOptions) -> Result<Resolved,
         faces: faces.len(),
         min_separation: min_separation(&pairs),
         first: faces.iter().take(5).copied().collect(),
+        found: faces.len(),
+        at: faces.iter().take(5).map(|&f| centroid(&work.mesh, f)).collect(),
     };
     let Some(handler) = opts.handler else { return Err(unresolved(None)) };
     let chosen = if handler == OverlapHandler::Any {
@@ -495,7 +564,31 @@ pub(crate) fn resolve(mut work: Work, opts: &OverlapOptions) -> Result<Resolved,
     } else {
         handlers::apply(handler, work.clone(), &ex, &pairs, opts)
     };
-    let Some(outcome) = chosen else { return Err(unresolved(Some(handler))) };
+    let outcome = match chosen {
+        Some(o) => o,
+        None => {
+            // The last resort: dynamic offsets down to the thinnest brush kept.
+            let floor = handlers::thin_floor(&work);
+            let (work, extrusion, left, rounds, shortened, change) =
+                handlers::thin_out(work, &ex, &pairs, opts);
+            if !left.is_empty() {
+                let faces = overlap_faces(&left);
+                return Err(Unresolved {
+                    handler: Some(handler),
+                    faces: faces.len(),
+                    min_separation: min_separation(&left),
+                    first: faces.iter().take(5).copied().collect(),
+                    found: report.faces,
+                    at: faces.iter().take(5).map(|&f| centroid(&work.mesh, f)).collect(),
+                });
+            }
+            let mut o = handlers::Outcome::new(OverlapHandler::DynamicOffset, work, extrusion, rounds);
+            o.report.shortened = shortened;
+            o.report.change = change;
+            report.thinned = Some(floor);
+            o
+        }
+    };
     let done = outcome.report;
     report.handler = done.handler;
     report.rounds = done.rounds;

@@ -71,13 +71,15 @@ fn two_patches_closer_than_the_offset_are_four_overlap_faces() {
 fn the_channel_is_refused_without_a_handler() {
     let m = channel(&ChannelOptions::default());
     let err = build(&m, &options(1.0, None)).map(|_| ()).unwrap_err();
-    let SolidError::Overlap { faces, min_separation, offset, handler, largest_offset, first } = &err else {
+    let SolidError::Overlap { faces, min_separation, offset, handler, largest_offset, first, found, .. } =
+        &err
+    else {
         panic!("{err}")
     };
     // The wall is 0.4 thick at the patch centre, where two vertices face each other.
     assert!((min_separation - 0.4).abs() < 1e-9, "{min_separation}");
     assert_eq!((*offset, *handler, *largest_offset), (1.0, None, None));
-    assert_eq!(*faces, 60);
+    assert_eq!((*faces, *found), (60, 60));
     assert_eq!(first.len(), 5);
     let text = err.to_string();
     assert!(text.starts_with("Found 60 overlap faces. (Minimum separation: 0.4000)"), "{text}");
@@ -234,4 +236,65 @@ fn handler_names_round_trip() {
         assert_eq!(h.name().parse::<OverlapHandler>(), Ok(h));
     }
     assert!("smooth".parse::<OverlapHandler>().unwrap_err().contains("deform, dynamicoffset, merge or any"));
+}
+
+#[test]
+fn none_and_the_handlers_parse_and_the_default_is_any() {
+    assert_eq!(parse_choice("none"), Ok(None));
+    assert_eq!(parse_choice("Any"), Ok(Some(OverlapHandler::Any)));
+    assert!(parse_choice("smooth").is_err());
+    assert_eq!(OverlapOptions::default().handler, Some(OverlapHandler::Any));
+    assert_eq!(crate::pipeline::ConvertOptions::default().overlap, Some(OverlapHandler::Any));
+}
+
+/// Two parallel patches `gap` apart (file units), prisms `offset` deep, at 32 map
+/// units per file unit: the prisms reach `offset - gap` into the other patch.
+fn patches_reaching(gap: f64, offset: f64) -> Result<Built, SolidError> {
+    let v = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(10.0, 0.0, 0.0),
+        DVec3::new(10.0, 10.0, 0.0),
+        DVec3::new(0.0, 10.0, 0.0),
+        DVec3::new(0.0, 0.0, gap),
+        DVec3::new(10.0, 0.0, gap),
+        DVec3::new(10.0, 10.0, gap),
+        DVec3::new(0.0, 10.0, gap),
+    ];
+    let m = Mesh::new(v, vec![[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7]]);
+    let mut o = options(offset, None);
+    o.scale = Some(32.0);
+    o.side = crate::solid::SideChoice::Intrude;
+    build(&m, &o)
+}
+
+#[test]
+fn a_penetration_under_the_weld_after_the_scale_is_no_overlap() {
+    // The rule: a face must reach more than DEFAULT_TOUCH (0.1 map units, q3map2's
+    // weld) into a brush to count. 3 file units apart at 32 units a file unit.
+    assert_eq!(OverlapOptions::DEFAULT_TOUCH, 0.1);
+    let under = patches_reaching(3.0, 3.0 + 0.09 / 32.0).expect("0.09 map units is within the weld");
+    assert_eq!(under.overlap.found_faces, 0);
+    let err = patches_reaching(3.0, 3.0 + 0.11 / 32.0).map(|_| ()).unwrap_err();
+    let SolidError::Overlap { faces, handler, .. } = &err else { panic!("{err}") };
+    assert_eq!((*faces, *handler), (4, None));
+    assert!(err.to_string().contains("nothing was written (--overlap none)"), "{err}");
+}
+
+#[test]
+fn thinning_clears_what_is_left_down_to_under_twice_the_weld() {
+    // The channel's wall is 0.4 thick; thinned prisms stop at 1.5 x 0.1 map units.
+    let m = channel(&ChannelOptions::default());
+    let adj = Adjacency::new(&m);
+    let work = Work::new(m, adj, 1.0, 0.25, OverlapOptions::DEFAULT_TOUCH);
+    let ex = work.extrude();
+    let pairs = work.detect(&ex);
+    assert!(!pairs.is_empty());
+    assert!((handlers::thin_floor(&work) - 0.15).abs() < 1e-12);
+    let (work, ex, left, rounds, shortened, change) =
+        handlers::thin_out(work, &ex, &pairs, &OverlapOptions::default());
+    assert!(left.is_empty(), "{left:?}");
+    assert!(work.detect(&ex).is_empty());
+    assert_eq!((rounds, shortened), (1, 16), "{change}");
+    assert!(change > 0.0);
+    assert!(work.depths.iter().all(|&d| d >= 0.15 - 1e-12));
 }
