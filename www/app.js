@@ -2,7 +2,11 @@
 // wgpu Viewer of the single-threaded build (www/pkg), which listens to its canvas
 // itself (mouse, wheel, keys) and recovers from a lost GPU device. No bundler.
 
-import initWasm, { Viewer, check_setting, default_options } from './pkg/quarry_web.js';
+import * as wasm from './pkg/quarry_web.js';
+import { $, el, fmtArea, fmtBytes, fmtDims, fmtInt, fmtLength, fmtMs, sig } from './format.js';
+import { Settings, SettingsError } from './settings.js';
+
+const { Viewer } = wasm;
 
 const STAGES = [
   ['read', 'Read'],
@@ -13,26 +17,14 @@ const STAGES = [
   ['write', 'Write .map'],
   ['torque', 'Torque'],
 ];
-const SETTINGS = ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque', 'name'];
-/** The settings as the page calls them (the core and the URL use the keys). */
-const FIELDS = {
-  offset: 'Offset',
-  max_edge: 'Max edge',
-  side: 'Side',
-  mesh: 'Mesh',
-  scale: 'Scale',
-  name: 'Level name',
-  torque: 'Torque package',
-};
 const DEMO_GRID = 120;
 const MAX_WARNINGS_SHOWN = 500;
 
-const $ = (id) => document.getElementById(id);
 const form = $('settings');
 const params = new URLSearchParams(location.search);
 const demoGrid = Number(params.get('grid')) || DEMO_GRID;
 // The wasm module on this thread: the viewer, and the core's own setting parsers.
-const wasmReady = initWasm().then(
+const wasmReady = wasm.default().then(
   () => true,
   (e) => {
     console.error('quarry: the wasm module did not load', e);
@@ -53,132 +45,32 @@ const state = {
   scene: null, // {positions, indices, points} shown in the view
   viewer: null,
   urls: [],
+  settings: null, // the form (www/settings.js), once the wasm module is in
 };
-
-// ---------- formatting ----------
-
-const fmtInt = (n) => Math.round(n).toLocaleString('en-US');
-const fmtMs = (ms) => (ms >= 1000 ? `${sig(ms / 1000)} s` : `${sig(ms)} ms`);
-
-/** `x` to `digits` significant digits (whole numbers keep all their digits). */
-function sig(x, digits = 3) {
-  if (!Number.isFinite(x)) return String(x);
-  if (x === 0) return '0';
-  const magnitude = Math.floor(Math.log10(Math.abs(x)));
-  const decimals = Math.min(20, Math.max(0, digits - 1 - magnitude));
-  const rounded = Number(x.toFixed(decimals));
-  return rounded.toLocaleString('en-US', { maximumFractionDigits: decimals });
-}
-
-/** The unit for lengths around `m` metres: [name, metres per unit]. */
-function lengthUnit(m) {
-  const a = Math.abs(m);
-  if (a >= 1 || a === 0) return ['m', 1];
-  if (a >= 0.01) return ['cm', 0.01];
-  return ['mm', 0.001];
-}
-
-const fmtLength = (m) => {
-  const [unit, per] = lengthUnit(m);
-  return `${sig(m / per)} ${unit}`;
-};
-
-function fmtArea(m2) {
-  const a = Math.abs(m2);
-  if (a >= 1e6) return `${sig(m2 / 1e6)} km²`;
-  if (a >= 1 || a === 0) return `${sig(m2)} m²`;
-  if (a >= 1e-4) return `${sig(m2 * 1e4)} cm²`;
-  return `${sig(m2 * 1e6)} mm²`;
-}
-
-function fmtDims(dims) {
-  const [unit, per] = lengthUnit(Math.max(...dims.map(Math.abs)));
-  return `${dims.map((d) => sig(d / per)).join(' × ')} ${unit}`;
-}
-
-function fmtBytes(n) {
-  if (n >= 1 << 20) return `${sig(n / (1 << 20))} MB`;
-  if (n >= 1 << 10) return `${sig(n / (1 << 10))} KB`;
-  return `${n} B`;
-}
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'dataset') Object.assign(e.dataset, v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
-}
 
 // ---------- settings <-> URL ----------
 
-/** The HTML's defaults, replaced by the converter's own when the wasm module loads. */
-const defaults = {};
-for (const key of SETTINGS) {
-  const f = form.elements[key];
-  defaults[key] = f.type === 'checkbox' ? f.defaultChecked : f.tagName === 'SELECT' ? f.options[0].value : f.defaultValue;
-}
-
-function loadDefaults() {
+/** The settings form, made from the converter's own description of every setting. */
+function buildSettings() {
   try {
-    const d = default_options();
-    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'torque']) if (key in d) defaults[key] = d[key];
-    defaults.scale = d.scale == null ? 'auto' : String(d.scale);
+    state.settings = new Settings(form, wasm, { onChange: settingsChanged });
   } catch (e) {
-    console.warn('quarry: no default options from the converter', e);
+    console.error('quarry: the settings could not be built', e);
+    $('settings-fields').replaceChildren(el('p', { class: 'hint' }, `The settings are unavailable (${e?.message ?? e}); conversions use the defaults.`));
   }
 }
 
-function setField(key, value) {
-  const field = form.elements[key];
-  if (field.type === 'checkbox') field.checked = !!value;
-  else field.value = String(value);
-}
+const fieldLabel = (key) => state.settings?.label(key) ?? key;
 
-const shownDefault = (key) => (key === 'torque' ? (defaults.torque ? 'on' : 'off') : String(defaults[key]));
-
-/** Why `value` is not a valid value of the field `key`, in the core's words; '' when it is. */
-function settingProblem(key, value, haveWasm) {
-  const field = form.elements[key];
-  if (key === 'name' || value.trim() === '') return ''; // empty: the default
-  if (key === 'torque') return /^(1|0|true|false|yes|no|on|off)$/i.test(value) ? '' : 'it is neither on (1) nor off (0)';
-  if (key === 'scale') {
-    if (value.trim() === '' || value.trim().toLowerCase() === 'auto') return '';
-    const x = Number(value);
-    return Number.isFinite(x) && x > 0 ? '' : 'it is neither a positive number nor auto';
-  }
-  if (field.tagName === 'SELECT' && ![...field.options].some((o) => o.value === value)) {
-    const known = [...field.options].map((o) => o.value).join(', ');
-    return `it is not one of ${known}`;
-  }
-  if (haveWasm) return check_setting(key, value) ?? '';
-  return '';
+function settingsChanged() {
+  $('notices').replaceChildren();
+  $('copy-status').textContent = '';
+  updateUrl();
 }
 
 /** The URL's settings into the form; a bad value is named and replaced by the default. */
-function settingsFromUrl(haveWasm) {
-  const notices = [];
-  for (const key of SETTINGS) {
-    if (!params.has(key)) {
-      if (key !== 'name') setField(key, defaults[key]);
-      continue;
-    }
-    const value = params.get(key);
-    const why = value.trim() === '' && key !== 'name' ? 'it is empty' : settingProblem(key, value, haveWasm);
-    if (why) {
-      setField(key, defaults[key]);
-      notices.push(
-        `The link's ${key}=${value} is not a valid ${FIELDS[key]} (${why}); ${FIELDS[key]} is back to its default, ${shownDefault(key)}.`,
-      );
-    } else if (key === 'torque') {
-      setField(key, /^(1|true|yes|on)$/i.test(value));
-    } else {
-      setField(key, value);
-    }
-  }
+function settingsFromUrl() {
+  const notices = state.settings?.readLink(params) ?? [];
   $('notices').replaceChildren(...notices.map((n) => el('p', {}, n)));
 }
 
@@ -189,46 +81,17 @@ function stem(name) {
   return s || 'quarry';
 }
 
-class SettingsError extends Error {
-  constructor(key, message) {
-    super(message);
-    this.key = key;
-  }
-}
-
-/** The form as ConvertOptions, or throws a SettingsError naming the field. */
-function options(input, haveWasm) {
-  const f = form.elements;
-  for (const key of ['offset', 'max_edge', 'scale']) {
-    const value = f[key].value.trim();
-    const why = settingProblem(key, value, haveWasm);
-    if (why) throw new SettingsError(key, `${FIELDS[key]} '${value}': ${why}.`);
-  }
-  const scaleText = f.scale.value.trim();
-  const scale = scaleText === '' || scaleText.toLowerCase() === 'auto' ? null : Number(scaleText);
-  const name = f.name.value.trim() || (input.demo ? 'demo-pit' : stem(input.files[0].name));
-  return {
-    offset: f.offset.value.trim() || String(defaults.offset),
-    side: f.side.value,
-    mesh: f.mesh.value,
-    max_edge: f.max_edge.value.trim() || String(defaults.max_edge),
-    scale,
-    torque: f.torque.checked,
-    name,
-  };
+/** The form as ConvertOptions, or throws a SettingsError naming each field at fault. */
+function options(input) {
+  const opts = state.settings ? state.settings.options() : {};
+  if (!opts.name) opts.name = input.demo ? 'demo-pit' : stem(input.files[0].name);
+  return opts;
 }
 
 function settingsQuery(demo) {
   const q = new URLSearchParams();
   if (demo) q.set('demo', 'pit');
-  const f = form.elements;
-  q.set('offset', f.offset.value.trim());
-  q.set('side', f.side.value || String(defaults.side));
-  q.set('mesh', f.mesh.value || String(defaults.mesh));
-  q.set('max_edge', f.max_edge.value.trim());
-  q.set('scale', f.scale.value.trim() || 'auto');
-  q.set('torque', f.torque.checked ? '1' : '0');
-  if (f.name.value.trim()) q.set('name', f.name.value.trim());
+  state.settings?.query(q);
   for (const keep of ['backend', 'grid']) if (params.has(keep)) q.set(keep, params.get(keep));
   return q;
 }
@@ -239,9 +102,21 @@ function updateUrl() {
   $('link').href = `${location.pathname}?${settingsQuery(true)}`;
 }
 
-function markField(key) {
-  for (const k of SETTINGS) form.elements[k].removeAttribute('aria-invalid');
-  if (key && form.elements[key]) form.elements[key].setAttribute('aria-invalid', 'true');
+/** Copy the link to these settings (with the demo, so it opens with a level). */
+async function copyLink() {
+  const url = new URL($('link').getAttribute('href'), location.href).href;
+  const status = $('copy-status');
+  try {
+    await navigator.clipboard.writeText(url);
+    status.textContent = 'Link copied.';
+  } catch {
+    status.textContent = `Copy this link: ${url}`;
+  }
+  status.dataset.url = url;
+}
+
+function markField(key, why = '') {
+  state.settings?.mark(key, why);
 }
 
 // ---------- progress ----------
@@ -301,7 +176,7 @@ function showError(what, detail, advice) {
 
 /** A setting the converter could not use, in the page's words: which field, which way. */
 function fixAdvice(msg) {
-  const label = FIELDS[msg.setting] ?? msg.setting;
+  const label = fieldLabel(msg.setting);
   const field = form.elements[msg.setting];
   const now = field ? ` (now ${field.type === 'checkbox' ? (field.checked ? 'on' : 'off') : field.value.trim() || 'empty'})` : '';
   const again = 'then press Convert again.';
@@ -326,7 +201,7 @@ function showConversionError(msg) {
   const label = files.length ? files.join(', ') : 'the input';
   if (msg.kind === 'settings' && msg.setting) {
     markField(msg.setting);
-    showError(`Could not convert ${label} with these settings: ${FIELDS[msg.setting] ?? msg.setting}.`, msg.message, fixAdvice(msg));
+    showError(`Could not convert ${label} with these settings: ${fieldLabel(msg.setting)}.`, msg.message, fixAdvice(msg));
     return;
   }
   const named = files.some((f) => msg.message.includes(f));
@@ -548,13 +423,14 @@ function finishRun() {
 async function run(input) {
   clearErrors();
   markField(null);
-  const haveWasm = await wasmReady;
+  await wasmReady;
   let opts;
   try {
-    opts = options(input, haveWasm);
+    opts = options(input);
   } catch (e) {
-    if (e instanceof SettingsError) markField(e.key);
-    showError('Check the settings.', e.message, e.key ? `Correct ${FIELDS[e.key]} under Settings, then convert again.` : '');
+    if (!(e instanceof SettingsError)) throw e;
+    const names = e.errors.map(([key]) => fieldLabel(key)).join(', ');
+    showError('Check the settings.', e.message, `Correct ${names} under Settings, then convert again.`);
     document.body.dataset.state = 'error';
     return;
   }
@@ -675,11 +551,7 @@ function wire() {
     e.preventDefault();
     if (state.lastInput) run(state.lastInput);
   });
-  form.addEventListener('change', (e) => {
-    e.target.removeAttribute?.('aria-invalid');
-    $('notices').replaceChildren();
-    updateUrl();
-  });
+  $('copy-link').addEventListener('click', copyLink);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
@@ -697,7 +569,10 @@ window.quarry = Object.freeze({
     return state.last;
   },
   requestRender: () => state.viewer?.request_render(),
-  checkSetting: (key, value) => check_setting(key, value),
+  checkSetting: (key, value) => wasm.check_setting(key, value),
+  get settings() {
+    return state.settings;
+  },
 });
 
 resetStages();
@@ -705,8 +580,8 @@ wire();
 startWorker();
 startViewer();
 wasmReady.then((haveWasm) => {
-  if (haveWasm) loadDefaults();
-  settingsFromUrl(haveWasm);
+  if (haveWasm) buildSettings();
+  settingsFromUrl();
   updateUrl();
   document.body.dataset.settings = 'ready';
   if (params.get('demo') === 'pit') run({ label: 'demo pit', demo: demoGrid });

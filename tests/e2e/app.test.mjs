@@ -104,15 +104,16 @@ test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
   const b = await browser();
   try {
     const { page } = b;
-    await page.goto(`${isolated.url}/?demo=pit`);
+    await page.goto(`${isolated.url}/?demo=pit&offset=@0.1&torque=1`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '14400');
     assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > 14400);
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'pit');
-    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque']) {
-      assert.ok(url.searchParams.has(key), `the URL keeps ${key}`);
-    }
+    // The settings the link named stay in it (even at their defaults); the others are
+    // at their defaults and left out.
+    for (const key of ['offset', 'torque']) assert.ok(url.searchParams.has(key), `the URL keeps ${key}`);
+    for (const key of ['side', 'mesh', 'max_edge', 'scale']) assert.ok(!url.searchParams.has(key), `no ${key} added`);
     // Whatever backend the page picked, the read-back of the view is drawn.
     const read = await page.evaluate(async () => {
       const v = window.quarry.viewer;

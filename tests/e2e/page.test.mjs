@@ -18,7 +18,7 @@ before(async () => {
 
 after(() => site?.stop());
 
-/** What has the focus: its id (or form name), size, and whether a focus ring shows. */
+/** What has the focus: its form name (or id), size, and whether a focus ring shows. */
 const focused = (page) =>
   page.evaluate(() => {
     const e = document.activeElement;
@@ -26,14 +26,14 @@ const focused = (page) =>
     const r = e.getBoundingClientRect();
     const s = getComputedStyle(e);
     const ring = s.outlineStyle !== 'none' && parseFloat(s.outlineWidth) >= 2 && s.outlineColor !== 'rgba(0, 0, 0, 0)';
-    return { key: e.id || e.name || e.tagName.toLowerCase(), width: r.width, height: r.height, ring };
+    return { key: e.name || e.id || e.tagName.toLowerCase(), width: r.width, height: r.height, ring };
   });
 
 /** Tab from the top of the page through every stop; returns the stops in order. */
 async function tabStops(page) {
   await page.evaluate(() => document.activeElement?.blur());
   const stops = [];
-  for (let i = 0; i < 40; i++) {
+  for (let i = 0; i < 120; i++) {
     await page.keyboard.press('Tab');
     const f = await focused(page);
     if (!f || (stops.length && f.key === stops[0].key)) break;
@@ -45,7 +45,7 @@ async function tabStops(page) {
 /** Move the focus with Tab until `key` has it. */
 async function tabTo(page, key) {
   await page.evaluate(() => document.activeElement?.blur());
-  for (let i = 0; i < 40; i++) {
+  for (let i = 0; i < 120; i++) {
     await page.keyboard.press('Tab');
     if ((await focused(page))?.key === key) return;
   }
@@ -64,9 +64,17 @@ test('keyboard alone reaches and drives every control, each with a visible focus
 
     const stops = await tabStops(page);
     const keys = stops.map((s) => s.key);
+    // Settings other stages add to ConvertOptions come after the page's own, generated.
+    const known = ['preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
+    const fields = await page.evaluate(() => window.quarry.settings.fields.map((f) => f.key));
+    const others = fields.filter((k) => !known.includes(k));
     assert.deepEqual(
       keys,
-      ['choose', 'demo', 'offset', 'max_edge', 'side', 'mesh', 'scale', 'name', 'torque', 'link', 'canvas', 'show-points', 'reset-view'],
+      [
+        'choose', 'demo',
+        'preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
+        'link', 'copy-link', 'canvas', 'show-points', 'reset-view',
+      ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',
     );
     for (const s of stops) {
@@ -309,7 +317,13 @@ test("messages speak the page's words; bad links are named and fall back; tiny f
     assert.equal(url.searchParams.get('max_edge'), '@4');
     // The page's choices are the core's words.
     const choices = await page.evaluate(() =>
-      [...document.querySelectorAll('select option')].map((o) => [o.parentElement.name, o.value, window.quarry.checkSetting(o.parentElement.name, o.value) ?? null]),
+      [...document.querySelectorAll('#settings-fields fieldset select option')].map((o) => {
+        const key = o.parentElement.name;
+        const f = window.quarry.settings.byKey.get(key);
+        // The null word ("none", "auto") stands for null, as the converter takes it.
+        const value = f.null && o.value === f.null ? null : o.value;
+        return [key, o.value, window.quarry.checkSetting(key, value) ?? null];
+      }),
     );
     for (const [name, value, why] of choices) assert.equal(why, null, `${name}=${value} is a setting the converter knows`);
 

@@ -23,7 +23,10 @@
 pub mod buffers;
 pub mod camera;
 pub mod controls;
+pub mod settings;
 
+#[cfg(target_arch = "wasm32")]
+mod page;
 #[cfg(target_arch = "wasm32")]
 mod panic;
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
@@ -32,11 +35,15 @@ mod viewer;
 mod worker;
 
 #[cfg(target_arch = "wasm32")]
+pub use page::{
+    check_setting, field_problem, matching_preset, options_from, presets, read_link, setting_fields,
+};
+#[cfg(target_arch = "wasm32")]
 pub use panic::{install_panic_hook, take_panic};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
-pub use worker::{check_setting, convert, default_options, demo, thread_count, torque_package, version};
+pub use worker::{convert, default_options, demo, thread_count, torque_package, version};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

@@ -1,6 +1,7 @@
 //! The worker's entry points: bytes and options in, typed arrays and figures out.
 
 use crate::buffers::{indices_u32, positions_f32};
+use crate::settings;
 use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::pipeline::{self, Change, ConvertError, ConvertOptions, Fix, Input};
@@ -103,50 +104,23 @@ fn convert_error(e: &ConvertError) -> JsValue {
     error(&e.to_string(), fix)
 }
 
-/// The settings' names (the fields of `ConvertOptions`, as serialised).
-fn setting_names() -> Vec<String> {
-    match to_js(&ConvertOptions::default()) {
-        Ok(defaults) => js_sys::Object::keys(&defaults.into()).iter().filter_map(|k| k.as_string()).collect(),
-        Err(_) => Vec::new(),
-    }
-}
-
-/// Why `value` is not a valid `name` setting, in the core's words; `None` when it is.
-fn setting_problem(name: &str, value: &JsValue) -> Option<String> {
-    if !setting_names().iter().any(|n| n == name) {
-        return Some(format!("there is no setting called {name}"));
-    }
-    let one = Object::new();
-    let _ = Reflect::set(&one, &JsValue::from_str(name), value);
-    serde_wasm_bindgen::from_value::<ConvertOptions>(one.into()).err().map(|e| e.to_string())
-}
-
 /// Options from JS (`undefined`/`null` = defaults); same names as the URL query. A bad
-/// value is named by its setting.
+/// value is named by its setting (its dotted key, e.g. `map.texture`).
 fn options(value: JsValue) -> Result<ConvertOptions, JsValue> {
     if value.is_undefined() || value.is_null() {
         return Ok(ConvertOptions::default());
     }
-    serde_wasm_bindgen::from_value(value.clone()).map_err(|e| {
-        let object: Object = value.unchecked_into();
-        let bad = js_sys::Object::entries(&object).iter().find_map(|entry| {
-            let entry: Array = entry.unchecked_into();
-            let name = entry.get(0).as_string()?;
-            setting_problem(&name, &entry.get(1)).map(|why| (name, why))
-        });
+    let json: serde_json::Value =
+        serde_wasm_bindgen::from_value(value).map_err(|e| error(&format!("options: {e}"), None))?;
+    serde_json::from_value(json.clone()).map_err(|e| {
+        let bad = settings::leaves(&json)
+            .into_iter()
+            .find_map(|(key, v)| settings::check(&key, &v).map(|why| (key, why)));
         match bad {
             Some((name, why)) => error(&format!("{name}: {why}"), Some((&name, "valid", JsValue::UNDEFINED))),
             None => error(&format!("options: {e}"), None),
         }
     })
-}
-
-/// Check one setting as the converter reads it: `name` as in the URL (`offset`,
-/// `side`, `mesh`, `max_edge`, `scale`, `torque`, `name`), `value` as `convert` takes
-/// it. Returns why it is not valid, in the core's words, or `undefined` when it is.
-#[wasm_bindgen]
-pub fn check_setting(name: &str, value: JsValue) -> Option<String> {
-    setting_problem(name, &value)
 }
 
 /// Run the whole pipeline.

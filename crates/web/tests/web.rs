@@ -432,3 +432,35 @@ fn settings_errors_name_the_setting() {
     assert!(why.contains("sideways") && why.contains("intrude"), "{why}");
     assert!(quarry_web::check_setting("colour", "red".into()).is_some());
 }
+
+/// The page's settings API: every field from `ConvertOptions`, and the options it builds
+/// from the fields' texts (nested keys, numbers) are what `convert` takes.
+#[wasm_bindgen_test]
+fn page_settings_build_options_convert_takes() {
+    let fields: Array = quarry_web::setting_fields().expect("fields").unchecked_into();
+    let keys: Vec<String> = fields.iter().filter_map(|f| get(&f, "key").as_string()).collect();
+    for key in ["offset", "side", "scale", "map.texture", "torque"] {
+        assert!(keys.iter().any(|k| k == key), "{key} in {keys:?}");
+    }
+    let pair = |k: &str, v: &str| Array::of2(&k.into(), &v.into());
+    let texts =
+        Array::of3(&pair("map.texture", "rock/quarry_grey"), &pair("scale", "16"), &pair("torque", "0"));
+    let out = quarry_web::options_from(texts.into()).expect("options");
+    let options = get(&out, "options");
+    assert_eq!(get(&get(&options, "map"), "texture").as_string().as_deref(), Some("rock/quarry_grey"));
+    let noop = js_sys::Function::new_no_args("");
+    let result = quarry_web::convert(&demo_files(), options, &noop).expect("converts");
+    let map = Uint8Array::new(&get(&result, "map")).to_vec();
+    let text = String::from_utf8_lossy(&map);
+    assert!(text.contains("rock/quarry_grey") && !text.contains("organics/dirt"));
+    assert_eq!(get(&get(&result, "stats"), "scale").as_f64(), Some(16.0));
+
+    let bad = Array::of2(&pair("offset", "abc"), &pair("side", "up"));
+    let out = quarry_web::options_from(bad.into()).expect("a list of errors");
+    let errors: Array = get(&out, "errors").unchecked_into();
+    assert_eq!(errors.length(), 2);
+    let link = Array::of2(&pair("demo", "pit"), &pair("side", "sideways"));
+    let r = quarry_web::read_link(link.into(), vec!["demo".into()]).expect("read");
+    let notices: Array = get(&r, "notices").unchecked_into();
+    assert_eq!(notices.length(), 1, "{:?}", notices.get(0));
+}
