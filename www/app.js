@@ -92,7 +92,7 @@ function settingsQuery(demo) {
   const q = new URLSearchParams();
   if (demo) q.set('demo', 'pit');
   state.settings?.query(q);
-  for (const keep of ['backend', 'grid']) if (params.has(keep)) q.set(keep, params.get(keep));
+  for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
   return q;
 }
 
@@ -246,7 +246,7 @@ function figure(dl, key, label, text, value) {
   dl.append(el('dt', {}, label), el('dd', { id: `fig-${key}`, dataset: { value: String(value ?? text) } }, text));
 }
 
-function download(id, bytes, name, type) {
+function download(id, bytes, name, type, what = 'Download') {
   const a = $(id);
   if (!bytes) {
     a.hidden = true;
@@ -258,7 +258,8 @@ function download(id, bytes, name, type) {
   a.href = url;
   a.download = name;
   a.hidden = false;
-  a.textContent = `Download ${name} (${fmtBytes(bytes.byteLength)})`;
+  a.textContent = what === 'Download' ? `Download ${name} (${fmtBytes(bytes.byteLength)})` : `${what} (${name.replace(/^.*\./, '.')}, ${fmtBytes(bytes.byteLength)})`;
+  a.title = name;
 }
 
 /** No level on the page: figures, downloads and the view go (a run starts, fails or is cancelled). */
@@ -267,7 +268,10 @@ function clearResults() {
   state.urls = [];
   download('download-map', null);
   download('download-torque', null);
+  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json']) download(id, null);
   $('torque-status').hidden = true;
+  $('extras-status').hidden = true;
+  $('timings').hidden = true;
   $('figures').replaceChildren();
   showWarnings([]);
   $('results').hidden = true;
@@ -287,6 +291,7 @@ function showResult(msg, opts) {
   download('download-map', result.map, `${opts.name}.map`, 'text/plain');
   download('download-torque', result.torque, `${opts.name}-torque.zip`, 'application/zip');
   state.torqueName = `${opts.name}-torque.zip`;
+  state.levelName = opts.name;
   $('torque-status').hidden = !msg.torque;
   $('torque-status').textContent = msg.torque ? 'Packing the Torque pieces…' : '';
 
@@ -312,6 +317,7 @@ function showResult(msg, opts) {
   state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files };
   showWarnings(result.warnings);
   showStageTimes(t);
+  showTimings(s, t);
   $('results').hidden = false;
   $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
   document.body.dataset.state = 'done';
@@ -338,7 +344,101 @@ function showTorque(msg) {
     li.querySelector('.bar > span').style.width = '100%';
     li.querySelector('.time').textContent = fmtMs(msg.ms);
   }
-  if (state.last) state.last.times = { ...state.last.times, torque: msg.ms };
+  if (state.last) {
+    state.last.times = { ...state.last.times, torque: msg.ms };
+    showTimings(state.last.stats, state.last.times);
+  }
+}
+
+/** The other downloads (surface, points, report, everything) follow the Torque package. */
+function askExtras(id) {
+  const worker = state.worker;
+  $('extras-status').hidden = false;
+  $('extras-status').textContent = 'Making the other downloads…';
+  setTimeout(() => worker.postMessage({ type: 'extras', id }), 0);
+}
+
+function showExtras(msg) {
+  const status = $('extras-status');
+  if (msg.type === 'extras-error') {
+    status.hidden = false;
+    status.textContent = `No other downloads: ${msg.message}`;
+    return;
+  }
+  status.hidden = true;
+  const name = state.levelName;
+  const text = (t) => new TextEncoder().encode(t);
+  download('download-all', msg.zip, `${name}-all.zip`, 'application/zip', 'Everything');
+  download('download-surface', msg.surface, `${name}-surface.ply`, 'application/octet-stream', 'Surface');
+  download('download-points', msg.points, `${name}-points.ply`, 'application/octet-stream', 'Points');
+  download('download-report', text(msg.report), `${name}-report.txt`, 'text/plain', 'Report');
+  download('download-report-json', text(msg.report_json), `${name}-report.json`, 'application/json', 'Report');
+  document.body.dataset.extras = String(msg.id);
+}
+
+/** The thesis's Tables 5.1/5.2: the level's statistics beside the run time of each tool. */
+function showTimings(s, t) {
+  const sum = (...keys) => keys.reduce((a, k) => a + (t[k] ?? 0), 0);
+  const stats = [
+    ['Points', fmtInt(s.points)],
+    ['Faces', fmtInt(s.faces)],
+    ['Dimensions', `(${s.dimensions.map((d) => sig(d, 5)).join(', ')})`],
+    ['Surface area', sig(s.area, 6)],
+    ['Brushes', fmtInt(s.brushes)],
+  ];
+  const tools = [
+    ['dx2points (read)', sum('read')],
+    ['points2tss (combine, mesh, orient)', sum('cloud', 'reconstruct', 'repair')],
+    ['tss2map (brushes, write)', sum('solid', 'write')],
+    ['Torque package', t.torque || null],
+    ['Total', t.total + (t.torque || 0)],
+  ];
+  const rows = Math.max(stats.length, tools.length);
+  const body = $('timings-body');
+  body.replaceChildren();
+  for (let i = 0; i < rows; i++) {
+    const [sl, sv] = stats[i] ?? ['', ''];
+    const [tl, tv] = tools[i] ?? ['', null];
+    const time = tv == null ? 'N/A' : fmtMs(tv);
+    body.append(
+      el('tr', { dataset: { tool: tl } },
+        el('th', { scope: 'row' }, sl), el('td', { class: 'num' }, sv),
+        el('th', { scope: 'row' }, tl), el('td', { class: 'num', dataset: { ms: String(tv ?? '') } }, time)),
+    );
+  }
+  $('timings').hidden = false;
+}
+
+/** A browser notification when a long conversion finishes (the thesis's --notify). */
+const NOTIFY_AFTER_MS = Number(params.get('notify_ms') ?? 10_000);
+
+async function askToNotify() {
+  const box = $('notify');
+  if (!box.checked) return;
+  if (!('Notification' in window)) {
+    box.checked = false;
+    $('status').textContent = 'This browser has no notifications.';
+    return;
+  }
+  if (Notification.permission !== 'granted' && (await Notification.requestPermission()) !== 'granted') {
+    box.checked = false;
+    $('status').textContent = 'Notifications are blocked for this page; allow them in the browser to be told.';
+  }
+}
+
+function notifyDone(msg) {
+  const total = msg.result.times.total;
+  if (!$('notify').checked || total < NOTIFY_AFTER_MS || !('Notification' in window) || Notification.permission !== 'granted') return;
+  const s = msg.result.stats;
+  try {
+    new Notification('Quarry: the level is ready', {
+      body: `${msg.files.join(', ')}: ${fmtInt(s.brushes)} brushes in ${fmtMs(total)}.`,
+      tag: 'quarry-done',
+    });
+    document.body.dataset.notified = String(msg.id);
+  } catch (e) {
+    console.warn('quarry: no notification', e);
+  }
 }
 
 // ---------- worker ----------
@@ -386,7 +486,14 @@ function showBuild(info) {
 
 function onWorkerMessage(msg) {
   if (msg.type === 'torque' || msg.type === 'torque-error') {
-    if (msg.id === state.shownId) showTorque(msg);
+    if (msg.id === state.shownId) {
+      showTorque(msg);
+      askExtras(msg.id);
+    }
+    return;
+  }
+  if (msg.type === 'extras' || msg.type === 'extras-error') {
+    if (msg.id === state.shownId) showExtras(msg);
     return;
   }
   if (!state.running || msg.id !== state.running.id) return;
@@ -400,7 +507,10 @@ function onWorkerMessage(msg) {
     if (msg.torque) {
       const worker = state.worker;
       setTimeout(() => worker.postMessage({ type: 'torque', id: msg.id }), 0);
+    } else {
+      askExtras(msg.id);
     }
+    notifyDone(msg);
   } else if (msg.type === 'error') {
     const stage = state.running.stage ?? 'read';
     $(`stage-${stage}`)?.classList.add('failed');
@@ -552,6 +662,7 @@ function wire() {
     if (state.lastInput) run(state.lastInput);
   });
   $('copy-link').addEventListener('click', copyLink);
+  $('notify').addEventListener('change', askToNotify);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());

@@ -9,6 +9,8 @@
 //                 {type: 'done', id, result, files, torque}  (torque: a package follows)
 //                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
 // page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
+//                 {type: 'extras', id}  (after the package: the other downloads)
+// worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
 //                 {type: 'error', id, message, files, fatal, kind, setting?, change?, value?}
 //                   (kind 'settings': the setting named, as in the URL, is at fault; see
 //                   crates/web/src/worker.rs)
@@ -16,6 +18,7 @@
 
 let wasm = null;
 let pending = null; // {id, name}: the level of run `id` waits to be packed for Torque
+let lastRun = null; // {id, name}: the run whose products the worker keeps (for 'extras')
 
 async function load() {
   let build = 'single';
@@ -60,6 +63,7 @@ function buffersOf(result) {
 
 function convert({ id, files, demo, options }) {
   pending = null;
+  lastRun = null;
   if (demo) {
     files = [{ name: 'demo-pit.xyz', bytes: wasm.demo(demo) }];
   }
@@ -92,6 +96,17 @@ function convert({ id, files, demo, options }) {
   // Packed when the page asks, after it has shown the map: on a small machine the
   // packing would otherwise take the cores the page needs to show the results.
   pending = torque ? { id, name: options?.name ?? 'quarry' } : null;
+  lastRun = { id, name: options?.name ?? 'quarry' };
+}
+
+function extras({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const x = wasm.extras(lastRun.name);
+    postMessage({ type: 'extras', id, ...x }, [x.surface.buffer, x.points.buffer, x.zip.buffer]);
+  } catch (e) {
+    postMessage({ type: 'extras-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
 }
 
 function packTorque({ id }) {
@@ -115,4 +130,5 @@ self.onmessage = async (event) => {
   }
   if (msg?.type === 'convert') convert(msg);
   else if (msg?.type === 'torque') packTorque(msg);
+  else if (msg?.type === 'extras') extras(msg);
 };

@@ -71,7 +71,7 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     assert.deepEqual(
       keys,
       [
-        'choose', 'demo',
+        'choose', 'demo', 'notify',
         'preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
         'link', 'copy-link', 'canvas', 'show-points', 'reset-view',
       ],

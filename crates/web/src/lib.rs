@@ -23,6 +23,7 @@
 pub mod buffers;
 pub mod camera;
 pub mod controls;
+pub mod report;
 pub mod settings;
 
 #[cfg(target_arch = "wasm32")]
@@ -43,7 +44,7 @@ pub use panic::{install_panic_hook, take_panic};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
-pub use worker::{convert, default_options, demo, thread_count, torque_package, version};
+pub use worker::{convert, default_options, demo, extras, thread_count, torque_package, version};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

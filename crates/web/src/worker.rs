@@ -1,11 +1,16 @@
 //! The worker's entry points: bytes and options in, typed arrays and figures out.
 
 use crate::buffers::{indices_u32, positions_f32};
-use crate::settings;
+use crate::{report, settings};
 use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
+use quarry_core::DVec3;
 use quarry_core::demo::{self, PitOptions};
+use quarry_core::mesh::Mesh;
+use quarry_core::pipeline::Stats;
 use quarry_core::pipeline::{self, Change, ConvertError, ConvertOptions, Fix, Input};
 use quarry_core::solid::Level;
+use quarry_core::survey::Warning;
+use quarry_core::write::ply;
 use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::{Progress, Stage, StageTimes};
 use serde::Serialize;
@@ -13,10 +18,25 @@ use std::cell::RefCell;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 
+/// The last conversion, kept so [`torque_package`] and [`extras`] can make their
+/// downloads after the page already shows the map (the worker's own thread only; the
+/// next conversion replaces it, so memory stays flat).
+struct Last {
+    level: Level,
+    map: Vec<u8>,
+    torque: Option<Vec<u8>>,
+    surface: Mesh,
+    points: Vec<DVec3>,
+    stats: Stats,
+    warnings: Vec<Warning>,
+    files: Vec<String>,
+    options: serde_json::Value,
+    times: Vec<(&'static str, f64)>,
+    total_ms: f64,
+}
+
 thread_local! {
-    /// The level of the last conversion, kept so [`torque_package`] can package it
-    /// after the page already shows the map (the worker's own thread only).
-    static LAST_LEVEL: RefCell<Option<Level>> = const { RefCell::new(None) };
+    static LAST: RefCell<Option<Last>> = const { RefCell::new(None) };
 }
 
 /// Milliseconds from a monotonic clock (`performance.now()`, else `Date.now()`).
@@ -166,13 +186,29 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&out, "points", &Float32Array::from(points.as_slice()).into())?;
 
     let times = Object::new();
+    let mut stage_times = Vec::new();
     for stage in Stage::ALL {
-        set(&times, stage.name(), &JsValue::from_f64(progress.times.of(stage, end)))?;
+        let ms = progress.times.of(stage, end);
+        set(&times, stage.name(), &JsValue::from_f64(ms))?;
+        stage_times.push((stage.name(), ms));
     }
     set(&times, "total", &JsValue::from_f64(end - start))?;
     set(&out, "times", &times.into())?;
     set(&out, "threads", &JsValue::from_f64(thread_count() as f64))?;
-    LAST_LEVEL.with(|last| *last.borrow_mut() = Some(products.level));
+    let last = Last {
+        level: products.level,
+        map: products.map,
+        torque: products.torque_zip,
+        surface: products.surface,
+        points: products.points,
+        stats: products.stats,
+        warnings: products.warnings,
+        files: inputs.iter().map(|i| i.name.clone()).collect(),
+        options: serde_json::to_value(&opts).unwrap_or_default(),
+        times: stage_times,
+        total_ms: end - start,
+    };
+    LAST.with(|l| *l.borrow_mut() = Some(last));
     Ok(out.into())
 }
 
@@ -188,8 +224,13 @@ pub fn torque_package(name: &str) -> Result<JsValue, JsError> {
     let start = now_ms();
     let mut opts = TorqueOptions::default();
     opts.name = name.to_string();
-    let pkg = LAST_LEVEL.with(|last| match last.borrow().as_ref() {
-        Some(level) => torque::write_package(level, &opts).map_err(|e| JsError::new(&e.to_string())),
+    let pkg = LAST.with(|last| match last.borrow_mut().as_mut() {
+        Some(last) => {
+            let pkg = torque::write_package(&last.level, &opts).map_err(|e| JsError::new(&e.to_string()))?;
+            last.torque = Some(pkg.zip.clone());
+            last.stats.torque_pieces = pkg.pieces.len();
+            Ok(pkg)
+        }
         None => Err(JsError::new("there is no level to package: convert a file first")),
     })?;
     let out = Object::new();
@@ -197,6 +238,56 @@ pub fn torque_package(name: &str) -> Result<JsValue, JsError> {
     set(&out, "pieces", &JsValue::from_f64(pkg.pieces.len() as f64))?;
     set(&out, "ms", &JsValue::from_f64(now_ms() - start))?;
     Ok(out.into())
+}
+
+/// The other downloads of the last [`convert`] (call it after [`torque_package`], if
+/// any, so the zip holds the package): `{surface: Uint8Array (binary PLY), points:
+/// Uint8Array (binary PLY), report: string, report_json: string, zip: Uint8Array}`,
+/// each named by `name` in the zip (`name.map`, `name-torque.zip`, `name-surface.ply`,
+/// `name-points.ply`, `name-report.txt`, `name-report.json`). The PLY files are in file
+/// units relative to the level's origin, which their comment gives.
+///
+/// # Errors
+/// When nothing was converted yet.
+#[wasm_bindgen]
+pub fn extras(name: &str) -> Result<JsValue, JsError> {
+    LAST.with(|last| {
+        let last = last.borrow();
+        let Some(l) = last.as_ref() else {
+            return Err(JsError::new("there is nothing to download: convert a file first"));
+        };
+        let [x, y, z] = l.stats.origin;
+        let comment = format!("quarry origin {x} {y} {z}");
+        let surface = ply::write_mesh(&l.surface.vertices, &l.surface.triangles, &comment);
+        let points = ply::write_points(&l.points, &comment);
+        let r = report::Report {
+            version: format!("quarry-web {}", version()),
+            files: &l.files,
+            options: &l.options,
+            stats: &l.stats,
+            times: l.times.clone(),
+            total_ms: l.total_ms,
+            threads: thread_count(),
+            warnings: &l.warnings,
+        };
+        let (text, json) = (r.text(), r.json());
+        let mut entries: Vec<(String, &[u8])> = vec![(format!("{name}.map"), &l.map)];
+        if let Some(t) = &l.torque {
+            entries.push((format!("{name}-torque.zip"), t));
+        }
+        entries.push((format!("{name}-surface.ply"), &surface));
+        entries.push((format!("{name}-points.ply"), &points));
+        entries.push((format!("{name}-report.txt"), text.as_bytes()));
+        entries.push((format!("{name}-report.json"), json.as_bytes()));
+        let zip = report::zip_of(&entries).map_err(|e| JsError::new(&e))?;
+        let out = Object::new();
+        set(&out, "surface", &Uint8Array::from(surface.as_slice()).into())?;
+        set(&out, "points", &Uint8Array::from(points.as_slice()).into())?;
+        set(&out, "report", &JsValue::from_str(&text))?;
+        set(&out, "report_json", &JsValue::from_str(&json))?;
+        set(&out, "zip", &Uint8Array::from(zip.as_slice()).into())?;
+        Ok(out.into())
+    })
 }
 
 /// The built-in demo: a benched open pit, `grid` x `grid` points, as an ASCII point file

@@ -1,0 +1,185 @@
+//! The page's downloads besides the map: the conversion report (text in the thesis's
+//! style, and JSON) and one .zip of everything. Pure Rust: tested natively.
+
+use quarry_core::pipeline::Stats;
+use quarry_core::survey::Warning;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use zip::write::SimpleFileOptions;
+
+/// What a report says about one conversion.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report<'a> {
+    /// The converter, e.g. `quarry-web 0.1.0 (threads)`.
+    pub version: String,
+    /// Input file names.
+    pub files: &'a [String],
+    /// The options it ran with, as the page sends them (the URL's vocabulary).
+    pub options: &'a serde_json::Value,
+    /// Figures.
+    pub stats: &'a Stats,
+    /// Milliseconds per stage, in the order they ran.
+    pub times: Vec<(&'static str, f64)>,
+    /// Milliseconds from start to end.
+    pub total_ms: f64,
+    /// Threads it ran on.
+    pub threads: usize,
+    /// Recoverable problems.
+    pub warnings: &'a [Warning],
+}
+
+impl Report<'_> {
+    /// The report as the thesis's tools print it, one fact a line.
+    pub fn text(&self) -> String {
+        let s = self.stats;
+        let mut t = String::new();
+        let _ = writeln!(t, "{} - {}", self.version, self.files.join(", "));
+        let _ = writeln!(t, "Read {} points and {} faces", s.points_read, s.faces_read);
+        let _ = writeln!(t, "Removed {} repeated points, {} points remain", s.duplicates_removed, s.points);
+        let [x, y, z] = s.dimensions;
+        let _ = writeln!(t, "Surface of {} faces, {x:.3} x {y:.3} x {z:.3}, area {:.3}", s.faces, s.area);
+        let side = if s.intruded { "intruded" } else { "extruded" };
+        let _ = writeln!(t, "Offset is {:.4} ({side})", s.offset);
+        let [ox, oy, oz] = s.origin;
+        let _ = writeln!(t, "Scale is {} map units per unit, origin ({ox}, {oy}, {oz})", s.scale);
+        let _ = writeln!(
+            t,
+            "{} brushes: {} prisms ({} converged), {} hull brushes",
+            s.brushes,
+            s.prisms,
+            s.converged,
+            s.brushes.saturating_sub(s.prisms)
+        );
+        if s.torque_pieces > 0 {
+            let _ = writeln!(t, "Torque package of {} pieces", s.torque_pieces);
+        }
+        let _ = writeln!(t, "\nStage times ({} threads)", self.threads);
+        for (stage, ms) in &self.times {
+            let _ = writeln!(t, "  {stage:<12} {ms:>10.1} ms");
+        }
+        let _ = writeln!(t, "  {:<12} {:>10.1} ms", "total", self.total_ms);
+        let _ = writeln!(t, "\n{} warnings", self.warnings.len());
+        for w in self.warnings {
+            let mut place = w.source.clone();
+            if let Some(line) = w.line {
+                let _ = write!(place, ":{line}");
+            }
+            if let Some(e) = &w.entity {
+                let _ = write!(place, " ({e})");
+            }
+            let _ = writeln!(t, "  {place}: {}", w.message);
+        }
+        let _ = writeln!(t, "\nSettings: {}", self.options);
+        t
+    }
+
+    /// The report as JSON (the same facts, for scripts).
+    pub fn json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}
+
+/// One .zip of `(name, bytes)` entries, in the order given; the same bytes for the
+/// same entries (no clock in it).
+///
+/// # Errors
+/// When the archive cannot be written (a name given twice).
+pub fn zip_of(entries: &[(String, &[u8])]) -> Result<Vec<u8>, String> {
+    let options = SimpleFileOptions::DEFAULT
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::DEFAULT)
+        .unix_permissions(0o644);
+    let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for (name, bytes) in entries {
+        zw.start_file(name.as_str(), options).map_err(|e| format!("{name}: {e}"))?;
+        zw.write_all(bytes).map_err(|e| format!("{name}: {e}"))?;
+    }
+    zw.finish().map(std::io::Cursor::into_inner).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read as _;
+
+    #[allow(clippy::needless_update, reason = "Stats gains fields as stages are added")]
+    fn stats() -> Stats {
+        Stats {
+            points_read: 1600,
+            faces_read: 0,
+            duplicates_removed: 2,
+            points: 1598,
+            faces: 3042,
+            brushes: 3048,
+            prisms: 3042,
+            converged: 5,
+            dimensions: [40.0, 40.0, 10.5],
+            area: 1750.25,
+            offset: 0.1,
+            scale: 32.0,
+            origin: [100.0, 200.0, -3.0],
+            intruded: true,
+            torque_pieces: 0,
+            ..Stats::default()
+        }
+    }
+
+    #[test]
+    fn text_and_json_say_the_same_facts() {
+        let files = vec!["pit.xyz".to_string()];
+        let options = serde_json::json!({"offset": "@0.1"});
+        let s = stats();
+        let warnings = vec![Warning {
+            source: "pit.xyz".into(),
+            line: Some(7),
+            entity: None,
+            message: "a line with 2 numbers was skipped".into(),
+        }];
+        let r = Report {
+            version: "quarry-web 0.1.0".into(),
+            files: &files,
+            options: &options,
+            stats: &s,
+            times: vec![("read", 1.25), ("solid", 10.0)],
+            total_ms: 12.5,
+            threads: 2,
+            warnings: &warnings,
+        };
+        let text = r.text();
+        for line in [
+            "quarry-web 0.1.0 - pit.xyz",
+            "Read 1600 points and 0 faces",
+            "Removed 2 repeated points, 1598 points remain",
+            "Offset is 0.1000 (intruded)",
+            "Scale is 32 map units per unit, origin (100, 200, -3)",
+            "3048 brushes: 3042 prisms (5 converged), 6 hull brushes",
+            "  read                1.2 ms",
+            "  total              12.5 ms",
+            "  pit.xyz:7: a line with 2 numbers was skipped",
+            "Settings: {\"offset\":\"@0.1\"}",
+        ] {
+            assert!(text.contains(line), "{line:?} in\n{text}");
+        }
+        assert!(!text.contains("Torque package"), "no Torque line when none was made");
+        let json: serde_json::Value = serde_json::from_str(&r.json()).expect("JSON");
+        assert_eq!(json["stats"]["brushes"], 3048);
+        assert_eq!(json["times"][1], serde_json::json!(["solid", 10.0]));
+        assert_eq!(json["warnings"][0]["line"], 7);
+        assert_eq!(json["options"]["offset"], "@0.1");
+    }
+
+    #[test]
+    fn the_zip_holds_every_entry_and_is_the_same_each_time() {
+        let entries = vec![("a.map".to_string(), &b"{ }"[..]), ("b/c.txt".to_string(), &b"hello"[..])];
+        let zip = zip_of(&entries).expect("zip");
+        assert_eq!(zip_of(&entries).expect("zip"), zip, "deterministic");
+        let mut archive = zip::ZipArchive::new(std::io::Cursor::new(zip)).expect("reads back");
+        assert_eq!(archive.len(), 2);
+        let mut text = String::new();
+        archive.by_name("b/c.txt").expect("entry").read_to_string(&mut text).expect("read");
+        assert_eq!(text, "hello");
+        let twice = vec![("a".to_string(), &b""[..]), ("a".to_string(), &b""[..])];
+        assert!(zip_of(&twice).is_err());
+    }
+}
