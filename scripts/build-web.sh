@@ -2,9 +2,8 @@
 # Build the web app: two wasm variants of crates/web and their wasm-bindgen glue.
 #   www/pkg     single-threaded (stable), page + worker, with the wgpu viewer
 #   www/pkg-mt  threaded (nightly, atomics, wasm-bindgen-rayon), worker only
-# plus ./coi-serviceworker.js (a service worker that makes plain static hosts cross-origin
-# isolated; it must sit beside index.html, since a service worker only controls pages at
-# or below its own folder).
+# (./sw.js, committed, is the page's service worker: offline use and COOP/COEP on plain
+# static hosts.)
 # Idempotent and quick on repeat: cargo caches, wasm-bindgen runs only on a newer .wasm.
 # Env: QUARRY_SKIP_SETUP=1 skips scripts/setup.sh; QUARRY_WEB_ST_ONLY=1 skips the threaded build.
 set -euo pipefail
@@ -48,15 +47,4 @@ if [ "${QUARRY_WEB_ST_ONLY:-0}" != 1 ]; then
   bindgen target/wasm-mt/$TARGET/release/quarry_web.wasm www/pkg-mt
 fi
 
-# coi-serviceworker 0.1.7 (MIT) from npm, installed with the e2e test's packages.
-COI=tests/e2e/node_modules/coi-serviceworker/coi-serviceworker.min.js
-if [ ! -f "$COI" ] && command -v npm >/dev/null 2>&1; then
-  say "installing coi-serviceworker (npm, tests/e2e)"
-  (cd tests/e2e && npm ci --no-audit --no-fund --silent)
-fi
-if [ -f "$COI" ]; then
-  cmp -s "$COI" coi-serviceworker.js || cp "$COI" coi-serviceworker.js
-else
-  say "npm missing: no coi-serviceworker.js (fine with scripts/serve.py, which sends COOP/COEP itself)"
-fi
 say "done: python3 scripts/serve.py 8000  ->  http://127.0.0.1:8000/?demo=pit"

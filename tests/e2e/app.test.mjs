@@ -14,8 +14,10 @@ import {
   fnv1a64,
   golden,
   nonBackgroundShare,
+  pageReady,
   server,
   settled,
+  startServer,
   viewHash,
 } from './lib.mjs';
 
@@ -170,18 +172,48 @@ test('without cross-origin isolation the single-threaded build converts the same
   }
 });
 
-test('on a plain static host coi-serviceworker makes the page isolated (threads)', TIMEOUT, async (t) => {
-  if (!fs.existsSync(path.join(ROOT, 'coi-serviceworker.js'))) {
-    t.skip('coi-serviceworker.js not built (scripts/build-web.sh copies it)');
-    return;
-  }
+test("on a plain static host the page's service worker makes it isolated (threads)", TIMEOUT, async () => {
   const b = await browser();
   try {
     const { page } = b;
     await page.goto(`${plain.url}/?demo=pit&grid=40`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.match(await page.locator('#build').textContent(), /Threaded build/);
+    assert.equal(await page.evaluate(() => window.crossOriginIsolated), true);
   } finally {
     await b.close();
+  }
+});
+
+test('after one load the page works offline: the server gone, it reloads and converts', TIMEOUT, async () => {
+  const own = await startServer({ plain: true });
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${own.url}/?backend=webgl2&grid=40`);
+    // The first visit installs the worker and reloads once to be isolated: wait it out.
+    const controlled = () => window.crossOriginIsolated && navigator.serviceWorker.controller && document.documentElement.dataset.offline === 'ready';
+    for (let i = 0; ; i++) {
+      try {
+        await page.waitForFunction(controlled, null, { timeout: 5_000 });
+        break;
+      } catch (e) {
+        if (i >= 12) throw e;
+      }
+    }
+    await pageReady(page);
+    own.stop();
+    await new Promise((r) => setTimeout(r, 300));
+    await page.goto(`${own.url}/?backend=webgl2&grid=40&demo=pit&offset=@0.2`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '1600');
+    assert.match(await page.locator('#build').textContent(), /Threaded build/, 'offline, still isolated and threaded');
+    assert.equal(await page.locator('input[name=offset]').inputValue(), '@0.2', 'the link is read offline too');
+    const failed = await page.evaluate(() => fetch('/no-such-file').then((r) => r.status, () => 'failed'));
+    assert.equal(failed, 'failed', 'the server really is gone');
+  } finally {
+    await b.close();
+    own.stop();
   }
 });

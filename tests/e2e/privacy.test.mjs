@@ -28,6 +28,8 @@ test('no request leaves the page after load; the CSP has no eval and nothing vio
     });
     await page.goto(`${site.url}/?backend=webgl2`);
     await pageReady(page);
+    // The service worker has cached the app (its own requests, to the page's origin).
+    await page.waitForFunction(() => document.documentElement.dataset.offline === 'ready', null, { timeout: 60_000 });
     const origin = new URL(site.url).origin;
     const own = (u) => u.startsWith(`${origin}/`) || u.startsWith('blob:') || u.startsWith('data:');
     assert.deepEqual(requests.filter((u) => !own(u)), [], 'every request while loading is to the page itself');
