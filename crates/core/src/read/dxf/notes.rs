@@ -27,6 +27,8 @@ pub(super) struct Notes {
     skipped_at: HashMap<Vec<u8>, usize>,
     /// Entities skipped because they are in paper space.
     paper: usize,
+    /// Curves skipped for want of a chord tolerance, by type, in the order first met.
+    curves: Vec<(String, usize)>,
 }
 
 impl Notes {
@@ -51,6 +53,38 @@ impl Notes {
         }
     }
 
+    /// Counts one curve (ARC, CIRCLE, ELLIPSE, SPLINE) skipped without a chord tolerance.
+    pub fn skip_curve(&mut self, kind: &[u8]) {
+        let kind = crate::read::shown(kind);
+        match self.curves.iter_mut().find(|c| c.0 == kind) {
+            Some(c) => c.1 += 1,
+            None => self.curves.push((kind, 1)),
+        }
+    }
+
+    /// Adds the notes of `later` (met after these), keeping first-met order.
+    pub fn absorb(&mut self, later: Notes) {
+        for note in later.list {
+            match self.list.iter_mut().find(|n| n.key == note.key) {
+                Some(n) => n.count += note.count,
+                None => self.list.push(note),
+            }
+        }
+        for (kind, n) in later.skipped {
+            match self.skipped.iter_mut().find(|s| s.0 == kind) {
+                Some(s) => s.1 += n,
+                None => self.skipped.push((kind, n)),
+            }
+        }
+        for (kind, n) in later.curves {
+            match self.curves.iter_mut().find(|c| c.0 == kind) {
+                Some(c) => c.1 += n,
+                None => self.curves.push((kind, n)),
+            }
+        }
+        self.paper += later.paper;
+    }
+
     /// Counts one entity skipped because it is in paper space.
     pub fn paper(&mut self) {
         self.paper += 1;
@@ -70,8 +104,21 @@ impl Notes {
             out.push(Warning::new(
                 source,
                 format!(
-                    "skipped {} (not supported: curves, text, solids and annotations carry no \
-                     survey points; explode or convert them to polylines or faces to use them)",
+                    "skipped {} (not supported: text, solids and annotations carry no survey \
+                     points; explode or convert them to polylines or faces to use them)",
+                    list.join(", ")
+                ),
+            ));
+        }
+        if !self.curves.is_empty() {
+            let n: usize = self.curves.iter().map(|c| c.1).sum();
+            let list: Vec<String> = self.curves.iter().map(|(k, n)| format!("{n} {k}")).collect();
+            out.push(Warning::new(
+                source,
+                format!(
+                    "skipped {n} curve{} ({}): give a chord tolerance (the `chord` setting, in file \
+                     units) to read curves as points",
+                    if n == 1 { "" } else { "s" },
                     list.join(", ")
                 ),
             ));
