@@ -4,6 +4,7 @@
 
 import * as wasm from './pkg/quarry_web.js';
 import { $, el, fmtArea, fmtBytes, fmtDims, fmtInt, fmtLength, fmtMs, sig } from './format.js';
+import { FileList, PlacementError } from './files.js';
 import { Settings, SettingsError } from './settings.js';
 
 const { Viewer } = wasm;
@@ -38,7 +39,8 @@ const state = {
   info: null,
   runId: 0,
   running: null, // {id, opts, files, stage}
-  lastInput: null, // {label, files?, demo?}
+  lastInput: null, // {label, list?, demo?}: list: the files under Input (state.files)
+  files: null, // FileList (www/files.js)
   last: null, // figures of the level on the page
   shownId: 0, // the run whose level is on the page (its Torque package may follow)
   torqueName: '',
@@ -316,6 +318,7 @@ function showResult(msg, opts) {
 
   state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files };
   showWarnings(result.warnings);
+  state.files.showRead(s.inputs);
   showStageTimes(t);
   showTimings(s, t);
   $('results').hidden = false;
@@ -530,10 +533,22 @@ function finishRun() {
   $('convert').disabled = !state.lastInput;
 }
 
-async function run(input) {
+async function run(given) {
   clearErrors();
   markField(null);
   await wasmReady;
+  let input = given;
+  if (given.list) {
+    try {
+      input = { ...given, files: state.files.inputs() };
+    } catch (e) {
+      if (!(e instanceof PlacementError)) throw e;
+      showError('Check the placement of the files.', e.message, `Correct the placement of ${e.file} under Input, then convert again.`);
+      document.body.dataset.state = 'error';
+      return;
+    }
+    if (!input.files.length) return;
+  }
   let opts;
   try {
     opts = options(input);
@@ -546,7 +561,7 @@ async function run(input) {
   }
   if (state.running) cancel(false);
   clearResults();
-  state.lastInput = input;
+  state.lastInput = given;
   updateUrl();
   resetStages();
   const id = ++state.runId;
@@ -580,11 +595,29 @@ function cancel(announce = true) {
   }
 }
 
-async function runFiles(fileList) {
+/** Files dropped or chosen: they replace the list (`add`: join it), then convert. */
+async function runFiles(fileList, add = false) {
   const list = [...fileList];
   if (!list.length) return;
   const files = await Promise.all(list.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
-  run({ label: files.map((f) => f.name).join(', '), files });
+  if (add) state.files.add(files);
+  else state.files.set(files);
+  runList();
+}
+
+function runList() {
+  const names = state.files.files.map((f) => f.name);
+  $('add-row').hidden = names.length === 0;
+  if (!names.length) {
+    if (state.running) cancel(false);
+    clearResults();
+    state.lastInput = null;
+    finishRun();
+    $('status').textContent = 'Drop a file or press Demo pit.';
+    delete document.body.dataset.state;
+    return;
+  }
+  run({ label: names.join(', '), list: true });
 }
 
 // ---------- viewer ----------
@@ -656,7 +689,17 @@ function wire() {
     drop.classList.remove('over');
     if (e.dataTransfer?.files?.length) runFiles(e.dataTransfer.files);
   });
-  $('demo').addEventListener('click', () => run({ label: 'demo pit', demo: demoGrid }));
+  $('demo').addEventListener('click', () => {
+    state.files.clear();
+    $('add-row').hidden = true;
+    run({ label: 'demo pit', demo: demoGrid });
+  });
+  const add = $('add-files');
+  add.addEventListener('change', () => {
+    runFiles(add.files, true);
+    add.value = '';
+  });
+  $('add').addEventListener('click', () => add.click());
   form.addEventListener('submit', (e) => {
     e.preventDefault();
     if (state.lastInput) run(state.lastInput);
@@ -686,6 +729,7 @@ window.quarry = Object.freeze({
   },
 });
 
+state.files = new FileList($('file-list'), { onChange: runList });
 resetStages();
 wire();
 startWorker();

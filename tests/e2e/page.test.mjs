@@ -156,7 +156,12 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     await tabTo(page, 'demo');
     await page.setInputFiles('#files', { name: 'large.xyz', mimeType: 'text/plain', buffer: pitPoints(500) });
     await page.waitForSelector('body[data-state=running]');
-    await page.keyboard.press('Tab');
+    // (past the file list's controls: the file just given, its Remove and placement, Add files)
+    for (let i = 0; i < 6; i++) {
+      await page.keyboard.press('Tab');
+      const key = (await focused(page))?.key ?? '';
+      if (!key.startsWith('file-') && key !== 'add') break;
+    }
     assert.equal((await focused(page))?.key, 'cancel');
     assert.ok((await focused(page)).ring, 'Cancel shows a focus ring');
     await page.keyboard.press('Enter');

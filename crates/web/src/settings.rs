@@ -190,6 +190,76 @@ pub const WORDS: &[Words] = &[
         "Downloads",
         "Also make the Torque package: .map pieces for map2dif and a .mis mission, in a .zip",
     ),
+    Words {
+        hint: "file units",
+        ..words(
+            "merge_distance",
+            "Merge distance",
+            "Reading",
+            "Points of the combined files closer than this on every axis are one point",
+        )
+    },
+    Words {
+        choices: &[("auto", "auto (from the name)")],
+        null: Some("auto"),
+        ..words(
+            "read.format",
+            "Format",
+            "Reading",
+            "Read every file as this format instead of taking it from its name and content",
+        )
+    },
+    Words {
+        choices: &[("all", "every point"), ("ground", "ground only (class 2)")],
+        ..words(
+            "read.classes",
+            "LAS points",
+            "Reading",
+            "Which points of a LAS/LAZ cloud are kept, by classification",
+        )
+    },
+    Words {
+        hint: "keep every n-th point",
+        ..words(
+            "read.thin",
+            "Thin",
+            "Reading",
+            "Keep every n-th point of a point cloud (LAS, text points, PLY); 1 keeps all",
+        )
+    },
+    Words {
+        hint: "file units or none (curves skipped)",
+        ..words(
+            "read.chord",
+            "Curve chord",
+            "Reading",
+            "DXF curves (arcs, circles, splines, bulges) become points no farther than this from the curve; none skips them",
+        )
+    },
+    Words {
+        hint: "x,y,z column numbers (e.g. 2,3,4) or auto",
+        null: Some("auto"),
+        ..words(
+            "read.columns",
+            "Columns",
+            "Reading",
+            "Which columns of a text point file hold x, y and z (from 1); auto detects them",
+        )
+    },
+    Words {
+        hint: "a whole number or none",
+        ..words("read.max_points", "Max points", "Reading", "Refuse an input with more points than this")
+    },
+    Words {
+        hint: "bytes or auto",
+        null: Some("auto"),
+        ..words(
+            "memory_limit",
+            "Memory limit",
+            "Reading",
+            "Memory a conversion may use, in bytes; auto: what is left of the browser's 4 GiB for WebAssembly",
+        )
+    },
 ];
 
 /// The words the page reads as on and off.
@@ -539,7 +609,14 @@ impl Form {
                 }
                 serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
             }
-            Kind::Json => serde_json::from_str(t).map_err(|e| format!("it is not JSON ({e})"))?,
+            // A list may be typed without its brackets, as on the command line (2,3,4).
+            Kind::Json => match serde_json::from_str(t) {
+                Ok(v) => v,
+                Err(e) => match serde_json::from_str(&format!("[{t}]")) {
+                    Ok(v) if !t.starts_with(['[', '{', '"']) => v,
+                    _ => return Err(format!("it is not JSON ({e})")),
+                },
+            },
             Kind::Text => Value::String(t.to_string()),
         };
         match self.check(key, &value) {

@@ -97,6 +97,12 @@ fn parse_uses_the_cores_parsers_and_the_pages_words() {
     assert_eq!(text_of("scale", &json!(2000.0)), "2000");
     assert_eq!(text_of("scale", &json!(0.5)), "0.5");
     assert_eq!(text_of("scale", &Value::Null), "auto");
+    // The readers' settings (merged from wip/inputs): a list typed as on the CLI.
+    assert_eq!(setting("read.columns").map(|s| s.kind.clone()), Some(Kind::Json));
+    assert_eq!(parse("read.columns", "2,3,4"), Ok(json!([2, 3, 4])));
+    assert_eq!(parse("read.columns", "auto"), Ok(Value::Null));
+    assert_eq!(parse("read.format", "las"), Ok(json!("las")));
+    assert_eq!(parse("memory_limit", "auto"), Ok(Value::Null));
 }
 
 #[test]
@@ -124,8 +130,8 @@ struct Stand {
     method: Method,
     overlap: Option<Handler>,
     block_size: u32,
-    memory_limit: Option<u64>,
-    merge_distance: f64,
+    max_bytes: Option<u64>,
+    weld: f64,
     classes: Vec<u8>,
     label: Option<String>,
     repair: Repair,
@@ -170,12 +176,12 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
             "block_size",
             "classes",
             "label",
-            "memory_limit",
-            "merge_distance",
+            "max_bytes",
             "method",
             "overlap",
             "repair.holes",
-            "repair.max_hole_edges"
+            "repair.max_hole_edges",
+            "weld"
         ],
         "settings without words in serde_json's (sorted) order"
     );
@@ -187,9 +193,9 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
     assert_eq!(s("overlap").kind, Kind::Choice { choices: words(&["none", "shrink", "drop"]) });
     assert_eq!(s("overlap").default, "none");
     assert_eq!(s("block_size").kind, Kind::Number { integer: true, positive: false });
-    assert_eq!(s("memory_limit").kind, Kind::Number { integer: true, positive: false });
-    assert_eq!(s("memory_limit").hint, "a whole number or none");
-    assert_eq!(s("merge_distance").kind, Kind::Number { integer: false, positive: false });
+    assert_eq!(s("max_bytes").kind, Kind::Number { integer: true, positive: false });
+    assert_eq!(s("max_bytes").hint, "a whole number or none");
+    assert_eq!(s("weld").kind, Kind::Number { integer: false, positive: false });
     assert_eq!(s("classes").kind, Kind::Json);
     assert_eq!(s("label").kind, Kind::Text);
     assert_eq!(s("repair.holes").kind, Kind::Toggle);
@@ -201,8 +207,8 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
         ("method", "closed"),
         ("overlap", "shrink"),
         ("block_size", "1024"),
-        ("memory_limit", "none"),
-        ("merge_distance", "0.001"),
+        ("max_bytes", "none"),
+        ("weld", "0.001"),
         ("classes", "[2, 9]"),
         ("label", ""),
         ("repair.holes", "0"),
@@ -216,8 +222,8 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
             method: Method::Closed,
             overlap: Some(Handler::Shrink),
             block_size: 1024,
-            memory_limit: None,
-            merge_distance: 0.001,
+            max_bytes: None,
+            weld: 0.001,
             classes: vec![2, 9],
             label: None,
             repair: Repair { holes: false, max_hole_edges: 40 },
@@ -227,9 +233,10 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
     assert_eq!(form.parse("method", "open"), Err("it is not one of auto, terrain, closed".into()));
     assert_eq!(form.parse("block_size", "1.5"), Err("it is not a whole number".into()));
     assert_eq!(form.parse("block_size", "-1"), Err("it is not a whole number of 0 or more".into()));
-    assert_eq!(form.parse("memory_limit", "lots"), Err("it is neither a whole number nor none".into()));
+    assert_eq!(form.parse("max_bytes", "lots"), Err("it is neither a whole number nor none".into()));
     assert!(form.parse("classes", "[2,").unwrap_err().starts_with("it is not JSON"));
     assert!(form.parse("classes", "[-1]").is_err(), "the core's u8 refuses -1");
+    assert_eq!(form.parse("classes", "2, 9"), Ok(json!([2, 9])), "a list without its brackets");
     // Each default reads back as the default.
     for st in form.settings() {
         assert_eq!(form.parse(&st.key, &st.default), Ok(form.default_value(&st.key)), "{}", st.key);
