@@ -95,6 +95,7 @@ function settingsQuery(demo) {
   if (demo) q.set('demo', 'pit');
   state.settings?.query(q);
   for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
+  if ($('color').value !== 'height') q.set('color', $('color').value);
   return q;
 }
 
@@ -281,6 +282,7 @@ function clearResults() {
   state.shownId = 0;
   state.scene = null;
   state.viewer?.clear();
+  $('legend').hidden = true;
   $('empty').hidden = false;
 }
 
@@ -316,7 +318,7 @@ function showResult(msg, opts) {
   const build = state.info?.build === 'threads' ? 'threaded' : 'single-threaded';
   figure(dl, 'threads', 'Threads', `${result.threads} (${build} build)`, result.threads);
 
-  state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files };
+  state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files, memory: msg.memory };
   showWarnings(result.warnings);
   state.files.showRead(s.inputs);
   showStageTimes(t);
@@ -636,9 +638,49 @@ function showBackend(backend, note) {
   }
 }
 
+/** The legend under the view: what the colours mean, lowest to highest. */
+function showLegend() {
+  const scene = state.scene;
+  const legend = $('legend');
+  if (!scene || !state.viewer) {
+    legend.hidden = true;
+    return;
+  }
+  if ($('color').value === 'slope') {
+    $('legend-low').textContent = '0° flat';
+    $('legend-high').textContent = '90° wall';
+  } else {
+    // Heights in the file's frame: the view is origin-shifted by stats.origin.
+    const p = scene.positions;
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (let i = 2; i < p.length; i += 3) {
+      if (p[i] < lo) lo = p[i];
+      if (p[i] > hi) hi = p[i];
+    }
+    const z0 = state.last?.stats.origin[2] ?? 0;
+    $('legend-low').textContent = Number.isFinite(lo) ? fmtLength(lo + z0) : '';
+    $('legend-high').textContent = Number.isFinite(hi) ? fmtLength(hi + z0) : '';
+  }
+  legend.hidden = false;
+  legend.dataset.color = $('color').value;
+}
+
+function setColor() {
+  const what = $('color').value;
+  try {
+    state.viewer?.set_color(what);
+  } catch (e) {
+    console.error('viewer', e);
+  }
+  showLegend();
+  updateUrl();
+}
+
 function showScene() {
   const v = state.viewer;
   const scene = state.scene;
+  showLegend();
   if (!v || !scene) return;
   try {
     v.set_mesh(scene.positions, scene.indices);
@@ -662,6 +704,7 @@ async function startViewer() {
   state.viewer.on_change(showBackend);
   showBackend(state.viewer.backend(), state.viewer.note());
   state.viewer.set_show_points($('show-points').checked);
+  state.viewer.set_color($('color').value);
   showScene();
 }
 
@@ -708,6 +751,8 @@ function wire() {
   $('notify').addEventListener('change', askToNotify);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
+  $('color').addEventListener('change', setColor);
+  if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
 }
 

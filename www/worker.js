@@ -17,6 +17,7 @@
 //                 {type: 'fatal', message}            (the worker cannot start)
 
 let wasm = null;
+let exports = null; // the module's own exports (its memory: reported after each run)
 let pending = null; // {id, name}: the level of run `id` waits to be packed for Torque
 let lastRun = null; // {id, name}: the run whose products the worker keeps (for 'extras')
 
@@ -26,7 +27,7 @@ async function load() {
   if (self.crossOriginIsolated) {
     try {
       const mt = await import('./pkg-mt/quarry_web.js');
-      await mt.default();
+      exports = await mt.default();
       await mt.initThreadPool(Math.max(1, navigator.hardwareConcurrency || 2));
       wasm = mt;
       build = 'threads';
@@ -37,7 +38,7 @@ async function load() {
   }
   if (!wasm) {
     const st = await import('./pkg/quarry_web.js');
-    await st.default();
+    exports = await st.default();
     wasm = st;
   }
   postMessage({
@@ -92,7 +93,9 @@ function convert({ id, files, demo, options }) {
     if (fatal) close(); // The module may be broken after a trap: the page starts a new worker.
     return;
   }
-  postMessage({ type: 'done', id, result, files: names, torque }, buffersOf(result));
+  // The module's memory after the run (it never shrinks: flat over many runs means no leak).
+  const memory = exports?.memory?.buffer?.byteLength ?? 0;
+  postMessage({ type: 'done', id, result, files: names, torque, memory }, buffersOf(result));
   // Packed when the page asks, after it has shown the map: on a small machine the
   // packing would otherwise take the cores the page needs to show the results.
   pending = torque ? { id, name: options?.name ?? 'quarry' } : null;

@@ -217,3 +217,25 @@ test('after one load the page works offline: the server gone, it reloads and con
     own.stop();
   }
 });
+
+test("fifty conversions in a row keep the worker's memory flat", TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2&grid=40`);
+    await pageReady(page);
+    const memory = [];
+    for (let i = 1; i <= 50; i++) {
+      await page.click('#demo');
+      await page.waitForFunction((n) => document.body.dataset.run === String(n) && document.body.dataset.state === 'done', i, { timeout: 30_000 });
+      // The Torque package and the other downloads of each run are made too.
+      await page.waitForFunction((n) => document.body.dataset.extras === String(n), i, { timeout: 30_000 });
+      memory.push(await page.evaluate(() => window.quarry.last.memory));
+    }
+    t.diagnostic(`worker memory: after run 5 ${memory[4]} B, after run 50 ${memory[49]} B`);
+    assert.ok(memory[4] > 0, 'the worker reports its memory');
+    assert.ok(memory[49] <= memory[4] * 1.1, `within 10% of the 5th run: ${memory[4]} -> ${memory[49]}`);
+  } finally {
+    await b.close();
+  }
+});

@@ -79,7 +79,7 @@ test('keyboard alone reaches and drives every control, each with a visible focus
       [
         'choose', 'demo', 'notify',
         'preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
-        'link', 'copy-link', 'canvas', 'show-points', 'reset-view',
+        'link', 'copy-link', 'canvas', 'color', 'show-points', 'reset-view',
       ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',
     );
@@ -426,6 +426,44 @@ test('after a forced GPU device loss the view runs on WebGL2 and still turns wit
       await page.mouse.wheel(0, -400);
       assert.ok((await camera(page))[2] < dragged[2], 'the wheel zooms the recovered view');
     }
+  } finally {
+    await b.close();
+  }
+});
+
+test('the view colours the surface by height or by slope, with a legend; the URL keeps the choice', TIMEOUT, async () => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${site.url}/?backend=webgl2&grid=40&demo=pit`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done', await page.locator('#errors').innerText());
+    await page.evaluate(() => window.quarry.requestRender());
+    const byHeight = await viewHash(page);
+    assert.equal(await page.locator('#legend').getAttribute('data-color'), 'height');
+    const [low, high] = [await page.locator('#legend-low').innerText(), await page.locator('#legend-high').innerText()];
+    assert.match(low, /^-?[\d.,]+ (mm|cm|m)$/);
+    assert.match(high, /^-?[\d.,]+ (mm|cm|m)$/);
+    assert.notEqual(low, high, 'the pit has a depth');
+
+    await page.selectOption('#color', 'slope');
+    const bySlope = await viewHash(page);
+    assert.notEqual(bySlope, byHeight, 'the slope colours differ from the height colours');
+    assert.equal(await page.locator('#legend-low').innerText(), '0° flat');
+    assert.equal(await page.locator('#legend-high').innerText(), '90° wall');
+    assert.equal(new URL(page.url()).searchParams.get('color'), 'slope');
+    await page.screenshot({ path: path.join(OUTPUT, 'view-slope.png') });
+
+    await page.selectOption('#color', 'height');
+    assert.equal(await viewHash(page), byHeight, 'back to the height colours, the same pixels');
+    assert.equal(new URL(page.url()).searchParams.get('color'), null);
+
+    // A link with color=slope opens in slope colours.
+    await page.goto(`${site.url}/?backend=webgl2&grid=40&demo=pit&color=slope`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done');
+    assert.equal(await page.locator('#color').inputValue(), 'slope');
+    assert.equal(await page.locator('#legend-low').innerText(), '0° flat');
   } finally {
     await b.close();
   }

@@ -34,6 +34,18 @@ pub(super) struct Scene {
     pub show_points: bool,
     /// Lowest and highest z, for the colour ramp.
     pub heights: [f32; 2],
+    /// What the surface's colour shows.
+    pub color: Color,
+}
+
+/// What the surface's colour ramp shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Color {
+    /// Its height, lowest to highest.
+    #[default]
+    Height,
+    /// Its slope, flat (0 degrees) to vertical (90).
+    Slope,
 }
 
 /// Clear colour (a dark slate), also what the tests call background.
@@ -450,7 +462,12 @@ impl Gpu {
             view_proj: camera.view_proj().to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light: [light.x, light.y, light.z, 0.0],
-            height: [scene.heights[0], scene.heights[1], 0.0, 0.0],
+            height: [
+                scene.heights[0],
+                scene.heights[1],
+                if scene.color == Color::Slope { 1.0 } else { 0.0 },
+                0.0,
+            ],
         };
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -432,6 +432,23 @@ impl Viewer {
         request_render(&self.state);
     }
 
+    /// What the surface's colour shows: `height` or `slope`.
+    ///
+    /// # Errors
+    /// Any other word.
+    pub fn set_color(&mut self, what: &str) -> Result<(), JsError> {
+        let color = match what {
+            "height" => gpu::Color::Height,
+            "slope" => gpu::Color::Slope,
+            other => {
+                return Err(JsError::new(&format!("colour by '{other}': it is neither height nor slope")));
+            }
+        };
+        self.state.borrow_mut().scene.color = color;
+        request_render(&self.state);
+        Ok(())
+    }
+
     /// Rotate by a drag of `dx, dy` CSS pixels.
     pub fn orbit(&mut self, dx: f32, dy: f32) {
         self.act(Action::Orbit(dx, dy));

@@ -1,4 +1,5 @@
-// Quarry viewer: the surface coloured by height with directional shading, and the points.
+// Quarry viewer: the surface coloured by height (or by slope) with directional shading,
+// and the points.
 
 struct Uniforms {
     view_proj: mat4x4<f32>,
@@ -6,7 +7,7 @@ struct Uniforms {
     eye: vec4<f32>,
     // xyz: unit vector towards the light.
     light: vec4<f32>,
-    // x: lowest z, y: highest z.
+    // x: lowest z, y: highest z, z: 1 to colour the surface by slope instead of height.
     height: vec4<f32>,
 };
 
@@ -55,7 +56,10 @@ fn fs_surface(in: VsOut) -> @location(0) vec4<f32> {
     // Two-sided: turn the normal towards the viewer.
     let n = select(-n0, n0, dot(n0, to_eye) >= 0.0);
     let diffuse = max(dot(n, u.light.xyz), 0.0);
-    let c = ramp(height_t(in.world.z)) * (0.30 + 0.70 * diffuse);
+    // Slope: the angle from the horizontal, 0 (flat) to 90 degrees (a wall).
+    let slope = acos(clamp(abs(n0.z), 0.0, 1.0)) / 1.5707964;
+    let t = select(height_t(in.world.z), slope, u.height.z > 0.5);
+    let c = ramp(t) * (0.30 + 0.70 * diffuse);
     return vec4<f32>(c, 1.0);
 }
 
