@@ -27,6 +27,30 @@ bindgen() { # wasm out-dir
   rm -rf "$out"
   wasm-bindgen --target web --no-typescript --out-dir "$out" "$wasm"
   say "$out: $(du -k "$out/quarry_web_bg.wasm" | cut -f1) KiB"
+  optimize "$out/quarry_web_bg.wasm" "${3:-}"
+}
+
+# QUARRY_WASM_OPT=1: shrink each build with binaryen's wasm-opt -O2 (version 116 or
+# later: Debian's 108 cannot parse today's Rust output; `npm install binaryen` gives
+# one). Off by default: on a loaded 2-core machine it takes minutes per build.
+# Measured 2026-12-16 on the single-threaded build: 6,075,956 -> 4,210,134 bytes (-31%),
+# the same .map bytes (e2e golden), 71 s of CPU.
+optimize() { # wasm [extra flags]
+  [ "${QUARRY_WASM_OPT:-0}" = 1 ] || return 0
+  local opt
+  opt=$(command -v wasm-opt || true)
+  [ -n "$opt" ] || opt=tests/e2e/node_modules/.bin/wasm-opt
+  if [ ! -x "$opt" ]; then
+    say "QUARRY_WASM_OPT=1 but no wasm-opt on PATH (npm install binaryen): left as it is"
+    return 0
+  fi
+  local before
+  before=$(stat -c %s "$1")
+  # shellcheck disable=SC2086 # $2: extra flags, word-split on purpose
+  "$opt" -O2 --enable-bulk-memory --enable-sign-ext --enable-mutable-globals \
+    --enable-nontrapping-float-to-int --enable-reference-types --enable-multivalue $2 "$1" -o "$1.opt"
+  mv "$1.opt" "$1"
+  say "wasm-opt $1: $before -> $(stat -c %s "$1") bytes"
 }
 
 say "single-threaded build (stable)"
@@ -44,7 +68,7 @@ if [ "${QUARRY_WEB_ST_ONLY:-0}" != 1 ]; then
   CARGO_TARGET_DIR=target/wasm-mt \
     cargo "+$NIGHTLY" build -p quarry-web --target "$TARGET" --release --locked \
       --no-default-features --features threads -Z build-std=panic_abort,std
-  bindgen target/wasm-mt/$TARGET/release/quarry_web.wasm www/pkg-mt
+  bindgen target/wasm-mt/$TARGET/release/quarry_web.wasm www/pkg-mt --enable-threads
 fi
 
 say "done: python3 scripts/serve.py 8000  ->  http://127.0.0.1:8000/?demo=pit"

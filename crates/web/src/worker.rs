@@ -190,6 +190,8 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsValue> {
 #[wasm_bindgen]
 pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) -> Result<JsValue, JsValue> {
     let start = now_ms();
+    // The last run's products go first: two levels never share the memory.
+    LAST.with(|l| *l.borrow_mut() = None);
     let inputs = inputs(files)?;
     let mut opts = options(options_value)?;
     if opts.memory_limit.is_none()
