@@ -1,5 +1,6 @@
 //! The whole path in one call: input files -> Quake III map (+ Torque package).
 
+use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
@@ -7,11 +8,16 @@ use crate::progress::{Progress, Stage};
 use crate::read::{self, Part, ReadError, ReadOptions};
 use crate::reconstruct::{self, MaxEdge, TerrainOptions};
 use crate::register::{self, Kind, RegisterError, Registration};
-use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
+use crate::solid::{
+    self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
+};
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
 use crate::write::{self, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
+
+mod leak;
+pub use leak::{LeakReport, OpeningReport};
 
 /// One input file.
 #[derive(Clone, Debug)]
@@ -68,6 +74,15 @@ pub struct ConvertOptions {
     pub name: String,
     /// Textures.
     pub map: MapOptions,
+    /// How offset-overlap faces are resolved (`--overlap`); `None` refuses to build
+    /// a level with any (thesis 4.4).
+    pub overlap: Option<OverlapHandler>,
+    /// Convergence propagation at sharp features (on unless turned off).
+    pub propagate: bool,
+    /// Find channels with the exterior medial balls before extruding (`--precalc`).
+    pub precalc: bool,
+    /// The leak search (thesis 2.7): whether to make it and its cell sizes.
+    pub leak: LeakOptions,
     /// How files are read (formats, LAS classes, thinning, curves, text columns).
     pub read: ReadOptions,
     /// Points of the combined inputs closer than this on every axis (file units) are one
@@ -95,6 +110,10 @@ impl Default for ConvertOptions {
             torque: true,
             name: "quarry".into(),
             map: MapOptions::default(),
+            overlap: None,
+            propagate: true,
+            precalc: false,
+            leak: LeakOptions::default(),
             read: ReadOptions::default(),
             merge_distance: CombineOptions::DEFAULT_MERGE_DISTANCE,
             memory_limit: None,
@@ -135,6 +154,18 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// Offset overlap found and what handling did (lengths in file units).
+    pub overlap: OverlapReport,
+    /// The exterior medial balls, with `precalc` (file units).
+    pub precalc: Option<Precalc>,
+    /// The leak search flooded from the player start to the outside of the playable
+    /// space (`Products::leak` has the path).
+    pub leaked: bool,
+    /// Holes in the surface (border loops other than an open surface's outer rim).
+    pub openings: usize,
+    /// Cells of the leak search's octree, and how many empty ones the flood reached
+    /// (`None`: no search was made; a warning says why).
+    pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
 }
@@ -173,12 +204,16 @@ pub struct Products {
     pub map: Vec<u8>,
     /// The Torque package (.mis + .map pieces) as a .zip, when asked for.
     pub torque_zip: Option<Vec<u8>>,
-    /// The oriented surface, in file units relative to `stats.origin`.
+    /// The oriented surface, in file units relative to `stats.origin`; as altered by
+    /// the overlap handler when it changed the surface (`stats.overlap`).
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
     /// The level that was written.
     pub level: Level,
+    /// Its leak, when the flood from the player start reached the outside of the
+    /// playable space: such a level must not be reported as fine.
+    pub leak: Option<LeakReport>,
     /// Figures.
     pub stats: Stats,
     /// Recoverable problems of every stage.
@@ -511,11 +546,22 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let solid_opts =
+    let mut solid_opts =
         SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
-    let built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    solid_opts.overlap.handler = opts.overlap;
+    solid_opts.overlap.propagate = opts.propagate;
+    solid_opts.overlap.precalc = opts.precalc;
+    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
     progress.report(Stage::Solid, 1.0);
+    check(progress)?;
+
+    progress.report(Stage::Bsp, 0.0);
+    let to_surface =
+        |p: DVec3| p / built.level.units.scale + DVec3::from_array(built.level.units.origin) - cloud.origin;
+    let (leak, leak_cells) = leak::search_leak(&built, &opts.leak, &to_surface, &mut warnings);
+    progress.report(Stage::Bsp, 1.0);
     check(progress)?;
 
     progress.report(Stage::Write, 0.0);
@@ -548,9 +594,14 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        overlap: built.overlap,
+        precalc: built.precalc,
+        leaked: leak.is_some(),
+        openings: built.limits.openings.len(),
+        leak_cells,
         inputs: input_stats,
     };
-    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
+    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }
 
 #[cfg(test)]
