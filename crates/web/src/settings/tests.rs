@@ -103,6 +103,18 @@ fn parse_uses_the_cores_parsers_and_the_pages_words() {
     assert_eq!(parse("read.columns", "auto"), Ok(Value::Null));
     assert_eq!(parse("read.format", "las"), Ok(json!("las")));
     assert_eq!(parse("memory_limit", "auto"), Ok(Value::Null));
+    // The overlap handlers (merged from wip/overlap with no page code): a choice, none first.
+    let overlap = setting("overlap").expect("overlap");
+    let Kind::Choice { choices } = &overlap.kind else { panic!("overlap: {:?}", overlap.kind) };
+    let values: Vec<&str> = choices.iter().map(|(v, _)| v.as_str()).collect();
+    assert_eq!(values, ["none", "deform", "dynamicoffset", "merge", "any"]);
+    assert_eq!(overlap.default, "none");
+    assert_eq!(parse("overlap", "deform"), Ok(json!("deform")));
+    assert_eq!(setting("leak.search").map(|s| s.kind.clone()), Some(Kind::Toggle));
+    assert_eq!(
+        setting("leak.max_cells").map(|s| s.kind.clone()),
+        Some(Kind::Number { integer: true, positive: false })
+    );
 }
 
 #[test]
