@@ -23,6 +23,10 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "quarry", version, about, propagate_version = true)]
 struct Cli {
+    /// More status on stderr: `-v` what was chosen and the stage times, `-vv` the
+    /// stages' inner counts, `-vvv` every detail (thesis 4.3).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
 }
@@ -44,7 +48,7 @@ enum Command {
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
-    /// Write the built-in demo pit as an ASCII point file.
+    /// Write a built-in demo (the benched pit, or the tunnel network) as an ASCII point file.
     #[command(name = "demo")]
     Demo(Demo),
 }
@@ -59,7 +63,7 @@ fn main() -> ExitCode {
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
-    let mut status = Status::new(tool);
+    let mut status = Status::new(tool).with_verbosity(cli.verbose.min(3));
     let result = match &cli.command {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),

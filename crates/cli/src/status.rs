@@ -18,12 +18,27 @@ const TICKS: u64 = 1000;
 pub struct Status {
     tool: &'static str,
     bar: ProgressBar,
+    verbosity: u8,
 }
 
 impl Status {
     /// Status of `tool` (the subcommand's name, the prefix of every line).
     pub fn new(tool: &'static str) -> Status {
-        Status { tool, bar: ProgressBar::hidden() }
+        Status { tool, bar: ProgressBar::hidden(), verbosity: 0 }
+    }
+
+    /// Status at a verbosity (`-v` 1, `-vv` 2, `-vvv` 3; 0 prints the usual lines only).
+    pub fn with_verbosity(mut self, verbosity: u8) -> Status {
+        self.verbosity = verbosity;
+        self
+    }
+
+    /// `tool - message`, printed only at verbosity `level` or more: 1 for what was
+    /// chosen and figures, 2 for the stages' inner counts, 3 for every detail.
+    pub fn verbose(&self, level: u8, message: impl Display) {
+        if self.verbosity >= level {
+            self.line(message);
+        }
     }
 
     /// The prefix of every line.

@@ -1,19 +1,41 @@
-//! `demo`: the built-in benched pit as an ASCII point file (fixtures, benchmarks).
+//! `demo`: the built-in generators as ASCII point files (fixtures, benchmarks): the
+//! benched pit, or the tunnel network with its exact volume and area.
 
 use crate::files::Output;
 use crate::status::Status;
-use anyhow::Result;
-use clap::Args;
-use quarry_core::demo::{self, PitOptions};
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use quarry_core::demo::{self, PitOptions, TunnelOptions};
 use std::path::PathBuf;
 
-/// Write the built-in demo: a benched open pit with a haul ramp, as `x y z` points.
+/// Which demo.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DemoKind {
+    /// A benched open pit with a haul ramp (a height field).
+    Pit,
+    /// An underground network: three levels of 4 m drifts, a shaft and two ramps.
+    Tunnels,
+}
+
+/// Write a built-in demo as `x y z` points: the benched pit, or the tunnel network.
 #[derive(Args, Debug, Clone)]
 pub struct Demo {
-    /// Samples along each side of the survey area (grid x grid points).
+    /// What to generate.
+    #[arg(value_enum, default_value_t = DemoKind::Pit)]
+    pub kind: DemoKind,
+    /// Pit: samples along each side of the survey area (grid x grid points).
     #[arg(long, value_name = "N", default_value_t = 120, value_parser = clap::value_parser!(u32).range(2..=4000))]
     pub grid: u32,
-    /// Seed of the jitter.
+    /// Tunnels: about this many points (e.g. 6813, 200000, 1000000); sets the spacing.
+    #[arg(long, value_name = "N", conflicts_with = "spacing")]
+    pub points: Option<usize>,
+    /// Tunnels: distance between samples in metres (default 0.5, about 57,000 points).
+    #[arg(long, value_name = "M")]
+    pub spacing: Option<f64>,
+    /// Tunnels: standard deviation of the noise added to each coordinate, in metres.
+    #[arg(long, value_name = "M", default_value_t = 0.0)]
+    pub noise: f64,
+    /// Seed of the jitter (and noise).
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
     /// The point file to write (default: stdout).
@@ -25,12 +47,53 @@ impl Demo {
     /// Run the command.
     ///
     /// # Errors
-    /// The output cannot be written.
+    /// A setting out of range, or the output cannot be written.
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
-        let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
-        out.write(&demo::pit(&opts))?;
-        status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
+        match self.kind {
+            DemoKind::Pit => {
+                let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
+                out.write(&demo::pit(&opts))?;
+                status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
+            }
+            DemoKind::Tunnels => {
+                let mut opts = match self.points {
+                    Some(0) => bail!("--points must be at least 1"),
+                    Some(n) => TunnelOptions::with_points(n),
+                    None => TunnelOptions::default(),
+                };
+                if let Some(s) = self.spacing {
+                    if !(s.is_finite() && s >= 0.01) {
+                        bail!("--spacing must be a distance of at least 0.01 m, not {s}");
+                    }
+                    opts.spacing = s;
+                }
+                if !(self.noise.is_finite() && self.noise >= 0.0) {
+                    bail!("--noise must be zero or a positive distance, not {}", self.noise);
+                }
+                opts.noise = self.noise;
+                opts.seed = self.seed;
+                let t = demo::tunnel_points(&opts);
+                status.verbose(
+                    1,
+                    format_args!(
+                        "{} nodes, {} segments, {:.1} m of tunnel, spacing {:.4} m",
+                        t.layout.nodes.len(),
+                        t.layout.segments.len(),
+                        t.layout.length(),
+                        opts.spacing
+                    ),
+                );
+                out.write(&t.to_xyz())?;
+                status.line(format_args!(
+                    "{} contains {} points; the solid encloses {:.3} cubic units, area {:.3} square units",
+                    out.name(),
+                    t.points.len(),
+                    t.volume,
+                    t.area
+                ));
+            }
+        }
         Ok(())
     }
 }

@@ -1,6 +1,7 @@
 //! Thin-surface solid reconstruction. [`terrain`]: 2.5D Delaunay for open pits and
 //! terrain. (3D Delaunay for closed underground surfaces and k-d regions come later.)
 
+pub mod delaunay3;
 mod terrain;
 
 pub use terrain::{TerrainOptions, terrain};

@@ -1,7 +1,6 @@
-//! The built-in demo: a benched open pit with a ramp, as a point file.
-//! The same generator makes the web app's demo, the committed test fixtures and the
-//! benchmark inputs, so every figure can be reproduced from a seed.
+//! A benched open pit with a haul ramp, as a point file (the web app's demo).
 
+use super::next;
 use crate::geom::DVec3;
 use std::fmt::Write as _;
 
@@ -45,16 +44,6 @@ impl Default for PitOptions {
             origin: [500_000.0, 7_000_000.0, 300.0],
         }
     }
-}
-
-/// splitmix64: small, fast and the same on every target.
-fn next(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// Height of the pit surface at (x, y) relative to the rim (0 at the rim, negative below).

@@ -1,0 +1,458 @@
+//! 3D Delaunay tetrahedralization in pure Rust.
+//!
+//! - Exact predicates (`robust`, Shewchuk's adaptive arithmetic) behind a
+//!   semi-static floating-point filter ([`predicates`]).
+//! - Symbolic perturbation keyed on each point's index in the input (Devillers and
+//!   Teillaud 2011): cospherical and coplanar inputs (cubic grids, points on a
+//!   sphere, flat faces of the hull) always decide, and the tetrahedralization is
+//!   unique: the same whatever the insertion order or the number of threads.
+//! - Insertion in BRIO order with Hilbert-sorted rounds, walking point location from
+//!   the last new tetrahedron, Bowyer-Watson cavities, an infinite vertex joined to
+//!   every hull facet.
+//! - On several threads: threads insert spatially separate runs of each round at
+//!   once, each tetrahedron locked by the thread that works on it; an insertion that
+//!   meets another thread's lock changes nothing and is retried later (see
+//!   [`parallel`]). With the perturbation the result is the serial one.
+//! - Output in a canonical order (see [`Tetrahedralization`]): identical bytes for
+//!   any thread count, on any target.
+//!
+//! Repeated points are found and reported ([`Tetrahedralization::duplicates`]), not
+//! inserted. Inputs with no volume (fewer than four distinct points, all on a line,
+//! all in a plane) are an error that says which.
+
+mod check;
+mod insert;
+mod parallel;
+pub mod predicates;
+mod sort;
+
+use crate::geom::DVec3;
+use insert::{FACES, Geometry, INF, NONE, Scratch, VecStore};
+use predicates::P;
+use rayon::prelude::*;
+
+/// Options of [`delaunay3`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct Delaunay3Options {
+    /// Threads to insert with: 0 uses the current rayon pool's threads, 1 is serial.
+    /// The result does not depend on it.
+    pub threads: usize,
+    /// Seed of the randomized insertion order. The tetrahedra do not depend on it, the
+    /// order they are listed in does.
+    pub seed: u64,
+}
+
+impl Delaunay3Options {
+    /// Below this many points one thread is as fast as several.
+    pub const DEFAULT_PARALLEL_MIN_POINTS: usize = 20_000;
+}
+
+impl Default for Delaunay3Options {
+    fn default() -> Self {
+        Delaunay3Options { threads: 0, seed: 0x5155_4152_5259 }
+    }
+}
+
+/// Why no tetrahedralization exists.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Delaunay3Error {
+    /// A coordinate is NaN or infinite.
+    #[error("point {index} has a coordinate that is not a finite number: {point}")]
+    NotFinite {
+        /// Index of the point in the input.
+        index: usize,
+        /// The point.
+        point: DVec3,
+    },
+    /// Fewer than four distinct points.
+    #[error("only {distinct} distinct points: a tetrahedralization needs at least 4 not in one plane")]
+    TooFewPoints {
+        /// Distinct points.
+        distinct: usize,
+    },
+    /// All points on one line.
+    #[error("all {points} points lie on one line: they enclose no volume")]
+    Collinear {
+        /// Points given.
+        points: usize,
+    },
+    /// All points in one plane.
+    #[error("all {points} points lie in one plane (normal {normal:.4}): they enclose no volume")]
+    Coplanar {
+        /// Points given.
+        points: usize,
+        /// Unit normal of the plane.
+        normal: DVec3,
+    },
+    /// More points than 32-bit indices can number.
+    #[error("{0} points: at most 4,294,967,294 can be triangulated")]
+    TooManyPoints(usize),
+}
+
+/// A point left out because it repeats an earlier one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Duplicate {
+    /// Index of the repeated point in the input.
+    pub point: u32,
+    /// Index of the vertex it repeats.
+    pub vertex: u32,
+}
+
+/// A Delaunay tetrahedralization of a point set, with the hull closed by tetrahedra
+/// on a vertex at infinity ([`Tetrahedralization::INFINITE`]).
+///
+/// Conventions (every tetrahedron, finite or not):
+/// - corners `[a, b, c, d]` are input point indices; a finite tetrahedron is
+///   positively oriented: `(b - a) x (c - a) . (d - a) > 0`;
+/// - face `i` is the one opposite corner `i`, and `neighbours()[t][i]` is the
+///   tetrahedron across it; [`Tetrahedralization::face`] lists its corners
+///   counter-clockwise seen from outside `t`;
+/// - a hull tetrahedron has the infinite vertex as one corner; putting a point far
+///   outside the hull facet in its place gives a positive tetrahedron;
+/// - canonical form: each tetrahedron's corners are rotated (an even permutation,
+///   so the orientation is kept) to start with the smallest index and then the
+///   smallest of the other three. The tetrahedra (a set that depends on the points
+///   alone) are listed in an order that depends only on the points and
+///   [`Delaunay3Options::seed`]: never on the thread count or the target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tetrahedralization {
+    points: Vec<DVec3>,
+    tets: Vec<[u32; 4]>,
+    neighbours: Vec<[u32; 4]>,
+    duplicates: Vec<Duplicate>,
+    finite: usize,
+}
+
+impl Tetrahedralization {
+    /// The vertex at infinity.
+    pub const INFINITE: u32 = INF;
+
+    /// The input points (all of them, repeated ones included).
+    pub fn points(&self) -> &[DVec3] {
+        &self.points
+    }
+
+    /// Every tetrahedron, finite and hull ones, in canonical order.
+    pub fn tets(&self) -> &[[u32; 4]] {
+        &self.tets
+    }
+
+    /// Neighbours: `neighbours()[t][i]` is across the face opposite corner `i`.
+    pub fn neighbours(&self) -> &[[u32; 4]] {
+        &self.neighbours
+    }
+
+    /// Whether `t` has four finite corners.
+    pub fn is_finite(&self, t: usize) -> bool {
+        !self.tets[t].contains(&INF)
+    }
+
+    /// Number of finite tetrahedra.
+    pub fn finite_count(&self) -> usize {
+        self.finite
+    }
+
+    /// Indices of the finite tetrahedra.
+    pub fn finite_tets(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.tets.len()).filter(|&t| self.is_finite(t))
+    }
+
+    /// Points left out as repeats, by input index.
+    pub fn duplicates(&self) -> &[Duplicate] {
+        &self.duplicates
+    }
+
+    /// Corners of face `f` of `t`, counter-clockwise seen from outside `t`.
+    pub fn face(&self, t: usize, f: usize) -> [u32; 3] {
+        let v = self.tets[t];
+        FACES[f].map(|k| v[k])
+    }
+
+    /// The hull: one triangle per hull facet, counter-clockwise seen from outside.
+    pub fn hull(&self) -> Vec<[u32; 3]> {
+        let mut out = Vec::new();
+        for (t, v) in self.tets.iter().enumerate() {
+            if let Some(i) = v.iter().position(|&x| x == INF) {
+                // The face opposite the infinite corner faces away from it: into the hull.
+                let [a, b, c] = self.face(t, i);
+                out.push([a, c, b]);
+            }
+        }
+        out
+    }
+
+    /// Circumcentre of finite tetrahedron `t` (floating point; far away for a flat one).
+    pub fn circumcenter(&self, t: usize) -> DVec3 {
+        let [a, b, c, d] = self.tets[t].map(|i| self.points[i as usize]);
+        circumcenter(a, b, c, d)
+    }
+
+    /// For each vertex, the tetrahedra (finite and hull) that have it as a corner:
+    /// `(offsets, tets)` with vertex `v`'s in `tets[offsets[v]..offsets[v + 1]]`,
+    /// ascending. Repeated points have none.
+    pub fn vertex_tets(&self) -> (Vec<u32>, Vec<u32>) {
+        let n = self.points.len();
+        let mut offsets = vec![0u32; n + 1];
+        for v in &self.tets {
+            for &x in v {
+                if x != INF {
+                    offsets[x as usize + 1] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut tets = vec![0u32; offsets[n] as usize];
+        for (t, v) in self.tets.iter().enumerate() {
+            for &x in v {
+                if x != INF {
+                    tets[fill[x as usize] as usize] = t as u32;
+                    fill[x as usize] += 1;
+                }
+            }
+        }
+        (offsets, tets)
+    }
+
+    /// Check the invariants: corners and neighbours consistent, finite tetrahedra
+    /// positively oriented (exactly), every face locally Delaunay under the
+    /// perturbation (so the whole is Delaunay), the hull convex, every point a vertex
+    /// or a reported repeat. Returns every problem found (empty when sound).
+    pub fn sanity_check(&self) -> Vec<String> {
+        check::check(self)
+    }
+}
+
+/// Circumcentre of a tetrahedron.
+pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
+    let (ba, ca, da) = (b - a, c - a, d - a);
+    let (lb, lc, ld) = (ba.length_squared(), ca.length_squared(), da.length_squared());
+    let den = 2.0 * ba.dot(ca.cross(da));
+    let num = ca.cross(da) * lb + da.cross(ba) * lc + ba.cross(ca) * ld;
+    a + num / den
+}
+
+/// The Delaunay tetrahedralization of `points`.
+///
+/// # Errors
+/// A coordinate that is not finite, or points that enclose no volume (fewer than
+/// four distinct, all on a line, all in a plane).
+///
+/// # Examples
+/// ```
+/// use quarry_core::DVec3;
+/// use quarry_core::reconstruct::delaunay3::{delaunay3, Delaunay3Options};
+/// // The eight corners of a cube: cospherical, decided by the perturbation.
+/// let pts: Vec<DVec3> = (0..8).map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2) as f64)).collect();
+/// let dt = delaunay3(&pts, &Delaunay3Options::default()).unwrap();
+/// assert!(dt.sanity_check().is_empty());
+/// let volume: f64 = dt.finite_tets().map(|t| {
+///     let [a, b, c, d] = dt.tets()[t].map(|i| pts[i as usize]);
+///     (b - a).cross(c - a).dot(d - a) / 6.0
+/// }).sum();
+/// assert!((volume - 1.0).abs() < 1e-12);
+/// assert_eq!(dt.hull().len(), 12);
+/// ```
+pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedralization, Delaunay3Error> {
+    if points.len() >= INF as usize {
+        return Err(Delaunay3Error::TooManyPoints(points.len()));
+    }
+    if let Some(index) = points.iter().position(|p| !p.is_finite()) {
+        return Err(Delaunay3Error::NotFinite { index, point: points[index] });
+    }
+    let (kept, mut duplicates) = unique(points);
+    let raw: Vec<P> = kept.iter().map(|&i| points[i as usize].to_array()).collect();
+    let (order, rounds) = sort::brio(&raw, opts.seed);
+    let pts: Vec<P> = order.iter().map(|&i| raw[i as usize]).collect();
+    let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
+    let g = Geometry { pts: &pts, ids: &ids };
+    let quad = first_quad(&pts, points)?;
+    let threads = if opts.threads == 0 { rayon::current_num_threads() } else { opts.threads };
+    let (store, dups) = if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
+        parallel::build(&g, quad, threads, &rounds)
+    } else {
+        build_serial(&g, quad)
+    };
+    // Exact repeats were removed first; the walk's own check is a safety net.
+    duplicates
+        .extend(dups.into_iter().map(|(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] }));
+    Ok(finish(points, &ids, store, duplicates))
+}
+
+/// The first occurrence of every point (ascending input indices) and the repeats.
+/// Points are equal when their coordinates are (`-0.0 == 0.0`).
+fn unique(points: &[DVec3]) -> (Vec<u32>, Vec<Duplicate>) {
+    let bits = |p: &DVec3| p.to_array().map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
+    let cap = (points.len() * 2).next_power_of_two().max(16);
+    let mask = cap - 1;
+    let mut table = vec![NONE; cap];
+    let mut kept = Vec::with_capacity(points.len());
+    let mut duplicates = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let b = bits(p);
+        let mut h = (b[0].wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ b[1].wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+            ^ b[2].wrapping_mul(0x1656_67B1_9E37_79F9)) as usize;
+        h = (h ^ (h >> 29)) & mask;
+        loop {
+            let e = table[h];
+            if e == NONE {
+                table[h] = i as u32;
+                kept.push(i as u32);
+                break;
+            }
+            if bits(&points[e as usize]) == b {
+                duplicates.push(Duplicate { point: i as u32, vertex: e });
+                break;
+            }
+            h = (h + 1) & mask;
+        }
+    }
+    (kept, duplicates)
+}
+
+/// Four points in general position, by internal index, or why there are none.
+/// `pts` are distinct.
+fn first_quad(pts: &[P], input: &[DVec3]) -> Result<[u32; 4], Delaunay3Error> {
+    let n = pts.len();
+    if n < 4 {
+        return Err(Delaunay3Error::TooFewPoints { distinct: n });
+    }
+    let (a, b) = (0usize, 1usize);
+    let Some(c) = (2..n).find(|&j| !predicates::collinear(&pts[a], &pts[b], &pts[j])) else {
+        return Err(Delaunay3Error::Collinear { points: input.len() });
+    };
+    let Some(d) = (2..n).find(|&j| predicates::orient(&pts[a], &pts[b], &pts[c], &pts[j]) != 0) else {
+        let (pa, pb, pc) = (DVec3::from_array(pts[a]), DVec3::from_array(pts[b]), DVec3::from_array(pts[c]));
+        let normal = (pb - pa).cross(pc - pa).normalize_or_zero();
+        return Err(Delaunay3Error::Coplanar { points: input.len(), normal });
+    };
+    Ok([a as u32, b as u32, c as u32, d as u32])
+}
+
+/// Insert every point but the first four, in order, on one thread.
+fn build_serial(g: &Geometry, quad: [u32; 4]) -> (VecStore, Vec<(u32, u32)>) {
+    let n = g.pts.len();
+    let mut store = VecStore::default();
+    store.tets.reserve(n * 7 + 16);
+    let hint = insert::first_tet(&mut store, g, quad);
+    let mut s = Scratch::new(0x2545_F491_4F6C_DD1D);
+    let (mut dups, mut refused) = (Vec::new(), Vec::new());
+    let rest: Vec<u32> = (0..n as u32).filter(|v| !quad.contains(v)).collect();
+    insert::insert_all(&mut store, &mut s, g, &rest, hint, &mut dups, &mut refused);
+    // The serial store never locks and always has room.
+    debug_assert!(refused.is_empty(), "serial insertion refused");
+    (store, dups)
+}
+
+/// Canonical corners of a tetrahedron: the even permutation that starts with the
+/// smallest index and then the smallest of the rest. Returns the corners and, for
+/// each new position, the old one.
+fn canonical(v: [u32; 4]) -> ([u32; 4], [u8; 4]) {
+    let m = (0..4).min_by_key(|&k| v[k]).unwrap_or(0);
+    // Even permutations taking position m to the front.
+    let first: [u8; 4] = match m {
+        0 => [0, 1, 2, 3],
+        1 => [1, 0, 3, 2],
+        2 => [2, 3, 0, 1],
+        _ => [3, 2, 1, 0],
+    };
+    // Rotate the last three (a 3-cycle is even) to put their smallest second.
+    let rest = [first[1], first[2], first[3]];
+    let r = (0..3).min_by_key(|&k| v[rest[k] as usize]).unwrap_or(0);
+    let perm = [first[0], rest[r], rest[(r + 1) % 3], rest[(r + 2) % 3]];
+    (perm.map(|k| v[k as usize]), perm)
+}
+
+/// Live tetrahedra to input indices, canonical order, neighbours renumbered.
+///
+/// Each tetrahedron's corners are rotated by input index (see [`canonical`]). The
+/// tetrahedra are ordered by their corners' internal numbers (the insertion order,
+/// which depends only on the points and the seed): a counting sort on the last
+/// inserted corner, then a sort of each vertex's few tetrahedra by the other corners.
+/// Linear time, mostly sequential memory (a tetrahedron's neighbours were made at
+/// about the same time), and the keys are unique, so the order is the same for any
+/// thread count and any build.
+fn finish(
+    points: &[DVec3],
+    ids: &[u32],
+    store: VecStore,
+    mut duplicates: Vec<Duplicate>,
+) -> Tetrahedralization {
+    let VecStore { tets: slots, .. } = store;
+    const CHUNK: usize = 1 << 15;
+    let n = ids.len();
+    // Sort key (internal corners, descending; INF first) and the rotation per slot.
+    let keyed: Vec<([u32; 4], [u8; 4])> = slots
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map(|r| {
+            if insert::is_free(r) {
+                return ([NONE; 4], [0; 4]);
+            }
+            let mut k = [r[0], r[1], r[2], r[3]];
+            let g = k.map(|x| if x == INF { INF } else { ids[x as usize] });
+            k.sort_unstable_by(|a, b| b.cmp(a));
+            if k[0] == INF {
+                k.rotate_left(1);
+            }
+            (k, canonical(g).1)
+        })
+        .collect();
+    let mut start = vec![0u32; n + 1];
+    for (k, _) in &keyed {
+        if k[0] != NONE {
+            start[k[0] as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut order = vec![0u32; start[n] as usize];
+    let mut fill = start.clone();
+    for (t, (k, _)) in keyed.iter().enumerate() {
+        if k[0] != NONE {
+            let f = &mut fill[k[0] as usize];
+            order[*f as usize] = t as u32;
+            *f += 1;
+        }
+    }
+    // Sort within each last corner's run (a handful of tetrahedra).
+    let mut runs: Vec<&mut [u32]> = Vec::with_capacity(n);
+    let mut rest: &mut [u32] = &mut order;
+    for i in 0..n {
+        let (run, tail) = rest.split_at_mut((start[i + 1] - start[i]) as usize);
+        runs.push(run);
+        rest = tail;
+    }
+    runs.par_iter_mut().with_min_len(4096).for_each(|run| {
+        if run.len() > 1 {
+            run.sort_unstable_by_key(|&t| keyed[t as usize].0);
+        }
+    });
+    let mut remap = vec![NONE; slots.len()];
+    for (new, &t) in order.iter().enumerate() {
+        remap[t as usize] = new as u32;
+    }
+    let (tets, neighbours): (Vec<[u32; 4]>, Vec<[u32; 4]>) = order
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map(|&t| {
+            let (r, perm) = (&slots[t as usize], keyed[t as usize].1);
+            let v = perm.map(|k| {
+                let x = r[k as usize];
+                if x == INF { INF } else { ids[x as usize] }
+            });
+            (v, perm.map(|k| remap[r[4 + k as usize] as usize]))
+        })
+        .unzip();
+    let finite = tets.iter().filter(|v| !v.contains(&INF)).count();
+    duplicates.sort_unstable_by_key(|d| d.point);
+    Tetrahedralization { points: points.to_vec(), tets, neighbours, duplicates, finite }
+}
+
+#[cfg(test)]
+mod tests;
