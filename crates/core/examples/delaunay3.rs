@@ -14,6 +14,9 @@ use quarry_core::read::{ReadOptions, read};
 use quarry_core::reconstruct::delaunay3::{Delaunay3Options, delaunay3};
 use std::time::Instant;
 
+mod common;
+use common::cpu_seconds;
+
 fn points(spec: &str) -> Result<Vec<DVec3>, Box<dyn std::error::Error>> {
     if let Some(n) = spec.strip_prefix("random:") {
         let n: usize = n.parse()?;
@@ -35,17 +38,6 @@ fn points(spec: &str) -> Result<Vec<DVec3>, Box<dyn std::error::Error>> {
     Ok(read(spec, &bytes, &ReadOptions::default())?.vertices)
 }
 
-/// CPU time of this process so far (all threads; Linux `/proc`, else zero), which a
-/// loaded machine disturbs far less than the wall clock.
-fn cpu_seconds() -> f64 {
-    let Ok(dir) = std::fs::read_dir("/proc/self/task") else { return 0.0 };
-    dir.flatten()
-        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next().and_then(|x| x.parse::<f64>().ok()))
-        .sum::<f64>()
-        * 1e-9
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let spec = args.next().ok_or("usage: delaunay3 INPUT [--threads T] [--runs R] [--check]")?;
@@ -59,16 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let mut pts = points(&spec)?;
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for p in &pts {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    let centre = ((lo + hi) * 0.5).round();
-    for p in &mut pts {
-        *p -= centre;
-    }
+    common::centre(&mut pts);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut opts = Delaunay3Options::default();
     opts.threads = threads;

@@ -1,9 +1,12 @@
-//! Thin-surface solid reconstruction. [`terrain`]: 2.5D Delaunay for open pits and
-//! terrain. (3D Delaunay for closed underground surfaces and k-d regions come later.)
+//! Thin-surface solid reconstruction: [`terrain`] (2.5D Delaunay) for open pits and
+//! terrain, [`closed`] (3D Delaunay and a crust-family reconstruction) for closed
+//! surfaces such as underground workings, on [`delaunay3`].
 
+mod closed;
 pub mod delaunay3;
 mod terrain;
 
+pub use closed::{ClosedOptions, ClosedReport, Place, closed};
 pub use terrain::{TerrainOptions, terrain};
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -11,7 +14,7 @@ use std::fmt;
 use std::str::FromStr;
 
 /// Why no surface could be built.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReconstructError {
     /// Fewer than three distinct points in plan view.
     #[error("only {0} distinct points in plan view: a surface needs at least 3")]
@@ -22,6 +25,17 @@ pub enum ReconstructError {
     /// Faces were asked to be kept but the input has none.
     #[error("the input has no faces to keep: use the Delaunay mesh (--mesh delaunay)")]
     NoFaces,
+    /// Every point lies in one plane: no volume to enclose.
+    #[error(
+        "all {points} points lie in one plane (normal {:.3}, {:.3}, {:.3}): a closed surface needs points around a volume; mesh them as terrain (method terrain)",
+        normal[0], normal[1], normal[2]
+    )]
+    Flat {
+        /// Points given.
+        points: usize,
+        /// Unit normal of the plane.
+        normal: [f64; 3],
+    },
     /// The triangulator refused a point.
     #[error("the triangulator refused the points: {0}")]
     Triangulator(String),
