@@ -39,7 +39,7 @@ enum Command {
     /// Extract the points of ASCII point (or any readable) files into a .points file.
     #[command(name = "ascii2points")]
     Ascii2points(ToPoints),
-    /// Triangulate points into a thin-surface solid (.tss) with 2.5D Delaunay.
+    /// Triangulate points into a thin-surface solid (.tss): 2.5D for terrain, 3D for closed workings.
     #[command(name = "points2tss")]
     Points2tss(Points2Tss),
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.

@@ -246,3 +246,49 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
         assert!(plane.normal.z > 0.0, "prism {i} faces down: {:?}", plane.normal);
     }
 }
+
+#[test]
+fn tunnels_mesh_closed_by_auto_and_verbosity_adds_detail() {
+    let dir = scratch("closed");
+    let (xyz, tss, map) = (dir.join("tunnels.xyz"), dir.join("tunnels.tss"), dir.join("tunnels.map"));
+    ok(&["demo", "tunnels", "--points", "6813", "-o", s(&xyz)]);
+    // Plain: the choice and the closed figures, no stage times.
+    let log = ok(&["points2tss", "-o", s(&tss), s(&xyz)]);
+    assert!(log.contains("points2tss - Meshing with method closed (auto: "), "{log}");
+    assert!(log.contains("points2tss - Closed surface in 1 piece, genus 2, encloses "), "{log}");
+    assert!(!log.contains("points2tss - reconstruct "), "{log}");
+    // -v: stage times; -vv: inner counts; -vvv: every reported place.
+    let v1 = ok(&["-v", "points2tss", "-o", s(&tss), s(&xyz)]);
+    assert!(v1.contains("points2tss - reconstruct ") && !v1.contains(" tetrahedra, "), "{v1}");
+    let v2 = ok(&["points2tss", "-vv", "-o", s(&tss), s(&xyz)]);
+    assert!(v2.contains(" tetrahedra, ") && v2.contains(" inside; "), "{v2}");
+    let v3 = ok(&["-vvv", "points2tss", "-o", s(&tss), s(&xyz)]);
+    assert!(v3.lines().count() > v2.lines().count(), "{v3}");
+    let log = ok(&["-v", "tss2map", "-o", s(&map), s(&tss)]);
+    assert!(log.contains("tss2map - solid ") && log.contains("tss2map - total "), "{log}");
+    let level = std::fs::read_to_string(&map).expect("map");
+    assert_eq!(level.matches("info_player_start").count(), 1);
+    // convert takes the same choice; forcing terrain is obeyed and said.
+    let log = ok(&["convert", "--method", "terrain", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("convert - Meshing with method terrain\n"), "{log}");
+    let log = ok(&["-v", "dxf2points", "-o", s(&dir.join("t.points")), s(&xyz)]);
+    assert!(log.contains("dxf2points - 1 data sets combined, origin ("), "{log}");
+}
+
+#[test]
+fn a_flat_sheet_cannot_be_closed_and_says_what_to_use() {
+    let dir = scratch("sheet");
+    let sheet = dir.join("sheet.xyz");
+    let text: String = (0..100).map(|i| format!("{} {} 7\n", i % 10, i / 10)).collect();
+    std::fs::write(&sheet, text).expect("write");
+    let out = run(&["points2tss", "--method", "closed", "-o", s(&dir.join("s.tss")), s(&sheet)]);
+    assert!(!out.status.success());
+    let log = stderr(&out);
+    assert!(
+        log.contains("ERROR - cannot triangulate") && log.contains("all 100 points lie in one plane"),
+        "{log}"
+    );
+    assert!(log.contains("method terrain"), "{log}");
+    let bad = run(&["points2tss", "--method", "tin", s(&sheet)]);
+    assert!(!bad.status.success() && stderr(&bad).contains("terrain, closed or auto"), "{}", stderr(&bad));
+}

@@ -1,5 +1,5 @@
 //! Time the closed-surface reconstruction on one point set (the peer comparison in
-//! `scripts/compare/closed.sh` runs this beside CGAL's advancing front):
+//! `CLOSED=1 scripts/compare/delaunay3.sh` runs this beside CGAL's advancing front):
 //!
 //! `cargo run --release -p quarry-core --example closed -- INPUT [--threads T] [--runs R] [--obj OUT.obj]`
 //!

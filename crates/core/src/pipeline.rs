@@ -5,7 +5,7 @@ use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, ReadError, ReadOptions};
-use crate::reconstruct::{self, MaxEdge, TerrainOptions};
+use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
 use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
@@ -45,6 +45,8 @@ pub struct ConvertOptions {
     pub side: SideChoice,
     /// Keep input faces or re-mesh.
     pub mesh: MeshSource,
+    /// How points are meshed: terrain (2.5D), closed (3D), or auto (decide from the points).
+    pub method: Method,
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
     /// Map units per file unit (metre); `None` picks one that fits the world.
@@ -63,6 +65,7 @@ impl Default for ConvertOptions {
             offset: Offset::default(),
             side: SideChoice::Auto,
             mesh: MeshSource::Auto,
+            method: Method::Auto,
             max_edge: MaxEdge::default(),
             scale: None,
             torque: true,
@@ -105,6 +108,66 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// How the points were meshed (`None`: the input's faces were kept).
+    pub method: Option<MethodChoice>,
+    /// Figures of the closed reconstruction, when it ran.
+    pub closed: Option<ClosedStats>,
+}
+
+/// Figures of the closed reconstruction (see [`ClosedReport`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ClosedStats {
+    /// Finite Delaunay tetrahedra.
+    pub tets: usize,
+    /// Tetrahedra inside the surface.
+    pub inside: usize,
+    /// Closed surfaces (connected pieces).
+    pub surfaces: usize,
+    /// Their total genus (handles: loops through the workings).
+    pub genus: usize,
+    /// Enclosed volume, file units cubed.
+    pub volume: f64,
+    /// Samples left off the surface (thin sampling or noise).
+    pub unused_samples: usize,
+    /// Large triangles spanning thinly sampled gaps.
+    pub bridging_triangles: usize,
+    /// Small detached pieces dropped.
+    pub islands: usize,
+    /// Small enclosed pockets filled.
+    pub bubbles: usize,
+    /// Vertices whose umbrella was mended into a disk.
+    pub mended: usize,
+}
+
+impl ClosedStats {
+    /// The figures of a report and the surface's volume.
+    pub fn from_report(r: &ClosedReport, volume: f64) -> ClosedStats {
+        ClosedStats {
+            tets: r.tets,
+            inside: r.inside,
+            surfaces: r.surfaces,
+            genus: r.genus,
+            volume,
+            unused_samples: r.unused_samples(),
+            bridging_triangles: r.bridging_triangles(),
+            islands: r.islands,
+            bubbles: r.bubbles,
+            mended: r.mended.0,
+        }
+    }
+}
+
+/// What [`surface`] made.
+#[derive(Clone, Debug)]
+pub struct Surfaced {
+    /// The combined cloud.
+    pub cloud: cloud::Cloud,
+    /// The oriented surface (closed surfaces: normals out).
+    pub mesh: Mesh,
+    /// How the points were meshed (`None`: the input's faces were kept).
+    pub method: Option<MethodChoice>,
+    /// The closed reconstruction's report, when it ran.
+    pub closed: Option<ClosedReport>,
 }
 
 /// What [`convert`] makes.
@@ -172,15 +235,19 @@ pub fn read_all(inputs: &[Input], progress: &mut dyn Progress) -> Result<Vec<Sur
 }
 
 /// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair.
+/// Points are meshed by [`ConvertOptions::method`]: terrain (2.5D Delaunay), closed
+/// (3D Delaunay and the crust), or auto, which decides from the points
+/// ([`MethodChoice`] says what it chose and why).
 ///
 /// # Errors
-/// When there are too few points or no faces where faces were asked for.
+/// When there are too few points, points that enclose no volume for the closed
+/// method, or no faces where faces were asked for.
 pub fn surface(
     surveys: &[Survey],
     opts: &ConvertOptions,
     progress: &mut dyn Progress,
     warnings: &mut Vec<Warning>,
-) -> Result<(cloud::Cloud, Mesh), ConvertError> {
+) -> Result<Surfaced, ConvertError> {
     progress.report(Stage::Cloud, 0.0);
     let all_have_faces = !surveys.is_empty() && surveys.iter().all(|s| !s.triangles.is_empty());
     let keep = match opts.mesh {
@@ -193,16 +260,26 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Reconstruct, 0.0);
+    let (mut method, mut closed) = (None, None);
     let raw = if keep {
         if cloud.triangles.is_empty() {
             return Err(reconstruct::ReconstructError::NoFaces.into());
         }
         Mesh::new(cloud.points.clone(), cloud.triangles.clone())
     } else {
-        let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
-        let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
-        warnings.extend(w);
-        m
+        let choice = MethodChoice::new(opts.method, &cloud.points);
+        method = Some(choice);
+        if choice.method == Method::Closed {
+            let (m, report, w) = reconstruct::closed(&cloud.points, &ClosedOptions::default())?;
+            warnings.extend(w);
+            closed = Some(report);
+            m
+        } else {
+            let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
+            let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
+            warnings.extend(w);
+            m
+        }
     };
     progress.report(Stage::Reconstruct, 1.0);
     check(progress)?;
@@ -211,7 +288,7 @@ pub fn surface(
     let (oriented, w) = mesh::repair(raw);
     warnings.extend(w);
     progress.report(Stage::Repair, 1.0);
-    Ok((cloud, oriented))
+    Ok(Surfaced { cloud, mesh: oriented, method, closed })
 }
 
 /// The whole path.
@@ -236,7 +313,7 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let (cloud, surface) = surface(&surveys, opts, progress, &mut warnings)?;
+    let Surfaced { cloud, mesh: surface, method, closed } = surface(&surveys, opts, progress, &mut warnings)?;
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
@@ -277,6 +354,8 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        method,
+        closed: closed.as_ref().map(|r| ClosedStats::from_report(r, surface.signed_volume())),
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
 }

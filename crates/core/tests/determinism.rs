@@ -27,3 +27,16 @@ fn output_does_not_depend_on_the_thread_count() {
         assert!(one.1 == other.1, "torque zip differs at {threads} threads");
     }
 }
+
+#[test]
+fn the_closed_path_does_not_depend_on_the_thread_count() {
+    // Past the 3D Delaunay's parallel threshold, so its threads insert side by side.
+    use quarry_core::demo::{TunnelOptions, tunnel_points};
+    let n = quarry_core::reconstruct::delaunay3::Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS + 5_000;
+    let t = tunnel_points(&TunnelOptions::with_points(n));
+    let input = Input { name: "tunnels.xyz".into(), bytes: t.to_xyz() };
+    let one = run(1, &input);
+    let three = run(3, &input);
+    assert!(one.0 == three.0, "closed map differs at 3 threads");
+    assert!(one.1 == three.1, "closed torque zip differs at 3 threads");
+}

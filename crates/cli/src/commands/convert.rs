@@ -1,7 +1,9 @@
 //! `convert`: the whole path, survey files -> level, with the figures and the time
 //! each stage took.
 
-use super::{MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level};
+use super::{
+    MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level, report_method, report_times,
+};
 use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
@@ -64,13 +66,13 @@ impl Convert {
         self.solid.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
-        let elapsed = clock.total();
         status.done();
         let products = run
             .map_err(|e| explain(e, status.tool(), &names))
             .with_context(|| format!("cannot convert {names}"))?;
         let s = &products.stats;
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
+        report_method(status, s.method.as_ref(), s.closed.as_ref());
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", s.duplicates_removed));
@@ -87,10 +89,8 @@ impl Convert {
             t.write(zip)?;
             status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));
         }
-        for (stage, time) in clock.times() {
-            status.line(format_args!("{:<12}{:>9.3} s", stage.name(), time.as_secs_f64()));
-        }
-        status.line(format_args!("{:<12}{:>9.3} s", "total", elapsed.as_secs_f64()));
+        report_times(status, &clock, 0);
+        status.verbose(3, format_args!("{s:?}"));
         Ok(())
     }
 }

@@ -9,16 +9,21 @@ pub mod tss2map;
 use crate::status::Status;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
+use quarry_core::pipeline::{ClosedStats, ConvertError, ConvertOptions, Input, MeshSource, Stats};
 use quarry_core::read::{self, Format, ReadOptions};
-use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
+use quarry_core::reconstruct::{ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError};
 use quarry_core::solid::Level;
 use quarry_core::solid::SideChoice;
 use quarry_core::{DVec3, Survey};
 
-/// Options of the 2.5D triangulation (`points2tss`, `convert`).
+/// Options of the reconstruction (`points2tss`, `convert`).
 #[derive(Args, Clone, Debug)]
 pub struct MeshArgs {
+    /// How points become a surface: `terrain` (2.5D Delaunay: open pits, terrain),
+    /// `closed` (3D Delaunay and the crust: underground workings, caves), or `auto`
+    /// (closed when the points are layered in plan view; says what it chose).
+    #[arg(long, value_name = "terrain|closed|auto", default_value_t = Method::Auto)]
+    pub method: Method,
     /// Longest border edge kept by the 2.5D triangulation: `@x` = x times the median
     /// edge, a length in file units, or `none` to keep the whole convex hull.
     #[arg(long, value_name = "X|@X|none", default_value_t = MaxEdge::default())]
@@ -29,6 +34,7 @@ impl MeshArgs {
     /// Into the pipeline's options.
     pub fn apply(&self, opts: &mut ConvertOptions) {
         opts.max_edge = self.max_edge;
+        opts.method = self.method;
     }
 }
 
@@ -166,4 +172,51 @@ pub fn level_name(output: Option<String>, input: &str) -> String {
         .or_else(|| std::path::Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()))
         .filter(|s| !s.starts_with('<'))
         .unwrap_or_else(|| "quarry".into())
+}
+
+/// What the reconstruction chose and found: the method (always: auto says what it
+/// chose), the closed surface's figures; `-vv` its inner counts, `-vvv` every place
+/// it reported.
+pub fn report_method(status: &Status, method: Option<&MethodChoice>, closed: Option<&ClosedStats>) {
+    if let Some(m) = method {
+        status.line(format_args!("Meshing with {m}"));
+    }
+    if let Some(c) = closed {
+        let pieces = if c.surfaces == 1 { "piece" } else { "pieces" };
+        status.line(format_args!(
+            "Closed surface in {} {pieces}, genus {}, encloses {:.3} cubic units",
+            c.surfaces, c.genus, c.volume
+        ));
+        status.verbose(
+            2,
+            format_args!(
+                "{} tetrahedra, {} inside; {} islands dropped, {} pockets filled, {} vertices mended; {} samples off the surface, {} bridging triangles",
+                c.tets, c.inside, c.islands, c.bubbles, c.mended, c.unused_samples, c.bridging_triangles
+            ),
+        );
+    }
+}
+
+/// Every place the closed reconstruction reported (`-vvv`).
+pub fn report_places(status: &Status, report: &ClosedReport) {
+    for (what, places) in [("off the surface", &report.unused), ("bridged", &report.bridged)] {
+        for p in places {
+            let (a, b) = (p.bounds.min, p.bounds.max);
+            status.verbose(
+                3,
+                format_args!(
+                    "{what}: {} in ({:.3}, {:.3}, {:.3})-({:.3}, {:.3}, {:.3})",
+                    p.count, a.x, a.y, a.z, b.x, b.y, b.z
+                ),
+            );
+        }
+    }
+}
+
+/// The time each stage took and the total, at verbosity `level`.
+pub fn report_times(status: &Status, clock: &crate::status::Clock, level: u8) {
+    for (stage, time) in clock.times() {
+        status.verbose(level, format_args!("{:<12}{:>9.3} s", stage.name(), time.as_secs_f64()));
+    }
+    status.verbose(level, format_args!("{:<12}{:>9.3} s", "total", clock.total().as_secs_f64()));
 }

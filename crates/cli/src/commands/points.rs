@@ -53,6 +53,16 @@ impl ToPoints {
             surveys.push(survey);
         }
         let cloud = cloud::combine(&surveys, &CombineOptions::default());
+        let [x, y, z] = cloud.origin.to_array();
+        status.verbose(1, format_args!("{} data sets combined, origin ({x}, {y}, {z})", surveys.len()));
+        status.verbose(
+            2,
+            format_args!(
+                "{} points read, {} kept",
+                surveys.iter().map(|s| s.vertices.len()).sum::<usize>(),
+                cloud.points.len()
+            ),
+        );
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }

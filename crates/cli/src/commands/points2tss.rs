@@ -1,13 +1,14 @@
-//! `points2tss` (thesis 4.3): points -> 2.5D Delaunay surface, repaired and oriented,
+//! `points2tss` (thesis 4.3): points -> surface (2.5D Delaunay for terrain, 3D
+//! Delaunay and the crust for closed workings: `--method`), repaired and oriented,
 //! written as a `.tss` file (binary PLY mesh, absolute coordinates).
 
-use super::{MeshArgs, contents, origin_comment, read_survey};
+use super::{MeshArgs, contents, origin_comment, read_survey, report_method, report_places, report_times};
 use crate::files::{Output, read_input};
 use crate::obj;
 use crate::status::Status;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use quarry_core::pipeline::{self, ConvertOptions, MeshSource};
+use quarry_core::pipeline::{self, ClosedStats, ConvertOptions, MeshSource, Surfaced};
 use quarry_core::write::ply;
 use quarry_core::{DVec3, Stage};
 use std::path::PathBuf;
@@ -63,11 +64,20 @@ impl Points2Tss {
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
         let surface = pipeline::surface(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
         status.done();
-        let (cloud, mesh) = surface.with_context(|| format!("cannot triangulate {}", input.name))?;
+        let Surfaced { cloud, mesh, method, closed } =
+            surface.with_context(|| format!("cannot triangulate {}", input.name))?;
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }
+        let [x, y, z] = cloud.origin.to_array();
+        status.verbose(2, format_args!("{} points, origin ({x}, {y}, {z})", cloud.points.len()));
+        let figures = closed.as_ref().map(|r| ClosedStats::from_report(r, mesh.signed_volume()));
+        report_method(status, method.as_ref(), figures.as_ref());
+        if let Some(r) = &closed {
+            report_places(status, r);
+        }
         status.warnings(&warnings);
+        report_times(status, &clock, 1);
 
         // Every vertex is written, used or not, so tss2map finds the same cloud
         // (and origin) again.

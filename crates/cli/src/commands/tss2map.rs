@@ -1,6 +1,6 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, SolidArgs, explain, level_name, report_level};
+use super::{Engine, SolidArgs, explain, level_name, report_level, report_times};
 use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::{Context, Result};
@@ -63,6 +63,8 @@ impl Tss2Map {
             _ => out.write(&products.map)?,
         }
         status.line(format_args!("{} is complete", out.name()));
+        report_times(status, &clock, 1);
+        status.verbose(3, format_args!("{stats:?}"));
         Ok(())
     }
 }

@@ -1,12 +1,15 @@
 //! Thin-surface solid reconstruction: [`terrain`] (2.5D Delaunay) for open pits and
 //! terrain, [`closed`] (3D Delaunay and a crust-family reconstruction) for closed
-//! surfaces such as underground workings, on [`delaunay3`].
+//! surfaces such as underground workings, on [`delaunay3`]; [`MethodChoice`] picks
+//! one from the points (a height field or not).
 
 mod closed;
 pub mod delaunay3;
+mod method;
 mod terrain;
 
 pub use closed::{ClosedOptions, ClosedReport, Place, closed};
+pub use method::{Layering, Method, MethodChoice};
 pub use terrain::{TerrainOptions, terrain};
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

@@ -158,3 +158,19 @@ fn the_watertight_bunny_from_its_vertices() {
     let v = mesh.signed_volume();
     assert!((v / reference - 1.0).abs() < 0.01, "{v} vs {reference}");
 }
+
+#[test]
+fn a_thinly_sampled_cap_is_bridged_and_reported_where_it_is() {
+    // A sphere with its cap above z = 0.8 r left unsampled: the surface still closes,
+    // spanning the gap with large triangles, and the warning gives their count and box.
+    let r = 5.0;
+    let pts: Vec<DVec3> = sphere(3000, r).into_iter().filter(|p| p.z < 0.8 * r).collect();
+    let (mesh, report, warnings) = closed(&pts, &ClosedOptions::default()).unwrap();
+    assert_closed_manifold(&mesh);
+    assert_eq!((report.surfaces, report.genus), (1, 0));
+    assert!(report.bridging_triangles() > 0, "{report:?}");
+    let b = report.bridged[0].bounds;
+    assert!(b.min.z > 0.6 * r && b.max.z <= 0.8 * r, "bridged place {b:?}");
+    let w = warnings.iter().find(|w| w.message.contains("thinly sampled gaps")).unwrap();
+    assert!(w.message.contains(&format!("{} large triangles", report.bridging_triangles())), "{w}");
+}
