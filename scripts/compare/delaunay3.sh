@@ -43,7 +43,7 @@ if [ "${CLOSED:-0}" = 1 ]; then
     f="$OUT/tunnels_$n.xyz"
     [ -s "$f" ] || cargo run -q --release -p quarry -- demo tunnels --points "$n" -o "$f" 2>/dev/null
     for r in $(seq "$RUNS"); do
-      "$EX/closed" "$f" | head -1 | sed "s/^/$n q /" | tee -a "$log"
+      "$EX/closed" "$f" | sed -n 1p | sed "s/^/$n q /" | tee -a "$log"
       "$OUT/cgal_peer" afsr "$f" | sed "s/^/$n afsr /" | tee -a "$log"
     done
   done

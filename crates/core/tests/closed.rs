@@ -20,7 +20,7 @@ fn origin_of(keys: &[(String, String)]) -> DVec3 {
 #[test]
 fn the_tunnel_network_becomes_a_level_with_the_player_inside() {
     let t = tunnel_points(&TunnelOptions::with_points(6_813));
-    let input = Input { name: "tunnels.xyz".into(), bytes: t.to_xyz() };
+    let input = Input::new("tunnels.xyz", t.to_xyz());
     let out = convert(&[input], &ConvertOptions::default(), &mut NoProgress).unwrap();
     let s = &out.stats;
     let choice = s.method.unwrap();
@@ -64,8 +64,7 @@ fn the_tunnel_network_becomes_a_level_with_the_player_inside() {
 #[test]
 fn the_method_can_be_forced_and_says_why_it_cannot_close_a_sheet() {
     // A pit is a height field: auto meshes it as terrain (and intrudes it).
-    let input =
-        Input { name: "pit.xyz".into(), bytes: pit(&PitOptions { grid: 24, ..PitOptions::default() }) };
+    let input = Input::new("pit.xyz", pit(&PitOptions { grid: 24, ..PitOptions::default() }));
     let out = convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut NoProgress).unwrap();
     assert_eq!(out.stats.method.unwrap().method, Method::Terrain);
     assert!(out.stats.closed.is_none() && out.stats.intruded);
@@ -79,10 +78,10 @@ fn the_method_can_be_forced_and_says_why_it_cannot_close_a_sheet() {
     assert!(sanity_check(&closed.level).is_empty());
     // A flat sheet given to the closed method: a clear error naming the other method.
     let sheet: String = (0..400).map(|i| format!("{} {} 5\n", i % 20, i / 20)).collect();
-    let flat = Input { name: "sheet.xyz".into(), bytes: sheet.into_bytes() };
+    let flat = Input::new("sheet.xyz", sheet.into_bytes());
     let e = convert(&[flat], &opts, &mut NoProgress).unwrap_err();
     assert!(matches!(e, ConvertError::Reconstruct(ReconstructError::Flat { points: 400, .. })), "{e:?}");
-    assert!(e.to_string().contains("method terrain"), "{e}");
+    assert!(e.to_string().contains("`method` setting to terrain"), "{e}");
     // The option travels in the page's URL vocabulary.
     let text = toml::to_string(&opts).unwrap();
     assert!(text.contains("method = \"closed\""), "{text}");

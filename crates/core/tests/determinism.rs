@@ -18,8 +18,7 @@ fn run(threads: usize, input: &Input) -> (Vec<u8>, Vec<u8>) {
 #[test]
 fn output_does_not_depend_on_the_thread_count() {
     // Large enough that every parallel stage splits its work into several chunks.
-    let input =
-        Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 110, ..Default::default() }) };
+    let input = Input::new("demo.xyz", pit(&PitOptions { grid: 110, ..Default::default() }));
     let one = run(1, &input);
     for threads in [2, 3, 8] {
         let other = run(threads, &input);
@@ -34,7 +33,7 @@ fn the_closed_path_does_not_depend_on_the_thread_count() {
     use quarry_core::demo::{TunnelOptions, tunnel_points};
     let n = quarry_core::reconstruct::delaunay3::Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS + 5_000;
     let t = tunnel_points(&TunnelOptions::with_points(n));
-    let input = Input { name: "tunnels.xyz".into(), bytes: t.to_xyz() };
+    let input = Input::new("tunnels.xyz", t.to_xyz());
     let one = run(1, &input);
     let three = run(3, &input);
     assert!(one.0 == three.0, "closed map differs at 3 threads");

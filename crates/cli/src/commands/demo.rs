@@ -1,9 +1,10 @@
-//! `demo`: the built-in generators as ASCII point files (fixtures, benchmarks): the
-//! benched pit, or the tunnel network with its exact volume and area.
+//! `demo`: the built-in generators (fixtures, benchmarks): the benched pit as an ASCII
+//! point file, or LAS/LAZ when the output is named so; or the tunnel network with its
+//! exact volume and area.
 
 use crate::files::Output;
 use crate::status::Status;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::demo::{self, PitOptions, TunnelOptions};
 use std::path::PathBuf;
@@ -38,7 +39,8 @@ pub struct Demo {
     /// Seed of the jitter (and noise).
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// The point file to write (default: stdout).
+    /// The point file to write (default: stdout): `x y z` text, or LAS / LAZ when it
+    /// ends in `.las` / `.laz` (its ground points: the pit's floor and berms are class 2).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
 }
@@ -53,7 +55,27 @@ impl Demo {
         match self.kind {
             DemoKind::Pit => {
                 let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
-                out.write(&demo::pit(&opts))?;
+                let ext = out.path().and_then(|p| p.extension()).map(|e| e.to_ascii_lowercase());
+                match ext.as_ref().and_then(|e| e.to_str()) {
+                    Some(kind @ ("las" | "laz")) => {
+                        let pts = demo::pit_points(&opts);
+                        // Level ground (floor and berms: a flat neighbourhood) is class 2.
+                        let z0 = opts.origin[2];
+                        let class: Vec<u8> = pts
+                            .iter()
+                            .map(|p| {
+                                let z = p.z - z0;
+                                let on_level =
+                                    (z / opts.bench_height - (z / opts.bench_height).round()).abs() < 0.02;
+                                if on_level { 2 } else { 1 }
+                            })
+                            .collect();
+                        let bytes =
+                            demo::las(&pts, &class, kind == "laz").context("cannot compress the points")?;
+                        out.write(&bytes)?;
+                    }
+                    _ => out.write(&demo::pit(&opts))?,
+                }
                 status.line(format_args!("{} contains {} points", out.name(), opts.grid * opts.grid));
             }
             DemoKind::Tunnels => {

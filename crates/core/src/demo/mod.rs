@@ -11,7 +11,7 @@ mod pit;
 mod tunnels;
 mod union;
 
-pub use pit::{PitOptions, pit, pit_points};
+pub use pit::{PitOptions, las, pit, pit_points};
 pub use tunnels::{
     Node, NodeKind, Segment, SegmentKind, TunnelLayout, TunnelOptions, Tunnels, tunnel_points, tunnels,
 };

@@ -25,12 +25,12 @@ pub enum ReconstructError {
     /// Every point lies on one line in plan view.
     #[error("all {0} points lie on one line in plan view: nothing to triangulate")]
     Collinear(usize),
-    /// Faces were asked to be kept but the input has none.
-    #[error("the input has no faces to keep: use the Delaunay mesh (--mesh delaunay)")]
+    /// Faces were asked to be kept (the setting `mesh` is `keep`) but the input has none.
+    #[error("the input has no faces to keep, only points (mesh: keep)")]
     NoFaces,
     /// Every point lies in one plane: no volume to enclose.
     #[error(
-        "all {points} points lie in one plane (normal {:.3}, {:.3}, {:.3}): a closed surface needs points around a volume; mesh them as terrain (method terrain)",
+        "all {points} points lie in one plane (normal {:.3}, {:.3}, {:.3}): a closed surface needs points around a volume; mesh them as terrain (set the `method` setting to terrain)",
         normal[0], normal[1], normal[2]
     )]
     Flat {

@@ -123,7 +123,7 @@ fn flat_thin_and_repeated_inputs() {
         (0..400).map(|i| DVec3::new((i % 20) as f64, (i / 20) as f64 * 0.5, 3.0)).collect();
     let e = closed(&sheet, &ClosedOptions::default()).unwrap_err();
     assert!(matches!(e, ReconstructError::Flat { points: 400, .. }), "{e:?}");
-    assert!(e.to_string().contains("method terrain"), "{e}");
+    assert!(e.to_string().contains("`method` setting to terrain"), "{e}");
     let line: Vec<DVec3> = (0..30).map(|i| DVec3::new(1.0, 2.0, 3.0) * i as f64).collect();
     assert_eq!(closed(&line, &ClosedOptions::default()).unwrap_err(), ReconstructError::Collinear(30));
     let few = vec![DVec3::ZERO, DVec3::ZERO, DVec3::X];
