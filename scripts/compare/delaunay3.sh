@@ -41,7 +41,7 @@ if [ "${CLOSED:-0}" = 1 ]; then
   echo
   for n in 6813 200000; do
     f="$OUT/tunnels_$n.xyz"
-    [ -s "$f" ] || cargo run -q --release -p quarry -- demo tunnels --points "$n" -o "$f" 2>/dev/null
+    [ -s "$f" ] || cargo run -q --release -p quarry -- demo --shape tunnels --points "$n" -o "$f" 2>/dev/null
     for r in $(seq "$RUNS"); do
       "$EX/closed" "$f" | sed -n 1p | sed "s/^/$n q /" | tee -a "$log"
       "$OUT/cgal_peer" afsr "$f" | sed "s/^/$n afsr /" | tee -a "$log"

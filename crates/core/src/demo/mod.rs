@@ -8,10 +8,14 @@
 //!   enclosed volume and surface area.
 
 mod pit;
+mod room;
+mod shapes;
 mod tunnels;
 mod union;
 
 pub use pit::{PitOptions, las, pit, pit_points};
+pub use room::{RoomOptions, room};
+pub use shapes::{ChannelOptions, RidgeOptions, channel, ridge};
 pub use tunnels::{
     Node, NodeKind, Segment, SegmentKind, TunnelLayout, TunnelOptions, Tunnels, tunnel_points, tunnels,
 };
