@@ -234,9 +234,13 @@ fn tunnels_mesh_closed_by_auto_and_verbosity_adds_detail() {
     assert!(log.contains("tss2map - solid ") && log.contains("tss2map - total "), "{log}");
     let level = std::fs::read_to_string(&map).expect("map");
     assert_eq!(level.matches("info_player_start").count(), 1);
-    // convert takes the same choice; forcing terrain is obeyed and said.
-    let log = ok(&["convert", "--method", "terrain", "-o", s(&map), s(&xyz)]);
-    assert!(log.contains("convert - Meshing with method terrain\n"), "{log}");
+    // convert takes the same choice; forcing terrain is obeyed and said (its level
+    // would be refused for overlap: a height field over tunnels folds on itself).
+    let log = ok(&["convert", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("convert - Meshing with method closed (auto: "), "{log}");
+    assert!(log.contains("no leak"), "{log}");
+    let log = ok(&["points2tss", "--method", "terrain", "-o", s(&tss), s(&xyz)]);
+    assert!(log.contains("points2tss - Meshing with method terrain\n"), "{log}");
     let log = ok(&["-v", "dxf2points", "-o", s(&dir.join("t.points")), s(&xyz)]);
     assert!(log.contains("dxf2points - 1 data sets combined, origin ("), "{log}");
 }
