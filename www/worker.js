@@ -9,13 +9,17 @@
 //                 {type: 'done', id, result, files, torque}  (torque: a package follows)
 //                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
 // page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
+//                 {type: 'extras', id}  (after the package: the other downloads)
+// worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
 //                 {type: 'error', id, message, files, fatal, kind, setting?, change?, value?}
 //                   (kind 'settings': the setting named, as in the URL, is at fault; see
 //                   crates/web/src/worker.rs)
 //                 {type: 'fatal', message}            (the worker cannot start)
 
 let wasm = null;
+let exports = null; // the module's own exports (its memory: reported after each run)
 let pending = null; // {id, name}: the level of run `id` waits to be packed for Torque
+let lastRun = null; // {id, name}: the run whose products the worker keeps (for 'extras')
 
 async function load() {
   let build = 'single';
@@ -23,7 +27,7 @@ async function load() {
   if (self.crossOriginIsolated) {
     try {
       const mt = await import('./pkg-mt/quarry_web.js');
-      await mt.default();
+      exports = await mt.default();
       await mt.initThreadPool(Math.max(1, navigator.hardwareConcurrency || 2));
       wasm = mt;
       build = 'threads';
@@ -34,7 +38,7 @@ async function load() {
   }
   if (!wasm) {
     const st = await import('./pkg/quarry_web.js');
-    await st.default();
+    exports = await st.default();
     wasm = st;
   }
   postMessage({
@@ -60,6 +64,7 @@ function buffersOf(result) {
 
 function convert({ id, files, demo, options }) {
   pending = null;
+  lastRun = null;
   if (demo) {
     files = [{ name: 'demo-pit.xyz', bytes: wasm.demo(demo) }];
   }
@@ -88,10 +93,23 @@ function convert({ id, files, demo, options }) {
     if (fatal) close(); // The module may be broken after a trap: the page starts a new worker.
     return;
   }
-  postMessage({ type: 'done', id, result, files: names, torque }, buffersOf(result));
+  // The module's memory after the run (it never shrinks: flat over many runs means no leak).
+  const memory = exports?.memory?.buffer?.byteLength ?? 0;
+  postMessage({ type: 'done', id, result, files: names, torque, memory }, buffersOf(result));
   // Packed when the page asks, after it has shown the map: on a small machine the
   // packing would otherwise take the cores the page needs to show the results.
   pending = torque ? { id, name: options?.name ?? 'quarry' } : null;
+  lastRun = { id, name: options?.name ?? 'quarry' };
+}
+
+function extras({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const x = wasm.extras(lastRun.name);
+    postMessage({ type: 'extras', id, ...x }, [x.surface.buffer, x.points.buffer, x.zip.buffer]);
+  } catch (e) {
+    postMessage({ type: 'extras-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
 }
 
 function packTorque({ id }) {
@@ -115,4 +133,5 @@ self.onmessage = async (event) => {
   }
   if (msg?.type === 'convert') convert(msg);
   else if (msg?.type === 'torque') packTorque(msg);
+  else if (msg?.type === 'extras') extras(msg);
 };

@@ -6,7 +6,7 @@ use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Part, ReadError, ReadOptions};
-use crate::reconstruct::{self, MaxEdge, TerrainOptions};
+use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
@@ -64,6 +64,8 @@ pub struct ConvertOptions {
     pub side: SideChoice,
     /// Keep input faces or re-mesh.
     pub mesh: MeshSource,
+    /// How points are meshed: terrain (2.5D), closed (3D), or auto (decide from the points).
+    pub method: Method,
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
     /// Map units per file unit (metre); `None` picks one that fits the world.
@@ -106,6 +108,7 @@ impl Default for ConvertOptions {
             offset: Offset::default(),
             side: SideChoice::Auto,
             mesh: MeshSource::Auto,
+            method: Method::Auto,
             max_edge: MaxEdge::default(),
             scale: None,
             torque: true,
@@ -155,6 +158,10 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// How the points were meshed (`None`: the input's faces were kept).
+    pub method: Option<MethodChoice>,
+    /// Figures of the closed reconstruction, when it ran.
+    pub closed: Option<ClosedStats>,
     /// Offset overlap found and what handling did (lengths in file units).
     pub overlap: OverlapReport,
     /// The exterior medial balls, with `precalc` (file units).
@@ -196,6 +203,62 @@ pub struct InputStats {
     pub residual_max: f64,
     /// Points of this input in no face of the surface.
     pub unused: usize,
+}
+
+/// Figures of the closed reconstruction (see [`ClosedReport`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ClosedStats {
+    /// Finite Delaunay tetrahedra.
+    pub tets: usize,
+    /// Tetrahedra inside the surface.
+    pub inside: usize,
+    /// Closed surfaces (connected pieces).
+    pub surfaces: usize,
+    /// Their total genus (handles: loops through the workings).
+    pub genus: usize,
+    /// Enclosed volume, file units cubed.
+    pub volume: f64,
+    /// Samples left off the surface (thin sampling or noise).
+    pub unused_samples: usize,
+    /// Large triangles spanning thinly sampled gaps.
+    pub bridging_triangles: usize,
+    /// Small detached pieces dropped.
+    pub islands: usize,
+    /// Small enclosed pockets filled.
+    pub bubbles: usize,
+    /// Vertices whose umbrella was mended into a disk.
+    pub mended: usize,
+}
+
+impl ClosedStats {
+    /// The figures of a report and the surface's volume.
+    pub fn from_report(r: &ClosedReport, volume: f64) -> ClosedStats {
+        ClosedStats {
+            tets: r.tets,
+            inside: r.inside,
+            surfaces: r.surfaces,
+            genus: r.genus,
+            volume,
+            unused_samples: r.unused_samples(),
+            bridging_triangles: r.bridging_triangles(),
+            islands: r.islands,
+            bubbles: r.bubbles,
+            mended: r.mended.0,
+        }
+    }
+}
+
+/// What [`surface`] made.
+#[derive(Clone, Debug)]
+pub struct Surfaced {
+    /// The combined cloud.
+    pub cloud: cloud::Cloud,
+    /// The oriented surface (closed surfaces: normals out).
+    pub mesh: Mesh,
+    /// How the points were meshed (`None`: the input's faces were kept).
+    pub method: Option<MethodChoice>,
+    /// The closed reconstruction's report, when it ran.
+    pub closed: Option<ClosedReport>,
 }
 
 /// What [`convert`] makes.
@@ -292,6 +355,9 @@ impl ConvertError {
             ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
             ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
                 ("mesh", Change::Use("delaunay"))
+            }
+            ConvertError::Reconstruct(reconstruct::ReconstructError::Flat { .. }) => {
+                ("method", Change::Use("terrain"))
             }
             _ => return None,
         };
@@ -466,18 +532,21 @@ pub fn read_inputs(
     Ok((surveys, stats))
 }
 
-/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Inputs
-/// that do not overlap in plan view, and inputs whose points the 2.5D re-mesh leaves
-/// out, are reported by name.
+/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Points
+/// are meshed by [`ConvertOptions::method`]: terrain (2.5D Delaunay), closed (3D
+/// Delaunay and the crust), or auto, which decides from the points ([`MethodChoice`]
+/// says what it chose and why). Inputs that do not overlap in plan view, and inputs
+/// whose points the 2.5D re-mesh leaves out, are reported by name.
 ///
 /// # Errors
-/// When there are too few points or no faces where faces were asked for.
+/// When there are too few points, points that enclose no volume for the closed
+/// method, or no faces where faces were asked for.
 pub fn surface(
     surveys: &[Survey],
     opts: &ConvertOptions,
     progress: &mut dyn Progress,
     warnings: &mut Vec<Warning>,
-) -> Result<(cloud::Cloud, Mesh), ConvertError> {
+) -> Result<Surfaced, ConvertError> {
     progress.report(Stage::Cloud, 0.0);
     let all_have_faces = !surveys.is_empty() && surveys.iter().all(|s| !s.triangles.is_empty());
     let keep = match opts.mesh {
@@ -494,16 +563,26 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Reconstruct, 0.0);
+    let (mut method, mut closed) = (None, None);
     let raw = if keep {
         if cloud.triangles.is_empty() {
             return Err(reconstruct::ReconstructError::NoFaces.into());
         }
         Mesh::new(cloud.points.clone(), cloud.triangles.clone())
     } else {
-        let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
-        let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
-        warnings.extend(w);
-        m
+        let choice = MethodChoice::new(opts.method, &cloud.points);
+        method = Some(choice);
+        if choice.method == Method::Closed {
+            let (m, report, w) = reconstruct::closed(&cloud.points, &ClosedOptions::default())?;
+            warnings.extend(w);
+            closed = Some(report);
+            m
+        } else {
+            let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
+            let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
+            warnings.extend(w);
+            m
+        }
     };
     progress.report(Stage::Reconstruct, 1.0);
     check(progress)?;
@@ -511,11 +590,11 @@ pub fn surface(
     progress.report(Stage::Repair, 0.0);
     let (oriented, w) = mesh::repair(raw);
     warnings.extend(w);
-    if !keep {
+    if !keep && closed.is_none() {
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok((cloud, oriented))
+    Ok(Surfaced { cloud, mesh: oriented, method, closed })
 }
 
 /// The whole path.
@@ -540,7 +619,7 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let (cloud, surface) = surface(&surveys, opts, progress, &mut warnings)?;
+    let Surfaced { cloud, mesh: surface, method, closed } = surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
     }
@@ -595,6 +674,8 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        method,
+        closed: closed.as_ref().map(|r| ClosedStats::from_report(r, surface.signed_volume())),
         overlap: built.overlap,
         precalc: built.precalc,
         leaked: leak.is_some(),
