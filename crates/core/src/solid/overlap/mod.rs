@@ -101,14 +101,17 @@ pub mod serde_choice {
         s.serialize_str(choice_name(*h))
     }
 
+    /// The words taken, in the order a form lists them.
+    pub const WORDS: [&str; 5] = ["none", "deform", "dynamicoffset", "merge", "any"];
+
     /// From `none`, a handler's name, or `null`.
     ///
     /// # Errors
-    /// A word that names no handler.
+    /// A word that names no handler (serde's "unknown variant", listing [`WORDS`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<OverlapHandler>, D::Error> {
         match Option::<String>::deserialize(d)? {
             None => Ok(None),
-            Some(s) => parse_choice(&s).map_err(serde::de::Error::custom),
+            Some(s) => parse_choice(&s).map_err(|_| serde::de::Error::unknown_variant(&s, &WORDS)),
         }
     }
 }

@@ -245,6 +245,17 @@ fn none_and_the_handlers_parse_and_the_default_is_any() {
     assert!(parse_choice("smooth").is_err());
     assert_eq!(OverlapOptions::default().handler, Some(OverlapHandler::Any));
     assert_eq!(crate::pipeline::ConvertOptions::default().overlap, Some(OverlapHandler::Any));
+    // In the URL: "none" or a handler's name; an unknown word lists them (the page's form
+    // reads its choices from that).
+    let word = |w: &str| {
+        toml::from_str::<crate::pipeline::ConvertOptions>(&format!("overlap = \"{w}\"")).map(|o| o.overlap)
+    };
+    assert_eq!(word("none").unwrap(), None);
+    assert_eq!(word("merge").unwrap(), Some(OverlapHandler::Merge));
+    let text = toml::to_string(&crate::pipeline::ConvertOptions::default()).unwrap();
+    assert!(text.contains("overlap = \"any\""), "{text}");
+    let e = word("?").unwrap_err().to_string();
+    assert!(e.contains("expected one of `none`, `deform`, `dynamicoffset`, `merge`, `any`"), "{e}");
 }
 
 /// Two parallel patches `gap` apart (file units), prisms `offset` deep, at 32 map
