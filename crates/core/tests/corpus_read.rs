@@ -15,6 +15,10 @@ use std::time::{Duration, Instant};
 use quarry_core::read::{self, Format, ReadOptions, dxf, obj, ply, points, stl};
 use quarry_core::{DVec3, Survey};
 
+mod common;
+
+use common::mutate::{Rng, mutate};
+
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
 
 /// The corpus file `rel` (e.g. `dxf/x.dxf`), or `None` (after saying so) when the
@@ -542,133 +546,6 @@ fn same_bytes_same_survey() {
 
 // ---------------------------------------------------------------- robustness
 
-/// splitmix64: a tiny seeded generator, so every run mutates the same way.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        if n == 0 { 0 } else { (self.next() % n as u64) as usize }
-    }
-}
-
-/// Byte ranges of the lines of `b` (without their `\n`).
-fn lines(b: &[u8]) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    let mut start = 0;
-    for (i, &c) in b.iter().enumerate() {
-        if c == b'\n' {
-            out.push((start, i));
-            start = i + 1;
-        }
-    }
-    if start < b.len() {
-        out.push((start, b.len()));
-    }
-    out
-}
-
-const NASTY: &[&[u8]] = &[
-    b"NaN",
-    b"nan",
-    b"inf",
-    b"-inf",
-    b"1e308",
-    b"-1e400",
-    b"99999999999999999999999",
-    b"-2147483649",
-    b"4294967296",
-    b"0",
-    b"-1",
-    b"32767",
-    b"",
-    b"\0",
-    b"\xff\xfe",
-    b"0\nSECTION\n2\nENTITIES",
-    b"0\nINSERT\n2\nX\n70\n30000\n71\n30000",
-    b"0\nPOLYLINE\n70\n16\n71\n30000\n72\n30000",
-    b"0\nBLOCK\n2\nX\n0\nINSERT\n2\nX\n0\nENDBLK",
-    b"element vertex 4294967295",
-    b"property list uint uint vertex_indices",
-    b"f 1 2 -99999",
-    b"outer loop",
-];
-
-/// One deterministic mutation of `base`.
-fn mutate(base: &[u8], rng: &mut Rng) -> Vec<u8> {
-    let mut b = base.to_vec();
-    let ls = lines(&b);
-    match rng.below(9) {
-        0 => b.truncate(rng.below(b.len() + 1)),
-        1 => {
-            for _ in 0..1 + rng.below(8) {
-                if !b.is_empty() {
-                    let i = rng.below(b.len());
-                    b[i] ^= 1 << rng.below(8);
-                }
-            }
-        }
-        2 if !ls.is_empty() => {
-            let (s, e) = ls[rng.below(ls.len())];
-            b.drain(s..(e + 1).min(b.len()));
-        }
-        3 if !ls.is_empty() => {
-            let (s, e) = ls[rng.below(ls.len())];
-            let line = b[s..(e + 1).min(b.len())].to_vec();
-            for _ in 0..1 + rng.below(3) {
-                b.splice(s..s, line.iter().copied());
-            }
-        }
-        4 | 5 if !ls.is_empty() => {
-            // Replace a line with something nasty.
-            let (s, e) = ls[rng.below(ls.len())];
-            let nasty = NASTY[rng.below(NASTY.len())];
-            b.splice(s..e, nasty.iter().copied());
-        }
-        6 => {
-            // A very long line.
-            let at = ls.get(rng.below(ls.len() + 1)).map_or(b.len(), |l| l.0);
-            let fill = b"9x .\t"[rng.below(5)];
-            let long = vec![fill; 50_000 + rng.below(100_000)];
-            b.splice(at..at, long.into_iter().chain(*b"\n"));
-        }
-        7 if ls.len() >= 2 => {
-            // Swap two lines.
-            let (i, j) = (rng.below(ls.len()), rng.below(ls.len()));
-            let (a, c) = (ls[i.min(j)], ls[i.max(j)]);
-            if a != c {
-                let mut out = b[..a.0].to_vec();
-                out.extend_from_slice(&b[c.0..c.1]);
-                out.extend_from_slice(&b[a.1..c.0]);
-                out.extend_from_slice(&b[a.0..a.1]);
-                out.extend_from_slice(&b[c.1..]);
-                b = out;
-            }
-        }
-        _ => {
-            // Overwrite a few bytes with random ones (binary formats).
-            let n = 1 + rng.below(8);
-            let at = rng.below(b.len() + 1);
-            for k in 0..n {
-                let v = (rng.next() & 0xff) as u8;
-                if at + k < b.len() {
-                    b[at + k] = v;
-                } else {
-                    b.push(v);
-                }
-            }
-        }
-    }
-    b
-}
-
 type Reader = fn(&str, &[u8]) -> Result<Survey, read::ReadError>;
 
 /// Every reader on `bytes` (the named format first): returns a failure description.
@@ -710,16 +587,7 @@ fn try_all(name: &str, bytes: &[u8], all: bool) -> Option<String> {
 
 /// Inline samples of every format (small, so they run in full).
 fn samples() -> Vec<(String, Vec<u8>)> {
-    let dxf = "0\nSECTION\n2\nBLOCKS\n0\nBLOCK\n2\nB\n10\n1\n20\n1\n30\n0\n0\n3DFACE\n10\n0\n20\n0\n30\n0\n\
-               11\n1\n21\n0\n31\n0\n12\n1\n22\n1\n32\n0\n13\n0\n23\n1\n33\n1\n0\nINSERT\n2\nC\n0\nENDBLK\n\
-               0\nBLOCK\n2\nC\n0\nLINE\n10\n0\n11\n1\n0\nENDBLK\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n\
-               0\nINSERT\n2\nB\n10\n5\n20\n5\n41\n2\n50\n30\n70\n3\n71\n2\n44\n10\n45\n10\n210\n0\n220\n1\n230\n1\n\
-               0\nPOLYLINE\n66\n1\n70\n64\n0\nVERTEX\n10\n0\n70\n192\n0\nVERTEX\n10\n1\n70\n192\n0\nVERTEX\n20\n1\n70\n192\n\
-               0\nVERTEX\n70\n128\n71\n1\n72\n-2\n73\n3\n0\nSEQEND\n\
-               0\nPOLYLINE\n66\n1\n70\n16\n71\n2\n72\n2\n0\nVERTEX\n10\n0\n0\nVERTEX\n10\n1\n0\nVERTEX\n20\n1\n0\nVERTEX\n10\n1\n20\n1\n0\nSEQEND\n\
-               0\nLWPOLYLINE\n100\nAcDbPolyline\n90\n2\n38\n3\n10\n1\n20\n2\n10\n3\n20\n4\n\
-               0\nMESH\n100\nAcDbSubDMesh\n92\n3\n10\n0\n20\n0\n30\n0\n10\n1\n20\n0\n30\n0\n10\n0\n20\n1\n30\n0\n93\n4\n90\n3\n90\n0\n90\n1\n90\n2\n\
-               0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nCIRCLE\n10\n0\n40\n1\n0\nENDSEC\n0\nEOF\n";
+    let dxf = common::ENTITIES_DXF;
     let verts = [
         DVec3::new(0.0, 0.0, 0.0),
         DVec3::new(1.0, 0.0, 0.0),

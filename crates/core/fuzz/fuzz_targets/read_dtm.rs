@@ -1,23 +1,11 @@
-//! Fuzz target: arbitrary bytes as a Surpac DTM and its string file (split at the position the
-//! first two bytes give), through `read_set`. Any panic, hang or out-of-memory is a bug: keep the crashing
-//! input as a named regression test beside the reader.
+//! Fuzz target `read_dtm`: arbitrary bytes through one reader (see the body for which).
+//! The body lives in `../bodies.rs`, which the stable smoke run
+//! (`crates/core/tests/fuzz_smoke.rs`) runs on every `cargo test`. Any panic, hang or
+//! out-of-memory is a bug: keep the crashing input as a named regression test.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use quarry_core::read::{ReadOptions, read_set};
+#[allow(dead_code)] // each binary uses one body
+#[path = "../bodies.rs"]
+mod bodies;
 
-fuzz_target!(|data: &[u8]| {
-    let Some((head, rest)) = data.split_at_checked(2) else {
-        return;
-    };
-    let at = usize::from(u16::from_le_bytes([head[0], head[1]])).min(rest.len());
-    let (dtm, strings) = rest.split_at(at);
-    if let Ok(set) = read_set(&[("fuzz.dtm", dtm), ("fuzz.str", strings)], &ReadOptions::default()) {
-        for (_, survey) in set {
-            // What a reader returns is well formed.
-            let n = survey.vertices.len();
-            assert!(survey.triangles.iter().flatten().all(|&i| (i as usize) < n));
-            assert!(survey.vertices.iter().all(|v| v.is_finite()));
-        }
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| bodies::read_dtm(data));

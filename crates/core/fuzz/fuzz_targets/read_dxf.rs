@@ -1,18 +1,11 @@
-//! Fuzz target: arbitrary bytes through the dxf reader (via `read::read` with the
-//! format forced). Any panic, hang or out-of-memory is a bug: keep the crashing input
-//! as a named regression test beside the reader.
+//! Fuzz target `read_dxf`: arbitrary bytes through one reader (see the body for which).
+//! The body lives in `../bodies.rs`, which the stable smoke run
+//! (`crates/core/tests/fuzz_smoke.rs`) runs on every `cargo test`. Any panic, hang or
+//! out-of-memory is a bug: keep the crashing input as a named regression test.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use quarry_core::read::{Format, ReadOptions, read};
+#[allow(dead_code)] // each binary uses one body
+#[path = "../bodies.rs"]
+mod bodies;
 
-fuzz_target!(|data: &[u8]| {
-    let mut opts = ReadOptions::default();
-    opts.format = Some(Format::Dxf);
-    if let Ok(survey) = read("fuzz.dxf", data, &opts) {
-        // What a reader returns is well formed.
-        let n = survey.vertices.len();
-        assert!(survey.triangles.iter().flatten().all(|&i| (i as usize) < n));
-        assert!(survey.vertices.iter().all(|v| v.is_finite()));
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| bodies::read_dxf(data));

@@ -8,6 +8,21 @@
 use quarry_core::DVec3;
 
 pub mod broken;
+pub mod mutate;
+
+/// A DXF of blocks (nested, one unused), an INSERT with scale, rotation, array and
+/// extrusion, a polyface mesh with invisible edges, a polygon mesh, LWPOLYLINE, MESH,
+/// POINT and CIRCLE.
+pub const ENTITIES_DXF: &str = "0\nSECTION\n2\nBLOCKS\n0\nBLOCK\n2\nB\n10\n1\n20\n1\n30\n0\n0\n3DFACE\n10\n0\n20\n0\n30\n0\n\
+    11\n1\n21\n0\n31\n0\n12\n1\n22\n1\n32\n0\n13\n0\n23\n1\n33\n1\n0\nINSERT\n2\nC\n0\nENDBLK\n\
+    0\nBLOCK\n2\nC\n0\nLINE\n10\n0\n11\n1\n0\nENDBLK\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n\
+    0\nINSERT\n2\nB\n10\n5\n20\n5\n41\n2\n50\n30\n70\n3\n71\n2\n44\n10\n45\n10\n210\n0\n220\n1\n230\n1\n\
+    0\nPOLYLINE\n66\n1\n70\n64\n0\nVERTEX\n10\n0\n70\n192\n0\nVERTEX\n10\n1\n70\n192\n0\nVERTEX\n20\n1\n70\n192\n\
+    0\nVERTEX\n70\n128\n71\n1\n72\n-2\n73\n3\n0\nSEQEND\n\
+    0\nPOLYLINE\n66\n1\n70\n16\n71\n2\n72\n2\n0\nVERTEX\n10\n0\n0\nVERTEX\n10\n1\n0\nVERTEX\n20\n1\n0\nVERTEX\n10\n1\n20\n1\n0\nSEQEND\n\
+    0\nLWPOLYLINE\n100\nAcDbPolyline\n90\n2\n38\n3\n10\n1\n20\n2\n10\n3\n20\n4\n\
+    0\nMESH\n100\nAcDbSubDMesh\n92\n3\n10\n0\n20\n0\n30\n0\n10\n1\n20\n0\n30\n0\n10\n0\n20\n1\n30\n0\n93\n4\n90\n3\n90\n0\n90\n1\n90\n2\n\
+    0\nPOINT\n10\n1\n20\n2\n30\n3\n0\nCIRCLE\n10\n0\n40\n1\n0\nENDSEC\n0\nEOF\n";
 
 /// A curved wall of `n` x `n` quads on UTM-sized coordinates: (vertices, triangles).
 pub fn wall(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
