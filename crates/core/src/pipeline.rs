@@ -4,7 +4,7 @@ use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
-use crate::read::{self, Part, ReadError, ReadOptions};
+use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::{self, MaxEdge, TerrainOptions};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
@@ -314,10 +314,37 @@ pub fn plan(inputs: &[Input], opts: &ConvertOptions) -> Result<(Vec<Part>, ReadO
     }
     let files: Vec<(&str, &[u8])> = inputs.iter().map(|i| (i.name.as_str(), i.bytes.as_slice())).collect();
     let mut ropts = opts.read.clone();
-    if let Some(b) = point_budget(inputs, opts) {
+    if let (Some(b), Some(limit)) = (point_budget(inputs, opts), opts.memory_limit) {
         ropts.max_points = Some(ropts.max_points.map_or(b, |m| m.min(b)));
+        // Point clouds whose headers give their size are refused before a point is read
+        // (all classes: the header does not say how many points are ground).
+        let every = u64::from(ropts.thin.max(1));
+        let (names, points) = inputs
+            .iter()
+            .filter(|_| ropts.classes == Classes::All)
+            .filter(|i| ropts.format.unwrap_or_else(|| read::detect(&i.name, &i.bytes)) == Format::Las)
+            .filter_map(|i| Some((i.name.as_str(), read::las::header_points(&i.bytes)? / every)))
+            .fold((Vec::new(), 0u64), |(mut n, p), (name, k)| {
+                n.push(name);
+                (n, p.saturating_add(k))
+            });
+        if points > b {
+            return Err(too_big(&names, points, limit));
+        }
     }
     Ok((read::plan(&files, &ropts)?, ropts))
+}
+
+/// More points than the memory limit leaves room for, with the figures.
+fn too_big(names: &[&str], points: u64, limit: u64) -> ConvertError {
+    ConvertError::TooBig(format!(
+        "{}: {points} points need about {} to convert, more than the {} this conversion may use \
+         (the `memory_limit` setting): thin the clouds (the `thin` setting), keep ground points \
+         only (the `classes` setting) or convert them in parts",
+        names.join(", "),
+        gb(points.saturating_mul(ConvertOptions::BYTES_PER_POINT)),
+        gb(limit)
+    ))
 }
 
 /// Reads one part of [`plan`] and places it into the global frame by its registration
@@ -373,14 +400,7 @@ pub fn check_read(inputs: &[Input], surveys: &[Survey], opts: &ConvertOptions) -
     if let (Some(b), Some(limit)) = (point_budget(inputs, opts), opts.memory_limit)
         && points > b
     {
-        return Err(ConvertError::TooBig(format!(
-            "{}: {points} points need about {} to convert, more than the {} this conversion may use \
-             (the `memory_limit` setting): thin the clouds (the `thin` setting), keep ground points \
-             only (the `classes` setting) or convert them in parts",
-            names.join(", "),
-            gb(points * ConvertOptions::BYTES_PER_POINT),
-            gb(limit)
-        )));
+        return Err(too_big(&names, points, limit));
     }
     if points == 0 {
         let why: Vec<String> = surveys

@@ -58,6 +58,12 @@ struct Raw {
     compressed: bool,
 }
 
+/// The number of point records a LAS or LAZ header gives, read before any point (the
+/// pipeline's memory estimate); `None` when `bytes` do not start with a LAS header.
+pub fn header_points(bytes: &[u8]) -> Option<u64> {
+    check_header("", bytes).ok().map(|raw| raw.points)
+}
+
 /// Checks the public header block's counts and offsets before anything is allocated.
 fn check_header(name: &str, b: &[u8]) -> Result<Raw, ReadError> {
     if !b.starts_with(b"LASF") {
@@ -267,7 +273,9 @@ pub fn read(
     }
     let every = opts.thin.max(1) as u64;
     let estimate = n / every;
+    // Ground only: the header does not say how many are ground; counted after decoding.
     if let Some(max) = opts.max_points
+        && opts.classes == Classes::All
         && estimate > max
     {
         return Err(ReadError {
@@ -378,6 +386,11 @@ pub fn read(
                  classification filter left nothing; read all classes (the `classes` setting)"
             ),
         ));
+    }
+    if let Some(max) = opts.max_points
+        && vertices.len() as u64 > max
+    {
+        return Err(crate::read::too_many(name, vertices.len() as u64, max));
     }
     let counts = SurveyCounts { points: n as usize, left_out: left_out as usize, ..SurveyCounts::default() };
     let _ = raw.version;
