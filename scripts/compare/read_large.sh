@@ -12,7 +12,8 @@
 #
 # Env: RUNS (default 3; the peers on big.dxf run once, they take minutes), DXF_MB (200),
 # POINTS (10000000), WORK (scratch folder, default a fresh mktemp -d), PYTHON (python3),
-# KEEP=1 (keep the generated files). Peers are pip-installed into $WORK/venv.
+# KEEP=1 (keep the generated files), ONLY (a regular expression: time only the lines whose
+# label matches, e.g. ONLY=big.dxf). Peers are pip-installed into $WORK/venv.
 #
 # Each run is a fresh process under /usr/bin/time: wall seconds and peak resident
 # memory (maximum RSS) of the whole process, file bytes included. Quarry's line also
@@ -77,8 +78,8 @@ def write_dxf(path, faces_wanted):
     return count
 
 if not os.path.exists("big.dxf"):
-    # A 3DFACE record of 4 corners is about 290 bytes here.
-    print("big.dxf:", write_dxf("big.dxf", int(dxf_mb * 1e6 / 290)), "faces", file=sys.stderr)
+    # A 3DFACE record of 4 corners is about 187 bytes here (mid.dxf: 29.3 MB, 156,800).
+    print("big.dxf:", write_dxf("big.dxf", int(dxf_mb * 1e6 / 187)), "faces", file=sys.stderr)
 if not os.path.exists("mid.dxf"):
     print("mid.dxf:", write_dxf("mid.dxf", 157000), "faces", file=sys.stderr)
 n = int(math.sqrt(points)) + 1
@@ -108,6 +109,7 @@ median() { sort -n | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+
 run() {
   local label=$1 runs=$2 mb=$3; shift 3
   local t m
+  [[ -z "${ONLY:-}" || "$label" =~ $ONLY ]] || return 0
   : > times; : > mems
   for _ in $(seq "$runs"); do
     /usr/bin/time -f "%e %M" -o tm "$@" > out 2>/dev/null || { echo "$label: failed"; return; }

@@ -79,9 +79,11 @@ pub struct ConvertOptions {
 }
 
 impl ConvertOptions {
-    /// Bytes a conversion needs per input point, end to end (measured: see
-    /// docs/benchmarks.md, "Large files"), for [`ConvertOptions::memory_limit`].
-    pub const BYTES_PER_POINT: u64 = 1500;
+    /// Bytes a conversion needs per input point, end to end, for
+    /// [`ConvertOptions::memory_limit`]: `quarry convert` of demo pits peaks at 2,545 bytes
+    /// per point for 90,000 points and 2,550 for 490,000 (maximum RSS; about 1,360 of them
+    /// are the .map text), see docs/benchmarks.md, "Large files".
+    pub const BYTES_PER_POINT: u64 = 2600;
 }
 
 impl Default for ConvertOptions {

@@ -58,9 +58,9 @@ fn a_ten_million_point_las_is_refused_under_the_wasm_ceiling_before_it_is_read()
     };
     let m = e.to_string();
     assert!(matches!(e, ConvertError::TooBig(_)), "{e:?}");
-    // 10 M points x 1500 bytes = 15.0 GB against the 4.3 GB (4 GiB) ceiling.
+    // 10 M points x 2600 bytes = 26.0 GB against the 4.3 GB (4 GiB) ceiling.
     assert!(
-        m.starts_with("scan.las: 10000000 points need about 15.0 GB to convert, more than the 4.3 GB"),
+        m.starts_with("scan.las: 10000000 points need about 26.0 GB to convert, more than the 4.3 GB"),
         "{m}"
     );
     assert!(m.contains("`thin` setting"), "{m}");
@@ -69,15 +69,15 @@ fn a_ten_million_point_las_is_refused_under_the_wasm_ceiling_before_it_is_read()
 
 #[test]
 fn the_ceiling_counts_every_input() {
-    // Two clouds of 1.5 M points each: 4.5 GB together, more than 4 GiB.
-    let inputs = [Input::new("a.las", las_of(1_500_000)), Input::new("b.las", las_of(1_500_000))];
+    // Two clouds of 1 M points each: 5.2 GB together, more than 4 GiB.
+    let inputs = [Input::new("a.las", las_of(1_000_000)), Input::new("b.las", las_of(1_000_000))];
     let mut read = Furthest::default();
     let Err(e) = convert(&inputs, &options(WASM_CEILING), &mut read) else {
-        panic!("converted 3 M points under 4 GiB");
+        panic!("converted 2 M points under 4 GiB");
     };
-    assert!(e.to_string().starts_with("a.las, b.las: 3000000 points need about 4.5 GB"), "{e}");
+    assert!(e.to_string().starts_with("a.las, b.las: 2000000 points need about 5.2 GB"), "{e}");
     assert_eq!(read.0, 0.0);
-    // Thinned 1 in 1000 they fit: 3,000 points are read (all at one place: they become
+    // Thinned 1 in 1000 they fit: 2,000 points are read (all at one place: they become
     // one point, too few for a surface, which is said after reading).
     let mut o = options(WASM_CEILING);
     o.read.thin = 1000;
