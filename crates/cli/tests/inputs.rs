@@ -196,6 +196,28 @@ fn combined_data_sets_are_registered_by_frame_and_by_pairs() {
 }
 
 #[test]
+fn inputs_that_do_not_overlap_are_named_on_stderr() {
+    // A dense scan and, far from it, a coarse wall of faces: the re-mesh peels the wall off.
+    let dir = scratch("overlap");
+    let (scan, wall, map) = (dir.join("scan.xyz"), dir.join("pit-wall.dxf"), dir.join("both.map"));
+    ok(&["demo", "--grid", "60", "-o", s(&scan)]);
+    let (v, t) = surveys::wall_of(6, 60.0, 50.0);
+    std::fs::write(&wall, surveys::dxf(&v, &t)).expect("write");
+    let log = ok(&["convert", "-o", s(&map), s(&scan), "--combine", s(&wall)]);
+    let warning = |source: &str, words: &str| {
+        log.lines().any(|l| l.contains("WARNING") && l.contains(&format!("{source}: ")) && l.contains(words))
+    };
+    assert!(warning("scan.xyz", "pit-wall.dxf in plan view"), "{log}");
+    assert!(warning("pit-wall.dxf", "49 of its 49 points are in no face of the surface"), "{log}");
+    // In the words of the command line: flags, not settings.
+    assert!(
+        warning("pit-wall.dxf", "(set --mesh to keep) or allow longer border edges (--max-edge)"),
+        "{log}"
+    );
+    assert!(log.contains("its 72 faces were re-meshed"), "{log}");
+}
+
+#[test]
 fn broken_files_are_refused_naming_the_file_the_place_and_what_was_expected() {
     let root = scratch("broken");
     let mut failures = Vec::new();
