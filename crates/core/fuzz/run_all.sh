@@ -3,6 +3,9 @@
 # at nice 19; one summary line per target (wall minutes, total execs, crashes) on stdout,
 # libFuzzer's log in LOGS (default /tmp/quarry-fuzz-logs/NAME.log), crashes in artifacts/NAME/.
 #   crates/core/fuzz/run_all.sh [TARGET...]
+# PREBUILT=1 runs the binaries already built (`cargo fuzz build -O`) directly: `cargo fuzz
+# run` rebuilds quarry-core with the sanitizer (10-25 minutes on a loaded 2-core machine)
+# whenever a source file changed, and that time counts against the wall time.
 set -uo pipefail
 cd "$(dirname "$0")"
 SECONDS_EACH=${SECONDS_EACH:-660}
@@ -12,14 +15,19 @@ TOOLCHAIN=${TOOLCHAIN:-nightly-2026-05-20}
 mkdir -p "$LOGS"
 targets=("$@")
 [[ ${#targets[@]} -gt 0 ]] || mapfile -t targets < <(cargo "+$TOOLCHAIN" fuzz list)
-nice -n 19 cargo "+$TOOLCHAIN" fuzz build -O >&2 || exit 1
+[[ -n "${PREBUILT:-}" ]] || nice -n 19 cargo "+$TOOLCHAIN" fuzz build -O >&2 || exit 1
+BIN=target/x86_64-unknown-linux-gnu/release
 
 one() {
   local t=$1 start end
   mkdir -p "corpus/$t" "artifacts/$t"
   start=$(date +%s)
-  nice -n 19 cargo "+$TOOLCHAIN" fuzz run -O "$t" -- -max_total_time="$SECONDS_EACH" -timeout=20 \
-    -rss_limit_mb=3072 -print_final_stats=1 > "$LOGS/$t.log" 2>&1
+  local flags=(-max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=3072 -print_final_stats=1)
+  if [[ -n "${PREBUILT:-}" ]]; then
+    nice -n 19 "$BIN/$t" -artifact_prefix="artifacts/$t/" "${flags[@]}" "corpus/$t" > "$LOGS/$t.log" 2>&1
+  else
+    nice -n 19 cargo "+$TOOLCHAIN" fuzz run -O "$t" -- "${flags[@]}" > "$LOGS/$t.log" 2>&1
+  fi
   local rc=$?
   end=$(date +%s)
   local execs crashes secs
