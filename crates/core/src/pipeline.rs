@@ -80,9 +80,9 @@ pub struct ConvertOptions {
 
 impl ConvertOptions {
     /// Bytes a conversion needs per input point, end to end, for
-    /// [`ConvertOptions::memory_limit`]: `quarry convert` of demo pits peaks at 2,545 bytes
-    /// per point for 90,000 points and 2,550 for 490,000 (maximum RSS; about 1,360 of them
-    /// are the .map text), see docs/benchmarks.md, "Large files".
+    /// [`ConvertOptions::memory_limit`]: `quarry convert` of demo pits peaks at 2,606 bytes
+    /// per point for 90,000 points, 2,550 for 490,000 and 2,545 for 1,000,000 (maximum
+    /// RSS; about 1,360 of them are the .map text), see docs/benchmarks.md, "Large files".
     pub const BYTES_PER_POINT: u64 = 2600;
 }
 
