@@ -1,24 +1,46 @@
 //! `demo`: the built-in benched pit as an ASCII point file, or LAS/LAZ when the output
-//! is named so (fixtures, benchmarks).
+//! is named so (fixtures, benchmarks); the surfaces that provoke offset overlap as OBJ
+//! (a narrow channel, a sharp ridge); or a closed room, sealed or holed, for the leak
+//! search.
 
 use crate::files::Output;
 use crate::status::Status;
 use anyhow::{Context, Result};
-use clap::Args;
-use quarry_core::demo::{self, PitOptions};
+use clap::{Args, ValueEnum};
+use quarry_core::demo::{self, ChannelOptions, PitOptions, RidgeOptions, RoomOptions};
 use std::path::PathBuf;
+
+/// Which demo to write.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A benched open pit with a haul ramp, as `x y z` points.
+    Pit,
+    /// Two pits either side of a rock wall that thins to 0.4 m (OBJ surface): its
+    /// prisms overlap at offsets over 0.4.
+    Channel,
+    /// A knife-edge ridge 20 m high and 4 m wide at its foot (OBJ surface).
+    Ridge,
+    /// A closed 40 x 32 x 16 m room (OBJ surface, faces out: `tss2map --extrude`).
+    Room,
+    /// The room with a 2 m square missing from its +x wall: it leaks.
+    HoledRoom,
+}
 
 /// Write the built-in demo: a benched open pit with a haul ramp, as `x y z` points.
 #[derive(Args, Debug, Clone)]
 pub struct Demo {
-    /// Samples along each side of the survey area (grid x grid points).
+    /// Which demo.
+    #[arg(long, value_enum, default_value_t = Shape::Pit)]
+    pub shape: Shape,
+    /// Samples along each side of the survey area (grid x grid points; the pit).
     #[arg(long, value_name = "N", default_value_t = 120, value_parser = clap::value_parser!(u32).range(2..=4000))]
     pub grid: u32,
-    /// Seed of the jitter.
+    /// Seed of the jitter (the pit).
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// The point file to write (default: stdout): `x y z` text, or LAS / LAZ when it
-    /// ends in `.las` / `.laz` (its ground points: the pit's floor and berms are class 2).
+    /// The file to write (default: stdout). The pit: `x y z` text, or LAS / LAZ when it
+    /// ends in `.las` / `.laz` (its ground points: the pit's floor and berms are class 2);
+    /// the other shapes: OBJ.
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
 }
@@ -30,6 +52,26 @@ impl Demo {
     /// The output cannot be written.
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
+        let mesh = match self.shape {
+            Shape::Pit => return self.pit(&out, status),
+            Shape::Channel => demo::channel(&ChannelOptions::default()),
+            Shape::Ridge => demo::ridge(&RidgeOptions::default()),
+            Shape::Room => demo::room(&RoomOptions::default()),
+            Shape::HoledRoom => demo::room(&RoomOptions::holed()),
+        };
+        let comment = format!("Quarry demo: {:?} (metres)", self.shape).to_lowercase();
+        out.write(&crate::obj::write_mesh(&mesh.vertices, &mesh.triangles, &comment))?;
+        status.line(format_args!(
+            "{} contains {} points, {} faces",
+            out.name(),
+            mesh.vertices.len(),
+            mesh.triangles.len()
+        ));
+        Ok(())
+    }
+
+    /// The pit's points, as text or LAS / LAZ.
+    fn pit(&self, out: &Output, status: &Status) -> Result<()> {
         let opts = PitOptions { grid: self.grid as usize, seed: self.seed, ..PitOptions::default() };
         let ext = out.path().and_then(|p| p.extension()).map(|e| e.to_ascii_lowercase());
         match ext.as_ref().and_then(|e| e.to_str()) {

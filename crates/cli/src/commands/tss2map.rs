@@ -1,9 +1,12 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, ReadArgs, SolidArgs, companion_hint, explain, level_name, load, report_level};
+use super::{
+    Engine, ReadArgs, SolidArgs, failed, level_name, load, report_altered, report_leak, report_level,
+    report_overlap,
+};
 use crate::files::Output;
 use crate::status::Status;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions, MeshSource};
@@ -48,20 +51,19 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        self.solid.announce(status);
         self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
         status.done();
-        let products = run
-            .map_err(|e| match e {
-                e @ pipeline::ConvertError::Read(_) => companion_hint(e, &inputs),
-                e => explain(e, status.tool(), &name),
-            })
-            .with_context(|| format!("cannot convert {name}"))?;
+        let products = run.map_err(|e| failed(e, status.tool(), &name, &inputs))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
         status.warnings(&products.warnings);
-        report_level(status, stats, &products.level, stats.faces_read);
+        // Merging across a channel changes the faces: count those then extruded.
+        let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };
+        report_level(status, stats, &products.level, faces);
+        report_overlap(status, stats, self.solid.overlap);
         match (torque, &products.torque_zip) {
             (true, Some(zip)) => {
                 status.line(format_args!("Torque package of {} pieces", stats.torque_pieces));
@@ -69,7 +71,10 @@ impl Tss2Map {
             }
             _ => out.write(&products.map)?,
         }
+        // A leaking level is written (to look at with its .lin) but not reported complete.
+        report_leak(status, &products, &out)?;
         status.line(format_args!("{} is complete", out.name()));
+        report_altered(status, stats, &out.name());
         Ok(())
     }
 }
