@@ -14,8 +14,10 @@ import {
   fnv1a64,
   golden,
   nonBackgroundShare,
+  pageReady,
   server,
   settled,
+  startServer,
   viewHash,
 } from './lib.mjs';
 
@@ -104,15 +106,16 @@ test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
   const b = await browser();
   try {
     const { page } = b;
-    await page.goto(`${isolated.url}/?demo=pit`);
+    await page.goto(`${isolated.url}/?demo=pit&offset=@0.1&torque=1`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '14400');
     assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > 14400);
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'pit');
-    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque']) {
-      assert.ok(url.searchParams.has(key), `the URL keeps ${key}`);
-    }
+    // The settings the link named stay in it (even at their defaults); the others are
+    // at their defaults and left out.
+    for (const key of ['offset', 'torque']) assert.ok(url.searchParams.has(key), `the URL keeps ${key}`);
+    for (const key of ['side', 'mesh', 'max_edge', 'scale']) assert.ok(!url.searchParams.has(key), `no ${key} added`);
     // Whatever backend the page picked, the read-back of the view is drawn.
     const read = await page.evaluate(async () => {
       const v = window.quarry.viewer;
@@ -169,17 +172,69 @@ test('without cross-origin isolation the single-threaded build converts the same
   }
 });
 
-test('on a plain static host coi-serviceworker makes the page isolated (threads)', TIMEOUT, async (t) => {
-  if (!fs.existsSync(path.join(ROOT, 'coi-serviceworker.js'))) {
-    t.skip('coi-serviceworker.js not built (scripts/build-web.sh copies it)');
-    return;
-  }
+test("on a plain static host the page's service worker makes it isolated (threads)", TIMEOUT, async () => {
   const b = await browser();
   try {
     const { page } = b;
     await page.goto(`${plain.url}/?demo=pit&grid=40`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.match(await page.locator('#build').textContent(), /Threaded build/);
+    assert.equal(await page.evaluate(() => window.crossOriginIsolated), true);
+  } finally {
+    await b.close();
+  }
+});
+
+test('after one load the page works offline: the server gone, it reloads and converts', TIMEOUT, async () => {
+  const own = await startServer({ plain: true });
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${own.url}/?backend=webgl2&grid=40`);
+    // The first visit installs the worker and reloads once to be isolated: wait it out.
+    const controlled = () => window.crossOriginIsolated && navigator.serviceWorker.controller && document.documentElement.dataset.offline === 'ready';
+    for (let i = 0; ; i++) {
+      try {
+        await page.waitForFunction(controlled, null, { timeout: 5_000 });
+        break;
+      } catch (e) {
+        if (i >= 12) throw e;
+      }
+    }
+    await pageReady(page);
+    own.stop();
+    await new Promise((r) => setTimeout(r, 300));
+    await page.goto(`${own.url}/?backend=webgl2&grid=40&demo=pit&offset=@0.2`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '1600');
+    assert.match(await page.locator('#build').textContent(), /Threaded build/, 'offline, still isolated and threaded');
+    assert.equal(await page.locator('input[name=offset]').inputValue(), '@0.2', 'the link is read offline too');
+    const failed = await page.evaluate(() => fetch('/no-such-file').then((r) => r.status, () => 'failed'));
+    assert.equal(failed, 'failed', 'the server really is gone');
+  } finally {
+    await b.close();
+    own.stop();
+  }
+});
+
+test("fifty conversions in a row keep the worker's memory flat", TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2&grid=40`);
+    await pageReady(page);
+    const memory = [];
+    for (let i = 1; i <= 50; i++) {
+      await page.click('#demo');
+      await page.waitForFunction((n) => document.body.dataset.run === String(n) && document.body.dataset.state === 'done', i, { timeout: 30_000 });
+      // The Torque package and the other downloads of each run are made too.
+      await page.waitForFunction((n) => document.body.dataset.extras === String(n), i, { timeout: 30_000 });
+      memory.push(await page.evaluate(() => window.quarry.last.memory));
+    }
+    t.diagnostic(`worker memory: after run 5 ${memory[4]} B, after run 50 ${memory[49]} B`);
+    assert.ok(memory[4] > 0, 'the worker reports its memory');
+    assert.ok(memory[49] <= memory[4] * 1.1, `within 10% of the 5th run: ${memory[4]} -> ${memory[49]}`);
   } finally {
     await b.close();
   }

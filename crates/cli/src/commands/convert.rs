@@ -3,7 +3,7 @@
 
 use super::{
     MeshArgs, MeshChoice, ReadArgs, SolidArgs, contents, failed, load, registration_line, report_altered,
-    report_leak, report_level, report_overlap,
+    report_leak, report_level, report_method, report_overlap, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -77,7 +77,6 @@ impl Convert {
         self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
-        let elapsed = clock.total();
         status.done();
         let products = run.map_err(|e| failed(e, status.tool(), &names, &inputs))?;
         let s = &products.stats;
@@ -88,6 +87,7 @@ impl Convert {
             }
         }
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
+        report_method(status, s.method.as_ref(), s.closed.as_ref());
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", s.duplicates_removed));
@@ -110,10 +110,8 @@ impl Convert {
         if let Some(t) = &torque_out {
             status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));
         }
-        for (stage, time) in clock.times() {
-            status.line(format_args!("{:<12}{:>9.3} s", stage.name(), time.as_secs_f64()));
-        }
-        status.line(format_args!("{:<12}{:>9.3} s", "total", elapsed.as_secs_f64()));
+        report_times(status, &clock, 0);
+        status.verbose(3, format_args!("{s:?}"));
         Ok(())
     }
 }

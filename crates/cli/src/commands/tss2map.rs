@@ -2,7 +2,7 @@
 
 use super::{
     Engine, ReadArgs, SolidArgs, failed, level_name, load, report_altered, report_leak, report_level,
-    report_overlap,
+    report_overlap, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -75,6 +75,8 @@ impl Tss2Map {
         report_leak(status, &products, &out)?;
         status.line(format_args!("{} is complete", out.name()));
         report_altered(status, stats, &out.name());
+        report_times(status, &clock, 1);
+        status.verbose(3, format_args!("{stats:?}"));
         Ok(())
     }
 }
