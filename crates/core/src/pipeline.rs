@@ -53,6 +53,11 @@ pub struct ConvertOptions {
     pub torque: bool,
     /// Level name (file names inside the Torque package).
     pub name: String,
+    /// Which map2dif the Torque pieces are written for: `float` (TGE 1.5, four
+    /// decimals) or `integer` (early Torque, whole numbers within +-4096 a piece).
+    pub torque_profile: torque::TorqueProfile,
+    /// How the Torque pieces are stored in the zip: `stored` or `deflate`.
+    pub torque_compression: torque::Compression,
     /// Textures.
     pub map: MapOptions,
 }
@@ -67,6 +72,8 @@ impl Default for ConvertOptions {
             scale: None,
             torque: true,
             name: "quarry".into(),
+            torque_profile: torque::TorqueProfile::Float,
+            torque_compression: torque::Compression::Stored,
             map: MapOptions::default(),
         }
     }
@@ -105,6 +112,10 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// Brushes in the Torque pieces (wide prisms are cut into several).
+    pub torque_brushes: usize,
+    /// Prisms left out of the Torque package: map2dif would not build them as written.
+    pub torque_skipped: usize,
 }
 
 /// What [`convert`] makes.
@@ -250,14 +261,32 @@ pub fn convert(
     progress.report(Stage::Write, 0.0);
     let map = write::quake3::write_map(&built.level, &opts.map);
     progress.report(Stage::Write, 1.0);
-    let (torque_zip, torque_pieces) = if opts.torque {
+    let (torque_zip, torque_pieces, torque_brushes, torque_skipped) = if opts.torque {
         progress.report(Stage::Torque, 0.0);
-        let t = TorqueOptions { name: opts.name.clone(), ..TorqueOptions::default() };
+        let t = TorqueOptions {
+            name: opts.name.clone(),
+            profile: opts.torque_profile,
+            compression: opts.torque_compression,
+            ..TorqueOptions::default()
+        };
         let pkg = torque::write_package(&built.level, &t)?;
         progress.report(Stage::Torque, 1.0);
-        (Some(pkg.zip), pkg.pieces.len())
+        if let Some(&(first, flaw)) = pkg.skipped.first() {
+            warnings.push(Warning::new(
+                "torque",
+                format!(
+                    "{} of {} prisms left out of the Torque package (the first is brush {first}: {}); \
+                     map2dif would not build them as written",
+                    pkg.skipped.len(),
+                    built.prisms,
+                    flaw.describe()
+                ),
+            ));
+        }
+        let brushes = pkg.pieces.iter().map(|p| p.brushes).sum();
+        (Some(pkg.zip), pkg.pieces.len(), brushes, pkg.skipped.len())
     } else {
-        (None, 0)
+        (None, 0, 0, 0)
     };
 
     let bounds = Aabb::from_points(&surface.vertices);
@@ -277,6 +306,8 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        torque_brushes,
+        torque_skipped,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
 }

@@ -28,7 +28,7 @@ impl Default for MapOptions {
 }
 
 /// A level that cannot be written.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WriteError {
     /// One brush alone has more sides than the engine takes.
     #[error("brush {brush} has {planes} planes; Torque takes at most {max} a brush")]
@@ -40,6 +40,11 @@ pub enum WriteError {
         /// The engine's limit.
         max: usize,
     },
+    /// The integer profile's resolution is not usable.
+    #[error(
+        "the Torque integer resolution {0} must be a power of two from 1/64 to 1024 file units a map unit"
+    )]
+    Resolution(f64),
     /// The zip archive could not be built.
     #[error("could not build the Torque archive: {0}; please report this")]
     Archive(String),

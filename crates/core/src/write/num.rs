@@ -44,6 +44,23 @@ fn scaled(v: f64) -> i64 {
     }
 }
 
+/// The value that [`push_f64`] writes for `v`, as the reader of the text gets it back:
+/// `v` rounded to [`DECIMALS`] decimals (the nearest double to that decimal).
+/// `v` must satisfy `|v| <= FAST_LIMIT`.
+#[inline]
+pub fn written(v: f64) -> f64 {
+    // round(v * 10^4) is an integer below 2^53 here; dividing it by 10^4 is correctly
+    // rounded, as a decimal reader's result is.
+    scaled(v) as f64 / SCALE as f64
+}
+
+/// [`written`] up to one unit in the last place (a multiplication instead of the
+/// division): for models of the text that need its value, not its bits.
+#[inline]
+pub fn written_approx(v: f64) -> f64 {
+    scaled(v) as f64 * (1.0 / SCALE as f64)
+}
+
 /// Write the unsigned integer `n` (ASCII, no leading zeros) so that it ends just
 /// before `buf[end]`, returning the index of its first digit.
 #[inline]
@@ -241,6 +258,14 @@ mod tests {
             let std = std.trim_end_matches('0').trim_end_matches('.');
             let std = if std == "-0" { "0" } else { std };
             assert_eq!(s(v), std, "{v}");
+        }
+    }
+
+    #[test]
+    fn written_is_what_the_text_reads_back() {
+        for v in [0.0, -0.0, 1.23456, -1.23455, 4095.99996, -3.00005, 1e-9, 123.4] {
+            let text = s(v);
+            assert_eq!(written(v), text.parse::<f64>().unwrap(), "{v} -> {text}");
         }
     }
 

@@ -1,0 +1,482 @@
+//! One group of brushes as map2dif will read it: the written coordinates, the planes
+//! map2dif computes from them, each brush's corners, the pairs of brushes that must
+//! not share a piece, and the pieces (layers) that keep them apart, as text.
+
+use super::WORLD_UNIT;
+use super::pieces::TBrush;
+use super::pieces::{REACH, pull_in};
+use super::rules::{self, Eq, Flaw, MAX_LIGHTMAP, Table};
+use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
+use crate::geom::DVec3;
+use crate::solid::Surface;
+use crate::write::num::written_approx;
+
+/// How coordinates are written.
+#[derive(Clone, Copy, Debug)]
+pub struct Quantum {
+    /// File units per map unit, per axis.
+    pub resolution: DVec3,
+    /// Whole numbers (early Torque) or four decimals (TGE 1.5).
+    pub integer: bool,
+}
+
+impl Quantum {
+    /// The written (file) coordinates of a level point `q` (map units) in a piece
+    /// whose origin is `origin` (file units, whole).
+    #[inline]
+    pub fn file(&self, q: DVec3, origin: DVec3) -> DVec3 {
+        self.round(q * self.resolution - origin)
+    }
+}
+
+impl Quantum {
+    /// A file coordinate rounded as it is written.
+    #[inline]
+    pub fn round(&self, f: DVec3) -> DVec3 {
+        if self.integer {
+            f.round()
+        } else {
+            DVec3::new(written_approx(f.x), written_approx(f.y), written_approx(f.z))
+        }
+    }
+
+    /// The written points of a side ([`pull_in`] in map units, then rounded).
+    pub fn side(&self, p: [DVec3; 3], free: u64, origin: DVec3) -> [DVec3; 3] {
+        pull_in(p, free, REACH / self.resolution.max_element()).map(|x| self.file(x, origin))
+    }
+}
+
+/// The group as map2dif reads it: written points and planes side by side (brush `k`
+/// has sides `start[k]..start[k + 1]`), each brush's corners and flaw.
+struct Model {
+    points: Vec<[DVec3; 3]>,
+    eqs: Vec<Eq>,
+    /// Per side: its brush.
+    brush_of: Vec<u32>,
+    start: Vec<usize>,
+    flaws: Vec<Option<Flaw>>,
+    /// Corners of all brushes, with a bit per side each lies on; brush `k`'s are
+    /// `crange[k]` (a brush whose corners are computed again gets a new range).
+    cpts: Vec<DVec3>,
+    con: Vec<u64>,
+    crange: Vec<(u32, u32)>,
+    /// Per side: which of its points are not corners of the brush (a bit each).
+    free: Vec<u8>,
+    /// Per side: never drawn (`NULL`), so its plane may change.
+    hidden: Vec<bool>,
+    q: Quantum,
+    /// Largest written coordinate.
+    radius: f64,
+}
+
+impl Model {
+    /// The group written around `origin` (file units): points, map2dif's planes, each
+    /// brush's corners (selfClip) and flaw.
+    fn new(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum) -> Model {
+        let n = group.len();
+        let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
+        let mut m = Model {
+            points: Vec::with_capacity(sides),
+            eqs: Vec::with_capacity(sides),
+            brush_of: Vec::with_capacity(sides),
+            start: Vec::with_capacity(n + 1),
+            flaws: vec![None; n],
+            cpts: Vec::with_capacity(n * 6),
+            con: Vec::with_capacity(n * 6),
+            crange: vec![(0, 0); n],
+            free: Vec::with_capacity(sides),
+            hidden: Vec::with_capacity(sides),
+            q,
+            radius: 1.0,
+        };
+        for (k, &i) in group.iter().enumerate() {
+            m.start.push(m.points.len());
+            let b = &brushes[i as usize];
+            for (si, s) in b.sides.iter().enumerate() {
+                let f = (b.free >> (3 * si.min(20))) & 7;
+                let w = q.side(s.points, f, origin);
+                for p in &w {
+                    m.radius = m.radius.max(p.abs().max_element());
+                }
+                m.eqs.push(plane(&w, &mut m.flaws[k]));
+                m.points.push(w);
+                m.brush_of.push(k as u32);
+                m.free.push(f as u8);
+                m.hidden.push(s.surface != Surface::Visible);
+            }
+        }
+        m.start.push(m.points.len());
+        for k in 0..n {
+            if m.flaws[k].is_none()
+                && let Err(f) = m.recompute(k)
+            {
+                m.flaws[k] = Some(f);
+            }
+        }
+        m
+    }
+
+    /// Brush `k`'s corners from its current planes.
+    fn recompute(&mut self, k: usize) -> Result<(), Flaw> {
+        let at = self.cpts.len() as u32;
+        rules::corners(&self.eqs[self.start[k]..self.start[k + 1]], &mut self.cpts, &mut self.con)?;
+        self.crange[k] = (at, self.cpts.len() as u32 - at);
+        Ok(())
+    }
+
+    /// The corners of side `s`.
+    fn face(&self, s: usize) -> impl Iterator<Item = DVec3> + Clone + '_ {
+        let k = self.brush_of[s] as usize;
+        let bit = 1u64 << (s - self.start[k]);
+        let (a, len) = self.crange[k];
+        let r = a as usize..(a + len) as usize;
+        self.cpts[r.clone()].iter().zip(&self.con[r]).filter(move |(_, m)| *m & bit != 0).map(|(p, _)| *p)
+    }
+
+    /// How far the corners of side `s` are from plane `e`, at most.
+    fn off(&self, s: usize, e: &Eq) -> f64 {
+        self.face(s).map(|p| e.distance(p).abs()).fold(0.0, f64::max)
+    }
+
+    /// Write side `s` with `p`, keeping it only if its brush stays sound.
+    fn set_side(&mut self, s: usize, p: [DVec3; 3]) -> bool {
+        let k = self.brush_of[s] as usize;
+        let (old_p, old_e, old_r) = (self.points[s], self.eqs[s], self.crange[k]);
+        let mut flaw = None;
+        self.points[s] = p;
+        self.eqs[s] = plane(&p, &mut flaw);
+        if flaw.is_none() && self.recompute(k).is_ok() {
+            return true;
+        }
+        self.points[s] = old_p;
+        self.eqs[s] = old_e;
+        self.crange[k] = old_r;
+        false
+    }
+
+    /// Change hidden side `s` so it leaves the planes it conflicts with: a side through
+    /// an edge of its brush (one point off the corners) turns about that edge by
+    /// [`TURN`] (one way, then the other, further each attempt); any other moves
+    /// [`SHIFT`] out (or in). Kept only if the brush stays sound.
+    fn tweak(&mut self, s: usize, attempt: u32) -> bool {
+        let old = self.points[s];
+        let n = self.eqs[s].n;
+        let step = if self.q.integer { 1.0 } else { SHIFT } * f64::from(attempt + 1);
+        for sign in [1.0, -1.0] {
+            let mut p = old;
+            if self.free[s].count_ones() == 1 {
+                let f = self.free[s].trailing_zeros() as usize;
+                let (mut a, mut b) = (old[(f + 1) % 3], old[(f + 2) % 3]);
+                // The same turn for both copies of a shared side, whatever their order.
+                if a.to_array() > b.to_array() {
+                    std::mem::swap(&mut a, &mut b);
+                }
+                let axis = (b - a).normalize();
+                let v = old[f] - a;
+                let (sin, cos) = (TURN * f64::from(attempt + 1) * sign).sin_cos();
+                let turned = v * cos + axis.cross(v) * sin + axis * axis.dot(v) * (1.0 - cos);
+                p[f] = self.q.round(a + turned);
+            } else {
+                for x in &mut p {
+                    *x = self.q.round(*x + n * (step * sign));
+                }
+            }
+            if self.set_side(s, p) {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// How far a hidden side through an edge turns to leave a plane it nearly lies on
+/// (radians: 10 degrees, beyond map2dif's 8.1-degree merge).
+const TURN: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// How far other hidden sides move (file units; 1 in the integer profile).
+const SHIFT: f64 = 0.05;
+
+/// Times a hidden side in conflict may be changed.
+const TWEAKS: u32 = 3;
+
+/// A lower bound of a face's width: twice the area of three of its corners over the
+/// largest distance between corners.
+fn width(face: impl Iterator<Item = DVec3> + Clone) -> f64 {
+    let mut pts = [DVec3::ZERO; 8];
+    let mut n = 0;
+    for p in face.take(8) {
+        pts[n] = p;
+        n += 1;
+    }
+    if n < 3 {
+        return 0.0;
+    }
+    let mut diam2: f64 = 0.0;
+    for i in 0..n {
+        for j in i + 1..n {
+            diam2 = diam2.max(pts[i].distance_squared(pts[j]));
+        }
+    }
+    (pts[1] - pts[0]).cross(pts[2] - pts[0]).length() / diam2.sqrt().max(1e-12)
+}
+
+/// What a side meets among the planes already placed.
+#[derive(Default)]
+struct Verdict {
+    /// The entry map2dif merges it into, when that is the same plane.
+    merged: bool,
+    /// An entry to take the points of (merged nearby, or the same plane in another bucket).
+    snap: Option<u32>,
+    /// Sides it may not share a piece with.
+    conflicts: Vec<u32>,
+    /// Of those, the ones that are distant planes merged by chance.
+    chance: usize,
+}
+
+/// Judge side `s` against the table (`buckets`: scratch).
+fn judge(m: &Model, table: &Table, s: usize, buckets: &mut Vec<u32>, snap_max: f64) -> Verdict {
+    let e = m.eqs[s];
+    let mut v = Verdict::default();
+    let face = m.face(s);
+    let centre = {
+        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
+        sum / count
+    };
+    // A face within ON_PLANE of another plane at every corner: normals within
+    // 2 ON_PLANE / width, so offsets within ON_PLANE + that * |centre|.
+    let reach = rules::ON_PLANE + 2.0 * rules::ON_PLANE / width(face).max(1e-6) * centre.length();
+    rules::buckets_near(&e, reach.max(rules::PLANE_DIST), buckets);
+    let merged = table.lookup(&e);
+    let eb = rules::bucket(&e);
+    let sure = !rules::bucket_uncertain(&e);
+    for &b in buckets.iter() {
+        for j in table.chain(b) {
+            let q = table.eq(j);
+            if e.n.dot(q.n) <= rules::PLANE_DOT {
+                continue;
+            }
+            let (o, _) = table.owner(j);
+            let o = o as usize;
+            let dd = (e.d - q.d).abs();
+            let mergeable = dd < rules::PLANE_DIST;
+            if !mergeable && dd > reach + rules::ON_PLANE + (e.n - q.n).length() * m.radius {
+                continue;
+            }
+            let off_s = m.off(s, &q);
+            let off_o = m.off(o, &e);
+            let same = off_s <= rules::SAME_PLANE && off_o <= rules::SAME_PLANE;
+            if Some(j) == merged {
+                if same {
+                    v.merged = true;
+                } else if off_s > rules::IDENTICAL && (rules::SNAP_MIN..=snap_max).contains(&off_s) {
+                    v.snap.get_or_insert(j);
+                } else {
+                    v.conflicts.push(o as u32);
+                    v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
+                }
+            } else if same {
+                if merged.is_none() && off_s > rules::IDENTICAL {
+                    v.snap.get_or_insert(j);
+                }
+            } else {
+                let qb_sure = sure && !rules::bucket_uncertain(&q);
+                let may_merge = mergeable && (eb == rules::bucket(&q) || !qb_sure);
+                if may_merge || off_s <= rules::ON_PLANE || off_o <= rules::ON_PLANE {
+                    v.conflicts.push(o as u32);
+                    v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
+                }
+            }
+        }
+    }
+    v
+}
+
+/// The placing of a group's sides in file order.
+struct Placed {
+    /// Brush pairs `(a, b)`, `a < b`, that may not share a piece.
+    pairs: Vec<(u32, u32)>,
+    /// How many of the conflicts are distant planes merged by chance.
+    chance: usize,
+}
+
+/// Place every side in file order: a side map2dif merges into a slightly different
+/// plane, or the same plane map2dif keeps apart, is written with the earlier side's
+/// points; a hidden side in conflict turns or moves; the rest are conflicts.
+fn place(m: &mut Model) -> Placed {
+    let snap_max = rules::SNAP * m.q.resolution.min_element();
+    let mut table = Table::default();
+    let mut buckets = Vec::new();
+    let mut out = Placed { pairs: Vec::new(), chance: 0 };
+    for k in 0..m.flaws.len() {
+        if m.flaws[k].is_some() {
+            continue;
+        }
+        for s in m.start[k]..m.start[k + 1] {
+            let mut tweaks = 0;
+            let mut snaps = 0;
+            loop {
+                let v = judge(m, &table, s, &mut buckets, snap_max);
+                if let Some(j) = v.snap
+                    && snaps < 2
+                {
+                    snaps += 1;
+                    let (o, negated) = table.owner(j);
+                    let p = m.points[o as usize];
+                    if m.set_side(s, if negated { [p[0], p[2], p[1]] } else { p }) {
+                        continue;
+                    }
+                }
+                if !v.conflicts.is_empty() && m.hidden[s] && tweaks < TWEAKS {
+                    tweaks += 1;
+                    if m.tweak(s, tweaks - 1) {
+                        continue;
+                    }
+                }
+                for &o in &v.conflicts {
+                    let other = m.brush_of[o as usize];
+                    if other as usize == k {
+                        m.flaws[k].get_or_insert(Flaw::SelfConflict);
+                    } else {
+                        out.pairs.push((other.min(k as u32), other.max(k as u32)));
+                    }
+                }
+                out.chance += v.chance;
+                if !v.merged {
+                    table.insert(m.eqs[s], s as u32);
+                }
+                break;
+            }
+        }
+    }
+    out.pairs.sort_unstable();
+    out.pairs.dedup();
+    out
+}
+
+/// map2dif's plane of written points; a flaw when it has none or computes it badly.
+fn plane(w: &[DVec3; 3], flaw: &mut Option<Flaw>) -> Eq {
+    match rules::construct(w) {
+        Some((e, err)) => {
+            if err > rules::PRECISION {
+                flaw.get_or_insert(Flaw::Precision);
+            }
+            e
+        }
+        None => {
+            flaw.get_or_insert(Flaw::Degenerate);
+            Eq { n: DVec3::Z, d: 0.0 }
+        }
+    }
+}
+
+/// A piece made from a group.
+#[derive(Clone, Debug)]
+pub struct PieceText {
+    /// The `.map` text.
+    pub text: Vec<u8>,
+    /// Brushes in it.
+    pub brushes: usize,
+    /// Their sides.
+    pub planes: usize,
+    /// Its `light_geometry_scale`.
+    pub light_scale: f64,
+    /// Its layer within the group.
+    pub layer: usize,
+}
+
+/// What a group becomes.
+#[derive(Clone, Debug, Default)]
+pub struct GroupOut {
+    /// Its pieces, layer by layer.
+    pub pieces: Vec<PieceText>,
+    /// Brushes not written (level index, why).
+    pub skipped: Vec<(usize, Flaw)>,
+    /// The origin its pieces are written around (file units).
+    pub origin: DVec3,
+}
+
+/// Shifts of the origin (file units, times the resolution) tried when the first one
+/// makes map2dif merge distant planes by chance.
+const SHIFTS: [[f64; 3]; 2] = [[23.0, -17.0, 7.0], [-31.0, 13.0, -11.0]];
+
+/// Model the group, keep apart what map2dif would merge or clip, and write its pieces.
+pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, texture: &str) -> GroupOut {
+    let n = group.len();
+    let mut origin = origin;
+    let mut model = Model::new(brushes, group, origin, q);
+    let mut placed = place(&mut model);
+    // Distant planes merged by chance depend on the origin: a small shift of it
+    // (which moves no face) may leave none.
+    for s in SHIFTS {
+        if placed.chance == 0 {
+            break;
+        }
+        let shift = (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
+        let mut m = Model::new(brushes, group, origin + shift, q);
+        let p = place(&mut m);
+        if p.pairs.len() < placed.pairs.len() {
+            (model, placed, origin) = (m, p, origin + shift);
+        }
+    }
+    let skip: Vec<bool> = model.flaws.iter().map(Option::is_some).collect();
+    let layer = rules::layers(n, &placed.pairs, &skip);
+    let layers = layer.iter().filter(|&&l| l != u32::MAX).max().map_or(0, |&l| l as usize + 1);
+
+    let mut out = GroupOut { origin, ..GroupOut::default() };
+    for (k, f) in model.flaws.iter().enumerate() {
+        if let Some(f) = f {
+            out.skipped.push((brushes[group[k] as usize].source, *f));
+        }
+    }
+    let origin_map = origin / q.resolution;
+    let tails = Tails::new(texture, origin_map, q.resolution);
+    let lumel0 = WORLD_UNIT * q.resolution.min_element();
+    for l in 0..layers {
+        let members: Vec<usize> = (0..n).filter(|&k| layer[k] == l as u32).collect();
+        // The smallest power-of-two lumel (from 32 map units) that fits every drawn face.
+        let mut lumel = lumel0;
+        for &k in &members {
+            for s in model.start[k]..model.start[k + 1] {
+                if model.hidden[s] {
+                    continue;
+                }
+                let normal = model.eqs[s].n;
+                while lumel < 1e6 && {
+                    let size = rules::lightmap_size(model.face(s), normal, lumel);
+                    size[0] > MAX_LIGHTMAP || size[1] > MAX_LIGHTMAP
+                } {
+                    lumel *= 2.0;
+                }
+            }
+        }
+        let sides_count: usize = members.iter().map(|&k| model.start[k + 1] - model.start[k]).sum();
+        let mut text = worldspawn(WORLD_UNIT * q.resolution.min_element(), lumel);
+        text.reserve(sides_count * (9 * MAX_NUMBER + 14 + tails.max_len()) + members.len() * 4 + 8);
+        for &k in &members {
+            text.extend_from_slice(b"{\n");
+            for s in model.start[k]..model.start[k + 1] {
+                push_side_points(&mut text, &model.points[s]);
+                if model.hidden[s] {
+                    text.extend_from_slice(NULL_TAIL);
+                } else {
+                    // The texture axes follow the side's normal in map space.
+                    let normal = (model.eqs[s].n * q.resolution).normalize_or_zero();
+                    text.extend_from_slice(tails.get(Surface::Visible, base_axis(normal)));
+                }
+            }
+            text.extend_from_slice(b"}\n");
+        }
+        text.extend_from_slice(b"}\n");
+        out.pieces.push(PieceText {
+            text,
+            brushes: members.len(),
+            planes: sides_count,
+            light_scale: lumel,
+            layer: l,
+        });
+    }
+    out
+}
+
+/// Bytes of the longest coordinate written (sign, 4 digits, point, 4 decimals, and room).
+const MAX_NUMBER: usize = 14;
