@@ -136,6 +136,16 @@ fn stdin_and_stdout_pipe_through_every_step() {
     let zip = run_with(&["tss2map", "--engine", "torque"], Some(&tss.stdout));
     assert!(zip.status.success(), "{}", stderr(&zip));
     assert!(zip.stdout.starts_with(b"PK"), "not a zip");
+    // The early-Torque profile writes whole numbers; deflate makes the zip smaller.
+    let int = run_with(&["tss2map", "--engine", "torque", "--torque-profile", "integer"], Some(&tss.stdout));
+    assert!(int.status.success(), "{}", stderr(&int));
+    assert!(int.stdout.starts_with(b"PK") && int.stdout != zip.stdout, "the profile changes nothing");
+    let text = String::from_utf8_lossy(&int.stdout);
+    let side = text.lines().find(|l| l.starts_with("( ")).expect("a stored piece's side");
+    let coords = &side[..side.rfind(')').expect("points")];
+    assert!(!coords.contains('.'), "not whole numbers: {side}");
+    let small = run_with(&["tss2map", "--engine", "torque", "--torque-deflate"], Some(&tss.stdout));
+    assert!(small.status.success() && small.stdout.len() < zip.stdout.len(), "{}", stderr(&small));
 }
 
 #[test]

@@ -79,6 +79,11 @@ fn stages(c: &mut Criterion) {
     g.bench_function("write_torque", |b| {
         b.iter(|| torque::write_package(black_box(&built.level), &TorqueOptions::default()))
     });
+    // The same on one thread: what the parallel writer gains on two cores.
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
+    g.bench_function("write_torque_1_thread", |b| {
+        b.iter(|| one.install(|| torque::write_package(black_box(&built.level), &TorqueOptions::default())))
+    });
     // What tss2map does after reading: the peer comparison's counterpart of obj2map.py.
     g.bench_function("solid_and_write_quake3", |b| {
         b.iter(|| {

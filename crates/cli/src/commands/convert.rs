@@ -1,7 +1,7 @@
 //! `convert`: the whole path, survey files -> level, with the figures and the time
 //! each stage took.
 
-use super::{MeshArgs, MeshChoice, SolidArgs, explain, level_name, report_level};
+use super::{MeshArgs, MeshChoice, SolidArgs, TorqueArgs, explain, level_name, report_level};
 use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
@@ -20,6 +20,8 @@ pub struct Convert {
     pub mesh_args: MeshArgs,
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub torque_args: TorqueArgs,
     /// The Quake III `.map` to write (`-`: stdout).
     #[arg(short, long, value_name = "LEVEL.map")]
     pub output: PathBuf,
@@ -62,6 +64,7 @@ impl Convert {
         opts.name = level_name(torque_out.as_ref().and_then(Output::stem).or_else(|| map_out.stem()), &names);
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
+        self.torque_args.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
         let elapsed = clock.total();

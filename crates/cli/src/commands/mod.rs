@@ -14,6 +14,7 @@ use quarry_core::read::{self, Format, ReadOptions};
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::solid::Level;
 use quarry_core::solid::SideChoice;
+use quarry_core::write::torque::{Compression, TorqueProfile};
 use quarry_core::{DVec3, Survey};
 
 /// Options of the 2.5D triangulation (`points2tss`, `convert`).
@@ -41,6 +42,39 @@ pub enum Engine {
     /// A Torque package: `.mis` and `.map` pieces for map2dif, in a `.zip`.
     #[value(name = "torque")]
     Torque,
+}
+
+/// Which map2dif the Torque pieces are written for.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TorqueProfileChoice {
+    /// Torque Game Engine 1.5: coordinates with four decimals.
+    #[default]
+    Float,
+    /// Early Torque (thesis 4.6): whole-number coordinates within +-4096 a piece.
+    Integer,
+}
+
+/// Options of the Torque package (`tss2map --engine torque`, `convert --torque`).
+#[derive(Args, Clone, Debug)]
+pub struct TorqueArgs {
+    /// Which map2dif the Torque pieces are written for.
+    #[arg(long, value_enum, value_name = "P", default_value_t = TorqueProfileChoice::Float)]
+    pub torque_profile: TorqueProfileChoice,
+    /// Deflate the Torque pieces in the zip (about a sixth of the size, several times the time).
+    #[arg(long)]
+    pub torque_deflate: bool,
+}
+
+impl TorqueArgs {
+    /// Into the pipeline's options.
+    pub fn apply(&self, opts: &mut ConvertOptions) {
+        opts.torque_profile = match self.torque_profile {
+            TorqueProfileChoice::Float => TorqueProfile::Float,
+            TorqueProfileChoice::Integer => TorqueProfile::Integer,
+        };
+        opts.torque_compression =
+            if self.torque_deflate { Compression::Deflate } else { Compression::Stored };
+    }
 }
 
 /// How `convert` makes the surface.

@@ -1,6 +1,6 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
-use super::{Engine, SolidArgs, explain, level_name, report_level};
+use super::{Engine, SolidArgs, TorqueArgs, explain, level_name, report_level};
 use crate::files::{Output, read_input};
 use crate::status::Status;
 use anyhow::{Context, Result};
@@ -14,6 +14,8 @@ use std::path::PathBuf;
 pub struct Tss2Map {
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub torque_args: TorqueArgs,
     /// Game engine to write for.
     #[arg(long, value_enum, default_value_t = Engine::Quake3)]
     pub engine: Engine,
@@ -45,6 +47,7 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        self.torque_args.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(std::slice::from_ref(&input), &opts, &mut clock);
         status.done();

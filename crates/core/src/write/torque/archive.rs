@@ -92,16 +92,20 @@ pub fn prepare(path: &str, text: &[u8], compression: Compression) -> zip::result
     PreparedZipFile::from_data(path, entry_options(compression).large_file(large), text)
 }
 
-/// The zip: the mission, the pieces in order, the README.
+/// The zip: the mission, the pieces in order, the README (`capacity`: the bytes
+/// expected).
 pub fn build_zip(
     name: &str,
     mission: &str,
     readme: &str,
     pieces: Vec<PreparedZipFile>,
     compression: Compression,
+    capacity: usize,
 ) -> zip::result::ZipResult<Vec<u8>> {
     let options = entry_options(compression);
-    let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    // Room for the whole archive at once: growing a buffer of 100 MB copies it over
+    // and over.
+    let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::with_capacity(capacity)));
     zw.start_file(format!("{name}.mis"), options)?;
     zw.write_all(mission.as_bytes())?;
     zw.add_prepared_files(pieces)?;

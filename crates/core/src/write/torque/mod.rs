@@ -268,6 +268,7 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
         .map(|(info, text)| archive::prepare(&info.file, text, opts.compression))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| WriteError::Archive(e.to_string()))?;
+    let text_bytes: usize = texts.iter().map(Vec::len).sum();
     drop(texts);
     let mut bounds = Aabb::EMPTY;
     for b in &brushes {
@@ -276,7 +277,12 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     let mission = mission::mission(level, &name, &opts.interior_path, &infos, bounds);
     let readme = archive::readme(&name, &texture, opts.profile, &infos, skipped.len());
-    let zip = archive::build_zip(&name, &mission, &readme, files, opts.compression)
+    let stored = match opts.compression {
+        Compression::Stored => text_bytes,
+        Compression::Deflate => text_bytes / 4,
+    };
+    let capacity = stored + mission.len() + readme.len() + (infos.len() + 2) * 256;
+    let zip = archive::build_zip(&name, &mission, &readme, files, opts.compression, capacity)
         .map_err(|e| WriteError::Archive(e.to_string()))?;
     Ok(TorquePackage { zip, mission, pieces: infos, skipped, hull_left_out })
 }
