@@ -43,7 +43,7 @@ fn pieces(zip: &[u8]) -> Vec<(String, String)> {
 fn explore(rel: &str, opts: &ConvertOptions) {
     let Some(bytes) = data(rel) else { return };
     let name = rel.rsplit('/').next().unwrap().to_string();
-    let p: Products = match convert(&[Input { name, bytes }], opts, &mut quarry_core::NoProgress) {
+    let p: Products = match convert(&[Input::new(name, bytes)], opts, &mut quarry_core::NoProgress) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("{rel}: {e}");
@@ -111,7 +111,7 @@ fn check_level(rel: &str, side: SideChoice, closed: bool) -> Option<Checked> {
     let name = rel.rsplit('/').next().unwrap().to_string();
     let mut opts = ConvertOptions::default();
     opts.side = side;
-    let p = convert(&[Input { name, bytes }], &opts, &mut quarry_core::NoProgress).unwrap();
+    let p = convert(&[Input::new(name, bytes)], &opts, &mut quarry_core::NoProgress).unwrap();
     assert_eq!(p.stats.intruded, !closed, "{rel}: an open pit is intruded, a closed surface extruded");
     let zip = p.torque_zip.as_ref().unwrap();
     let files = pieces(zip);
