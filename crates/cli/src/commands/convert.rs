@@ -2,12 +2,12 @@
 //! each stage took.
 
 use super::{
-    MeshArgs, MeshChoice, ReadArgs, SolidArgs, TorqueArgs, companion_hint, contents, explain, load,
-    registration_line, report_level,
+    MeshArgs, MeshChoice, ReadArgs, SolidArgs, TorqueArgs, contents, failed, load, registration_line,
+    report_altered, report_leak, report_level, report_overlap,
 };
 use crate::files::Output;
 use crate::status::Status;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions};
@@ -76,17 +76,13 @@ impl Convert {
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
         self.torque_args.apply(&mut opts);
+        self.solid.announce(status);
         self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
         let run = pipeline::convert(&inputs, &opts, &mut clock);
         let elapsed = clock.total();
         status.done();
-        let products = run
-            .map_err(|e| match e {
-                e @ pipeline::ConvertError::Read(_) => companion_hint(e, &inputs),
-                e => explain(e, status.tool(), &names),
-            })
-            .with_context(|| format!("cannot convert {names}"))?;
+        let products = run.map_err(|e| failed(e, status.tool(), &names, &inputs))?;
         let s = &products.stats;
         for st in &s.inputs {
             status.line(contents(st));
@@ -105,10 +101,16 @@ impl Convert {
             s.faces, s.points, s.area
         ));
         report_level(status, s, &products.level, s.faces);
+        report_overlap(status, s, self.solid.overlap);
         map_out.write(&products.map)?;
-        status.line(format_args!("{} is complete", map_out.name()));
         if let (Some(t), Some(zip)) = (&torque_out, &products.torque_zip) {
             t.write(zip)?;
+        }
+        // A leaking level is written (to look at with its .lin) but not reported complete.
+        report_leak(status, &products, &map_out)?;
+        status.line(format_args!("{} is complete", map_out.name()));
+        report_altered(status, s, &map_out.name());
+        if let Some(t) = &torque_out {
             status.line(format_args!("{} is complete ({} pieces)", t.name(), s.torque_pieces));
         }
         for (stage, time) in clock.times() {
