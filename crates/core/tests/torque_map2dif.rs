@@ -107,10 +107,14 @@ struct Checked {
 }
 
 fn check_level(rel: &str, side: SideChoice, closed: bool) -> Option<Checked> {
-    let bytes = data(rel)?;
-    let name = rel.rsplit('/').next().unwrap().to_string();
     let mut opts = ConvertOptions::default();
     opts.side = side;
+    check_with(rel, opts, closed)
+}
+
+fn check_with(rel: &str, opts: ConvertOptions, closed: bool) -> Option<Checked> {
+    let bytes = data(rel)?;
+    let name = rel.rsplit('/').next().unwrap().to_string();
     let p = convert(&[Input::new(name, bytes)], &opts, &mut quarry_core::NoProgress).unwrap();
     assert_eq!(p.stats.intruded, !closed, "{rel}: an open pit is intruded, a closed surface extruded");
     let zip = p.torque_zip.as_ref().unwrap();
@@ -315,9 +319,10 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
 /// The pit scan: 155,300 brushes in many pieces written in parallel.
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
-    let Some(c) = check_level("points/kirra_pit_cloud_semicolon.xyz", SideChoice::Auto, false) else {
-        return;
-    };
+    // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
+    let mut opts = ConvertOptions::default();
+    opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
+    let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, false) else { return };
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
 }
 
