@@ -2,7 +2,12 @@
 // wgpu Viewer of the single-threaded build (www/pkg), which listens to its canvas
 // itself (mouse, wheel, keys) and recovers from a lost GPU device. No bundler.
 
-import initWasm, { Viewer, check_setting, default_options } from './pkg/quarry_web.js';
+import * as wasm from './pkg/quarry_web.js';
+import { $, el, fmtArea, fmtBytes, fmtDims, fmtInt, fmtLength, fmtMs, sig } from './format.js';
+import { FileList, PlacementError } from './files.js';
+import { Settings, SettingsError } from './settings.js';
+
+const { Viewer } = wasm;
 
 const STAGES = [
   ['read', 'Read'],
@@ -13,26 +18,14 @@ const STAGES = [
   ['write', 'Write .map'],
   ['torque', 'Torque'],
 ];
-const SETTINGS = ['offset', 'side', 'mesh', 'max_edge', 'scale', 'torque', 'name'];
-/** The settings as the page calls them (the core and the URL use the keys). */
-const FIELDS = {
-  offset: 'Offset',
-  max_edge: 'Max edge',
-  side: 'Side',
-  mesh: 'Mesh',
-  scale: 'Scale',
-  name: 'Level name',
-  torque: 'Torque package',
-};
 const DEMO_GRID = 120;
 const MAX_WARNINGS_SHOWN = 500;
 
-const $ = (id) => document.getElementById(id);
 const form = $('settings');
 const params = new URLSearchParams(location.search);
 const demoGrid = Number(params.get('grid')) || DEMO_GRID;
 // The wasm module on this thread: the viewer, and the core's own setting parsers.
-const wasmReady = initWasm().then(
+const wasmReady = wasm.default().then(
   () => true,
   (e) => {
     console.error('quarry: the wasm module did not load', e);
@@ -46,139 +39,40 @@ const state = {
   info: null,
   runId: 0,
   running: null, // {id, opts, files, stage}
-  lastInput: null, // {label, files?, demo?}
+  lastInput: null, // {label, list?, demo?}: list: the files under Input (state.files)
+  files: null, // FileList (www/files.js)
   last: null, // figures of the level on the page
   shownId: 0, // the run whose level is on the page (its Torque package may follow)
   torqueName: '',
   scene: null, // {positions, indices, points} shown in the view
   viewer: null,
   urls: [],
+  settings: null, // the form (www/settings.js), once the wasm module is in
 };
-
-// ---------- formatting ----------
-
-const fmtInt = (n) => Math.round(n).toLocaleString('en-US');
-const fmtMs = (ms) => (ms >= 1000 ? `${sig(ms / 1000)} s` : `${sig(ms)} ms`);
-
-/** `x` to `digits` significant digits (whole numbers keep all their digits). */
-function sig(x, digits = 3) {
-  if (!Number.isFinite(x)) return String(x);
-  if (x === 0) return '0';
-  const magnitude = Math.floor(Math.log10(Math.abs(x)));
-  const decimals = Math.min(20, Math.max(0, digits - 1 - magnitude));
-  const rounded = Number(x.toFixed(decimals));
-  return rounded.toLocaleString('en-US', { maximumFractionDigits: decimals });
-}
-
-/** The unit for lengths around `m` metres: [name, metres per unit]. */
-function lengthUnit(m) {
-  const a = Math.abs(m);
-  if (a >= 1 || a === 0) return ['m', 1];
-  if (a >= 0.01) return ['cm', 0.01];
-  return ['mm', 0.001];
-}
-
-const fmtLength = (m) => {
-  const [unit, per] = lengthUnit(m);
-  return `${sig(m / per)} ${unit}`;
-};
-
-function fmtArea(m2) {
-  const a = Math.abs(m2);
-  if (a >= 1e6) return `${sig(m2 / 1e6)} km²`;
-  if (a >= 1 || a === 0) return `${sig(m2)} m²`;
-  if (a >= 1e-4) return `${sig(m2 * 1e4)} cm²`;
-  return `${sig(m2 * 1e6)} mm²`;
-}
-
-function fmtDims(dims) {
-  const [unit, per] = lengthUnit(Math.max(...dims.map(Math.abs)));
-  return `${dims.map((d) => sig(d / per)).join(' × ')} ${unit}`;
-}
-
-function fmtBytes(n) {
-  if (n >= 1 << 20) return `${sig(n / (1 << 20))} MB`;
-  if (n >= 1 << 10) return `${sig(n / (1 << 10))} KB`;
-  return `${n} B`;
-}
-
-function el(tag, attrs = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'dataset') Object.assign(e.dataset, v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
-}
 
 // ---------- settings <-> URL ----------
 
-/** The HTML's defaults, replaced by the converter's own when the wasm module loads. */
-const defaults = {};
-for (const key of SETTINGS) {
-  const f = form.elements[key];
-  defaults[key] = f.type === 'checkbox' ? f.defaultChecked : f.tagName === 'SELECT' ? f.options[0].value : f.defaultValue;
-}
-
-function loadDefaults() {
+/** The settings form, made from the converter's own description of every setting. */
+function buildSettings() {
   try {
-    const d = default_options();
-    for (const key of ['offset', 'side', 'mesh', 'max_edge', 'torque']) if (key in d) defaults[key] = d[key];
-    defaults.scale = d.scale == null ? 'auto' : String(d.scale);
+    state.settings = new Settings(form, wasm, { onChange: settingsChanged });
   } catch (e) {
-    console.warn('quarry: no default options from the converter', e);
+    console.error('quarry: the settings could not be built', e);
+    $('settings-fields').replaceChildren(el('p', { class: 'hint' }, `The settings are unavailable (${e?.message ?? e}); conversions use the defaults.`));
   }
 }
 
-function setField(key, value) {
-  const field = form.elements[key];
-  if (field.type === 'checkbox') field.checked = !!value;
-  else field.value = String(value);
-}
+const fieldLabel = (key) => state.settings?.label(key) ?? key;
 
-const shownDefault = (key) => (key === 'torque' ? (defaults.torque ? 'on' : 'off') : String(defaults[key]));
-
-/** Why `value` is not a valid value of the field `key`, in the core's words; '' when it is. */
-function settingProblem(key, value, haveWasm) {
-  const field = form.elements[key];
-  if (key === 'name' || value.trim() === '') return ''; // empty: the default
-  if (key === 'torque') return /^(1|0|true|false|yes|no|on|off)$/i.test(value) ? '' : 'it is neither on (1) nor off (0)';
-  if (key === 'scale') {
-    if (value.trim() === '' || value.trim().toLowerCase() === 'auto') return '';
-    const x = Number(value);
-    return Number.isFinite(x) && x > 0 ? '' : 'it is neither a positive number nor auto';
-  }
-  if (field.tagName === 'SELECT' && ![...field.options].some((o) => o.value === value)) {
-    const known = [...field.options].map((o) => o.value).join(', ');
-    return `it is not one of ${known}`;
-  }
-  if (haveWasm) return check_setting(key, value) ?? '';
-  return '';
+function settingsChanged() {
+  $('notices').replaceChildren();
+  $('copy-status').textContent = '';
+  updateUrl();
 }
 
 /** The URL's settings into the form; a bad value is named and replaced by the default. */
-function settingsFromUrl(haveWasm) {
-  const notices = [];
-  for (const key of SETTINGS) {
-    if (!params.has(key)) {
-      if (key !== 'name') setField(key, defaults[key]);
-      continue;
-    }
-    const value = params.get(key);
-    const why = value.trim() === '' && key !== 'name' ? 'it is empty' : settingProblem(key, value, haveWasm);
-    if (why) {
-      setField(key, defaults[key]);
-      notices.push(
-        `The link's ${key}=${value} is not a valid ${FIELDS[key]} (${why}); ${FIELDS[key]} is back to its default, ${shownDefault(key)}.`,
-      );
-    } else if (key === 'torque') {
-      setField(key, /^(1|true|yes|on)$/i.test(value));
-    } else {
-      setField(key, value);
-    }
-  }
+function settingsFromUrl() {
+  const notices = state.settings?.readLink(params) ?? [];
   $('notices').replaceChildren(...notices.map((n) => el('p', {}, n)));
 }
 
@@ -189,47 +83,19 @@ function stem(name) {
   return s || 'quarry';
 }
 
-class SettingsError extends Error {
-  constructor(key, message) {
-    super(message);
-    this.key = key;
-  }
-}
-
-/** The form as ConvertOptions, or throws a SettingsError naming the field. */
-function options(input, haveWasm) {
-  const f = form.elements;
-  for (const key of ['offset', 'max_edge', 'scale']) {
-    const value = f[key].value.trim();
-    const why = settingProblem(key, value, haveWasm);
-    if (why) throw new SettingsError(key, `${FIELDS[key]} '${value}': ${why}.`);
-  }
-  const scaleText = f.scale.value.trim();
-  const scale = scaleText === '' || scaleText.toLowerCase() === 'auto' ? null : Number(scaleText);
-  const name = f.name.value.trim() || (input.demo ? 'demo-pit' : stem(input.files[0].name));
-  return {
-    offset: f.offset.value.trim() || String(defaults.offset),
-    side: f.side.value,
-    mesh: f.mesh.value,
-    max_edge: f.max_edge.value.trim() || String(defaults.max_edge),
-    scale,
-    torque: f.torque.checked,
-    name,
-  };
+/** The form as ConvertOptions, or throws a SettingsError naming each field at fault. */
+function options(input) {
+  const opts = state.settings ? state.settings.options() : {};
+  if (!opts.name) opts.name = input.demo ? 'demo-pit' : stem(input.files[0].name);
+  return opts;
 }
 
 function settingsQuery(demo) {
   const q = new URLSearchParams();
   if (demo) q.set('demo', 'pit');
-  const f = form.elements;
-  q.set('offset', f.offset.value.trim());
-  q.set('side', f.side.value || String(defaults.side));
-  q.set('mesh', f.mesh.value || String(defaults.mesh));
-  q.set('max_edge', f.max_edge.value.trim());
-  q.set('scale', f.scale.value.trim() || 'auto');
-  q.set('torque', f.torque.checked ? '1' : '0');
-  if (f.name.value.trim()) q.set('name', f.name.value.trim());
-  for (const keep of ['backend', 'grid']) if (params.has(keep)) q.set(keep, params.get(keep));
+  state.settings?.query(q);
+  for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
+  if ($('color').value !== 'height') q.set('color', $('color').value);
   return q;
 }
 
@@ -239,9 +105,21 @@ function updateUrl() {
   $('link').href = `${location.pathname}?${settingsQuery(true)}`;
 }
 
-function markField(key) {
-  for (const k of SETTINGS) form.elements[k].removeAttribute('aria-invalid');
-  if (key && form.elements[key]) form.elements[key].setAttribute('aria-invalid', 'true');
+/** Copy the link to these settings (with the demo, so it opens with a level). */
+async function copyLink() {
+  const url = new URL($('link').getAttribute('href'), location.href).href;
+  const status = $('copy-status');
+  try {
+    await navigator.clipboard.writeText(url);
+    status.textContent = 'Link copied.';
+  } catch {
+    status.textContent = `Copy this link: ${url}`;
+  }
+  status.dataset.url = url;
+}
+
+function markField(key, why = '') {
+  state.settings?.mark(key, why);
 }
 
 // ---------- progress ----------
@@ -301,7 +179,7 @@ function showError(what, detail, advice) {
 
 /** A setting the converter could not use, in the page's words: which field, which way. */
 function fixAdvice(msg) {
-  const label = FIELDS[msg.setting] ?? msg.setting;
+  const label = fieldLabel(msg.setting);
   const field = form.elements[msg.setting];
   const now = field ? ` (now ${field.type === 'checkbox' ? (field.checked ? 'on' : 'off') : field.value.trim() || 'empty'})` : '';
   const again = 'then press Convert again.';
@@ -326,7 +204,7 @@ function showConversionError(msg) {
   const label = files.length ? files.join(', ') : 'the input';
   if (msg.kind === 'settings' && msg.setting) {
     markField(msg.setting);
-    showError(`Could not convert ${label} with these settings: ${FIELDS[msg.setting] ?? msg.setting}.`, msg.message, fixAdvice(msg));
+    showError(`Could not convert ${label} with these settings: ${fieldLabel(msg.setting)}.`, msg.message, fixAdvice(msg));
     return;
   }
   const named = files.some((f) => msg.message.includes(f));
@@ -371,7 +249,7 @@ function figure(dl, key, label, text, value) {
   dl.append(el('dt', {}, label), el('dd', { id: `fig-${key}`, dataset: { value: String(value ?? text) } }, text));
 }
 
-function download(id, bytes, name, type) {
+function download(id, bytes, name, type, what = 'Download') {
   const a = $(id);
   if (!bytes) {
     a.hidden = true;
@@ -383,7 +261,8 @@ function download(id, bytes, name, type) {
   a.href = url;
   a.download = name;
   a.hidden = false;
-  a.textContent = `Download ${name} (${fmtBytes(bytes.byteLength)})`;
+  a.textContent = what === 'Download' ? `Download ${name} (${fmtBytes(bytes.byteLength)})` : `${what} (${name.replace(/^.*\./, '.')}, ${fmtBytes(bytes.byteLength)})`;
+  a.title = name;
 }
 
 /** No level on the page: figures, downloads and the view go (a run starts, fails or is cancelled). */
@@ -392,7 +271,10 @@ function clearResults() {
   state.urls = [];
   download('download-map', null);
   download('download-torque', null);
+  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json']) download(id, null);
   $('torque-status').hidden = true;
+  $('extras-status').hidden = true;
+  $('timings').hidden = true;
   $('figures').replaceChildren();
   showWarnings([]);
   $('results').hidden = true;
@@ -400,6 +282,7 @@ function clearResults() {
   state.shownId = 0;
   state.scene = null;
   state.viewer?.clear();
+  $('legend').hidden = true;
   $('empty').hidden = false;
 }
 
@@ -412,6 +295,7 @@ function showResult(msg, opts) {
   download('download-map', result.map, `${opts.name}.map`, 'text/plain');
   download('download-torque', result.torque, `${opts.name}-torque.zip`, 'application/zip');
   state.torqueName = `${opts.name}-torque.zip`;
+  state.levelName = opts.name;
   $('torque-status').hidden = !msg.torque;
   $('torque-status').textContent = msg.torque ? 'Packing the Torque pieces…' : '';
 
@@ -434,9 +318,11 @@ function showResult(msg, opts) {
   const build = state.info?.build === 'threads' ? 'threaded' : 'single-threaded';
   figure(dl, 'threads', 'Threads', `${result.threads} (${build} build)`, result.threads);
 
-  state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files };
+  state.last = { stats: s, times: t, threads: result.threads, build: state.info?.build, files: msg.files, memory: msg.memory };
   showWarnings(result.warnings);
+  state.files.showRead(s.inputs);
   showStageTimes(t);
+  showTimings(s, t);
   $('results').hidden = false;
   $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
   document.body.dataset.state = 'done';
@@ -463,7 +349,101 @@ function showTorque(msg) {
     li.querySelector('.bar > span').style.width = '100%';
     li.querySelector('.time').textContent = fmtMs(msg.ms);
   }
-  if (state.last) state.last.times = { ...state.last.times, torque: msg.ms };
+  if (state.last) {
+    state.last.times = { ...state.last.times, torque: msg.ms };
+    showTimings(state.last.stats, state.last.times);
+  }
+}
+
+/** The other downloads (surface, points, report, everything) follow the Torque package. */
+function askExtras(id) {
+  const worker = state.worker;
+  $('extras-status').hidden = false;
+  $('extras-status').textContent = 'Making the other downloads…';
+  setTimeout(() => worker.postMessage({ type: 'extras', id }), 0);
+}
+
+function showExtras(msg) {
+  const status = $('extras-status');
+  if (msg.type === 'extras-error') {
+    status.hidden = false;
+    status.textContent = `No other downloads: ${msg.message}`;
+    return;
+  }
+  status.hidden = true;
+  const name = state.levelName;
+  const text = (t) => new TextEncoder().encode(t);
+  download('download-all', msg.zip, `${name}-all.zip`, 'application/zip', 'Everything');
+  download('download-surface', msg.surface, `${name}-surface.ply`, 'application/octet-stream', 'Surface');
+  download('download-points', msg.points, `${name}-points.ply`, 'application/octet-stream', 'Points');
+  download('download-report', text(msg.report), `${name}-report.txt`, 'text/plain', 'Report');
+  download('download-report-json', text(msg.report_json), `${name}-report.json`, 'application/json', 'Report');
+  document.body.dataset.extras = String(msg.id);
+}
+
+/** The thesis's Tables 5.1/5.2: the level's statistics beside the run time of each tool. */
+function showTimings(s, t) {
+  const sum = (...keys) => keys.reduce((a, k) => a + (t[k] ?? 0), 0);
+  const stats = [
+    ['Points', fmtInt(s.points)],
+    ['Faces', fmtInt(s.faces)],
+    ['Dimensions', `(${s.dimensions.map((d) => sig(d, 5)).join(', ')})`],
+    ['Surface area', sig(s.area, 6)],
+    ['Brushes', fmtInt(s.brushes)],
+  ];
+  const tools = [
+    ['dx2points (read)', sum('read')],
+    ['points2tss (combine, mesh, orient)', sum('cloud', 'reconstruct', 'repair')],
+    ['tss2map (brushes, write)', sum('solid', 'write')],
+    ['Torque package', t.torque || null],
+    ['Total', t.total + (t.torque || 0)],
+  ];
+  const rows = Math.max(stats.length, tools.length);
+  const body = $('timings-body');
+  body.replaceChildren();
+  for (let i = 0; i < rows; i++) {
+    const [sl, sv] = stats[i] ?? ['', ''];
+    const [tl, tv] = tools[i] ?? ['', null];
+    const time = tv == null ? 'N/A' : fmtMs(tv);
+    body.append(
+      el('tr', { dataset: { tool: tl } },
+        el('th', { scope: 'row' }, sl), el('td', { class: 'num' }, sv),
+        el('th', { scope: 'row' }, tl), el('td', { class: 'num', dataset: { ms: String(tv ?? '') } }, time)),
+    );
+  }
+  $('timings').hidden = false;
+}
+
+/** A browser notification when a long conversion finishes (the thesis's --notify). */
+const NOTIFY_AFTER_MS = Number(params.get('notify_ms') ?? 10_000);
+
+async function askToNotify() {
+  const box = $('notify');
+  if (!box.checked) return;
+  if (!('Notification' in window)) {
+    box.checked = false;
+    $('status').textContent = 'This browser has no notifications.';
+    return;
+  }
+  if (Notification.permission !== 'granted' && (await Notification.requestPermission()) !== 'granted') {
+    box.checked = false;
+    $('status').textContent = 'Notifications are blocked for this page; allow them in the browser to be told.';
+  }
+}
+
+function notifyDone(msg) {
+  const total = msg.result.times.total;
+  if (!$('notify').checked || total < NOTIFY_AFTER_MS || !('Notification' in window) || Notification.permission !== 'granted') return;
+  const s = msg.result.stats;
+  try {
+    new Notification('Quarry: the level is ready', {
+      body: `${msg.files.join(', ')}: ${fmtInt(s.brushes)} brushes in ${fmtMs(total)}.`,
+      tag: 'quarry-done',
+    });
+    document.body.dataset.notified = String(msg.id);
+  } catch (e) {
+    console.warn('quarry: no notification', e);
+  }
 }
 
 // ---------- worker ----------
@@ -511,7 +491,14 @@ function showBuild(info) {
 
 function onWorkerMessage(msg) {
   if (msg.type === 'torque' || msg.type === 'torque-error') {
-    if (msg.id === state.shownId) showTorque(msg);
+    if (msg.id === state.shownId) {
+      showTorque(msg);
+      askExtras(msg.id);
+    }
+    return;
+  }
+  if (msg.type === 'extras' || msg.type === 'extras-error') {
+    if (msg.id === state.shownId) showExtras(msg);
     return;
   }
   if (!state.running || msg.id !== state.running.id) return;
@@ -525,7 +512,10 @@ function onWorkerMessage(msg) {
     if (msg.torque) {
       const worker = state.worker;
       setTimeout(() => worker.postMessage({ type: 'torque', id: msg.id }), 0);
+    } else {
+      askExtras(msg.id);
     }
+    notifyDone(msg);
   } else if (msg.type === 'error') {
     const stage = state.running.stage ?? 'read';
     $(`stage-${stage}`)?.classList.add('failed');
@@ -545,22 +535,35 @@ function finishRun() {
   $('convert').disabled = !state.lastInput;
 }
 
-async function run(input) {
+async function run(given) {
   clearErrors();
   markField(null);
-  const haveWasm = await wasmReady;
+  await wasmReady;
+  let input = given;
+  if (given.list) {
+    try {
+      input = { ...given, files: state.files.inputs() };
+    } catch (e) {
+      if (!(e instanceof PlacementError)) throw e;
+      showError('Check the placement of the files.', e.message, `Correct the placement of ${e.file} under Input, then convert again.`);
+      document.body.dataset.state = 'error';
+      return;
+    }
+    if (!input.files.length) return;
+  }
   let opts;
   try {
-    opts = options(input, haveWasm);
+    opts = options(input);
   } catch (e) {
-    if (e instanceof SettingsError) markField(e.key);
-    showError('Check the settings.', e.message, e.key ? `Correct ${FIELDS[e.key]} under Settings, then convert again.` : '');
+    if (!(e instanceof SettingsError)) throw e;
+    const names = e.errors.map(([key]) => fieldLabel(key)).join(', ');
+    showError('Check the settings.', e.message, `Correct ${names} under Settings, then convert again.`);
     document.body.dataset.state = 'error';
     return;
   }
   if (state.running) cancel(false);
   clearResults();
-  state.lastInput = input;
+  state.lastInput = given;
   updateUrl();
   resetStages();
   const id = ++state.runId;
@@ -594,11 +597,29 @@ function cancel(announce = true) {
   }
 }
 
-async function runFiles(fileList) {
+/** Files dropped or chosen: they replace the list (`add`: join it), then convert. */
+async function runFiles(fileList, add = false) {
   const list = [...fileList];
   if (!list.length) return;
   const files = await Promise.all(list.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
-  run({ label: files.map((f) => f.name).join(', '), files });
+  if (add) state.files.add(files);
+  else state.files.set(files);
+  runList();
+}
+
+function runList() {
+  const names = state.files.files.map((f) => f.name);
+  $('add-row').hidden = names.length === 0;
+  if (!names.length) {
+    if (state.running) cancel(false);
+    clearResults();
+    state.lastInput = null;
+    finishRun();
+    $('status').textContent = 'Drop a file or press Demo pit.';
+    delete document.body.dataset.state;
+    return;
+  }
+  run({ label: names.join(', '), list: true });
 }
 
 // ---------- viewer ----------
@@ -617,9 +638,49 @@ function showBackend(backend, note) {
   }
 }
 
+/** The legend under the view: what the colours mean, lowest to highest. */
+function showLegend() {
+  const scene = state.scene;
+  const legend = $('legend');
+  if (!scene || !state.viewer) {
+    legend.hidden = true;
+    return;
+  }
+  if ($('color').value === 'slope') {
+    $('legend-low').textContent = '0° flat';
+    $('legend-high').textContent = '90° wall';
+  } else {
+    // Heights in the file's frame: the view is origin-shifted by stats.origin.
+    const p = scene.positions;
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (let i = 2; i < p.length; i += 3) {
+      if (p[i] < lo) lo = p[i];
+      if (p[i] > hi) hi = p[i];
+    }
+    const z0 = state.last?.stats.origin[2] ?? 0;
+    $('legend-low').textContent = Number.isFinite(lo) ? fmtLength(lo + z0) : '';
+    $('legend-high').textContent = Number.isFinite(hi) ? fmtLength(hi + z0) : '';
+  }
+  legend.hidden = false;
+  legend.dataset.color = $('color').value;
+}
+
+function setColor() {
+  const what = $('color').value;
+  try {
+    state.viewer?.set_color(what);
+  } catch (e) {
+    console.error('viewer', e);
+  }
+  showLegend();
+  updateUrl();
+}
+
 function showScene() {
   const v = state.viewer;
   const scene = state.scene;
+  showLegend();
   if (!v || !scene) return;
   try {
     v.set_mesh(scene.positions, scene.indices);
@@ -643,6 +704,7 @@ async function startViewer() {
   state.viewer.on_change(showBackend);
   showBackend(state.viewer.backend(), state.viewer.note());
   state.viewer.set_show_points($('show-points').checked);
+  state.viewer.set_color($('color').value);
   showScene();
 }
 
@@ -670,18 +732,27 @@ function wire() {
     drop.classList.remove('over');
     if (e.dataTransfer?.files?.length) runFiles(e.dataTransfer.files);
   });
-  $('demo').addEventListener('click', () => run({ label: 'demo pit', demo: demoGrid }));
+  $('demo').addEventListener('click', () => {
+    state.files.clear();
+    $('add-row').hidden = true;
+    run({ label: 'demo pit', demo: demoGrid });
+  });
+  const add = $('add-files');
+  add.addEventListener('change', () => {
+    runFiles(add.files, true);
+    add.value = '';
+  });
+  $('add').addEventListener('click', () => add.click());
   form.addEventListener('submit', (e) => {
     e.preventDefault();
     if (state.lastInput) run(state.lastInput);
   });
-  form.addEventListener('change', (e) => {
-    e.target.removeAttribute?.('aria-invalid');
-    $('notices').replaceChildren();
-    updateUrl();
-  });
+  $('copy-link').addEventListener('click', copyLink);
+  $('notify').addEventListener('change', askToNotify);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
+  $('color').addEventListener('change', setColor);
+  if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
 }
 
@@ -697,16 +768,20 @@ window.quarry = Object.freeze({
     return state.last;
   },
   requestRender: () => state.viewer?.request_render(),
-  checkSetting: (key, value) => check_setting(key, value),
+  checkSetting: (key, value) => wasm.check_setting(key, value),
+  get settings() {
+    return state.settings;
+  },
 });
 
+state.files = new FileList($('file-list'), { onChange: runList });
 resetStages();
 wire();
 startWorker();
 startViewer();
 wasmReady.then((haveWasm) => {
-  if (haveWasm) loadDefaults();
-  settingsFromUrl(haveWasm);
+  if (haveWasm) buildSettings();
+  settingsFromUrl();
   updateUrl();
   document.body.dataset.settings = 'ready';
   if (params.get('demo') === 'pit') run({ label: 'demo pit', demo: demoGrid });

@@ -18,7 +18,7 @@ before(async () => {
 
 after(() => site?.stop());
 
-/** What has the focus: its id (or form name), size, and whether a focus ring shows. */
+/** What has the focus: its form name (or id), size, and whether a focus ring shows. */
 const focused = (page) =>
   page.evaluate(() => {
     const e = document.activeElement;
@@ -26,14 +26,14 @@ const focused = (page) =>
     const r = e.getBoundingClientRect();
     const s = getComputedStyle(e);
     const ring = s.outlineStyle !== 'none' && parseFloat(s.outlineWidth) >= 2 && s.outlineColor !== 'rgba(0, 0, 0, 0)';
-    return { key: e.id || e.name || e.tagName.toLowerCase(), width: r.width, height: r.height, ring };
+    return { key: e.name || e.id || e.tagName.toLowerCase(), width: r.width, height: r.height, ring };
   });
 
 /** Tab from the top of the page through every stop; returns the stops in order. */
 async function tabStops(page) {
   await page.evaluate(() => document.activeElement?.blur());
   const stops = [];
-  for (let i = 0; i < 40; i++) {
+  for (let i = 0; i < 120; i++) {
     await page.keyboard.press('Tab');
     const f = await focused(page);
     if (!f || (stops.length && f.key === stops[0].key)) break;
@@ -45,7 +45,7 @@ async function tabStops(page) {
 /** Move the focus with Tab until `key` has it. */
 async function tabTo(page, key) {
   await page.evaluate(() => document.activeElement?.blur());
-  for (let i = 0; i < 40; i++) {
+  for (let i = 0; i < 120; i++) {
     await page.keyboard.press('Tab');
     if ((await focused(page))?.key === key) return;
   }
@@ -70,9 +70,17 @@ test('keyboard alone reaches and drives every control, each with a visible focus
 
     const stops = await tabStops(page);
     const keys = stops.map((s) => s.key);
+    // Settings other stages add to ConvertOptions come after the page's own, generated.
+    const known = ['preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
+    const fields = await page.evaluate(() => window.quarry.settings.fields.map((f) => f.key));
+    const others = fields.filter((k) => !known.includes(k));
     assert.deepEqual(
       keys,
-      ['choose', 'demo', 'offset', 'max_edge', 'side', 'mesh', 'scale', 'name', 'torque', 'link', 'canvas', 'show-points', 'reset-view'],
+      [
+        'choose', 'demo', 'notify',
+        'preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
+        'link', 'copy-link', 'canvas', 'color', 'show-points', 'reset-view',
+      ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',
     );
     for (const s of stops) {
@@ -148,7 +156,12 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     await tabTo(page, 'demo');
     await page.setInputFiles('#files', { name: 'large.xyz', mimeType: 'text/plain', buffer: pitPoints(500) });
     await page.waitForSelector('body[data-state=running]');
-    await page.keyboard.press('Tab');
+    // (past the file list's controls: the file just given, its Remove and placement, Add files)
+    for (let i = 0; i < 6; i++) {
+      await page.keyboard.press('Tab');
+      const key = (await focused(page))?.key ?? '';
+      if (!key.startsWith('file-') && key !== 'add') break;
+    }
     assert.equal((await focused(page))?.key, 'cancel');
     assert.ok((await focused(page)).ring, 'Cancel shows a focus ring');
     await page.keyboard.press('Enter');
@@ -315,7 +328,13 @@ test("messages speak the page's words; bad links are named and fall back; tiny f
     assert.equal(url.searchParams.get('max_edge'), '@4');
     // The page's choices are the core's words.
     const choices = await page.evaluate(() =>
-      [...document.querySelectorAll('select option')].map((o) => [o.parentElement.name, o.value, window.quarry.checkSetting(o.parentElement.name, o.value) ?? null]),
+      [...document.querySelectorAll('#settings-fields fieldset select option')].map((o) => {
+        const key = o.parentElement.name;
+        const f = window.quarry.settings.byKey.get(key);
+        // The null word ("none", "auto") stands for null, as the converter takes it.
+        const value = f.null && o.value === f.null ? null : o.value;
+        return [key, o.value, window.quarry.checkSetting(key, value) ?? null];
+      }),
     );
     for (const [name, value, why] of choices) assert.equal(why, null, `${name}=${value} is a setting the converter knows`);
 
@@ -407,6 +426,44 @@ test('after a forced GPU device loss the view runs on WebGL2 and still turns wit
       await page.mouse.wheel(0, -400);
       assert.ok((await camera(page))[2] < dragged[2], 'the wheel zooms the recovered view');
     }
+  } finally {
+    await b.close();
+  }
+});
+
+test('the view colours the surface by height or by slope, with a legend; the URL keeps the choice', TIMEOUT, async () => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${site.url}/?backend=webgl2&grid=40&demo=pit`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done', await page.locator('#errors').innerText());
+    await page.evaluate(() => window.quarry.requestRender());
+    const byHeight = await viewHash(page);
+    assert.equal(await page.locator('#legend').getAttribute('data-color'), 'height');
+    const [low, high] = [await page.locator('#legend-low').innerText(), await page.locator('#legend-high').innerText()];
+    assert.match(low, /^-?[\d.,]+ (mm|cm|m)$/);
+    assert.match(high, /^-?[\d.,]+ (mm|cm|m)$/);
+    assert.notEqual(low, high, 'the pit has a depth');
+
+    await page.selectOption('#color', 'slope');
+    const bySlope = await viewHash(page);
+    assert.notEqual(bySlope, byHeight, 'the slope colours differ from the height colours');
+    assert.equal(await page.locator('#legend-low').innerText(), '0° flat');
+    assert.equal(await page.locator('#legend-high').innerText(), '90° wall');
+    assert.equal(new URL(page.url()).searchParams.get('color'), 'slope');
+    await page.screenshot({ path: path.join(OUTPUT, 'view-slope.png') });
+
+    await page.selectOption('#color', 'height');
+    assert.equal(await viewHash(page), byHeight, 'back to the height colours, the same pixels');
+    assert.equal(new URL(page.url()).searchParams.get('color'), null);
+
+    // A link with color=slope opens in slope colours.
+    await page.goto(`${site.url}/?backend=webgl2&grid=40&demo=pit&color=slope`);
+    await pageReady(page);
+    assert.equal(await settled(page, 60_000), 'done');
+    assert.equal(await page.locator('#color').inputValue(), 'slope');
+    assert.equal(await page.locator('#legend-low').innerText(), '0° flat');
   } finally {
     await b.close();
   }

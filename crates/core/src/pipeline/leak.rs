@@ -147,7 +147,8 @@ mod tests {
         let demo = crate::demo::pit(&crate::demo::PitOptions { grid: 24, ..Default::default() });
         let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
         let surveys = read_all(&[Input::new("pit.xyz", demo)], &mut NoProgress).unwrap();
-        let (cloud, mut mesh) = surface(&surveys, &opts, &mut NoProgress, &mut Vec::new()).unwrap();
+        let Surfaced { cloud, mut mesh, .. } =
+            surface(&surveys, &opts, &mut NoProgress, &mut Vec::new()).unwrap();
         // Take out the face nearest the middle of the pit.
         let mid = mesh.bounds().center();
         let centre = |t: &[u32; 3]| t.iter().map(|&v| mesh.vertices[v as usize]).sum::<DVec3>() / 3.0;
