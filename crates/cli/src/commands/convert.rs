@@ -2,8 +2,8 @@
 //! each stage took.
 
 use super::{
-    MeshArgs, MeshChoice, ReadArgs, SolidArgs, contents, failed, load, registration_line, report_altered,
-    report_leak, report_level, report_method, report_overlap, report_times,
+    MeshArgs, MeshChoice, ReadArgs, SolidArgs, TorqueArgs, contents, failed, load, registration_line,
+    report_altered, report_leak, report_level, report_method, report_overlap, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -23,6 +23,8 @@ pub struct Convert {
     pub mesh_args: MeshArgs,
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
     /// Level name (file names inside the Torque package; default: the first input's name).
@@ -73,6 +75,7 @@ impl Convert {
         };
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
+        self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
