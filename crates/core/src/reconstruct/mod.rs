@@ -1,8 +1,13 @@
 //! Thin-surface solid reconstruction. [`terrain`]: 2.5D Delaunay for open pits and
-//! terrain. (3D Delaunay for closed underground surfaces and k-d regions come later.)
+//! terrain, on the canonical plan-view triangulation of [`plan_delaunay`].
+//! [`regions`]: the same meshes made in k-d regions (thesis 2.4), in parallel or as
+//! separate processes. (3D Delaunay for closed underground surfaces comes later.)
 
+mod delaunay2;
+pub mod regions;
 mod terrain;
 
+pub use delaunay2::{PlanTriangulation, plan_delaunay};
 pub use terrain::{TerrainOptions, terrain};
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

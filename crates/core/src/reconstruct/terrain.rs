@@ -1,8 +1,9 @@
+use super::delaunay2::plan_delaunay;
 use super::{MaxEdge, ReconstructError};
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh, NO_NEIGHBOUR};
 use crate::survey::Warning;
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use rayon::prelude::*;
 
 /// Options for [`terrain`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -15,19 +16,6 @@ pub struct TerrainOptions {
 impl TerrainOptions {
     /// Default `max_edge`: border edges longer than this many median edges are peeled.
     pub const DEFAULT_MAX_EDGE_FACTOR: f64 = 8.0;
-}
-
-#[derive(Clone, Copy)]
-struct Vertex {
-    pos: Point2<f64>,
-    index: u32,
-}
-
-impl HasPosition for Vertex {
-    type Scalar = f64;
-    fn position(&self) -> Point2<f64> {
-        self.pos
-    }
 }
 
 /// 2.5D Delaunay: triangulate the points in plan view (x, y) with spade's bulk
@@ -52,39 +40,45 @@ impl HasPosition for Vertex {
 /// assert_eq!(mesh.triangles.len(), 2);
 /// ```
 pub fn terrain(points: &[DVec3], opts: &TerrainOptions) -> Result<(Mesh, Vec<Warning>), ReconstructError> {
+    let dt = plan_delaunay(points)?;
+    finish(points, dt.triangles, dt.dropped.len(), opts)
+}
+
+/// The second half of [`terrain`], shared with the k-d regions: from the plan-view
+/// Delaunay triangles of `points` (with `dropped` points left out for sharing a plan
+/// position) to the surface: triangles in a fixed order, long border triangles peeled.
+///
+/// # Errors
+/// Fewer than three distinct plan positions, or no triangle (all on one line).
+pub(crate) fn finish(
+    points: &[DVec3],
+    mut triangles: Vec<[u32; 3]>,
+    dropped: usize,
+    opts: &TerrainOptions,
+) -> Result<(Mesh, Vec<Warning>), ReconstructError> {
     let mut warnings = Vec::new();
-    let verts: Vec<Vertex> = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| Vertex { pos: Point2::new(p.x, p.y), index: i as u32 })
-        .collect();
-    let dt = DelaunayTriangulation::<Vertex>::bulk_load(verts)
-        .map_err(|e| ReconstructError::Triangulator(format!("{e:?}")))?;
-    let kept = dt.num_vertices();
+    let kept = points.len() - dropped;
     if kept < 3 {
         return Err(ReconstructError::TooFewPoints(kept));
     }
-    if dt.num_inner_faces() == 0 {
+    if triangles.is_empty() {
         return Err(ReconstructError::Collinear(kept));
     }
-    if kept < points.len() {
+    if dropped > 0 {
         warnings.push(Warning::new(
             "reconstruct",
             format!(
-                "{} points share a plan position with another point and were left out of the 2.5D surface (vertical walls or overhangs need the 3D reconstruction)",
-                points.len() - kept
+                "{dropped} points share a plan position with another point and were left out of the 2.5D surface (vertical walls or overhangs need the 3D reconstruction)"
             ),
         ));
     }
-    let mut triangles: Vec<[u32; 3]> =
-        dt.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect();
-    // Face order from spade is deterministic for a given input; sort anyway so the
-    // output depends only on the triangle set.
+    // The output depends only on the triangle set: each triangle starts at its lowest
+    // corner (winding kept), then they are sorted.
     for t in &mut triangles {
         let m = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
         t.rotate_left(m);
     }
-    triangles.sort_unstable();
+    triangles.par_sort_unstable();
     let mut mesh = Mesh::new(points.to_vec(), triangles);
     if let MaxEdge::Length(len) = opts.max_edge {
         let limit = len.resolve(median_edge(&mesh));

@@ -1,0 +1,67 @@
+//! The 2.5D mesh serially and in k-d regions, on 1 and 2 threads, with a check that
+//! the face sets are equal:
+//! `cargo run --release -p quarry-core --example regions -- FILE|pit:GRID [MAX_POINTS] [RUNS]`
+//! (`pit:1000` is the 1M-point demo pit). Prints the median of RUNS runs (default 5).
+
+use quarry_core::Survey;
+use quarry_core::cloud::{self, CombineOptions};
+use quarry_core::demo::{self, PitOptions};
+use quarry_core::read::{self, ReadOptions};
+use quarry_core::reconstruct::regions::{RegionOptions, terrain_in_regions};
+use quarry_core::reconstruct::{TerrainOptions, terrain};
+use std::time::Instant;
+
+fn median(mut t: Vec<f64>) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let what = args.next().ok_or("usage: regions FILE|pit:GRID [MAX_POINTS] [RUNS]")?;
+    let max: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(RegionOptions::DEFAULT_MAX_POINTS);
+    let runs: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(5);
+    let survey = if let Some(grid) = what.strip_prefix("pit:") {
+        let vertices = demo::pit_points(&PitOptions { grid: grid.parse()?, ..PitOptions::default() });
+        Survey { vertices, ..Survey::default() }
+    } else {
+        let bytes = std::fs::read(&what)?;
+        read::read(&what, &bytes, &ReadOptions::default())?
+    };
+    let points = cloud::combine(&[survey], &CombineOptions::default()).points;
+    let opts = TerrainOptions::default();
+    let regions = RegionOptions::with_max_points(max);
+    println!("{what}: {} points, regions of at most {max}", points.len());
+    let mut reference = None;
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        let (mut serial, mut split) = (Vec::new(), Vec::new());
+        for _ in 0..runs {
+            let t = Instant::now();
+            let (whole, _) = pool.install(|| terrain(&points, &opts))?;
+            serial.push(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            let (parts, stats, _) = pool.install(|| terrain_in_regions(&points, &opts, &regions))?;
+            split.push(t.elapsed().as_secs_f64());
+            if whole != parts {
+                return Err(format!("the face sets differ ({threads} threads, {stats:?})").into());
+            }
+            if reference.is_none() {
+                println!(
+                    "same {} faces serially and in {} regions ({} border points, {} widened)",
+                    whole.triangles.len(),
+                    stats.leaves,
+                    stats.border_points,
+                    stats.widened
+                );
+            }
+            if reference.as_ref().is_some_and(|r| *r != whole) {
+                return Err("the mesh changed with the thread count".into());
+            }
+            reference = Some(whole);
+        }
+        let (s, r) = (median(serial), median(split));
+        println!("{threads} thread(s): serial {s:.3} s, regions {r:.3} s, serial/regions {:.2}x", s / r);
+    }
+    Ok(())
+}
