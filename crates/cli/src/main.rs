@@ -105,5 +105,29 @@ mod tests {
         assert!(bad.is_err());
         let ok = Cli::try_parse_from(["quarry", "points2tss", "--max-edge", "none"]);
         assert!(ok.is_ok());
+        // k-d regions: sizes, the three distributed steps, and what cannot go together.
+        for args in [
+            &["points2tss", "--regions", "auto", "a.xyz"][..],
+            &["points2tss", "--regions", "100000", "a.xyz"],
+            &["points2tss", "--plan", "dir", "--margin", "2", "a.xyz"],
+            &["points2tss", "--region", "dir", "3"],
+            &["points2tss", "--merge", "dir", "-o", "a.tss"],
+            &["convert", "--regions", "off", "-o", "a.map", "a.xyz"],
+        ] {
+            let cli = Cli::try_parse_from(std::iter::once("quarry").chain(args.iter().copied()));
+            assert!(cli.is_ok(), "{args:?}: {cli:?}");
+        }
+        for args in [
+            &["points2tss", "--regions", "10", "a.xyz"][..],
+            &["points2tss", "--regions", "many", "a.xyz"],
+            &["points2tss", "--region", "dir"],
+            &["points2tss", "--region", "dir", "3", "a.xyz"],
+            &["points2tss", "--plan", "dir", "--merge", "dir"],
+            &["points2tss", "--margin", "2", "a.xyz"],
+            &["points2tss", "--plan", "dir", "--margin", "-1", "a.xyz"],
+        ] {
+            let cli = Cli::try_parse_from(std::iter::once("quarry").chain(args.iter().copied()));
+            assert!(cli.is_err(), "{args:?} was accepted");
+        }
     }
 }

@@ -246,3 +246,139 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
         assert!(plane.normal.z > 0.0, "prism {i} faces down: {:?}", plane.normal);
     }
 }
+
+/// The number of regions a plan folder holds, from its manifest.
+fn plan_regions(dir: &Path) -> usize {
+    let text = std::fs::read(dir.join("manifest.json")).expect("manifest");
+    let m: serde_json::Value = serde_json::from_slice(&text).expect("manifest is JSON");
+    m["regions"].as_array().expect("regions").len()
+}
+
+#[test]
+fn regions_as_separate_processes_merge_to_the_one_process_surface() {
+    let dir = scratch("regions");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "50", "-o", s(&xyz)]);
+    let one = dir.join("one.tss");
+    ok(&["points2tss", "--regions", "off", "-o", s(&one), s(&xyz)]);
+    let one = std::fs::read(&one).expect("one-process surface");
+
+    // In one process, in regions.
+    let split = dir.join("split.tss");
+    let log = ok(&["points2tss", "--regions", "300", "-o", s(&split), s(&xyz)]);
+    assert!(log.contains("points2tss - Meshed in ") && log.contains(" k-d regions"), "{log}");
+    assert!(std::fs::read(&split).expect("split") == one, "regions in one process changed the surface");
+
+    // As separate processes: plan, each region (in reverse order, as a batch engine
+    // may), merge. A thin first border makes some regions read their neighbours' files.
+    let plan = dir.join("plan");
+    let log = ok(&["points2tss", "--plan", s(&plan), "--regions", "300", "--margin", "1", s(&xyz)]);
+    assert!(log.contains("manifest.json: plan ") && log.contains("--region "), "{log}");
+    let n = plan_regions(&plan);
+    assert!(n >= 8, "{n} regions");
+    let mut widened = 0;
+    for k in (0..n).rev() {
+        let log = ok(&["points2tss", "--region", s(&plan), &k.to_string()]);
+        assert!(log.contains(&format!("points2tss - Region {k} of {n}: ")), "{log}");
+        widened += usize::from(log.contains("border widened"));
+    }
+    assert!(widened > 0, "no region needed its neighbours at a one-spacing border");
+    let merged = dir.join("merged.tss");
+    let log = ok(&["points2tss", "--merge", s(&plan), "-o", s(&merged)]);
+    assert!(log.contains(&format!("points2tss - Merged {n} regions of ")), "{log}");
+    assert!(
+        std::fs::read(&merged).expect("merged") == one,
+        "the merged surface differs from the one-process run"
+    );
+
+    // Re-running a region is harmless (a batch engine's retry).
+    ok(&["points2tss", "--region", s(&plan), "0"]);
+    ok(&["points2tss", "--merge", s(&plan), "-o", s(&merged)]);
+    assert!(std::fs::read(&merged).expect("merged") == one);
+
+    // convert meshes in regions to the same level.
+    let (a, b) = (dir.join("a.map"), dir.join("b.map"));
+    ok(&["convert", "--regions", "off", "-o", s(&a), s(&xyz)]);
+    let log = ok(&["convert", "--regions", "300", "-o", s(&b), s(&xyz)]);
+    assert!(log.contains("convert - Meshed in "), "{log}");
+    assert!(
+        std::fs::read(&a).expect("a") == std::fs::read(&b).expect("b"),
+        "convert in regions made another map"
+    );
+}
+
+/// Run and insist on failure; return stderr.
+fn fails(args: &[&str]) -> String {
+    let out = run(args);
+    let log = stderr(&out);
+    assert!(!out.status.success(), "quarry {args:?} succeeded:\n{log}");
+    assert!(!log.contains("panicked"), "{log}");
+    log
+}
+
+#[test]
+fn bad_region_files_are_named_with_what_to_run() {
+    let dir = scratch("regions-bad");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "30", "-o", s(&xyz)]);
+    let plan = dir.join("plan");
+    let p = s(&plan);
+    // No plan yet.
+    let log = fails(&["points2tss", "--region", p, "0"]);
+    assert!(log.contains("manifest.json") && log.contains("--plan"), "{log}");
+    let log = fails(&["points2tss", "--plan", p, "--regions", "off", s(&xyz)]);
+    assert!(log.contains("--regions N"), "{log}");
+
+    ok(&["points2tss", "--plan", p, "--regions", "200", s(&xyz)]);
+    let n = plan_regions(&plan);
+    // A region past the plan.
+    let log = fails(&["points2tss", "--region", p, &n.to_string()]);
+    assert!(log.contains(&format!("the plan has {n} regions, numbered 0 to {}", n - 1)), "{log}");
+    let log = fails(&["points2tss", "--region", p, "x"]);
+    assert!(log.contains("K must be a region number"), "{log}");
+    // Merging before every region is meshed names the missing ones.
+    ok(&["points2tss", "--region", p, "0"]);
+    let log = fails(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+    assert!(log.contains(&format!("{} of {n} regions", n - 1)) && log.contains("--region"), "{log}");
+    for k in 1..n {
+        ok(&["points2tss", "--region", p, &k.to_string()]);
+    }
+    ok(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+
+    // A damaged points file.
+    let points1 = plan.join("region-0001.points");
+    let good = std::fs::read(&points1).expect("points");
+    let mut bad = good.clone();
+    let last = bad.len() - 2;
+    bad[last] ^= 0x40;
+    std::fs::write(&points1, &bad).expect("write");
+    let log = fails(&["points2tss", "--region", p, "1"]);
+    assert!(log.contains("region-0001.points") && log.contains("damaged") && log.contains("--plan"), "{log}");
+    std::fs::write(&points1, &good[..good.len() / 2]).expect("write");
+    let log = fails(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+    assert!(log.contains("region-0001.points") && log.contains("cut short"), "{log}");
+    std::fs::write(&points1, &good).expect("write");
+
+    // A faces file cut short, or from another plan.
+    let faces2 = plan.join("region-0002.faces");
+    let good = std::fs::read(&faces2).expect("faces");
+    std::fs::write(&faces2, &good[..good.len() - 7]).expect("write");
+    let log = fails(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+    assert!(
+        log.contains("region-0002.faces") && log.contains("cut short") && log.contains("--region"),
+        "{log}"
+    );
+    let other = dir.join("other");
+    ok(&["points2tss", "--plan", s(&other), "--regions", "300", s(&xyz)]);
+    ok(&["points2tss", "--region", s(&other), "2"]);
+    std::fs::copy(other.join("region-0002.faces"), &faces2).expect("copy");
+    let log = fails(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+    assert!(log.contains("region-0002.faces belongs to plan"), "{log}");
+    std::fs::write(&faces2, &good).expect("write");
+    ok(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+
+    // A manifest that is not one.
+    std::fs::write(plan.join("manifest.json"), b"{\"format\": 3}").expect("write");
+    let log = fails(&["points2tss", "--merge", p, "-o", s(&dir.join("m.tss"))]);
+    assert!(log.contains("is not a region plan") && log.contains("line 1"), "{log}");
+}

@@ -5,6 +5,7 @@ use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, ReadError, ReadOptions};
+use crate::reconstruct::regions::{self, RegionStats, Regions};
 use crate::reconstruct::{self, MaxEdge, TerrainOptions};
 use crate::solid::{self, Level, Offset, SideChoice, SolidError, SolidOptions};
 use crate::survey::{Survey, Warning};
@@ -47,6 +48,10 @@ pub struct ConvertOptions {
     pub mesh: MeshSource,
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
+    /// Mesh big clouds in k-d regions (thesis 2.4): `off`, `auto` (clouds of at least
+    /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
+    /// are the same either way; only the time differs.
+    pub regions: Regions,
     /// Map units per file unit (metre); `None` picks one that fits the world.
     pub scale: Option<f64>,
     /// Also write the Torque package.
@@ -64,6 +69,7 @@ impl Default for ConvertOptions {
             side: SideChoice::Auto,
             mesh: MeshSource::Auto,
             max_edge: MaxEdge::default(),
+            regions: Regions::default(),
             scale: None,
             torque: true,
             name: "quarry".into(),
@@ -85,6 +91,8 @@ pub struct Stats {
     pub points: usize,
     /// Triangles of the thin-surface solid.
     pub faces: usize,
+    /// k-d regions the surface was meshed in (0: in one piece).
+    pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
     /// Prism brushes.
@@ -181,6 +189,20 @@ pub fn surface(
     progress: &mut dyn Progress,
     warnings: &mut Vec<Warning>,
 ) -> Result<(cloud::Cloud, Mesh), ConvertError> {
+    surface_in_regions(surveys, opts, progress, warnings).map(|(c, m, _)| (c, m))
+}
+
+/// [`surface`], and the figures of the k-d regions it was meshed in (all zero when it
+/// was meshed in one piece).
+///
+/// # Errors
+/// As [`surface`].
+pub fn surface_in_regions(
+    surveys: &[Survey],
+    opts: &ConvertOptions,
+    progress: &mut dyn Progress,
+    warnings: &mut Vec<Warning>,
+) -> Result<(cloud::Cloud, Mesh, RegionStats), ConvertError> {
     progress.report(Stage::Cloud, 0.0);
     let all_have_faces = !surveys.is_empty() && surveys.iter().all(|s| !s.triangles.is_empty());
     let keep = match opts.mesh {
@@ -193,14 +215,22 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Reconstruct, 0.0);
+    let mut region_stats = RegionStats::default();
     let raw = if keep {
         if cloud.triangles.is_empty() {
             return Err(reconstruct::ReconstructError::NoFaces.into());
         }
         Mesh::new(cloud.points.clone(), cloud.triangles.clone())
     } else {
-        let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
-        let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
+        let terrain_opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
+        let (m, w) = match opts.regions.resolve(cloud.points.len()) {
+            Some(r) => {
+                let (m, stats, w) = regions::terrain_in_regions(&cloud.points, &terrain_opts, &r)?;
+                region_stats = stats;
+                (m, w)
+            }
+            None => reconstruct::terrain(&cloud.points, &terrain_opts)?,
+        };
         warnings.extend(w);
         m
     };
@@ -211,7 +241,7 @@ pub fn surface(
     let (oriented, w) = mesh::repair(raw);
     warnings.extend(w);
     progress.report(Stage::Repair, 1.0);
-    Ok((cloud, oriented))
+    Ok((cloud, oriented, region_stats))
 }
 
 /// The whole path.
@@ -236,7 +266,7 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let (cloud, surface) = surface(&surveys, opts, progress, &mut warnings)?;
+    let (cloud, surface, region_stats) = surface_in_regions(&surveys, opts, progress, &mut warnings)?;
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
@@ -267,6 +297,7 @@ pub fn convert(
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
         faces: surface.triangles.len(),
+        regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
         converged: built.converged,
@@ -279,4 +310,37 @@ pub fn convert(
         torque_pieces,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, stats, warnings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NoProgress;
+    use crate::demo::{PitOptions, pit};
+
+    #[test]
+    fn regions_give_the_same_level_as_one_piece() {
+        let input =
+            Input { name: "pit.xyz".into(), bytes: pit(&PitOptions { grid: 40, ..Default::default() }) };
+        let one = ConvertOptions { regions: Regions::Off, torque: false, ..Default::default() };
+        let mut split = one.clone();
+        split.regions = Regions::MaxPoints(200);
+        let a = convert(std::slice::from_ref(&input), &one, &mut NoProgress).unwrap();
+        let b = convert(std::slice::from_ref(&input), &split, &mut NoProgress).unwrap();
+        assert_eq!(a.stats.regions, 0);
+        assert!(b.stats.regions >= 8, "{}", b.stats.regions);
+        assert!(a.map == b.map, "the maps differ");
+        assert_eq!(a.surface, b.surface);
+        assert_eq!(a.warnings, b.warnings);
+        // The option is part of the URL vocabulary.
+        let back: ConvertOptions = toml_round_trip(&split);
+        assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// Through TOML (the case files' format) and back.
+    fn toml_round_trip(o: &ConvertOptions) -> ConvertOptions {
+        let text = toml::to_string(o).unwrap();
+        assert!(text.contains("regions = \"200\""), "{text}");
+        toml::from_str(&text).unwrap()
+    }
 }

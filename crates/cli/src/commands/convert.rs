@@ -80,6 +80,9 @@ impl Convert {
             "Surface of {} faces on {} points, {dx:.1} x {dy:.1} x {dz:.1} units, area {:.1} square units",
             s.faces, s.points, s.area
         ));
+        if s.regions > 0 {
+            status.line(format_args!("Meshed in {} k-d regions", s.regions));
+        }
         report_level(status, s, &products.level, s.faces);
         map_out.write(&products.map)?;
         status.line(format_args!("{} is complete", map_out.name()));

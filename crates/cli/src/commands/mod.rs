@@ -4,6 +4,7 @@ pub mod convert;
 pub mod demo;
 pub mod points;
 pub mod points2tss;
+pub mod regions;
 pub mod tss2map;
 
 use crate::status::Status;
@@ -11,6 +12,7 @@ use anyhow::Result;
 use clap::{Args, ValueEnum};
 use quarry_core::pipeline::{ConvertError, ConvertOptions, Input, MeshSource, Stats};
 use quarry_core::read::{self, Format, ReadOptions};
+use quarry_core::reconstruct::regions::Regions;
 use quarry_core::reconstruct::{Length, MaxEdge, ReconstructError};
 use quarry_core::solid::Level;
 use quarry_core::solid::SideChoice;
@@ -23,12 +25,17 @@ pub struct MeshArgs {
     /// edge, a length in file units, or `none` to keep the whole convex hull.
     #[arg(long, value_name = "X|@X|none", default_value_t = MaxEdge::default())]
     pub max_edge: MaxEdge,
+    /// Mesh in k-d regions in parallel (thesis 2.4): the most points per region, `auto`
+    /// (regions for clouds of 262,144 points or more) or `off`. Same faces either way.
+    #[arg(long, value_name = "N|auto|off", default_value_t = Regions::default())]
+    pub regions: Regions,
 }
 
 impl MeshArgs {
     /// Into the pipeline's options.
     pub fn apply(&self, opts: &mut ConvertOptions) {
         opts.max_edge = self.max_edge;
+        opts.regions = self.regions;
     }
 }
 

@@ -1,16 +1,18 @@
 //! `points2tss` (thesis 4.3): points -> 2.5D Delaunay surface, repaired and oriented,
-//! written as a `.tss` file (binary PLY mesh, absolute coordinates).
+//! written as a `.tss` file (binary PLY mesh, absolute coordinates). With `--plan`,
+//! `--region` and `--merge` the same surface is made as a batch of independent
+//! region tasks (see [`super::regions`] and docs/distributed.md).
 
-use super::{MeshArgs, contents, origin_comment, read_survey};
+use super::{MeshArgs, contents, origin_comment, read_survey, regions};
 use crate::files::{Output, read_input};
 use crate::obj;
 use crate::status::Status;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::pipeline::{self, ConvertOptions, MeshSource};
 use quarry_core::write::ply;
-use quarry_core::{DVec3, Stage};
-use std::path::PathBuf;
+use quarry_core::{DVec3, Mesh, Stage};
+use std::path::{Path, PathBuf};
 
 /// File format of the surface.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,9 +34,31 @@ pub struct Points2Tss {
     /// The `.tss` file to write (default: stdout).
     #[arg(short, long, value_name = "F")]
     pub output: Option<PathBuf>,
+    /// Write a region plan into DIR instead of meshing: `manifest.json` and one points
+    /// file per k-d region (size from --regions), for a batch engine to run with
+    /// `--region DIR K`, then `--merge DIR`.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["region", "merge"])]
+    pub plan: Option<PathBuf>,
+    /// First border of each region in --plan, in point spacings (widened where needed).
+    #[arg(long, value_name = "SPACINGS", requires = "plan", value_parser = positive)]
+    pub margin: Option<f64>,
+    /// Mesh region K (0-based) of the plan in DIR and write its faces file there.
+    #[arg(long, num_args = 2, value_names = ["DIR", "K"], conflicts_with_all = ["merge", "input", "output"])]
+    pub region: Option<Vec<String>>,
+    /// Merge the faces files of the plan in DIR into the surface (the same as meshing
+    /// the input in one process).
+    #[arg(long, value_name = "DIR", conflicts_with = "input")]
+    pub merge: Option<PathBuf>,
     /// The points: `.points`, ASCII points, DXF, PLY (default or `-`: stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("'{s}' is not a border width: give a number of spacings, 0 or more (e.g. 4)")),
+    }
 }
 
 impl Points2Tss {
@@ -43,14 +67,25 @@ impl Points2Tss {
     /// # Errors
     /// A file cannot be read or written, or the points cannot be triangulated.
     pub fn run(&self, status: &mut Status) -> Result<()> {
-        let out = Output::new(self.output.as_deref());
-        let format = self.format.unwrap_or_else(|| {
-            let obj = out.path().and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-            if obj { MeshFormat::Obj } else { MeshFormat::Ply }
-        });
-        if format == MeshFormat::Ply {
-            out.check_binary("a binary .tss file")?;
+        if let Some(args) = &self.region {
+            let [dir, k] = args.as_slice() else { bail!("--region needs DIR and K") };
+            let k: usize = k.parse().map_err(|_| {
+                anyhow::anyhow!("--region {dir} {k}: K must be a region number (0, 1, 2, ...)")
+            })?;
+            return regions::mesh_region(status, Path::new(dir), k);
         }
+        if let Some(dir) = &self.merge {
+            let out = Output::new(self.output.as_deref());
+            let format = self.format_for(&out)?;
+            let merged = regions::merge(status, dir)?;
+            return write_surface(status, &out, format, &merged.mesh, merged.origin);
+        }
+
+        if self.plan.is_some() && self.output.is_some() {
+            bail!("--plan writes its files into DIR: give --output to --merge instead");
+        }
+        let out = Output::new(self.output.as_deref());
+        let format = if self.plan.is_none() { Some(self.format_for(&out)?) } else { None };
         let input = read_input(self.input.as_deref())?;
         let survey = read_survey(status, &input)?;
         status.line(contents(&input, &survey));
@@ -59,26 +94,59 @@ impl Points2Tss {
         let mut opts = ConvertOptions::default();
         opts.mesh = MeshSource::Delaunay;
         self.mesh.apply(&mut opts);
+        if let Some(dir) = &self.plan {
+            return regions::plan(status, dir, &input.name, &survey, &opts, self.margin);
+        }
         let mut warnings = Vec::new();
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
-        let surface = pipeline::surface(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
+        let surface =
+            pipeline::surface_in_regions(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
         status.done();
-        let (cloud, mesh) = surface.with_context(|| format!("cannot triangulate {}", input.name))?;
+        let (cloud, mesh, region_stats) =
+            surface.with_context(|| format!("cannot triangulate {}", input.name))?;
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }
+        if region_stats.leaves > 0 {
+            status.line(format_args!(
+                "Meshed in {} k-d regions ({} border points, {} widened)",
+                region_stats.leaves, region_stats.border_points, region_stats.widened
+            ));
+        }
         status.warnings(&warnings);
-
-        // Every vertex is written, used or not, so tss2map finds the same cloud
-        // (and origin) again.
-        let absolute: Vec<DVec3> = mesh.vertices.iter().map(|p| *p + cloud.origin).collect();
-        let comment = origin_comment(cloud.origin);
-        let bytes = match format {
-            MeshFormat::Ply => ply::write_mesh(&absolute, &mesh.triangles, &comment),
-            MeshFormat::Obj => obj::write_mesh(&absolute, &mesh.triangles, &comment),
-        };
-        out.write(&bytes)?;
-        status.line(format_args!("{} contains {} faces", out.name(), mesh.triangles.len()));
-        Ok(())
+        write_surface(status, &out, format.unwrap_or(MeshFormat::Ply), &mesh, cloud.origin)
     }
+
+    /// The format asked for, or the one the output's name implies; refuses binary to a
+    /// terminal before any work is done.
+    fn format_for(&self, out: &Output) -> Result<MeshFormat> {
+        let format = self.format.unwrap_or_else(|| {
+            let obj = out.path().and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+            if obj { MeshFormat::Obj } else { MeshFormat::Ply }
+        });
+        if format == MeshFormat::Ply {
+            out.check_binary("a binary .tss file")?;
+        }
+        Ok(format)
+    }
+}
+
+/// Write the surface with absolute coordinates and the origin comment. Every vertex
+/// is written, used or not, so tss2map finds the same cloud (and origin) again.
+pub fn write_surface(
+    status: &Status,
+    out: &Output,
+    format: MeshFormat,
+    mesh: &Mesh,
+    origin: DVec3,
+) -> Result<()> {
+    let absolute: Vec<DVec3> = mesh.vertices.iter().map(|p| *p + origin).collect();
+    let comment = origin_comment(origin);
+    let bytes = match format {
+        MeshFormat::Ply => ply::write_mesh(&absolute, &mesh.triangles, &comment),
+        MeshFormat::Obj => obj::write_mesh(&absolute, &mesh.triangles, &comment),
+    };
+    out.write(&bytes)?;
+    status.line(format_args!("{} contains {} faces", out.name(), mesh.triangles.len()));
+    Ok(())
 }

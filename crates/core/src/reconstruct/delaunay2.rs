@@ -50,11 +50,6 @@ fn coord(p: DVec3) -> Coord<f64> {
     Coord { x: p.x, y: p.y }
 }
 
-/// Plan position with -0.0 made 0.0, so equal positions compare equal bit for bit.
-fn plan_key(p: DVec3) -> (f64, f64) {
-    (p.x + 0.0, p.y + 0.0)
-}
-
 /// The canonical plan-view Delaunay triangulation of `points` (see the module notes).
 /// Fewer than three distinct plan positions, or all of them on one line, give no
 /// triangles (the caller decides whether that is an error).
@@ -75,23 +70,38 @@ pub fn plan_delaunay(points: &[DVec3]) -> Result<PlanTriangulation, ReconstructE
     let mut remap: Vec<u32> = Vec::new();
     let mut dropped = Vec::new();
     if dt.num_vertices() < points.len() {
-        let mut order: Vec<u32> = (0..points.len() as u32).collect();
-        order.sort_unstable_by(|&a, &b| {
-            let (ka, kb) = (plan_key(points[a as usize]), plan_key(points[b as usize]));
-            ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(&b))
-        });
+        // Each missing point shares its position with the vertex spade kept there.
+        let mut present = vec![false; points.len()];
+        for v in dt.vertices() {
+            present[v.data().index as usize] = true;
+        }
         remap = (0..points.len() as u32).collect();
-        let mut i = 0;
-        while i < order.len() {
-            let first = order[i];
-            let key = plan_key(points[first as usize]);
-            let mut j = i + 1;
-            while j < order.len() && plan_key(points[order[j] as usize]) == key {
-                remap[order[j] as usize] = first;
-                dropped.push(order[j]);
-                j += 1;
+        // (kept vertex's index, missing point)
+        let mut groups: Vec<(u32, u32)> = Vec::new();
+        for (i, p) in points.iter().enumerate() {
+            if present[i] {
+                continue;
             }
-            i = j;
+            match dt.locate_vertex(Point2::new(p.x, p.y)) {
+                Some(v) => groups.push((v.data().index, i as u32)),
+                None => debug_assert!(false, "point {i} is neither a vertex nor a repeat of one"),
+            }
+        }
+        groups.sort_unstable();
+        let mut k = 0;
+        while k < groups.len() {
+            let kept = groups[k].0;
+            let mut end = k;
+            while end < groups.len() && groups[end].0 == kept {
+                end += 1;
+            }
+            let lowest = groups[k].1.min(kept);
+            for &(_, m) in &groups[k..end] {
+                remap[m as usize] = lowest;
+            }
+            remap[kept as usize] = lowest;
+            dropped.extend(groups[k..end].iter().map(|g| g.1).chain([kept]).filter(|&x| x != lowest));
+            k = end;
         }
         dropped.sort_unstable();
     }

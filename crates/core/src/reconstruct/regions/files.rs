@@ -64,6 +64,8 @@ pub struct Manifest {
     pub bounds: BoxRepr,
     /// The cloud's known mesh boundary (its plan-view hull for the terrain mesher).
     pub boundary: Vec<[u32; 2]>,
+    /// The boundary's ends: `[index, x, y, z]` (index as a number).
+    pub corners: Vec<[f64; 4]>,
     /// One entry per leaf; region K is `regions[K]`.
     pub regions: Vec<ManifestRegion>,
 }
@@ -77,8 +79,8 @@ pub struct ManifestRegion {
     pub faces_file: String,
     /// The leaf's part of space.
     pub cell: BoxRepr,
-    /// The first border box.
-    pub covered: BoxRepr,
+    /// The first border's boxes.
+    pub covered: Vec<BoxRepr>,
     /// Points it owns.
     pub owned: usize,
     /// Border points in its points file.
@@ -144,7 +146,7 @@ impl Manifest {
                     points_file,
                     faces_file,
                     cell: to_repr(&leaf.cell),
-                    covered: to_repr(&leaf.covered),
+                    covered: leaf.covered.iter().map(to_repr).collect(),
                     owned: leaf.owned.len(),
                     border: border.get(k).copied().unwrap_or(0),
                 }
@@ -164,18 +166,15 @@ impl Manifest {
             margin: plan.options.margin,
             bounds: to_repr(&f.bounds),
             boundary: f.boundary.clone(),
+            corners: f.corners.iter().map(|(i, p)| [*i as f64, p.x, p.y, p.z]).collect(),
             regions,
         }
     }
 
     /// The frame every leaf checks its faces against.
     pub fn frame(&self) -> Frame {
-        Frame {
-            space: self.space,
-            bounds: from_repr(&self.bounds),
-            boundary: self.boundary.clone(),
-            points: self.points,
-        }
+        let corners = self.corners.iter().map(|c| (c[0] as u32, DVec3::new(c[1], c[2], c[3]))).collect();
+        Frame::new(self.space, from_repr(&self.bounds), self.boundary.clone(), self.points, corners)
     }
 
     /// Leaf `k`'s cell.
@@ -183,9 +182,9 @@ impl Manifest {
         from_repr(&self.regions[k].cell)
     }
 
-    /// Leaf `k`'s first border box.
-    pub fn covered(&self, k: usize) -> Aabb {
-        from_repr(&self.regions[k].covered)
+    /// Leaf `k`'s first border boxes.
+    pub fn covered(&self, k: usize) -> Vec<Aabb> {
+        self.regions[k].covered.iter().map(from_repr).collect()
     }
 
     /// Leaves whose cell meets `b`.
@@ -255,8 +254,8 @@ pub struct PointFile {
 }
 
 impl PointFile {
-    /// The leaf's input for the mesher, for the border box `covered`.
-    pub fn input(&self, cell: Aabb, covered: Aabb) -> RegionInput {
+    /// The leaf's input for the mesher, with the border it was written with.
+    pub fn input(&self, cell: Aabb, covered: Vec<Aabb>) -> RegionInput {
         RegionInput::new(self.region, cell, covered, self.points.iter().copied())
     }
 }
@@ -384,7 +383,7 @@ pub struct FaceFile {
     pub plan: String,
     /// Leaves in its plan.
     pub regions: usize,
-    /// The faces and figures (`covered` is not stored: it reads back unbounded).
+    /// The faces and figures.
     pub faces: RegionFaces,
     /// How many times the leaf's border was widened.
     pub widenings: usize,
@@ -445,11 +444,10 @@ pub fn decode_faces(bytes: &[u8]) -> Result<FaceFile, RegionFileError> {
     let words: Vec<u32> = body.as_chunks::<4>().0.iter().map(|w| u32::from_le_bytes(*w)).collect();
     let (tri, drop) = words.split_at(faces * 3);
     let triangles = tri.as_chunks::<3>().0.to_vec();
-    let covered = Aabb { min: DVec3::NEG_INFINITY, max: DVec3::INFINITY };
     Ok(FaceFile {
         plan,
         regions,
-        faces: RegionFaces { leaf, triangles, dropped: drop.to_vec(), covered, border },
+        faces: RegionFaces { leaf, triangles, dropped: drop.to_vec(), border },
         widenings,
     })
 }

@@ -30,9 +30,14 @@
 //! with [`Space::Volume`] and its faces' circumspheres (or, for a crust, the spheres of
 //! the tetrahedra that chose the face) as witnesses.
 
+mod check;
 mod files;
 mod kdsplit;
+mod merge;
 mod terrain_mesher;
+
+pub use check::{Outcome, RegionFaces, Witness, mesh_region};
+pub use merge::{MergeError, Merged, RegionStats, merge};
 
 pub use files::{
     About, BoxRepr, FaceFile, MANIFEST_FORMAT, Manifest, ManifestRegion, PointFile, RegionFileError,
@@ -69,24 +74,15 @@ impl Space {
     }
 }
 
-/// A ball in a mesher's [`Space`] (in plan view a disc; z is ignored).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ball {
-    /// Centre.
-    pub centre: DVec3,
-    /// Radius.
-    pub radius: f64,
-}
-
 /// What a [`Mesher`] makes of one leaf's points.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Meshed {
     /// Triangles indexing the points given.
     pub triangles: Vec<[u32; 3]>,
-    /// One per triangle: the ball that must hold no other point of the whole cloud for
-    /// the triangle to be one of the whole cloud's faces (a Delaunay face's empty
-    /// circle or sphere).
-    pub witnesses: Vec<Ball>,
+    /// One per triangle: the region that must hold no other point of the whole cloud
+    /// for the triangle to be one of the whole cloud's faces (a Delaunay face's empty
+    /// circle or sphere, or a box around the part of it that matters).
+    pub witnesses: Vec<Witness>,
     /// Directed edges `[a, b]` of the triangles that have no twin (the edges where the
     /// mesh ends).
     pub boundary: Vec<[u32; 2]>,
@@ -112,11 +108,17 @@ pub trait Mesher: Sync {
         Vec::new()
     }
     /// Mesh the points. `boundary`: the edges of [`Mesher::boundary`] between two of
-    /// these points (local indices).
+    /// these points (local indices); `frame`: the whole cloud as the leaves see it
+    /// (its box, and its boundary with positions, e.g. to make witnesses smaller).
     ///
     /// # Errors
     /// The points cannot be meshed at all (invalid coordinates).
-    fn mesh(&self, points: &[DVec3], boundary: &[[u32; 2]]) -> Result<Meshed, ReconstructError>;
+    fn mesh(
+        &self,
+        points: &[DVec3],
+        boundary: &[[u32; 2]],
+        frame: &Frame,
+    ) -> Result<Meshed, ReconstructError>;
 }
 
 /// How a cloud is cut into leaves.
@@ -250,6 +252,52 @@ pub struct Frame {
     pub boundary: Vec<[u32; 2]>,
     /// Points in the whole cloud.
     pub points: usize,
+    /// The ends of the boundary edges with their positions, sorted by index. A leaf
+    /// holding one end of a boundary edge is given the other end too, so that its mesh
+    /// ends exactly where the whole cloud's does (a survey's straight edge can have hull
+    /// edges far longer than any border).
+    pub corners: Vec<(u32, DVec3)>,
+}
+
+impl Frame {
+    /// The frame of a cloud in `bounds` with its known mesh `boundary` (sorted here)
+    /// and the positions of the boundary's ends (`corners`, any order).
+    pub fn new(
+        space: Space,
+        bounds: Aabb,
+        mut boundary: Vec<[u32; 2]>,
+        points: usize,
+        mut corners: Vec<(u32, DVec3)>,
+    ) -> Frame {
+        boundary.sort_unstable();
+        corners.sort_unstable_by_key(|c| c.0);
+        corners.dedup_by_key(|c| c.0);
+        Frame { space, bounds, boundary, points, corners }
+    }
+
+    /// The frame of `points` with `boundary`.
+    pub fn of(space: Space, points: &[DVec3], boundary: Vec<[u32; 2]>) -> Frame {
+        let corners = boundary.iter().flatten().map(|&i| (i, points[i as usize])).collect();
+        Frame::new(space, Aabb::from_points(points), boundary, points.len(), corners)
+    }
+
+    /// `(index, position, false)` for the other end of every boundary edge with one end
+    /// among `ids` (sorted) and the other not.
+    fn partners(&self, ids: &[u32]) -> Vec<(u32, DVec3, bool)> {
+        let has = |i: u32| ids.binary_search(&i).is_ok();
+        let mut out = Vec::new();
+        for e in &self.boundary {
+            for (a, b) in [(e[0], e[1]), (e[1], e[0])] {
+                if has(a)
+                    && !has(b)
+                    && let Ok(k) = self.corners.binary_search_by_key(&b, |c| c.0)
+                {
+                    out.push((b, self.corners[k].1, false));
+                }
+            }
+        }
+        out
+    }
 }
 
 /// One leaf of a [`Plan`].
@@ -257,9 +305,10 @@ pub struct Frame {
 pub struct Leaf {
     /// The leaf's part of space (in the plan's [`Space`]; other axes unbounded).
     pub cell: Aabb,
-    /// The first border box: every point of the cloud in it is given to the leaf.
-    /// Sides at or beyond the cloud's box are infinite.
-    pub covered: Aabb,
+    /// The first border: every point of the cloud in these boxes is given to the leaf
+    /// (the main box around the cell, then thin boxes along the boundary edges that
+    /// start in it). Sides at or beyond the cloud's box are infinite.
+    pub covered: Vec<Aabb>,
     /// The points it owns, ascending.
     pub owned: Vec<u32>,
 }
@@ -279,9 +328,8 @@ impl Plan {
     /// Split `points` for `mesher`.
     pub fn new(points: &[DVec3], mesher: &dyn Mesher, opts: &RegionOptions) -> Plan {
         let space = mesher.space();
-        let bounds = Aabb::from_points(points);
-        let mut boundary = mesher.boundary(points);
-        boundary.sort_unstable();
+        let frame = Frame::of(space, points, mesher.boundary(points));
+        let bounds = frame.bounds;
         let cells = kdsplit::split(points, space, opts.max_points, bounds);
         let leaves = cells
             .into_iter()
@@ -289,33 +337,53 @@ impl Plan {
                 let margin = opts.margin.max(0.0) * spacing(points, &c.owned, space);
                 let mut cell = c.cell;
                 unbound_other_axes(&mut cell, space);
-                let covered = expand(cell, margin, &bounds, space);
+                let main = expand(cell, margin, &bounds, space);
+                let mut covered = vec![main];
+                // The thin strip along every boundary edge that starts in the border:
+                // the flat triangles between a straight survey edge and the points just
+                // inside it reach along the whole edge.
+                for e in &frame.boundary {
+                    let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
+                    if inside(a, &main, space) || inside(b, &main, space) {
+                        let mut strip = Aabb::from_points([&a, &b]);
+                        unbound_other_axes(&mut strip, space);
+                        let strip = expand(strip, margin, &bounds, space);
+                        if !check::contains(&main, &strip, space) {
+                            covered.push(strip);
+                        }
+                    }
+                }
                 Leaf { cell, covered, owned: c.owned }
             })
             .collect();
-        Plan { frame: Frame { space, bounds, boundary, points: points.len() }, leaves, options: opts.clone() }
+        Plan { frame, leaves, options: opts.clone() }
     }
 
-    /// Leaf `k`'s points inside `covered`: its own and the border points.
-    pub fn gather(&self, points: &[DVec3], k: usize, covered: Aabb) -> RegionInput {
+    /// Leaf `k`'s points: its own, every point inside one of the `covered` boxes, and
+    /// the boundary partners of those ([`Frame::corners`]).
+    pub fn gather(&self, points: &[DVec3], k: usize, covered: &[Aabb]) -> RegionInput {
         let space = self.frame.space;
         let mut found: Vec<(u32, bool)> = Vec::new();
         for (j, leaf) in self.leaves.iter().enumerate() {
-            if !overlaps(&leaf.cell, &covered, space) {
+            if j == k {
+                found.extend(leaf.owned.iter().map(|&i| (i, true)));
+                continue;
+            }
+            let meets: Vec<&Aabb> = covered.iter().filter(|c| overlaps(&leaf.cell, c, space)).collect();
+            if meets.is_empty() {
                 continue;
             }
             for &i in &leaf.owned {
-                if j == k || inside(points[i as usize], &covered, space) {
-                    found.push((i, j == k));
+                let p = points[i as usize];
+                if meets.iter().any(|c| inside(p, c, space)) {
+                    found.push((i, false));
                 }
             }
         }
-        RegionInput::new(
-            k,
-            self.leaves[k].cell,
-            covered,
-            found.into_iter().map(|(i, o)| (i, points[i as usize], o)),
-        )
+        found.sort_unstable();
+        let mut input = RegionInput::sorted(k, self.leaves[k].cell, covered.to_vec(), found, points);
+        input.add_partners(&self.frame);
+        input
     }
 }
 
@@ -383,8 +451,9 @@ pub struct RegionInput {
     pub leaf: usize,
     /// The leaf's cell.
     pub cell: Aabb,
-    /// Every point of the cloud inside this box is here.
-    pub covered: Aabb,
+    /// Every point of the cloud inside these boxes is here (the first is the main box
+    /// around the cell; others were added for witnesses that reached past it).
+    pub covered: Vec<Aabb>,
     /// Indices in the whole cloud, ascending.
     pub ids: Vec<u32>,
     /// Their positions.
@@ -398,7 +467,7 @@ impl RegionInput {
     pub fn new(
         leaf: usize,
         cell: Aabb,
-        covered: Aabb,
+        covered: Vec<Aabb>,
         found: impl IntoIterator<Item = (u32, DVec3, bool)>,
     ) -> Self {
         let mut all: Vec<(u32, DVec3, bool)> = found.into_iter().collect();
@@ -421,357 +490,63 @@ impl RegionInput {
         }
     }
 
+    /// From candidates `(index, position, owned)`: every owned one and the others that
+    /// lie inside one of the `covered` boxes, then their boundary partners
+    /// ([`Frame::corners`]). For callers that gather a wider border from several
+    /// sources, e.g. the neighbouring leaves' files.
+    pub fn collect(
+        leaf: usize,
+        cell: Aabb,
+        covered: Vec<Aabb>,
+        frame: &Frame,
+        candidates: impl IntoIterator<Item = (u32, DVec3, bool)>,
+    ) -> Self {
+        let keep: Vec<(u32, DVec3, bool)> = candidates
+            .into_iter()
+            .filter(|c| c.2 || covered.iter().any(|b| inside(c.1, b, frame.space)))
+            .collect();
+        let mut input = RegionInput::new(leaf, cell, covered, keep);
+        input.add_partners(frame);
+        input
+    }
+
+    /// From `(index, owned)` sorted by index, without repeats of an owned index.
+    fn sorted(
+        leaf: usize,
+        cell: Aabb,
+        covered: Vec<Aabb>,
+        found: Vec<(u32, bool)>,
+        points: &[DVec3],
+    ) -> Self {
+        let mut input =
+            RegionInput { leaf, cell, covered, ids: Vec::new(), points: Vec::new(), owned: Vec::new() };
+        for (i, o) in found {
+            if input.ids.last() == Some(&i) {
+                continue;
+            }
+            input.ids.push(i);
+            input.points.push(points[i as usize]);
+            input.owned.push(o);
+        }
+        input
+    }
+
+    /// Add the boundary partners of the points here.
+    fn add_partners(&mut self, frame: &Frame) {
+        let extra = frame.partners(&self.ids);
+        if !extra.is_empty() {
+            let all: Vec<(u32, DVec3, bool)> = (0..self.ids.len())
+                .map(|i| (self.ids[i], self.points[i], self.owned[i]))
+                .chain(extra)
+                .collect();
+            *self = RegionInput::new(self.leaf, self.cell, std::mem::take(&mut self.covered), all);
+        }
+    }
+
     /// Border points (not owned).
     pub fn border(&self) -> usize {
         self.owned.iter().filter(|&&o| !o).count()
     }
-}
-
-/// The faces one leaf keeps.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RegionFaces {
-    /// Which leaf.
-    pub leaf: usize,
-    /// Faces (indices in the whole cloud), each starting at its lowest corner, sorted.
-    pub triangles: Vec<[u32; 3]>,
-    /// Owned points the mesher left out on purpose.
-    pub dropped: Vec<u32>,
-    /// The border box that passed the checks.
-    pub covered: Aabb,
-    /// Border points meshed with the leaf's own.
-    pub border: usize,
-}
-
-impl Default for RegionFaces {
-    fn default() -> Self {
-        RegionFaces {
-            leaf: 0,
-            triangles: Vec::new(),
-            dropped: Vec::new(),
-            covered: Aabb { min: DVec3::NEG_INFINITY, max: DVec3::INFINITY },
-            border: 0,
-        }
-    }
-}
-
-/// What meshing one leaf gave.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
-    /// Every face around the leaf's points passed the checks.
-    Done(RegionFaces),
-    /// The border must hold every point in this wider box: gather again and re-mesh.
-    Wider(Aabb),
-}
-
-/// Mesh one leaf and check it (see the module notes).
-///
-/// # Errors
-/// The mesher's.
-pub fn mesh_region(
-    input: &RegionInput,
-    frame: &Frame,
-    mesher: &dyn Mesher,
-) -> Result<Outcome, ReconstructError> {
-    let space = frame.space;
-    let local = |g: u32| input.ids.binary_search(&g).ok().map(|i| i as u32);
-    let mut boundary: Vec<[u32; 2]> = Vec::new();
-    for e in &frame.boundary {
-        if let (Some(a), Some(b)) = (local(e[0]), local(e[1])) {
-            boundary.push([a, b]);
-        }
-    }
-    boundary.sort_unstable();
-    let meshed = mesher.mesh(&input.points, &boundary)?;
-    if meshed.witnesses.len() != meshed.triangles.len() {
-        return Err(ReconstructError::Triangulator(format!(
-            "the mesher gave {} witness balls for {} triangles (one each is needed)",
-            meshed.witnesses.len(),
-            meshed.triangles.len()
-        )));
-    }
-    let n = input.points.len();
-    if meshed.triangles.iter().flatten().chain(meshed.dropped.iter()).any(|&v| v as usize >= n) {
-        return Err(ReconstructError::Triangulator("the mesher gave an index past its points".into()));
-    }
-
-    if !unbounded(&input.covered, space) {
-        let mut needed = Aabb::EMPTY;
-        let mut widen = false;
-        let mut used = vec![false; n];
-        let tol = 1e-9 * max_side(&frame.bounds, space);
-        for (t, ball) in meshed.triangles.iter().zip(&meshed.witnesses) {
-            for &v in t {
-                used[v as usize] = true;
-            }
-            if t.iter().any(|&v| input.owned[v as usize])
-                && !covers(&input.covered, &frame.bounds, ball, space, tol)
-            {
-                extend_by_ball(&mut needed, ball, &frame.bounds, space);
-            }
-        }
-        for &d in &meshed.dropped {
-            used[d as usize] = true;
-        }
-        for e in &meshed.boundary {
-            let owned_end = input.owned[e[0] as usize] || input.owned[e[1] as usize];
-            if owned_end && boundary.binary_search(e).is_err() {
-                widen = true;
-            }
-        }
-        if (0..n).any(|v| input.owned[v] && !used[v]) {
-            widen = true;
-        }
-        if widen || !needed.is_empty() {
-            return Ok(Outcome::Wider(wider(input, frame, needed, widen)));
-        }
-    }
-
-    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(meshed.triangles.len());
-    for t in &meshed.triangles {
-        let m = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
-        if input.owned[t[m] as usize] {
-            let mut g = t.map(|v| input.ids[v as usize]);
-            g.rotate_left(m);
-            triangles.push(g);
-        }
-    }
-    triangles.sort_unstable();
-    let dropped =
-        meshed.dropped.iter().filter(|&&d| input.owned[d as usize]).map(|&d| input.ids[d as usize]).collect();
-    Ok(Outcome::Done(RegionFaces {
-        leaf: input.leaf,
-        triangles,
-        dropped,
-        covered: input.covered,
-        border: input.border(),
-    }))
-}
-
-fn max_side(b: &Aabb, space: Space) -> f64 {
-    let s = b.size();
-    space.axes().iter().map(|&a| s[a]).fold(0.0, f64::max)
-}
-
-/// Whether every point of the cloud that could lie in `ball` lies in `covered`: the
-/// ball misses every slab of the cloud's box outside `covered`.
-fn covers(covered: &Aabb, bounds: &Aabb, ball: &Ball, space: Space, tol: f64) -> bool {
-    let r = ball.radius;
-    if !(r.is_finite() && ball.centre.is_finite()) {
-        return false;
-    }
-    let reach = r * (1.0 + 1e-9) + tol;
-    // Most balls lie well inside the box.
-    if space
-        .axes()
-        .iter()
-        .all(|&a| ball.centre[a] - reach > covered.min[a] && ball.centre[a] + reach < covered.max[a])
-    {
-        return true;
-    }
-    let reach2 = reach * reach;
-    for &a in space.axes() {
-        for low in [true, false] {
-            let mut slab = *bounds;
-            if low {
-                if covered.min[a] <= bounds.min[a] {
-                    continue;
-                }
-                slab.max[a] = covered.min[a];
-            } else {
-                if covered.max[a] >= bounds.max[a] {
-                    continue;
-                }
-                slab.min[a] = covered.max[a];
-            }
-            let d2: f64 = space
-                .axes()
-                .iter()
-                .map(|&k| {
-                    let c = ball.centre[k];
-                    let d = (slab.min[k] - c).max(c - slab.max[k]).max(0.0);
-                    d * d
-                })
-                .sum();
-            if d2 <= reach2 {
-                return false;
-            }
-        }
-    }
-    true
-}
-
-/// Grow `needed` by the part of the cloud's box a ball can reach.
-fn extend_by_ball(needed: &mut Aabb, ball: &Ball, bounds: &Aabb, space: Space) {
-    for &a in space.axes() {
-        let (lo, hi) = if ball.radius.is_finite() && ball.centre.is_finite() {
-            (ball.centre[a] - ball.radius, ball.centre[a] + ball.radius)
-        } else {
-            (f64::NEG_INFINITY, f64::INFINITY)
-        };
-        needed.min[a] = needed.min[a].min(lo.max(bounds.min[a]));
-        needed.max[a] = needed.max[a].max(hi.min(bounds.max[a]));
-    }
-}
-
-/// The next border box: the old one, the failing balls' reach (with a spacing of
-/// room), and, where a fan stayed open, twice the old margin all round.
-fn wider(input: &RegionInput, frame: &Frame, needed: Aabb, double: bool) -> Aabb {
-    let space = frame.space;
-    let old = input.covered;
-    let mut margin: f64 = 0.0;
-    for &a in space.axes() {
-        for m in [input.cell.min[a] - old.min[a], old.max[a] - input.cell.max[a]] {
-            if m.is_finite() {
-                margin = margin.max(m);
-            }
-        }
-    }
-    let room = (margin * 0.25).max(1e-6 * max_side(&frame.bounds, space));
-    let mut c = old;
-    if !needed.is_empty() {
-        for &a in space.axes() {
-            c.min[a] = c.min[a].min(needed.min[a] - room);
-            c.max[a] = c.max[a].max(needed.max[a] + room);
-        }
-    }
-    if double || c == old {
-        let grown = expand(input.cell, 2.0 * margin.max(room), &frame.bounds, space);
-        for &a in space.axes() {
-            c.min[a] = c.min[a].min(grown.min[a]);
-            c.max[a] = c.max[a].max(grown.max[a]);
-        }
-    }
-    unbound_beyond(&mut c, &frame.bounds, space);
-    c
-}
-
-/// Why merging the leaves' faces failed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum MergeError {
-    /// A leaf's faces are missing.
-    #[error("region {0} has no faces to merge: mesh it first")]
-    Missing(usize),
-    /// A leaf's faces were given twice.
-    #[error("region {0} was given twice")]
-    Repeated(usize),
-    /// A leaf index past the plan.
-    #[error("region {leaf} does not exist: the plan has {leaves} regions (0 to {last})", last = leaves.saturating_sub(1))]
-    Unknown {
-        /// The leaf named.
-        leaf: usize,
-        /// Leaves in the plan.
-        leaves: usize,
-    },
-    /// A face names a point past the cloud.
-    #[error("region {leaf} has a face with point {point}, but the cloud has {points} points")]
-    PointOutOfRange {
-        /// The leaf.
-        leaf: usize,
-        /// The point named.
-        point: u32,
-        /// Points in the cloud.
-        points: usize,
-    },
-    /// Two leaves kept faces at the same lowest corner: the ownership rule was broken.
-    #[error(
-        "regions {0} and {1} both kept faces at point {point}: each point has one owner, so these faces come from two different plans or a damaged faces file",
-        point = .2[0]
-    )]
-    Conflict(usize, usize, [u32; 3]),
-    /// A leaf's faces are not in merge order.
-    #[error(
-        "the faces of region {0} are not in order (each starting at its lowest corner, sorted): the faces file was not written by this tool"
-    )]
-    Unsorted(usize),
-}
-
-/// The faces of every leaf, merged.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Merged {
-    /// The whole cloud's faces, each starting at its lowest corner, sorted.
-    pub triangles: Vec<[u32; 3]>,
-    /// Points the mesher left out on purpose.
-    pub dropped: usize,
-    /// Figures.
-    pub stats: RegionStats,
-}
-
-/// Figures of a run in regions.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct RegionStats {
-    /// Leaves meshed.
-    pub leaves: usize,
-    /// Border points meshed (summed over the leaves).
-    pub border_points: usize,
-    /// Leaves whose border had to be widened past the first margin.
-    pub widened: usize,
-}
-
-/// Merge the faces of all `leaves` leaves of a cloud of `points` points.
-///
-/// # Errors
-/// A leaf missing, repeated or unknown; a face naming a point past the cloud; two
-/// leaves keeping one face.
-pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Merged, MergeError> {
-    let mut by_leaf: Vec<Option<RegionFaces>> = vec![None; leaves];
-    for f in faces {
-        let k = f.leaf;
-        let slot = by_leaf.get_mut(k).ok_or(MergeError::Unknown { leaf: k, leaves })?;
-        if slot.is_some() {
-            return Err(MergeError::Repeated(k));
-        }
-        if let Some(&p) = f.triangles.iter().flatten().find(|&&p| p as usize >= points) {
-            return Err(MergeError::PointOutOfRange { leaf: k, point: p, points });
-        }
-        *slot = Some(f);
-    }
-    // Each leaf's faces are sorted and start at their lowest corner, and each corner
-    // has one owner: walking the corners in order merges the lists without a sort.
-    let mut leaves_faces: Vec<RegionFaces> = Vec::with_capacity(leaves);
-    for (k, f) in by_leaf.into_iter().enumerate() {
-        leaves_faces.push(f.ok_or(MergeError::Missing(k))?);
-    }
-    const NONE: u32 = u32::MAX;
-    let mut owner = vec![NONE; points];
-    let mut out = Merged::default();
-    let mut total = 0;
-    for (k, f) in leaves_faces.iter().enumerate() {
-        out.dropped += f.dropped.len();
-        out.stats.leaves += 1;
-        out.stats.border_points += f.border;
-        total += f.triangles.len();
-        let mut last = NONE;
-        for t in &f.triangles {
-            if t[0] == last {
-                continue;
-            }
-            last = t[0];
-            let o = &mut owner[t[0] as usize];
-            if *o != NONE {
-                return Err(MergeError::Conflict(*o as usize, k, *t));
-            }
-            *o = k as u32;
-        }
-        if f.triangles.windows(2).any(|w| w[0] >= w[1])
-            || f.triangles.iter().any(|t| t[0] > t[1] || t[0] > t[2])
-        {
-            return Err(MergeError::Unsorted(k));
-        }
-    }
-    let mut cursor = vec![0usize; leaves];
-    out.triangles.reserve_exact(total);
-    for v in 0..points as u32 {
-        let o = owner[v as usize];
-        if o == NONE {
-            continue;
-        }
-        let (list, at) = (&leaves_faces[o as usize].triangles, &mut cursor[o as usize]);
-        while *at < list.len() && list[*at][0] == v {
-            out.triangles.push(list[*at]);
-            *at += 1;
-        }
-    }
-    Ok(out)
 }
 
 /// Why meshing in regions failed.
@@ -789,29 +564,31 @@ pub enum RegionsError {
 /// failing is cheaper to end than to grow by small steps).
 pub const MAX_WIDENINGS: usize = 6;
 
-/// Mesh one leaf, widening its border until it passes the checks: `gather(box)` must
-/// give the leaf's points and every point of the cloud inside `box`. Returns the faces
-/// and how many times the border was widened.
+/// Mesh one leaf, widening its border until it passes the checks: `gather(boxes)` must
+/// give the leaf's points, every point of the cloud inside the boxes and their boundary
+/// partners (as [`Plan::gather`] and [`RegionInput::collect`] do). `first`: the leaf's
+/// first border ([`Leaf::covered`]). Returns the faces and
+/// how many times the border was widened.
 ///
 /// # Errors
 /// The mesher's, or `gather`'s.
 pub fn mesh_leaf<E: From<ReconstructError>>(
     frame: &Frame,
     mesher: &dyn Mesher,
-    first: Aabb,
-    mut gather: impl FnMut(Aabb) -> Result<RegionInput, E>,
+    first: Vec<Aabb>,
+    mut gather: impl FnMut(&[Aabb]) -> Result<RegionInput, E>,
 ) -> Result<(RegionFaces, usize), E> {
     let mut covered = first;
     let mut widenings = 0;
     loop {
-        let input = gather(covered)?;
+        let input = gather(&covered)?;
         match mesh_region(&input, frame, mesher)? {
             Outcome::Done(f) => return Ok((f, widenings)),
             Outcome::Wider(c) => {
                 widenings += 1;
                 covered = c;
                 if widenings >= MAX_WIDENINGS {
-                    covered = expand(input.cell, f64::INFINITY, &frame.bounds, frame.space);
+                    covered = vec![expand(input.cell, f64::INFINITY, &frame.bounds, frame.space)];
                 }
             }
         }
@@ -832,7 +609,7 @@ pub fn mesh_in_regions(
     let results: Vec<Result<(RegionFaces, usize), ReconstructError>> = (0..plan.leaves.len())
         .into_par_iter()
         .map(|k| {
-            mesh_leaf(&plan.frame, mesher, plan.leaves[k].covered, |c| {
+            mesh_leaf(&plan.frame, mesher, plan.leaves[k].covered.clone(), |c| {
                 Ok::<_, ReconstructError>(plan.gather(points, k, c))
             })
         })
@@ -876,8 +653,22 @@ pub fn terrain_in_regions(
         Err(RegionsError::Reconstruct(e)) => return Err(e),
         Err(RegionsError::Merge(e)) => return Err(ReconstructError::Triangulator(e.to_string())),
     };
-    let (mesh, warnings) = terrain::finish(points, merged.triangles, merged.dropped, terrain_opts)?;
-    Ok((mesh, merged.stats, warnings))
+    let stats = merged.stats.clone();
+    let (mesh, warnings) = terrain_from_merged(points, merged, terrain_opts)?;
+    Ok((mesh, stats, warnings))
+}
+
+/// The 2.5D surface from the merged faces of [`TerrainMesher`] leaves (the merge step of
+/// a distributed run): peeled and ordered exactly as [`terrain`] gives it.
+///
+/// # Errors
+/// As [`terrain`].
+pub fn terrain_from_merged(
+    points: &[DVec3],
+    merged: Merged,
+    terrain_opts: &TerrainOptions,
+) -> Result<(Mesh, Vec<Warning>), ReconstructError> {
+    terrain::finish(points, merged.triangles, merged.dropped, terrain_opts)
 }
 
 #[cfg(test)]

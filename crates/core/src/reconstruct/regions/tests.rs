@@ -6,7 +6,8 @@ use crate::reconstruct::{MaxEdge, plan_delaunay};
 fn whole(points: &[DVec3], mesher: &dyn Mesher) -> Vec<[u32; 3]> {
     let mut boundary = mesher.boundary(points);
     boundary.sort_unstable();
-    let mut t = mesher.mesh(points, &boundary).unwrap().triangles;
+    let frame = Frame::of(mesher.space(), points, boundary.clone());
+    let mut t = mesher.mesh(points, &boundary, &frame).unwrap().triangles;
     for x in &mut t {
         let m = (0..3).min_by_key(|&k| x[k]).unwrap_or(0);
         x.rotate_left(m);
@@ -139,13 +140,33 @@ impl Mesher for TiltedPlane {
         let local: Vec<DVec3> = points.iter().map(|p| self.local(*p)).collect();
         plan_hull(&local)
     }
-    fn mesh(&self, points: &[DVec3], boundary: &[[u32; 2]]) -> Result<Meshed, ReconstructError> {
+    fn mesh(
+        &self,
+        points: &[DVec3],
+        boundary: &[[u32; 2]],
+        frame: &Frame,
+    ) -> Result<Meshed, ReconstructError> {
         let local: Vec<DVec3> = points.iter().map(|p| self.local(*p)).collect();
-        let mut m = TerrainMesher.mesh(&local, boundary)?;
+        // The frame in the plane's own coordinates.
+        let corners = frame.corners.iter().map(|&(i, p)| (i, self.local(p))).collect();
+        let flat = Frame::new(Space::Plan, frame.bounds, frame.boundary.clone(), frame.points, corners);
+        let mut m = TerrainMesher.mesh(&local, boundary, &flat)?;
+        let t = self.thickness;
         for w in &mut m.witnesses {
-            let (u, v) = (w.centre.x, w.centre.y);
-            w.centre = Self::U * u + DVec3::Y * v;
-            w.radius = (w.radius * w.radius + self.thickness * self.thickness).sqrt();
+            *w = match *w {
+                Witness::Ball { centre, radius } => {
+                    Witness::ball(Self::U * centre.x + DVec3::Y * centre.y, (radius * radius + t * t).sqrt())
+                }
+                Witness::Box(b) => {
+                    let mut out = Aabb::EMPTY;
+                    for (u, v) in
+                        [(b.min.x, b.min.y), (b.max.x, b.min.y), (b.min.x, b.max.y), (b.max.x, b.max.y)]
+                    {
+                        out.extend(Self::U * u + DVec3::Y * v);
+                    }
+                    Witness::Box(Aabb { min: out.min - DVec3::splat(t), max: out.max + DVec3::splat(t) })
+                }
+            };
         }
         Ok(m)
     }
@@ -191,6 +212,8 @@ fn merge_refuses_missing_repeated_unknown_and_conflicting_leaves() {
         Err(MergeError::Conflict(0, 1, [0, 2, 3]))
     );
     assert_eq!(merge(vec![face(0, [1, 0, 2]), face(1, [3, 4, 5])], 2, 6), Err(MergeError::Unsorted(0)));
+    let twice = RegionFaces { leaf: 1, triangles: vec![[3, 4, 5], [3, 4, 5]], ..RegionFaces::default() };
+    assert_eq!(merge(vec![face(0, [0, 1, 2]), twice], 2, 6), Err(MergeError::RepeatedFace(1, [3, 4, 5])));
     let ok = merge(vec![face(1, [1, 2, 3]), face(0, [0, 1, 2])], 2, 4).unwrap();
     assert_eq!(ok.triangles, vec![[0, 1, 2], [1, 2, 3]]);
 }
@@ -200,12 +223,12 @@ fn region_files_round_trip_and_refuse_damage() {
     let pts = pit_points(&PitOptions { grid: 30, ..Default::default() });
     let plan = Plan::new(&pts, &TerrainMesher, &opts(200, 3.0));
     let k = 2;
-    let input = plan.gather(&pts, k, plan.leaves[k].covered);
+    let input = plan.gather(&pts, k, &plan.leaves[k].covered);
     let n = plan.leaves.len();
     let bytes = encode_points("00ff", k, n, &input);
     let back = decode_points(&bytes).unwrap();
     assert_eq!((back.region, back.regions, back.plan.as_str()), (k, n, "00ff"));
-    assert_eq!(back.input(input.cell, input.covered), input);
+    assert_eq!(back.input(input.cell, input.covered.clone()), input);
     // Cut short, damaged, not such a file.
     assert!(matches!(decode_points(&bytes[..bytes.len() - 5]), Err(RegionFileError::Truncated { .. })));
     let mut bad = bytes.clone();
@@ -218,7 +241,7 @@ fn region_files_round_trip_and_refuse_damage() {
     ));
     assert!(matches!(decode_points(b"hello"), Err(RegionFileError::NotRegionFile { .. })));
 
-    let (faces, _) = mesh_leaf(&plan.frame, &TerrainMesher, input.covered, |c| {
+    let (faces, _) = mesh_leaf(&plan.frame, &TerrainMesher, input.covered.clone(), |c| {
         Ok::<_, ReconstructError>(plan.gather(&pts, k, c))
     })
     .unwrap();
@@ -255,7 +278,7 @@ fn the_manifest_keeps_boxes_with_infinite_sides() {
         // Plan-view leaves are columns.
         assert_eq!(m.regions[k].cell[0][2], None);
     }
-    assert_eq!(m.regions_meeting(&plan.leaves[0].covered).first(), Some(&0));
+    assert_eq!(m.regions_meeting(&plan.leaves[0].covered[0]).first(), Some(&0));
 }
 
 #[test]
