@@ -4,6 +4,7 @@
 
 use quarry_core::demo::{PitOptions, pit};
 use quarry_core::pipeline::{ConvertOptions, Input, convert};
+use quarry_core::reconstruct::regions::Regions;
 
 fn run(threads: usize, input: &Input) -> (Vec<u8>, Vec<u8>) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -25,5 +26,31 @@ fn output_does_not_depend_on_the_thread_count() {
         let other = run(threads, &input);
         assert!(one.0 == other.0, "map differs at {threads} threads");
         assert!(one.1 == other.1, "torque zip differs at {threads} threads");
+    }
+}
+
+#[test]
+fn output_in_k_d_regions_does_not_depend_on_the_thread_count() {
+    // Regions of 1,000 points: 16 leaves meshed in parallel, merged in leaf order.
+    let input =
+        Input { name: "demo.xyz".into(), bytes: pit(&PitOptions { grid: 125, ..Default::default() }) };
+    let mut opts = ConvertOptions::default();
+    (opts.regions, opts.torque) = (Regions::MaxPoints(1000), false);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| convert(std::slice::from_ref(&input), &opts, &mut quarry_core::NoProgress)).unwrap()
+    };
+    let one = run(1);
+    assert!(one.stats.regions >= 15, "{} regions", one.stats.regions);
+    // The same level as in one piece.
+    let mut whole = opts.clone();
+    whole.regions = Regions::Off;
+    let serial = convert(std::slice::from_ref(&input), &whole, &mut quarry_core::NoProgress).unwrap();
+    assert_eq!(serial.stats.regions, 0);
+    assert!(one.map == serial.map, "regions changed the map");
+    for threads in [2, 3, 8] {
+        let other = run(threads);
+        assert_eq!(other.stats.regions, one.stats.regions);
+        assert!(one.map == other.map, "map in regions differs at {threads} threads");
     }
 }

@@ -281,6 +281,25 @@ impl Frame {
         Frame::new(space, Aabb::from_points(points), boundary, points.len(), corners)
     }
 
+    /// The thin boxes along the boundary edges that pass `main` (each the edge's box
+    /// grown by `margin`), but for those `main` holds already. The flat triangles
+    /// between a straight survey edge and the points just inside it reach along the
+    /// whole edge, and a leaf's mesh must end on the same edges as the whole cloud's.
+    pub fn strips(&self, main: &Aabb, margin: f64) -> Vec<Aabb> {
+        let mut out = Vec::new();
+        let at = |i: u32| self.corners.binary_search_by_key(&i, |c| c.0).ok().map(|k| self.corners[k].1);
+        for e in &self.boundary {
+            let (Some(a), Some(b)) = (at(e[0]), at(e[1])) else { continue };
+            let mut strip = Aabb::from_points([&a, &b]);
+            unbound_other_axes(&mut strip, self.space);
+            let strip = expand(strip, margin, &self.bounds, self.space);
+            if overlaps(&strip, main, self.space) && !check::contains(main, &strip, self.space) {
+                out.push(strip);
+            }
+        }
+        out
+    }
+
     /// `(index, position, false)` for the other end of every boundary edge with one end
     /// among `ids` (sorted) and the other not.
     fn partners(&self, ids: &[u32]) -> Vec<(u32, DVec3, bool)> {
@@ -339,20 +358,7 @@ impl Plan {
                 unbound_other_axes(&mut cell, space);
                 let main = expand(cell, margin, &bounds, space);
                 let mut covered = vec![main];
-                // The thin strip along every boundary edge that starts in the border:
-                // the flat triangles between a straight survey edge and the points just
-                // inside it reach along the whole edge.
-                for e in &frame.boundary {
-                    let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
-                    if inside(a, &main, space) || inside(b, &main, space) {
-                        let mut strip = Aabb::from_points([&a, &b]);
-                        unbound_other_axes(&mut strip, space);
-                        let strip = expand(strip, margin, &bounds, space);
-                        if !check::contains(&main, &strip, space) {
-                            covered.push(strip);
-                        }
-                    }
-                }
+                covered.extend(frame.strips(&main, margin));
                 Leaf { cell, covered, owned: c.owned }
             })
             .collect();

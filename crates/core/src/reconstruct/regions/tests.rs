@@ -304,3 +304,44 @@ fn a_tiny_cloud_or_a_line_in_regions_fails_like_the_whole() {
     let dt = plan_delaunay(&line).unwrap();
     assert!(dt.triangles.is_empty());
 }
+
+#[test]
+fn long_hull_edges_across_many_leaves_need_no_wider_border() {
+    // Clouds whose hull is a few long edges (a rectangle or a triangle given by its
+    // corners only, dense inside): the flat triangles along an edge reach along all of
+    // it, past leaves that hold neither end. The thin strip along every hull edge that
+    // crosses a leaf's border covers them, so almost no leaf widens.
+    let mut r = rng(11);
+    let mut rectangle = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(90.0, 0.0, 0.0),
+        DVec3::new(90.0, 40.0, 0.0),
+        DVec3::new(0.0, 40.0, 0.0),
+    ];
+    rectangle.extend((0..3000).map(|_| DVec3::new(r() * 90.0, r() * 40.0, r())));
+    let c = [(0.0, 0.0), (100.0, 7.0), (45.0, 60.0)];
+    let mut triangle: Vec<DVec3> = c.iter().map(|p| DVec3::new(p.0, p.1, 0.0)).collect();
+    triangle.extend((0..3000).map(|_| {
+        let (mut a, mut b) = (r(), r());
+        if a + b > 1.0 {
+            (a, b) = (1.0 - a, 1.0 - b);
+        }
+        let (x, y) = (a * c[1].0 + b * c[2].0, a * c[1].1 + b * c[2].1);
+        DVec3::new(x, y, r())
+    }));
+    for (name, pts) in [("rectangle", rectangle), ("triangle", triangle)] {
+        assert_eq!(plan_hull(&pts).len(), 4 - usize::from(name == "triangle"), "{name}");
+        let want = whole(&pts, &TerrainMesher);
+        for max in [64, 200] {
+            let merged =
+                mesh_in_regions(&pts, &TerrainMesher, &opts(max, RegionOptions::DEFAULT_MARGIN)).unwrap();
+            assert!(merged.triangles == want, "{name}, max {max}: face sets differ ({:?})", merged.stats);
+            assert!(merged.stats.leaves >= 3000 / max, "{name}: {:?}", merged.stats);
+            assert!(
+                merged.stats.widened * 20 <= merged.stats.leaves,
+                "{name}, max {max}: {:?}",
+                merged.stats
+            );
+        }
+    }
+}
