@@ -9,6 +9,8 @@
 //!
 //! `cargo bench -p quarry-core --bench pipeline`
 
+mod common;
+
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use quarry_core::NoProgress;
 use quarry_core::cloud::{self, CombineOptions};
@@ -22,7 +24,6 @@ use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::write::{MapOptions, quake3};
 use std::hint::black_box;
 use std::path::Path;
-use std::time::Duration;
 
 const SCAN: &str =
     concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/points/kirra_pit_cloud_semicolon.xyz");
@@ -110,13 +111,5 @@ fn growth(c: &mut Criterion) {
     g.finish();
 }
 
-fn config() -> Criterion {
-    // Two cores and big inputs: few samples, short windows.
-    Criterion::default()
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(4))
-}
-
-criterion_group! { name = benches; config = config(); targets = stages, growth }
+criterion_group! { name = benches; config = common::config(); targets = stages, growth }
 criterion_main!(benches);
