@@ -1,7 +1,10 @@
 //! The 2.5D mesh serially and in k-d regions, on 1 and 2 threads, with a check that
 //! the face sets are equal:
-//! `cargo run --release -p quarry-core --example regions -- FILE|pit:GRID [MAX_POINTS] [RUNS]`
-//! (`pit:1000` is the 1M-point demo pit). Prints the median of RUNS runs (default 5).
+//! `cargo run --release -p quarry-core --example regions -- FILE|pit:GRID [MAX_POINTS] [RUNS] [THREADS]`
+//! (`pit:1000` is the 1M-point demo pit). Prints the median of RUNS runs (default 5) on
+//! 1 and 2 threads, or on THREADS only. With `ONLY=serial` or `ONLY=regions` in the
+//! environment it runs that one alone, without the check (for `/usr/bin/time` or
+//! callgrind).
 
 use quarry_core::Survey;
 use quarry_core::cloud::{self, CombineOptions};
@@ -21,6 +24,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let what = args.next().ok_or("usage: regions FILE|pit:GRID [MAX_POINTS] [RUNS]")?;
     let max: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(RegionOptions::DEFAULT_MAX_POINTS);
     let runs: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(5);
+    let thread_counts: Vec<usize> = match args.next() {
+        Some(t) => vec![t.parse()?],
+        None => vec![1, 2],
+    };
+    let only = std::env::var("ONLY").ok();
     let survey = if let Some(grid) = what.strip_prefix("pit:") {
         let vertices = demo::pit_points(&PitOptions { grid: grid.parse()?, ..PitOptions::default() });
         Survey { vertices, ..Survey::default() }
@@ -33,7 +41,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let regions = RegionOptions::with_max_points(max);
     println!("{what}: {} points, regions of at most {max}", points.len());
     let mut reference = None;
-    for threads in [1usize, 2] {
+    if let Some(only) = only {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(thread_counts[0]).build()?;
+        for _ in 0..runs {
+            let t = Instant::now();
+            let faces = match only.as_str() {
+                "serial" => pool.install(|| terrain(&points, &opts))?.0.triangles.len(),
+                _ => pool.install(|| terrain_in_regions(&points, &opts, &regions))?.0.triangles.len(),
+            };
+            println!("{only}: {faces} faces, {:.3} s", t.elapsed().as_secs_f64());
+        }
+        return Ok(());
+    }
+    for threads in thread_counts {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         let (mut serial, mut split) = (Vec::new(), Vec::new());
         for _ in 0..runs {

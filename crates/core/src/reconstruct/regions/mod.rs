@@ -281,15 +281,22 @@ impl Frame {
         Frame::new(space, Aabb::from_points(points), boundary, points.len(), corners)
     }
 
-    /// The thin boxes along the boundary edges that pass `main` (each the edge's box
-    /// grown by `margin`), but for those `main` holds already. The flat triangles
-    /// between a straight survey edge and the points just inside it reach along the
-    /// whole edge, and a leaf's mesh must end on the same edges as the whole cloud's.
+    /// The thin boxes along the boundary edges longer than `margin` that pass `main`
+    /// (each the edge's box grown by `margin`), but for those `main` holds already.
+    /// The flat triangles between a straight survey edge and the points just inside it
+    /// reach along the whole edge, and a leaf's mesh must end on the same edges as the
+    /// whole cloud's. Shorter edges need none: the faces along them stay within a
+    /// margin of their corners (where one does not, the checks widen the border).
     pub fn strips(&self, main: &Aabb, margin: f64) -> Vec<Aabb> {
         let mut out = Vec::new();
         let at = |i: u32| self.corners.binary_search_by_key(&i, |c| c.0).ok().map(|k| self.corners[k].1);
         for e in &self.boundary {
             let (Some(a), Some(b)) = (at(e[0]), at(e[1])) else { continue };
+            let long =
+                self.space.axes().iter().map(|&k| (a[k] - b[k]).powi(2)).sum::<f64>() > margin * margin;
+            if !long {
+                continue;
+            }
             let mut strip = Aabb::from_points([&a, &b]);
             unbound_other_axes(&mut strip, self.space);
             let strip = expand(strip, margin, &self.bounds, self.space);
@@ -537,16 +544,34 @@ impl RegionInput {
         input
     }
 
-    /// Add the boundary partners of the points here.
+    /// Add the boundary partners of the points here (as border points: a partner the
+    /// leaf owns is here already). The few partners are merged into the sorted list.
     fn add_partners(&mut self, frame: &Frame) {
-        let extra = frame.partners(&self.ids);
-        if !extra.is_empty() {
-            let all: Vec<(u32, DVec3, bool)> = (0..self.ids.len())
-                .map(|i| (self.ids[i], self.points[i], self.owned[i]))
-                .chain(extra)
-                .collect();
-            *self = RegionInput::new(self.leaf, self.cell, std::mem::take(&mut self.covered), all);
+        let mut extra = frame.partners(&self.ids);
+        if extra.is_empty() {
+            return;
         }
+        extra.sort_unstable_by_key(|e| e.0);
+        extra.dedup_by_key(|e| e.0);
+        let n = self.ids.len() + extra.len();
+        let (mut ids, mut points, mut owned) =
+            (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut i = 0;
+        for (id, p, o) in extra {
+            while i < self.ids.len() && self.ids[i] < id {
+                ids.push(self.ids[i]);
+                points.push(self.points[i]);
+                owned.push(self.owned[i]);
+                i += 1;
+            }
+            ids.push(id);
+            points.push(p);
+            owned.push(o);
+        }
+        ids.extend_from_slice(&self.ids[i..]);
+        points.extend_from_slice(&self.points[i..]);
+        owned.extend_from_slice(&self.owned[i..]);
+        (self.ids, self.points, self.owned) = (ids, points, owned);
     }
 
     /// Border points (not owned).
