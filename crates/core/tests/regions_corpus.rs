@@ -55,5 +55,6 @@ fn the_pit_shell_contours_grid_and_blast_holes_in_regions_are_the_whole_mesh() {
     // A regular 20 x 20 grid: every cell co-circular.
     same_in_regions("points/pdal_gdal_grid_terrain.xyz", 722, sizes, margins);
     same_in_regions("dxf/kirra_holes_3dpolyline_r12_duphandles.dxf", 726, sizes, margins);
-    same_in_regions("surpac/test310text.str", 267, sizes, margins);
+    // Read as Surpac strings (string 511, 22 blast-hole rows).
+    same_in_regions("surpac/test310text.str", 502, sizes, margins);
 }

@@ -3,8 +3,8 @@
 //! `--region` and `--merge` the same surface is made as a batch of independent
 //! region tasks (see [`super::regions`] and docs/distributed.md).
 
-use super::{MeshArgs, contents, origin_comment, read_survey, regions};
-use crate::files::{Output, read_input};
+use super::{MeshArgs, ReadArgs, load, origin_comment, read_surveys, regions};
+use crate::files::Output;
 use crate::obj;
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
@@ -28,6 +28,8 @@ pub enum MeshFormat {
 pub struct Points2Tss {
     #[command(flatten)]
     pub mesh: MeshArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Output format (default: `obj` when the output ends in `.obj`, else `ply`).
     #[arg(long, value_enum)]
     pub format: Option<MeshFormat>,
@@ -49,7 +51,8 @@ pub struct Points2Tss {
     /// the input in one process).
     #[arg(long, value_name = "DIR", conflicts_with = "input")]
     pub merge: Option<PathBuf>,
-    /// The points: `.points`, ASCII points, DXF, PLY (default or `-`: stdin).
+    /// The points: `.points`, text points, LAS/LAZ, Surpac STR/DTM, DXF, PLY, OBJ, STL
+    /// (default or `-`: stdin).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
 }
@@ -86,24 +89,21 @@ impl Points2Tss {
         }
         let out = Output::new(self.output.as_deref());
         let format = if self.plan.is_none() { Some(self.format_for(&out)?) } else { None };
-        let input = read_input(self.input.as_deref())?;
-        let survey = read_survey(status, &input)?;
-        status.line(contents(&input, &survey));
-        status.warnings(&survey.warnings);
-
+        let inputs = load(status, &[self.input.as_deref()], &self.read)?;
         let mut opts = ConvertOptions::default();
         opts.mesh = MeshSource::Delaunay;
         self.mesh.apply(&mut opts);
+        self.read.apply(&mut opts);
+        let surveys = read_surveys(status, &inputs, &opts)?;
+        let name = &inputs[0].name;
         if let Some(dir) = &self.plan {
-            return regions::plan(status, dir, &input.name, &survey, &opts, self.margin);
+            return regions::plan(status, dir, name, &surveys, &opts, self.margin);
         }
         let mut warnings = Vec::new();
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
-        let surface =
-            pipeline::surface_in_regions(std::slice::from_ref(&survey), &opts, &mut clock, &mut warnings);
+        let surface = pipeline::surface_in_regions(&surveys, &opts, &mut clock, &mut warnings);
         status.done();
-        let (cloud, mesh, region_stats) =
-            surface.with_context(|| format!("cannot triangulate {}", input.name))?;
+        let (cloud, mesh, region_stats) = surface.with_context(|| format!("cannot triangulate {name}"))?;
         if cloud.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
         }

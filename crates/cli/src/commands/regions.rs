@@ -46,7 +46,7 @@ pub fn plan(
     status: &Status,
     dir: &Path,
     input: &str,
-    survey: &Survey,
+    surveys: &[Survey],
     opts: &ConvertOptions,
     margin: Option<f64>,
 ) -> Result<()> {
@@ -60,7 +60,10 @@ pub fn plan(
     if let Some(m) = margin {
         ropts = ropts.with_margin(m);
     }
-    let cloud = cloud::combine(std::slice::from_ref(survey), &CombineOptions::default());
+    // Combined as the one-process run combines them.
+    let mut copts = CombineOptions::default();
+    copts.merge_distance = opts.merge_distance;
+    let cloud = cloud::combine(surveys, &copts);
     if cloud.duplicates_removed > 0 {
         status.line(format_args!("Removed {} repeated points", cloud.duplicates_removed));
     }

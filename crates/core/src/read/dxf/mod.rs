@@ -22,16 +22,24 @@
 //! (negative determinant) reverses the triangles' order so their normals keep the
 //! side the block gave them.
 
+mod curves;
 mod emit;
 mod entity;
+mod mesh;
 mod notes;
+mod ocs;
+mod polyline;
+mod simple;
 mod tags;
 
 use std::collections::HashMap;
 
-use super::ReadError;
+use super::{ReadError, ReadOptions};
+use crate::progress::{NoProgress, Progress};
 use crate::survey::{Survey, Warning};
-use entity::{Block, Ent, Parser, Stop};
+use emit::Blocks;
+use entity::{Ent, Geom, Parser, Stop};
+use notes::Notes;
 
 /// Read a DXF file (ASCII or binary).
 ///
@@ -41,14 +49,50 @@ use entity::{Block, Ent, Parser, Stop};
 /// missing at the end, a coordinate that is not a finite number, a damaged binary
 /// sentinel, or an INSERT expansion too large to be real.
 pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
+    read_with(name, bytes, &ReadOptions::default(), &mut NoProgress)
+}
+
+/// [`read`] with options (the chord tolerance for curves) and progress.
+///
+/// # Errors
+/// As [`read`].
+pub fn read_with(
+    name: &str,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    progress: &mut dyn Progress,
+) -> Result<Survey, ReadError> {
+    if bytes.trim_ascii().is_empty() {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: format!("the file is empty ({} bytes): expected a DXF drawing", bytes.len()),
+        });
+    }
+    if let Some(c) = opts.chord
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: format!("chord tolerance {c}: it must be a length greater than 0 (file units)"),
+        });
+    }
     let mut p = Parser::new(name, bytes)?;
+    p.chord = opts.chord;
     let binary = tags::is_binary(bytes);
-    let mut model: Vec<Ent<'_>> = Vec::new();
-    let mut blocks: HashMap<Vec<u8>, Block<'_>> = HashMap::new();
+    // Model space is emitted as it is parsed (memory: the result, not the file's
+    // entities); INSERTs met before any BLOCKS section wait for the blocks.
+    let mut e = emit::Emitter::new(name, binary, Notes::default());
+    let mut deferred: Vec<Ent<'_>> = Vec::new();
+    let mut blocks: Blocks<'_> = HashMap::new();
+    let mut blocks_seen = false;
+    let mut any_entity = false;
     let mut eof = false;
     let mut sections = 0usize;
     let mut outside = false;
-    let mut unclosed: Option<&'static str> = None;
     while let Some(head) = p.next_record()? {
         if head.is("EOF") {
             eof = true;
@@ -61,9 +105,19 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
             sections += 1;
             let section = p.buf.iter().find(|t| t.code == 2).map(|t| t.text().to_ascii_uppercase());
             let end = match section.as_deref() {
-                Some(b"ENTITIES") => p.entities(&mut model, false)?,
-                Some(b"BLOCKS") => read_blocks(&mut p, &mut blocks)?,
-                _ => p.skip_section()?,
+                Some(b"ENTITIES") => p.entities(
+                    &mut |ent| {
+                        any_entity = true;
+                        accept(&mut e, &blocks, &mut deferred, blocks_seen, ent)
+                    },
+                    false,
+                    progress,
+                )?,
+                Some(b"BLOCKS") => {
+                    blocks_seen = true;
+                    read_blocks(&mut p, &mut blocks, progress)?
+                }
+                _ => p.skip_section(progress)?,
             };
             match end {
                 Stop::Eof => {
@@ -71,8 +125,11 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
                     break;
                 }
                 Stop::Bytes => {
-                    unclosed = Some("a SECTION is not closed by ENDSEC");
-                    break;
+                    let what = match &section {
+                        Some(s) => format!("its {} section", crate::read::shown(s)),
+                        None => "a SECTION".to_string(),
+                    };
+                    return Err(p.truncated(&what));
                 }
                 _ => {}
             }
@@ -80,41 +137,68 @@ pub fn read(name: &str, bytes: &[u8]) -> Result<Survey, ReadError> {
         }
         // A record outside any section: some writers emit bare entities.
         outside = true;
-        p.entity(head, &mut model)?;
+        if let Some(ent) = p.entity(head)? {
+            any_entity = true;
+            accept(&mut e, &blocks, &mut deferred, blocks_seen, ent)?;
+        }
+    }
+    if sections == 0 && !any_entity {
+        return Err(ReadError {
+            file: name.into(),
+            line: None,
+            entity: None,
+            message: "no DXF sections or entities were found: the file is not a DXF drawing".into(),
+        });
     }
     if outside {
         p.notes
             .add("outside", || (None, None, "entities outside any SECTION were read as model space".into()));
     }
+    e.emit(&blocks, &deferred, None, false, 0)?;
     let mut extra: Vec<Warning> = Vec::new();
     if !eof {
-        let why = unclosed.unwrap_or("no '0 EOF' record");
         extra.push(Warning::new(
             name,
-            format!("the file ends without its end marker ({why}): it may be truncated and its last entity incomplete; export it again if anything is missing"),
+            "the file ends without its end marker (no '0 EOF' record) after its last section: it may \
+             be truncated; export it again if anything is missing",
         ));
     }
-    let notes = std::mem::take(&mut p.notes);
-    let mut e = emit::Emitter::new(name, binary, &blocks, notes);
-    e.emit(&model, None, false, 0)?;
+    let mut notes = std::mem::take(&mut p.notes);
+    notes.absorb(e.notes);
     let mut survey = e.survey;
-    survey.warnings = e.notes.finish(name);
+    survey.warnings = notes.finish(name);
     survey.warnings.extend(extra);
     if survey.vertices.is_empty() {
-        let what = if sections == 0 && model.is_empty() {
-            "no DXF sections or entities were found".to_string()
-        } else {
-            "no points, lines, polylines or faces were found".to_string()
-        };
-        survey.warnings.push(Warning::new(name, format!("{what}: the file gives no survey data")));
+        survey.warnings.push(Warning::new(
+            name,
+            "no points, lines, polylines, curves or faces were found: the file gives no survey data",
+        ));
     }
     Ok(survey)
+}
+
+/// A model-space entity: emitted now, or kept for the end when it is an INSERT and the
+/// blocks are not read yet.
+fn accept<'a>(
+    e: &mut emit::Emitter<'a>,
+    blocks: &Blocks<'a>,
+    deferred: &mut Vec<Ent<'a>>,
+    blocks_seen: bool,
+    ent: Ent<'a>,
+) -> Result<(), ReadError> {
+    if !blocks_seen && matches!(ent.geom, Geom::Insert(_)) {
+        deferred.push(ent);
+        Ok(())
+    } else {
+        e.emit(blocks, std::slice::from_ref(&ent), None, false, 0)
+    }
 }
 
 /// The BLOCKS section: BLOCK ... ENDBLK definitions.
 fn read_blocks<'a>(
     p: &mut Parser<'a>,
-    blocks: &mut HashMap<Vec<u8>, Block<'a>>,
+    blocks: &mut Blocks<'a>,
+    progress: &mut dyn Progress,
 ) -> Result<Stop<'a>, ReadError> {
     let mut next = p.next_record()?;
     loop {
@@ -133,7 +217,16 @@ fn read_blocks<'a>(
             continue;
         }
         let mut block = p.block_head(head)?;
-        let end = p.entities(&mut block.ents, true)?;
+        let mut ents = Vec::new();
+        let end = p.entities(
+            &mut |ent| {
+                ents.push(ent);
+                Ok(())
+            },
+            true,
+            progress,
+        )?;
+        block.ents = ents;
         let key = block.name.to_ascii_uppercase();
         if let Some(old) = blocks.get(&key) {
             let (pos, name, first) = (block.pos, crate::read::shown(block.name), old.pos);
