@@ -6,6 +6,7 @@ use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
+use crate::reconstruct::regions::{self, RegionStats, Regions};
 use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
@@ -68,6 +69,10 @@ pub struct ConvertOptions {
     pub method: Method,
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
+    /// Mesh big clouds in k-d regions (thesis 2.4): `off`, `auto` (clouds of at least
+    /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
+    /// are the same either way; only the time differs.
+    pub regions: Regions,
     /// Map units per file unit (metre); `None` picks one that fits the world.
     pub scale: Option<f64>,
     /// Also write the Torque package.
@@ -116,6 +121,7 @@ impl Default for ConvertOptions {
             mesh: MeshSource::Auto,
             method: Method::Auto,
             max_edge: MaxEdge::default(),
+            regions: Regions::default(),
             scale: None,
             torque: true,
             name: "quarry".into(),
@@ -146,6 +152,8 @@ pub struct Stats {
     pub points: usize,
     /// Triangles of the thin-surface solid.
     pub faces: usize,
+    /// k-d regions the surface was meshed in (0: in one piece).
+    pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
     /// Prism brushes.
@@ -271,6 +279,8 @@ pub struct Surfaced {
     pub method: Option<MethodChoice>,
     /// The closed reconstruction's report, when it ran.
     pub closed: Option<ClosedReport>,
+    /// Figures of the k-d regions the terrain was meshed in (all zero: one piece).
+    pub regions: RegionStats,
 }
 
 /// What [`convert`] makes.
@@ -596,6 +606,7 @@ pub fn surface(
 
     progress.report(Stage::Reconstruct, 0.0);
     let (mut method, mut closed) = (None, None);
+    let mut region_stats = RegionStats::default();
     let raw = if keep {
         if cloud.triangles.is_empty() {
             return Err(reconstruct::ReconstructError::NoFaces.into());
@@ -610,8 +621,15 @@ pub fn surface(
             closed = Some(report);
             m
         } else {
-            let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
-            let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
+            let terrain_opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
+            let (m, w) = match opts.regions.resolve(cloud.points.len()) {
+                Some(r) => {
+                    let (m, stats, w) = regions::terrain_in_regions(&cloud.points, &terrain_opts, &r)?;
+                    region_stats = stats;
+                    (m, w)
+                }
+                None => reconstruct::terrain(&cloud.points, &terrain_opts)?,
+            };
             warnings.extend(w);
             m
         }
@@ -626,7 +644,7 @@ pub fn surface(
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok(Surfaced { cloud, mesh: oriented, method, closed })
+    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
 }
 
 /// The whole path.
@@ -651,7 +669,8 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let Surfaced { cloud, mesh: surface, method, closed } = surface(&surveys, opts, progress, &mut warnings)?;
+    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats } =
+        surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
     }
@@ -714,6 +733,7 @@ pub fn convert(
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
         faces: surface.triangles.len(),
+        regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
         converged: built.converged,
@@ -801,5 +821,30 @@ mod tests {
         let broken = Input::new("broken.dxf", b"0\nSECTION\n2\nENTITIES\n0\n3DFACE\n10\nx\n".to_vec());
         let e = convert(&[broken], &ConvertOptions::default(), &mut NoProgress).err();
         assert_eq!(e.as_ref().and_then(ConvertError::fix), None, "{e:?}");
+    }
+
+    #[test]
+    fn regions_give_the_same_level_as_one_piece() {
+        let input = Input::new("pit.xyz", demo::pit(&PitOptions { grid: 40, ..Default::default() }));
+        let one = ConvertOptions { regions: Regions::Off, torque: false, ..Default::default() };
+        let mut split = one.clone();
+        split.regions = Regions::MaxPoints(200);
+        let a = convert(std::slice::from_ref(&input), &one, &mut NoProgress).unwrap();
+        let b = convert(std::slice::from_ref(&input), &split, &mut NoProgress).unwrap();
+        assert_eq!(a.stats.regions, 0);
+        assert!(b.stats.regions >= 8, "{}", b.stats.regions);
+        assert!(a.map == b.map, "the maps differ");
+        assert_eq!(a.surface, b.surface);
+        assert_eq!(a.warnings, b.warnings);
+        // The option is part of the URL vocabulary.
+        let back: ConvertOptions = toml_round_trip(&split);
+        assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// Through TOML (the case files' format) and back.
+    fn toml_round_trip(o: &ConvertOptions) -> ConvertOptions {
+        let text = toml::to_string(o).unwrap();
+        assert!(text.contains("regions = \"200\""), "{text}");
+        toml::from_str(&text).unwrap()
     }
 }

@@ -4,6 +4,7 @@ pub mod convert;
 pub mod demo;
 pub mod points;
 pub mod points2tss;
+pub mod regions;
 pub mod tss2map;
 
 use crate::files::{Output, read_input};
@@ -17,6 +18,7 @@ use quarry_core::pipeline::{
     Stats,
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
+use quarry_core::reconstruct::regions::Regions;
 use quarry_core::reconstruct::{ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
@@ -36,6 +38,10 @@ pub struct MeshArgs {
     /// edge, a length in file units, or `none` to keep the whole convex hull.
     #[arg(long, value_name = "X|@X|none", default_value_t = MaxEdge::default())]
     pub max_edge: MaxEdge,
+    /// Mesh in k-d regions in parallel (thesis 2.4): the most points per region, `auto`
+    /// (regions for clouds of 262,144 points or more) or `off`. Same faces either way.
+    #[arg(long, value_name = "N|auto|off", default_value_t = Regions::default())]
+    pub regions: Regions,
 }
 
 impl MeshArgs {
@@ -43,6 +49,7 @@ impl MeshArgs {
     pub fn apply(&self, opts: &mut ConvertOptions) {
         opts.max_edge = self.max_edge;
         opts.method = self.method;
+        opts.regions = self.regions;
     }
 }
 

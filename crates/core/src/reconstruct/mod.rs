@@ -1,14 +1,19 @@
-//! Thin-surface solid reconstruction: [`terrain`] (2.5D Delaunay) for open pits and
-//! terrain, [`closed`] (3D Delaunay and a crust-family reconstruction) for closed
-//! surfaces such as underground workings, on [`delaunay3`]; [`MethodChoice`] picks
-//! one from the points (a height field or not).
+//! Thin-surface solid reconstruction: [`terrain`] (2.5D Delaunay, on the canonical
+//! plan-view triangulation of [`plan_delaunay`]) for open pits and terrain,
+//! [`closed`] (3D Delaunay and a crust-family reconstruction) for closed surfaces
+//! such as underground workings, on [`delaunay3`]; [`MethodChoice`] picks one from
+//! the points (a height field or not). [`regions`]: the 2.5D meshes made in k-d
+//! regions (thesis 2.4), in parallel or as separate processes.
 
 mod closed;
+mod delaunay2;
 pub mod delaunay3;
 mod method;
+pub mod regions;
 mod terrain;
 
 pub use closed::{ClosedOptions, ClosedReport, Place, closed};
+pub use delaunay2::{PlanTriangulation, plan_delaunay};
 pub use method::{Layering, Method, MethodChoice};
 pub use terrain::{TerrainOptions, terrain};
 
