@@ -5,7 +5,8 @@ use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
-use crate::read::{self, Part, ReadError, ReadOptions};
+use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
+use crate::reconstruct::regions::{self, RegionStats, Regions};
 use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
@@ -68,12 +69,21 @@ pub struct ConvertOptions {
     pub method: Method,
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
+    /// Mesh big clouds in k-d regions (thesis 2.4): `off`, `auto` (clouds of at least
+    /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
+    /// are the same either way; only the time differs.
+    pub regions: Regions,
     /// Map units per file unit (metre); `None` picks one that fits the world.
     pub scale: Option<f64>,
     /// Also write the Torque package.
     pub torque: bool,
     /// Level name (file names inside the Torque package).
     pub name: String,
+    /// Which map2dif the Torque pieces are written for: `float` (TGE 1.5, four
+    /// decimals) or `integer` (early Torque, whole numbers within +-4096 a piece).
+    pub torque_profile: torque::TorqueProfile,
+    /// How the Torque pieces are stored in the zip: `stored` or `deflate`.
+    pub torque_compression: torque::Compression,
     /// Textures.
     pub map: MapOptions,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
@@ -97,9 +107,11 @@ pub struct ConvertOptions {
 }
 
 impl ConvertOptions {
-    /// Bytes a conversion needs per input point, end to end (measured: see
-    /// docs/benchmarks.md, "Large files"), for [`ConvertOptions::memory_limit`].
-    pub const BYTES_PER_POINT: u64 = 1500;
+    /// Bytes a conversion needs per input point, end to end, for
+    /// [`ConvertOptions::memory_limit`]: `quarry convert` of demo pits peaks at 2,606 bytes
+    /// per point for 90,000 points, 2,550 for 490,000 and 2,545 for 1,000,000 (maximum
+    /// RSS; about 1,360 of them are the .map text), see docs/benchmarks.md, "Large files".
+    pub const BYTES_PER_POINT: u64 = 2600;
 }
 
 impl Default for ConvertOptions {
@@ -110,9 +122,12 @@ impl Default for ConvertOptions {
             mesh: MeshSource::Auto,
             method: Method::Auto,
             max_edge: MaxEdge::default(),
+            regions: Regions::default(),
             scale: None,
             torque: true,
             name: "quarry".into(),
+            torque_profile: torque::TorqueProfile::Float,
+            torque_compression: torque::Compression::Stored,
             map: MapOptions::default(),
             overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
@@ -138,6 +153,8 @@ pub struct Stats {
     pub points: usize,
     /// Triangles of the thin-surface solid.
     pub faces: usize,
+    /// k-d regions the surface was meshed in (0: in one piece).
+    pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
     /// Prism brushes.
@@ -158,6 +175,10 @@ pub struct Stats {
     pub intruded: bool,
     /// Pieces of the Torque package.
     pub torque_pieces: usize,
+    /// Brushes in the Torque pieces (wide prisms are cut into several).
+    pub torque_brushes: usize,
+    /// Prisms left out of the Torque package: map2dif would not build them as written.
+    pub torque_skipped: usize,
     /// How the points were meshed (`None`: the input's faces were kept).
     pub method: Option<MethodChoice>,
     /// Figures of the closed reconstruction, when it ran.
@@ -259,6 +280,8 @@ pub struct Surfaced {
     pub method: Option<MethodChoice>,
     /// The closed reconstruction's report, when it ran.
     pub closed: Option<ClosedReport>,
+    /// Figures of the k-d regions the terrain was meshed in (all zero: one piece).
+    pub regions: RegionStats,
 }
 
 /// What [`convert`] makes.
@@ -416,10 +439,37 @@ pub fn plan(inputs: &[Input], opts: &ConvertOptions) -> Result<(Vec<Part>, ReadO
     }
     let files: Vec<(&str, &[u8])> = inputs.iter().map(|i| (i.name.as_str(), i.bytes.as_slice())).collect();
     let mut ropts = opts.read.clone();
-    if let Some(b) = point_budget(inputs, opts) {
+    if let (Some(b), Some(limit)) = (point_budget(inputs, opts), opts.memory_limit) {
         ropts.max_points = Some(ropts.max_points.map_or(b, |m| m.min(b)));
+        // Point clouds whose headers give their size are refused before a point is read
+        // (all classes: the header does not say how many points are ground).
+        let every = u64::from(ropts.thin.max(1));
+        let (names, points) = inputs
+            .iter()
+            .filter(|_| ropts.classes == Classes::All)
+            .filter(|i| ropts.format.unwrap_or_else(|| read::detect(&i.name, &i.bytes)) == Format::Las)
+            .filter_map(|i| Some((i.name.as_str(), read::las::header_points(&i.bytes)? / every)))
+            .fold((Vec::new(), 0u64), |(mut n, p), (name, k)| {
+                n.push(name);
+                (n, p.saturating_add(k))
+            });
+        if points > b {
+            return Err(too_big(&names, points, limit));
+        }
     }
     Ok((read::plan(&files, &ropts)?, ropts))
+}
+
+/// More points than the memory limit leaves room for, with the figures.
+fn too_big(names: &[&str], points: u64, limit: u64) -> ConvertError {
+    ConvertError::TooBig(format!(
+        "{}: {points} points need about {} to convert, more than the {} this conversion may use \
+         (the `memory_limit` setting): thin the clouds (the `thin` setting), keep ground points \
+         only (the `classes` setting) or convert them in parts",
+        names.join(", "),
+        gb(points.saturating_mul(ConvertOptions::BYTES_PER_POINT)),
+        gb(limit)
+    ))
 }
 
 /// Reads one part of [`plan`] and places it into the global frame by its registration
@@ -475,14 +525,7 @@ pub fn check_read(inputs: &[Input], surveys: &[Survey], opts: &ConvertOptions) -
     if let (Some(b), Some(limit)) = (point_budget(inputs, opts), opts.memory_limit)
         && points > b
     {
-        return Err(ConvertError::TooBig(format!(
-            "{}: {points} points need about {} to convert, more than the {} this conversion may use \
-             (the `memory_limit` setting): thin the clouds (the `thin` setting), keep ground points \
-             only (the `classes` setting) or convert them in parts",
-            names.join(", "),
-            gb(points * ConvertOptions::BYTES_PER_POINT),
-            gb(limit)
-        )));
+        return Err(too_big(&names, points, limit));
     }
     if points == 0 {
         let why: Vec<String> = surveys
@@ -564,6 +607,7 @@ pub fn surface(
 
     progress.report(Stage::Reconstruct, 0.0);
     let (mut method, mut closed) = (None, None);
+    let mut region_stats = RegionStats::default();
     let raw = if keep {
         if cloud.triangles.is_empty() {
             return Err(reconstruct::ReconstructError::NoFaces.into());
@@ -578,8 +622,15 @@ pub fn surface(
             closed = Some(report);
             m
         } else {
-            let opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
-            let (m, w) = reconstruct::terrain(&cloud.points, &opts)?;
+            let terrain_opts = TerrainOptions { max_edge: opts.max_edge, ..TerrainOptions::default() };
+            let (m, w) = match opts.regions.resolve(cloud.points.len()) {
+                Some(r) => {
+                    let (m, stats, w) = regions::terrain_in_regions(&cloud.points, &terrain_opts, &r)?;
+                    region_stats = stats;
+                    (m, w)
+                }
+                None => reconstruct::terrain(&cloud.points, &terrain_opts)?,
+            };
             warnings.extend(w);
             m
         }
@@ -594,7 +645,7 @@ pub fn surface(
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok(Surfaced { cloud, mesh: oriented, method, closed })
+    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
 }
 
 /// The whole path.
@@ -619,7 +670,8 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let Surfaced { cloud, mesh: surface, method, closed } = surface(&surveys, opts, progress, &mut warnings)?;
+    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats } =
+        surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
     }
@@ -647,14 +699,32 @@ pub fn convert(
     progress.report(Stage::Write, 0.0);
     let map = write::quake3::write_map(&built.level, &opts.map);
     progress.report(Stage::Write, 1.0);
-    let (torque_zip, torque_pieces) = if opts.torque {
+    let (torque_zip, torque_pieces, torque_brushes, torque_skipped) = if opts.torque {
         progress.report(Stage::Torque, 0.0);
-        let t = TorqueOptions { name: opts.name.clone(), ..TorqueOptions::default() };
+        let t = TorqueOptions {
+            name: opts.name.clone(),
+            profile: opts.torque_profile,
+            compression: opts.torque_compression,
+            ..TorqueOptions::default()
+        };
         let pkg = torque::write_package(&built.level, &t)?;
         progress.report(Stage::Torque, 1.0);
-        (Some(pkg.zip), pkg.pieces.len())
+        if let Some(&(first, flaw)) = pkg.skipped.first() {
+            warnings.push(Warning::new(
+                "torque",
+                format!(
+                    "{} of {} prisms left out of the Torque package (the first is brush {first}: {}); \
+                     map2dif would not build them as written",
+                    pkg.skipped.len(),
+                    built.prisms,
+                    flaw.describe()
+                ),
+            ));
+        }
+        let brushes = pkg.pieces.iter().map(|p| p.brushes).sum();
+        (Some(pkg.zip), pkg.pieces.len(), brushes, pkg.skipped.len())
     } else {
-        (None, 0)
+        (None, 0, 0, 0)
     };
 
     let bounds = Aabb::from_points(&surface.vertices);
@@ -664,6 +734,7 @@ pub fn convert(
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
         faces: surface.triangles.len(),
+        regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
         converged: built.converged,
@@ -674,6 +745,8 @@ pub fn convert(
         origin: cloud.origin.to_array(),
         intruded: built.intruded,
         torque_pieces,
+        torque_brushes,
+        torque_skipped,
         method,
         closed: closed.as_ref().map(|r| ClosedStats::from_report(r, surface.signed_volume())),
         overlap: built.overlap,
@@ -749,5 +822,30 @@ mod tests {
         let broken = Input::new("broken.dxf", b"0\nSECTION\n2\nENTITIES\n0\n3DFACE\n10\nx\n".to_vec());
         let e = convert(&[broken], &ConvertOptions::default(), &mut NoProgress).err();
         assert_eq!(e.as_ref().and_then(ConvertError::fix), None, "{e:?}");
+    }
+
+    #[test]
+    fn regions_give_the_same_level_as_one_piece() {
+        let input = Input::new("pit.xyz", demo::pit(&PitOptions { grid: 40, ..Default::default() }));
+        let one = ConvertOptions { regions: Regions::Off, torque: false, ..Default::default() };
+        let mut split = one.clone();
+        split.regions = Regions::MaxPoints(200);
+        let a = convert(std::slice::from_ref(&input), &one, &mut NoProgress).unwrap();
+        let b = convert(std::slice::from_ref(&input), &split, &mut NoProgress).unwrap();
+        assert_eq!(a.stats.regions, 0);
+        assert!(b.stats.regions >= 8, "{}", b.stats.regions);
+        assert!(a.map == b.map, "the maps differ");
+        assert_eq!(a.surface, b.surface);
+        assert_eq!(a.warnings, b.warnings);
+        // The option is part of the URL vocabulary.
+        let back: ConvertOptions = toml_round_trip(&split);
+        assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// Through TOML (the case files' format) and back.
+    fn toml_round_trip(o: &ConvertOptions) -> ConvertOptions {
+        let text = toml::to_string(o).unwrap();
+        assert!(text.contains("regions = \"200\""), "{text}");
+        toml::from_str(&text).unwrap()
     }
 }

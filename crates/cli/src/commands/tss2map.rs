@@ -1,8 +1,8 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
 use super::{
-    Engine, ReadArgs, SolidArgs, failed, level_name, load, report_altered, report_leak, report_level,
-    report_overlap, report_times,
+    Engine, ReadArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered, report_leak,
+    report_level, report_overlap, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -17,6 +17,8 @@ use std::path::PathBuf;
 pub struct Tss2Map {
     #[command(flatten)]
     pub solid: SolidArgs,
+    #[command(flatten)]
+    pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
     /// Game engine to write for.
@@ -51,6 +53,7 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);
         let mut clock = status.clock(&Stage::ALL);
