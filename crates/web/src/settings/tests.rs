@@ -108,7 +108,7 @@ fn parse_uses_the_cores_parsers_and_the_pages_words() {
     let Kind::Choice { choices } = &overlap.kind else { panic!("overlap: {:?}", overlap.kind) };
     let values: Vec<&str> = choices.iter().map(|(v, _)| v.as_str()).collect();
     assert_eq!(values, ["none", "deform", "dynamicoffset", "merge", "any"]);
-    assert_eq!(overlap.default, "none");
+    assert_eq!(overlap.default, "any");
     assert_eq!(parse("overlap", "deform"), Ok(json!("deform")));
     assert_eq!(setting("leak.search").map(|s| s.kind.clone()), Some(Kind::Toggle));
     assert_eq!(
