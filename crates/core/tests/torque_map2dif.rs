@@ -109,14 +109,20 @@ struct Checked {
 fn check_level(rel: &str, side: SideChoice, closed: bool) -> Option<Checked> {
     let mut opts = ConvertOptions::default();
     opts.side = side;
-    check_with(rel, opts, closed)
+    check_with(rel, opts, Some(closed))
 }
 
-fn check_with(rel: &str, opts: ConvertOptions, closed: bool) -> Option<Checked> {
+fn check_with(rel: &str, opts: ConvertOptions, closed: Option<bool>) -> Option<Checked> {
     let bytes = data(rel)?;
     let name = rel.rsplit('/').next().unwrap().to_string();
-    let p = convert(&[Input::new(name, bytes)], &opts, &mut quarry_core::NoProgress).unwrap();
-    assert_eq!(p.stats.intruded, !closed, "{rel}: an open pit is intruded, a closed surface extruded");
+    Some(check_inputs(rel, &[Input::new(name, bytes)], opts, closed))
+}
+
+fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Option<bool>) -> Checked {
+    let p = convert(inputs, &opts, &mut quarry_core::NoProgress).unwrap();
+    if let Some(closed) = closed {
+        assert_eq!(p.stats.intruded, !closed, "{rel}: an open pit is intruded, a closed surface extruded");
+    }
     let zip = p.torque_zip.as_ref().unwrap();
     let files = pieces(zip);
     assert_eq!(files.len(), p.stats.torque_pieces, "{rel}");
@@ -248,7 +254,7 @@ fn check_with(rel: &str, opts: ConvertOptions, closed: bool) -> Option<Checked> 
         "{rel}: {} pieces, {brushes} brushes, {drawn} drawn faces of {visible}, {matched} of {points} corners placed on the level's, hidden ones up to {worst:.3} off",
         files.len()
     );
-    Some(Checked { pieces: files.len(), brushes, drawn })
+    Checked { pieces: files.len(), brushes, drawn }
 }
 
 fn read_entry(zip: &[u8], name: &str) -> String {
@@ -322,8 +328,76 @@ fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
     let mut opts = ConvertOptions::default();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
-    let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, false) else { return };
+    let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
+}
+
+/// Corpus levels whose Torque pieces still break a map2dif rule (found 2026-12-16).
+const KNOWN_BROKEN: &[&str] =
+    &["dxf/kirra_holes_3dpolyline_r12_duphandles.dxf", "surpac/mka_pd_stg4_202406_v1.dtm"];
+
+/// Every other corpus file that converts to a level with the default settings (the
+/// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make
+/// no level at all are named with the reason; at least the listed ones must convert.
+#[test]
+fn every_other_corpus_level_keeps_map2dif_rules() {
+    let files = [
+        "dxf/dxfrs_diamond-bin.dxf",
+        "dxf/ezdxf_3dface_r2018.dxf",
+        "dxf/ezdxf_Leica_Disto_S910_r12_points.dxf",
+        "dxf/ezdxf_bin_dxf_r12.dxf",
+        "dxf/ezdxf_bin_dxf_r2000.dxf",
+        "dxf/ezdxf_cc_dxflib_r12.dxf",
+        "dxf/ezdxf_minimal_r10_3dface.dxf",
+        "dxf/jscad_circle10_malformed_lwpolyline.dxf",
+        "dxf/jscad_pyramid-base_polygonmesh_r2000.dxf",
+        "dxf/kirra_holes_3dpolyline_r12_duphandles.dxf",
+        "mesh/pymeshlab_bunny_watertight.obj",
+        "mesh/trimesh_busted.STL",
+        "points/pdal_1.2-with-color.las",
+        "points/pdal_4_6_crop.las",
+        "points/pdal_autzen_bmx_2010_pf7.las",
+        "points/pdal_gdal_grid_terrain.xyz",
+        "points/pdal_simple.laz",
+        "points/pdal_test1_4_pf6.las",
+        "surpac/mka_pd_stg4_202406_v1.dtm",
+        "surpac/test310binary.str",
+        "surpac/test310text.str",
+    ];
+    let (mut checked, mut broken) = (Vec::new(), Vec::new());
+    for rel in files {
+        let Some(bytes) = data(rel) else { return };
+        let name = rel.rsplit('/').next().unwrap().to_string();
+        // A DTM reads its string file from beside it.
+        let mut inputs = vec![Input::new(name, bytes)];
+        if rel.ends_with(".dtm") {
+            let strings = rel.replace(".dtm", ".str");
+            inputs.push(Input::new(strings.rsplit('/').next().unwrap().to_string(), data(&strings).unwrap()));
+        }
+        match convert(&inputs, &ConvertOptions::default(), &mut quarry_core::NoProgress) {
+            Ok(p) if p.torque_zip.is_some() => {
+                let run =
+                    std::panic::catch_unwind(|| check_inputs(rel, &inputs, ConvertOptions::default(), None));
+                match run {
+                    Ok(c) => {
+                        assert!(c.brushes > 0 && c.drawn > 0, "{rel}");
+                        checked.push(rel);
+                    }
+                    Err(_) => broken.push(rel),
+                }
+            }
+            Ok(_) => panic!("{rel}: converted without its Torque package"),
+            Err(e) => eprintln!("{rel}: makes no level with the default settings: {e}"),
+        }
+    }
+    eprintln!("Torque rules held on {} more corpus levels: {checked:?}", checked.len());
+    // Known defects (issue 11, open): pieces that break a rule (the panic above says
+    // which brush and rule). When one is fixed, take it off this list.
+    assert_eq!(broken, KNOWN_BROKEN, "Torque pieces breaking map2dif's rules");
+    for must in ["points/pdal_gdal_grid_terrain.xyz", "points/pdal_test1_4_pf6.las", "surpac/test310text.str"]
+    {
+        assert!(checked.contains(&must), "{must} should convert: {checked:?}");
+    }
 }
 
 /// Diagnostics: every piece's report, for the files in `EXPLORE`.
