@@ -69,8 +69,11 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     // convergence propagation has cut 219 others short.
     let Some(bytes) = data("points/kirra_pit_cloud_semicolon.xyz") else { return };
     let input = Input::new("kirra_pit_cloud_semicolon.xyz", bytes);
-    let refused =
-        convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut quarry_core::NoProgress);
+    // The thesis's way (`--overlap none`): the 4 overlap faces left after convergence
+    // propagation are refused.
+    let mut thesis = ConvertOptions::default();
+    thesis.overlap = None;
+    let refused = convert(std::slice::from_ref(&input), &thesis, &mut quarry_core::NoProgress);
     match refused {
         Err(quarry_core::pipeline::ConvertError::Solid(quarry_core::solid::SolidError::Overlap {
             faces,
@@ -78,15 +81,14 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
             handler: None,
             ..
         })) => {
-            assert_eq!(faces, 7);
+            assert_eq!(faces, 4);
             assert!((min_separation - 0.0033).abs() < 5e-5, "{min_separation}");
         }
         other => panic!("the scan's overlap went unreported: {:?}", other.map(|p| p.stats)),
     }
-    let mut opts = ConvertOptions::default();
-    opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
-    let p = convert(&[input], &opts, &mut quarry_core::NoProgress).unwrap();
-    assert_eq!((p.stats.overlap.found_faces, p.stats.overlap.propagated), (442, 219));
+    // By default (`any`) the first handler that clears them is used: deform.
+    let p = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
+    assert_eq!((p.stats.overlap.found_faces, p.stats.overlap.propagated), (424, 219));
     assert_eq!(p.stats.overlap.handler, Some(quarry_core::solid::OverlapHandler::Deform));
     assert!(p.stats.overlap.max_displacement < 1.0, "{:?}", p.stats.overlap);
     assert_eq!(p.stats.points_read, 78_690);
