@@ -601,6 +601,9 @@ function cancel(announce = true) {
 async function runFiles(fileList, add = false) {
   const list = [...fileList];
   if (!list.length) return;
+  // Busy from the moment files are given: reading them is part of the run, and a
+  // state left from the last run must not show while they are read.
+  document.body.dataset.state = 'running';
   const files = await Promise.all(list.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
   if (add) state.files.add(files);
   else state.files.set(files);

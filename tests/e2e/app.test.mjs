@@ -232,9 +232,16 @@ test("fifty conversions in a row keep the worker's memory flat", TIMEOUT, async 
       await page.waitForFunction((n) => document.body.dataset.extras === String(n), i, { timeout: 30_000 });
       memory.push(await page.evaluate(() => window.quarry.last.memory));
     }
-    t.diagnostic(`worker memory: after run 5 ${memory[4]} B, after run 50 ${memory[49]} B`);
+    // wasm memory only grows, to the high-water mark of the largest run so far; with the
+    // parallel stages (the leak search's octree) that mark is reached after a varying
+    // number of runs (82.7 MB after run 5 and 111.7 MB after run 50 in one run, 111.7 MB
+    // at both in another). A leak grows on every run: the second 25 runs must not add
+    // more than 10% to the most the first 25 needed.
+    const firstHalf = Math.max(...memory.slice(0, 25));
+    t.diagnostic(`worker memory by run: ${memory.map((m) => (m / 1e6).toFixed(1)).join(" ")} MB`);
+    t.diagnostic(`worker memory: after run 5 ${memory[4]} B, most in runs 1-25 ${firstHalf} B, after run 50 ${memory[49]} B`);
     assert.ok(memory[4] > 0, 'the worker reports its memory');
-    assert.ok(memory[49] <= memory[4] * 1.1, `within 10% of the 5th run: ${memory[4]} -> ${memory[49]}`);
+    assert.ok(memory[49] <= firstHalf * 1.1, `within 10% of the most of runs 1-25: ${firstHalf} -> ${memory[49]}`);
   } finally {
     await b.close();
   }

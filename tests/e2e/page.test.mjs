@@ -103,6 +103,8 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     await chooser.setFiles(await fixture(page));
     await page.waitForFunction(() => document.body.dataset.run === '3' && document.body.dataset.state === 'done', null, { timeout: 30_000 });
     assert.equal(await page.locator('#fig-files').innerText(), 'input.xyz');
+    // The Torque package and the other downloads come after the map.
+    await page.waitForFunction(() => document.body.dataset.extras === '3', null, { timeout: 30_000 });
 
     // With a level on the page, its downloads and Convert again join the stops.
     const afterStops = await tabStops(page);
