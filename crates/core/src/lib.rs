@@ -14,6 +14,7 @@
 //!
 //! [`pipeline::convert`] runs every stage with one [`pipeline::ConvertOptions`].
 
+pub mod analyse;
 pub mod cloud;
 pub mod demo;
 pub mod digest;

@@ -7,6 +7,7 @@
 pub mod num;
 pub mod ply;
 pub mod quake3;
+pub mod tets;
 pub mod torque;
 
 /// Options shared by the map writers.

@@ -1,0 +1,3 @@
+//! Geometry that tells the engineer something (thesis 3.2, 4.5).
+
+pub mod tets;

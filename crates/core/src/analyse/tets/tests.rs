@@ -1,0 +1,156 @@
+#![allow(clippy::unwrap_used)]
+
+use super::*;
+use crate::demo::{TunnelOptions, tunnel_points};
+use crate::reconstruct::{ClosedOptions, closed};
+
+fn cube(lo: DVec3, hi: DVec3, flip: bool) -> Mesh {
+    let v: Vec<DVec3> = (0..8)
+        .map(|i| {
+            DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    // Counter-clockwise seen from outside.
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let mut t = Vec::new();
+    for q in quads {
+        t.push([q[0], q[1], q[2]]);
+        t.push([q[0], q[2], q[3]]);
+    }
+    if flip {
+        for f in &mut t {
+            f.swap(1, 2);
+        }
+    }
+    Mesh::new(v, t)
+}
+
+fn assert_positive(m: &TetMesh) {
+    for t in &m.tets {
+        let [a, b, c, d] = t.map(|i| m.points[i as usize]);
+        assert!(signed_volume(a, b, c, d) > 0.0, "tetrahedron {t:?} is not positive");
+    }
+}
+
+#[test]
+fn a_cube_is_filled_exactly() {
+    let m =
+        tetrahedralize(&cube(DVec3::ZERO, DVec3::new(2.0, 3.0, 4.0), false), &TetOptions::default()).unwrap();
+    assert_positive(&m);
+    assert!((m.volume() - 24.0).abs() < 1e-12, "{}", m.volume());
+    assert!((m.surface_volume() - 24.0).abs() < 1e-12);
+    // The box's corners are cospherical: its Delaunay is one of its 5- or 6-tetrahedron
+    // splits, or a face diagonal is missing and gets a midpoint.
+    assert!(m.tets.len() >= 5, "{}", m.tets.len());
+    let q = m.quality();
+    assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
+}
+
+/// Schönhardt's twisted prism has no tetrahedralization without added points: the
+/// walk must split its edges, and the volume still comes out exact.
+#[test]
+fn schoenhardts_prism_needs_added_points_and_keeps_its_volume() {
+    let mut v = Vec::new();
+    for k in 0..3 {
+        let a = k as f64 * std::f64::consts::TAU / 3.0;
+        v.push(DVec3::new(a.cos(), a.sin(), 0.0));
+    }
+    let twist = 0.5;
+    for k in 0..3 {
+        let a = k as f64 * std::f64::consts::TAU / 3.0 + twist;
+        v.push(DVec3::new(a.cos(), a.sin(), 1.5));
+    }
+    // Bottom (seen from below), top, and each side quadrilateral cut along its
+    // "wrong" (reflex) diagonal.
+    let mut t = vec![[0, 2, 1], [3, 4, 5]];
+    for k in 0..3u32 {
+        let (a, b) = (k, (k + 1) % 3);
+        let (a2, b2) = (a + 3, b + 3);
+        t.push([a, b, b2]);
+        t.push([a, b2, a2]);
+    }
+    let mesh = Mesh::new(v, t);
+    let m = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+    assert_positive(&m);
+    assert!(m.steiner > 0, "Schönhardt's prism cannot be done without added points");
+    let exact = m.surface_volume();
+    assert!(exact > 0.5, "{exact}");
+    assert!((m.volume() - exact).abs() < 1e-12 * exact, "{} vs {exact}", m.volume());
+    // The original surface's volume is the refined one's.
+    let o = Mesh::new(m.points.clone(), mesh.triangles.clone());
+    let original: f64 = o
+        .triangles
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| o.vertices[i as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum();
+    assert!((original - exact).abs() < 1e-12, "{original} vs {exact}");
+}
+
+#[test]
+fn a_hollow_box_keeps_only_its_wall() {
+    // An outer box outward and an inner box inward: a shell of volume 64 - 8.
+    let outer = cube(DVec3::ZERO, DVec3::splat(4.0), false);
+    let inner = cube(DVec3::splat(1.0), DVec3::splat(3.0), true);
+    let mut v = outer.vertices.clone();
+    let mut t = outer.triangles.clone();
+    v.extend(&inner.vertices);
+    t.extend(inner.triangles.iter().map(|f| f.map(|i| i + 8)));
+    let m = tetrahedralize(&Mesh::new(v, t), &TetOptions::default()).unwrap();
+    assert!((m.volume() - 56.0).abs() < 1e-9, "{}", m.volume());
+}
+
+#[test]
+fn an_open_surface_is_refused_with_its_border() {
+    let mut c = cube(DVec3::ZERO, DVec3::ONE, false);
+    c.triangles.pop();
+    let e = tetrahedralize(&c, &TetOptions::default()).unwrap_err();
+    assert_eq!(e, TetError::NotClosed { border: 3, overused: 0 });
+    assert!(e.to_string().contains("fill its holes"), "{e}");
+}
+
+#[test]
+fn repeated_vertices_are_welded() {
+    let mut c = cube(DVec3::ZERO, DVec3::ONE, false);
+    // A second copy of corner 7 used by one triangle: the surface is closed once the
+    // copy is welded to the original.
+    c.vertices.push(c.vertices[7]);
+    let f = c.triangles.iter().position(|f| f.contains(&7)).unwrap();
+    for i in &mut c.triangles[f] {
+        if *i == 7 {
+            *i = 8;
+        }
+    }
+    let m = tetrahedralize(&c, &TetOptions::default()).unwrap();
+    assert!((m.volume() - 1.0).abs() < 1e-12);
+    assert!(m.tets.iter().all(|t| !t.contains(&8)));
+    // A triangle whose corners weld together has no area.
+    c.vertices[8] = c.vertices[c.triangles[f].iter().copied().find(|&i| i != 8).unwrap() as usize];
+    assert!(
+        matches!(tetrahedralize(&c, &TetOptions::default()), Err(TetError::Degenerate { triangle, .. }) if triangle == f)
+    );
+}
+
+/// The tunnel network reconstructed from points: the tetrahedra fill exactly what
+/// the surface encloses, which is within a fraction of a percent of the generator's
+/// exact volume, and the same on one thread as on several.
+#[test]
+fn the_tunnel_network_is_filled_to_its_surface_volume() {
+    let tunnels = tunnel_points(&TunnelOptions::with_points(4000));
+    let (mesh, _, _) = closed(&tunnels.points, &ClosedOptions::default()).unwrap();
+    let m = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+    assert_positive(&m);
+    let (v, s) = (m.volume(), m.surface_volume());
+    assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
+    let exact = tunnels.volume;
+    assert!((v - exact).abs() < 0.02 * exact, "tetrahedra {v} vs generator {exact}");
+    let mut one = TetOptions::default();
+    one.delaunay.threads = 1;
+    assert_eq!(tetrahedralize(&mesh, &one).unwrap(), m);
+}
