@@ -3,22 +3,13 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
+mod common;
+
+use common::data;
 use quarry_core::geom::Plane;
 use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
 use quarry_core::solid::{BrushSource, Surface, sanity_check};
 use quarry_core::write::quake3::parse_map;
-use std::path::PathBuf;
-
-fn data(rel: &str) -> Option<Vec<u8>> {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel);
-    match std::fs::read(&path) {
-        Ok(b) => Some(b),
-        Err(_) => {
-            eprintln!("skipped: ../shared/data is absent ({} not found)", path.display());
-            None
-        }
-    }
-}
 
 fn run(rel: &str, opts: &ConvertOptions) -> Option<Products> {
     let bytes = data(rel)?;

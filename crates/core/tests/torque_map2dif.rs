@@ -3,8 +3,10 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
+mod common;
 mod map2dif;
 
+use common::data;
 use quarry_core::DVec3;
 use quarry_core::geom::{Aabb, Plane};
 use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
@@ -12,18 +14,6 @@ use quarry_core::solid::SideChoice;
 use quarry_core::solid::{BrushSource, Surface, brush_vertices};
 use std::collections::HashMap;
 use std::io::Read as _;
-use std::path::PathBuf;
-
-fn data(rel: &str) -> Option<Vec<u8>> {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel);
-    match std::fs::read(&path) {
-        Ok(b) => Some(b),
-        Err(_) => {
-            eprintln!("skipped: ../shared/data is absent ({} not found)", path.display());
-            None
-        }
-    }
-}
 
 fn pieces(zip: &[u8]) -> Vec<(String, String)> {
     let mut a = zip::ZipArchive::new(std::io::Cursor::new(zip)).unwrap();

@@ -20,7 +20,7 @@
 //! are (dihedral angles, radius-edge ratios).
 
 use crate::geom::DVec3;
-use crate::mesh::Mesh;
+use crate::mesh::{Adjacency, Mesh};
 use crate::reconstruct::delaunay3::{Delaunay3Error, Delaunay3Options, Tetrahedralization, delaunay3};
 use std::collections::BTreeMap;
 
@@ -177,9 +177,12 @@ impl TetMesh {
 /// See [`TetError`]: an open surface, a zero-area triangle, vertices without
 /// volume, triangles that cannot be made Delaunay faces, a self-crossing surface.
 pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetError> {
-    let mut points = mesh.vertices.clone();
-    let mut surface = weld(&points, &mesh.triangles)?;
-    check_closed(&surface)?;
+    let welded = Mesh::new(mesh.vertices.clone(), weld(&mesh.vertices, &mesh.triangles)?);
+    let adj = Adjacency::new(&welded);
+    if adj.border_edges > 0 || adj.non_manifold_edges > 0 || welded.triangles.is_empty() {
+        return Err(TetError::NotClosed { border: adj.border_edges, overused: adj.non_manifold_edges });
+    }
+    let Mesh { vertices: mut points, triangles: mut surface } = welded;
     let mut rounds = 0;
     loop {
         rounds += 1;
@@ -236,30 +239,6 @@ fn key2(a: u32, b: u32) -> (u32, u32) {
 fn key3(mut f: [u32; 3]) -> [u32; 3] {
     f.sort_unstable();
     f
-}
-
-fn check_closed(triangles: &[[u32; 3]]) -> Result<(), TetError> {
-    let mut edges: Vec<(u32, u32)> =
-        triangles.iter().flat_map(|f| (0..3).map(move |k| key2(f[k], f[(k + 1) % 3]))).collect();
-    edges.sort_unstable();
-    let (mut border, mut overused) = (0, 0);
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
-        }
-        match j - i {
-            1 => border += 1,
-            2 => {}
-            _ => overused += 1,
-        }
-        i = j;
-    }
-    if border > 0 || overused > 0 || triangles.is_empty() {
-        return Err(TetError::NotClosed { border, overused });
-    }
-    Ok(())
 }
 
 /// Point triangles at repeated vertices (equal coordinates) to the first of them.

@@ -10,6 +10,20 @@ use quarry_core::DVec3;
 pub mod broken;
 pub mod mutate;
 
+/// The bytes of `rel` under ../shared/data (read in place), or `None` after saying on
+/// stderr that the test skips because the folder or the file is absent.
+pub fn data(rel: &str) -> Option<Vec<u8>> {
+    let path =
+        std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel);
+    match std::fs::read(&path) {
+        Ok(b) => Some(b),
+        Err(_) => {
+            eprintln!("skipped: ../shared/data is absent ({} not found)", path.display());
+            None
+        }
+    }
+}
+
 /// A DXF of blocks (nested, one unused), an INSERT with scale, rotation, array and
 /// extrusion, a polyface mesh with invisible edges, a polygon mesh, LWPOLYLINE, MESH,
 /// POINT and CIRCLE.
