@@ -107,6 +107,18 @@ fn stages(c: &mut Criterion) {
     g.bench_function("write_quake3", |b| {
         b.iter(|| quake3::write_map(black_box(&built.level), &MapOptions::default()))
     });
+    // The two writers side by side, in CPU time (the machine may be shared): the
+    // Torque package's goal is within 1.5x of the .map (docs/benchmarks.md).
+    let (map_cpu, torque_cpu) = common::cpu_side_by_side(
+        5,
+        || quake3::write_map(&built.level, &MapOptions::default()),
+        || torque::write_package(&built.level, &TorqueOptions::default()),
+    );
+    eprintln!(
+        "pipeline bench: CPU time, median of 5 interleaved runs: write_quake3 {map_cpu:.2} s, \
+         write_torque {torque_cpu:.2} s: Torque / .map = {:.2}x",
+        torque_cpu / map_cpu
+    );
     g.bench_function("write_torque", |b| {
         b.iter(|| torque::write_package(black_box(&built.level), &TorqueOptions::default()))
     });

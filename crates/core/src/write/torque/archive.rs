@@ -92,13 +92,22 @@ pub fn prepare(path: &str, text: &[u8], compression: Compression) -> zip::result
     PreparedZipFile::from_data(path, entry_options(compression).large_file(large), text)
 }
 
+/// A piece as the zip gets it.
+pub enum Entry<'a> {
+    /// Compressed beforehand (in parallel): copied in as it is.
+    Prepared(PreparedZipFile),
+    /// Stored: its path and text, copied once into the archive (its CRC is computed as
+    /// it is copied; a prepared entry would copy it three times more).
+    Stored(&'a str, &'a [u8]),
+}
+
 /// The zip: the mission, the pieces in order, the README (`capacity`: the bytes
 /// expected).
 pub fn build_zip(
     name: &str,
     mission: &str,
     readme: &str,
-    pieces: Vec<PreparedZipFile>,
+    pieces: Vec<Entry<'_>>,
     compression: Compression,
     capacity: usize,
 ) -> zip::result::ZipResult<Vec<u8>> {
@@ -108,7 +117,16 @@ pub fn build_zip(
     let mut zw = zip::ZipWriter::new(std::io::Cursor::new(Vec::with_capacity(capacity)));
     zw.start_file(format!("{name}.mis"), options)?;
     zw.write_all(mission.as_bytes())?;
-    zw.add_prepared_files(pieces)?;
+    for piece in pieces {
+        match piece {
+            Entry::Prepared(p) => zw.add_prepared_file(p)?,
+            Entry::Stored(path, text) => {
+                let large = text.len() as u64 >= u64::from(u32::MAX);
+                zw.start_file(path, options.large_file(large))?;
+                zw.write_all(text)?;
+            }
+        }
+    }
     zw.start_file("README.txt", options)?;
     zw.write_all(readme.as_bytes())?;
     Ok(zw.finish()?.into_inner())

@@ -138,14 +138,20 @@ impl Model {
         self.face(s).map(|p| e.distance(p).abs()).fold(0.0, f64::max)
     }
 
-    /// Write side `s` with `p`, keeping it only if its brush stays sound.
-    fn set_side(&mut self, s: usize, p: [DVec3; 3]) -> bool {
+    /// Write side `s` with `p`, keeping it only if its brush stays sound (and, with
+    /// `within = (e, limit)`, only if the side's new corners are at most `limit` off
+    /// plane `e`: a snap moves a face by no more than it says, even where a corner
+    /// slides along a nearly parallel neighbour).
+    fn set_side(&mut self, s: usize, p: [DVec3; 3], within: Option<(Eq, f64)>) -> bool {
         let k = self.brush_of[s] as usize;
         let (old_p, old_e, old_r) = (self.points[s], self.eqs[s], self.crange[k]);
         let mut flaw = None;
         self.points[s] = p;
         self.eqs[s] = plane(&p, &mut flaw);
-        if flaw.is_none() && self.recompute(k).is_ok() {
+        if flaw.is_none()
+            && self.recompute(k).is_ok()
+            && within.is_none_or(|(e, limit)| self.off(s, &e) <= limit)
+        {
             return true;
         }
         self.points[s] = old_p;
@@ -181,7 +187,7 @@ impl Model {
                     *x = self.q.round(*x + n * (step * sign));
                 }
             }
-            if self.set_side(s, p) {
+            if self.set_side(s, p, None) {
                 return true;
             }
         }
@@ -224,17 +230,66 @@ fn width(face: impl Iterator<Item = DVec3> + Clone) -> f64 {
 #[derive(Default)]
 struct Verdict {
     /// The entry map2dif merges it into, when that is the same plane.
-    merged: bool,
+    merged: Option<u32>,
     /// An entry to take the points of (merged nearby, or the same plane in another bucket).
     snap: Option<u32>,
+    /// The side owning the entry map2dif merges it into, when that is a nearby plane to
+    /// snap onto: a conflict unless the snap is made.
+    merge_owner: Option<u32>,
     /// Sides it may not share a piece with.
     conflicts: Vec<u32>,
     /// Of those, the ones that are distant planes merged by chance.
     chance: usize,
 }
 
+/// The sides map2dif merges into each plane of the table as the same plane (they are
+/// not entries of their own). In a piece without the plane's owner, the first of them
+/// writes the plane instead, with its own face: a side is judged against those faces too.
+struct Merges {
+    /// Per entry pair (entries `2i`, `2i + 1`): the last side merged into it.
+    head: Vec<u32>,
+    /// Per side: the side merged into the same pair before it.
+    next: Vec<u32>,
+}
+
+impl Merges {
+    fn new(sides: usize) -> Merges {
+        Merges { head: Vec::new(), next: vec![u32::MAX; sides] }
+    }
+
+    /// Side `s` is merged into entry `j`.
+    fn add(&mut self, j: u32, s: u32) {
+        let pair = (j / 2) as usize;
+        if self.head.len() <= pair {
+            self.head.resize(pair + 1, u32::MAX);
+        }
+        self.next[s as usize] = self.head[pair];
+        self.head[pair] = s;
+    }
+
+    /// The sides merged into entry `j`'s pair.
+    fn of(&self, j: u32) -> impl Iterator<Item = u32> + '_ {
+        let mut i = self.head.get((j / 2) as usize).copied().unwrap_or(u32::MAX);
+        std::iter::from_fn(move || {
+            if i == u32::MAX {
+                return None;
+            }
+            let cur = i;
+            i = self.next[i as usize];
+            Some(cur)
+        })
+    }
+}
+
 /// Judge side `s` against the table (`buckets`: scratch).
-fn judge(m: &Model, table: &Table, s: usize, buckets: &mut Vec<u32>, snap_max: f64) -> Verdict {
+fn judge(
+    m: &Model,
+    table: &Table,
+    merges: &Merges,
+    s: usize,
+    buckets: &mut Vec<u32>,
+    snap_max: f64,
+) -> Verdict {
     let e = m.eqs[s];
     let mut v = Verdict::default();
     let face = m.face(s);
@@ -267,9 +322,10 @@ fn judge(m: &Model, table: &Table, s: usize, buckets: &mut Vec<u32>, snap_max: f
             let same = off_s <= rules::SAME_PLANE && off_o <= rules::SAME_PLANE;
             if Some(j) == merged {
                 if same {
-                    v.merged = true;
+                    v.merged = Some(j);
                 } else if off_s > rules::IDENTICAL && (rules::SNAP_MIN..=snap_max).contains(&off_s) {
                     v.snap.get_or_insert(j);
+                    v.merge_owner = Some(o as u32);
                 } else {
                     v.conflicts.push(o as u32);
                     v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
@@ -284,6 +340,21 @@ fn judge(m: &Model, table: &Table, s: usize, buckets: &mut Vec<u32>, snap_max: f
                 if may_merge || off_s <= rules::ON_PLANE || off_o <= rules::ON_PLANE {
                     v.conflicts.push(o as u32);
                     v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
+                }
+            }
+            // The sides merged into this plane: where one writes it (its owner in
+            // another piece), `s` meets that side's face and plane instead.
+            for t in merges.of(j) {
+                let qt = m.eqs[t as usize];
+                let off_st = m.off(s, &qt);
+                let off_ts = m.off(t as usize, &e);
+                if off_st <= rules::SAME_PLANE && off_ts <= rules::SAME_PLANE {
+                    continue;
+                }
+                let may_merge = Some(j) == merged
+                    || (mergeable && (eb == rules::bucket(&q) || !sure || rules::bucket_uncertain(&q)));
+                if may_merge || off_st <= rules::ON_PLANE || off_ts <= rules::ON_PLANE {
+                    v.conflicts.push(t);
                 }
             }
         }
@@ -305,6 +376,7 @@ struct Placed {
 fn place(m: &mut Model) -> Placed {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
+    let mut merges = Merges::new(m.points.len());
     let mut buckets = Vec::new();
     let mut out = Placed { pairs: Vec::new(), chance: 0 };
     for k in 0..m.flaws.len() {
@@ -314,17 +386,24 @@ fn place(m: &mut Model) -> Placed {
         for s in m.start[k]..m.start[k + 1] {
             let mut tweaks = 0;
             let mut snaps = 0;
+            // The side as the level has it: snaps move it by at most `snap_max` in all.
+            let first = m.eqs[s];
             loop {
-                let v = judge(m, &table, s, &mut buckets, snap_max);
+                let mut v = judge(m, &table, &merges, s, &mut buckets, snap_max);
                 if let Some(j) = v.snap
                     && snaps < 2
                 {
                     snaps += 1;
                     let (o, negated) = table.owner(j);
                     let p = m.points[o as usize];
-                    if m.set_side(s, if negated { [p[0], p[2], p[1]] } else { p }) {
+                    let p = if negated { [p[0], p[2], p[1]] } else { p };
+                    if m.set_side(s, p, Some((first, snap_max))) {
                         continue;
                     }
+                }
+                // Not snapped: map2dif would still merge it into that nearby plane.
+                if let Some(o) = v.merge_owner {
+                    v.conflicts.push(o);
                 }
                 if !v.conflicts.is_empty() && m.hidden[s] && tweaks < TWEAKS {
                     tweaks += 1;
@@ -341,8 +420,9 @@ fn place(m: &mut Model) -> Placed {
                     }
                 }
                 out.chance += v.chance;
-                if !v.merged {
-                    table.insert(m.eqs[s], s as u32);
+                match v.merged {
+                    Some(j) => merges.add(j, s as u32),
+                    None => table.insert(m.eqs[s], s as u32),
                 }
                 break;
             }

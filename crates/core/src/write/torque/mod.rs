@@ -262,14 +262,20 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     skipped.sort_unstable_by_key(|s| s.0);
     skipped.dedup_by_key(|s| s.0);
-    let files = infos
-        .par_iter()
-        .zip(texts.par_iter())
-        .map(|(info, text)| archive::prepare(&info.file, text, opts.compression))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| WriteError::Archive(e.to_string()))?;
+    let files: Vec<archive::Entry<'_>> = match opts.compression {
+        Compression::Stored => {
+            infos.iter().zip(&texts).map(|(info, text)| archive::Entry::Stored(&info.file, text)).collect()
+        }
+        Compression::Deflate => infos
+            .par_iter()
+            .zip(texts.par_iter())
+            .map(|(info, text)| {
+                archive::prepare(&info.file, text, opts.compression).map(archive::Entry::Prepared)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| WriteError::Archive(e.to_string()))?,
+    };
     let text_bytes: usize = texts.iter().map(Vec::len).sum();
-    drop(texts);
     let mut bounds = Aabb::EMPTY;
     for b in &brushes {
         bounds.extend(b.bounds.min / resolution);
