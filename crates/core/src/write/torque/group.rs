@@ -138,11 +138,32 @@ impl Model {
         self.face(s).map(|p| e.distance(p).abs()).fold(0.0, f64::max)
     }
 
-    /// Write side `s` with `p`, keeping it only if its brush stays sound (and, with
-    /// `within = (e, limit)`, only if the side's new corners are at most `limit` off
-    /// plane `e`: a snap moves a face by no more than it says, even where a corner
-    /// slides along a nearly parallel neighbour).
-    fn set_side(&mut self, s: usize, p: [DVec3; 3], within: Option<(Eq, f64)>) -> bool {
+    /// How far the corners of side `s` that are also corners of a drawn side of its
+    /// brush are from plane `e`, at most.
+    fn off_drawn(&self, s: usize, e: &Eq) -> f64 {
+        let k = self.brush_of[s] as usize;
+        let mut drawn = 0u64;
+        for t in self.start[k]..self.start[k + 1] {
+            if !self.hidden[t] {
+                drawn |= 1 << (t - self.start[k]);
+            }
+        }
+        let bit = 1u64 << (s - self.start[k]);
+        let (a, len) = self.crange[k];
+        let r = a as usize..(a + len) as usize;
+        self.cpts[r.clone()]
+            .iter()
+            .zip(&self.con[r])
+            .filter(|(_, m)| *m & bit != 0 && *m & drawn != 0)
+            .map(|(p, _)| e.distance(*p).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Write side `s` with `p`, keeping it only if its brush stays sound and, with
+    /// `within`, its new corners (or those it shares with a drawn side) stay near a
+    /// plane: a snap or a turn moves the drawn surface by no more than the limit, even
+    /// where a corner slides along a nearly parallel neighbour.
+    fn set_side(&mut self, s: usize, p: [DVec3; 3], within: Option<Within>) -> bool {
         let k = self.brush_of[s] as usize;
         let (old_p, old_e, old_r) = (self.points[s], self.eqs[s], self.crange[k]);
         let mut flaw = None;
@@ -150,7 +171,10 @@ impl Model {
         self.eqs[s] = plane(&p, &mut flaw);
         if flaw.is_none()
             && self.recompute(k).is_ok()
-            && within.is_none_or(|(e, limit)| self.off(s, &e) <= limit)
+            && within.is_none_or(|w| {
+                let off = if w.drawn { self.off_drawn(s, &w.plane) } else { self.off(s, &w.plane) };
+                off <= w.limit
+            })
         {
             return true;
         }
@@ -164,7 +188,7 @@ impl Model {
     /// an edge of its brush (one point off the corners) turns about that edge by
     /// [`TURN`] (one way, then the other, further each attempt); any other moves
     /// [`SHIFT`] out (or in). Kept only if the brush stays sound.
-    fn tweak(&mut self, s: usize, attempt: u32) -> bool {
+    fn tweak(&mut self, s: usize, attempt: u32, within: Within) -> bool {
         let old = self.points[s];
         let n = self.eqs[s].n;
         let step = if self.q.integer { 1.0 } else { SHIFT } * f64::from(attempt + 1);
@@ -187,12 +211,21 @@ impl Model {
                     *x = self.q.round(*x + n * (step * sign));
                 }
             }
-            if self.set_side(s, p, None) {
+            if self.set_side(s, p, Some(within)) {
                 return true;
             }
         }
         false
     }
+}
+
+/// A bound on how far a changed side's corners move: at most `limit` off `plane` (the
+/// side as the level has it), for all its corners or (`drawn`) those of drawn sides.
+#[derive(Clone, Copy)]
+struct Within {
+    plane: Eq,
+    limit: f64,
+    drawn: bool,
 }
 
 /// How far a hidden side through an edge turns to leave a plane it nearly lies on
@@ -397,7 +430,7 @@ fn place(m: &mut Model) -> Placed {
                     let (o, negated) = table.owner(j);
                     let p = m.points[o as usize];
                     let p = if negated { [p[0], p[2], p[1]] } else { p };
-                    if m.set_side(s, p, Some((first, snap_max))) {
+                    if m.set_side(s, p, Some(Within { plane: first, limit: snap_max, drawn: false })) {
                         continue;
                     }
                 }
@@ -407,7 +440,7 @@ fn place(m: &mut Model) -> Placed {
                 }
                 if !v.conflicts.is_empty() && m.hidden[s] && tweaks < TWEAKS {
                     tweaks += 1;
-                    if m.tweak(s, tweaks - 1) {
+                    if m.tweak(s, tweaks - 1, Within { plane: first, limit: snap_max, drawn: true }) {
                         continue;
                     }
                 }
