@@ -7,7 +7,9 @@ use crate::mesh::{self, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
-use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
+use crate::reconstruct::{
+    self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions, Tolerance,
+};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
@@ -73,6 +75,10 @@ pub struct ConvertOptions {
     /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
     /// are the same either way; only the time differs.
     pub regions: Regions,
+    /// How far the surface may move to need fewer brushes (coplanar triangles merged
+    /// into one brush, edge-collapse simplification): `auto` (2% of the median edge),
+    /// `none`, a length in file units or `@x` times the median edge.
+    pub tolerance: Tolerance,
     /// Map units per file unit (metre); `None` picks one that fits the world.
     pub scale: Option<f64>,
     /// Also write the Torque package.
@@ -123,6 +129,7 @@ impl Default for ConvertOptions {
             method: Method::Auto,
             max_edge: MaxEdge::default(),
             regions: Regions::default(),
+            tolerance: Tolerance::Auto,
             scale: None,
             torque: true,
             name: "quarry".into(),

@@ -133,6 +133,15 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        hint: "auto, none, metres or @factor",
+        ..words(
+            "tolerance",
+            "Tolerance",
+            "Brushes",
+            "How far the surface may move to need fewer brushes (coplanar triangles merged, the surface simplified): auto (2% of the median edge), none (a brush per triangle), metres, or @x times the median edge",
+        )
+    },
+    Words {
         hint: "@factor or metres",
         ..words(
             "offset",

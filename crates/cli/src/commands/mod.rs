@@ -19,7 +19,9 @@ use quarry_core::pipeline::{
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::regions::Regions;
-use quarry_core::reconstruct::{ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError};
+use quarry_core::reconstruct::{
+    ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError, Tolerance,
+};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
 use quarry_core::write::torque::{Compression, TorqueProfile};
@@ -124,6 +126,11 @@ pub struct SolidArgs {
     /// Brush depth: `@x` = x times the mean edge length, or a length in file units.
     #[arg(long, value_name = "X|@X", default_value_t = Length::default())]
     pub offset: Length,
+    /// How far the surface may move to need fewer brushes (coplanar triangles merged,
+    /// the surface simplified): `auto` (2% of the median edge), `none` (a brush per
+    /// triangle), a length in file units or `@x` times the median edge.
+    #[arg(long, value_name = "auto|none|X|@X", default_value_t = Tolerance::Auto)]
+    pub tolerance: Tolerance,
     /// Put the brushes below the surface (open pits and terrain; adds the bounding hull).
     #[arg(long, conflicts_with = "extrude")]
     pub intrude: bool,
@@ -173,6 +180,7 @@ impl SolidArgs {
     /// Into the pipeline's options.
     pub fn apply(&self, opts: &mut ConvertOptions) {
         opts.offset = self.offset;
+        opts.tolerance = self.tolerance;
         opts.side = if self.intrude {
             SideChoice::Intrude
         } else if self.extrude {

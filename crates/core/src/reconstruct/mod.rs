@@ -153,6 +153,75 @@ impl<'de> Deserialize<'de> for MaxEdge {
     }
 }
 
+/// How far the surface may move to need fewer brushes (issue 6's reduction): triangles
+/// within this distance of one plane merge into one polygon brush, and the surface may
+/// be simplified by edge collapse so long as no point of it moves further than this
+/// (Hausdorff distance to the survey surface).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Tolerance {
+    /// Keep every triangle as its own brush (the thesis's one prism a face).
+    None,
+    /// Chosen from the data: [`Tolerance::AUTO_FACTOR`] times the median edge (2 cm for a
+    /// metre-spaced scan).
+    #[default]
+    Auto,
+    /// A length in file units, or `@x` times the median edge.
+    Length(Length),
+}
+
+impl Tolerance {
+    /// `auto`'s fraction of the median edge length.
+    pub const AUTO_FACTOR: f64 = 0.02;
+
+    /// The tolerance in file units for a surface whose median edge is `median_edge`
+    /// (`None`: no reduction).
+    pub fn resolve(self, median_edge: f64) -> Option<f64> {
+        let t = match self {
+            Tolerance::None => return None,
+            Tolerance::Auto => Tolerance::AUTO_FACTOR * median_edge,
+            Tolerance::Length(l) => l.resolve(median_edge),
+        };
+        (t.is_finite() && t > 0.0).then_some(t)
+    }
+}
+
+impl fmt::Display for Tolerance {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Tolerance::None => write!(f, "none"),
+            Tolerance::Auto => write!(f, "auto"),
+            Tolerance::Length(l) => l.fmt(f),
+        }
+    }
+}
+
+impl FromStr for Tolerance {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "none" | "off" | "0" => Ok(Tolerance::None),
+            "auto" => Ok(Tolerance::Auto),
+            _ => s
+                .parse()
+                .map(Tolerance::Length)
+                .map_err(|e| format!("{e}; or `auto` (from the data) or `none` (no reduction)")),
+        }
+    }
+}
+
+impl Serialize for Tolerance {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Tolerance {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,5 +235,18 @@ mod tests {
         assert_eq!(Length::Relative(0.1).to_string(), "@0.1");
         assert_eq!("none".parse::<MaxEdge>(), Ok(MaxEdge::None));
         assert_eq!(Length::Relative(3.0).resolve(2.0), 6.0);
+    }
+
+    #[test]
+    fn tolerances_parse_print_and_resolve() {
+        assert_eq!("auto".parse::<Tolerance>(), Ok(Tolerance::Auto));
+        assert_eq!("none".parse::<Tolerance>(), Ok(Tolerance::None));
+        assert_eq!("0.05".parse::<Tolerance>(), Ok(Tolerance::Length(Length::Absolute(0.05))));
+        assert!("-1".parse::<Tolerance>().is_err());
+        assert_eq!(Tolerance::Length(Length::Relative(0.1)).to_string(), "@0.1");
+        assert_eq!(Tolerance::Auto.resolve(1.0), Some(0.02));
+        assert_eq!(Tolerance::Length(Length::Relative(0.1)).resolve(3.0), Some(0.30000000000000004));
+        assert_eq!(Tolerance::None.resolve(1.0), None);
+        assert_eq!(Tolerance::Auto.resolve(0.0), None);
     }
 }
