@@ -86,13 +86,26 @@ function stem(name) {
 /** The form as ConvertOptions, or throws a SettingsError naming each field at fault. */
 function options(input) {
   const opts = state.settings ? state.settings.options() : {};
-  if (!opts.name) opts.name = input.demo ? 'demo-pit' : stem(input.files[0].name);
+  if (!opts.name) opts.name = input.demo ? `demo-${demoKind(input.demo)}` : stem(input.files[0].name);
   return opts;
+}
+
+/** `pit` (a grid size) or `mine`. */
+function demoKind(demo) {
+  return demo === 'mine' ? 'mine' : 'pit';
+}
+
+/** The demo a link names (`?demo=pit` or `?demo=mine`), as `run` takes it. */
+function demoOfUrl() {
+  const kind = params.get('demo');
+  if (kind === 'pit') return { label: 'demo pit', demo: demoGrid };
+  if (kind === 'mine') return { label: 'demo mine', demo: 'mine' };
+  return null;
 }
 
 function settingsQuery(demo) {
   const q = new URLSearchParams();
-  if (demo) q.set('demo', 'pit');
+  if (demo) q.set('demo', demoKind(demo));
   state.settings?.query(q);
   for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
   if ($('color').value !== 'height') q.set('color', $('color').value);
@@ -100,9 +113,9 @@ function settingsQuery(demo) {
 }
 
 function updateUrl() {
-  const demo = !!state.lastInput?.demo || (!state.lastInput && params.get('demo') === 'pit');
+  const demo = state.lastInput ? state.lastInput.demo : demoOfUrl()?.demo;
   history.replaceState(null, '', `${location.pathname}?${settingsQuery(demo)}`);
-  $('link').href = `${location.pathname}?${settingsQuery(true)}`;
+  $('link').href = `${location.pathname}?${settingsQuery(demo ?? demoGrid)}`;
 }
 
 /** Copy the link to these settings (with the demo, so it opens with a level). */
@@ -305,6 +318,17 @@ function showResult(msg, opts) {
   figure(dl, 'duplicates', 'Duplicates removed', fmtInt(s.duplicates_removed), s.duplicates_removed);
   figure(dl, 'points', 'Points', fmtInt(s.points), s.points);
   figure(dl, 'faces', 'Faces', fmtInt(s.faces), s.faces);
+  if (s.method) {
+    const m = s.method.method;
+    const how = m === 'closed' ? 'closed surface (3D Delaunay)' : 'terrain (2.5D Delaunay)';
+    figure(dl, 'method', 'Surface', `${how}${s.method.layering ? ', chosen from the points' : ''}`, m);
+  }
+  if (s.closed) {
+    const c = s.closed;
+    const parts = [`${fmtInt(c.surfaces)} surface${c.surfaces === 1 ? '' : 's'}`, `genus ${fmtInt(c.genus)}`, `volume ${sig(c.volume)} m³`];
+    if (c.unused_samples) parts.push(`${fmtInt(c.unused_samples)} points left off`);
+    figure(dl, 'closed', 'Closed surface', parts.join(', '), c.volume);
+  }
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
   figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));
@@ -567,7 +591,7 @@ async function run(given) {
   updateUrl();
   resetStages();
   const id = ++state.runId;
-  const files = input.demo ? ['demo-pit.xyz'] : input.files.map((f) => f.name);
+  const files = input.demo ? [`demo-${demoKind(input.demo)}.xyz`] : input.files.map((f) => f.name);
   state.running = { id, opts, files };
   document.body.dataset.state = 'running';
   document.body.dataset.run = String(id);
@@ -740,6 +764,11 @@ function wire() {
     $('add-row').hidden = true;
     run({ label: 'demo pit', demo: demoGrid });
   });
+  $('demo-mine').addEventListener('click', () => {
+    state.files.clear();
+    $('add-row').hidden = true;
+    run({ label: 'demo mine', demo: 'mine' });
+  });
   const add = $('add-files');
   add.addEventListener('change', () => {
     runFiles(add.files, true);
@@ -787,5 +816,6 @@ wasmReady.then((haveWasm) => {
   settingsFromUrl();
   updateUrl();
   document.body.dataset.settings = 'ready';
-  if (params.get('demo') === 'pit') run({ label: 'demo pit', demo: demoGrid });
+  const demo = demoOfUrl();
+  if (demo) run(demo);
 });

@@ -3,7 +3,7 @@
 // Loads the threaded build (www/pkg-mt, rayon on Web Workers) when the page is
 // cross-origin isolated, else the single-threaded one (www/pkg).
 //
-// page -> worker  {type: 'convert', id, files: [{name, bytes}], demo?: grid, options}
+// page -> worker  {type: 'convert', id, files: [{name, bytes}], demo?: grid | 'mine', options}
 // worker -> page  {type: 'ready', build, threads, version, defaults, isolated}
 //                 {type: 'progress', id, stage, fraction}
 //                 {type: 'done', id, result, files, torque}  (torque: a package follows)
@@ -65,7 +65,9 @@ function buffersOf(result) {
 function convert({ id, files, demo, options }) {
   pending = null;
   lastRun = null;
-  if (demo) {
+  if (demo === 'mine') {
+    files = [{ name: 'demo-mine.xyz', bytes: wasm.demo_mine() }];
+  } else if (demo) {
     files = [{ name: 'demo-pit.xyz', bytes: wasm.demo(demo) }];
   }
   const names = files.map((f) => f.name);

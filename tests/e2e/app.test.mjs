@@ -246,3 +246,40 @@ test("fifty conversions in a row keep the worker's memory flat", TIMEOUT, async 
     await b.close();
   }
 });
+
+test('Demo mine reconstructs the generated mine as a closed surface and writes its level', TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2`);
+    await pageReady(page);
+    await page.click('#demo-mine');
+    assert.equal(await settled(page, 120_000), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.locator('#fig-method').getAttribute('data-value'), 'closed', 'auto chose the closed method');
+    assert.match(await page.locator('#fig-method').innerText(), /closed surface .*chosen from the points/);
+    const volume = Number(await page.locator('#fig-closed').getAttribute('data-value'));
+    const stats = await page.evaluate(() => window.quarry.last.stats);
+    t.diagnostic(`mine: ${stats.points} points, ${stats.faces} faces, ${stats.brushes} brushes, volume ${volume} m³, genus ${stats.closed.genus}`);
+    assert.equal(stats.closed.surfaces, 1, 'one connected working');
+    assert.ok(!stats.intruded, 'a closed surface is extruded');
+    // The generated mine's exact volume is in its file's header (crates/core/src/demo/
+    // tunnels.rs); the reconstruction of its samples comes within a few per cent of it.
+    const header = await page.evaluate(async () => {
+      const m = await import('/www/pkg/quarry_web.js');
+      await m.default();
+      return new TextDecoder().decode(m.demo_mine().subarray(0, 200)).split('\n')[0];
+    });
+    const exact = Number(/volume ([0-9.]+) m3/.exec(header)?.[1]);
+    t.diagnostic(`exact volume ${exact} m³ (${header})`);
+    assert.ok(Math.abs(volume / exact - 1) < 0.03, `volume ${volume} m³ within 3% of the solid's ${exact} m³`);
+    const url = new URL(page.url());
+    assert.equal(url.searchParams.get('demo'), 'mine', 'the link reproduces the demo');
+    const map = await download(page, '#download-map');
+    assert.equal(map.name, 'demo-mine.map');
+    const text = map.bytes.toString('utf8');
+    assert.equal(countBrushes(text), stats.brushes, 'brushes in the .map = the figure on the page');
+    assert.match(text, /"classname" "info_player_start"/, 'the player starts inside the mine');
+  } finally {
+    await b.close();
+  }
+});

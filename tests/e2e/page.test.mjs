@@ -71,14 +71,14 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     const stops = await tabStops(page);
     const keys = stops.map((s) => s.key);
     // Settings other stages add to ConvertOptions come after the page's own, generated.
-    const known = ['preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
+    const known = ['preset', 'mesh', 'method', 'max_edge', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
     const fields = await page.evaluate(() => window.quarry.settings.fields.map((f) => f.key));
     const others = fields.filter((k) => !known.includes(k));
     assert.deepEqual(
       keys,
       [
-        'choose', 'demo', 'notify',
-        'preset', 'mesh', 'max_edge', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
+        'choose', 'demo', 'demo-mine', 'notify',
+        'preset', 'mesh', 'method', 'max_edge', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
         'link', 'copy-link', 'canvas', 'color', 'show-points', 'reset-view',
       ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',

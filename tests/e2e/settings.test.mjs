@@ -110,7 +110,8 @@ test('presets set their values, the URL carries them, a changed field makes them
 
     await page.selectOption('#preset', 'underground');
     let texts = new Map(await shown(page));
-    assert.equal(texts.get('mesh'), 'keep');
+    assert.equal(texts.get('mesh'), 'auto');
+    assert.equal(texts.get('method'), 'closed');
     assert.equal(texts.get('side'), 'extrude');
     assert.equal(texts.get('offset'), '@0.2');
     assert.equal(query(page).get('preset'), 'underground');

@@ -124,6 +124,15 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("terrain", "terrain (2.5D: pits, ground)"), ("closed", "closed (3D: underground)")],
+        ..words(
+            "method",
+            "Method",
+            "Surface",
+            "How points become a surface: terrain (2.5D Delaunay: open pits, ground), closed (3D Delaunay and the crust: drives, stopes, caves), or auto (closed when the points are layered in plan view; the figures say which)",
+        )
+    },
+    Words {
         hint: "@factor, metres or none",
         ..words(
             "max_edge",

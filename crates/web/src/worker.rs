@@ -340,6 +340,15 @@ pub fn demo(grid: u32) -> Uint8Array {
     Uint8Array::from(demo::pit(&o).as_slice())
 }
 
+/// The built-in underground demo: the generated mine of three levels joined by a shaft
+/// and ramps, in 6,813 points like the thesis's Total Solid mine, as an ASCII point file
+/// (name it `demo-mine.xyz`; its header comment gives the solid's exact volume and
+/// area): points only, so `method` auto chooses the closed reconstruction.
+#[wasm_bindgen]
+pub fn demo_mine() -> Uint8Array {
+    Uint8Array::from(demo::tunnels(&demo::TunnelOptions::with_points(6_813)).as_slice())
+}
+
 /// The default options, as `convert` takes them (the page fills its form from them).
 ///
 /// # Errors

@@ -29,8 +29,8 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         id: "underground",
         label: "Underground",
-        help: "Closed surfaces of underground workings (drives, stopes) with their own faces: brushes around the outside, the inside open",
-        values: &[("mesh", "keep"), ("side", "extrude"), ("offset", "@0.2")],
+        help: "Closed surfaces of underground workings (drives, stopes): their own faces kept, points reconstructed as a closed surface (3D), brushes around the outside, the inside open",
+        values: &[("mesh", "auto"), ("method", "closed"), ("side", "extrude"), ("offset", "@0.2")],
     },
     Preset {
         id: "terrain",

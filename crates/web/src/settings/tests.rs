@@ -139,7 +139,7 @@ fn options_nest_and_name_every_bad_field() {
 #[derive(Serialize, Deserialize, Default, PartialEq, Debug)]
 #[serde(default)]
 struct Stand {
-    method: Method,
+    shape: Method,
     overlap: Option<Handler>,
     block_size: u32,
     max_bytes: Option<u64>,
@@ -189,19 +189,19 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
             "classes",
             "label",
             "max_bytes",
-            "method",
             "overlap",
             "repair.holes",
             "repair.max_hole_edges",
+            "shape",
             "weld"
         ],
         "settings without words in serde_json's (sorted) order"
     );
     let s = |k: &str| form.setting(k).expect(k).clone();
     let words = |v: &[&str]| v.iter().map(|w| ((*w).to_string(), (*w).to_string())).collect::<Vec<_>>();
-    assert_eq!(s("method").kind, Kind::Choice { choices: words(&["auto", "terrain", "closed"]) });
-    assert_eq!(s("method").label, "Method");
-    assert_eq!(s("method").group, "More");
+    assert_eq!(s("shape").kind, Kind::Choice { choices: words(&["auto", "terrain", "closed"]) });
+    assert_eq!(s("shape").label, "Shape");
+    assert_eq!(s("shape").group, "More");
     assert_eq!(s("overlap").kind, Kind::Choice { choices: words(&["none", "shrink", "drop"]) });
     assert_eq!(s("overlap").default, "none");
     assert_eq!(s("block_size").kind, Kind::Number { integer: true, positive: false });
@@ -216,7 +216,7 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
 
     // Values typed in, read back by the core.
     let texts = pairs(&[
-        ("method", "closed"),
+        ("shape", "closed"),
         ("overlap", "shrink"),
         ("block_size", "1024"),
         ("max_bytes", "none"),
@@ -231,7 +231,7 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
     assert_eq!(
         got,
         Stand {
-            method: Method::Closed,
+            shape: Method::Closed,
             overlap: Some(Handler::Shrink),
             block_size: 1024,
             max_bytes: None,
@@ -242,7 +242,7 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
         }
     );
     assert_eq!(form.parse("overlap", "none"), Ok(Value::Null));
-    assert_eq!(form.parse("method", "open"), Err("it is not one of auto, terrain, closed".into()));
+    assert_eq!(form.parse("shape", "open"), Err("it is not one of auto, terrain, closed".into()));
     assert_eq!(form.parse("block_size", "1.5"), Err("it is not a whole number".into()));
     assert_eq!(form.parse("block_size", "-1"), Err("it is not a whole number of 0 or more".into()));
     assert_eq!(form.parse("max_bytes", "lots"), Err("it is neither a whole number nor none".into()));
@@ -254,13 +254,13 @@ fn a_new_option_of_any_kind_is_a_field_with_no_page_code() {
         assert_eq!(form.parse(&st.key, &st.default), Ok(form.default_value(&st.key)), "{}", st.key);
     }
     // A link: the new fields are named and fall back like the others.
-    let r = form.from_query(&pairs(&[("method", "sideways"), ("repair.max_hole_edges", "8")]), &[]);
-    assert_eq!(text(&r, "method"), "auto");
+    let r = form.from_query(&pairs(&[("shape", "sideways"), ("repair.max_hole_edges", "8")]), &[]);
+    assert_eq!(text(&r, "shape"), "auto");
     assert_eq!(text(&r, "repair.max_hole_edges"), "8");
     assert_eq!(
         r.notices,
         [
-            "The link's method=sideways is not a valid Method (it is not one of auto, terrain, closed); Method is back to its default, auto."
+            "The link's shape=sideways is not a valid Shape (it is not one of auto, terrain, closed); Shape is back to its default, auto."
         ]
     );
 }
