@@ -124,12 +124,30 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("terrain", "terrain (2.5D: pits, ground)"), ("closed", "closed (3D: underground)")],
+        ..words(
+            "method",
+            "Method",
+            "Surface",
+            "How points become a surface: terrain (2.5D Delaunay: open pits, ground), closed (3D Delaunay and the crust: drives, stopes, caves), or auto (closed when the points are layered in plan view; the figures say which)",
+        )
+    },
+    Words {
         hint: "@factor, metres or none",
         ..words(
             "max_edge",
             "Max edge",
             "Surface",
             "Longest border triangle edge the Delaunay mesh keeps: @x = x times the median edge, metres, or none (the whole convex hull)",
+        )
+    },
+    Words {
+        hint: "auto, none, metres or @factor",
+        ..words(
+            "tolerance",
+            "Tolerance",
+            "Brushes",
+            "How far the surface may move to need fewer brushes (coplanar triangles merged, the surface simplified): auto (2% of the median edge), none (a brush per triangle), metres, or @x times the median edge",
         )
     },
     Words {
