@@ -11,6 +11,7 @@ pub fn config() -> Criterion {
         .measurement_time(Duration::from_secs(4))
 }
 
+#[allow(dead_code)] // the pipeline bench's; the others share this module
 /// CPU seconds the process has used so far (user + system, every thread), from
 /// /proc/self/stat (Linux; NaN elsewhere): on a shared machine the fair measure of work.
 pub fn cpu_seconds() -> f64 {
@@ -23,6 +24,7 @@ pub fn cpu_seconds() -> f64 {
     (ticks(11) + ticks(12)) / 100.0
 }
 
+#[allow(dead_code)] // the pipeline bench's
 /// Median CPU seconds of `a` and `b` over `runs` interleaved runs each.
 pub fn cpu_side_by_side<A, B>(runs: usize, mut a: impl FnMut() -> A, mut b: impl FnMut() -> B) -> (f64, f64) {
     let (mut ta, mut tb) = (Vec::new(), Vec::new());
