@@ -14,7 +14,8 @@ use crate::solid::{
 };
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
-use crate::write::{self, MapOptions, WriteError};
+use crate::write::profile::{self, Engine};
+use crate::write::{self, MapFormat, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
 
 mod leak;
@@ -86,6 +87,13 @@ pub struct ConvertOptions {
     pub torque_compression: torque::Compression,
     /// Textures.
     pub map: MapOptions,
+    /// The Quake III compiler the `.map` is for: `q3map` (id's, 32,768 brushes),
+    /// `q3map2-gtk` (GtkRadiant 1.5's, 65,536 brushes) or `q3map2` (2.5.17n, no fixed
+    /// limit); a level past its limits is refused with the figure.
+    pub engine: Engine,
+    /// How the `.map`'s sides are written: `quake3` or `valve220` (TrenchBroom,
+    /// ericw-tools).
+    pub format: MapFormat,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
     /// `None` (written `none`) refuses to build a level with any (thesis 4.4).
     #[serde(with = "crate::solid::overlap::serde_choice")]
@@ -129,6 +137,8 @@ impl Default for ConvertOptions {
             torque_profile: torque::TorqueProfile::Float,
             torque_compression: torque::Compression::Stored,
             map: MapOptions::default(),
+            engine: Engine::default(),
+            format: MapFormat::default(),
             overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
@@ -376,6 +386,8 @@ impl ConvertError {
             ConvertError::Solid(SolidError::TooThin { .. }) => ("offset", Change::Raise),
             ConvertError::Solid(SolidError::TooLarge { fit, .. }) => ("scale", Change::AtMost(*fit)),
             ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
+            ConvertError::Solid(SolidError::Unplayable { fit, .. }) => ("scale", Change::AtMost(*fit)),
+            ConvertError::Write(WriteError::OverLimit { larger, .. }) => ("engine", Change::Use(larger.name())),
             ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
                 ("mesh", Change::Use("delaunay"))
             }
@@ -686,6 +698,8 @@ pub fn convert(
     let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
+    let (_, w) = profile::check(&built.level, opts.engine)?;
+    warnings.extend(w);
     progress.report(Stage::Solid, 1.0);
     check(progress)?;
 
@@ -697,7 +711,7 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Write, 0.0);
-    let map = write::quake3::write_map(&built.level, &opts.map);
+    let map = write::quake3::write_map_as(&built.level, &opts.map, opts.format);
     progress.report(Stage::Write, 1.0);
     let (torque_zip, torque_pieces, torque_brushes, torque_skipped) = if opts.torque {
         progress.report(Stage::Torque, 0.0);

@@ -158,7 +158,29 @@ pub const WORDS: &[Words] = &[
             "scale",
             "Scale",
             "Level",
-            "Map units per metre; auto: 32 (a player 1.75 m tall), or less so the level fits the engine's world",
+            "Map units per metre; auto: 32 (a player 1.75 m tall), more for a small model (its longest side at least 8 player heights), less so the level fits the engine's world; auto refuses a level where a player would be over 28 m tall",
+        )
+    },
+    Words {
+        choices: &[
+            ("q3map", "q3map (Quake III, 32,768 brushes)"),
+            ("q3map2-gtk", "q3map2 of GtkRadiant 1.5 (65,536 brushes)"),
+            ("q3map2", "q3map2 2.5.17n (no fixed limit)"),
+        ],
+        ..words(
+            "engine",
+            "Compiler",
+            "Level",
+            "The Quake III map compiler the level is for: a level past its limits (brushes, planes, brush sides) is refused with the figure",
+        )
+    },
+    Words {
+        choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
+        ..words(
+            "format",
+            "Map format",
+            "Level",
+            "How the .map's brush sides are written: Quake III (q3map2, NetRadiant) or Valve 220 with texture axes (TrenchBroom, ericw-tools)",
         )
     },
     Words {

@@ -11,6 +11,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions};
+use quarry_core::write::profile::Engine as QuakeEngine;
 use std::path::{Path, PathBuf};
 
 /// Survey files to a level in one go (dxf2points + points2tss + tss2map).
@@ -27,6 +28,12 @@ pub struct Convert {
     pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
+    /// The Quake III compiler the map is for: q3map (id's: 32,768 brushes), q3map2-gtk
+    /// (GtkRadiant 1.5's: 65,536) or q3map2 (2.5.17n: no fixed limit); a level past its
+    /// limits is refused with the figure.
+    #[arg(long, value_name = "q3map|q3map2-gtk|q3map2", default_value_t = QuakeEngine::default(),
+          value_parser = parse_engine)]
+    pub engine: QuakeEngine,
     /// Level name (file names inside the Torque package; default: the first input's name).
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
@@ -75,6 +82,7 @@ impl Convert {
         };
         self.mesh_args.apply(&mut opts);
         self.solid.apply(&mut opts);
+        opts.engine = self.engine;
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);
@@ -120,6 +128,10 @@ impl Convert {
         status.verbose(3, format_args!("{s:?}"));
         Ok(())
     }
+}
+
+fn parse_engine(s: &str) -> Result<QuakeEngine, String> {
+    s.parse()
 }
 
 /// The file stem of an input name (`pit` for `data/pit.dxf`), unless it is stdin.

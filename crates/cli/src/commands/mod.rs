@@ -22,6 +22,8 @@ use quarry_core::reconstruct::regions::Regions;
 use quarry_core::reconstruct::{ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
+use quarry_core::write::MapFormat;
+use quarry_core::write::profile::Engine as QuakeEngine;
 use quarry_core::write::torque::{Compression, TorqueProfile};
 use quarry_core::{DVec3, Stage, Survey};
 use std::path::Path;
@@ -56,12 +58,53 @@ impl MeshArgs {
 /// Target engine of `tss2map`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
-    /// A Quake III `.map` (q3map2, NetRadiant).
+    /// A Quake III `.map` for the current q3map2 (the same as `q3map2`).
     #[value(name = "quake3")]
     Quake3,
+    /// A Quake III `.map` for id's q3map (32,768 brushes, 131,072 planes at most).
+    #[value(name = "q3map")]
+    Q3map,
+    /// A Quake III `.map` for GtkRadiant 1.5's q3map2 (65,536 brushes, 1,048,576 planes).
+    #[value(name = "q3map2-gtk")]
+    Q3map2Gtk,
+    /// A Quake III `.map` for q3map2 2.5.17n (netradiant-custom): no fixed limit.
+    #[value(name = "q3map2")]
+    Q3map2,
     /// A Torque package: `.mis` and `.map` pieces for map2dif, in a `.zip`.
     #[value(name = "torque")]
     Torque,
+}
+
+impl Engine {
+    /// The Quake III compiler profile (Torque: the default one, for the map beside it).
+    pub fn profile(self) -> QuakeEngine {
+        match self {
+            Engine::Q3map => QuakeEngine::Q3map,
+            Engine::Q3map2Gtk => QuakeEngine::Q3map2Gtk,
+            Engine::Quake3 | Engine::Q3map2 | Engine::Torque => QuakeEngine::Q3map2,
+        }
+    }
+}
+
+/// How the `.map`'s brush sides are written (`--format`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FormatChoice {
+    /// Quake III (q3map2, NetRadiant, GtkRadiant).
+    #[default]
+    #[value(name = "quake3")]
+    Quake3,
+    /// Valve 220 (TrenchBroom, ericw-tools): texture axes on every side.
+    #[value(name = "valve220")]
+    Valve220,
+}
+
+impl From<FormatChoice> for MapFormat {
+    fn from(f: FormatChoice) -> MapFormat {
+        match f {
+            FormatChoice::Quake3 => MapFormat::Quake3,
+            FormatChoice::Valve220 => MapFormat::Valve220,
+        }
+    }
 }
 
 /// Which map2dif the Torque pieces are written for.
@@ -130,9 +173,15 @@ pub struct SolidArgs {
     /// Put the brushes outside the surface (closed underground workings).
     #[arg(long)]
     pub extrude: bool,
-    /// Map units per file unit (default: 32, or less so the level fits the world).
+    /// Map units per file unit. Default: 32 (a player 1.75 file units tall), more for a
+    /// small model (its longest side spans at least 8 player heights, 448 map units),
+    /// less so the level fits the world; refused when fitting makes a player taller
+    /// than 28 file units (give the scale to write it anyway).
     #[arg(long, value_name = "S")]
     pub scale: Option<f64>,
+    /// How the `.map`'s sides are written: quake3, or valve220 (TrenchBroom, ericw-tools).
+    #[arg(long, value_enum, value_name = "F", default_value_t = FormatChoice::Quake3)]
+    pub format: FormatChoice,
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
@@ -181,6 +230,7 @@ impl SolidArgs {
             SideChoice::Auto
         };
         opts.scale = self.scale;
+        opts.format = self.format.into();
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
         }

@@ -21,7 +21,9 @@ pub struct Tss2Map {
     pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Game engine to write for.
+    /// Game engine to write for: a Quake III `.map` for a compiler (quake3 is q3map2;
+    /// q3map and q3map2-gtk refuse a level past their limits with the figure) or a
+    /// Torque package.
     #[arg(long, value_enum, default_value_t = Engine::Quake3)]
     pub engine: Engine,
     /// The `.map` (quake3) or `.zip` (torque) to write (default: stdout).
@@ -53,6 +55,7 @@ impl Tss2Map {
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
         self.solid.apply(&mut opts);
+        opts.engine = self.engine.profile();
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);

@@ -121,6 +121,40 @@ pub enum SolidError {
         /// Largest scale that fits.
         fit: f64,
     },
+    /// Fitting the level into the world makes it unplayable (the setting `scale`: give
+    /// it explicitly, at most `fit`; or crop the survey, or split it into pieces).
+    #[error(
+        "the surface is {} file units across: fitting it into the +-65,536 world takes {} map units per file unit, \
+         where a player (56 map units) would be {} file units tall; nothing was written: crop the survey to at most \
+         {} file units across (what fits at 32 map units a file unit), split it into pieces, or give the scale \
+         explicitly ({} or less) to write it anyway",
+        Sig3(*.span), Sig3(*.fit), Sig3(*.player), Sig3(*.crop), Sig3(*.fit)
+    )]
+    Unplayable {
+        /// The surface's longest side, file units.
+        span: f64,
+        /// The largest scale that fits.
+        fit: f64,
+        /// A player's height at that scale, file units.
+        player: f64,
+        /// The longest side that fits at the default scale, file units.
+        crop: f64,
+    },
+    /// Brushes fail the sanity check: q3map2 would break or drop them.
+    #[error(
+        "{} of {brushes} brushes fail the sanity check ({problems} problems), so the level was not written: {}{}",
+        failing, first.join("; "), if *failing > first.len() { "; ..." } else { "" }
+    )]
+    Insane {
+        /// Brushes of the level.
+        brushes: usize,
+        /// Brushes with at least one problem.
+        failing: usize,
+        /// Problems found.
+        problems: usize,
+        /// The first few, each naming its brush and what it comes from.
+        first: Vec<String>,
+    },
     /// The scale given is not a positive number (the setting `scale`).
     #[error("the scale must be a positive number, not {0}")]
     BadScale(f64),
@@ -177,6 +211,26 @@ fn overlap_message(e: &SolidError) -> String {
             )
         }
     }
+}
+
+/// The sanity check's verdict on a level: how many brushes fail and the first five
+/// problems, each with what the brush was made from.
+fn insane(level: &Level, problems: &[BrushProblem]) -> SolidError {
+    let mut failing: Vec<usize> = problems.iter().map(|p| p.brush).collect();
+    failing.dedup();
+    let first = problems
+        .iter()
+        .take(5)
+        .map(|p| {
+            let from = match level.brushes.get(p.brush).map(|b| b.source) {
+                Some(BrushSource::Triangle(t)) => format!(" (the prism of surface triangle {t})"),
+                Some(_) => " (of the hull)".to_string(),
+                None => String::new(),
+            };
+            format!("{p}{from}")
+        })
+        .collect();
+    SolidError::Insane { brushes: level.brushes.len(), failing: failing.len(), problems: problems.len(), first }
 }
 
 /// A number to three significant digits, never in exponent form (for messages).
@@ -242,6 +296,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let depth_file = opts.offset.resolve(surface.mean_edge_length());
     let bounds = surface.bounds();
     let units = choose_units(&bounds, depth_file, intrude, opts.scale, origin)?;
+    warnings.extend(units::playability(&units, opts.scale, bounds.size().max_element()));
     let depth = depth_file * units.scale;
     if depth.partial_cmp(&opts.min_thickness).is_none_or(|o| o == std::cmp::Ordering::Less) {
         return Err(SolidError::TooThin { offset: opts.offset, depth, min: opts.min_thickness });
@@ -332,11 +387,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let limits = border::limits(&mesh, &adj, intrude, level_bounds.min.z, depth + HULL_THICKNESS);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
     if !problems.is_empty() {
-        let first: Vec<String> = problems.iter().take(5).map(|p| p.to_string()).collect();
-        warnings.push(Warning::new(
-            "solid",
-            format!("{} brushes fail the sanity check, e.g. {}", problems.len(), first.join("; ")),
-        ));
+        return Err(insane(&level, &problems));
     }
     Ok(Built {
         level,
@@ -350,4 +401,53 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         limits,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Aabb;
+
+    /// A level with a brush of three sides and one past the world's edge is refused,
+    /// naming how many fail and the first offenders with what they were made from.
+    #[test]
+    fn brushes_that_fail_the_sanity_check_refuse_the_level() {
+        let s = |p: [f64; 9]| Side {
+            points: [
+                DVec3::new(p[0], p[1], p[2]),
+                DVec3::new(p[3], p[4], p[5]),
+                DVec3::new(p[6], p[7], p[8]),
+            ],
+            surface: Surface::Hidden,
+        };
+        let flat = Brush {
+            sides: vec![
+                s([0., 0., 0., 0., 1., 0., 1., 0., 0.]),
+                s([0., 0., 0., 1., 0., 0., 0., 0., 1.]),
+                s([0., 0., 0., 0., 0., 1., 0., 1., 0.]),
+            ],
+            detail: true,
+            source: BrushSource::Triangle(7),
+        };
+        let far = box_brush(DVec3::new(70_000.0, 0.0, 0.0), DVec3::new(70_100.0, 100.0, 100.0), [Surface::Hidden; 6], false);
+        let fine = box_brush(DVec3::ZERO, DVec3::splat(64.0), [Surface::Hidden; 6], false);
+        let level = Level {
+            brushes: vec![fine, flat, far],
+            worldspawn: Vec::new(),
+            entities: Vec::new(),
+            units: MapUnits { origin: [0.0; 3], scale: 32.0 },
+            bounds: Aabb::EMPTY,
+        };
+        let problems = sanity_check(&level);
+        let e = insane(&level, &problems);
+        let SolidError::Insane { brushes, failing, problems: n, first } = &e else { panic!("{e:?}") };
+        assert_eq!((*brushes, *failing), (3, 2));
+        assert_eq!(*n, problems.len());
+        assert!(*n >= 1 + 4, "{problems:?}");
+        assert_eq!(first[0], "brush 1: 3 sides (at least 4 needed) (the prism of surface triangle 7)");
+        assert!(first[1].starts_with("brush 2: corner ") && first[1].ends_with("outside the +-65536 world (of the hull)"), "{}", first[1]);
+        let text = e.to_string();
+        assert!(text.starts_with("2 of 3 brushes fail the sanity check ("), "{text}");
+        assert!(text.contains("so the level was not written: brush 1: 3 sides"), "{text}");
+    }
 }

@@ -1,6 +1,7 @@
 use super::{MapUnits, SolidError, SolidOptions};
 use crate::geom::{Aabb, DVec3, WORLD_HALF};
 use crate::mesh::{Mesh, remove_repeated_triangles};
+use crate::survey::Warning;
 
 /// Room kept between the sealed level and the world's edge, in map units.
 const WORLD_MARGIN: f64 = 512.0;
@@ -17,13 +18,33 @@ pub(super) fn hull_padding(size: DVec3, depth_file: f64, intrude: bool) -> (DVec
     (pad, top)
 }
 
+/// A Quake III player's height in map units (its box is 32 x 32 x 56).
+pub const PLAYER_HEIGHT: f64 = 56.0;
+
+/// The automatic scale makes the surface's longest side at least this many player
+/// heights (448 map units, 14 m at 32 units a metre): a smaller model is scaled up.
+pub const MIN_SPAN_PLAYERS: f64 = 8.0;
+
+/// Fitted below `DEFAULT_SCALE / WARN_FACTOR` map units per file unit (a player more
+/// than twice as tall as at the default, 3.5 m for a survey in metres), the level is
+/// written with a warning.
+pub const WARN_FACTOR: f64 = 2.0;
+
+/// Fitted below `DEFAULT_SCALE / REFUSE_FACTOR` (2 map units a metre: a player 28 m
+/// tall, 16 times a person), the level is refused unless the scale is given.
+pub const REFUSE_FACTOR: f64 = 16.0;
+
 /// Pick the map units: the level's centre goes to the map origin, and the scale is
-/// [`SolidOptions::DEFAULT_SCALE`] (or the one asked for) unless the sealed level
-/// would leave the +-65536 world, in which case the largest scale that fits is used.
+/// the one asked for or, by default, [`SolidOptions::DEFAULT_SCALE`] (a player 1.75
+/// file units tall), raised so the surface's longest side spans at least
+/// [`MIN_SPAN_PLAYERS`] player heights (a 0.15 m model is scaled up to be played
+/// in), and lowered when the sealed level would leave the +-65536 world to the
+/// largest scale that fits.
 ///
 /// # Errors
 /// [`SolidError::TooLarge`] when an explicit scale does not fit, `BadScale` when it
-/// is not positive.
+/// is not positive, [`SolidError::Unplayable`] when the scale that fits makes a player
+/// taller than [`REFUSE_FACTOR`] people.
 pub fn choose_units(
     bounds: &Aabb,
     depth_file: f64,
@@ -51,9 +72,44 @@ pub fn choose_units(
             });
         }
         Some(s) => s,
-        None => SolidOptions::DEFAULT_SCALE.min(fit),
+        None => {
+            let longest = size.max_element();
+            let playable = if longest > 0.0 { MIN_SPAN_PLAYERS * PLAYER_HEIGHT / longest } else { 0.0 };
+            let s = SolidOptions::DEFAULT_SCALE.max(playable).min(fit);
+            if s < SolidOptions::DEFAULT_SCALE / REFUSE_FACTOR {
+                return Err(SolidError::Unplayable {
+                    span: longest,
+                    fit,
+                    player: PLAYER_HEIGHT / fit,
+                    crop: longest * fit / SolidOptions::DEFAULT_SCALE,
+                });
+            }
+            s
+        }
     };
     Ok(MapUnits { origin: (origin + center).to_array(), scale })
+}
+
+/// The warning of a level fitted into the world at a scale that makes a player more
+/// than [`WARN_FACTOR`] times as tall as at the default (`None` otherwise, and for a
+/// scale that was asked for).
+pub(super) fn playability(units: &MapUnits, asked: Option<f64>, span: f64) -> Option<Warning> {
+    let s = units.scale;
+    if asked.is_some() || s >= SolidOptions::DEFAULT_SCALE / WARN_FACTOR {
+        return None;
+    }
+    Some(Warning::new(
+        "solid",
+        format!(
+            "the surface is {span:.0} file units across: fitting it into the +-65,536 world takes {s:.4} map units \
+             per file unit, where a player ({PLAYER_HEIGHT} map units) is {:.1} file units tall; crop the survey \
+             to at most {:.0} file units across (what fits at {} map units a file unit), split it into pieces, \
+             or give the scale explicitly",
+            PLAYER_HEIGHT / s,
+            span * s / SolidOptions::DEFAULT_SCALE,
+            SolidOptions::DEFAULT_SCALE
+        ),
+    ))
 }
 
 /// Collapse every edge shorter than `min_edge` (union of its end points, merged to
@@ -133,6 +189,49 @@ mod tests {
             Err(SolidError::TooLarge { .. })
         ));
         assert!(matches!(choose_units(&big, 1.0, false, Some(-1.0), origin), Err(SolidError::BadScale(_))));
+    }
+
+    /// A 0.15 m model is scaled up until its longest side spans 8 player heights; a
+    /// 10,000 km survey that only fits at 0.0065 map units a metre is refused with the
+    /// figures (or written at an explicit scale); in between, a warning.
+    #[test]
+    fn small_models_are_scaled_up_and_huge_ones_refused() {
+        let bunny = Aabb { min: DVec3::new(-0.075, -0.06, 0.0), max: DVec3::new(0.075, 0.06, 0.15) };
+        let u = choose_units(&bunny, 0.0002, false, None, DVec3::ZERO).unwrap();
+        assert!((u.scale - 448.0 / 0.15).abs() < 1e-9, "{}", u.scale);
+        assert!(playability(&u, None, 0.15).is_none());
+        // An explicit scale is kept.
+        assert_eq!(choose_units(&bunny, 0.0002, false, Some(32.0), DVec3::ZERO).unwrap().scale, 32.0);
+
+        let survey = Aabb { min: DVec3::new(-5e6, -5e6, 0.0), max: DVec3::new(5e6, 5e6, 100.0) };
+        let Err(SolidError::Unplayable { span, fit, player, crop }) =
+            choose_units(&survey, 1.0, true, None, DVec3::ZERO)
+        else {
+            panic!("a 10,000 km survey at auto scale");
+        };
+        assert_eq!(span, 1e7);
+        // Half-span 5e6 + 2 (pad) -> (65536 - 512) / 5000002.
+        assert!((fit - 65024.0 / 5_000_002.0).abs() < 1e-12, "{fit}");
+        assert!((player - 56.0 / fit).abs() < 1e-6 && player > 4300.0, "{player}");
+        assert!((crop - 1e7 * fit / 32.0).abs() < 1e-6, "{crop}");
+        let e = SolidError::Unplayable { span, fit, player, crop };
+        assert_eq!(
+            e.to_string(),
+            "the surface is 10000000 file units across: fitting it into the +-65,536 world takes 0.013 map units \
+             per file unit, where a player (56 map units) would be 4306 file units tall; nothing was written: crop \
+             the survey to at most 4064 file units across (what fits at 32 map units a file unit), split it into \
+             pieces, or give the scale explicitly (0.013 or less) to write it anyway"
+        );
+        let u = choose_units(&survey, 1.0, true, Some(0.01), DVec3::ZERO).unwrap();
+        assert_eq!(u.scale, 0.01);
+        assert!(playability(&u, Some(0.01), 1e7).is_none(), "asked for");
+
+        // 20 km: fits at 6.5, a player 8.6 m tall: written with a warning.
+        let wide = Aabb { min: DVec3::new(-1e4, -1e4, 0.0), max: DVec3::new(1e4, 1e4, 100.0) };
+        let u = choose_units(&wide, 1.0, false, None, DVec3::ZERO).unwrap();
+        assert!((u.scale - 65024.0 / 10_002.0).abs() < 1e-9, "{}", u.scale);
+        let w = playability(&u, None, 2e4).expect("a warning");
+        assert!(w.message.starts_with("the surface is 20000 file units across: fitting it into the +-65,536 world takes 6.5011 map units per file unit, where a player (56 map units) is 8.6 file units tall; crop the survey to at most 4063 file units"), "{}", w.message);
     }
 
     #[test]

@@ -8,9 +8,22 @@
 pub mod lin;
 pub mod num;
 pub mod ply;
+pub mod profile;
 pub mod quake3;
 pub mod tets;
 pub mod torque;
+
+/// How the Quake III `.map`'s brush sides are written (`format`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapFormat {
+    /// Quake III (q3map2, NetRadiant, GtkRadiant): axial texture projection.
+    #[default]
+    Quake3,
+    /// Valve 220 (TrenchBroom, ericw-tools, J.A.C.K.; q3map2 reads it too): texture
+    /// axes on every side, `"mapversion" "220"` in worldspawn.
+    Valve220,
+}
 
 /// Options shared by the map writers.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,6 +55,40 @@ pub enum WriteError {
         planes: usize,
         /// The engine's limit.
         max: usize,
+    },
+    /// The level passes a limit of the compiler it is written for (the setting
+    /// `engine`: use `larger`).
+    #[error(
+        "{} {what}, over the limit of {} of {compiler} by {}",
+        profile::thousands(*count),
+        profile::thousands(*limit),
+        profile::thousands(count - limit)
+    )]
+    OverLimit {
+        /// What is counted: `brushes`, `planes`, `brush sides`.
+        what: &'static str,
+        /// The level's count.
+        count: usize,
+        /// The compiler's limit.
+        limit: usize,
+        /// The profile written for.
+        engine: profile::Engine,
+        /// Its compiler, in words.
+        compiler: &'static str,
+        /// The profile that takes more.
+        larger: profile::Engine,
+    },
+    /// One brush has more sides than the Quake III compiler takes.
+    #[error("brush {brush} has {sides} sides; {compiler} takes at most {max} a brush")]
+    BrushSides {
+        /// Index of the brush in the level.
+        brush: usize,
+        /// Its side count.
+        sides: usize,
+        /// The compiler's limit.
+        max: usize,
+        /// The compiler, in words.
+        compiler: &'static str,
     },
     /// The integer profile's resolution is not usable.
     #[error(

@@ -1,18 +1,24 @@
-//! Quake III `.map` writer (q3map2 / NetRadiant brush format) and a small reader of
-//! Quake III and Valve 220 `.map` text.
+//! Quake III `.map` writer (q3map2 / NetRadiant brush format, or Valve 220 for
+//! TrenchBroom and ericw-tools) and a small reader of Quake III and Valve 220 `.map` text.
 //!
 //! A side line is
 //! `( x y z ) ( x y z ) ( x y z ) TEXTURE 0 0 0 0.5 0.5 CONTENTS 0 0`, the points
 //! clockwise seen from outside (as [`Side::points`](crate::solid::Side) already are),
 //! CONTENTS `134217728` (detail) on every side of a detail brush and `0` otherwise.
+//! In Valve 220 ([`MapFormat::Valve220`], `"mapversion" "220"` in worldspawn) the same
+//! points are followed by `TEXTURE [ ux uy uz 0 ] [ vx vy vz 0 ] 0 0.5 0.5 CONTENTS 0 0`:
+//! U and V are unit axes in the side's plane (the Quake base axes of its normal,
+//! projected onto it), so the texture lies along the face; the trailing flags are the
+//! ones q3map2 reads after a Valve 220 side (`ParseRawBrush`: the detail bit).
 //!
 //! Brushes are formatted in fixed-size chunks in parallel and concatenated in order,
 //! so the bytes do not depend on the number of threads.
 
-use super::MapOptions;
 use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64};
+use super::torque::text::texture_axes;
+use super::{MapFormat, MapOptions};
 use crate::geom::{DVec3, Plane};
-use crate::solid::{Brush, BrushSource, Level, Surface};
+use crate::solid::{Brush, BrushSource, Level, Side, Surface};
 use rayon::prelude::*;
 
 /// The q3map2 content flag of detail brushes (`CONTENTS_DETAIL`).
@@ -33,6 +39,12 @@ const WAVE_PER_THREAD: usize = 4;
 /// Worldspawn first (`classname`, then `level.worldspawn`, then every brush), then
 /// each point entity (`classname` first, then its keys).
 pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
+    write_map_as(level, opts, MapFormat::Quake3)
+}
+
+/// The `.map` text of `level` in `format`: the same brushes, entities and keys;
+/// Valve 220 adds `"mapversion" "220"` to worldspawn and writes texture axes.
+pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<u8> {
     let prisms = level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))).count();
     let hull = level.brushes.len() - prisms;
     let detail = level.brushes.iter().filter(|b| b.detail).count();
@@ -58,13 +70,16 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
     push_xyz(&mut head, DVec3::from_array(level.units.origin));
     head.extend_from_slice(b"\n{\n");
     push_key(&mut head, "classname", "worldspawn");
+    if format == MapFormat::Valve220 {
+        push_key(&mut head, "mapversion", "220");
+    }
     for (k, v) in &level.worldspawn {
-        if k != "classname" {
+        if k != "classname" && !(k == "mapversion" && format == MapFormat::Valve220) {
             push_key(&mut head, k, v);
         }
     }
 
-    let tails = SideTails::new(opts);
+    let tails = SideTails::new(opts, format);
 
     let mut tail = Vec::with_capacity(256 * (level.entities.len() + 1));
     tail.extend_from_slice(b"}\n");
@@ -160,14 +175,55 @@ fn brushes_bound(brushes: &[Brush], tails: &SideTails) -> usize {
 }
 
 /// The texture-and-flags end of a side line for each surface, for structural and
-/// detail brushes: ` TEXTURE 0 0 0 0.5 0.5 CONTENTS 0 0\n`.
+/// detail brushes: ` TEXTURE 0 0 0 0.5 0.5 CONTENTS 0 0\n`; in Valve 220 the texture
+/// and the flags, with the axes written between them for each side.
 struct SideTails {
     /// Indexed by `[detail as usize][surface index]`.
     tails: [[Vec<u8>; 3]; 2],
+    /// Valve 220: ` TEXTURE` by surface, and ` 0 0.5 0.5 CONTENTS 0 0\n` by detail.
+    valve: Option<([Vec<u8>; 3], [Vec<u8>; 2])>,
 }
 
+/// The longest `[ ux uy uz 0 ] [ vx vy vz 0 ]` (unit axes: `-0.1234` at most each).
+const VALVE_AXES_LEN: usize = 2 * (4 + 3 * 8 + 2 + 1);
+
+/// Valve 220 texture scale, map units a texel (the Quake III writer's 0.5).
+pub const VALVE_SCALE: f64 = 0.5;
+
 impl SideTails {
-    fn new(opts: &MapOptions) -> SideTails {
+    fn new(opts: &MapOptions, format: MapFormat) -> SideTails {
+        let mut tails = Self::quake(opts);
+        let valve = (format == MapFormat::Valve220).then(|| {
+            let tex = |t: &str| {
+                let mut v = b" ".to_vec();
+                v.extend_from_slice(texture_token(t).as_bytes());
+                v
+            };
+            let end = |contents: u32| {
+                let mut t = b" 0 ".to_vec();
+                push_f64(&mut t, VALVE_SCALE);
+                t.push(b' ');
+                push_f64(&mut t, VALVE_SCALE);
+                t.push(b' ');
+                push_usize(&mut t, contents as usize);
+                t.extend_from_slice(b" 0 0\n");
+                t
+            };
+            ([tex(&opts.texture), tex(CAULK), tex(&opts.sky)], [end(0), end(CONTENTS_DETAIL)])
+        });
+        if let Some((tex, end)) = &valve {
+            // Only the lengths of the Quake tails are used from here on.
+            for (d, row) in tails.tails.iter_mut().enumerate() {
+                for (s, t) in row.iter_mut().enumerate() {
+                    t.clear();
+                    t.resize(tex[s].len() + VALVE_AXES_LEN + end[d].len(), b' ');
+                }
+            }
+        }
+        SideTails { tails: tails.tails, valve }
+    }
+
+    fn quake(opts: &MapOptions) -> SideTails {
         let make = |texture: &str, contents: u32| {
             let mut t = Vec::with_capacity(64);
             t.extend_from_slice(b" ");
@@ -179,7 +235,7 @@ impl SideTails {
         };
         let row =
             |contents: u32| [make(&opts.texture, contents), make(CAULK, contents), make(&opts.sky, contents)];
-        SideTails { tails: [row(0), row(CONTENTS_DETAIL)] }
+        SideTails { tails: [row(0), row(CONTENTS_DETAIL)], valve: None }
     }
 
     fn max_len(&self) -> usize {
@@ -188,13 +244,51 @@ impl SideTails {
 
     #[inline]
     fn get(&self, detail: bool, surface: Surface) -> &[u8] {
-        let s = match surface {
-            Surface::Visible => 0,
-            Surface::Hidden => 1,
-            Surface::Sky => 2,
-        };
-        &self.tails[usize::from(detail)][s]
+        &self.tails[usize::from(detail)][surface_index(surface)]
     }
+
+    /// Append the end of a side line after its points.
+    #[inline]
+    fn push(&self, out: &mut Vec<u8>, detail: bool, side: &Side) {
+        let Some((tex, end)) = &self.valve else {
+            out.extend_from_slice(self.get(detail, side.surface));
+            return;
+        };
+        out.extend_from_slice(&tex[surface_index(side.surface)]);
+        let (u, v) = match Plane::from_map_points(&side.points) {
+            Some(p) => valve_axes(p.normal),
+            None => (DVec3::X, DVec3::NEG_Y),
+        };
+        for a in [u, v] {
+            out.extend_from_slice(b" [ ");
+            for c in a.to_array() {
+                push_f64(out, c);
+                out.push(b' ');
+            }
+            out.extend_from_slice(b"0 ]");
+        }
+        out.extend_from_slice(&end[usize::from(detail)]);
+    }
+}
+
+#[inline]
+fn surface_index(surface: Surface) -> usize {
+    match surface {
+        Surface::Visible => 0,
+        Surface::Hidden => 1,
+        Surface::Sky => 2,
+    }
+}
+
+/// Valve 220 texture axes of a side with unit normal `normal`: the Quake base axes
+/// of the normal (`torque::text::texture_axes`) projected onto the side's plane and
+/// made orthonormal, U first, V turned the way the base V points.
+pub fn valve_axes(normal: DVec3) -> (DVec3, DVec3) {
+    let (bu, bv) = texture_axes(normal);
+    let u = (bu - normal * bu.dot(normal)).normalize();
+    let v = normal.cross(u);
+    let v = if v.dot(bv) < 0.0 { -v } else { v };
+    (u, v)
 }
 
 /// A texture name as one bare token (spaces and quotes would break the line).
@@ -209,7 +303,7 @@ fn push_brush(out: &mut Vec<u8>, b: &Brush, tails: &SideTails) {
     out.extend_from_slice(b"{\n");
     for s in &b.sides {
         push_points(out, &s.points, DVec3::ZERO);
-        out.extend_from_slice(tails.get(b.detail, s.surface));
+        tails.push(out, b.detail, s);
     }
     out.extend_from_slice(b"}\n");
 }
@@ -312,7 +406,7 @@ pub struct ParsedSide {
     pub texture: String,
     /// Every number after the texture, in order; Valve 220's `[ ]` are skipped, so a
     /// Quake III side has 8 (`0 0 0 0.5 0.5 CONTENTS 0 0`) and a Valve 220 side 11
-    /// (`ux uy uz uoff vx vy vz voff rot sx sy`).
+    /// (`ux uy uz uoff vx vy vz voff rot sx sy`), 14 with q3map2's flags after them.
     pub numbers: Vec<f64>,
 }
 
@@ -788,6 +882,56 @@ pub(crate) mod tests {
         assert_eq!(s.texture, "NULL");
         assert_eq!(s.numbers, vec![1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.5, 0.5]);
         assert!((s.plane().expect("plane").normal - DVec3::Z).length() < 1e-12);
+    }
+
+    /// Valve 220: the same brushes, sides and planes as the Quake III text (parsed back
+    /// from both), `mapversion` 220, and texture axes that are unit, perpendicular and
+    /// in the side's plane.
+    #[test]
+    fn valve_220_keeps_the_planes_and_lays_the_axes_along_each_face() {
+        let mut lv = many_brushes(700);
+        lv.brushes.extend(unit_cube_level().brushes);
+        let opts = MapOptions::default();
+        let quake = parse(&write_map(&lv, &opts));
+        let valve_bytes = write_map_as(&lv, &opts, MapFormat::Valve220);
+        let valve = parse(&valve_bytes);
+        let world = valve.worldspawn().expect("worldspawn");
+        assert_eq!(world.keys[1], ("mapversion".into(), "220".into()));
+        assert_eq!(world.get("message"), quake.worldspawn().and_then(|w| w.get("message")));
+        assert_eq!(valve.entities.len(), quake.entities.len());
+        assert_eq!(valve.brush_count(), 702);
+        assert_eq!(valve.side_count(), quake.side_count());
+        let mut checked = 0;
+        for (qb, vb) in quake.entities[0].brushes.iter().zip(&valve.entities[0].brushes) {
+            assert_eq!(qb.sides.len(), vb.sides.len());
+            for (q, v) in qb.sides.iter().zip(&vb.sides) {
+                assert_eq!(q.points, v.points, "the same three points");
+                assert_eq!(q.texture, v.texture);
+                let (pq, pv) = (q.plane().expect("plane"), v.plane().expect("plane"));
+                assert_eq!((pq.normal, pq.dist), (pv.normal, pv.dist));
+                // ux uy uz uoff vx vy vz voff rot sx sy CONTENTS 0 0
+                assert_eq!(v.numbers.len(), 14, "{:?}", v.numbers);
+                let u = DVec3::new(v.numbers[0], v.numbers[1], v.numbers[2]);
+                let w = DVec3::new(v.numbers[4], v.numbers[5], v.numbers[6]);
+                // Four decimals: unit and perpendicular to within their rounding.
+                assert!((u.length() - 1.0).abs() < 2e-4 && (w.length() - 1.0).abs() < 2e-4, "{u} {w}");
+                assert!(u.dot(w).abs() < 2e-4, "{u} . {w}");
+                assert!(u.dot(pv.normal).abs() < 2e-4 && w.dot(pv.normal).abs() < 2e-4, "{u} {w} {}", pv.normal);
+                assert_eq!(&v.numbers[8..11], &[0.0, VALVE_SCALE, VALVE_SCALE]);
+                // The detail flag as in the Quake III text.
+                assert_eq!(v.numbers[11], q.numbers[5]);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 700 * 5 + 12);
+        // A floor's axes are the Quake base axes themselves.
+        assert_eq!(valve_axes(DVec3::Z), (DVec3::X, DVec3::NEG_Y));
+        let (u, v) = valve_axes(DVec3::new(1.0, 0.0, 1.0).normalize());
+        assert!((u - DVec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-12, "{u}");
+        assert!((v - DVec3::NEG_Y).length() < 1e-12, "{v}");
+        // Any thread count, the same bytes.
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        assert!(one.install(|| write_map_as(&lv, &opts, MapFormat::Valve220)) == valve_bytes);
     }
 
     #[test]

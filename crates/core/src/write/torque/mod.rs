@@ -23,7 +23,7 @@ mod group;
 mod mission;
 mod pieces;
 pub mod rules;
-mod text;
+pub(crate) mod text;
 
 pub use archive::Compression;
 pub use mission::world;
