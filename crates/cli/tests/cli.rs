@@ -579,3 +579,89 @@ fn q3map2_run(map: &Path) -> Option<(Option<i32>, String)> {
     }
     Some((out.status.code(), text))
 }
+
+/// The planes of every side of every brush of a `.map` file, in order.
+fn planes_of(path: &Path) -> Vec<(quarry_core::DVec3, f64)> {
+    let text = std::fs::read_to_string(path).expect("map");
+    let map = parse_map(&text).expect("the map parses");
+    map.entities
+        .iter()
+        .flat_map(|e| &e.brushes)
+        .flat_map(|b| &b.sides)
+        .map(|s| s.plane().map(|p| (p.normal, p.dist)).expect("a plane"))
+        .collect()
+}
+
+/// A grid of `n` x `n` text points `size` file units across with a bump in the middle.
+fn grid_points(path: &Path, n: usize, size: f64) {
+    let mut text = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f64 / (n - 1) as f64 - 0.5, j as f64 / (n - 1) as f64 - 0.5);
+            let z = size * 0.2 * (1.0 - 4.0 * (u * u + v * v)).max(0.0) + size * 0.01 * (i % 2) as f64;
+            text.push_str(&format!("{} {} {}\n", u * size, v * size, z));
+        }
+    }
+    std::fs::write(path, text).expect("write");
+}
+
+#[test]
+fn engine_profiles_refuse_a_level_past_their_limits_with_the_figure() {
+    let dir = scratch("engines");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "82", "-o", s(&xyz)]);
+    let map = dir.join("pit.map");
+    let log = fails(&["convert", "--engine", "q3map", "-o", s(&map), s(&xyz)]);
+    let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
+    assert!(
+        error.contains(" brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by "),
+        "{log}"
+    );
+    assert!(error.ends_with(": use --engine q3map2-gtk"), "{error}");
+    assert!(!map.exists(), "nothing is written past the limit");
+    // GtkRadiant's q3map2 takes it; past 10,000 brushes the engine's drawn entities are named.
+    let log = ok(&["convert", "--engine", "q3map2-gtk", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("brushes: the Quake III engine draws at most 2,048 entities a frame"), "{log}");
+    let log = fails(&["tss2map", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&xyz)]);
+    assert!(log.contains("use --engine q3map2-gtk"), "{log}");
+    let log = fails(&["convert", "--engine", "quake2", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("expected q3map, q3map2-gtk or q3map2"), "{log}");
+}
+
+#[test]
+fn valve_220_maps_have_the_quake_maps_planes() {
+    let dir = scratch("valve");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "24", "-o", s(&xyz)]);
+    let (quake, valve) = (dir.join("q.map"), dir.join("v.map"));
+    ok(&["convert", "-o", s(&quake), s(&xyz)]);
+    let log = ok(&["convert", "--format", "valve220", "-o", s(&valve), s(&xyz)]);
+    assert!(log.contains(&format!("{} is complete", s(&valve))), "{log}");
+    let (q, v) = (planes_of(&quake), planes_of(&valve));
+    assert!(q.len() > 1000, "{}", q.len());
+    assert!(q == v, "the planes differ");
+    let text = std::fs::read_to_string(&valve).expect("map");
+    let map = parse_map(&text).expect("parses");
+    let world = map.worldspawn().expect("worldspawn");
+    assert_eq!(world.get("mapversion"), Some("220"));
+    assert!(world.brushes.iter().flat_map(|b| &b.sides).all(|s| s.numbers.len() == 14));
+}
+
+#[test]
+fn a_small_model_is_scaled_up_and_a_huge_survey_refused_unless_the_scale_is_given() {
+    let dir = scratch("scale");
+    let (small, huge, map) = (dir.join("small.xyz"), dir.join("huge.xyz"), dir.join("out.map"));
+    grid_points(&small, 12, 0.15);
+    let log = ok(&["convert", "-o", s(&map), s(&small)]);
+    // 8 player heights (448 map units) over its 0.15 file units.
+    assert!(log.contains("Scale is 2986.66"), "{log}");
+    grid_points(&huge, 8, 1e7);
+    let log = fails(&["convert", "-o", s(&map), s(&huge)]);
+    let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
+    assert!(error.contains("the surface is 10000000 file units across"), "{log}");
+    assert!(error.contains("would be 4306 file units tall; nothing was written: crop the survey"), "{log}");
+    assert!(error.ends_with(": use --scale 0.013 or less"), "{error}");
+    assert!(!map.exists());
+    let log = ok(&["convert", "--scale", "0.01", "-o", s(&map), s(&huge)]);
+    assert!(log.contains("Scale is 0.01 map units per unit"), "{log}");
+}

@@ -16,7 +16,7 @@
 //! entities a frame, which the thesis (4.6) saw become an issue near 10,000 brushes
 //! (missing or blinking geometry, renderer crashes): a level past
 //! [`DRAWN_ENTITY_BRUSHES`] is written with a warning. The Torque writer splits a level
-//! into pieces that each keep map2dif's limits (`torque::pieces`, [`torque::rules`]);
+//! into pieces that each keep map2dif's limits (`torque::pieces`, [`torque::rules`](super::torque::rules));
 //! a Quake III `.map` is one BSP, so past a limit it is refused with the figure.
 //!
 //! Counts: brushes as written; planes as q3map stores them, every distinct plane and
@@ -26,7 +26,7 @@
 //! bevels come on top, so the figure is a lower bound).
 
 use super::WriteError;
-use super::torque::{self, TorqueProfile};
+use super::torque::TorqueProfile;
 use crate::geom::{Plane, WORLD_HALF};
 use crate::solid::Level;
 use crate::survey::Warning;
@@ -144,7 +144,7 @@ pub struct Limits {
 }
 
 /// The limits of a Torque profile: map2dif's ([`TorqueProfile::limits`], from
-/// [`torque::rules`]), kept a piece at a time.
+/// [`torque::rules`](super::torque::rules)), kept a piece at a time.
 pub fn torque_limits(profile: TorqueProfile) -> Limits {
     let t = profile.limits();
     Limits {
