@@ -622,8 +622,13 @@ fn engine_profiles_refuse_a_level_past_their_limits_with_the_figure() {
     // GtkRadiant's q3map2 takes it; past 10,000 brushes the engine's drawn entities are named.
     let log = ok(&["convert", "--engine", "q3map2-gtk", "-o", s(&map), s(&xyz)]);
     assert!(log.contains("brushes: the Quake III engine draws at most 2,048 entities a frame"), "{log}");
-    let log = fails(&["tss2map", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&xyz)]);
-    assert!(log.contains("use --engine q3map2-gtk"), "{log}");
+    let tss = dir.join("pit.tss");
+    ok(&["points2tss", "-o", s(&tss), s(&xyz)]);
+    let log = fails(&["tss2map", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&tss)]);
+    assert!(
+        log.contains("of id's q3map (Quake III Arena 1.32) by ") && log.contains("use --engine q3map2-gtk"),
+        "{log}"
+    );
     let log = fails(&["convert", "--engine", "quake2", "-o", s(&map), s(&xyz)]);
     assert!(log.contains("expected q3map, q3map2-gtk or q3map2"), "{log}");
 }
@@ -659,8 +664,9 @@ fn a_small_model_is_scaled_up_and_a_huge_survey_refused_unless_the_scale_is_give
     let log = fails(&["convert", "-o", s(&map), s(&huge)]);
     let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
     assert!(error.contains("the surface is 10000000 file units across"), "{log}");
-    assert!(error.contains("would be 4306 file units tall; nothing was written: crop the survey"), "{log}");
-    assert!(error.ends_with(": use --scale 0.013 or less"), "{error}");
+    // Its 8 x 8 points are 1,428,571 apart: the pads of twice the offset widen it to 5.28e6 a side.
+    assert!(error.contains("takes 0.0122 map units per file unit, where a player (56 map units) would be 4604 file units tall; nothing was written: crop the survey to at most 3801 file units across"), "{log}");
+    assert!(error.ends_with(": use --scale 0.0121 or less"), "{error}");
     assert!(!map.exists());
     let log = ok(&["convert", "--scale", "0.01", "-o", s(&map), s(&huge)]);
     assert!(log.contains("Scale is 0.01 map units per unit"), "{log}");

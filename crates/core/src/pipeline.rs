@@ -15,8 +15,8 @@ use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
 };
 use crate::survey::{Survey, Warning};
-use crate::write::torque::{self, TorqueOptions};
 use crate::write::profile::{self, Engine};
+use crate::write::torque::{self, TorqueOptions};
 use crate::write::{self, MapFormat, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
 
@@ -394,7 +394,9 @@ impl ConvertError {
             ConvertError::Solid(SolidError::TooLarge { fit, .. }) => ("scale", Change::AtMost(*fit)),
             ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
             ConvertError::Solid(SolidError::Unplayable { fit, .. }) => ("scale", Change::AtMost(*fit)),
-            ConvertError::Write(WriteError::OverLimit { larger, .. }) => ("engine", Change::Use(larger.name())),
+            ConvertError::Write(WriteError::OverLimit { larger, .. }) => {
+                ("engine", Change::Use(larger.name()))
+            }
             ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
                 ("mesh", Change::Use("delaunay"))
             }

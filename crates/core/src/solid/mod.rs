@@ -141,10 +141,7 @@ pub enum SolidError {
         crop: f64,
     },
     /// Brushes fail the sanity check: q3map2 would break or drop them.
-    #[error(
-        "{} of {brushes} brushes fail the sanity check ({problems} problems), so the level was not written: {}{}",
-        failing, first.join("; "), if *failing > first.len() { "; ..." } else { "" }
-    )]
+    #[error("{}", insane_message(self))]
     Insane {
         /// Brushes of the level.
         brushes: usize,
@@ -178,6 +175,15 @@ pub enum SolidError {
         /// Where the first few are (their centroids, survey coordinates).
         at: Vec<[f64; 3]>,
     },
+}
+
+fn insane_message(e: &SolidError) -> String {
+    let SolidError::Insane { brushes, failing, problems, first } = e else { return String::new() };
+    let more = if *failing > first.len() { "; ..." } else { "" };
+    format!(
+        "{failing} of {brushes} brushes fail the sanity check ({problems} problems), so the level was not written: {}{more}",
+        first.join("; ")
+    )
 }
 
 fn overlap_message(e: &SolidError) -> String {
@@ -230,7 +236,12 @@ fn insane(level: &Level, problems: &[BrushProblem]) -> SolidError {
             format!("{p}{from}")
         })
         .collect();
-    SolidError::Insane { brushes: level.brushes.len(), failing: failing.len(), problems: problems.len(), first }
+    SolidError::Insane {
+        brushes: level.brushes.len(),
+        failing: failing.len(),
+        problems: problems.len(),
+        first,
+    }
 }
 
 /// A number to three significant digits, never in exponent form (for messages).
@@ -429,7 +440,12 @@ mod tests {
             detail: true,
             source: BrushSource::Triangle(7),
         };
-        let far = box_brush(DVec3::new(70_000.0, 0.0, 0.0), DVec3::new(70_100.0, 100.0, 100.0), [Surface::Hidden; 6], false);
+        let far = box_brush(
+            DVec3::new(70_000.0, 0.0, 0.0),
+            DVec3::new(70_100.0, 100.0, 100.0),
+            [Surface::Hidden; 6],
+            false,
+        );
         let fine = box_brush(DVec3::ZERO, DVec3::splat(64.0), [Surface::Hidden; 6], false);
         let level = Level {
             brushes: vec![fine, flat, far],
@@ -445,7 +461,12 @@ mod tests {
         assert_eq!(*n, problems.len());
         assert!(*n >= 1 + 4, "{problems:?}");
         assert_eq!(first[0], "brush 1: 3 sides (at least 4 needed) (the prism of surface triangle 7)");
-        assert!(first[1].starts_with("brush 2: corner ") && first[1].ends_with("outside the +-65536 world (of the hull)"), "{}", first[1]);
+        assert!(
+            first[1].starts_with("brush 2: corner ")
+                && first[1].ends_with("outside the +-65536 world (of the hull)"),
+            "{}",
+            first[1]
+        );
         let text = e.to_string();
         assert!(text.starts_with("2 of 3 brushes fail the sanity check ("), "{text}");
         assert!(text.contains("so the level was not written: brush 1: 3 sides"), "{text}");

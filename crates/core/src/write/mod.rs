@@ -60,9 +60,9 @@ pub enum WriteError {
     /// `engine`: use `larger`).
     #[error(
         "{} {what}, over the limit of {} of {compiler} by {}",
-        profile::thousands(*count),
-        profile::thousands(*limit),
-        profile::thousands(count - limit)
+        profile::thousands(*.count),
+        profile::thousands(*.limit),
+        profile::thousands(.count - .limit)
     )]
     OverLimit {
         /// What is counted: `brushes`, `planes`, `brush sides`.

@@ -331,8 +331,9 @@ mod tests {
         let level = many_brushes(1_000);
         let c = count(&level, &Engine::Q3map.limits());
         assert_eq!(c.brushes, 1_000);
-        // Each prism has one axial side (the bottom, -z) and lacks the other five.
-        assert_eq!(c.brush_sides, 1_000 * (5 + 5));
+        // Two walls of each prism are axial (along x and along y); q3map adds the other
+        // four axial bevels.
+        assert_eq!(c.brush_sides, 1_000 * (5 + 4));
         assert_eq!(c.most_sides, (5, 0));
         assert!(c.planes > 2 * 3_000 && c.planes <= 2 * 5_000, "{}", c.planes);
         // The bottoms of prisms at one height are one plane.
@@ -351,7 +352,7 @@ mod tests {
     fn over_the_limit_by_the_figure() {
         let level = many_brushes(33_000);
         let e = check(&level, Engine::Q3map).expect_err("over q3map's brush sides");
-        // 33,000 prisms have 330,000 sides with bevels, past the 131,072 first... but the
+        // 33,000 prisms have 297,000 sides with bevels, past the 131,072 too, but the
         // brush count is checked first.
         assert_eq!(
             e.to_string(),
@@ -360,12 +361,16 @@ mod tests {
         let (c, w) = check(&level, Engine::Q3map2).expect("q3map2 takes any number");
         assert_eq!(c.brushes, 33_000);
         assert_eq!(w.len(), 1);
-        assert!(w[0].message.starts_with("33,000 brushes: the Quake III engine draws at most 2,048"), "{}", w[0]);
+        assert!(
+            w[0].message.starts_with("33,000 brushes: the Quake III engine draws at most 2,048"),
+            "{}",
+            w[0]
+        );
         let small = many_brushes(20_000);
         let e = check(&small, Engine::Q3map).expect_err("over q3map's brush sides");
         assert_eq!(
             e.to_string(),
-            "200,000 brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by 68,928"
+            "180,000 brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by 48,928"
         );
         assert!(check(&small, Engine::Q3map2Gtk).is_ok());
         assert!(check(&many_brushes(9_000), Engine::Q3map2).expect("fits").1.is_empty());

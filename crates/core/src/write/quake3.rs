@@ -916,7 +916,11 @@ pub(crate) mod tests {
                 // Four decimals: unit and perpendicular to within their rounding.
                 assert!((u.length() - 1.0).abs() < 2e-4 && (w.length() - 1.0).abs() < 2e-4, "{u} {w}");
                 assert!(u.dot(w).abs() < 2e-4, "{u} . {w}");
-                assert!(u.dot(pv.normal).abs() < 2e-4 && w.dot(pv.normal).abs() < 2e-4, "{u} {w} {}", pv.normal);
+                assert!(
+                    u.dot(pv.normal).abs() < 2e-4 && w.dot(pv.normal).abs() < 2e-4,
+                    "{u} {w} {}",
+                    pv.normal
+                );
                 assert_eq!(&v.numbers[8..11], &[0.0, VALVE_SCALE, VALVE_SCALE]);
                 // The detail flag as in the Quake III text.
                 assert_eq!(v.numbers[11], q.numbers[5]);
