@@ -180,28 +180,6 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
-        choices: &[
-            ("q3map", "q3map (Quake III, 32,768 brushes)"),
-            ("q3map2-gtk", "q3map2 of GtkRadiant 1.5 (65,536 brushes)"),
-            ("q3map2", "q3map2 2.5.17n (no fixed limit)"),
-        ],
-        ..words(
-            "engine",
-            "Compiler",
-            "Level",
-            "The Quake III map compiler the level is for: a level past its limits (brushes, planes, brush sides) is refused with the figure",
-        )
-    },
-    Words {
-        choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
-        ..words(
-            "format",
-            "Map format",
-            "Level",
-            "How the .map's brush sides are written: Quake III (q3map2, NetRadiant) or Valve 220 with texture axes (TrenchBroom, ericw-tools)",
-        )
-    },
-    Words {
         hint: "file names",
         blank: Some("from the input"),
         ..words("name", "Level name", "Level", "Names the downloads and the files inside the Torque package")
@@ -230,6 +208,28 @@ pub const WORDS: &[Words] = &[
         "Downloads",
         "Also make the Torque package: .map pieces for map2dif and a .mis mission, in a .zip",
     ),
+    Words {
+        choices: &[
+            ("q3map", "q3map (Quake III, 32,768 brushes)"),
+            ("q3map2-gtk", "q3map2 of GtkRadiant 1.5 (65,536 brushes)"),
+            ("q3map2", "q3map2 2.5.17n (no fixed limit)"),
+        ],
+        ..words(
+            "engine",
+            "Compiler",
+            "Downloads",
+            "The Quake III map compiler the level is for: a level past its limits (brushes, planes, brush sides) is refused with the figure",
+        )
+    },
+    Words {
+        choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
+        ..words(
+            "format",
+            "Map format",
+            "Downloads",
+            "How the .map's brush sides are written: Quake III (q3map2, NetRadiant) or Valve 220 with texture axes (TrenchBroom, ericw-tools)",
+        )
+    },
     Words {
         hint: "file units",
         ..words(
