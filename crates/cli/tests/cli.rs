@@ -661,6 +661,7 @@ fn a_small_model_is_scaled_up_and_a_huge_survey_refused_unless_the_scale_is_give
     // 8 player heights (448 map units) over its 0.15 file units.
     assert!(log.contains("Scale is 2986.66"), "{log}");
     grid_points(&huge, 8, 1e7);
+    let map = dir.join("huge.map");
     let log = fails(&["convert", "-o", s(&map), s(&huge)]);
     let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
     assert!(error.contains("the surface is 10000000 file units across"), "{log}");

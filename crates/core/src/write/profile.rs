@@ -335,7 +335,9 @@ mod tests {
         // four axial bevels.
         assert_eq!(c.brush_sides, 1_000 * (5 + 4));
         assert_eq!(c.most_sides, (5, 0));
-        assert!(c.planes > 2 * 3_000 && c.planes <= 2 * 5_000, "{}", c.planes);
+        // The walls of a row of prisms along x (y constant) are one plane: 2,758
+        // distinct planes, each stored with its opposite.
+        assert_eq!(c.planes, 5_516);
         // The bottoms of prisms at one height are one plane.
         let mut flat = many_brushes(400);
         for b in &mut flat.brushes {
