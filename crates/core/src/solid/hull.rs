@@ -68,7 +68,12 @@ pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
         slab(DVec3::new(lo.x, lo.y, lo.z - t), DVec3::new(hi.x, hi.y, lo.z), 5),
         slab(DVec3::new(lo.x, lo.y, hi.z), DVec3::new(hi.x, hi.y, hi.z + t), 4),
     ];
-    let spots = standing_spots(mesh, &bounds);
+    let mut spots = standing_spots(mesh, &bounds);
+    if spots.is_empty() {
+        // No open floor (steep faces only, or a surface seen from below): start in the
+        // open in front of the face nearest the middle; the player falls to a floor.
+        spots.extend(open_spot(mesh, &bounds));
+    }
     let mut entities = Vec::new();
     let fmt = |p: DVec3| format!("{} {} {}", p.x.round(), p.y.round(), p.z.round());
     if let Some(&first) = spots.first() {
@@ -134,6 +139,43 @@ fn standing_spots(mesh: &Mesh, bounds: &Aabb) -> Vec<DVec3> {
         }
     }
     spots
+}
+
+/// A point [`HEADROOM`] / 2 in front of (on the visible side of) the face nearest the
+/// plan middle whose front is clear for [`HEADROOM`].
+fn open_spot(mesh: &Mesh, bounds: &Aabb) -> Option<DVec3> {
+    let middle = bounds.center().truncate();
+    let mut order: Vec<(f64, usize)> = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            (((a + b + c) / 3.0).truncate().distance_squared(middle), t)
+        })
+        .collect();
+    order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    order.iter().take(64).find_map(|&(_, t)| {
+        let [a, b, c] = mesh.corners(t);
+        let (g, n) = ((a + b + c) / 3.0, mesh.normal(t));
+        let clear = (0..mesh.triangles.len())
+            .filter(|&u| u != t)
+            .all(|u| ray_hits(mesh.corners(u), g, n).is_none_or(|d| d > HEADROOM));
+        (clear && n.is_finite()).then(|| g + n * (HEADROOM / 2.0))
+    })
+}
+
+/// How far along `dir` from `from` the ray meets the triangle, if it does.
+fn ray_hits([a, b, c]: [DVec3; 3], from: DVec3, dir: DVec3) -> Option<f64> {
+    let (e1, e2) = (b - a, c - a);
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let s = from - a;
+    let u = s.dot(p) / det;
+    let q = s.cross(e1);
+    let v = dir.dot(q) / det;
+    let d = e2.dot(q) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && d > 1e-9).then_some(d)
 }
 
 /// Whether the vertical segment from `from` up `height` units misses every triangle

@@ -25,8 +25,10 @@ pub struct MapOptions {
 
 impl Default for MapOptions {
     fn default() -> Self {
-        // Both ship with Quake III (baseq3): a plain dirt image and a sky shader with a sun.
-        MapOptions { texture: "organics/dirt".into(), sky: "skies/toxicsky".into() }
+        // Both are in stock Quake III and in OpenArena (checked in tests/q3map2_engine.rs):
+        // a plain dirt image and q3dm4's sky, a shader with a sun. OpenArena has no
+        // `skies/toxicsky`.
+        MapOptions { texture: "organics/dirt".into(), sky: "skies/xtoxicsky_dm9".into() }
     }
 }
 
