@@ -30,6 +30,9 @@ const TOOLS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/tools"
 /// (all of them with `QUARRY_Q3_FULL=1`, for the figures in docs/benchmarks.md).
 const FULL_COMPILE_BRUSHES: usize = 1_000;
 
+/// Levels of more brushes are not compiled (a known defect: q3map2's bsp takes minutes).
+const MAX_BRUSHES: usize = 5_000;
+
 /// Corpus files that make a level with the default settings (a `.dtm` brings its
 /// `.str`). The pit scan (155,300 brushes) and the bunny (56,178) are compiled by
 /// scripts/compare/q3compile.sh, not here: q3map2's bsp alone takes minutes to hours.
@@ -154,6 +157,11 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
     o.brushes = quarry_core::write::quake3::parse_map(text).unwrap().brush_count();
     let map = dir.join(format!("{}.map", job.name));
     std::fs::write(&map, &products.map).unwrap();
+    if o.brushes > MAX_BRUSHES && std::env::var_os("QUARRY_Q3_FULL").is_none() {
+        o.failure =
+            Some(format!("{} brushes: not compiled, over the test's budget of {MAX_BRUSHES}", o.brushes));
+        return o;
+    }
     let mut c = Command::new(tools.join("compile.sh"));
     c.arg(&map).env("Q3_TIMEOUT", "120");
     if o.brushes <= FULL_COMPILE_BRUSHES || std::env::var_os("QUARRY_Q3_FULL").is_some() {
@@ -182,6 +190,8 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
         o.failure = Some(format!("engine (exit {rc}): {line}"));
     } else if o.load.get("bot").map(String::as_str) != Some("spawned") {
         o.failure = Some(format!("the bot did not spawn: {line}"));
+    } else if o.load.get("oa_missing_shaders").map(String::as_str) != Some("0") {
+        o.failure = Some(format!("OpenArena lacks a shader the level uses: {line}"));
     }
     o
 }

@@ -85,7 +85,11 @@ pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
     for &p in &spots {
         entities.push(Entity {
             classname: "light".into(),
-            keys: vec![("origin".into(), fmt(p + DVec3::Z * 96.0)), ("light".into(), "600".into())],
+            // Under the hull's top: a light outside the hull is a leak to q3map2.
+            keys: vec![
+                ("origin".into(), fmt(DVec3::new(p.x, p.y, (p.z + 96.0).min(hi.z - 8.0).max(p.z + 8.0)))),
+                ("light".into(), "600".into()),
+            ],
         });
     }
     let worldspawn = vec![("_ambient".to_string(), if intrude { "16" } else { "32" }.to_string())];
