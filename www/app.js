@@ -14,6 +14,7 @@ const STAGES = [
   ['cloud', 'Combine'],
   ['reconstruct', 'Mesh'],
   ['repair', 'Orient'],
+  ['simplify', 'Simplify'],
   ['solid', 'Brushes'],
   ['write', 'Write .map'],
   ['torque', 'Torque'],
@@ -305,6 +306,12 @@ function showResult(msg, opts) {
   figure(dl, 'duplicates', 'Duplicates removed', fmtInt(s.duplicates_removed), s.duplicates_removed);
   figure(dl, 'points', 'Points', fmtInt(s.points), s.points);
   figure(dl, 'faces', 'Faces', fmtInt(s.faces), s.faces);
+  if (s.simplified) {
+    const x = s.simplified;
+    figure(dl, 'simplified', 'Simplified',
+      `${fmtInt(x.triangles_before)} → ${fmtInt(x.triangles_after)} faces within ${fmtLength(x.tolerance)} (largest deviation ${fmtLength(x.deviation)})`,
+      x.triangles_after);
+  }
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
   figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));
@@ -394,7 +401,7 @@ function showTimings(s, t) {
   const tools = [
     ['dx2points (read)', sum('read')],
     ['points2tss (combine, mesh, orient)', sum('cloud', 'reconstruct', 'repair')],
-    ['tss2map (brushes, write)', sum('solid', 'write')],
+    ['tss2map (simplify, brushes, write)', sum('simplify', 'solid', 'write')],
     ['Torque package', t.torque || null],
     ['Total', t.total + (t.torque || 0)],
   ];

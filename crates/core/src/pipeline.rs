@@ -3,7 +3,8 @@
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
-use crate::mesh::{self, Mesh};
+use crate::mesh::{self, Mesh, SimplifyOptions};
+use crate::spatial;
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
@@ -158,8 +159,11 @@ pub struct Stats {
     pub duplicates_removed: usize,
     /// Points in the combined cloud.
     pub points: usize,
-    /// Triangles of the thin-surface solid.
+    /// Triangles of the thin-surface solid (after the simplification, when it ran).
     pub faces: usize,
+    /// What the simplification to [`ConvertOptions::tolerance`] did (`None`: the
+    /// tolerance was `none`, or the surface had no length to take 2% of).
+    pub simplified: Option<SimplifyStats>,
     /// k-d regions the surface was meshed in (0: in one piece).
     pub regions: usize,
     /// Brushes written (prisms + hull).
@@ -204,6 +208,23 @@ pub struct Stats {
     pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
+}
+
+/// What the surface's simplification did ([`mesh::simplify`]; file units).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct SimplifyStats {
+    /// Triangles before.
+    pub triangles_before: usize,
+    /// Triangles after.
+    pub triangles_after: usize,
+    /// The tolerance used.
+    pub tolerance: f64,
+    /// The largest deviation measured afterwards, both ways ([`spatial::deviation`]:
+    /// the survey surface's vertices and centroids to the simplified surface, its
+    /// vertices, edge midpoints and centroids back to the survey surface).
+    pub deviation: f64,
+    /// Border vertices moved along a straight enough border.
+    pub border_collapses: usize,
 }
 
 /// What one input gave.
@@ -298,8 +319,9 @@ pub struct Products {
     pub map: Vec<u8>,
     /// The Torque package (.mis + .map pieces) as a .zip, when asked for.
     pub torque_zip: Option<Vec<u8>>,
-    /// The oriented surface, in file units relative to `stats.origin`; as altered by
-    /// the overlap handler when it changed the surface (`stats.overlap`).
+    /// The oriented surface, in file units relative to `stats.origin`: simplified to
+    /// the tolerance (`stats.simplified`) and as altered by the overlap handler when it
+    /// changed the surface (`stats.overlap`). The surface the brushes were made of.
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
@@ -655,6 +677,32 @@ pub fn surface(
     Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
 }
 
+/// Simplify the oriented surface to `tolerance` ([`mesh::simplify`]; `auto` and `@x`
+/// from its median edge) and measure the largest deviation afterwards, both ways.
+/// Returns the surface unchanged and `None` when the tolerance resolves to none.
+pub fn simplify_surface(
+    surface: Mesh,
+    tolerance: Tolerance,
+    progress: &mut dyn Progress,
+) -> (Mesh, Option<SimplifyStats>) {
+    progress.report(Stage::Simplify, 0.0);
+    let Some(tol) = tolerance.resolve(surface.median_edge_length()) else {
+        progress.report(Stage::Simplify, 1.0);
+        return (surface, None);
+    };
+    let (simple, report) = mesh::simplify(&surface, &SimplifyOptions::new(tol));
+    let measured = spatial::deviation(&surface, &simple);
+    progress.report(Stage::Simplify, 1.0);
+    let stats = SimplifyStats {
+        triangles_before: report.triangles_before,
+        triangles_after: report.triangles_after,
+        tolerance: tol,
+        deviation: measured.max(),
+        border_collapses: report.border_collapses,
+    };
+    (simple, Some(stats))
+}
+
 /// The whole path.
 ///
 /// # Errors
@@ -684,13 +732,22 @@ pub fn convert(
     }
     check(progress)?;
 
+    // A relative offset is the survey surface's mean edge, before simplification
+    // lengthens the edges: the brush depth does not depend on the tolerance.
+    let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
+    let (surface, simplified) = simplify_surface(surface, opts.tolerance, progress);
+    check(progress)?;
+
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts =
-        SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts = SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
-    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts).map_err(|e| match e {
+        // Named as the user wrote it.
+        SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
+        e => e,
+    })?;
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
     progress.report(Stage::Solid, 1.0);
@@ -741,6 +798,7 @@ pub fn convert(
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
         faces: surface.triangles.len(),
+        simplified,
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,

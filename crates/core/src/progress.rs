@@ -14,6 +14,8 @@ pub enum Stage {
     Reconstruct,
     /// Orienting and cleaning the mesh.
     Repair,
+    /// Simplifying the surface to the tolerance (edge collapse).
+    Simplify,
     /// Extruding or intruding triangles into brushes, sealing.
     Solid,
     /// The tree of brushes and the leak search.
@@ -26,11 +28,12 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage in pipeline order.
-    pub const ALL: [Stage; 8] = [
+    pub const ALL: [Stage; 9] = [
         Stage::Read,
         Stage::Cloud,
         Stage::Reconstruct,
         Stage::Repair,
+        Stage::Simplify,
         Stage::Solid,
         Stage::Bsp,
         Stage::Write,
@@ -44,6 +47,7 @@ impl Stage {
             Stage::Cloud => "cloud",
             Stage::Reconstruct => "reconstruct",
             Stage::Repair => "repair",
+            Stage::Simplify => "simplify",
             Stage::Solid => "solid",
             Stage::Bsp => "bsp",
             Stage::Write => "write",

@@ -39,6 +39,13 @@ impl Report<'_> {
         let _ = writeln!(t, "Removed {} repeated points, {} points remain", s.duplicates_removed, s.points);
         let [x, y, z] = s.dimensions;
         let _ = writeln!(t, "Surface of {} faces, {x:.3} x {y:.3} x {z:.3}, area {:.3}", s.faces, s.area);
+        if let Some(x) = &s.simplified {
+            let _ = writeln!(
+                t,
+                "Simplified {} faces to {} within {:.4} (largest deviation measured {:.4})",
+                x.triangles_before, x.triangles_after, x.tolerance, x.deviation
+            );
+        }
         let side = if s.intruded { "intruded" } else { "extruded" };
         let _ = writeln!(t, "Offset is {:.4} ({side})", s.offset);
         let [ox, oy, oz] = s.origin;
@@ -121,6 +128,13 @@ mod tests {
             origin: [100.0, 200.0, -3.0],
             intruded: true,
             torque_pieces: 0,
+            simplified: Some(quarry_core::pipeline::SimplifyStats {
+                triangles_before: 9000,
+                triangles_after: 3042,
+                tolerance: 0.02,
+                deviation: 0.0193,
+                border_collapses: 12,
+            }),
             ..Stats::default()
         }
     }
@@ -151,6 +165,7 @@ mod tests {
             "quarry-web 0.1.0 - pit.xyz",
             "Read 1600 points and 0 faces",
             "Removed 2 repeated points, 1598 points remain",
+            "Simplified 9000 faces to 3042 within 0.0200 (largest deviation measured 0.0193)",
             "Offset is 0.1000 (intruded)",
             "Scale is 32 map units per unit, origin (100, 200, -3)",
             "3048 brushes: 3042 prisms (5 converged), 6 hull brushes",

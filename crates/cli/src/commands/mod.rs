@@ -634,6 +634,12 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 /// The figures of a built level: offset, units, brushes, and how many of the `faces`
 /// given made no prism (degenerate, repeated, or collapsed edges).
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
+    if let Some(x) = &stats.simplified {
+        status.line(format_args!(
+            "Simplified {} faces to {} within {:.4} units (--tolerance; largest deviation measured {:.4})",
+            x.triangles_before, x.triangles_after, x.tolerance, x.deviation
+        ));
+    }
     status.line(format_args!("Offset is {:.4}", stats.offset));
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));

@@ -63,8 +63,13 @@ impl Tss2Map {
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
         status.warnings(&products.warnings);
-        // Merging across a channel changes the faces: count those then extruded.
-        let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };
+        // Simplifying, or merging across a channel, changes the faces: count those then
+        // extruded.
+        let faces = if stats.overlap.altered_surface() || stats.simplified.is_some() {
+            stats.faces
+        } else {
+            stats.faces_read
+        };
         report_level(status, stats, &products.level, faces);
         report_overlap(status, stats, self.solid.overlap.0);
         match (torque, &products.torque_zip) {

@@ -1,10 +1,13 @@
-//! Indexed triangle meshes: adjacency, cleaning and orientation (thesis 3.3.1).
+//! Indexed triangle meshes: adjacency, cleaning, orientation (thesis 3.3.1) and
+//! simplification to a tolerance (issue 6).
 
 mod adjacency;
 mod orient;
+mod simplify;
 
 pub use adjacency::{Adjacency, NO_NEIGHBOUR};
 pub use orient::{Orientation, orient, repair};
+pub use simplify::{SimplifyOptions, SimplifyReport, simplify, triangle_quality};
 
 use crate::geom::{Aabb, DVec3, triangle_area, triangle_normal};
 
@@ -95,6 +98,22 @@ impl Mesh {
             })
             .sum();
         sum / (3 * self.triangles.len()) as f64
+    }
+
+    /// Median triangle edge length (each edge once per triangle side; 0 for no
+    /// triangles).
+    pub fn median_edge_length(&self) -> f64 {
+        let mut lens: Vec<f64> = Vec::with_capacity(self.triangles.len() * 3);
+        for t in 0..self.triangles.len() {
+            let [a, b, c] = self.corners(t);
+            lens.extend([a.distance(b), b.distance(c), c.distance(a)]);
+        }
+        if lens.is_empty() {
+            return 0.0;
+        }
+        let mid = lens.len() / 2;
+        let (_, m, _) = lens.select_nth_unstable_by(mid, f64::total_cmp);
+        *m
     }
 
     /// Bounding box of the vertices used by triangles.

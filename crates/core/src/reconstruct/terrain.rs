@@ -81,7 +81,7 @@ pub(crate) fn finish(
     triangles.par_sort_unstable();
     let mut mesh = Mesh::new(points.to_vec(), triangles);
     if let MaxEdge::Length(len) = opts.max_edge {
-        let limit = len.resolve(median_edge(&mesh));
+        let limit = len.resolve(mesh.median_edge_length());
         let peeled = peel(&mut mesh, limit);
         if peeled > 0 {
             warnings.push(Warning::new(
@@ -93,21 +93,6 @@ pub(crate) fn finish(
         }
     }
     Ok((mesh, warnings))
-}
-
-/// Median triangle edge length (each undirected edge once per triangle side).
-fn median_edge(mesh: &Mesh) -> f64 {
-    let mut lens: Vec<f64> = Vec::with_capacity(mesh.triangles.len() * 3);
-    for t in 0..mesh.triangles.len() {
-        let [a, b, c] = mesh.corners(t);
-        lens.extend([a.distance(b), b.distance(c), c.distance(a)]);
-    }
-    if lens.is_empty() {
-        return 0.0;
-    }
-    let mid = lens.len() / 2;
-    let (_, m, _) = lens.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
 }
 
 /// Remove border triangles whose border edge is longer than `limit`, working in

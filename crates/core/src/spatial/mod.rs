@@ -4,10 +4,12 @@
 //! on every target and thread count, and answer queries without allocating.
 
 mod bvh;
+mod deviation;
 mod kdtree;
 mod triangles;
 
 pub use bvh::{Bvh, LEAF_SIZE};
+pub use deviation::{Deviation, deviation};
 pub use kdtree::KdTree;
 pub use triangles::{Closest, RayHit, TriangleBvh, ray_triangle};
 
