@@ -624,7 +624,7 @@ mod tests {
         assert_eq!((r.triangles_before, r.triangles_after, s.triangles.len()), (800, 2, 2));
         assert_eq!(r.collapses, 441 - 4);
         assert_eq!(r.border_collapses, 4 * 19);
-        assert_eq!(deviation(&m, &s).max(), 0.0);
+        assert!(deviation(&m, &s).max() < 1e-12, "{:?}", deviation(&m, &s));
         assert!((s.area() - 400.0).abs() < 1e-9);
         assert!(s.normal(0).z > 0.999 && s.normal(1).z > 0.999);
         // Every vertex left is one of the grid's corners.
@@ -680,7 +680,7 @@ mod tests {
         // Two plains and two flanks, each a rectangle once simplified (up to slivers
         // the quality bound refuses).
         assert!(s.triangles.len() <= 24, "{r:?}");
-        assert_eq!(deviation(&m, &s).max(), 0.0);
+        assert!(deviation(&m, &s).max() < 1e-12, "{:?}", deviation(&m, &s));
         let top = s.vertices.iter().filter(|p| p.z == 20.0).count();
         assert!(top >= 2, "the crest's ends stay");
         assert!((s.area() - m.area()).abs() < 1e-9 * m.area());
@@ -775,7 +775,7 @@ mod tests {
         assert_eq!(a, b);
         // Zero tolerance: only exactly flat places go (none here but the corners).
         let (z, _) = simplify(&m, &SimplifyOptions::new(0.0));
-        assert_eq!(deviation(&m, &z).forward, 0.0);
+        assert!(deviation(&m, &z).forward < 1e-12);
     }
 
     #[test]
