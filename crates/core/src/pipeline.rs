@@ -907,6 +907,25 @@ mod tests {
         assert_eq!(back.regions, Regions::MaxPoints(200));
     }
 
+    /// Issue 6: a benched pit (flat benches and faces) needs at least 3x fewer
+    /// triangles at the default tolerance, and the surface stays within it.
+    #[test]
+    fn the_benched_pit_simplifies_three_times_within_the_tolerance() {
+        let input = Input::new("pit.xyz", demo::pit(&PitOptions { grid: 60, ..Default::default() }));
+        let auto = ConvertOptions { torque: false, ..Default::default() };
+        let none = ConvertOptions { tolerance: Tolerance::None, ..auto.clone() };
+        let a = convert(std::slice::from_ref(&input), &auto, &mut NoProgress).unwrap();
+        let n = convert(std::slice::from_ref(&input), &none, &mut NoProgress).unwrap();
+        let x = a.stats.simplified.unwrap();
+        assert_eq!(n.stats.simplified, None);
+        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, x.triangles_after));
+        assert!(3 * x.triangles_after <= x.triangles_before, "{x:?}");
+        assert!(x.deviation <= x.tolerance, "{x:?}");
+        // The same brush depth either way: the offset is the survey surface's.
+        assert_eq!(a.stats.offset, n.stats.offset);
+        assert!(a.stats.brushes * 3 <= n.stats.brushes, "{} of {}", a.stats.brushes, n.stats.brushes);
+    }
+
     /// Through TOML (the case files' format) and back.
     fn toml_round_trip(o: &ConvertOptions) -> ConvertOptions {
         let text = toml::to_string(o).unwrap();

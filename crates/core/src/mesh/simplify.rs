@@ -159,6 +159,10 @@ impl Ord for Entry {
 
 struct State<'a> {
     pos: &'a [DVec3],
+    /// The original triangles, and those around each vertex.
+    original: &'a [[u32; 3]],
+    original_faces: Vec<Vec<u32>>,
+    patch: Vec<u32>,
     tris: Vec<[u32; 3]>,
     alive: Vec<bool>,
     faces: Vec<Vec<u32>>,
@@ -220,6 +224,9 @@ pub fn simplify(mesh: &Mesh, opts: &SimplifyOptions) -> (Mesh, SimplifyReport) {
     }));
     let mut st = State {
         pos: &mesh.vertices,
+        original: &mesh.triangles,
+        original_faces: faces.clone(),
+        patch: Vec::new(),
         tris: mesh.triangles.clone(),
         alive: vec![true; nt],
         faces,
@@ -576,7 +583,34 @@ impl State<'_> {
             }
             self.assign.push((s, best.1));
         }
-        true
+        // Back: the new faces' centroids and the midpoints of their new edges (u to the
+        // link) lie within the tolerance of the original triangles here (those whose
+        // centroids the fan carries, and those around u and v). The faces' other
+        // samples were checked when they were made, so by induction every vertex, edge
+        // midpoint and centroid of the result is within the tolerance of the original.
+        let nv = self.pos.len() as u32;
+        let mut patch = std::mem::take(&mut self.patch);
+        patch.clear();
+        patch.extend(fv.iter().flat_map(|&t| self.carried[t as usize].iter()).filter(|&&s| s >= nv).map(|&s| s - nv));
+        patch.extend_from_slice(&self.original_faces[v as usize]);
+        patch.extend_from_slice(&self.original_faces[u as usize]);
+        patch.sort_unstable();
+        patch.dedup();
+        let tol2 = tol * tol;
+        let near = |q: DVec3| {
+            patch.iter().any(|&t| {
+                let [a, b, c] = self.original[t as usize].map(p);
+                closest_point_on_triangle(q, a, b, c).distance_squared(q) <= tol2
+            })
+        };
+        let pu = p(u);
+        let ok = moved.iter().all(|(t, [a, b, c])| {
+            let o = self.tris[*t as usize].iter().position(|&x| x == v).unwrap_or(0);
+            let next = [*a, *b, *c][(o + 1) % 3];
+            near((*a + *b + *c) / 3.0) && near((pu + next) * 0.5)
+        });
+        self.patch = patch;
+        ok
     }
 }
 
