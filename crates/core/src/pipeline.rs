@@ -4,7 +4,6 @@ use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
 use crate::mesh::{self, Mesh, SimplifyOptions};
-use crate::spatial;
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
@@ -15,6 +14,7 @@ use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
 };
+use crate::spatial;
 use crate::survey::{Survey, Warning};
 use crate::write::torque::{self, TorqueOptions};
 use crate::write::{self, MapOptions, WriteError};
@@ -739,7 +739,8 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts = SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts =
+        SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;

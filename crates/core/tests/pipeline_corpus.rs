@@ -62,7 +62,10 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     let input = Input::new("kirra_pit_cloud_semicolon.xyz", bytes);
     // The thesis's way (`--overlap none`): the 4 overlap faces left after convergence
     // propagation are refused.
-    let mut thesis = ConvertOptions::default();
+    // One prism per face (`--tolerance none`): this test's figures are the thesis's.
+    let mut every_face = ConvertOptions::default();
+    every_face.tolerance = quarry_core::reconstruct::Tolerance::None;
+    let mut thesis = every_face.clone();
     thesis.overlap = None;
     let refused = convert(std::slice::from_ref(&input), &thesis, &mut quarry_core::NoProgress);
     match refused {
@@ -78,7 +81,7 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
         other => panic!("the scan's overlap went unreported: {:?}", other.map(|p| p.stats)),
     }
     // By default (`any`) the first handler that clears them is used: deform.
-    let p = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
+    let p = convert(&[input], &every_face, &mut quarry_core::NoProgress).unwrap();
     assert_eq!((p.stats.overlap.found_faces, p.stats.overlap.propagated), (424, 219));
     assert_eq!(p.stats.overlap.handler, Some(quarry_core::solid::OverlapHandler::Deform));
     assert!(p.stats.overlap.max_displacement < 1.0, "{:?}", p.stats.overlap);

@@ -153,7 +153,11 @@ impl PartialOrd for Entry {
 impl Ord for Entry {
     // Reversed: BinaryHeap pops the greatest, we want the cheapest.
     fn cmp(&self, o: &Self) -> Ordering {
-        o.cost.total_cmp(&self.cost).then(o.v.cmp(&self.v)).then(o.u.cmp(&self.u)).then(o.version.cmp(&self.version))
+        o.cost
+            .total_cmp(&self.cost)
+            .then(o.v.cmp(&self.v))
+            .then(o.u.cmp(&self.u))
+            .then(o.version.cmp(&self.version))
     }
 }
 
@@ -280,7 +284,9 @@ pub fn simplify(mesh: &Mesh, opts: &SimplifyOptions) -> (Mesh, SimplifyReport) {
             st.push_best(v, None);
         }
         while let Some(e) = st.heap.pop() {
-            if e.version != st.version[e.v as usize] || matches!(st.kind[e.v as usize], Kind::Dead | Kind::Fixed) {
+            if e.version != st.version[e.v as usize]
+                || matches!(st.kind[e.v as usize], Kind::Dead | Kind::Fixed)
+            {
                 continue;
             }
             if st.try_collapse(e.v, e.u) {
@@ -360,11 +366,7 @@ impl State<'_> {
         if seen != np.len() {
             return Kind::Fixed;
         }
-        if starts.is_empty() {
-            Kind::Interior
-        } else {
-            Kind::Border { prev: np[start].1, next: np[at].0 }
-        }
+        if starts.is_empty() { Kind::Interior } else { Kind::Border { prev: np[start].1, next: np[at].0 } }
     }
 
     /// The vertices sharing an edge with `v`, sorted.
@@ -404,7 +406,8 @@ impl State<'_> {
                 continue;
             }
             let c = (self.cost(v, u), u);
-            let later = |a: (f64, u32), b: (f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)) == Ordering::Greater;
+            let later =
+                |a: (f64, u32), b: (f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)) == Ordering::Greater;
             if after.is_some_and(|a| !later(c, a)) {
                 continue;
             }
@@ -568,7 +571,8 @@ impl State<'_> {
             }
         }
         self.assign.clear();
-        let carried = std::iter::once(v).chain(fv.iter().flat_map(|&t| self.carried[t as usize].iter().copied()));
+        let carried =
+            std::iter::once(v).chain(fv.iter().flat_map(|&t| self.carried[t as usize].iter().copied()));
         for s in carried {
             let q = self.samples[s as usize];
             let mut best = (f64::INFINITY, u32::MAX);
@@ -591,7 +595,9 @@ impl State<'_> {
         let nv = self.pos.len() as u32;
         let mut patch = std::mem::take(&mut self.patch);
         patch.clear();
-        patch.extend(fv.iter().flat_map(|&t| self.carried[t as usize].iter()).filter(|&&s| s >= nv).map(|&s| s - nv));
+        patch.extend(
+            fv.iter().flat_map(|&t| self.carried[t as usize].iter()).filter(|&&s| s >= nv).map(|&s| s - nv),
+        );
         patch.extend_from_slice(&self.original_faces[v as usize]);
         patch.extend_from_slice(&self.original_faces[u as usize]);
         patch.sort_unstable();
@@ -796,7 +802,10 @@ mod tests {
         let d = deviation(&m, &s);
         assert!(d.forward <= tol, "{d:?}");
         // Euler: a closed genus-0 surface.
-        assert_eq!(s.vertices.len() as i64 - (3 * s.triangles.len() / 2) as i64 + s.triangles.len() as i64, 2);
+        assert_eq!(
+            s.vertices.len() as i64 - (3 * s.triangles.len() / 2) as i64 + s.triangles.len() as i64,
+            2
+        );
     }
 
     #[test]
