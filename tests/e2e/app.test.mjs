@@ -109,7 +109,12 @@ test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
     await page.goto(`${isolated.url}/?demo=pit&offset=@0.1&torque=1`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '14400');
-    assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > 14400);
+    // Simplified at the default tolerance (issue 6): at least 3x fewer faces than the
+    // 2.5D Delaunay's 28,000-odd, one prism each plus the hull.
+    const faces = Number(await page.locator('#fig-faces').getAttribute('data-value'));
+    assert.ok(faces > 0 && 3 * faces < 2 * 14400, `faces ${faces}`);
+    assert.equal(await page.locator('#fig-simplified').getAttribute('data-value'), String(faces));
+    assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > faces);
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'pit');
     // The settings the link named stay in it (even at their defaults); the others are
