@@ -164,8 +164,11 @@ pub struct Stats {
     pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
-    /// Prism brushes.
+    /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// What merging coplanar triangles into polygon brushes did (`tolerance`; `None`:
+    /// no tolerance), lengths in file units.
+    pub merge: Option<solid::MergeReport>,
     /// Prisms whose containing plane was dropped (border planes converge first).
     pub converged: usize,
     /// Extent of the surface in file units.
@@ -685,8 +688,13 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts =
-        SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts = SolidOptions {
+        offset: opts.offset,
+        side: opts.side,
+        scale: opts.scale,
+        tolerance: opts.tolerance,
+        ..SolidOptions::default()
+    };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
@@ -744,6 +752,7 @@ pub fn convert(
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        merge: built.merge,
         converged: built.converged,
         dimensions: bounds.size().to_array(),
         area: surface.area(),

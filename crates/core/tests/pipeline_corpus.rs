@@ -22,7 +22,7 @@ fn visible_normals(p: &Products) -> Vec<quarry_core::DVec3> {
     p.level
         .brushes
         .iter()
-        .filter(|b| matches!(b.source, BrushSource::Triangle(_)))
+        .filter(|b| b.source.is_surface())
         .flat_map(|b| b.sides.iter().filter(|s| s.surface == Surface::Visible))
         .map(|s| Plane::from_map_points(&s.points).unwrap().normal)
         .collect()
@@ -118,7 +118,7 @@ fn closed_sphere_keeps_120_faces_and_is_extruded_outward() {
     assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
     // Extruded: the visible faces look into the sphere (towards its centre).
     let centre = p.level.units.to_map(quarry_core::DVec3::from_array(p.stats.origin));
-    for b in p.level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))) {
+    for b in p.level.brushes.iter().filter(|b| b.source.is_surface()) {
         let s = b.sides.iter().find(|s| s.surface == Surface::Visible).unwrap();
         let pl = Plane::from_map_points(&s.points).unwrap();
         assert!(pl.normal.dot(centre - s.points[0]) > 0.0);

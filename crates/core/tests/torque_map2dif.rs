@@ -124,7 +124,7 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         |q: DVec3| [(q.x / cell).floor() as i64, (q.y / cell).floor() as i64, (q.z / cell).floor() as i64];
     let mut level_points: HashMap<[i64; 3], Vec<DVec3>> = HashMap::new();
     let mut visible = 0;
-    for b in p.level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))) {
+    for b in p.level.brushes.iter().filter(|b| b.source.is_surface()) {
         visible += b.sides.iter().filter(|s| s.surface == Surface::Visible).count();
         for q in brush_vertices(b) {
             level_points.entry(key(q)).or_default().push(q);
@@ -135,7 +135,7 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         .level
         .brushes
         .iter()
-        .filter(|b| matches!(b.source, BrushSource::Triangle(_)))
+        .filter(|b| b.source.is_surface())
         .map(|b| {
             (b.sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect(), brush_vertices(b))
         })

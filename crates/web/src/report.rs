@@ -51,6 +51,9 @@ impl Report<'_> {
             s.converged,
             s.brushes.saturating_sub(s.prisms)
         );
+        if let Some(m) = &s.merge {
+            let _ = writeln!(t, "{m}");
+        }
         if s.torque_pieces > 0 {
             let _ = writeln!(t, "Torque package of {} pieces", s.torque_pieces);
         }
@@ -121,6 +124,13 @@ mod tests {
             origin: [100.0, 200.0, -3.0],
             intruded: true,
             torque_pieces: 0,
+            merge: Some(quarry_core::solid::MergeReport {
+                tolerance: 0.02,
+                before: 3042,
+                after: 1012,
+                deviation: 0.0187,
+                ..Default::default()
+            }),
             ..Stats::default()
         }
     }
@@ -154,6 +164,7 @@ mod tests {
             "Offset is 0.1000 (intruded)",
             "Scale is 32 map units per unit, origin (100, 200, -3)",
             "3048 brushes: 3042 prisms (5 converged), 6 hull brushes",
+            "Merged 3,042 prisms into 1,012 brushes within 0.02 (largest deviation 0.0187)",
             "  read                1.2 ms",
             "  total              12.5 ms",
             "  pit.xyz:7: a line with 2 numbers was skipped",

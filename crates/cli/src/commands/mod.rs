@@ -638,13 +638,23 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
     status.line(format_args!(
-        "{} prisms ({} converged), {} hull brushes",
+        "{} {} ({} converged), {} hull brushes",
         stats.prisms,
+        if stats.merge.is_some_and(|m| m.polygons > 0) { "surface brushes" } else { "prisms" },
         stats.converged,
         stats.brushes - stats.prisms
     ));
-    if stats.prisms < faces {
-        status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms));
+    match &stats.merge {
+        Some(m) => {
+            status.line(format_args!("{m}"));
+            if m.before < faces {
+                status.line(format_args!("{} of {faces} faces made no prism", faces - m.before));
+            }
+        }
+        None if stats.prisms < faces => {
+            status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms))
+        }
+        None => {}
     }
 }
 

@@ -109,7 +109,7 @@ pub(crate) fn reextrude(
 }
 
 /// Direction of the border plane between triangle `t` and its neighbour across edge e.
-fn border_direction(adj: &Adjacency, normals: &[DVec3], t: usize, e: usize) -> DVec3 {
+pub(crate) fn border_direction(adj: &Adjacency, normals: &[DVec3], t: usize, e: usize) -> DVec3 {
     let n = normals[t];
     let nb = adj.neighbours[t][e];
     if nb == NO_NEIGHBOUR {
@@ -123,7 +123,7 @@ fn border_direction(adj: &Adjacency, normals: &[DVec3], t: usize, e: usize) -> D
 /// One prism: `(depth, back)` are the depth that places the border planes' points and
 /// the depth of the containing plane. Returns the brush, the apex depth when the
 /// containing plane was left out, and whether the border planes were straightened.
-fn prism(
+pub(crate) fn prism(
     mesh: &Mesh,
     adj: &Adjacency,
     normals: &[DVec3],
@@ -153,12 +153,12 @@ fn prism(
 /// from the corner of its front face: beyond that the border planes fan out (as at
 /// the long edges of a sliver, whose border planes are nearly parallel) and the
 /// brush would reach far across the level.
-const MAX_SPLAY: f64 = 4.0;
+pub(crate) const MAX_SPLAY: f64 = 4.0;
 
 /// Whether a corner behind the front face of a prism lies more than [`MAX_SPLAY`]
 /// times `back` sideways from the front corner it comes from (the apex, when the
 /// containing plane was left out: from every front corner).
-fn splayed(brush: &Brush, p: [DVec3; 3], back: f64) -> bool {
+pub(crate) fn splayed(brush: &Brush, p: [DVec3; 3], back: f64) -> bool {
     let planes: Vec<Plane> = brush.sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect();
     let far = MAX_SPLAY * back.max(1e-9) + back;
     if planes.len() == 4 {
@@ -189,19 +189,37 @@ fn build(
     (depth, back): (f64, f64),
     id: u32,
 ) -> Option<(Brush, bool, f64)> {
+    let borders = [0, 1, 2].map(|e| {
+        let (i, j) = (e, (e + 1) % 3);
+        border_points((tri[i], p[i]), (tri[j], p[j]), dirs[e], depth)
+    });
+    assemble(p, n, borders, back, id)
+}
+
+/// The three points of the border plane through the edge from `a` to `b` (vertex
+/// index and position, in the order the brush's front goes round) along `dir`: the
+/// end with the lower vertex index is pushed back, so both brushes sharing the edge
+/// write the same three points (in opposite order): one plane, exactly.
+pub(crate) fn border_points((ia, pa): (u32, DVec3), (ib, pb): (u32, DVec3), dir: DVec3, depth: f64) -> [DVec3; 3] {
+    let w = if ia < ib { pa } else { pb };
+    let reach = depth.max(pa.distance(pb));
+    [pa, pb, w - dir * reach]
+}
+
+/// A prism of the triangle `p` (normal `n`) from its three border planes' points
+/// (edge e from corner e to e+1), the containing plane at `back`.
+pub(crate) fn assemble(
+    p: [DVec3; 3],
+    n: DVec3,
+    border_sides: [[DVec3; 3]; 3],
+    back: f64,
+    id: u32,
+) -> Option<(Brush, bool, f64)> {
     let mut sides = Vec::with_capacity(5);
     // Front (a)(c)(b): clockwise seen from the front, so the normal points out.
     sides.push(Side { points: [p[0], p[2], p[1]], surface: Surface::Visible });
     let mut borders = [Plane { normal: n, dist: 0.0 }; 3];
-    for e in 0..3 {
-        let (i, j) = (e, (e + 1) % 3);
-        let (pp, qq) = (p[i], p[j]);
-        // Push the end with the lower vertex index, so both triangles sharing the
-        // edge write the same three points (in opposite order): one plane, exactly.
-        let w = if tri[i] < tri[j] { pp } else { qq };
-        let reach = depth.max(pp.distance(qq));
-        let w2 = w - dirs[e] * reach;
-        let points = [pp, qq, w2];
+    for (e, points) in border_sides.into_iter().enumerate() {
         borders[e] = Plane::from_map_points(&points)?;
         sides.push(Side { points, surface: Surface::Hidden });
     }

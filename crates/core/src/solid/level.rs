@@ -29,8 +29,18 @@ pub struct Side {
 pub enum BrushSource {
     /// The prism of this triangle of the oriented mesh.
     Triangle(u32),
+    /// The brush of a polygon of coplanar triangles (`solid::merge`), by its first
+    /// (lowest) triangle of the oriented mesh.
+    Polygon(u32),
     /// A slab of the sealing hull.
     Hull,
+}
+
+impl BrushSource {
+    /// A brush of the surface (a prism or a polygon), not of the hull.
+    pub fn is_surface(self) -> bool {
+        matches!(self, BrushSource::Triangle(_) | BrushSource::Polygon(_))
+    }
 }
 
 /// A convex brush.
@@ -73,7 +83,8 @@ impl MapUnits {
 /// Everything the writers need.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Level {
-    /// Prisms first (in triangle order), then the hull.
+    /// The surface's brushes first (prisms and polygons, in the order of their first
+    /// triangle), then the hull.
     pub brushes: Vec<Brush>,
     /// Extra worldspawn keys (after `classname`), in order.
     pub worldspawn: Vec<(String, String)>,

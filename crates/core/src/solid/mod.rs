@@ -7,7 +7,9 @@ mod border;
 mod extrude;
 mod hull;
 mod level;
+mod merge;
 pub mod overlap;
+mod polygon;
 mod sanity;
 mod units;
 
@@ -15,13 +17,14 @@ pub use border::{Limits, Opening};
 pub use extrude::{Extrusion, extrude};
 pub use hull::{HULL_THICKNESS, Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
+pub use merge::MergeReport;
 pub use overlap::{OverlapHandler, OverlapOptions, OverlapReport, Precalc};
 pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
 
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
-use crate::reconstruct::Length;
+use crate::reconstruct::{Length, Tolerance};
 use crate::survey::Warning;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +66,9 @@ pub struct SolidOptions {
     pub min_thickness: f64,
     /// Offset-overlap detection and handling (thesis 3.3.4).
     pub overlap: OverlapOptions,
+    /// Coplanar triangles within this distance of one plane become one brush
+    /// (file units; `auto` from the median edge of the surface given).
+    pub tolerance: Tolerance,
 }
 
 impl SolidOptions {
@@ -85,6 +91,7 @@ impl Default for SolidOptions {
             min_edge: Self::DEFAULT_MIN_EDGE,
             min_thickness: Self::DEFAULT_MIN_THICKNESS,
             overlap: OverlapOptions::default(),
+            tolerance: Tolerance::Auto,
         }
     }
 }
@@ -200,8 +207,11 @@ impl std::fmt::Display for Sig3 {
 pub struct Built {
     /// The level.
     pub level: Level,
-    /// Prism brushes (one per surviving triangle).
+    /// Brushes of the surface: one prism per surviving triangle, or after the merge
+    /// the polygons and the prisms left.
     pub prisms: usize,
+    /// What merging coplanar triangles did (`None`: no tolerance), lengths in file units.
+    pub merge: Option<MergeReport>,
     /// Prisms whose containing plane was dropped because the border planes converge first.
     pub converged: usize,
     /// Brush depth in file units.
@@ -220,6 +230,25 @@ pub struct Built {
     pub limits: Limits,
     /// Recoverable problems.
     pub warnings: Vec<Warning>,
+}
+
+/// The median length of the surface's edges (inner edges once), in its units.
+pub fn median_edge(mesh: &Mesh) -> f64 {
+    let mut lengths: Vec<f64> = Vec::with_capacity(mesh.triangles.len() * 3 / 2 + 1);
+    for t in &mesh.triangles {
+        for e in 0..3 {
+            // Inner edges go both ways: the one from the lower vertex counts.
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            if a < b {
+                lengths.push(mesh.vertices[a as usize].distance(mesh.vertices[b as usize]));
+            }
+        }
+    }
+    if lengths.is_empty() {
+        return 0.0;
+    }
+    let mid = lengths.len() / 2;
+    *lengths.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Oriented surface (file units, relative to `origin`) -> sealed level in map units.
@@ -300,6 +329,10 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         found: u.found,
         at: u.at.iter().map(|p| (*p / units.scale + survey).to_array()).collect(),
     })?;
+    // Coplanar triangles into polygon brushes, after overlap handling (which works on
+    // per-triangle prisms) and on the prisms it left as they were.
+    let tolerance = opts.tolerance.resolve(median_edge(surface)).map(|t| t * units.scale);
+    let merged = tolerance.map(|tol| merge::merge_resolved(&resolved.work, &resolved.extrusion, tol));
     let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
     warnings.extend(overlap.warnings());
@@ -322,8 +355,11 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             ),
         ));
     }
-    let prisms = ex.brushes.len();
-    let mut brushes = ex.brushes;
+    let (mut brushes, merged) = match merged {
+        Some(m) => (m.brushes, Some(m.report.in_units(1.0 / units.scale))),
+        None => (ex.brushes, None),
+    };
+    let prisms = brushes.len();
     let sealed = seal(&mesh, depth, intrude);
     brushes.extend(sealed.brushes);
     let (problems, level_bounds) = sanity::inspect(&brushes);
@@ -341,6 +377,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     Ok(Built {
         level,
         prisms,
+        merge: merged,
         converged: ex.converged,
         offset: depth_file,
         intruded: intrude,

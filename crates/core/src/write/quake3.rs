@@ -33,7 +33,7 @@ const WAVE_PER_THREAD: usize = 4;
 /// Worldspawn first (`classname`, then `level.worldspawn`, then every brush), then
 /// each point entity (`classname` first, then its keys).
 pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
-    let prisms = level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))).count();
+    let prisms = level.brushes.iter().filter(|b| b.source.is_surface()).count();
     let hull = level.brushes.len() - prisms;
     let detail = level.brushes.iter().filter(|b| b.detail).count();
 

@@ -321,6 +321,12 @@ impl Work {
         detect::detect_owners(&self.mesh, &self.tris, ex, self.touch, None)
     }
 
+    /// [`Work::detect`] with another `touch` (negative: faces that come that near a
+    /// prism count too).
+    pub fn detect_touching(&self, ex: &Extrusion, touch: f64) -> Vec<Pair> {
+        detect::detect_owners(&self.mesh, &self.tris, ex, touch, None)
+    }
+
     /// After the mesh's vertices or triangles changed: the tree follows.
     pub fn mesh_changed(&mut self) {
         self.tris = TriangleBvh::new(&self.mesh);

@@ -259,7 +259,7 @@ pub fn torque_brushes(
         .brushes
         .par_iter()
         .enumerate()
-        .filter(|(_, b)| matches!(b.source, BrushSource::Triangle(_)))
+        .filter(|(_, b)| b.source.is_surface())
         .map(|(i, b): (usize, &Brush)| {
             let (bounds, free) = shape(&b.sides, DVec3::ONE);
             (i, bounds, free)

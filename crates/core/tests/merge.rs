@@ -1,0 +1,145 @@
+//! Coplanar triangles merged into polygon brushes (issue 6, `tolerance`): the benched
+//! pit's reduction, the shared border planes of the written map, q3map2 on the result
+//! and the same bytes at any thread count.
+
+#![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
+
+use quarry_core::demo::{PitOptions, pit};
+use quarry_core::geom::DVec3;
+use quarry_core::mesh::{Adjacency, NO_NEIGHBOUR};
+use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
+use quarry_core::reconstruct::Tolerance;
+use quarry_core::solid::sanity_check;
+use quarry_core::spatial::KdTree;
+use quarry_core::write::quake3::parse_map;
+
+fn benched_pit(grid: usize, opts: &ConvertOptions) -> Products {
+    let bytes = pit(&PitOptions { grid, ..PitOptions::default() });
+    convert(&[Input::new("pit.xyz", bytes)], opts, &mut quarry_core::NoProgress).unwrap()
+}
+
+fn defaults() -> ConvertOptions {
+    ConvertOptions { torque: false, ..ConvertOptions::default() }
+}
+
+#[test]
+fn the_benched_pit_needs_three_times_fewer_brushes_than_triangles() {
+    let p = benched_pit(60, &defaults());
+    let m = p.stats.merge.expect("the default tolerance merges");
+    assert_eq!(m.before, p.stats.faces, "one prism a triangle before the merge");
+    assert_eq!(m.after, p.stats.prisms);
+    assert!(3 * m.after <= p.stats.faces, "{} brushes for {} triangles: {m:?}", m.after, p.stats.faces);
+    // auto: 2% of the median edge (the grid spacing of 400 / 59 m, jittered).
+    assert!(m.tolerance > 0.05 && m.tolerance < 0.2, "{m:?}");
+    assert!(m.deviation <= m.tolerance && m.deviation > 0.0, "{m:?}");
+    assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
+    assert!(!p.stats.leaked);
+    let none = benched_pit(60, &ConvertOptions { tolerance: Tolerance::None, ..defaults() });
+    assert!(none.stats.merge.is_none());
+    assert_eq!(none.stats.prisms, p.stats.faces, "tolerance none: the thesis's one prism a face");
+}
+
+/// Every border side of a surface brush in the written map has its mirror image (the
+/// same three points, the first two swapped) in a neighbour, except along the rim.
+#[test]
+fn neighbours_write_their_shared_border_planes_as_mirror_images() {
+    let p = benched_pit(30, &defaults());
+    let m = p.stats.merge.unwrap();
+    assert!(m.polygons > 0 && m.after < m.before, "{m:?}");
+    let parsed = parse_map(std::str::from_utf8(&p.map).unwrap()).unwrap();
+    let world = &parsed.entities[0];
+    let surface: Vec<_> = world.brushes.iter().filter(|b| b.sides.iter().any(|s| s.texture != "common/caulk"
+        && !s.texture.starts_with("skies/") && s.numbers.get(5) == Some(&134217728.0))).collect();
+    assert_eq!(surface.len(), p.stats.prisms);
+    // Border sides: not the visible face, not parallel to it (the containing plane).
+    type Key = [[u64; 3]; 3];
+    let key = |pts: &[DVec3; 3]| -> Key { pts.map(|q| q.to_array().map(f64::to_bits)) };
+    let mut sides: Vec<(Key, usize)> = Vec::new();
+    for (i, b) in surface.iter().enumerate() {
+        let front = b.sides.iter().find(|s| s.texture != "common/caulk").unwrap();
+        let n = normal(&front.points);
+        for s in b.sides.iter().filter(|s| s.texture == "common/caulk") {
+            if normal(&s.points).dot(n) < -0.999_999 {
+                continue;
+            }
+            sides.push((key(&s.points), i));
+        }
+    }
+    let mut sorted = sides.clone();
+    sorted.sort();
+    // The rim of the surface in map units.
+    let adj = Adjacency::new(&p.surface);
+    let mut rim = Vec::new();
+    for (t, tri) in p.surface.triangles.iter().enumerate() {
+        for e in 0..3 {
+            if adj.neighbours[t][e] == NO_NEIGHBOUR {
+                rim.push(p.level.units.to_map(p.surface.vertices[tri[e] as usize] + DVec3::from_array(p.stats.origin)));
+            }
+        }
+    }
+    let rim = KdTree::new(&rim);
+    let on_rim = |q: DVec3| rim.nearest(q, |_| true).is_some_and(|(_, d)| d < 0.01);
+    let (mut matched, mut along_rim) = (0, 0);
+    for (k, i) in &sides {
+        let mirror = [k[1], k[0], k[2]];
+        match sorted.binary_search_by(|(x, _)| x.cmp(&mirror)) {
+            Ok(j) => {
+                assert_ne!(sorted[j].1, *i, "a brush mirrors its own side");
+                matched += 1;
+            }
+            Err(_) => {
+                let [a, b, _] = k.map(|c| DVec3::from_array(c.map(f64::from_bits)));
+                assert!(on_rim(a) && on_rim(b), "a border side from {a} to {b} inside the surface has no mirror");
+                along_rim += 1;
+            }
+        }
+    }
+    assert!(matched > 2 * along_rim, "{matched} mirrored, {along_rim} on the rim");
+}
+
+fn normal(p: &[DVec3; 3]) -> DVec3 {
+    (p[2] - p[0]).cross(p[1] - p[0]).normalize()
+}
+
+#[test]
+fn a_tight_tolerance_keeps_the_curved_walls_in_prisms() {
+    // 1 mm on a surface jittered by 10 cm: nothing is that flat.
+    let opts = ConvertOptions { tolerance: "0.001".parse().unwrap(), ..defaults() };
+    let p = benched_pit(30, &opts);
+    let m = p.stats.merge.unwrap();
+    assert!(m.merged * 10 < m.before, "{m:?}");
+    assert!(m.deviation <= 0.001, "{m:?}");
+}
+
+#[test]
+fn the_merge_gives_the_same_bytes_at_one_and_two_threads() {
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| benched_pit(30, &defaults()).map)
+    };
+    assert!(run(1) == run(2), "the merged map differs between 1 and 2 threads");
+}
+
+#[test]
+fn the_merged_pit_compiles_with_q3map2() {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    if !script.is_file() {
+        eprintln!("skipped: {} is absent", script.display());
+        return;
+    }
+    let p = benched_pit(30, &defaults());
+    let dir = std::env::temp_dir().join(format!("quarry-merge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("merged.map");
+    std::fs::write(&map, &p.map).unwrap();
+    let out = std::process::Command::new(&script).arg(&map).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    match out.status.code() {
+        Some(3) => eprintln!("skipped: q3map2 cannot run here: {text}"),
+        Some(0) => {
+            let world = p.stats.brushes;
+            assert!(text.contains(&format!("world_brushes={world} ")), "q3map2 counts {world} world brushes: {text}");
+        }
+        _ => panic!("q3map2 did not compile the merged pit cleanly: {text}"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
