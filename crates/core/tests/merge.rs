@@ -18,8 +18,16 @@ fn benched_pit(grid: usize, opts: &ConvertOptions) -> Products {
     convert(&[Input::new("pit.xyz", bytes)], opts, &mut quarry_core::NoProgress).unwrap()
 }
 
+fn with_tolerance(tolerance: Tolerance) -> ConvertOptions {
+    let mut o = defaults();
+    o.tolerance = tolerance;
+    o
+}
+
 fn defaults() -> ConvertOptions {
-    ConvertOptions { torque: false, ..ConvertOptions::default() }
+    let mut o = ConvertOptions::default();
+    o.torque = false;
+    o
 }
 
 #[test]
@@ -34,22 +42,23 @@ fn the_benched_pit_needs_three_times_fewer_brushes_than_triangles() {
     assert!(m.deviation <= m.tolerance && m.deviation > 0.0, "{m:?}");
     assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
     assert!(!p.stats.leaked);
-    let none = benched_pit(60, &ConvertOptions { tolerance: Tolerance::None, ..defaults() });
+    let none = benched_pit(60, &with_tolerance(Tolerance::None));
     assert!(none.stats.merge.is_none());
     assert_eq!(none.stats.prisms, p.stats.faces, "tolerance none: the thesis's one prism a face");
 }
 
-/// Every border side of a surface brush in the written map has its mirror image (the
-/// same three points, the first two swapped) in a neighbour, except along the rim.
-#[test]
-fn neighbours_write_their_shared_border_planes_as_mirror_images() {
-    let p = benched_pit(30, &defaults());
-    let m = p.stats.merge.unwrap();
-    assert!(m.polygons > 0 && m.after < m.before, "{m:?}");
+/// The border sides of the surface brushes of a written map that have no mirror
+/// image (the same three points, the first two swapped) in another brush and do not
+/// lie along the surface's rim: each as its edge's two ends (sorted), plus how many
+/// sides were mirrored.
+fn unmatched_inner_sides(p: &Products) -> (Vec<[[u64; 3]; 2]>, usize) {
     let parsed = parse_map(std::str::from_utf8(&p.map).unwrap()).unwrap();
     let world = &parsed.entities[0];
-    let surface: Vec<_> = world.brushes.iter().filter(|b| b.sides.iter().any(|s| s.texture != "common/caulk"
-        && !s.texture.starts_with("skies/") && s.numbers.get(5) == Some(&134217728.0))).collect();
+    let surface: Vec<_> = world
+        .brushes
+        .iter()
+        .filter(|b| b.sides.iter().any(|s| s.texture != "common/caulk" && !s.texture.starts_with("skies/")))
+        .collect();
     assert_eq!(surface.len(), p.stats.prisms);
     // Border sides: not the visible face, not parallel to it (the containing plane).
     type Key = [[u64; 3]; 3];
@@ -73,13 +82,16 @@ fn neighbours_write_their_shared_border_planes_as_mirror_images() {
     for (t, tri) in p.surface.triangles.iter().enumerate() {
         for e in 0..3 {
             if adj.neighbours[t][e] == NO_NEIGHBOUR {
-                rim.push(p.level.units.to_map(p.surface.vertices[tri[e] as usize] + DVec3::from_array(p.stats.origin)));
+                let v = p.surface.vertices[tri[e] as usize] + DVec3::from_array(p.stats.origin);
+                rim.push(p.level.units.to_map(v));
             }
         }
     }
     let rim = KdTree::new(&rim);
-    let on_rim = |q: DVec3| rim.nearest(q, |_| true).is_some_and(|(_, d)| d < 0.01);
-    let (mut matched, mut along_rim) = (0, 0);
+    let on_rim = |q: [u64; 3]| {
+        rim.nearest(DVec3::from_array(q.map(f64::from_bits)), |_| true).is_some_and(|(_, d)| d < 0.01)
+    };
+    let (mut matched, mut unmatched) = (0, Vec::new());
     for (k, i) in &sides {
         let mirror = [k[1], k[0], k[2]];
         match sorted.binary_search_by(|(x, _)| x.cmp(&mirror)) {
@@ -87,14 +99,28 @@ fn neighbours_write_their_shared_border_planes_as_mirror_images() {
                 assert_ne!(sorted[j].1, *i, "a brush mirrors its own side");
                 matched += 1;
             }
-            Err(_) => {
-                let [a, b, _] = k.map(|c| DVec3::from_array(c.map(f64::from_bits)));
-                assert!(on_rim(a) && on_rim(b), "a border side from {a} to {b} inside the surface has no mirror");
-                along_rim += 1;
-            }
+            Err(_) if on_rim(k[0]) && on_rim(k[1]) => {}
+            Err(_) => unmatched.push(if k[0] < k[1] { [k[0], k[1]] } else { [k[1], k[0]] }),
         }
     }
-    assert!(matched > 2 * along_rim, "{matched} mirrored, {along_rim} on the rim");
+    unmatched.sort();
+    (unmatched, matched)
+}
+
+/// Neighbouring brushes write their shared border plane as mirror images: merging
+/// leaves no border side without its mirror that the prisms had (the prisms built
+/// straight at sharp folds, the thesis's exception, have none either way).
+#[test]
+fn neighbours_write_their_shared_border_planes_as_mirror_images() {
+    let merged = benched_pit(30, &defaults());
+    let m = merged.stats.merge.unwrap();
+    assert!(m.polygons > 0 && m.after < m.before, "{m:?}");
+    let prisms = benched_pit(30, &with_tolerance(Tolerance::None));
+    let (merged_odd, matched) = unmatched_inner_sides(&merged);
+    let (prism_odd, prism_matched) = unmatched_inner_sides(&prisms);
+    assert!(matched > 1000 && prism_matched > matched, "{matched} / {prism_matched} mirrored");
+    let new: Vec<_> = merged_odd.iter().filter(|e| prism_odd.binary_search(e).is_err()).collect();
+    assert!(new.is_empty(), "{} border sides lost their mirror in the merge (of {}): {:?}", new.len(), merged_odd.len(), &new[..new.len().min(3)]);
 }
 
 fn normal(p: &[DVec3; 3]) -> DVec3 {
@@ -104,7 +130,7 @@ fn normal(p: &[DVec3; 3]) -> DVec3 {
 #[test]
 fn a_tight_tolerance_keeps_the_curved_walls_in_prisms() {
     // 1 mm on a surface jittered by 10 cm: nothing is that flat.
-    let opts = ConvertOptions { tolerance: "0.001".parse().unwrap(), ..defaults() };
+    let opts = with_tolerance("0.001".parse().unwrap());
     let p = benched_pit(30, &opts);
     let m = p.stats.merge.unwrap();
     assert!(m.merged * 10 < m.before, "{m:?}");

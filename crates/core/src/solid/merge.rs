@@ -596,7 +596,7 @@ mod tests {
 
     #[test]
     fn no_tolerance_worth_the_name_keeps_the_prisms() {
-        let m = grid(4, |i, j| ((i * 7 + j * 13) % 5) as f64 * 3.0);
+        let m = grid(4, |i, j| (i * j) as f64 * 5.0);
         let out = merged(&m, 1e-9);
         assert_eq!(out.report.after, out.report.before);
         let ex = super::super::extrude(&m, &Adjacency::new(&m), 8.0, 0.25);

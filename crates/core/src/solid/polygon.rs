@@ -78,34 +78,29 @@ pub(crate) fn grow(mesh: &Mesh, adj: &Adjacency, eligible: &[bool], opts: &GrowO
         })
         .collect();
     let mut taken = vec![false; n];
-    let mut stamp = vec![u32::MAX; mesh.vertices.len()];
     let mut out = Vec::new();
+    let ctx = Context { mesh, adj, eligible, areas: &areas, opts };
     for seed in 0..n {
         if taken[seed] || !eligible[seed] || areas[seed].length_squared() <= 0.0 {
             continue;
         }
         let mut g = Growing::new(mesh, seed as u32, &areas);
         taken[seed] = true;
-        let id = seed as u32;
-        for &v in &mesh.triangles[seed] {
-            stamp[v as usize] = id;
-        }
         let mut quiet = 0;
         let mut i = 0;
         while quiet < g.boundary.len() && g.triangles.len() < opts.max_triangles {
-            let i_edge = i % g.boundary.len();
-            let added = g.try_edge(mesh, adj, eligible, &taken, &stamp, id, &areas, opts, i_edge);
-            match added {
-                Some(t) => {
-                    taken[t as usize] = true;
-                    for &v in &mesh.triangles[t as usize] {
-                        stamp[v as usize] = id;
+            let at = i % g.boundary.len();
+            match g.grown(&ctx, &taken, at) {
+                Some(bigger) => {
+                    for &t in &bigger.triangles[g.triangles.len()..] {
+                        taken[t as usize] = true;
                     }
+                    g = bigger;
                     quiet = 0;
                 }
                 None => {
                     quiet += 1;
-                    i = i_edge + 1;
+                    i = at + 1;
                 }
             }
         }
@@ -119,7 +114,17 @@ pub(crate) fn grow(mesh: &Mesh, adj: &Adjacency, eligible: &[bool], opts: &GrowO
     out
 }
 
+/// What growing looks at.
+struct Context<'a> {
+    mesh: &'a Mesh,
+    adj: &'a Adjacency,
+    eligible: &'a [bool],
+    areas: &'a [DVec3],
+    opts: &'a GrowOptions,
+}
+
 /// A region while it grows.
+#[derive(Clone)]
 struct Growing {
     triangles: Vec<u32>,
     vertices: Vec<u32>,
@@ -146,26 +151,31 @@ impl Growing {
         }
     }
 
-    /// Try to add the triangle across boundary edge `i`; its index when added.
-    #[allow(clippy::too_many_arguments)]
-    fn try_edge(
-        &mut self,
-        mesh: &Mesh,
-        adj: &Adjacency,
-        eligible: &[bool],
-        taken: &[bool],
-        stamp: &[u32],
-        id: u32,
-        areas: &[DVec3],
-        opts: &GrowOptions,
-        i: usize,
-    ) -> Option<u32> {
+    /// The region with the triangle across boundary edge `i`, or with it and the
+    /// triangle across one of its own new edges (filling the notch it would leave: on
+    /// a grid a region widens a row this way); `None` when neither stays a flat
+    /// convex polygon.
+    fn grown(&self, ctx: &Context, taken: &[bool], i: usize) -> Option<Growing> {
+        let one = self.with(ctx, taken, i)?;
+        if one.sound(ctx) {
+            return Some(one);
+        }
+        let t = *one.triangles.last()?;
+        (0..one.edges.len())
+            .filter(|&j| one.edges[j].0 == t)
+            .filter_map(|j| one.with(ctx, taken, j))
+            .find(|two| two.sound(ctx))
+    }
+
+    /// The region with the triangle across boundary edge `i` added (a disc still),
+    /// unchecked for flatness and convexity.
+    fn with(&self, ctx: &Context, taken: &[bool], i: usize) -> Option<Growing> {
         let (r, e) = self.edges[i];
-        let t = adj.neighbours[r as usize][e as usize];
-        if t == NO_NEIGHBOUR || taken[t as usize] || !eligible[t as usize] {
+        let t = ctx.adj.neighbours[r as usize][e as usize];
+        if t == NO_NEIGHBOUR || taken[t as usize] || !ctx.eligible[t as usize] || self.triangles.contains(&t) {
             return None;
         }
-        let tri = mesh.triangles[t as usize];
+        let tri = ctx.mesh.triangles[t as usize];
         let len = self.boundary.len();
         let (a, b) = (self.boundary[i], self.boundary[(i + 1) % len]);
         // The triangle goes b -> a -> c.
@@ -173,64 +183,59 @@ impl Growing {
         let c = tri[(k + 2) % 3];
         let edge_ac = (t, ((k + 1) % 3) as u8); // a -> c
         let edge_cb = (t, ((k + 2) % 3) as u8); // c -> b
-        let area = self.area + areas[t as usize];
+        let area = self.area + ctx.areas[t as usize];
         let normal = area.normalize_or_zero();
-        if normal == DVec3::ZERO || areas[t as usize].normalize_or_zero().dot(normal) < MIN_COS {
+        if normal == DVec3::ZERO || ctx.areas[t as usize].normalize_or_zero().dot(normal) < MIN_COS {
             return None;
         }
         let (prev, next) = ((i + len - 1) % len, (i + 2) % len);
-        let mut boundary = self.boundary.clone();
-        let mut edges = self.edges.clone();
-        let new_vertex = stamp[c as usize] != id;
+        let mut g = self.clone();
+        let new_vertex = !self.vertices.contains(&c);
         if new_vertex {
-            boundary.insert(i + 1, c);
-            edges[i] = edge_ac;
-            edges.insert(i + 1, edge_cb);
+            g.boundary.insert(i + 1, c);
+            g.edges[i] = edge_ac;
+            g.edges.insert(i + 1, edge_cb);
+            g.vertices.push(c);
         } else if self.boundary[prev] == c && self.boundary[next] != c {
             // Fills the notch at a: edges c -> a -> b become c -> b.
-            boundary.remove(i);
-            edges.remove(i);
+            g.boundary.remove(i);
+            g.edges.remove(i);
             let j = (i + len - 1) % len;
-            let j = if j >= edges.len() { edges.len() - 1 } else { j };
-            edges[j] = edge_cb;
+            let j = if j >= g.edges.len() { g.edges.len() - 1 } else { j };
+            g.edges[j] = edge_cb;
         } else if self.boundary[next] == c && self.boundary[prev] != c {
             // Fills the notch at b: edges a -> b -> c become a -> c.
             let ib = (i + 1) % len;
-            boundary.remove(ib);
-            edges.remove(ib);
+            g.boundary.remove(ib);
+            g.edges.remove(ib);
             let i2 = if ib < i { i - 1 } else { i };
-            edges[i2] = edge_ac;
+            g.edges[i2] = edge_ac;
         } else {
             return None;
         }
-        // Planarity, with the plane through the area-weighted centroid.
-        let w = areas[t as usize].length();
-        let [pa, pb, pc] = mesh.corners(t as usize);
-        let weighted = self.weighted + (pa + pb + pc) / 3.0 * w;
-        let centre = weighted / (self.weight + w);
+        let w = ctx.areas[t as usize].length();
+        let [pa, pb, pc] = ctx.mesh.corners(t as usize);
+        g.weighted += (pa + pb + pc) / 3.0 * w;
+        g.weight += w;
+        g.area = area;
+        g.triangles.push(t);
+        Some(g)
+    }
+
+    /// Flat within the tolerance (plane through the area-weighted centroid), convex,
+    /// with at most the sides allowed.
+    fn sound(&self, ctx: &Context) -> bool {
+        let normal = self.area.normalize_or_zero();
+        let centre = self.weighted / self.weight;
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in self.vertices.iter().copied().chain(new_vertex.then_some(c)) {
-            let d = normal.dot(mesh.vertices[v as usize] - centre);
+        for &v in &self.vertices {
+            let d = normal.dot(ctx.mesh.vertices[v as usize] - centre);
             lo = lo.min(d);
             hi = hi.max(d);
         }
-        if hi - lo > 2.0 * opts.tolerance {
-            return None;
-        }
-        if classify(mesh, &boundary, normal, opts.tolerance).is_none_or(|s| corner_count(&s) > opts.max_sides)
-        {
-            return None;
-        }
-        self.boundary = boundary;
-        self.edges = edges;
-        self.area = area;
-        self.weighted = weighted;
-        self.weight += w;
-        self.triangles.push(t);
-        if new_vertex {
-            self.vertices.push(c);
-        }
-        Some(t)
+        hi - lo <= 2.0 * ctx.opts.tolerance
+            && classify(ctx.mesh, &self.boundary, normal, ctx.opts.tolerance)
+                .is_some_and(|s| corner_count(&s) <= ctx.opts.max_sides)
     }
 
     /// The region with its final plane; `None` when seen along that plane's normal it
@@ -343,10 +348,11 @@ mod tests {
 
     #[test]
     fn a_curved_surface_within_a_tight_tolerance_stays_in_triangles() {
-        // A bowl: z = r^2 / 400, curvature far above a tolerance of 0.01 units.
+        // A saddle, z = x y / 400: no four corners of it are coplanar (a bowl of
+        // x^2 + y^2 would be: its squares are planar).
         let m = grid(6, |i, j| {
             let (x, y) = (i as f64 * 64.0 - 160.0, j as f64 * 64.0 - 160.0);
-            (x * x + y * y) / 400.0
+            x * y / 400.0
         });
         let adj = Adjacency::new(&m);
         let regions = grow(&m, &adj, &vec![true; m.triangles.len()], &opts(0.01));

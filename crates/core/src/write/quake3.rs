@@ -12,7 +12,7 @@
 use super::MapOptions;
 use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64};
 use crate::geom::{DVec3, Plane};
-use crate::solid::{Brush, BrushSource, Level, Surface};
+use crate::solid::{Brush, Level, Surface};
 use rayon::prelude::*;
 
 /// The q3map2 content flag of detail brushes (`CONTENTS_DETAIL`).
@@ -590,7 +590,7 @@ pub fn parse_map(text: &str) -> Result<ParsedMap, String> {
 pub(crate) mod tests {
     use super::*;
     use crate::geom::Aabb;
-    use crate::solid::{Entity, MapUnits, Side};
+    use crate::solid::{BrushSource, Entity, MapUnits, Side};
 
     fn v(x: f64, y: f64, z: f64) -> DVec3 {
         DVec3::new(x, y, z)

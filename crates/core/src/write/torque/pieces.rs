@@ -9,7 +9,7 @@
 
 use super::rules::MAX_BRUSH_PLANES;
 use crate::geom::{Aabb, DVec3, Plane};
-use crate::solid::{Brush, BrushSource, Level, Side, Surface};
+use crate::solid::{Brush, Level, Side, Surface};
 use rayon::prelude::*;
 use std::borrow::Cow;
 
