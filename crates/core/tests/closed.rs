@@ -21,7 +21,10 @@ fn origin_of(keys: &[(String, String)]) -> DVec3 {
 fn the_tunnel_network_becomes_a_level_with_the_player_inside() {
     let t = tunnel_points(&TunnelOptions::with_points(6_813));
     let input = Input::new("tunnels.xyz", t.to_xyz());
-    let out = convert(&[input], &ConvertOptions::default(), &mut NoProgress).unwrap();
+    // One prism a face (`tolerance: none`): the figures below are the thesis's.
+    let mut opts = ConvertOptions::default();
+    opts.tolerance = quarry_core::reconstruct::Tolerance::None;
+    let out = convert(&[input], &opts, &mut NoProgress).unwrap();
     let s = &out.stats;
     let choice = s.method.unwrap();
     assert_eq!(choice.method, Method::Closed, "{choice}");

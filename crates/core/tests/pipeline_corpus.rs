@@ -8,7 +8,7 @@ mod common;
 use common::data;
 use quarry_core::geom::Plane;
 use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
-use quarry_core::solid::{BrushSource, Surface, sanity_check};
+use quarry_core::solid::{Surface, sanity_check};
 use quarry_core::write::quake3::parse_map;
 
 fn run(rel: &str, opts: &ConvertOptions) -> Option<Products> {
@@ -35,18 +35,22 @@ fn kirra_pit_shell_keeps_its_489_faces_and_area() {
     let want = 273_702.0;
     assert!((p.stats.area - want).abs() / want < 1e-3, "area {}", p.stats.area);
     assert!(p.stats.intruded, "an open pit is intruded");
-    assert_eq!(p.stats.prisms, 489);
-    assert_eq!(p.stats.brushes, 489 + 6);
+    // Coplanar faces merged at the default tolerance (2% of the median edge).
+    let m = p.stats.merge.unwrap();
+    assert_eq!((m.before, m.after), (489, 284), "{m:?}");
+    assert!(m.deviation <= m.tolerance, "{m:?}");
+    assert_eq!(p.stats.prisms, 284);
+    assert_eq!(p.stats.brushes, 284 + 6);
     assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
     // The shell is an open pit seen from above: every visible face looks up-ish.
     let normals = visible_normals(&p);
-    assert_eq!(normals.len(), 489);
+    assert_eq!(normals.len(), 284);
     assert!(normals.iter().all(|n| n.z > 0.0), "a visible face points down");
     // The written map has exactly those brushes.
     let text = String::from_utf8(p.map.clone()).unwrap();
     let parsed = parse_map(&text).unwrap();
     let brushes: usize = parsed.entities.iter().map(|e| e.brushes.len()).sum();
-    assert_eq!(brushes, 495);
+    assert_eq!(brushes, 290);
     // UTM coordinates were shifted: the map sits well inside the world.
     assert!(p.level.bounds.min.abs().max_element() < 65536.0);
     assert!(p.level.bounds.max.abs().max_element() < 65536.0);
@@ -87,12 +91,10 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     // A 2.5D Delaunay of n points has about 2n faces; a few border ones are peeled.
     assert!(p.stats.faces > 150_000 && p.stats.faces < 2 * p.stats.points, "{}", p.stats.faces);
     assert_eq!(p.stats.brushes, p.stats.prisms + 6);
-    assert!(
-        p.stats.prisms >= p.stats.faces - p.stats.faces / 1000,
-        "{} of {}",
-        p.stats.prisms,
-        p.stats.faces
-    );
+    let m = p.stats.merge.unwrap();
+    assert!(m.before >= p.stats.faces - p.stats.faces / 1000, "{m:?} of {}", p.stats.faces);
+    assert!(m.after < m.before && m.deviation <= m.tolerance, "{m:?}");
+    eprintln!("scan: {m}");
     let problems = sanity_check(&p.level);
     assert!(
         problems.is_empty(),
@@ -108,7 +110,9 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
 
 #[test]
 fn closed_sphere_keeps_120_faces_and_is_extruded_outward() {
-    let Some(p) = run("dxf/jscad_sphere_r12_3dface.dxf", &ConvertOptions::default()) else { return };
+    let mut prisms = ConvertOptions::default();
+    prisms.tolerance = quarry_core::reconstruct::Tolerance::None;
+    let Some(p) = run("dxf/jscad_sphere_r12_3dface.dxf", &prisms) else { return };
     assert_eq!(p.stats.faces, 120);
     assert!(!p.stats.intruded, "a closed surface is extruded");
     let v = p.surface.signed_volume();
