@@ -124,7 +124,13 @@ fn neighbours_write_their_shared_border_planes_as_mirror_images() {
     let (prism_odd, prism_matched) = unmatched_inner_sides(&prisms);
     assert!(matched > 1000 && prism_matched > matched, "{matched} / {prism_matched} mirrored");
     let new: Vec<_> = merged_odd.iter().filter(|e| prism_odd.binary_search(e).is_err()).collect();
-    assert!(new.is_empty(), "{} border sides lost their mirror in the merge (of {}): {:?}", new.len(), merged_odd.len(), &new[..new.len().min(3)]);
+    assert!(
+        new.is_empty(),
+        "{} border sides lost their mirror in the merge (of {}): {:?}",
+        new.len(),
+        merged_odd.len(),
+        &new[..new.len().min(3)]
+    );
 }
 
 fn normal(p: &[DVec3; 3]) -> DVec3 {
@@ -144,14 +150,19 @@ fn a_tight_tolerance_keeps_the_curved_walls_in_prisms() {
 #[test]
 fn the_merge_gives_the_same_bytes_at_one_and_two_threads() {
     let run = |threads| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| benched_pit(30, &defaults()).map)
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| benched_pit(30, &defaults()).map)
     };
     assert!(run(1) == run(2), "the merged map differs between 1 and 2 threads");
 }
 
 #[test]
 fn the_merged_pit_compiles_with_q3map2() {
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
     if !script.is_file() {
         eprintln!("skipped: {} is absent", script.display());
         return;
@@ -167,10 +178,82 @@ fn the_merged_pit_compiles_with_q3map2() {
         Some(3) => eprintln!("skipped: q3map2 cannot run here: {text}"),
         Some(0) => {
             let world = p.stats.brushes;
-            assert!(text.contains(&format!("world_brushes={world} ")), "q3map2 counts {world} world brushes: {text}");
+            assert!(
+                text.contains(&format!("world_brushes={world} ")),
+                "q3map2 counts {world} world brushes: {text}"
+            );
         }
         _ => panic!("q3map2 did not compile the merged pit cleanly: {text}"),
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `QUARRY_MAP_OUT=DIR cargo test --test merge -- --ignored write_case_maps`: the maps
+/// of the case folders, for compiling them with q3map2 before blessing.
+#[test]
+#[ignore]
+fn write_case_maps() {
+    let Some(dir) = std::env::var_os("QUARRY_MAP_OUT") else { return };
+    let cases = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/cases");
+    let bytes = std::fs::read(cases.join("demo-pit-40/input.xyz")).unwrap();
+    let scaled: ConvertOptions = toml::from_str::<toml::Table>(
+        "offset = \"1.5\"\nside = \"extrude\"\nscale = 10.0\ntorque = false\nmax_edge = \"none\"",
+    )
+    .unwrap()
+    .try_into()
+    .unwrap();
+    let mut scaled_none = scaled.clone();
+    scaled_none.tolerance = Tolerance::None;
+    for (name, opts) in [
+        ("demo-pit-40", defaults()),
+        ("demo-pit-40-extrude-scaled", scaled),
+        ("demo-pit-40-extrude-scaled-prisms", scaled_none),
+    ] {
+        let p =
+            convert(&[Input::new("input.xyz", bytes.clone())], &opts, &mut quarry_core::NoProgress).unwrap();
+        std::fs::write(std::path::Path::new(&dir).join(format!("{name}.map")), &p.map).unwrap();
+        eprintln!("{name}: {} brushes", p.stats.brushes);
+    }
+}
+
+/// `QUARRY_MAP_OUT=DIR cargo test --release --test merge -- --ignored merge_figures
+/// --nocapture`: the figures of docs/benchmarks.md (brushes before and after at each
+/// tolerance) and the maps of the pit shell and the contour pit with and without.
+#[test]
+#[ignore]
+fn merge_figures() {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    let out = std::env::var_os("QUARRY_MAP_OUT");
+    let demo = pit(&PitOptions::default());
+    let inputs: Vec<(&str, Option<Vec<u8>>)> = vec![
+        ("benched pit (demo, 120 x 120)", Some(demo)),
+        ("pit shell", std::fs::read(data.join("dxf/kirra_pitshell_3dface_r2000.dxf")).ok()),
+        ("contour pit", std::fs::read(data.join("dxf/kirra_pitshell_contours_r12.dxf")).ok()),
+        ("scan", std::fs::read(data.join("points/kirra_pit_cloud_semicolon.xyz")).ok()),
+    ];
+    let names = ["pit.xyz", "shell.dxf", "contours.dxf", "scan.xyz"];
+    for ((what, bytes), file) in inputs.into_iter().zip(names) {
+        let Some(bytes) = bytes else {
+            eprintln!("{what}: absent");
+            continue;
+        };
+        for tol in ["none", "0.01", "0.05", "0.10", "auto"] {
+            let opts = with_tolerance(tol.parse().unwrap());
+            match convert(&[Input::new(file, bytes.clone())], &opts, &mut quarry_core::NoProgress) {
+                Ok(p) => {
+                    let m = p.stats.merge.map_or_else(|| "no merge".to_string(), |m| m.to_string());
+                    eprintln!("{what} @ {tol}: {} faces, {} brushes; {m}", p.stats.faces, p.stats.brushes);
+                    if let Some(dir) = &out
+                        && (tol == "none" || tol == "auto")
+                        && file.ends_with(".dxf")
+                    {
+                        let stem = file.trim_end_matches(".dxf");
+                        std::fs::write(std::path::Path::new(dir).join(format!("{stem}-{tol}.map")), &p.map)
+                            .unwrap();
+                    }
+                }
+                Err(e) => eprintln!("{what} @ {tol}: {e}"),
+            }
+        }
+    }
+}

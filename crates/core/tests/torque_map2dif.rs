@@ -374,8 +374,7 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
         }
         match convert(&inputs, &prism_options(), &mut quarry_core::NoProgress) {
             Ok(p) if p.torque_zip.is_some() => {
-                let run =
-                    std::panic::catch_unwind(|| check_inputs(rel, &inputs, prism_options(), None));
+                let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, prism_options(), None));
                 match run {
                     Ok(c) => {
                         assert!(c.brushes > 0 && c.drawn > 0, "{rel}");

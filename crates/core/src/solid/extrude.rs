@@ -200,7 +200,12 @@ fn build(
 /// index and position, in the order the brush's front goes round) along `dir`: the
 /// end with the lower vertex index is pushed back, so both brushes sharing the edge
 /// write the same three points (in opposite order): one plane, exactly.
-pub(crate) fn border_points((ia, pa): (u32, DVec3), (ib, pb): (u32, DVec3), dir: DVec3, depth: f64) -> [DVec3; 3] {
+pub(crate) fn border_points(
+    (ia, pa): (u32, DVec3),
+    (ib, pb): (u32, DVec3),
+    dir: DVec3,
+    depth: f64,
+) -> [DVec3; 3] {
     let w = if ia < ib { pa } else { pb };
     let reach = depth.max(pa.distance(pb));
     [pa, pb, w - dir * reach]

@@ -563,8 +563,17 @@ mod tests {
 
     #[test]
     fn the_report_reads_as_a_sentence() {
-        let r = MergeReport { tolerance: 0.02, before: 155_294, after: 41_230, deviation: 0.01874, ..Default::default() };
-        assert_eq!(r.to_string(), "Merged 155,294 prisms into 41,230 brushes within 0.02 (largest deviation 0.0187)");
+        let r = MergeReport {
+            tolerance: 0.02,
+            before: 155_294,
+            after: 41_230,
+            deviation: 0.01874,
+            ..Default::default()
+        };
+        assert_eq!(
+            r.to_string(),
+            "Merged 155,294 prisms into 41,230 brushes within 0.02 (largest deviation 0.0187)"
+        );
         assert_eq!(Grouped(999).to_string(), "999");
         assert_eq!(Grouped(1_000_000).to_string(), "1,000,000");
     }
@@ -585,7 +594,8 @@ mod tests {
 
     #[test]
     fn a_tilted_noisy_plane_merges_within_the_tolerance() {
-        let m = grid(6, |i, j| i as f64 * 10.0 + j as f64 * 3.0 + if (i + j) % 2 == 0 { 0.02 } else { -0.02 });
+        let m =
+            grid(6, |i, j| i as f64 * 10.0 + j as f64 * 3.0 + if (i + j) % 2 == 0 { 0.02 } else { -0.02 });
         let out = merged(&m, 0.05);
         assert!(out.report.after < out.report.before / 3, "{:?}", out.report);
         assert!(out.report.deviation <= 0.05 && out.report.deviation > 0.0, "{:?}", out.report);

@@ -172,7 +172,8 @@ impl Growing {
     fn with(&self, ctx: &Context, taken: &[bool], i: usize) -> Option<Growing> {
         let (r, e) = self.edges[i];
         let t = ctx.adj.neighbours[r as usize][e as usize];
-        if t == NO_NEIGHBOUR || taken[t as usize] || !ctx.eligible[t as usize] || self.triangles.contains(&t) {
+        if t == NO_NEIGHBOUR || taken[t as usize] || !ctx.eligible[t as usize] || self.triangles.contains(&t)
+        {
             return None;
         }
         let tri = ctx.mesh.triangles[t as usize];
@@ -327,7 +328,11 @@ mod tests {
     }
 
     fn opts(tolerance: f64) -> GrowOptions {
-        GrowOptions { tolerance, max_sides: GrowOptions::MAX_SIDES, max_triangles: GrowOptions::MAX_TRIANGLES }
+        GrowOptions {
+            tolerance,
+            max_sides: GrowOptions::MAX_SIDES,
+            max_triangles: GrowOptions::MAX_TRIANGLES,
+        }
     }
 
     #[test]
