@@ -178,8 +178,11 @@ pub struct Stats {
     pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
-    /// Prism brushes.
+    /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// What merging coplanar triangles into polygon brushes did (`tolerance`; `None`:
+    /// no tolerance), lengths in file units.
+    pub merge: Option<solid::MergeReport>,
     /// Prisms whose containing plane was dropped (border planes converge first).
     pub converged: usize,
     /// Extent of the surface in file units.
@@ -717,6 +720,18 @@ pub fn simplify_surface(
     (simple, Some(stats))
 }
 
+/// `tolerance` resolved on the survey surface (median edge `median_edge`) and shared by
+/// the two reductions, half each: (simplification's, merging's).
+pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, Tolerance) {
+    match tolerance.resolve(median_edge) {
+        Some(t) => {
+            let half = Tolerance::Length(reconstruct::Length::Absolute(t / 2.0));
+            (half, half)
+        }
+        None => (Tolerance::None, Tolerance::None),
+    }
+}
+
 /// The whole path.
 ///
 /// # Errors
@@ -749,12 +764,22 @@ pub fn convert(
     // A relative offset is the survey surface's mean edge, before simplification
     // lengthens the edges: the brush depth does not depend on the tolerance.
     let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
-    let (surface, simplified) = simplify_surface(surface, opts.tolerance, progress);
+    // The two reductions share the tolerance, half each, so the visible surface stays
+    // within the whole of it: simplification keeps every survey point within half of
+    // it of the simplified triangles, and merging keeps their corners within the other
+    // half of their polygon's plane (a triangle lies within what its corners do).
+    let (simplify_tolerance, merge_tolerance) = split_tolerance(opts.tolerance, surface.median_edge_length());
+    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, progress);
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts =
-        SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts = SolidOptions {
+        offset,
+        side: opts.side,
+        scale: opts.scale,
+        tolerance: merge_tolerance,
+        ..SolidOptions::default()
+    };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
@@ -819,6 +844,7 @@ pub fn convert(
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        merge: built.merge,
         converged: built.converged,
         dimensions: bounds.size().to_array(),
         area: surface.area(),

@@ -686,7 +686,7 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
     if let Some(x) = &stats.simplified {
         status.line(format_args!(
-            "Simplified {} faces to {} within {:.4} units (--tolerance; largest deviation measured {:.4})",
+            "Simplified {} faces to {} within {:.4} units (half of --tolerance; largest deviation measured {:.4})",
             x.triangles_before, x.triangles_after, x.tolerance, x.deviation
         ));
     }
@@ -694,13 +694,23 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
     status.line(format_args!(
-        "{} prisms ({} converged), {} hull brushes",
+        "{} {} ({} converged), {} hull brushes",
         stats.prisms,
+        if stats.merge.is_some_and(|m| m.polygons > 0) { "surface brushes" } else { "prisms" },
         stats.converged,
         stats.brushes - stats.prisms
     ));
-    if stats.prisms < faces {
-        status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms));
+    match &stats.merge {
+        Some(m) => {
+            status.line(format_args!("{m}"));
+            if m.before < faces {
+                status.line(format_args!("{} of {faces} faces made no prism", faces - m.before));
+            }
+        }
+        None if stats.prisms < faces => {
+            status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms))
+        }
+        None => {}
     }
 }
 

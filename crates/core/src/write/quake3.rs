@@ -18,7 +18,7 @@ use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64}
 use super::torque::text::texture_axes;
 use super::{MapFormat, MapOptions};
 use crate::geom::{DVec3, Plane};
-use crate::solid::{Brush, BrushSource, Level, Side, Surface};
+use crate::solid::{Brush, Level, Side, Surface};
 use rayon::prelude::*;
 
 /// The q3map2 content flag of detail brushes (`CONTENTS_DETAIL`).
@@ -45,7 +45,7 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
 /// The `.map` text of `level` in `format`: the same brushes, entities and keys;
 /// Valve 220 adds `"mapversion" "220"` to worldspawn and writes texture axes.
 pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<u8> {
-    let prisms = level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Triangle(_))).count();
+    let prisms = level.brushes.iter().filter(|b| b.source.is_surface()).count();
     let hull = level.brushes.len() - prisms;
     let detail = level.brushes.iter().filter(|b| b.detail).count();
 
@@ -684,7 +684,7 @@ pub fn parse_map(text: &str) -> Result<ParsedMap, String> {
 pub(crate) mod tests {
     use super::*;
     use crate::geom::Aabb;
-    use crate::solid::{Entity, MapUnits, Side};
+    use crate::solid::{BrushSource, Entity, MapUnits, Side};
 
     fn v(x: f64, y: f64, z: f64) -> DVec3 {
         DVec3::new(x, y, z)
