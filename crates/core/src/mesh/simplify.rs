@@ -352,8 +352,7 @@ impl State<'_> {
         }
         let start = starts.first().copied().unwrap_or(0);
         let (mut at, mut seen) = (start, 1);
-        loop {
-            let Some(next) = np.iter().position(|x| x.1 == np[at].0) else { break };
+        while let Some(next) = np.iter().position(|x| x.1 == np[at].0) {
             if next == start {
                 break;
             }
