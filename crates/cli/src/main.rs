@@ -13,6 +13,7 @@ mod status;
 use clap::{Parser, Subcommand};
 use commands::convert::Convert;
 use commands::demo::Demo;
+use commands::geometryinfo::GeometryInfo;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
@@ -45,6 +46,10 @@ enum Command {
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
     #[command(name = "tss2map")]
     Tss2map(Tss2Map),
+    /// Measure a surface (or points, reconstructed): points, faces, dimensions, area,
+    /// closed volume; `--repair` first; text or `--json`.
+    #[command(name = "geometryinfo")]
+    Geometryinfo(GeometryInfo),
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
@@ -60,6 +65,7 @@ fn main() -> ExitCode {
         Command::Ascii2points(_) => "ascii2points",
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
+        Command::Geometryinfo(_) => "geometryinfo",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
@@ -68,6 +74,7 @@ fn main() -> ExitCode {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
+        Command::Geometryinfo(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
     };

@@ -492,7 +492,12 @@ fn a_holed_room_is_a_leak_with_its_lin_and_a_sealed_one_is_complete() {
     let holed = dir.join("holed.obj");
     ok(&["demo", "--shape", "holed-room", "-o", s(&holed)]);
     let map = dir.join("holed.map");
-    let out = run(&["tss2map", "--extrude", "-o", s(&map), s(&holed)]);
+    // By default an extruded surface's holes are filled (and said so): no leak.
+    let log = ok(&["tss2map", "--extrude", "-o", s(&map), s(&holed)]);
+    assert!(log.contains("filled 1 holes with 2 triangles (the largest had 4 edges)"), "{log}");
+    assert!(log.contains("no leak") && log.contains("is complete"), "{log}");
+    // Left open, the hole leaks.
+    let out = run(&["tss2map", "--extrude", "--holes", "off", "-o", s(&map), s(&holed)]);
     let log = stderr(&out);
     assert!(!out.status.success(), "{log}");
     assert!(!log.contains("is complete"), "{log}");
@@ -522,7 +527,7 @@ fn a_holed_room_is_a_leak_with_its_lin_and_a_sealed_one_is_complete() {
         assert!(theirs.lines().count() >= 2 && theirs.lines().all(lin_line), "{theirs}");
     }
     // Turned off, the level is written and called complete, and says so.
-    let log = ok(&["tss2map", "--extrude", "--no-leak-search", "-o", s(&map), s(&holed)]);
+    let log = ok(&["tss2map", "--extrude", "--holes", "off", "--no-leak-search", "-o", s(&map), s(&holed)]);
     assert!(log.contains("Leak search: not made") && log.contains("is complete"), "{log}");
 }
 
@@ -578,4 +583,68 @@ fn q3map2_run(map: &Path) -> Option<(Option<i32>, String)> {
         return None;
     }
     Some((out.status.code(), text))
+}
+
+#[test]
+fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
+    let dir = scratch("geometryinfo");
+    let room = dir.join("room.obj");
+    ok(&["demo", "--shape", "room", "-o", s(&room)]);
+    // The closed room: 40 x 32 x 16 m, 2 (40 x 32 + 40 x 16 + 32 x 16) square metres.
+    let out = run(&["geometryinfo", s(&room)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for row in [
+        format!("Statistics of {}\n", s(&room)),
+        "Points        1218\n".into(),
+        "Faces         2432\n".into(),
+        "Dimensions    (40.0, 32.0, 16.0)\n".into(),
+        "Surface Area  4864.0\n".into(),
+        "Volume        20480.0\n".into(),
+        "Closed              yes\n".into(),
+    ] {
+        assert!(text.contains(&row), "no '{row}' in\n{text}");
+    }
+    let out = run(&["geometryinfo", "--json", s(&room)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["input"], s(&room));
+    assert_eq!((json["points"].as_u64(), json["faces"].as_u64()), (Some(1218), Some(2432)));
+    assert_eq!(json["dimensions"], serde_json::json!([40.0, 32.0, 16.0]));
+    assert!((json["area"].as_f64().unwrap() - 4864.0).abs() < 1e-9, "{json}");
+    assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
+    assert_eq!(json["closed"], true);
+    assert!(json.get("repair").is_none());
+
+    // The thesis's form, on the holed room: open, no volume.
+    let holed = dir.join("holed.obj");
+    ok(&["demo", "--shape", "holed-room", "-o", s(&holed)]);
+    let report = dir.join("d.txt");
+    let log = ok(&["geometryinfo", "--output", s(&report), s(&holed)]);
+    assert!(log.contains(&format!("{} holds the report of {}", s(&report), s(&holed))), "{log}");
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("Volume        N/A\n") && text.contains("Border edges        4\n"), "{text}");
+    // Repaired as a closed surface: the hole is filled, the room's volume is back.
+    let out = run(&["geometryinfo", "--repair", "--closed", "--json", s(&holed)]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("filled 1 holes with 2 triangles"), "{log}");
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["repair"]["holes"]["filled"], 1, "{json}");
+    assert_eq!(json["repair"]["holes"]["triangles"], 2, "{json}");
+    assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
+    let out = run(&["geometryinfo", "--repair", "--closed", s(&holed)]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("\nRepair\n") && text.contains("  1 found (0 outer rims left as they are)"), "{text}");
+
+    // Points: reconstructed as points2tss would, and said so.
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "24", "-o", s(&xyz)]);
+    let out = run(&["geometryinfo", s(&xyz)]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains(&format!("{} has no faces: reconstructing it as points2tss would", s(&xyz))), "{log}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Reconstructed  terrain\n") && text.contains("Points         576\n"), "{text}");
+    assert!(text.contains("Volume         N/A\n"), "{text}");
 }

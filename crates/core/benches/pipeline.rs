@@ -53,7 +53,7 @@ fn stages(c: &mut Criterion) {
     let surveys = std::slice::from_ref(&survey);
     let cloud = cloud::combine(surveys, &CombineOptions::default());
     let (raw, _) = reconstruct::terrain(&cloud.points, &TerrainOptions::default()).expect("it triangulates");
-    let (surface, _) = mesh::repair(raw.clone());
+    let (surface, _, _) = mesh::repair(raw.clone(), &mesh::RepairOptions::default());
     // The scan's mesh folds over itself on a few steep faces (offset overlap): deform them.
     let mut solid_opts = SolidOptions::default();
     solid_opts.overlap.handler = Some(OverlapHandler::Deform);
@@ -74,7 +74,9 @@ fn stages(c: &mut Criterion) {
     g.bench_function("reconstruct", |b| {
         b.iter(|| reconstruct::terrain(black_box(&cloud.points), &TerrainOptions::default()))
     });
-    g.bench_function("repair", |b| b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput));
+    g.bench_function("repair", |b| {
+        b.iter_batched(|| raw.clone(), |m| mesh::repair(m, &mesh::RepairOptions::default()), BatchSize::LargeInput)
+    });
     g.bench_function("solid", |b| {
         b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &solid_opts))
     });

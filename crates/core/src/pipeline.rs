@@ -3,7 +3,7 @@
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
-use crate::mesh::{self, Mesh};
+use crate::mesh::{self, Fill, HoleOptions, Mesh, RepairOptions, RepairReport};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
@@ -52,6 +52,21 @@ pub enum MeshSource {
     Delaunay,
     /// Keep the input's faces (error when there are none).
     Keep,
+}
+
+/// Which holes of the surface are filled (thesis 2.5.1, Liepa's method).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoleFilling {
+    /// The holes of a closed surface (one extruded, `side` = extrude, or made by the
+    /// closed reconstruction); an open surface keeps its holes (the leak search
+    /// reports them).
+    #[default]
+    Auto,
+    /// Also the holes of an open surface; its outer rim stays open.
+    All,
+    /// None.
+    Off,
 }
 
 /// Everything [`convert`] can be told. Serialised into the web app's URL.
@@ -104,6 +119,15 @@ pub struct ConvertOptions {
     /// Memory the conversion may use, in bytes (the page: what is left of the wasm 4 GiB);
     /// inputs estimated to need more are refused before they are read in full.
     pub memory_limit: Option<u64>,
+    /// Which holes of the surface are filled: `auto` (a closed surface's), `all` (an open
+    /// surface's too, never its outer rim) or `off`.
+    pub holes: HoleFilling,
+    /// Where holes are filled, first remove the triangles that break the umbrella test
+    /// (types 2 and 3: fins, pinched sheets), so their holes are filled too.
+    pub umbrella: bool,
+    /// Even out resolution (thesis 2.6.2): split faces more than a standard deviation
+    /// above the mean area into four, round after round.
+    pub interpolate: bool,
 }
 
 impl ConvertOptions {
@@ -136,6 +160,26 @@ impl Default for ConvertOptions {
             read: ReadOptions::default(),
             merge_distance: CombineOptions::DEFAULT_MERGE_DISTANCE,
             memory_limit: None,
+            holes: HoleFilling::Auto,
+            umbrella: true,
+            interpolate: false,
+        }
+    }
+}
+
+impl ConvertOptions {
+    /// The mesh repair these options ask for, for a surface that is closed (to be
+    /// extruded, or made closed) or open.
+    pub fn repair_options(&self, closed: bool) -> RepairOptions {
+        let fill = match (self.holes, closed) {
+            (HoleFilling::Off, _) | (HoleFilling::Auto, false) => Fill::Off,
+            (_, true) => Fill::Every,
+            (HoleFilling::All, false) => Fill::Openings,
+        };
+        RepairOptions {
+            holes: HoleOptions { fill, ..HoleOptions::default() },
+            umbrella: self.umbrella,
+            interpolate: self.interpolate,
         }
     }
 }
@@ -197,6 +241,8 @@ pub struct Stats {
     pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
+    /// What mesh repair found and changed.
+    pub repair: RepairReport,
 }
 
 /// What one input gave.
@@ -282,6 +328,8 @@ pub struct Surfaced {
     pub closed: Option<ClosedReport>,
     /// Figures of the k-d regions the terrain was meshed in (all zero: one piece).
     pub regions: RegionStats,
+    /// What repair found and changed.
+    pub repair: RepairReport,
 }
 
 /// What [`convert`] makes.
@@ -575,7 +623,8 @@ pub fn read_inputs(
     Ok((surveys, stats))
 }
 
-/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Points
+/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair (clean,
+/// orient; fill holes, umbrella test and interpolation as the options say). Points
 /// are meshed by [`ConvertOptions::method`]: terrain (2.5D Delaunay), closed (3D
 /// Delaunay and the crust), or auto, which decides from the points ([`MethodChoice`]
 /// says what it chose and why). Inputs that do not overlap in plan view, and inputs
@@ -639,13 +688,18 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Repair, 0.0);
-    let (oriented, w) = mesh::repair(raw);
+    let closed_surface = match opts.side {
+        SideChoice::Extrude => true,
+        SideChoice::Intrude => false,
+        SideChoice::Auto => closed.is_some(),
+    };
+    let (oriented, repair, w) = mesh::repair(raw, &opts.repair_options(closed_surface));
     warnings.extend(w);
     if !keep && closed.is_none() {
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
+    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats, repair })
 }
 
 /// The whole path.
@@ -670,7 +724,7 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats } =
+    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats, repair } =
         surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
@@ -755,6 +809,7 @@ pub fn convert(
         openings: built.limits.openings.len(),
         leak_cells,
         inputs: input_stats,
+        repair,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }

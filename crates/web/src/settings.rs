@@ -133,6 +133,27 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("auto", "auto (closed surfaces)"), ("all", "all (not an open rim)")],
+        ..words(
+            "holes",
+            "Fill holes",
+            "Surface",
+            "Fill holes by Liepa's method: auto those of a closed surface (extruded, or meshed closed), all an open surface's too (never its outer rim), off none (the leak search reports them)",
+        )
+    },
+    words(
+        "umbrella",
+        "Umbrella test",
+        "Surface",
+        "Where holes are filled, first remove the triangles that break the umbrella test (fins, pinched sheets) so their holes are filled too",
+    ),
+    words(
+        "interpolate",
+        "Interpolate",
+        "Surface",
+        "Even out resolution: split faces more than one standard deviation above the mean area into four, round after round",
+    ),
+    Words {
         hint: "@factor or metres",
         ..words(
             "offset",

@@ -2,8 +2,9 @@
 //! each stage took.
 
 use super::{
-    MeshArgs, MeshChoice, ReadArgs, SolidArgs, TorqueArgs, contents, failed, load, registration_line,
-    report_altered, report_leak, report_level, report_method, report_overlap, report_times,
+    MeshArgs, MeshChoice, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, contents, failed, load,
+    registration_line, report_altered, report_leak, report_level, report_method, report_overlap, report_repair,
+    report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -21,6 +22,8 @@ pub struct Convert {
     pub mesh: MeshChoice,
     #[command(flatten)]
     pub mesh_args: MeshArgs,
+    #[command(flatten)]
+    pub repair: RepairArgs,
     #[command(flatten)]
     pub solid: SolidArgs,
     #[command(flatten)]
@@ -74,6 +77,7 @@ impl Convert {
             None => stem(&inputs[0].name).unwrap_or_else(|| "quarry".into()),
         };
         self.mesh_args.apply(&mut opts);
+        self.repair.apply(&mut opts);
         self.solid.apply(&mut opts);
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
@@ -91,6 +95,7 @@ impl Convert {
         }
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
         report_method(status, s.method.as_ref(), s.closed.as_ref());
+        report_repair(status, &s.repair);
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", s.duplicates_removed));

@@ -2,6 +2,7 @@
 
 pub mod convert;
 pub mod demo;
+pub mod geometryinfo;
 pub mod points;
 pub mod points2tss;
 pub mod regions;
@@ -13,9 +14,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::bsp::LeakOptions;
 use quarry_core::cloud::CombineOptions;
+use quarry_core::mesh::RepairReport;
 use quarry_core::pipeline::{
-    self, Change, ClosedStats, ConvertError, ConvertOptions, Fix, Input, InputStats, MeshSource, Products,
-    Stats,
+    self, Change, ClosedStats, ConvertError, ConvertOptions, Fix, HoleFilling, Input, InputStats, MeshSource,
+    Products, Stats,
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::regions::Regions;
@@ -50,6 +52,60 @@ impl MeshArgs {
         opts.max_edge = self.max_edge;
         opts.method = self.method;
         opts.regions = self.regions;
+    }
+}
+
+/// Which holes repair fills (`--holes`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum HolesChoice {
+    /// The holes of a closed surface (extruded, or made by the closed reconstruction).
+    #[default]
+    Auto,
+    /// Also the holes of an open surface (never its outer rim).
+    All,
+    /// None: the leak search reports them.
+    Off,
+}
+
+/// Mesh repair after the surface is made (thesis 2.5, 2.6.2).
+#[derive(Args, Clone, Debug, Default)]
+pub struct RepairArgs {
+    /// Fill holes (Liepa's method): `auto` fills those of closed surfaces (`--extrude`,
+    /// or `--method closed`), `all` those of open ones too (never the outer rim), `off`.
+    #[arg(long, value_enum, value_name = "auto|all|off", default_value_t = HolesChoice::Auto)]
+    pub holes: HolesChoice,
+    /// Where holes are filled, keep the triangles that fail the umbrella test (types 2
+    /// and 3: fins, pinched sheets) instead of removing them and filling their holes.
+    #[arg(long)]
+    pub no_umbrella: bool,
+    /// Even out resolution (thesis 2.6.2): split faces more than one standard deviation
+    /// above the mean area into four by their contact triangle, round after round.
+    #[arg(long)]
+    pub interpolate: bool,
+}
+
+impl RepairArgs {
+    /// Into the pipeline's options.
+    pub fn apply(&self, opts: &mut ConvertOptions) {
+        opts.holes = match self.holes {
+            HolesChoice::Auto => HoleFilling::Auto,
+            HolesChoice::All => HoleFilling::All,
+            HolesChoice::Off => HoleFilling::Off,
+        };
+        opts.umbrella = !self.no_umbrella;
+        opts.interpolate = self.interpolate;
+    }
+}
+
+/// What repair changed, a line a step at `-v` (always when it filled, removed or added).
+pub fn report_repair(status: &Status, report: &RepairReport) {
+    let level = if report.umbrella.removed + report.holes.triangles > 0 || report.interpolate.is_some() {
+        0
+    } else {
+        1
+    };
+    for line in report.lines() {
+        status.verbose(level, line);
     }
 }
 

@@ -5,8 +5,8 @@
 //! region tasks (see [`super::regions`] and docs/distributed.md).
 
 use super::{
-    MeshArgs, ReadArgs, explain, load, origin_comment, read_surveys, regions, report_method, report_places,
-    report_times,
+    MeshArgs, ReadArgs, RepairArgs, explain, load, origin_comment, read_surveys, regions, report_method,
+    report_places, report_repair, report_times,
 };
 use crate::files::Output;
 use crate::obj;
@@ -32,6 +32,8 @@ pub enum MeshFormat {
 pub struct Points2Tss {
     #[command(flatten)]
     pub mesh: MeshArgs,
+    #[command(flatten)]
+    pub repair: RepairArgs,
     #[command(flatten)]
     pub read: ReadArgs,
     /// Output format (default: `obj` when the output ends in `.obj`, else `ply`).
@@ -97,6 +99,7 @@ impl Points2Tss {
         let mut opts = ConvertOptions::default();
         opts.mesh = MeshSource::Delaunay;
         self.mesh.apply(&mut opts);
+        self.repair.apply(&mut opts);
         self.read.apply(&mut opts);
         let surveys = read_surveys(status, &inputs, &opts)?;
         let name = &inputs[0].name;
@@ -107,7 +110,7 @@ impl Points2Tss {
         let mut clock = status.clock(&[Stage::Cloud, Stage::Reconstruct, Stage::Repair]);
         let surface = pipeline::surface(&surveys, &opts, &mut clock, &mut warnings);
         status.done();
-        let Surfaced { cloud, mesh, method, closed, regions: region_stats } = surface
+        let Surfaced { cloud, mesh, method, closed, regions: region_stats, repair } = surface
             .map_err(|e| explain(e, status.tool(), name))
             .with_context(|| format!("cannot triangulate {name}"))?;
         if cloud.duplicates_removed > 0 {
@@ -120,6 +123,7 @@ impl Points2Tss {
         if let Some(r) = &closed {
             report_places(status, r);
         }
+        report_repair(status, &repair);
         if region_stats.leaves > 0 {
             status.line(format_args!(
                 "Meshed in {} k-d regions ({} border points, {} widened)",

@@ -328,7 +328,7 @@ pub fn merge(status: &Status, dir: &Path) -> Result<MergedSurface> {
     }
     let (raw, mut warnings) = terrain_from_merged(&points, merged, &terrain)
         .with_context(|| format!("cannot triangulate {}", manifest.input))?;
-    let (mesh, w) = mesh::repair(raw);
+    let (mesh, _, w) = mesh::repair(raw, &mesh::RepairOptions::default());
     warnings.extend(w);
     status.warnings(&warnings);
     Ok(MergedSurface { mesh, origin: DVec3::from_array(manifest.origin) })

@@ -1,8 +1,8 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
 use super::{
-    Engine, ReadArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered, report_leak,
-    report_level, report_overlap, report_times,
+    Engine, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered, report_leak,
+    report_level, report_overlap, report_repair, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -15,6 +15,8 @@ use std::path::PathBuf;
 /// Turn a surface into a level: every face becomes a prism brush, the level is sealed.
 #[derive(Args, Debug, Clone)]
 pub struct Tss2Map {
+    #[command(flatten)]
+    pub repair: RepairArgs,
     #[command(flatten)]
     pub solid: SolidArgs,
     #[command(flatten)]
@@ -52,6 +54,7 @@ impl Tss2Map {
         opts.mesh = MeshSource::Keep;
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
+        self.repair.apply(&mut opts);
         self.solid.apply(&mut opts);
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
@@ -62,6 +65,7 @@ impl Tss2Map {
         let products = run.map_err(|e| failed(e, status.tool(), &name, &inputs))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
+        report_repair(status, &stats.repair);
         status.warnings(&products.warnings);
         // Merging across a channel changes the faces: count those then extruded.
         let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };

@@ -1,10 +1,21 @@
-//! Indexed triangle meshes: adjacency, cleaning and orientation (thesis 3.3.1).
+//! Indexed triangle meshes: adjacency, cleaning and orientation (thesis 3.3.1), and
+//! the repairs of thesis 2.5 and 2.6.2: the umbrella test, hole filling, interpolation.
 
 mod adjacency;
+mod border;
+pub mod holes;
+pub mod interpolate;
 mod orient;
+mod repair;
+pub mod umbrella;
 
 pub use adjacency::{Adjacency, NO_NEIGHBOUR};
-pub use orient::{Orientation, orient, repair};
+pub use border::{BorderEdge, border_loops, is_rim, plan_area};
+pub use holes::{Fill, HoleOptions, HoleReport};
+pub use interpolate::InterpolateReport;
+pub use orient::{Orientation, orient};
+pub use repair::{RepairOptions, RepairReport, repair};
+pub use umbrella::UmbrellaReport;
 
 use crate::geom::{Aabb, DVec3, triangle_area, triangle_normal};
 

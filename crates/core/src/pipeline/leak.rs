@@ -107,8 +107,14 @@ mod tests {
     }
 
     fn run(name: &str, bytes: Vec<u8>, side: SideChoice) -> Products {
-        let opts =
-            ConvertOptions { side, mesh: MeshSource::Keep, torque: false, ..ConvertOptions::default() };
+        // Holes left open: they are what the leak search is for.
+        let opts = ConvertOptions {
+            side,
+            mesh: MeshSource::Keep,
+            torque: false,
+            holes: HoleFilling::Off,
+            ..ConvertOptions::default()
+        };
         convert(&[Input::new(name, bytes)], &opts, &mut NoProgress).unwrap()
     }
 
@@ -134,12 +140,24 @@ mod tests {
         assert_eq!((closed.leak.is_none(), closed.stats.openings), (true, 0));
         assert!(closed.stats.leak_cells.unwrap()[1] > 0);
         // Turned off: no search, no figures.
-        let mut opts =
-            ConvertOptions { side: SideChoice::Extrude, torque: false, ..ConvertOptions::default() };
+        let mut opts = ConvertOptions {
+            side: SideChoice::Extrude,
+            torque: false,
+            holes: HoleFilling::Off,
+            ..ConvertOptions::default()
+        };
         opts.leak.search = false;
         let bytes = room(&RoomOptions::holed());
-        let off = convert(&[Input::new("room.ply", bytes)], &opts, &mut NoProgress).unwrap();
+        let off = convert(&[Input::new("room.ply", bytes.clone())], &opts, &mut NoProgress).unwrap();
         assert_eq!((off.leak.is_none(), off.stats.leak_cells, off.stats.openings), (true, None, 1));
+        // By default an extruded surface's holes are filled: the holed room is sealed,
+        // its volume the sealed room's.
+        let opts = ConvertOptions { side: SideChoice::Extrude, torque: false, ..ConvertOptions::default() };
+        let filled = convert(&[Input::new("room.ply", bytes)], &opts, &mut NoProgress).unwrap();
+        assert_eq!((filled.leak.is_none(), filled.stats.openings), (true, 0));
+        let h = &filled.stats.repair.holes;
+        assert_eq!((h.holes, h.filled, h.triangles, h.vertices, h.largest), (1, 1, 2, 0, 4));
+        assert!((filled.surface.signed_volume() - 40.0 * 32.0 * 16.0).abs() < 1e-6);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 use super::{Brush, BrushSource, Side, Surface};
 use crate::geom::{Aabb, DVec3, Plane};
-use crate::mesh::{Adjacency, Mesh, NO_NEIGHBOUR};
+use crate::mesh::{Adjacency, Mesh, border_loops, is_rim};
 
 /// A hole in the surface: a loop of edges with a face on one side only.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,41 +36,6 @@ pub struct Limits {
     pub rim: Vec<Vec<[f64; 2]>>,
 }
 
-/// Loops of border half-edges `(from, to, face)`: each followed from its lowest edge.
-fn loops(mesh: &Mesh, adj: &Adjacency) -> Vec<Vec<(u32, u32, u32)>> {
-    let mut edges: Vec<(u32, u32, u32)> = Vec::new();
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        for e in 0..3 {
-            if adj.neighbours[f][e] == NO_NEIGHBOUR {
-                edges.push((t[e], t[(e + 1) % 3], f as u32));
-            }
-        }
-    }
-    edges.sort_unstable();
-    let mut used = vec![false; edges.len()];
-    let mut out = Vec::new();
-    for first in 0..edges.len() {
-        if used[first] {
-            continue;
-        }
-        used[first] = true;
-        let mut ring = vec![edges[first]];
-        let home = edges[first].0;
-        let mut at = edges[first].1;
-        while at != home {
-            let from = edges.partition_point(|e| e.0 < at);
-            let Some(k) = (from..edges.len()).take_while(|&k| edges[k].0 == at).find(|&k| !used[k]) else {
-                break;
-            };
-            used[k] = true;
-            ring.push(edges[k]);
-            at = edges[k].1;
-        }
-        out.push(ring);
-    }
-    out
-}
-
 /// A brush from outward planes, each side written as three points near `near`.
 fn brush_of_planes(planes: &[Plane], near: DVec3) -> Brush {
     let sides = planes
@@ -91,12 +56,9 @@ fn brush_of_planes(planes: &[Plane], near: DVec3) -> Brush {
 /// wide.
 pub fn limits(mesh: &Mesh, adj: &Adjacency, intrude: bool, floor: f64, thickness: f64) -> Limits {
     let mut out = Limits::default();
-    for ring in loops(mesh, adj) {
+    for ring in border_loops(mesh, adj) {
         let pos = |v: u32| mesh.vertices[v as usize];
-        // Twice the area in plan view, counter-clockwise positive: the outer rim of a
-        // surface seen from above runs counter-clockwise along its faces.
-        let area: f64 = ring.iter().map(|&(a, b, _)| pos(a).truncate().perp_dot(pos(b).truncate())).sum();
-        if intrude && area > 0.0 {
+        if intrude && is_rim(mesh, &ring) {
             out.rim.push(ring.iter().map(|&(a, _, _)| [pos(a).x, pos(a).y]).collect());
             for &(a, b, _) in &ring {
                 if let Some(brush) = curtain(pos(a), pos(b), floor, thickness) {
