@@ -557,10 +557,11 @@ pub(crate) mod tests {
         assert_eq!(m.triangles.len(), full - removed + 4);
         let adj = Adjacency::new(&m);
         assert_eq!(adj.border_edges, 4 * n as usize);
-        // Off: found, not filled.
+        // Off: every loop counted (no rule tells the rim without knowing the surface is
+        // open), none filled.
         let mut m2 = m.clone();
         m2.triangles.truncate(full - removed);
         let r = fill_holes(&mut m2, &HoleOptions::default());
-        assert_eq!((r.holes, r.filled, r.rims), (1, 0, 0));
+        assert_eq!((r.holes, r.filled, r.rims), (2, 0, 0));
     }
 }

@@ -263,7 +263,7 @@ mod tests {
         let adj = Adjacency::new(&m1);
         assert_eq!((adj.border_edges, adj.non_manifold_edges), (0, 0));
         assert!((m1.signed_volume() - v0).abs() < 0.02 * v0, "{} vs {v0}", m1.signed_volume());
-        assert!(w.iter().any(|w| w.message.starts_with("filled 1 holes with 3 triangles")), "{w:?}");
+        assert!(w.iter().any(|w| w.message == "filled 1 holes with 5 triangles (the largest had 5 edges)"), "{w:?}");
         assert!(r.changed());
         assert_eq!(r.lines().len(), 5);
         // Twice: nothing changes.
