@@ -85,6 +85,27 @@ impl RepairReport {
     }
 }
 
+/// A triangle's corners sorted, and whether they run in an even order from the lowest.
+fn winding(t: [u32; 3]) -> ([u32; 3], bool) {
+    let mut k = t;
+    k.sort_unstable();
+    let even = [0, 1, 2].iter().any(|&r| [t[r], t[(r + 1) % 3], t[(r + 2) % 3]] == k);
+    (k, even)
+}
+
+/// How many of `before`'s triangles (unique corners) `after` holds the other way round.
+fn flipped(before: &[[u32; 3]], after: &[[u32; 3]]) -> usize {
+    let mut was: Vec<([u32; 3], bool)> = before.iter().map(|&t| winding(t)).collect();
+    was.sort_unstable();
+    after
+        .iter()
+        .filter(|&&t| {
+            let (k, even) = winding(t);
+            was.binary_search_by(|w| w.0.cmp(&k)).is_ok_and(|i| was[i].1 != even)
+        })
+        .count()
+}
+
 /// Clean and orient a raw surface: drop degenerate and repeated triangles, [`orient`];
 /// then, as `opts` says, the umbrella test, hole filling (and orienting again, so a
 /// surface closed by it faces outward) and interpolation. Everything dropped, odd or
@@ -122,6 +143,7 @@ pub fn repair(mut mesh: Mesh, opts: &RepairOptions) -> (Mesh, RepairReport, Vec<
             ),
         ));
     }
+    let cleaned = mesh.triangles.clone();
     let o = orient(&mut mesh, &adj);
     report.flipped = o.flipped;
     report.conflicts = o.conflicts;
@@ -160,7 +182,9 @@ pub fn repair(mut mesh: Mesh, opts: &RepairOptions) -> (Mesh, RepairReport, Vec<
             ),
         ));
         let adj = Adjacency::new(&mesh);
-        report.flipped += orient(&mut mesh, &adj).flipped;
+        if orient(&mut mesh, &adj).flipped > 0 {
+            report.flipped = flipped(&cleaned, &mesh.triangles);
+        }
     }
     if filling && h.too_long + h.unfillable > 0 {
         warnings.push(Warning::new(
