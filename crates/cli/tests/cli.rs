@@ -635,7 +635,10 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
     let out = run(&["geometryinfo", "--repair", "--closed", s(&holed)]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("\nRepair\n") && text.contains("  1 found (0 outer rims left as they are)"), "{text}");
+    assert!(
+        text.contains("\nRepair\n") && text.contains("  1 found (0 outer rims left as they are)"),
+        "{text}"
+    );
 
     // Points: reconstructed as points2tss would, and said so.
     let xyz = dir.join("pit.xyz");
@@ -643,7 +646,10 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     let out = run(&["geometryinfo", s(&xyz)]);
     let log = stderr(&out);
     assert!(out.status.success(), "{log}");
-    assert!(log.contains(&format!("{} has no faces: reconstructing it as points2tss would", s(&xyz))), "{log}");
+    assert!(
+        log.contains(&format!("{} has no faces: reconstructing it as points2tss would", s(&xyz))),
+        "{log}"
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("Reconstructed  terrain\n") && text.contains("Points         576\n"), "{text}");
     assert!(text.contains("Volume         N/A\n"), "{text}");

@@ -75,7 +75,11 @@ fn stages(c: &mut Criterion) {
         b.iter(|| reconstruct::terrain(black_box(&cloud.points), &TerrainOptions::default()))
     });
     g.bench_function("repair", |b| {
-        b.iter_batched(|| raw.clone(), |m| mesh::repair(m, &mesh::RepairOptions::default()), BatchSize::LargeInput)
+        b.iter_batched(
+            || raw.clone(),
+            |m| mesh::repair(m, &mesh::RepairOptions::default()),
+            BatchSize::LargeInput,
+        )
     });
     g.bench_function("solid", |b| {
         b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &solid_opts))

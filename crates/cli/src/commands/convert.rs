@@ -3,8 +3,8 @@
 
 use super::{
     MeshArgs, MeshChoice, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, contents, failed, load,
-    registration_line, report_altered, report_leak, report_level, report_method, report_overlap, report_repair,
-    report_times,
+    registration_line, report_altered, report_leak, report_level, report_method, report_overlap,
+    report_repair, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;

@@ -66,7 +66,9 @@ impl GeometryInfo {
         let has_faces = surveys.iter().all(|s| !s.triangles.is_empty());
         let mut report = GeometryReport { input: name.clone(), ..GeometryReport::default() };
         let (surface, origin) = if has_faces {
-            let c = cloud::combine(&surveys, &CombineOptions { merge_distance: opts.merge_distance });
+            let mut combine = CombineOptions::default();
+            combine.merge_distance = opts.merge_distance;
+            let c = cloud::combine(&surveys, &combine);
             let raw = Mesh::new(c.points, c.triangles);
             let surface = if self.repair {
                 let (m, r, w) = mesh::repair(raw, &opts.repair_options(self.closed));
@@ -109,7 +111,8 @@ impl GeometryInfo {
             ));
         }
         let bytes = if self.json {
-            let mut text = serde_json::to_string_pretty(&report).context("cannot write the report as JSON")?;
+            let mut text =
+                serde_json::to_string_pretty(&report).context("cannot write the report as JSON")?;
             text.push('\n');
             text.into_bytes()
         } else {

@@ -1,8 +1,8 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
 use super::{
-    Engine, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered, report_leak,
-    report_level, report_overlap, report_repair, report_times,
+    Engine, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered,
+    report_leak, report_level, report_overlap, report_repair, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;

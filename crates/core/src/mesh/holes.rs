@@ -184,11 +184,7 @@ impl Weight {
     const NONE: Weight = Weight { bend: f64::INFINITY, area: f64::INFINITY };
 
     fn better(self, other: Weight) -> bool {
-        if (self.bend - other.bend).abs() > 1e-12 {
-            self.bend < other.bend
-        } else {
-            self.area < other.area
-        }
+        if (self.bend - other.bend).abs() > 1e-12 { self.bend < other.bend } else { self.area < other.area }
     }
 }
 
@@ -229,11 +225,7 @@ fn triangulate(mesh: &Mesh, ring: &[BorderEdge], exists: &dyn Fn(u32, u32) -> bo
                 }
                 let nt = unit(i, m, k);
                 let side = |a: usize, b: usize| {
-                    if b == a + 1 {
-                        outer[a]
-                    } else {
-                        unit(a, choice[idx(a, b)] as usize, b)
-                    }
+                    if b == a + 1 { outer[a] } else { unit(a, choice[idx(a, b)] as usize, b) }
                 };
                 let mut b = left.bend.max(right.bend).max(bend(nt, side(i, m))).max(bend(nt, side(m, k)));
                 if top {

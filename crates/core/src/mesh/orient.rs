@@ -100,4 +100,3 @@ pub fn orient(mesh: &mut Mesh, adj: &Adjacency) -> Orientation {
     out.flipped = reversed.iter().filter(|r| **r).count();
     out
 }
-

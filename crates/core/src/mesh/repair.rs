@@ -61,7 +61,10 @@ impl RepairReport {
         let u = &self.umbrella;
         let h = &self.holes;
         let mut out = vec![
-            format!("Cleaning: {} repeated and {} zero-area triangles removed", self.repeated, self.degenerate),
+            format!(
+                "Cleaning: {} repeated and {} zero-area triangles removed",
+                self.repeated, self.degenerate
+            ),
             format!(
                 "Orientation: {} triangles flipped, {} edges of more than two triangles, {} edges that cannot be oriented",
                 self.flipped, self.non_manifold_edges, self.conflicts
@@ -72,7 +75,15 @@ impl RepairReport {
             ),
             format!(
                 "Holes: {} found ({} outer rims left as they are); {} filled with {} triangles and {} new vertices (area {:.6}, the largest {} edges round); {} too long, {} without a triangulation",
-                h.holes, h.rims, h.filled, h.triangles, h.vertices, h.area, h.largest, h.too_long, h.unfillable
+                h.holes,
+                h.rims,
+                h.filled,
+                h.triangles,
+                h.vertices,
+                h.area,
+                h.largest,
+                h.too_long,
+                h.unfillable
             ),
         ];
         if let Some(i) = &self.interpolate {
@@ -287,7 +298,10 @@ mod tests {
         let adj = Adjacency::new(&m1);
         assert_eq!((adj.border_edges, adj.non_manifold_edges), (0, 0));
         assert!((m1.signed_volume() - v0).abs() < 0.02 * v0, "{} vs {v0}", m1.signed_volume());
-        assert!(w.iter().any(|w| w.message == "filled 1 holes with 5 triangles (the largest had 5 edges)"), "{w:?}");
+        assert!(
+            w.iter().any(|w| w.message == "filled 1 holes with 5 triangles (the largest had 5 edges)"),
+            "{w:?}"
+        );
         assert!(r.changed());
         assert_eq!(r.lines().len(), 5);
         // Twice: nothing changes.

@@ -74,7 +74,8 @@ impl Incidence {
 /// the offending triangles (empty for a disk and for type 1).
 fn classify(mesh: &Mesh, v: u32, around: &[u32]) -> (Umbrella, Vec<u32>) {
     // The link: per triangle the edge opposite v, between neighbour slots.
-    let mut nb: Vec<u32> = around.iter().flat_map(|&t| mesh.triangles[t as usize]).filter(|&x| x != v).collect();
+    let mut nb: Vec<u32> =
+        around.iter().flat_map(|&t| mesh.triangles[t as usize]).filter(|&x| x != v).collect();
     nb.sort_unstable();
     nb.dedup();
     let slot = |x: u32| nb.binary_search(&x).unwrap_or(0);
@@ -154,7 +155,8 @@ fn classify(mesh: &Mesh, v: u32, around: &[u32]) -> (Umbrella, Vec<u32>) {
                 let low = |c: usize| (0..links.len()).filter(|&i| in_comp(i, c)).map(|i| around[i]).min();
                 edges[a].cmp(&edges[b]).then(low(b).cmp(&low(a)))
             });
-            let off = (0..links.len()).filter(|&i| Some(comp[links[i][0]]) != keep).map(|i| around[i]).collect();
+            let off =
+                (0..links.len()).filter(|&i| Some(comp[links[i][0]]) != keep).map(|i| around[i]).collect();
             (Umbrella::Type3, off)
         }
     }
@@ -259,7 +261,10 @@ mod tests {
         fan(&mut v, &mut t, 0, 5, true, 1.0);
         let pinch = Mesh::new(v, t);
         let (kinds, off) = umbrellas(&pinch);
-        assert_eq!(kinds.iter().filter(|k| k.1 == Umbrella::Type3).collect::<Vec<_>>(), vec![&(0, Umbrella::Type3)]);
+        assert_eq!(
+            kinds.iter().filter(|k| k.1 == Umbrella::Type3).collect::<Vec<_>>(),
+            vec![&(0, Umbrella::Type3)]
+        );
         assert_eq!(off, (6..11).collect::<Vec<u32>>());
         let mut m2 = pinch.clone();
         let r = umbrella(&mut m2, false);
