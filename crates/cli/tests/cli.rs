@@ -189,7 +189,8 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
     };
     let dir = scratch("shell-map");
     let map = dir.join("shell.map");
-    let log = ok(&["tss2map", "--output", s(&map), s(&dxf)]);
+    // The thesis's one prism a face.
+    let log = ok(&["tss2map", "--tolerance", "none", "--output", s(&map), s(&dxf)]);
     assert!(log.contains(&format!("tss2map - {} contains 489 faces", s(&dxf))), "{log}");
 
     // "P prisms (C converged), H hull brushes" and maybe "N of 489 faces made no prism".
@@ -469,7 +470,7 @@ fn the_sharp_ridge_is_handled_by_convergence_propagation() {
     let obj = dir.join("ridge.obj");
     ok(&["demo", "--shape", "ridge", "-o", s(&obj)]);
     let map = dir.join("ridge.map");
-    let log = ok(&["tss2map", "--offset", "4", "-o", s(&map), s(&obj)]);
+    let log = ok(&["tss2map", "--tolerance", "none", "--offset", "4", "-o", s(&map), s(&obj)]);
     assert!(log.contains("convergence propagation: 120 prisms"), "{log}");
     assert!(!log.contains("altered geometry"), "{log}");
     let out =
@@ -616,7 +617,8 @@ fn engine_profiles_refuse_a_level_past_their_limits_with_the_figure() {
     let xyz = dir.join("pit.xyz");
     ok(&["demo", "--grid", "82", "-o", s(&xyz)]);
     let map = dir.join("pit.map");
-    let log = fails(&["convert", "--engine", "q3map", "-o", s(&map), s(&xyz)]);
+    // One prism a face (no reduction), so the level passes q3map's limits.
+    let log = fails(&["convert", "--tolerance", "none", "--engine", "q3map", "-o", s(&map), s(&xyz)]);
     let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
     assert!(
         error.contains(" brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by "),
@@ -625,11 +627,12 @@ fn engine_profiles_refuse_a_level_past_their_limits_with_the_figure() {
     assert!(error.ends_with(": use --engine q3map2-gtk"), "{error}");
     assert!(!map.exists(), "nothing is written past the limit");
     // GtkRadiant's q3map2 takes it; past 10,000 brushes the engine's drawn entities are named.
-    let log = ok(&["convert", "--engine", "q3map2-gtk", "-o", s(&map), s(&xyz)]);
+    let log = ok(&["convert", "--tolerance", "none", "--engine", "q3map2-gtk", "-o", s(&map), s(&xyz)]);
     assert!(log.contains("brushes: the Quake III engine draws at most 2,048 entities a frame"), "{log}");
     let tss = dir.join("pit.tss");
     ok(&["points2tss", "-o", s(&tss), s(&xyz)]);
-    let log = fails(&["tss2map", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&tss)]);
+    let log =
+        fails(&["tss2map", "--tolerance", "none", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&tss)]);
     assert!(
         log.contains("of id's q3map (Quake III Arena 1.32) by ") && log.contains("use --engine q3map2-gtk"),
         "{log}"

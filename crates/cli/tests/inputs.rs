@@ -61,7 +61,7 @@ fn las_and_laz_convert_end_to_end() {
         // 0.0012 apart that no handler clears alone; by default (--overlap any) the
         // prisms left are thinned until no face reaches 0.1 map units into them.
         let pf6_map = dir.join("pf6.map");
-        let log = ok(&["convert", "-o", s(&pf6_map), s(&pf6)]);
+        let log = ok(&["convert", "--tolerance", "none", "-o", s(&pf6_map), s(&pf6)]);
         assert!(log.contains("contains 1000 points"), "{log}");
         assert!(log.contains("WARNING - Found 113 overlap faces. (Minimum separation: 0.0012)"), "{log}");
         assert!(

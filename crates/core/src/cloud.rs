@@ -214,11 +214,15 @@ pub fn plan_overlaps(surveys: &[Survey]) -> Vec<Warning> {
 }
 
 /// For each of `n` surveys, how many of its cloud points are in none of `triangles`.
+/// Vertices past the cloud's points (added by repair: hole filling, interpolation)
+/// are no survey's.
 pub fn unused(cloud: &Cloud, triangles: &[[u32; 3]], n: usize) -> Vec<usize> {
     let mut used = vec![false; cloud.points.len()];
     for t in triangles {
         for &i in t {
-            used[i as usize] = true;
+            if let Some(u) = used.get_mut(i as usize) {
+                *u = true;
+            }
         }
     }
     let mut out = vec![0usize; n];

@@ -189,10 +189,19 @@ impl ConvertOptions {
     /// The mesh repair these options ask for, for a surface that is closed (to be
     /// extruded, or made closed) or open.
     pub fn repair_options(&self, closed: bool) -> RepairOptions {
-        let fill = match (self.holes, closed) {
-            (HoleFilling::Off, _) | (HoleFilling::Auto, false) => Fill::Off,
-            (_, true) => Fill::Every,
-            (HoleFilling::All, false) => Fill::Openings,
+        self.repair_options_for(if closed { Shape::Closed } else { Shape::Open })
+    }
+
+    /// The repair steps for a surface of this `shape`: `auto` fills every hole of a
+    /// closed reconstruction, and the holes (never the outer rim: `mesh::is_rim`) of a
+    /// surface of its own faces that is extruded.
+    pub fn repair_options_for(&self, shape: Shape) -> RepairOptions {
+        let fill = match (self.holes, shape) {
+            (HoleFilling::Off, _) | (HoleFilling::Auto, Shape::Open) => Fill::Off,
+            (_, Shape::Closed) => Fill::Every,
+            (HoleFilling::All | HoleFilling::Auto, Shape::Extruded) | (HoleFilling::All, Shape::Open) => {
+                Fill::Openings
+            }
         };
         RepairOptions {
             holes: HoleOptions { fill, ..HoleOptions::default() },
@@ -200,6 +209,17 @@ impl ConvertOptions {
             interpolate: self.interpolate,
         }
     }
+}
+
+/// What kind of surface is repaired, for [`ConvertOptions::repair_options_for`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A closed reconstruction (or a surface measured as closed): every loop is a hole.
+    Closed,
+    /// A surface of its own faces, extruded: its holes are holes, its outer rim stays.
+    Extruded,
+    /// An open surface, intruded (pits, terrain).
+    Open,
 }
 
 /// Figures of a run, shown by the CLI and the web app.
@@ -734,12 +754,13 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Repair, 0.0);
-    let closed_surface = match opts.side {
-        SideChoice::Extrude => true,
-        SideChoice::Intrude => false,
-        SideChoice::Auto => closed.is_some(),
+    let shape = match (opts.side, closed.is_some()) {
+        (SideChoice::Intrude, _) => Shape::Open,
+        (_, true) => Shape::Closed,
+        (SideChoice::Extrude, false) => Shape::Extruded,
+        (SideChoice::Auto, false) => Shape::Open,
     };
-    let (oriented, repair, w) = mesh::repair(raw, &opts.repair_options(closed_surface));
+    let (oriented, repair, w) = mesh::repair(raw, &opts.repair_options_for(shape));
     warnings.extend(w);
     if !keep && closed.is_none() {
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
@@ -797,7 +818,9 @@ pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, To
 /// let demo = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 24, ..Default::default() });
 /// let input = Input::new("demo.xyz", demo);
 /// let out = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
-/// assert!(out.stats.brushes > out.stats.faces);
+/// // The benched pit's flat benches need fewer brushes than triangles (`tolerance`).
+/// let simplified = out.stats.simplified.as_ref().unwrap();
+/// assert!(out.stats.prisms <= simplified.triangles_after && simplified.triangles_after < out.stats.faces);
 /// ```
 pub fn convert(
     inputs: &[Input],
@@ -893,7 +916,9 @@ pub fn convert(
         faces_read,
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
-        faces: surface.triangles.len(),
+        // The survey surface's faces (the thesis's TSS); `simplified` says how many
+        // the brushes were made of.
+        faces: simplified.as_ref().map_or(surface.triangles.len(), |s| s.triangles_before),
         simplified,
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),

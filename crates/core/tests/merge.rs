@@ -34,13 +34,15 @@ fn defaults() -> ConvertOptions {
 fn the_benched_pit_needs_fewer_brushes_than_triangles() {
     let p = benched_pit(60, &defaults());
     let m = p.stats.merge.expect("the default tolerance merges");
-    assert_eq!(m.before, p.stats.faces, "one prism a triangle before the merge");
+    let simplified = p.stats.simplified.expect("the default tolerance simplifies");
+    assert_eq!(simplified.triangles_before, p.stats.faces);
+    assert_eq!(m.before, simplified.triangles_after, "one prism a simplified triangle before the merge");
     assert_eq!(m.after, p.stats.prisms);
-    // 7,148 triangles -> 2,940 brushes (2.43x). The issue asks 3x: on this jittered
-    // grid few boundaries go straight, so convex polygons of the mesh's own edges
-    // hold about 3.4 triangles even at 0.5 m (2.45x); the rest is for simplification
-    // before extrusion (mesh/simplify) to give.
-    assert!(12 * m.after <= 5 * p.stats.faces, "{} brushes for {} triangles: {m:?}", m.after, p.stats.faces);
+    // The issue's figure: at least 3x fewer brushes than the survey surface's triangles.
+    // Merging alone gives 2.43x here (7,148 triangles -> 2,940 brushes: on this jittered
+    // grid few boundaries go straight); simplifying first (half the tolerance each)
+    // leaves large flat triangles to merge: 7,148 -> 1,589 -> 1,217 brushes (5.9x).
+    assert!(3 * m.after <= p.stats.faces, "{} brushes for {} triangles: {m:?}", m.after, p.stats.faces);
     // auto: 2% of the median edge (the grid spacing of 400 / 59 m, jittered).
     assert!(m.tolerance > 0.05 && m.tolerance < 0.2, "{m:?}");
     assert!(m.deviation <= m.tolerance && m.deviation > 0.0, "{m:?}");

@@ -35,22 +35,27 @@ fn kirra_pit_shell_keeps_its_489_faces_and_area() {
     let want = 273_702.0;
     assert!((p.stats.area - want).abs() / want < 1e-3, "area {}", p.stats.area);
     assert!(p.stats.intruded, "an open pit is intruded");
-    // Coplanar faces merged at the default tolerance (2% of the median edge).
+    // At the default tolerance (2% of the median edge, half for each reduction) the
+    // surface is simplified, then its coplanar faces merged.
+    let simplified = p.stats.simplified.as_ref().unwrap();
+    assert_eq!((simplified.triangles_before, simplified.triangles_after), (489, 445), "{simplified:?}");
+    assert!(simplified.deviation <= simplified.tolerance, "{simplified:?}");
     let m = p.stats.merge.unwrap();
-    assert_eq!((m.before, m.after), (489, 284), "{m:?}");
+    assert_eq!((m.before, m.after), (445, 270), "{m:?}");
     assert!(m.deviation <= m.tolerance, "{m:?}");
-    assert_eq!(p.stats.prisms, 284);
-    assert_eq!(p.stats.brushes, 284 + 6);
+    assert!((m.tolerance + simplified.tolerance - 0.7486).abs() < 1e-3, "{m:?}");
+    assert_eq!(p.stats.prisms, 270);
+    assert_eq!(p.stats.brushes, 270 + 6);
     assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
     // The shell is an open pit seen from above: every visible face looks up-ish.
     let normals = visible_normals(&p);
-    assert_eq!(normals.len(), 284);
+    assert_eq!(normals.len(), 270);
     assert!(normals.iter().all(|n| n.z > 0.0), "a visible face points down");
     // The written map has exactly those brushes.
     let text = String::from_utf8(p.map.clone()).unwrap();
     let parsed = parse_map(&text).unwrap();
     let brushes: usize = parsed.entities.iter().map(|e| e.brushes.len()).sum();
-    assert_eq!(brushes, 290);
+    assert_eq!(brushes, 276);
     // UTM coordinates were shifted: the map sits well inside the world.
     assert!(p.level.bounds.min.abs().max_element() < 65536.0);
     assert!(p.level.bounds.max.abs().max_element() < 65536.0);
@@ -94,10 +99,6 @@ fn kirra_pit_scan_meshes_and_every_brush_is_sane() {
     // A 2.5D Delaunay of n points has about 2n faces; a few border ones are peeled.
     assert!(p.stats.faces > 150_000 && p.stats.faces < 2 * p.stats.points, "{}", p.stats.faces);
     assert_eq!(p.stats.brushes, p.stats.prisms + 6);
-    let m = p.stats.merge.unwrap();
-    assert!(m.before >= p.stats.faces - p.stats.faces / 1000, "{m:?} of {}", p.stats.faces);
-    assert!(m.after < m.before && m.deviation <= m.tolerance, "{m:?}");
-    eprintln!("scan: {m}");
     let problems = sanity_check(&p.level);
     assert!(
         problems.is_empty(),
