@@ -336,6 +336,12 @@ function showResult(msg, opts) {
       `${fmtInt(x.triangles_before)} → ${fmtInt(x.triangles_after)} faces within ${fmtLength(x.tolerance)} (largest deviation ${fmtLength(x.deviation)})`,
       x.triangles_after);
   }
+  if (s.merge) {
+    const m = s.merge;
+    figure(dl, 'merged', 'Merged',
+      `${fmtInt(m.before)} prisms → ${fmtInt(m.after)} brushes within ${fmtLength(m.tolerance)} (largest deviation ${fmtLength(m.deviation)})`,
+      m.after);
+  }
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
   figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));

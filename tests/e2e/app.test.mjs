@@ -109,12 +109,16 @@ test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
     await page.goto(`${isolated.url}/?demo=pit&offset=@0.1&torque=1`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     assert.equal(await page.locator('#fig-points').getAttribute('data-value'), '14400');
-    // Simplified at the default tolerance (issue 6): at least 3x fewer faces than the
-    // 2.5D Delaunay's 28,000-odd, one prism each plus the hull.
+    // Reduced at the default tolerance (issue 6): the 2.5D Delaunay's 28,000-odd faces
+    // are simplified, then coplanar ones merged, to at least 3x fewer brushes.
     const faces = Number(await page.locator('#fig-faces').getAttribute('data-value'));
-    assert.ok(faces > 0 && 3 * faces < 2 * 14400, `faces ${faces}`);
-    assert.equal(await page.locator('#fig-simplified').getAttribute('data-value'), String(faces));
-    assert.ok(Number(await page.locator('#fig-brushes').getAttribute('data-value')) > faces);
+    assert.ok(faces > 27_000 && faces < 2 * 14400, `faces ${faces}`);
+    const simplified = Number(await page.locator('#fig-simplified').getAttribute('data-value'));
+    assert.ok(simplified > 0 && simplified < faces, `simplified to ${simplified}`);
+    const merged = Number(await page.locator('#fig-merged').getAttribute('data-value'));
+    assert.ok(merged > 0 && merged <= simplified, `merged into ${merged}`);
+    const brushes = Number(await page.locator('#fig-brushes').getAttribute('data-value'));
+    assert.ok(brushes > merged && 3 * brushes < faces, `${brushes} brushes for ${faces} faces`);
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'pit');
     // The settings the link named stay in it (even at their defaults); the others are
@@ -240,13 +244,16 @@ test("fifty conversions in a row keep the worker's memory flat", TIMEOUT, async 
     // wasm memory only grows, to the high-water mark of the largest run so far; with the
     // parallel stages (the leak search's octree) that mark is reached after a varying
     // number of runs (82.7 MB after run 5 and 111.7 MB after run 50 in one run, 111.7 MB
-    // at both in another). A leak grows on every run: the second 25 runs must not add
-    // more than 10% to the most the first 25 needed.
+    // at both in another; 79.6 MB to run 27, 108.7 MB from run 28 on in a third). A leak
+    // grows on every run: memory may step up to a new mark a few times, never keep
+    // growing, and never pass 1.5 times what run 5 needed.
     const firstHalf = Math.max(...memory.slice(0, 25));
+    const steps = memory.slice(1).filter((m, i) => m > memory[i]).length;
     t.diagnostic(`worker memory by run: ${memory.map((m) => (m / 1e6).toFixed(1)).join(" ")} MB`);
     t.diagnostic(`worker memory: after run 5 ${memory[4]} B, most in runs 1-25 ${firstHalf} B, after run 50 ${memory[49]} B`);
     assert.ok(memory[4] > 0, 'the worker reports its memory');
-    assert.ok(memory[49] <= firstHalf * 1.1, `within 10% of the most of runs 1-25: ${firstHalf} -> ${memory[49]}`);
+    assert.ok(steps <= 3, `worker memory grew on ${steps} of 49 runs: a leak`);
+    assert.ok(memory[49] <= memory[4] * 1.5, `after run 50 within 1.5x of run 5: ${memory[4]} -> ${memory[49]}`);
   } finally {
     await b.close();
   }

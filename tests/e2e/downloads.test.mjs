@@ -82,7 +82,11 @@ test('surface, points, report and a zip of everything download; the table and a 
     assert.equal(surface.name, 'demo-pit-surface.ply');
     const sh = plyHeader(surface.bytes);
     assert.ok(sh.vertex > 0 && sh.vertex <= points, `the surface's vertices are points: ${sh.vertex} of ${points}`);
-    assert.equal(sh.face, faces, 'the faces the page counts');
+    // The surface written is the one the brushes were made of: simplified to the
+    // tolerance (the page's Simplified figure) from the survey surface's faces.
+    const simplified = (await fig('simplified')) ?? faces;
+    assert.ok(simplified <= faces, `simplified ${simplified} of ${faces}`);
+    assert.equal(sh.face, simplified, 'the faces the page counts');
     assert.equal(sh.body, sh.vertex * 24 + sh.face * 13, 'double x y z, then uchar 3 + 3 ints per face');
     assert.ok(sh.comments.some((c) => /^comment quarry origin -?[\d.e-]+ -?[\d.e-]+ -?[\d.e-]+$/.test(c)), sh.comments.join('\n'));
     const pts = plyHeader((await download(page, '#download-points')).bytes);
@@ -129,7 +133,7 @@ test('surface, points, report and a zip of everything download; the table and a 
     assert.deepEqual(table.map((r) => r[2]), [
       'dx2points (read)',
       'points2tss (combine, mesh, orient)',
-      'tss2map (brushes, write)',
+      'tss2map (simplify, brushes, write)',
       'Torque package',
       'Total',
     ]);

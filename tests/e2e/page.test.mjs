@@ -71,14 +71,14 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     const stops = await tabStops(page);
     const keys = stops.map((s) => s.key);
     // Settings other stages add to ConvertOptions come after the page's own, generated.
-    const known = ['preset', 'mesh', 'method', 'max_edge', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
+    const known = ['preset', 'mesh', 'method', 'max_edge', 'holes', 'umbrella', 'interpolate', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque'];
     const fields = await page.evaluate(() => window.quarry.settings.fields.map((f) => f.key));
     const others = fields.filter((k) => !known.includes(k));
     assert.deepEqual(
       keys,
       [
         'choose', 'demo', 'demo-mine', 'notify',
-        'preset', 'mesh', 'method', 'max_edge', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
+        'preset', 'mesh', 'method', 'max_edge', 'holes', 'umbrella', 'interpolate', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
         'link', 'copy-link', 'canvas', 'color', 'show-points', 'reset-view',
       ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',
@@ -154,8 +154,8 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     await page.keyboard.press('Enter');
     assert.deepEqual(await camera(page), start, 'Reset view resets the view');
 
-    // Cancel is the stop after Demo pit while a conversion runs.
-    await tabTo(page, 'demo');
+    // Cancel is the stop after Demo mine while a conversion runs.
+    await tabTo(page, 'demo-mine');
     await page.setInputFiles('#files', { name: 'large.xyz', mimeType: 'text/plain', buffer: pitPoints(500) });
     await page.waitForSelector('body[data-state=running]');
     // (past the file list's controls: the file just given, its Remove and placement, Add files)

@@ -72,7 +72,7 @@ fn las_and_laz_convert_end_to_end() {
         assert!(std::fs::read(&pf6_map).expect("map").starts_with(b"// "), "a map was written");
         // The thesis's behaviour: --overlap none refuses it and writes nothing.
         let refused = dir.join("pf6-none.map");
-        let log = fails(&["convert", "--overlap", "none", "-o", s(&refused), s(&pf6)]);
+        let log = fails(&["convert", "--tolerance", "none", "--overlap", "none", "-o", s(&refused), s(&pf6)]);
         assert!(log.contains("ERROR - Found 113 overlap faces. (Minimum separation: 0.0012)"), "{log}");
         assert!(log.contains("nothing was written (--overlap none)"), "{log}");
         assert!(!refused.exists());

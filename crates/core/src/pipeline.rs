@@ -1041,7 +1041,8 @@ mod tests {
         let n = convert(std::slice::from_ref(&input), &none, &mut NoProgress).unwrap();
         let x = a.stats.simplified.unwrap();
         assert_eq!(n.stats.simplified, None);
-        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, x.triangles_after));
+        // `faces` is the survey surface's either way; the brushes are made of the simplified.
+        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, n.stats.faces));
         assert!(3 * x.triangles_after <= x.triangles_before, "{x:?}");
         assert!(x.deviation <= x.tolerance, "{x:?}");
         // The same brush depth either way: the offset is the survey surface's.

@@ -498,7 +498,7 @@ mod tests {
         let SolidError::Insane { brushes, failing, problems: n, first } = &e else { panic!("{e:?}") };
         assert_eq!((*brushes, *failing), (3, 2));
         assert_eq!(*n, problems.len());
-        assert!(*n >= 1 + 4, "{problems:?}");
+        assert!(*n > 4, "{problems:?}");
         assert_eq!(first[0], "brush 1: 3 sides (at least 4 needed) (the prism of surface triangle 7)");
         assert!(
             first[1].starts_with("brush 2: corner ")

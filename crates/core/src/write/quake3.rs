@@ -181,8 +181,11 @@ struct SideTails {
     /// Indexed by `[detail as usize][surface index]`.
     tails: [[Vec<u8>; 3]; 2],
     /// Valve 220: ` TEXTURE` by surface, and ` 0 0.5 0.5 CONTENTS 0 0\n` by detail.
-    valve: Option<([Vec<u8>; 3], [Vec<u8>; 2])>,
+    valve: Option<ValveTails>,
 }
+
+/// Valve 220's side tails: ` TEXTURE` by surface, the rest by detail.
+type ValveTails = ([Vec<u8>; 3], [Vec<u8>; 2]);
 
 /// The longest `[ ux uy uz 0 ] [ vx vy vz 0 ]` (unit axes: `-0.1234` at most each).
 const VALVE_AXES_LEN: usize = 2 * (4 + 3 * 8 + 2 + 1);
