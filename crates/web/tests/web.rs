@@ -113,7 +113,13 @@ fn worker_api_matches_native_and_reports_progress() {
     let positions = Float32Array::new(&get(&surface, "positions"));
     let indices = Uint32Array::new(&get(&surface, "indices"));
     assert_eq!(positions.length() % 3, 0);
-    assert_eq!(f64::from(indices.length() / 3), get(&stats, "faces").as_f64().unwrap_or(-1.0));
+    // The surface the brushes were made of: simplified to the tolerance from the survey
+    // surface's `faces`.
+    let simplified = get(&stats, "simplified");
+    let drawn =
+        if simplified.is_object() { get(&simplified, "triangles_after") } else { get(&stats, "faces") };
+    assert_eq!(f64::from(indices.length() / 3), drawn.as_f64().unwrap_or(-1.0));
+    assert!(drawn.as_f64() <= get(&stats, "faces").as_f64());
     let times = get(&result, "times");
     for stage in ["read", "cloud", "reconstruct", "repair", "solid", "write", "total"] {
         assert!(get(&times, stage).as_f64().is_some_and(|t| t >= 0.0), "time of {stage}");
