@@ -725,64 +725,13 @@ mod tests {
         assert!((s.area() - m.area()).abs() < 1e-9 * m.area());
     }
 
-    /// An icosphere of radius 10, `k` times subdivided (faces out).
-    fn sphere(k: usize) -> Mesh {
-        let p = (1.0 + 5f64.sqrt()) / 2.0;
-        let mut v: Vec<DVec3> = [
-            (-1.0, p, 0.0),
-            (1.0, p, 0.0),
-            (-1.0, -p, 0.0),
-            (1.0, -p, 0.0),
-            (0.0, -1.0, p),
-            (0.0, 1.0, p),
-            (0.0, -1.0, -p),
-            (0.0, 1.0, -p),
-            (p, 0.0, -1.0),
-            (p, 0.0, 1.0),
-            (-p, 0.0, -1.0),
-            (-p, 0.0, 1.0),
-        ]
-        .iter()
-        .map(|&(x, y, z)| DVec3::new(x, y, z).normalize() * 10.0)
-        .collect();
-        let mut t: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..k {
-            let mut mid = std::collections::BTreeMap::new();
-            let mut at = |a: u32, b: u32, v: &mut Vec<DVec3>| -> u32 {
-                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize() * 10.0);
-                    (v.len() - 1) as u32
-                })
-            };
-            let mut next = Vec::new();
-            for [a, b, c] in t {
-                let (ab, bc, ca) = (at(a, b, &mut v), at(b, c, &mut v), at(c, a, &mut v));
-                next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-            }
-            t = next;
+    /// An icosphere of radius 10, `k` times subdivided (faces out): holes' test sphere.
+    fn sphere(k: u32) -> Mesh {
+        let mut m = crate::mesh::holes::tests::icosphere(k);
+        for v in &mut m.vertices {
+            *v *= 10.0;
         }
-        Mesh::new(v, t)
+        m
     }
 
     #[test]
