@@ -525,24 +525,7 @@ impl Planes<'_> {
 mod tests {
     use super::*;
 
-    /// `n` x `n` vertices 64 apart at height `z(i, j)`, two triangles a square.
-    fn grid(n: u32, z: impl Fn(u32, u32) -> f64) -> Mesh {
-        let mut v = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                v.push(DVec3::new(i as f64 * 64.0, j as f64 * 64.0, z(i, j)));
-            }
-        }
-        let mut t = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let k = j * n + i;
-                t.push([k, k + 1, k + n + 1]);
-                t.push([k, k + n + 1, k + n]);
-            }
-        }
-        Mesh::new(v, t)
-    }
+    use crate::solid::polygon::tests::grid;
 
     fn merged(m: &Mesh, tolerance: f64) -> Merged {
         let adj = Adjacency::new(m);

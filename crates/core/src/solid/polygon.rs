@@ -305,7 +305,7 @@ fn corner_count(straight: &[bool]) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// `n` x `n` vertices 64 apart at height `z(i, j)`, two triangles a square.
