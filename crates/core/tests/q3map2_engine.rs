@@ -8,9 +8,13 @@
 //! level must load with the bot spawned. Where a tool cannot run here (exit 3) the test
 //! says so on stderr and skips; a level that cannot pass today is a named known defect.
 //!
-//! Vis and light run only where affordable (see [`FULL_COMPILE_BRUSHES`]); the whole
-//! test is budgeted at about a minute on CI's 2 cores, the figures go to stderr (run
-//! with `--nocapture`) and the full-compile timings are in docs/benchmarks.md.
+//! Two tests: [`small_levels_compile_in_q3map2_and_load_with_the_bot_spawned`] runs in CI
+//! (the [`LEAN`] levels: seconds of CPU each, bsp, vis and light), and
+//! [`every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned`], behind `#[ignore]`,
+//! every corpus level and case folder (minutes; `scripts/q3map2-engine.sh` runs it in a
+//! release build). Vis and light run only where affordable (see [`FULL_COMPILE_BRUSHES`]);
+//! the figures go to stderr (run with `--nocapture`), and the full-compile timings
+//! (`scripts/compare/q3budget.sh`) are in docs/benchmarks.md.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
@@ -61,6 +65,17 @@ const CORPUS: &[&str] = &[
     "surpac/test310text.str",
 ];
 
+/// The levels the CI test compiles and loads: the small corpus levels (under 100 brushes,
+/// a second or two of q3map2 CPU each, bsp, vis and light), one of each reader's shapes.
+const LEAN: &[&str] = &[
+    "jscad_sphere_r12_3dface",
+    "ezdxf_uncommon_mesh_polyface_r2018",
+    "dxfrs_diamond-bin",
+    "ezdxf_cc_dxflib_r12",
+    "ezdxf_minimal_r10_3dface",
+    "ezdxf_leica_disto_s910_r12_points",
+];
+
 /// Levels that cannot pass today, with the reason (found 2026-12-16). When one is
 /// fixed, take it off this list: the test fails until the list is exact.
 /// Seen in the run of 2026-12-16 14:00 UTC, which did not finish all levels: the list
@@ -73,6 +88,12 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
     ("kirra_pitshell_contours_r12", "bspc builds no .aas, so the bot is never added"),
     ("ezdxf_3dface_r2018", "56 brushes across the whole +-65,536 world: q3map2's bsp over 120 s"),
 ];
+
+/// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's
+/// `aas_warnings`); every other level must build it with none.
+/// jscad_sphere: "AAS_SplitFace: tiny back face" and similar from the sphere's slivers.
+const BSPC_WARNINGS: &[(&str, usize)] =
+    &[("jscad_sphere_r12_3dface", 8), ("test310text", 16), ("test310binary", 16)];
 
 /// The sky shader the levels name, as OpenArena's `scripts/oasky.shader` defines it
 /// (the lines q3map2 reads). compile.sh's minimal game folder has only
@@ -96,6 +117,8 @@ struct Outcome {
     brushes: usize,
     compile: BTreeMap<String, String>,
     compile_rc: i32,
+    /// CPU seconds of the whole compile (every stage, every thread).
+    compile_cpu: Option<f64>,
     load: BTreeMap<String, String>,
     load_rc: i32,
     /// Why it fails, if it does.
@@ -153,6 +176,30 @@ fn run_tool(cmd: &mut Command) -> (i32, String) {
     (out.status.code().unwrap_or(-1), line)
 }
 
+/// Like [`run_tool`] for a script, with the CPU seconds (user + system) of everything it
+/// ran, from bash's `times`: the figure that holds on a shared machine.
+fn run_script(script: &Path, args: &[&std::ffi::OsStr], env: &[(&str, &str)]) -> (i32, String, Option<f64>) {
+    let mut c = Command::new("bash");
+    c.arg("-c").arg(r#""$0" "$@"; rc=$?; times >&2; exit $rc"#).arg(script).args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let out = c.output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let line = text.lines().last().unwrap_or("").to_string();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    // `times`: the shell's user and system time, then its children's ("0m1.250s 0m0.031s").
+    let secs = |t: &str| {
+        let (m, s) = t.strip_suffix('s')?.split_once('m')?;
+        Some(m.parse::<f64>().ok()? * 60.0 + s.parse::<f64>().ok()?)
+    };
+    let cpu = err.lines().last().and_then(|l| {
+        let mut it = l.split_whitespace();
+        Some(secs(it.next()?)? + secs(it.next()?)?)
+    });
+    (out.status.code().unwrap_or(-1), line, cpu)
+}
+
 fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) -> Outcome {
     let mut o = Outcome::default();
     let products = match convert(&job.inputs, &job.opts, &mut quarry_core::NoProgress) {
@@ -171,12 +218,15 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
             Some(format!("{} brushes: not compiled, over the test's budget of {MAX_BRUSHES}", o.brushes));
         return o;
     }
-    let mut c = Command::new(tools.join("compile.sh"));
-    c.arg(&map).env("Q3_TIMEOUT", "120");
+    let mut args = vec![map.as_os_str()];
     if o.brushes <= FULL_COMPILE_BRUSHES || std::env::var_os("QUARRY_Q3_FULL").is_some() {
-        c.args(["--vis", "--light"]);
+        args.extend([std::ffi::OsStr::new("--vis"), std::ffi::OsStr::new("--light")]);
     }
-    let (rc, line) = run_tool(&mut c);
+    // A stage's limit in wall seconds (compile.sh's Q3_TIMEOUT; scripts/q3map2-engine.sh
+    // raises it, since a loaded machine stretches wall time many-fold).
+    let limit = std::env::var("Q3_TIMEOUT").unwrap_or_else(|_| "120".into());
+    let (rc, line, cpu) = run_script(&tools.join("compile.sh"), &args, &[("Q3_TIMEOUT", &limit)]);
+    o.compile_cpu = cpu;
     o.compile_rc = rc;
     o.compile = figures(&line);
     if rc != 0 {
@@ -189,7 +239,7 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
         return o;
     }
     let Some(engine) = engine else { return o };
-    let (rc, line) = run_tool(Command::new(engine.join("load.sh")).arg(map.with_extension("bsp")).arg("5"));
+    let (rc, line) = run_tool(Command::new(engine.join("load.sh")).arg(map.with_extension("bsp")).arg("10"));
     o.load_rc = rc;
     o.load = figures(&line);
     if rc == 3 {
@@ -197,10 +247,19 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
     }
     if rc != 0 {
         o.failure = Some(format!("engine (exit {rc}): {line}"));
+    } else if o.load.get("aas").map(String::as_str) != Some("built") {
+        o.failure = Some(format!("bspc built no bot navigation (.aas): {line}"));
     } else if o.load.get("bot").map(String::as_str) != Some("spawned") {
         o.failure = Some(format!("the bot did not spawn: {line}"));
     } else if o.load.get("oa_missing_shaders").map(String::as_str) != Some("0") {
         o.failure = Some(format!("OpenArena lacks a shader the level uses: {line}"));
+    } else {
+        let want = BSPC_WARNINGS.iter().find(|(n, _)| *n == job.name).map_or(0, |(_, w)| *w);
+        let got: usize = o.load.get("aas_warnings").and_then(|v| v.parse().ok()).unwrap_or(0);
+        if got != want {
+            o.failure =
+                Some(format!("bspc printed {got} warnings building the .aas, {want} expected: {line}"));
+        }
     }
     o
 }
@@ -251,9 +310,24 @@ fn corpus_jobs() -> Option<Vec<Job>> {
 }
 
 #[test]
-#[ignore = "minutes on a loaded machine and its known-defect list is not yet exact: cargo test -p quarry-core --test q3map2_engine -- --ignored --nocapture"]
+fn small_levels_compile_in_q3map2_and_load_with_the_bot_spawned() {
+    compile_levels(Some(LEAN));
+}
+
+#[test]
+#[ignore = "minutes on 2 cores: scripts/q3map2-engine.sh (cargo test --release -p quarry-core --test q3map2_engine -- --ignored --nocapture)"]
 fn every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned() {
-    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("q3map2_engine");
+    compile_levels(None);
+}
+
+/// Compiles and loads the levels (`only` those named, else all) and checks the outcomes
+/// against [`KNOWN_DEFECTS`] and [`BSPC_WARNINGS`].
+fn compile_levels(only: Option<&[&str]>) {
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join(if only.is_some() {
+        "q3map2_lean"
+    } else {
+        "q3map2_engine"
+    });
     let _ = std::fs::remove_dir_all(&scratch);
     std::fs::create_dir_all(&scratch).unwrap();
     let Some(tools) = compile_tools(&scratch) else { return };
@@ -268,10 +342,18 @@ fn every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned() {
     if engine.is_none() {
         eprintln!("the engine is absent ({}): levels are compiled, not loaded", engine_dir.display());
     }
-    let mut jobs = case_jobs();
+    let mut jobs = if only.is_some() { Vec::new() } else { case_jobs() };
     match corpus_jobs() {
         Some(j) => jobs.extend(j),
+        None if only.is_some() => {
+            eprintln!("skipped: ../shared/data is absent");
+            return;
+        }
         None => eprintln!("../shared/data is absent: only the case folders are compiled"),
+    }
+    if let Some(names) = only {
+        jobs.retain(|j| names.contains(&j.name.as_str()));
+        assert_eq!(jobs.len(), names.len(), "a LEAN level is not in CORPUS");
     }
     let levels = scratch.join("levels");
     std::fs::create_dir_all(&levels).unwrap();
@@ -301,20 +383,21 @@ fn every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned() {
     }
     let get = |m: &BTreeMap<String, String>, k: &str| m.get(k).cloned().unwrap_or_else(|| "-".into());
     eprintln!(
-        "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
-        "level", "brushes", "clusters", "bsp_s", "vis_s", "light_s", "leaked", "bot", "bspc_w"
+        "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
+        "level", "brushes", "clusters", "bsp_s", "vis_s", "light_s", "cpu_s", "leaked", "bot", "bspc_w"
     );
     let mut failed = Vec::new();
     for (i, o) in &outcomes {
         let name = &jobs[*i].name;
         eprintln!(
-            "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
+            "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
             name,
             o.brushes,
             get(&o.compile, "clusters"),
             get(&o.compile, "bsp_s"),
             get(&o.compile, "vis_s"),
             get(&o.compile, "light_s"),
+            o.compile_cpu.map_or("-".into(), |c| format!("{c:.2}")),
             get(&o.compile, "leaked"),
             get(&o.load, "bot"),
             get(&o.load, "aas_warnings"),
@@ -324,10 +407,13 @@ fn every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned() {
             failed.push(name.as_str());
         }
     }
-    let known: Vec<&str> = KNOWN_DEFECTS.iter().map(|(n, _)| *n).collect();
-    for (n, why) in KNOWN_DEFECTS {
+    let ran: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
+    let mut known: Vec<&str> = KNOWN_DEFECTS.iter().map(|(n, _)| *n).filter(|n| ran.contains(n)).collect();
+    for (n, why) in KNOWN_DEFECTS.iter().filter(|(n, _)| known.contains(n)) {
         eprintln!("known defect: {n}: {why}");
     }
+    failed.sort_unstable();
+    known.sort_unstable();
     assert_eq!(failed, known, "levels that fail to compile or to load (see above)");
     assert!(outcomes.len() >= 2, "no level was compiled");
     if engine.is_some() {
