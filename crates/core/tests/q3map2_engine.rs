@@ -76,17 +76,30 @@ const LEAN: &[&str] = &[
     "ezdxf_leica_disto_s910_r12_points",
 ];
 
-/// Levels that cannot pass today, with the reason (found 2026-12-16). When one is
-/// fixed, take it off this list: the test fails until the list is exact.
-/// Seen in the run of 2026-12-16 14:00 UTC, which did not finish all levels: the list
-/// is not yet exact (see docs/benchmarks.md).
+/// Levels that cannot pass today, with the reason. When one is fixed, take it off this
+/// list: the test fails until the list is exact. From the full run of 2026-12-16
+/// 15:58-16:27 UTC (1,705 s at load average 15-20 on 2 cores, so the wall-clock limits
+/// decided several: bspc's 300 s, a q3map2 stage's 120 s, the engine's seconds; see
+/// docs/benchmarks.md). The small levels that failed then only by the engine's 5 s are in
+/// [`LEAN`] now (10 s) and pass; the list below is what that run gave for the rest and
+/// is not proven exact on a quiet machine.
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
-    ("case-demo-pit-40", "bspc builds no .aas, so the bot is never added"),
-    ("case-demo-pit-40-extrude-scaled", "bspc builds no .aas, so the bot is never added"),
-    ("kirra_pitshell_3dface_r2000", "bspc builds no .aas, so the bot is never added"),
-    ("kirra_pitshell_cloudcompare", "bspc builds no .aas, so the bot is never added"),
-    ("kirra_pitshell_contours_r12", "bspc builds no .aas, so the bot is never added"),
-    ("ezdxf_3dface_r2018", "56 brushes across the whole +-65,536 world: q3map2's bsp over 120 s"),
+    ("case-demo-pit-40", "bspc builds no .aas within its limit (the pit shell's takes 145 s of CPU)"),
+    ("case-demo-pit-40-extrude-scaled", "bspc builds no .aas within its limit"),
+    ("kirra_pitshell_3dface_r2000", "bspc builds no .aas within its limit: 145 s of CPU, 17,174 areas when let run"),
+    ("kirra_pitshell_cloudcompare", "bspc builds no .aas within its limit"),
+    ("kirra_pitshell_contours_r12", "bspc builds no .aas within its limit"),
+    ("jscad_pyramid-base_polygonmesh_r2000", "the engine did not finish loading in 5 s at load 20 (not re-run at 10 s)"),
+    ("kirra_holes_3dpolyline_r12_duphandles", "bspc builds no .aas within its limit"),
+    ("trimesh_busted", "bspc builds no .aas within its limit"),
+    ("pdal_1.2-with-color", "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them)"),
+    ("pdal_4_6_crop", "31,062 brushes: over the test's budget of 5,000 (q3map2's bsp over 120 s)"),
+    ("pdal_autzen_bmx_2010_pf7", "bspc builds no .aas within its limit"),
+    ("pdal_gdal_grid_terrain", "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them)"),
+    ("pdal_simple", "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them)"),
+    ("pdal_test1_4_pf6", "bspc builds no .aas within its limit"),
+    ("mka_pd_stg4_202406_v1", "light over the stage limit (15,236 sky area lights before solid/compile.rs counted them)"),
+    ("test310binary", "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it"),
 ];
 
 /// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's

@@ -15,6 +15,15 @@
 //! - `gridsize` (light.cpp `SetupGrid`): the light grid (64 64 128 by default, capped at
 //!   1,048,576 points) that lights players and items; every point is traced to every
 //!   light. Here the default is doubled until the level holds at most [`GRID_POINTS`].
+//! - The sky's area lights (light_bounce.cpp `RadCreateDiffuseLights`): a sky shader with
+//!   `q3map_surfacelight` (every sky OpenArena and Quake III ship has one) becomes one area
+//!   light per 999 x 999 units of sky (`defaultLightSubdivide`, a constant, no key moves
+//!   it), and every luxel and grid point is traced to every light. The sky over a level
+//!   130,000 units across made 99,152 lights and `-light -fast` ran for minutes; a 16,000
+//!   unit pit has about 1,500. So over an open level (a sky hull) the grid and the
+//!   lightmap scale also keep grid points x lights under [`GRID_TRACES`] and luxels x
+//!   lights under [`LUXEL_TRACES`] (the pit shell's figures: `-light -fast` in about 5 s
+//!   of CPU).
 
 use crate::geom::Aabb;
 
@@ -30,18 +39,36 @@ pub const SAMPLE_SIZE: f64 = 16.0;
 pub const GRID_POINTS: f64 = 65_536.0;
 /// q3map2's default light grid cell.
 pub const DEFAULT_GRID: [f64; 3] = [64.0, 64.0, 128.0];
+/// q3map2's area-light subdivision (units), `defaultLightSubdivide`.
+pub const LIGHT_SUBDIVIDE: f64 = 999.0;
+/// Sky area lights per 999 x 999 units of sky: measured 1.3-4.3 on the corpus levels (the
+/// sky faces are cut into triangles and at structural splits before they are subdivided).
+pub const LIGHTS_PER_CELL: f64 = 3.0;
+/// Light-grid points times lights, at most.
+pub const GRID_TRACES: f64 = 5.0e7;
+/// Luxels times lights, at most.
+pub const LUXEL_TRACES: f64 = 2.0e8;
+
+/// The sky's area lights over a sky hull of `size` (map units): its top and four walls.
+pub fn sky_lights(size: crate::geom::DVec3) -> f64 {
+    let sky = size.x * size.y + 2.0 * (size.x + size.y) * size.z;
+    (LIGHTS_PER_CELL * sky / (LIGHT_SUBDIVIDE * LIGHT_SUBDIVIDE)).ceil()
+}
 
 /// The keys for a level of `bounds` (map units) whose lit (drawn) surface has `area`
-/// square map units, in the order written.
-pub fn compile_keys(bounds: &Aabb, area: f64) -> Vec<(String, String)> {
+/// square map units, in the order written; `sky`: the hull's inside is sky (an open level).
+pub fn compile_keys(bounds: &Aabb, area: f64, sky: bool) -> Vec<(String, String)> {
     let size = bounds.size();
     let longest = size.max_element().max(1.0);
     let block = pow2_at_least((longest / BLOCKS_ALONG).max(DEFAULT_BLOCK));
+    let lights = if sky { sky_lights(size).max(1.0) } else { 1.0 };
     let luxels = area / (SAMPLE_SIZE * SAMPLE_SIZE);
-    let scale = pow2_at_least((luxels / LUXELS).sqrt().max(1.0));
+    let max_luxels = LUXELS.min(LUXEL_TRACES / lights);
+    let scale = pow2_at_least((luxels / max_luxels).sqrt().max(1.0));
     let points = |k: f64| (0..3).map(|i| (size[i] / (DEFAULT_GRID[i] * k)).floor() + 1.0).product::<f64>();
+    let max_points = GRID_POINTS.min(GRID_TRACES / lights);
     let mut k = 1.0;
-    while points(k) > GRID_POINTS && k < 1024.0 {
+    while points(k) > max_points && k < 1024.0 {
         k *= 2.0;
     }
     let grid = DEFAULT_GRID.map(|g| format!("{}", g * k));
@@ -68,7 +95,7 @@ mod tests {
 
     fn keys(size: [f64; 3], area: f64) -> Vec<(String, String)> {
         let b = Aabb { min: DVec3::ZERO, max: DVec3::from_array(size) };
-        compile_keys(&b, area)
+        compile_keys(&b, area, false)
     }
 
     fn key<'a>(k: &'a [(String, String)], name: &str) -> &'a str {
@@ -92,5 +119,37 @@ mod tests {
         assert_eq!(key(&k, "_lightmapscale"), "4");
         // 485 x 251 x 24 points at 64 64 128; 4x coarser: 122 x 63 x 6 = 46,116.
         assert_eq!(key(&k, "gridsize"), "256 256 512");
+    }
+
+    #[test]
+    fn a_sky_over_the_whole_world_coarsens_grid_and_lightmaps_by_its_lights() {
+        // ezdxf_3dface_r2018: 130,101 x 113,618 x 16,368 units under sky; q3map2 made
+        // 99,152 area lights of it and `-light -fast` ran past 120 s.
+        let size = DVec3::new(130_101.0, 113_618.0, 16_368.0);
+        assert_eq!(sky_lights(size), 68_418.0);
+        let b = Aabb { min: DVec3::ZERO, max: size };
+        let area = 2.0e9;
+        let k = compile_keys(&b, area, true);
+        // Grid: at most 5e7 / 68,418 = 730 points: 1,792 at 64x the default cell,
+        // 224 at 128x.
+        assert_eq!(key(&k, "gridsize"), "8192 8192 16384");
+        // Luxels: 2e9 / 256 = 7.8 M; at most 2e8 / 68,418 = 2,923: scale >= 51.7 -> 64.
+        assert_eq!(key(&k, "_lightmapscale"), "64");
+        // Without a sky (caulk hull) only the plain budgets apply.
+        let k = compile_keys(&b, area, false);
+        assert_eq!(key(&k, "_lightmapscale"), "8");
+    }
+
+    #[test]
+    fn the_pit_shell_keeps_its_figures_under_its_sky() {
+        // kirra_pitshell_3dface_r2000: 15,636 x 19,197 x 4,068 units; 1,496 lights measured.
+        let size = DVec3::new(15_636.0, 19_197.0, 4_068.0);
+        assert_eq!(sky_lights(size), 1_755.0);
+        let b = Aabb { min: DVec3::ZERO, max: size };
+        let k = compile_keys(&b, 1.2e8, true);
+        // 468,750 luxels at the default; at most 2e8 / 1,755 = 113,960: scale 2.03 -> 4.
+        assert_eq!(key(&k, "_lightmapscale"), "4");
+        // At most 5e7 / 1,755 = 28,490 points: 37,200 at 256 256 512, 4,712 at 512.
+        assert_eq!(key(&k, "gridsize"), "512 512 1024");
     }
 }

@@ -432,7 +432,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
-    worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area()));
+    worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), intrude));
     let limits = border::limits(&mesh, &adj, intrude, level_bounds.min.z, depth + HULL_THICKNESS);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
     if !problems.is_empty() {
