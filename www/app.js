@@ -289,6 +289,8 @@ function clearResults() {
   $('torque-status').hidden = true;
   $('extras-status').hidden = true;
   $('timings').hidden = true;
+  $('geometry').hidden = true;
+  $('geometry-body').replaceChildren();
   $('figures').replaceChildren();
   showWarnings([]);
   $('results').hidden = true;
@@ -360,6 +362,7 @@ function showResult(msg, opts) {
   state.files.showRead(s.inputs);
   showStageTimes(t);
   showTimings(s, t);
+  showGeometry(result.geometry ?? []);
   $('results').hidden = false;
   $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
   document.body.dataset.state = 'done';
@@ -449,6 +452,19 @@ function showTimings(s, t) {
     );
   }
   $('timings').hidden = false;
+}
+
+/** The survey surface's geometry report: a heading row per section, then its rows. */
+function showGeometry(sections) {
+  const body = $('geometry-body');
+  body.replaceChildren();
+  for (const { title, rows } of sections) {
+    body.append(el('tr', { class: 'section' }, el('th', { scope: 'rowgroup', colspan: '2' }, title)));
+    for (const [name, value] of rows) {
+      body.append(el('tr', { dataset: { row: name } }, el('th', { scope: 'row' }, name), el('td', { class: 'num' }, value)));
+    }
+  }
+  $('geometry').hidden = sections.length === 0;
 }
 
 /** A browser notification when a long conversion finishes (the thesis's --notify). */

@@ -119,6 +119,12 @@ test('?demo=pit converts the demo on load', TIMEOUT, async (t) => {
     assert.ok(merged > 0 && merged <= simplified, `merged into ${merged}`);
     const brushes = Number(await page.locator('#fig-brushes').getAttribute('data-value'));
     assert.ok(brushes > merged && 3 * brushes < faces, `${brushes} brushes for ${faces} faces`);
+    // The geometry report measures the open survey surface: no volume.
+    const cell = async (name) => page.locator(`#geometry tr[data-row="${name}"] td`).innerText();
+    assert.equal(await cell('Closed'), 'no');
+    assert.equal(await cell('Volume'), 'N/A');
+    assert.equal(await cell('Faces'), String(faces));
+    assert.equal(await cell('Reconstructed'), 'terrain');
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'pit');
     // The settings the link named stay in it (even at their defaults); the others are
@@ -284,6 +290,16 @@ test('Demo mine reconstructs the generated mine as a closed surface and writes i
     const exact = Number(/volume ([0-9.]+) m3/.exec(header)?.[1]);
     t.diagnostic(`exact volume ${exact} m³ (${header})`);
     assert.ok(Math.abs(volume / exact - 1) < 0.03, `volume ${volume} m³ within 3% of the solid's ${exact} m³`);
+    // The geometry report beside the figures: the survey surface, closed, its volume.
+    assert.ok(await page.locator('#geometry').isVisible(), 'the geometry report is shown');
+    const cell = async (name) => page.locator(`#geometry tr[data-row="${name}"] td`).innerText();
+    assert.equal(await cell('Closed'), 'yes');
+    assert.equal(await cell('Non-manifold edges'), '0');
+    assert.equal(await cell('Faces'), String(stats.faces), 'the survey surface, before simplification');
+    const reported = Number(await cell('Volume'));
+    t.diagnostic(`geometry report: volume ${reported} m³`);
+    assert.ok(Math.abs(reported / exact - 1) < 0.03, `reported volume ${reported} m³ within 3% of ${exact} m³`);
+    assert.match(await page.locator('#geometry caption').innerText(), /Geometry of the survey surface/);
     const url = new URL(page.url());
     assert.equal(url.searchParams.get('demo'), 'mine', 'the link reproduces the demo');
     const map = await download(page, '#download-map');

@@ -1,5 +1,6 @@
 //! The whole path in one call: input files -> Quake III map (+ Torque package).
 
+use crate::analyse::{self, Measures};
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
@@ -287,6 +288,10 @@ pub struct Stats {
     pub inputs: Vec<InputStats>,
     /// What mesh repair found and changed.
     pub repair: RepairReport,
+    /// The measures of the survey surface as repaired, before simplification (what
+    /// `quarry geometryinfo` reports: area, closure, the volume of a closed surface;
+    /// file units, the box's corners in the survey's frame).
+    pub geometry: Measures,
 }
 
 /// What the surface's simplification did ([`mesh::simplify`]; file units).
@@ -795,6 +800,16 @@ pub fn simplify_surface(
     (simple, Some(stats))
 }
 
+/// The measures of `surface` (relative to `origin`), its box's corners in the survey's
+/// frame.
+pub fn survey_measures(surface: &Mesh, origin: DVec3) -> Measures {
+    let mut m = analyse::measure(surface);
+    let shift = |p: [f64; 3]| (DVec3::from_array(p) + origin).to_array();
+    m.min = shift(m.min);
+    m.max = shift(m.max);
+    m
+}
+
 /// `tolerance` resolved on the survey surface (median edge `median_edge`) and shared by
 /// the two reductions, half each: (simplification's, merging's).
 pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, Tolerance) {
@@ -841,6 +856,7 @@ pub fn convert(
     // A relative offset is the survey surface's mean edge, before simplification
     // lengthens the edges: the brush depth does not depend on the tolerance.
     let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
+    let geometry = survey_measures(&surface, cloud.origin);
     // The two reductions share the tolerance, half each, so the visible surface stays
     // within the whole of it: simplification keeps every survey point within half of
     // it of the simplified triangles, and merging keeps their corners within the other
@@ -943,6 +959,7 @@ pub fn convert(
         leak_cells,
         inputs: input_stats,
         repair,
+        geometry,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }

@@ -1,6 +1,7 @@
 //! The page's downloads besides the map: the conversion report (text in the thesis's
 //! style, and JSON) and one .zip of everything. Pure Rust: tested natively.
 
+use quarry_core::analyse::GeometryReport;
 use quarry_core::pipeline::Stats;
 use quarry_core::survey::Warning;
 use serde::Serialize;
@@ -88,6 +89,32 @@ impl Report<'_> {
     pub fn json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
+}
+
+/// The geometry report of a conversion's survey surface, as `quarry geometryinfo` words
+/// it: the statistics block, the surface's closure, and what repair changed when it did.
+pub fn geometry(files: &[String], stats: &Stats) -> GeometryReport {
+    GeometryReport {
+        input: files.join(", "),
+        reconstructed: stats.method.as_ref().map(|m| m.method.to_string()),
+        measures: stats.geometry.clone(),
+        repair: stats.repair.changed().then(|| stats.repair.clone()),
+    }
+}
+
+/// A geometry report's sections for the page's table: `[{title, rows: [[name,
+/// value]]}]`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table {
+    /// The section's heading.
+    pub title: String,
+    /// Its rows, (name, value).
+    pub rows: Vec<(String, String)>,
+}
+
+/// The page's tables of a geometry report.
+pub fn tables(report: &GeometryReport) -> Vec<Table> {
+    report.sections().into_iter().map(|s| Table { title: s.title, rows: s.rows }).collect()
 }
 
 /// One .zip of `(name, bytes)` entries, in the order given; the same bytes for the
@@ -193,6 +220,58 @@ mod tests {
         assert_eq!(json["times"][1], serde_json::json!(["solid", 10.0]));
         assert_eq!(json["warnings"][0]["line"], 7);
         assert_eq!(json["options"]["offset"], "@0.1");
+    }
+
+    fn row<'a>(tables: &'a [Table], name: &str) -> &'a str {
+        tables.iter().flat_map(|t| &t.rows).find(|r| r.0 == name).map_or("", |r| r.1.as_str())
+    }
+
+    #[test]
+    fn the_geometry_table_measures_the_survey_surface() {
+        use quarry_core::pipeline::{ConvertOptions, Input, convert};
+        // A closed 10 m cube of its own faces: area 600, volume 1000.
+        let mut obj = String::new();
+        for z in [0, 10] {
+            for (x, y) in [(0, 0), (10, 0), (10, 10), (0, 10)] {
+                obj.push_str(&format!("v {x} {y} {z}\n"));
+            }
+        }
+        for f in [
+            "1 3 2", "1 4 3", "5 6 7", "5 7 8", "1 2 6", "1 6 5", "2 3 7", "2 7 6", "3 4 8", "3 8 7",
+            "4 1 5", "4 5 8",
+        ] {
+            obj.push_str(&format!("f {f}\n"));
+        }
+        let files = vec!["cube.obj".to_string()];
+        let cube = Input::new("cube.obj", obj.into_bytes());
+        let out =
+            convert(&[cube], &ConvertOptions::default(), &mut quarry_core::NoProgress).expect("converts");
+        let t = tables(&geometry(&files, &out.stats));
+        assert_eq!(t[0].title, "Statistics of cube.obj");
+        assert_eq!(row(&t, "Faces"), "12");
+        assert_eq!(row(&t, "Points"), "8");
+        assert_eq!(row(&t, "Surface Area"), "600.0");
+        assert_eq!(row(&t, "Volume"), "1000.0");
+        assert_eq!(row(&t, "Closed"), "yes");
+        assert_eq!(row(&t, "Dimensions"), "(10.0, 10.0, 10.0)");
+        assert_eq!(row(&t, "Lowest corner"), "(0, 0, 0)", "in the survey's frame, not the map's");
+        assert_eq!(row(&t, "Reconstructed"), "", "its own faces were kept");
+
+        // Points of an open pit: reconstructed, open, no volume.
+        let pit = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 12, ..Default::default() });
+        let out =
+            convert(&[Input::new("pit.xyz", pit)], &ConvertOptions::default(), &mut quarry_core::NoProgress)
+                .expect("converts");
+        let t = tables(&geometry(&["pit.xyz".to_string()], &out.stats));
+        assert_eq!(
+            row(&t, "Faces"),
+            out.stats.faces.to_string(),
+            "the survey surface's, before simplification"
+        );
+        assert_eq!(row(&t, "Volume"), "N/A");
+        assert_eq!(row(&t, "Closed"), "no");
+        assert!(row(&t, "Reconstructed").contains("terrain"), "{t:?}");
+        assert!(geometry(&["pit.xyz".to_string()], &out.stats).text().contains("Statistics of pit.xyz"));
     }
 
     #[test]

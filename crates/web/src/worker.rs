@@ -180,7 +180,8 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsValue> {
 /// `memory_limit`: by default what is left of the wasm 4 GiB); `on_progress(stage,
 /// fraction)` is called as stages advance, through each file while it is read.
 ///
-/// Returns `{map, torque, stats, warnings, surface: {positions, indices}, points,
+/// Returns `{map, torque, stats, warnings, geometry: [{title, rows: [[name, value]]}]
+/// (the survey surface's report, as `quarry geometryinfo` gives it), surface: {positions, indices}, points,
 /// times: {read, cloud, reconstruct, repair, solid, write, total} (ms), threads}`.
 ///
 /// # Errors
@@ -215,6 +216,8 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&out, "torque", &torque)?;
     set(&out, "stats", &to_js(&products.stats)?)?;
     set(&out, "warnings", &to_js(&products.warnings)?)?;
+    let files: Vec<String> = inputs.iter().map(|i| i.name.clone()).collect();
+    set(&out, "geometry", &to_js(&report::tables(&report::geometry(&files, &products.stats)))?)?;
 
     let surface = Object::new();
     let positions = positions_f32(&products.surface.vertices);
@@ -243,7 +246,7 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
         points: products.points,
         stats: products.stats,
         warnings: products.warnings,
-        files: inputs.iter().map(|i| i.name.clone()).collect(),
+        files,
         options: serde_json::to_value(&opts).unwrap_or_default(),
         times: stage_times,
         total_ms: end - start,
@@ -310,7 +313,9 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
             threads: thread_count(),
             warnings: &l.warnings,
         };
-        let (text, json) = (r.text(), r.json());
+        let (mut text, json) = (r.text(), r.json());
+        text.push('\n');
+        text.push_str(&report::geometry(&l.files, &l.stats).text());
         let mut entries: Vec<(String, &[u8])> = vec![(format!("{name}.map"), &l.map)];
         if let Some(t) = &l.torque {
             entries.push((format!("{name}-torque.zip"), t));

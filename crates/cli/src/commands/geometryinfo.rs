@@ -9,11 +9,11 @@ use crate::files::Output;
 use crate::status::Status;
 use anyhow::{Context, Result};
 use clap::Args;
-use quarry_core::analyse::{self, GeometryReport};
+use quarry_core::analyse::GeometryReport;
 use quarry_core::cloud::{self, CombineOptions};
 use quarry_core::pipeline::{self, ConvertOptions, MeshSource, Surfaced};
 use quarry_core::solid::SideChoice;
-use quarry_core::{DVec3, Mesh, Stage, mesh};
+use quarry_core::{Mesh, Stage, mesh};
 use std::path::PathBuf;
 
 /// Measure a surface: points, faces, dimensions, area and (closed) volume.
@@ -101,10 +101,7 @@ impl GeometryInfo {
             }
             (mesh, cloud.origin)
         };
-        report.measures = analyse::measure(&surface);
-        let shift = |p: [f64; 3]| (DVec3::from_array(p) + origin).to_array();
-        report.measures.min = shift(report.measures.min);
-        report.measures.max = shift(report.measures.max);
+        report.measures = pipeline::survey_measures(&surface, origin);
         if report.measures.inward {
             status.warn(format_args!(
                 "{name} is closed but its normals point inward (its volume is given as a size); --repair orients it"
