@@ -285,7 +285,7 @@ function clearResults() {
   state.urls = [];
   download('download-map', null);
   download('download-torque', null);
-  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json']) download(id, null);
+  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json', 'download-lin']) download(id, null);
   $('torque-status').hidden = true;
   $('extras-status').hidden = true;
   $('timings').hidden = true;
@@ -364,11 +364,25 @@ function showResult(msg, opts) {
   showTimings(s, t);
   showGeometry(result.geometry ?? []);
   $('results').hidden = false;
-  $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
-  document.body.dataset.state = 'done';
+  const leak = result.leak;
+  figure(dl, 'leak', 'Leak', leak ? `leaks (${fmtInt(leak.path.length / 3)} points to the player start, in red in the view)` : s.leak_cells ? 'none: sealed' : 'not searched', leak ? 'yes' : 'no');
+  if (leak) {
+    // A leaking level is written, to look at, but never reported as fine.
+    download('download-lin', leak.lin, `${opts.name}.lin`, 'text/plain', 'Leak path');
+    showError('The level leaks: a player could fall out of it.', leak.message,
+      leak.holes > 0
+        ? 'Close the holes in the survey, or set Fill holes to auto or all under Settings, then press Convert again. ' +
+          'Load the leak path (.lin) in Radiant as its pointfile to see where it gets out.'
+        : 'Load the leak path (.lin) in Radiant as its pointfile to see where it gets out; the path is drawn in red in the view.');
+    $('status').textContent = `Written, but the level leaks: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
+    document.body.dataset.state = 'leaked';
+  } else {
+    $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
+    document.body.dataset.state = 'done';
+  }
 
   $('empty').hidden = true;
-  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points };
+  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points, path: leak?.path };
   showScene();
 }
 
@@ -741,6 +755,7 @@ function showScene() {
   try {
     v.set_mesh(scene.positions, scene.indices);
     v.set_points(scene.points);
+    v.set_path(scene.path ?? new Float32Array(0));
   } catch (e) {
     console.error('viewer', e);
   }

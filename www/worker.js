@@ -58,7 +58,7 @@ const ready = load().catch((e) => {
 });
 
 function buffersOf(result) {
-  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points];
+  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points, result.leak?.path, result.leak?.lin];
   return list.filter((a) => a && a.buffer instanceof ArrayBuffer).map((a) => a.buffer);
 }
 

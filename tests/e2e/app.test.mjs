@@ -311,3 +311,65 @@ test('Demo mine reconstructs the generated mine as a closed surface and writes i
     await b.close();
   }
 });
+
+/** A 40 x 30 x 20 m box of its own faces with its -x wall left out: one hole of 4 edges. */
+function holedBox() {
+  const v = [[0, 0, 0], [40, 0, 0], [40, 30, 0], [0, 30, 0], [0, 0, 20], [40, 0, 20], [40, 30, 20], [0, 30, 20]];
+  const f = ['1 3 2', '1 4 3', '5 6 7', '5 7 8', '1 2 6', '1 6 5', '2 3 7', '2 7 6', '3 4 8', '3 8 7'];
+  const text = v.map((p) => `v ${p.join(' ')}\n`).join('') + f.map((x) => `f ${x}\n`).join('');
+  return { name: 'holed-box.obj', mimeType: 'text/plain', buffer: Buffer.from(text) };
+}
+
+test('a level that leaks is not called done: the page names the hole, draws the path and offers the .lin', TIMEOUT, async (t) => {
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${isolated.url}/?backend=webgl2&side=extrude&holes=off&name=box`);
+    await pageReady(page);
+    await page.setInputFiles('#files', holedBox());
+    await page.waitForSelector('body[data-state=leaked], body[data-state=done], body[data-state=error]', { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.state), 'leaked', await page.locator('#errors').innerText());
+    const error = await page.locator('#errors').innerText();
+    t.diagnostic(error);
+    assert.match(error, /The level leaks/);
+    assert.match(error, /box\.map leaks: the flood from the player start at \(.+\) reached the outside of the level at \(.+\) in \d+ steps/);
+    assert.match(error, /the largest 4 edges round \(0\.0 15\.0 10\.0\)/, 'the hole, in the survey\'s units');
+    assert.match(error, /Fill holes/, 'the fix in the page\'s words');
+    assert.doesNotMatch(error, /--/, 'no CLI flags in the page');
+    assert.match(await page.locator('#status').innerText(), /^Written, but the level leaks/);
+    assert.equal(await page.locator('#fig-leak').getAttribute('data-value'), 'yes');
+    const lin = await download(page, '#download-lin');
+    assert.equal(lin.name, 'box.lin');
+    const lines = lin.bytes.toString('utf8').trim().split('\n');
+    assert.ok(lines.length >= 3 && lines.every((l) => /^-?\d+\.\d{6} -?\d+\.\d{6} -?\d+\.\d{6}$/.test(l)), lines.join('\n'));
+    // The path is drawn in pure red over the surface.
+    const red = await page.evaluate(async () => {
+      const px = await window.quarry.viewer.read_pixels();
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4) if (px[i] > 200 && px[i + 1] < 40 && px[i + 2] < 40) n += 1;
+      return n;
+    });
+    t.diagnostic(`leak path: ${lines.length} points, ${red} red pixels`);
+    await page.waitForFunction(() => document.body.dataset.extras === document.body.dataset.run, null, { timeout: 60_000 });
+    const all = (await download(page, '#download-all')).bytes;
+    assert.ok(all.includes(Buffer.from('box.lin')), 'the zip of everything holds the .lin');
+    assert.ok(red > 20, `the leak path is drawn (${red} red pixels)`);
+
+    // With the holes filled (the default for an extruded surface) it is sealed.
+    await page.goto(`${isolated.url}/?backend=webgl2&side=extrude&name=box`);
+    await pageReady(page);
+    await page.setInputFiles('#files', holedBox());
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.locator('#fig-leak').getAttribute('data-value'), 'no');
+    assert.ok(await page.locator('#download-lin').isHidden(), 'no leak path to download');
+    const pixels = await page.evaluate(async () => {
+      const px = await window.quarry.viewer.read_pixels();
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4) if (px[i] > 200 && px[i + 1] < 40 && px[i + 2] < 40) n += 1;
+      return n;
+    });
+    assert.equal(pixels, 0, 'no path drawn for a sealed level');
+  } finally {
+    await b.close();
+  }
+});

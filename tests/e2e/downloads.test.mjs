@@ -100,9 +100,15 @@ test('surface, points, report and a zip of everything download; the table and a 
     assert.match(text, /^Read 1600 points and 0 faces$/m);
     assert.ok(text.includes(`${brushes} brushes: `), text);
     assert.match(text, /Torque package of \d+ pieces/);
+    // The geometry report of the survey surface follows (geometryinfo's sections).
+    assert.match(text, /^Statistics of demo-pit\.xyz$/m);
+    assert.match(text, new RegExp(`^Faces +${faces}$`, 'm'));
+    assert.match(text, /^Volume +N\/A$/m);
     const json = JSON.parse((await download(page, '#download-report-json')).bytes.toString('utf8'));
     assert.equal(json.stats.brushes, brushes);
     assert.equal(json.stats.points, points);
+    assert.equal(json.stats.geometry.faces, faces);
+    assert.equal(json.stats.geometry.closed, false);
     assert.deepEqual(json.files, ['demo-pit.xyz']);
     assert.equal(json.options.name, 'demo-pit');
     assert.ok(json.stats.torque_pieces > 0, 'the package was made before the report');

@@ -43,4 +43,9 @@ QUARRY_PLAIN_URL=$(grep -o 'http://127.0.0.1:[0-9]*' "$TMP/plain.out" | head -1)
 export QUARRY_URL QUARRY_PLAIN_URL
 echo "e2e: serving $QUARRY_URL (COOP/COEP) and $QUARRY_PLAIN_URL (plain)" >&2
 
-node --test ./*.test.mjs
+# Arguments: the test files to run (default: all).
+if [ $# -gt 0 ]; then
+  node --test "$@"
+else
+  node --test ./*.test.mjs
+fi

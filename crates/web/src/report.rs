@@ -2,7 +2,7 @@
 //! style, and JSON) and one .zip of everything. Pure Rust: tested natively.
 
 use quarry_core::analyse::GeometryReport;
-use quarry_core::pipeline::Stats;
+use quarry_core::pipeline::{LeakReport, Stats};
 use quarry_core::survey::Warning;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -89,6 +89,33 @@ impl Report<'_> {
     pub fn json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
+}
+
+/// What the page says of a level that leaks, in its own words: where the flood from the
+/// player start got out, the largest hole (in the survey's units), and what to do.
+pub fn leak_message(name: &str, stats: &Stats, leak: &LeakReport) -> String {
+    let at = |p: [f64; 3]| format!("({:.1} {:.1} {:.1})", p[0], p[1], p[2]);
+    let origin = stats.origin;
+    let survey = |p: [f64; 3]| at([p[0] + origin[0], p[1] + origin[1], p[2] + origin[2]]);
+    let steps = leak.path.len().saturating_sub(1);
+    let mut text = match (leak.surface_path.first(), leak.surface_path.last()) {
+        (Some(&outside), Some(&start)) => format!(
+            "{name} leaks: the flood from the player start at {} reached the outside of the level at {} in {steps} steps (the survey's units).",
+            survey(start),
+            survey(outside)
+        ),
+        _ => format!("{name} leaks: the flood from the player start reached the outside of the level."),
+    };
+    if let Some(o) = leak.openings.first() {
+        let s = if leak.opening_count == 1 { "" } else { "s" };
+        text.push_str(&format!(
+            " The surface has {} hole{s}, the largest {} edges round {}.",
+            leak.opening_count,
+            o.edges,
+            survey(o.centre)
+        ));
+    }
+    text
 }
 
 /// The geometry report of a conversion's survey surface, as `quarry geometryinfo` words
@@ -272,6 +299,23 @@ mod tests {
         assert_eq!(row(&t, "Closed"), "no");
         assert!(row(&t, "Reconstructed").contains("terrain"), "{t:?}");
         assert!(geometry(&["pit.xyz".to_string()], &out.stats).text().contains("Statistics of pit.xyz"));
+    }
+
+    #[test]
+    fn a_leak_is_told_in_the_survey_s_units() {
+        use quarry_core::pipeline::OpeningReport;
+        let s = Stats { origin: [100.0, 200.0, 0.0], ..Stats::default() };
+        let leak = LeakReport {
+            path: vec![[0.0; 3]; 4],
+            surface_path: vec![[40.0, 17.0, 9.0], [30.0, 17.0, 9.0], [20.0, 15.0, 2.0], [10.0, 15.0, 2.0]],
+            openings: vec![OpeningReport { edges: 4, faces: vec![7, 8], centre: [40.0, 17.0, 9.0] }],
+            opening_count: 1,
+        };
+        assert_eq!(
+            leak_message("room.obj", &s, &leak),
+            "room.obj leaks: the flood from the player start at (110.0 215.0 2.0) reached the outside of the level at \
+             (140.0 217.0 9.0) in 3 steps (the survey's units). The surface has 1 hole, the largest 4 edges round (140.0 217.0 9.0)."
+        );
     }
 
     #[test]

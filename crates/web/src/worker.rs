@@ -25,6 +25,8 @@ struct Last {
     level: Level,
     map: Vec<u8>,
     torque: Option<Vec<u8>>,
+    /// The leak's path as a q3map2 `.lin` and what the page said of it, when it leaks.
+    leak: Option<(Vec<u8>, String)>,
     surface: Mesh,
     points: Vec<DVec3>,
     stats: Stats,
@@ -181,7 +183,9 @@ fn options(value: JsValue) -> Result<ConvertOptions, JsValue> {
 /// fraction)` is called as stages advance, through each file while it is read.
 ///
 /// Returns `{map, torque, stats, warnings, geometry: [{title, rows: [[name, value]]}]
-/// (the survey surface's report, as `quarry geometryinfo` gives it), surface: {positions, indices}, points,
+/// (the survey surface's report, as `quarry geometryinfo` gives it), leak: {message, path
+/// (xyz f32, the surface's frame), lin: Uint8Array, holes} or undefined, surface:
+/// {positions, indices}, points,
 /// times: {read, cloud, reconstruct, repair, solid, write, total} (ms), threads}`.
 ///
 /// # Errors
@@ -218,6 +222,22 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&out, "warnings", &to_js(&products.warnings)?)?;
     let files: Vec<String> = inputs.iter().map(|i| i.name.clone()).collect();
     set(&out, "geometry", &to_js(&report::tables(&report::geometry(&files, &products.stats)))?)?;
+    let leak = products.leak.as_ref().map(|leak| {
+        let message = report::leak_message(&format!("{}.map", opts.name), &products.stats, leak);
+        (leak.lin(), message, leak)
+    });
+    match &leak {
+        Some((lin, message, l)) => {
+            let o = Object::new();
+            set(&o, "message", &JsValue::from_str(message))?;
+            let path: Vec<DVec3> = l.surface_path.iter().map(|&p| DVec3::from_array(p)).collect();
+            set(&o, "path", &Float32Array::from(positions_f32(&path).as_slice()).into())?;
+            set(&o, "lin", &Uint8Array::from(lin.as_slice()).into())?;
+            set(&o, "holes", &JsValue::from_f64(l.opening_count as f64))?;
+            set(&out, "leak", &o.into())?;
+        }
+        None => set(&out, "leak", &JsValue::UNDEFINED)?,
+    }
 
     let surface = Object::new();
     let positions = positions_f32(&products.surface.vertices);
@@ -242,6 +262,7 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
         level: products.level,
         map: products.map,
         torque: products.torque_zip,
+        leak: leak.map(|(lin, message, _)| (lin, message)),
         surface: products.surface,
         points: products.points,
         stats: products.stats,
@@ -287,7 +308,8 @@ pub fn torque_package(name: &str) -> Result<JsValue, JsError> {
 /// any, so the zip holds the package): `{surface: Uint8Array (binary PLY), points:
 /// Uint8Array (binary PLY), report: string, report_json: string, zip: Uint8Array}`,
 /// each named by `name` in the zip (`name.map`, `name-torque.zip`, `name-surface.ply`,
-/// `name-points.ply`, `name-report.txt`, `name-report.json`). The PLY files are in file
+/// `name-points.ply`, `name-report.txt`, `name-report.json`, and `name.lin` when the level
+/// leaks). The PLY files are in file
 /// units relative to the level's origin, which their comment gives.
 ///
 /// # Errors
@@ -316,9 +338,15 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
         let (mut text, json) = (r.text(), r.json());
         text.push('\n');
         text.push_str(&report::geometry(&l.files, &l.stats).text());
+        if let Some((_, message)) = &l.leak {
+            text.push_str(&format!("\n{message}\n"));
+        }
         let mut entries: Vec<(String, &[u8])> = vec![(format!("{name}.map"), &l.map)];
         if let Some(t) = &l.torque {
             entries.push((format!("{name}-torque.zip"), t));
+        }
+        if let Some((lin, _)) = &l.leak {
+            entries.push((format!("{name}.lin"), lin));
         }
         entries.push((format!("{name}-surface.ply"), &surface));
         entries.push((format!("{name}-points.ply"), &points));

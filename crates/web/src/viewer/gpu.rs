@@ -30,6 +30,8 @@ pub(super) struct Scene {
     pub indices: Vec<u32>,
     /// Points, xyz f32.
     pub points: Vec<f32>,
+    /// A path drawn as a line over everything (the leak), xyz f32.
+    pub path: Vec<f32>,
     /// Draw the points over the surface (they are always drawn when there is none).
     pub show_points: bool,
     /// Lowest and highest z, for the colour ramp.
@@ -145,6 +147,7 @@ fn pipeline(
     format: wgpu::TextureFormat,
     fragment: &str,
     topology: wgpu::PrimitiveTopology,
+    on_top: bool,
 ) -> wgpu::RenderPipeline {
     let attributes = wgpu::vertex_attr_array![0 => Float32x3];
     let buffers = [Some(wgpu::VertexBufferLayout {
@@ -164,8 +167,12 @@ fn pipeline(
         primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            depth_write_enabled: Some(!on_top),
+            depth_compare: Some(if on_top {
+                wgpu::CompareFunction::Always
+            } else {
+                wgpu::CompareFunction::LessEqual
+            }),
             stencil: wgpu::StencilState::default(),
             bias: wgpu::DepthBiasState::default(),
         }),
@@ -197,10 +204,12 @@ pub(super) struct Gpu {
     depth: wgpu::TextureView,
     surface_pipeline: wgpu::RenderPipeline,
     points_pipeline: wgpu::RenderPipeline,
+    path_pipeline: wgpu::RenderPipeline,
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     mesh: Option<Drawable>,
     points: Option<Drawable>,
+    path: Option<Drawable>,
     /// `"webgpu"` or `"webgl2"`.
     pub backend: &'static str,
     /// Set when the browser takes the device away (a driver reset, `device.destroy()`,
@@ -296,6 +305,7 @@ impl Gpu {
             config.format,
             "fs_surface",
             wgpu::PrimitiveTopology::TriangleList,
+            false,
         );
         let points_pipeline = pipeline(
             &device,
@@ -304,6 +314,16 @@ impl Gpu {
             config.format,
             "fs_points",
             wgpu::PrimitiveTopology::PointList,
+            false,
+        );
+        let path_pipeline = pipeline(
+            &device,
+            &layout,
+            &module,
+            config.format,
+            "fs_path",
+            wgpu::PrimitiveTopology::LineStrip,
+            true,
         );
         let depth = depth_view(&device, width, height);
         Ok(Gpu {
@@ -316,10 +336,12 @@ impl Gpu {
             depth,
             surface_pipeline,
             points_pipeline,
+            path_pipeline,
             uniforms,
             bind_group,
             mesh: None,
             points: None,
+            path: None,
             backend,
             lost,
         })
@@ -366,6 +388,7 @@ impl Gpu {
     pub fn show(&mut self, scene: &Scene) {
         self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
         self.points = self.upload(&scene.points, None, "points");
+        self.path = self.upload(&scene.path, None, "path");
     }
 
     /// Follow a new canvas size in device pixels.
@@ -503,6 +526,11 @@ impl Gpu {
             && (scene.show_points || self.mesh.is_none())
         {
             pass.set_pipeline(&self.points_pipeline);
+            pass.set_vertex_buffer(0, p.vertices.slice(..));
+            pass.draw(0..p.count, 0..1);
+        }
+        if let Some(p) = &self.path {
+            pass.set_pipeline(&self.path_pipeline);
             pass.set_vertex_buffer(0, p.vertices.slice(..));
             pass.draw(0..p.count, 0..1);
         }

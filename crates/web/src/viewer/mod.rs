@@ -416,12 +416,27 @@ impl Viewer {
         Ok(())
     }
 
-    /// Remove the surface and points.
+    /// Show a path (xyz f32, the surface's frame) as a line drawn over everything: the
+    /// leak's path from the outside of the level to the player start. Empty: none.
+    ///
+    /// # Errors
+    /// When the array is not whole triples.
+    pub fn set_path(&mut self, positions: &Float32Array) -> Result<(), JsError> {
+        let p = positions.to_vec();
+        if !p.len().is_multiple_of(3) {
+            return Err(JsError::new("set_path: positions must be xyz triples"));
+        }
+        self.change(|s| s.scene.path = p);
+        Ok(())
+    }
+
+    /// Remove the surface, points and path.
     pub fn clear(&mut self) {
         self.change(|s| {
             s.scene.positions.clear();
             s.scene.indices.clear();
             s.scene.points.clear();
+            s.scene.path.clear();
             s.bounds = None;
         });
     }

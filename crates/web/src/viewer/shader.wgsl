@@ -1,5 +1,5 @@
 // Quarry viewer: the surface coloured by height (or by slope) with directional shading,
-// and the points.
+// the points, and a path (the leak) over everything.
 
 struct Uniforms {
     view_proj: mat4x4<f32>,
@@ -67,4 +67,10 @@ fn fs_surface(in: VsOut) -> @location(0) vec4<f32> {
 fn fs_points(in: VsOut) -> @location(0) vec4<f32> {
     let c = ramp(height_t(in.world.z));
     return vec4<f32>(mix(c, vec3<f32>(1.0, 1.0, 1.0), 0.35), 1.0);
+}
+
+// The leak's path: pure red, drawn over everything.
+@fragment
+fn fs_path(in: VsOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(1.0, 0.0, 0.0, 1.0);
 }
