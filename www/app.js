@@ -110,6 +110,7 @@ function settingsQuery(demo) {
   state.settings?.query(q);
   for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
   if ($('color').value !== 'height') q.set('color', $('color').value);
+  if ($('layer').value !== 'surface') q.set('layer', $('layer').value);
   return q;
 }
 
@@ -568,6 +569,14 @@ function onWorkerMessage(msg) {
     if (msg.id === state.shownId) showExtras(msg);
     return;
   }
+  if (msg.type === 'brushes' || msg.type === 'brushes-error') {
+    if (msg.id === state.shownId && state.scene) {
+      if (msg.type === 'brushes') state.scene.brushes = msg;
+      else console.error('brushes', msg.message);
+      showLayer();
+    }
+    return;
+  }
   if (!state.running || msg.id !== state.running.id) return;
   if (msg.type === 'progress') {
     showProgress(msg.stage, msg.fraction);
@@ -759,6 +768,34 @@ function showScene() {
   } catch (e) {
     console.error('viewer', e);
   }
+  showLayer();
+}
+
+/** The view's layer: the surface, or the level's brushes exploded (asked of the worker once a run). */
+function showLayer() {
+  const v = state.viewer;
+  const scene = state.scene;
+  const layer = $('layer').value;
+  const canvas = $('canvas');
+  if (!v || !scene) return;
+  if (layer === 'brushes' && !scene.brushes) {
+    if (!scene.askedBrushes) {
+      scene.askedBrushes = true;
+      $('layer-status').hidden = false;
+      $('layer-status').textContent = 'Building the brush view…';
+      state.worker.postMessage({ type: 'brushes', id: state.shownId });
+    }
+    return;
+  }
+  $('layer-status').hidden = true;
+  try {
+    if (layer === 'brushes') v.swap_mesh(scene.brushes.positions, scene.brushes.indices);
+    else v.swap_mesh(scene.positions, scene.indices);
+    canvas.dataset.layer = layer;
+    canvas.dataset.brushes = layer === 'brushes' ? String(scene.brushes.brushes) : '';
+  } catch (e) {
+    console.error('viewer', e);
+  }
 }
 
 async function startViewer() {
@@ -827,6 +864,11 @@ function wire() {
   $('notify').addEventListener('change', askToNotify);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
+  $('layer').addEventListener('change', () => {
+    showLayer();
+    updateUrl();
+  });
+  if (['surface', 'brushes'].includes(params.get('layer'))) $('layer').value = params.get('layer');
   $('color').addEventListener('change', setColor);
   if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());

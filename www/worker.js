@@ -10,6 +10,8 @@
 //                 {type: 'torque', id, zip, pieces, ms} | {type: 'torque-error', id, message}
 // page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
 //                 {type: 'extras', id}  (after the package: the other downloads)
+//                 {type: 'brushes', id}  (the level's brushes for the view)
+// worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
 // worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
 //                 {type: 'error', id, message, files, fatal, kind, setting?, change?, value?}
 //                   (kind 'settings': the setting named, as in the URL, is at fault; see
@@ -114,6 +116,16 @@ function extras({ id }) {
   }
 }
 
+function brushes({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const b = wasm.brushes(0.15);
+    postMessage({ type: 'brushes', id, ...b }, [b.positions.buffer, b.indices.buffer]);
+  } catch (e) {
+    postMessage({ type: 'brushes-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
 function packTorque({ id }) {
   if (!pending || pending.id !== id) return;
   const { name } = pending;
@@ -136,4 +148,5 @@ self.onmessage = async (event) => {
   if (msg?.type === 'convert') convert(msg);
   else if (msg?.type === 'torque') packTorque(msg);
   else if (msg?.type === 'extras') extras(msg);
+  else if (msg?.type === 'brushes') brushes(msg);
 };

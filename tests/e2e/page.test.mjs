@@ -79,7 +79,7 @@ test('keyboard alone reaches and drives every control, each with a visible focus
       [
         'choose', 'demo', 'demo-mine', 'notify',
         'preset', 'mesh', 'method', 'max_edge', 'holes', 'umbrella', 'interpolate', 'tolerance', 'offset', 'side', 'scale', 'name', 'map.texture', 'map.sky', 'torque', ...others,
-        'link', 'copy-link', 'canvas', 'color', 'show-points', 'reset-view',
+        'link', 'copy-link', 'canvas', 'color', 'layer', 'show-points', 'reset-view',
       ],
       'every control is a Tab stop, and nothing else (not the hidden file input)',
     );
@@ -433,7 +433,7 @@ test('after a forced GPU device loss the view runs on WebGL2 and still turns wit
   }
 });
 
-test('the view colours the surface by height or by slope, with a legend; the URL keeps the choice', TIMEOUT, async () => {
+test('the view colours the surface by height or by slope, with a legend, or shows the brushes exploded; the URL keeps the choice', TIMEOUT, async () => {
   const b = await browser();
   try {
     const { page } = b;
@@ -459,6 +459,23 @@ test('the view colours the surface by height or by slope, with a legend; the URL
     await page.selectOption('#color', 'height');
     assert.equal(await viewHash(page), byHeight, 'back to the height colours, the same pixels');
     assert.equal(new URL(page.url()).searchParams.get('color'), null);
+
+    // The brushes, exploded: another picture of the same level, the camera kept; and back.
+    const cameraBefore = await camera(page);
+    await page.selectOption('#layer', 'brushes');
+    await page.waitForSelector('#canvas[data-layer=brushes]', { timeout: 30_000 });
+    const prisms = Number(await page.locator('#fig-prisms').getAttribute('data-value'));
+    assert.equal(Number(await page.locator('#canvas').getAttribute('data-brushes')), prisms, 'every surface brush drawn');
+    assert.deepEqual(await camera(page), cameraBefore, 'the camera stays');
+    await page.evaluate(() => window.quarry.requestRender());
+    const byBrushes = await viewHash(page);
+    assert.notEqual(byBrushes, byHeight, 'the brushes are not the surface');
+    assert.equal(new URL(page.url()).searchParams.get('layer'), 'brushes');
+    await page.screenshot({ path: path.join(OUTPUT, 'view-brushes.png') });
+    await page.selectOption('#layer', 'surface');
+    await page.waitForSelector('#canvas[data-layer=surface]');
+    assert.equal(await viewHash(page), byHeight, 'back to the surface, the same pixels');
+    assert.equal(new URL(page.url()).searchParams.get('layer'), null);
 
     // A link with color=slope opens in slope colours.
     await page.goto(`${site.url}/?backend=webgl2&grid=40&demo=pit&color=slope`);

@@ -4,6 +4,7 @@
 //! (metres from the survey centre) and f32 keeps millimetres.
 
 use quarry_core::DVec3;
+use quarry_core::solid::{Level, brush_faces};
 
 /// `xyz xyz ...` as f32.
 pub fn positions_f32(points: &[DVec3]) -> Vec<f32> {
@@ -17,6 +18,35 @@ pub fn positions_f32(points: &[DVec3]) -> Vec<f32> {
 /// Triangles flattened into an index list.
 pub fn indices_u32(triangles: &[[u32; 3]]) -> Vec<u32> {
     triangles.iter().flatten().copied().collect()
+}
+
+/// The level's surface brushes as triangles for the view, in the surface's frame
+/// (file units relative to `origin`, as the surface's positions): each face of each
+/// brush fanned from its first corner, the brush shrunk by `shrink` (0..1) towards its
+/// centre so neighbours stand apart (an exploded view). Returns (corners, triangles,
+/// brushes drawn). The hull's slabs are left out: they would hide the level.
+pub fn brush_mesh(level: &Level, origin: DVec3, shrink: f64) -> (Vec<DVec3>, Vec<[u32; 3]>, usize) {
+    let (scale, units) = (level.units.scale, DVec3::from_array(level.units.origin));
+    let to_surface = |p: DVec3| p / scale + units - origin;
+    let keep = 1.0 - shrink.clamp(0.0, 0.95);
+    let (mut corners, mut triangles, mut brushes) = (Vec::new(), Vec::new(), 0);
+    for brush in level.brushes.iter().filter(|b| b.source.is_surface()) {
+        let faces = brush_faces(brush);
+        let all: Vec<DVec3> = faces.iter().flat_map(|(_, c)| c.iter().copied()).collect();
+        if all.is_empty() {
+            continue;
+        }
+        let centre = all.iter().copied().sum::<DVec3>() / all.len() as f64;
+        brushes += 1;
+        for (_, face) in &faces {
+            let first = corners.len() as u32;
+            corners.extend(face.iter().map(|&p| to_surface(centre + (p - centre) * keep)));
+            for k in 1..face.len() as u32 - 1 {
+                triangles.push([first, first + k, first + k + 1]);
+            }
+        }
+    }
+    (corners, triangles, brushes)
 }
 
 /// Lower and upper corner of `xyz` f32 triples; `None` for no points or non-finite values.
@@ -46,6 +76,41 @@ pub fn indices_valid(indices: &[u32], vertex_count: usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[cfg(not(target_arch = "wasm32"))]
+    fn the_brush_view_draws_every_prism_of_the_pit_in_the_surface_s_frame() {
+        use quarry_core::pipeline::{ConvertOptions, Input, convert};
+        use quarry_core::reconstruct::Tolerance;
+        let pit = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 8, ..Default::default() });
+        let mut opts = ConvertOptions::default();
+        opts.tolerance = Tolerance::None;
+        let out =
+            convert(&[Input::new("pit.xyz", pit)], &opts, &mut quarry_core::NoProgress).expect("converts");
+        let origin = DVec3::from_array(out.stats.origin);
+        let (corners, triangles, brushes) = brush_mesh(&out.level, origin, 0.0);
+        assert_eq!(brushes, out.stats.prisms, "one brush drawn a prism, no hull");
+        // A prism has five faces: two triangles and three quadrilaterals, 8 triangles
+        // (a converged prism, its containing plane dropped, 4 faces and 6 triangles).
+        let converged = out.stats.converged;
+        assert_eq!(triangles.len(), 8 * brushes - 2 * converged, "{converged} converged");
+        // Unshrunk, the prisms' tops are the surface: their corners are its vertices.
+        let lo = out.surface.vertices.iter().fold(DVec3::INFINITY, |a, &b| a.min(b));
+        let hi = out.surface.vertices.iter().fold(DVec3::NEG_INFINITY, |a, &b| a.max(b));
+        // The bottoms lie an offset along the normals, their corners where the border
+        // planes (bisectors between neighbours) meet it: a little further on a bend.
+        let depth = out.stats.offset * 1.5;
+        for c in &corners {
+            assert!((lo - depth).cmple(*c).all() && c.cmple(hi + depth).all(), "{c} {lo} {hi} {depth}");
+        }
+        let on_surface =
+            out.surface.vertices.iter().filter(|v| corners.iter().any(|c| c.distance(**v) < 1e-6)).count();
+        assert_eq!(on_surface, out.surface.vertices.len(), "every surface vertex is a prism corner");
+        // Shrunk, the same triangles, pulled in.
+        let (shrunk, t2, b2) = brush_mesh(&out.level, origin, 0.2);
+        assert_eq!((t2.len(), b2), (triangles.len(), brushes));
+        assert!(shrunk.iter().all(|c| c.is_finite()));
+    }
 
     #[cfg_attr(not(target_arch = "wasm32"), test)]
     #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]

@@ -363,6 +363,29 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
     })
 }
 
+/// The last [`convert`]'s surface brushes for the view, exploded (each shrunk by
+/// `shrink`, 0..1, towards its centre), in the surface's frame: `{positions: Float32Array,
+/// indices: Uint32Array, brushes: number}`.
+///
+/// # Errors
+/// When nothing was converted yet.
+#[wasm_bindgen]
+pub fn brushes(shrink: f64) -> Result<JsValue, JsError> {
+    LAST.with(|last| {
+        let last = last.borrow();
+        let Some(l) = last.as_ref() else {
+            return Err(JsError::new("there are no brushes to show: convert a file first"));
+        };
+        let (corners, triangles, count) =
+            crate::buffers::brush_mesh(&l.level, DVec3::from_array(l.stats.origin), shrink);
+        let out = Object::new();
+        set(&out, "positions", &Float32Array::from(positions_f32(&corners).as_slice()).into())?;
+        set(&out, "indices", &Uint32Array::from(indices_u32(&triangles).as_slice()).into())?;
+        set(&out, "brushes", &JsValue::from_f64(count as f64))?;
+        Ok(out.into())
+    })
+}
+
 /// The built-in demo: a benched open pit, `grid` x `grid` points, as an ASCII point file
 /// (name it `demo-pit.xyz`).
 #[wasm_bindgen]

@@ -20,7 +20,7 @@ pub use hull::{HULL_THICKNESS, Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
 pub use merge::MergeReport;
 pub use overlap::{OverlapHandler, OverlapOptions, OverlapReport, Precalc};
-pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
+pub use sanity::{BrushProblem, brush_faces, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
 
 use crate::geom::DVec3;
@@ -457,6 +457,25 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
 mod tests {
     use super::*;
     use crate::geom::Aabb;
+
+    #[test]
+    fn a_box_has_six_rectangular_faces_wound_outwards() {
+        let b = box_brush(DVec3::ZERO, DVec3::new(2.0, 3.0, 4.0), [Surface::Hidden; 6], false);
+        let faces = brush_faces(&b);
+        assert_eq!(faces.len(), 6);
+        let centre = DVec3::new(1.0, 1.5, 2.0);
+        let mut area = 0.0;
+        for (side, corners) in &faces {
+            assert_eq!(corners.len(), 4, "side {side}");
+            // Counter-clockwise seen from outside: every fan triangle's normal points out.
+            for k in 1..corners.len() - 1 {
+                let n = (corners[k] - corners[0]).cross(corners[k + 1] - corners[0]);
+                assert!(n.dot(corners[0] - centre) > 0.0, "side {side} faces out");
+                area += n.length() / 2.0;
+            }
+        }
+        assert!((area - 2.0 * (6.0 + 8.0 + 12.0)).abs() < 1e-9, "{area}");
+    }
 
     /// A level with a brush of three sides and one past the world's edge is refused,
     /// naming how many fail and the first offenders with what they were made from.

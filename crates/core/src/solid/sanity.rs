@@ -51,6 +51,37 @@ pub fn brush_vertices(brush: &Brush) -> Vec<DVec3> {
     scratch.vertices.iter().map(|(p, _)| *p).collect()
 }
 
+/// The faces of a brush's polytope, one a side that is a face (a redundant side has
+/// none): `(side index, corners)`, the corners counter-clockwise seen from outside
+/// (so a fan from the first gives outward triangles). Empty when a side's points are
+/// collinear.
+pub fn brush_faces(brush: &Brush) -> Vec<(usize, Vec<DVec3>)> {
+    let mut scratch = Scratch::default();
+    if !planes_into(brush, &mut scratch.planes) {
+        return Vec::new();
+    }
+    vertices_of(&scratch.planes, &mut scratch.vertices);
+    let mut out = Vec::new();
+    for (i, plane) in scratch.planes.iter().enumerate().take(64) {
+        let mut corners: Vec<DVec3> =
+            scratch.vertices.iter().filter(|(_, m)| m & (1 << i) != 0).map(|(p, _)| *p).collect();
+        if corners.len() < 3 {
+            continue;
+        }
+        let centre = corners.iter().copied().sum::<DVec3>() / corners.len() as f64;
+        let n = plane.normal;
+        let u = n.any_orthonormal_vector();
+        let v = n.cross(u);
+        // Counter-clockwise about the outward normal.
+        corners.sort_by(|a, b| {
+            let (da, db) = (*a - centre, *b - centre);
+            da.dot(v).atan2(da.dot(u)).total_cmp(&db.dot(v).atan2(db.dot(u)))
+        });
+        out.push((i, corners));
+    }
+    out
+}
+
 /// Vertices with the bit set of the planes they lie on.
 fn vertices_of(pl: &[Plane], out: &mut Vec<(DVec3, u64)>) {
     let n = pl.len().min(64);

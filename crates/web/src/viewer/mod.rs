@@ -398,6 +398,26 @@ impl Viewer {
         Ok(())
     }
 
+    /// Show another mesh of the same level (the brushes instead of the surface) with the
+    /// camera left where it is.
+    ///
+    /// # Errors
+    /// As [`Viewer::set_mesh`].
+    pub fn swap_mesh(&mut self, positions: &Float32Array, indices: &Uint32Array) -> Result<(), JsError> {
+        let p = positions.to_vec();
+        let i = indices.to_vec();
+        if !p.len().is_multiple_of(3) || !indices_valid(&i, p.len() / 3) {
+            return Err(JsError::new(
+                "swap_mesh: positions must be xyz triples and indices whole triangles within them",
+            ));
+        }
+        self.change(|s| {
+            s.scene.positions = p;
+            s.scene.indices = i;
+        });
+        Ok(())
+    }
+
     /// Show points (xyz f32); framed only when there is no surface.
     ///
     /// # Errors
