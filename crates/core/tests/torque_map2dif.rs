@@ -40,8 +40,8 @@ fn pieces(zip: &[u8]) -> Vec<(String, String)> {
 
 fn explore(rel: &str, opts: &ConvertOptions) {
     let Some(bytes) = data(rel) else { return };
-    let name = rel.rsplit('/').next().unwrap().to_string();
-    let p: Products = match convert(&[Input::new(name, bytes)], opts, &mut quarry_core::NoProgress) {
+    let inputs = with_strings(rel, bytes);
+    let p: Products = match convert(&inputs, opts, &mut quarry_core::NoProgress) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("{rel}: {e}");
@@ -49,6 +49,9 @@ fn explore(rel: &str, opts: &ConvertOptions) {
         }
     };
     let zip = p.torque_zip.clone().unwrap();
+    if let Ok(dir) = std::env::var("EXPLORE_DUMP") {
+        std::fs::write(format!("{dir}/{}.zip", rel.replace('/', "_")), &zip).unwrap();
+    }
     let pkg = quarry_core::write::torque::write_package(
         &p.level,
         &quarry_core::write::torque::TorqueOptions::default(),
@@ -330,10 +333,11 @@ fn the_pit_scan_keeps_map2dif_rules() {
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
 }
 
-/// Corpus levels whose Torque pieces still break a map2dif rule (docs/torque.md): the
-/// Surpac DTM, one face of piece 099 within 1e-4 of another brush's plane
-/// (breakWindingS). The blast-hole DXF, listed here until 2026-12-16 14:00, passes.
-const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
+/// Corpus levels whose Torque pieces still break a map2dif rule (docs/torque.md): none.
+/// The blast-hole DXF passes since 2026-12-16 14:00, the Surpac DTM (a face of piece 099
+/// within 9.6e-5 of another brush's plane, in a hash bucket the writer did not search)
+/// since 16:00.
+const KNOWN_BROKEN: &[&str] = &[];
 
 /// Every other corpus file that converts to a level with the default settings (the
 /// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make
@@ -366,13 +370,7 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     let (mut checked, mut broken) = (Vec::new(), Vec::new());
     for rel in files {
         let Some(bytes) = data(rel) else { return };
-        let name = rel.rsplit('/').next().unwrap().to_string();
-        // A DTM reads its string file from beside it.
-        let mut inputs = vec![Input::new(name, bytes)];
-        if rel.ends_with(".dtm") {
-            let strings = rel.replace(".dtm", ".str");
-            inputs.push(Input::new(strings.rsplit('/').next().unwrap().to_string(), data(&strings).unwrap()));
-        }
+        let inputs = with_strings(rel, bytes);
         match convert(&inputs, &prism_options(), &mut quarry_core::NoProgress) {
             Ok(p) if p.torque_zip.is_some() => {
                 let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, prism_options(), None));
@@ -402,12 +400,28 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     }
 }
 
+/// The input of corpus file `rel`: a DTM with its string file from beside it.
+fn with_strings(rel: &str, bytes: Vec<u8>) -> Vec<Input> {
+    let name = rel.rsplit('/').next().unwrap().to_string();
+    let mut inputs = vec![Input::new(name, bytes)];
+    if rel.ends_with(".dtm") {
+        let strings = rel.replace(".dtm", ".str");
+        inputs.push(Input::new(strings.rsplit('/').next().unwrap().to_string(), data(&strings).unwrap()));
+    }
+    inputs
+}
+
 /// Diagnostics: every piece's report, for the files in `EXPLORE`.
 #[test]
 #[ignore = "diagnostics, run by hand"]
 fn explore_corpus() {
     let files = std::env::var("EXPLORE").unwrap_or_else(|_| "dxf/kirra_pitshell_3dface_r2000.dxf dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf dxf/jscad_sphere_r12_3dface.dxf dxf/kirra_pitshell_contours_r12.dxf".into());
+    // EXPLORE_OPTIONS=default: the default options (polygon brushes), else prisms.
+    let opts = match std::env::var("EXPLORE_OPTIONS").as_deref() {
+        Ok("default") => ConvertOptions::default(),
+        _ => prism_options(),
+    };
     for rel in files.split_whitespace() {
-        explore(rel, &prism_options());
+        explore(rel, &opts);
     }
 }

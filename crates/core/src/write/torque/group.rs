@@ -461,10 +461,115 @@ fn place(m: &mut Model) -> Placed {
             }
         }
     }
+    out.pairs.extend(on_plane_pairs(m));
     out.pairs.sort_unstable();
     out.pairs.dedup();
     out
 }
+
+/// Planes of a group binned by their normal (and its negation) in cubes of a fixed
+/// size, as a sorted list of (cell, side): the same bins at any thread count.
+struct NormalGrid {
+    cell: f64,
+    bins: Vec<(u64, u32)>,
+}
+
+impl NormalGrid {
+    fn new(m: &Model, sides: &[u32], cell: f64) -> NormalGrid {
+        let mut bins = Vec::with_capacity(sides.len() * 2);
+        for &s in sides {
+            let n = m.eqs[s as usize].n;
+            bins.push((pack(cell_of(n, cell)), s));
+            bins.push((pack(cell_of(-n, cell)), s));
+        }
+        bins.sort_unstable();
+        NormalGrid { cell, bins }
+    }
+
+    /// Every side binned within `r` (per component) of normal `n`, once a bin.
+    fn near(&self, n: DVec3, r: f64, mut f: impl FnMut(u32)) {
+        let lo = cell_of(n - r, self.cell);
+        let hi = cell_of(n + r, self.cell);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                // The cells of one (x, y) column are contiguous in the order.
+                let (k0, k1) = (pack([x, y, lo[2]]), pack([x, y, hi[2]]));
+                let at = self.bins.partition_point(|b| b.0 < k0);
+                for b in self.bins[at..].iter().take_while(|b| b.0 <= k1) {
+                    f(b.1);
+                }
+            }
+        }
+    }
+}
+
+fn cell_of(n: DVec3, cell: f64) -> [i64; 3] {
+    let k = (n / cell).floor();
+    [k.x as i64, k.y as i64, k.z as i64]
+}
+
+/// A cell of normals (components within +-2^20 cells) as one ordered key.
+fn pack(k: [i64; 3]) -> u64 {
+    let f = |v: i64| (v + (1 << 20)) as u64 & ((1 << 21) - 1);
+    f(k[0]) << 42 | f(k[1]) << 21 | f(k[2])
+}
+
+/// Normals closer than map2dif's 0.99 dot product differ by at most this.
+const MERGE_NORMAL: f64 = 0.1415;
+
+/// The brush pairs of a group with a face lying (within [`rules::ON_PLANE`]) on the
+/// plane of another brush's side, whatever map2dif's hash: found by normal, not by
+/// bucket, so that a face narrower than its neighbour, or a plane whose normal rounds
+/// to another hundredth in `calcHash`, is met too. Sides on the same plane (within
+/// [`rules::SAME_PLANE`] over both faces, as the placing leaves them) are not pairs.
+fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
+    let sides: Vec<u32> =
+        (0..m.points.len() as u32).filter(|&s| m.flaws[m.brush_of[s as usize] as usize].is_none()).collect();
+    // Fine bins for wide faces (which lie only on planes within a small angle), coarse
+    // ones for narrow faces.
+    let fine = NormalGrid::new(m, &sides, FINE_CELL);
+    let coarse = NormalGrid::new(m, &sides, COARSE_CELL);
+    let mut pairs = Vec::new();
+    for &x in &sides {
+        let xs = x as usize;
+        let face = m.face(xs);
+        let w = width(face.clone());
+        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
+        if count == 0.0 {
+            continue;
+        }
+        let centre = sum / count;
+        let e = m.eqs[xs];
+        let bx = m.brush_of[xs];
+        // All corners within ON_PLANE of a plane: its normal within 2 ON_PLANE / width.
+        let r = (2.0 * rules::ON_PLANE / w.max(1e-9) * 1.05 + 1e-9).min(MERGE_NORMAL);
+        let grid = if r <= FINE_CELL { &fine } else { &coarse };
+        grid.near(e.n, r, |y| {
+            let ys = y as usize;
+            let by = m.brush_of[ys];
+            if by == bx {
+                return;
+            }
+            let q = m.eqs[ys];
+            let flip = if e.n.dot(q.n) < 0.0 { -1.0 } else { 1.0 };
+            if (q.n * flip - e.n).length() > r * 1.75 || q.distance(centre).abs() > rules::ON_PLANE {
+                return;
+            }
+            if (q.n * flip == e.n && q.d * flip == e.d) || m.off(xs, &q) > rules::ON_PLANE {
+                return;
+            }
+            if m.off(ys, &e) <= rules::SAME_PLANE && m.off(xs, &q) <= rules::SAME_PLANE {
+                return;
+            }
+            pairs.push((bx.min(by), bx.max(by)));
+        });
+    }
+    pairs
+}
+
+/// Cell sizes of [`on_plane_pairs`]' normal bins.
+const FINE_CELL: f64 = 0.01;
+const COARSE_CELL: f64 = 0.08;
 
 /// map2dif's plane of written points; a flaw when it has none or computes it badly.
 fn plane(w: &[DVec3; 3], flaw: &mut Option<Flaw>) -> Eq {
@@ -593,3 +698,108 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
 
 /// Bytes of the longest coordinate written (sign, 4 digits, point, 4 decimals, and room).
 const MAX_NUMBER: usize = 14;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solid::Side;
+    use std::borrow::Cow;
+
+    type Sides = &'static [([[f64; 3]; 3], bool)];
+
+    /// Brushes 34 and 102 of piece 099 of the Surpac DTM (`mka_pd_stg4_202406_v1`),
+    /// in that piece's file units: two nearly level drawn faces, the first a sliver.
+    const SLIVER: Sides = &[
+        (
+            [[261.9719, -966.272, -536.2595], [226.544, -961.384, -533.0], [262.7479, -965.9312, -536.3439]],
+            true,
+        ),
+        (
+            [
+                [261.9719, -966.272, -536.2595],
+                [262.7479, -965.9312, -536.3439],
+                [258.2908, -960.1453, -545.3545],
+            ],
+            false,
+        ),
+        (
+            [[262.7479, -965.9312, -536.3439], [226.544, -961.384, -533.0], [259.2466, -966.9967, -572.8019]],
+            false,
+        ),
+        (
+            [[226.544, -961.384, -533.0], [261.9719, -966.272, -536.2595], [258.5404, -967.3162, -571.9916]],
+            false,
+        ),
+        (
+            [
+                [260.8666, -966.6084, -547.7691],
+                [261.6425, -966.2676, -547.8536],
+                [225.4387, -961.7204, -544.5096],
+            ],
+            false,
+        ),
+    ];
+    const WIDE: Sides = &[
+        (
+            [[266.1102, -964.4456, -536.7102], [226.544, -961.384, -533.0], [346.826, -928.7811, -545.504]],
+            true,
+        ),
+        (
+            [
+                [266.1102, -964.4456, -536.7102],
+                [346.826, -928.7811, -545.504],
+                [257.6363, -967.0242, -624.9478],
+            ],
+            false,
+        ),
+        (
+            [[346.826, -928.7811, -545.504], [226.544, -961.384, -533.0], [214.576, -965.026, -657.6217]],
+            false,
+        ),
+        (
+            [[226.544, -961.384, -533.0], [266.1102, -964.4456, -536.7102], [262.3016, -965.6045, -576.3684]],
+            false,
+        ),
+        (
+            [
+                [264.9904, -964.7863, -548.3691],
+                [345.7063, -929.1219, -557.1628],
+                [225.4243, -961.7248, -544.6588],
+            ],
+            false,
+        ),
+    ];
+
+    fn tbrush(source: usize, sides: Sides) -> TBrush<'static> {
+        let sides: Vec<Side> = sides
+            .iter()
+            .map(|(p, drawn)| Side {
+                points: p.map(DVec3::from_array),
+                surface: if *drawn { Surface::Visible } else { Surface::Hidden },
+            })
+            .collect();
+        let (bounds, free) = super::super::pieces::shape(&sides, DVec3::ONE);
+        TBrush { source, sides: Cow::Owned(sides), bounds, free }
+    }
+
+    #[test]
+    fn a_face_on_a_plane_of_another_hash_bucket_keeps_its_brush_apart() {
+        let brushes = [tbrush(0, SLIVER), tbrush(1, WIDE)];
+        let q = Quantum { resolution: DVec3::ONE, integer: false };
+        let mut m = Model::new(&brushes, &[0, 1], DVec3::ZERO, q);
+        assert!(m.flaws.iter().all(Option::is_none));
+        // The two drawn planes: 0.17 units apart at the origin, the largest normal
+        // component rounding to 1.00 and 0.99 in calcHash: buckets 536 and 531.
+        let (a, b) = (m.eqs[0], m.eqs[5]);
+        assert_eq!((rules::bucket(&a), rules::bucket(&b)), (536, 531));
+        assert!((a.d - b.d).abs() > 0.17 && a.n.dot(b.n) > 0.999_999);
+        // Yet the sliver's face lies within 9.6e-5 of the wide face's plane, where
+        // map2dif's BSP would clip it away: the two brushes may not share a piece.
+        let off = m.off(0, &b);
+        assert!(off > 9.5e-5 && off < 9.7e-5, "{off}");
+        assert_eq!(on_plane_pairs(&m), vec![(0, 1)]);
+        assert_eq!(place(&mut m).pairs, vec![(0, 1)]);
+        let out = build(&brushes, &[0, 1], DVec3::ZERO, q, "rock");
+        assert_eq!((out.pieces.len(), out.skipped.len()), (2, 0));
+    }
+}
