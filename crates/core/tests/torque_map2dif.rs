@@ -11,14 +11,19 @@ use quarry_core::DVec3;
 use quarry_core::geom::{Aabb, Plane};
 use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
 
-/// The thesis's one prism a face (`tolerance: none`): the Torque writer's checks here
-/// are made for prisms; merged polygon brushes (issue 6) do not pass them all yet.
+/// The page's and the CLI's options: brush reduction on (`tolerance` auto), so the
+/// levels hold merged polygon brushes beside the prisms.
+fn default_options() -> ConvertOptions {
+    ConvertOptions::default()
+}
+
+/// The thesis's one prism a face (`tolerance: none`).
 fn prism_options() -> ConvertOptions {
     let mut o = ConvertOptions::default();
     o.tolerance = quarry_core::reconstruct::Tolerance::None;
     o
 }
-use quarry_core::solid::SideChoice;
+use quarry_core::solid::{BrushSource, SideChoice};
 use quarry_core::solid::{Surface, brush_vertices};
 use std::collections::HashMap;
 use std::io::Read as _;
@@ -105,10 +110,12 @@ struct Checked {
     pieces: usize,
     brushes: usize,
     drawn: usize,
+    /// The level's merged polygon brushes (`BrushSource::Polygon`), Torque pieces' too.
+    polygons: usize,
 }
 
 fn check_level(rel: &str, side: SideChoice, closed: bool) -> Option<Checked> {
-    let mut opts = prism_options();
+    let mut opts = default_options();
     opts.side = side;
     check_with(rel, opts, Some(closed))
 }
@@ -255,7 +262,9 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         "{rel}: {} pieces, {brushes} brushes, {drawn} drawn faces of {visible}, {matched} of {points} corners placed on the level's, hidden ones up to {worst:.3} off",
         files.len()
     );
-    Checked { pieces: files.len(), brushes, drawn }
+    let polygons = p.level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Polygon(_))).count();
+    eprintln!("{rel}: {polygons} polygon brushes");
+    Checked { pieces: files.len(), brushes, drawn, polygons }
 }
 
 fn read_entry(zip: &[u8], name: &str) -> String {
@@ -327,7 +336,7 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
-    let mut opts = prism_options();
+    let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
@@ -371,9 +380,9 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     for rel in files {
         let Some(bytes) = data(rel) else { return };
         let inputs = with_strings(rel, bytes);
-        match convert(&inputs, &prism_options(), &mut quarry_core::NoProgress) {
+        match convert(&inputs, &default_options(), &mut quarry_core::NoProgress) {
             Ok(p) if p.torque_zip.is_some() => {
-                let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, prism_options(), None));
+                let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, default_options(), None));
                 match run {
                     Ok(c) => {
                         assert!(c.brushes > 0 && c.drawn > 0, "{rel}");

@@ -51,6 +51,8 @@ impl Quantum {
 struct Model {
     points: Vec<[DVec3; 3]>,
     eqs: Vec<Eq>,
+    /// Per side: its plane as the level has it (before any snap or turn).
+    level_eqs: Vec<Eq>,
     /// Per side: its brush.
     brush_of: Vec<u32>,
     start: Vec<usize>,
@@ -78,6 +80,7 @@ impl Model {
         let mut m = Model {
             points: Vec::with_capacity(sides),
             eqs: Vec::with_capacity(sides),
+            level_eqs: Vec::new(),
             brush_of: Vec::with_capacity(sides),
             start: Vec::with_capacity(n + 1),
             flaws: vec![None; n],
@@ -106,6 +109,7 @@ impl Model {
             }
         }
         m.start.push(m.points.len());
+        m.level_eqs.clone_from(&m.eqs);
         for k in 0..n {
             if m.flaws[k].is_none()
                 && let Err(f) = m.recompute(k)
@@ -159,10 +163,33 @@ impl Model {
             .fold(0.0, f64::max)
     }
 
+    /// How far the corners of brush `k` on its drawn sides are outside the brush as the
+    /// level has it (its sides' first planes), at most.
+    fn drawn_outside(&self, k: usize) -> f64 {
+        let sides = self.start[k]..self.start[k + 1];
+        let mut drawn = 0u64;
+        for t in sides.clone() {
+            if !self.hidden[t] {
+                drawn |= 1 << (t - self.start[k]);
+            }
+        }
+        let (a, len) = self.crange[k];
+        let r = a as usize..(a + len) as usize;
+        let level = &self.level_eqs[sides];
+        self.cpts[r.clone()]
+            .iter()
+            .zip(&self.con[r])
+            .filter(|(_, m)| *m & drawn != 0)
+            .map(|(p, _)| level.iter().map(|e| e.distance(*p)).fold(0.0, f64::max))
+            .fold(0.0, f64::max)
+    }
+
     /// Write side `s` with `p`, keeping it only if its brush stays sound and, with
     /// `within`, its new corners (or those it shares with a drawn side) stay near a
-    /// plane: a snap or a turn moves the drawn surface by no more than the limit, even
-    /// where a corner slides along a nearly parallel neighbour.
+    /// plane and the corners of its drawn sides within the limit of the brush as the
+    /// level has it: a snap or a turn moves the drawn surface by no more than the limit,
+    /// even where a corner slides along a nearly parallel neighbour (as the sides of
+    /// a merged polygon's runs can meet it).
     fn set_side(&mut self, s: usize, p: [DVec3; 3], within: Option<Within>) -> bool {
         let k = self.brush_of[s] as usize;
         let (old_p, old_e, old_r) = (self.points[s], self.eqs[s], self.crange[k]);
@@ -173,7 +200,7 @@ impl Model {
             && self.recompute(k).is_ok()
             && within.is_none_or(|w| {
                 let off = if w.drawn { self.off_drawn(s, &w.plane) } else { self.off(s, &w.plane) };
-                off <= w.limit
+                off <= w.limit && self.drawn_outside(k) <= w.limit
             })
         {
             return true;
