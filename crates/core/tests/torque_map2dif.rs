@@ -317,6 +317,8 @@ fn open_pits_keep_map2dif_rules_and_the_mission_places_every_piece() {
     ] {
         let Some(c) = check_level(rel, SideChoice::Auto, false) else { return };
         assert!(c.brushes > 0 && c.drawn > 0 && c.pieces >= 1);
+        // The default tolerance merges the pit's benches into polygon brushes.
+        assert!(c.polygons > 0, "{rel}: no polygon brush");
     }
 }
 
