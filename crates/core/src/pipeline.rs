@@ -737,7 +737,15 @@ pub fn surface(
         let choice = MethodChoice::new(opts.method, &cloud.points);
         method = Some(choice);
         if choice.method == Method::Closed {
-            let (m, report, w) = reconstruct::closed(&cloud.points, &ClosedOptions::default())?;
+            let copts = ClosedOptions::default();
+            let (m, report, w) = match opts.regions.resolve(cloud.points.len()) {
+                Some(r) => {
+                    let (m, report, w, stats) = regions::closed_in_regions(&cloud.points, &copts, &r)?;
+                    region_stats = stats;
+                    (m, report, w)
+                }
+                None => reconstruct::closed(&cloud.points, &copts)?,
+            };
             warnings.extend(w);
             closed = Some(report);
             m

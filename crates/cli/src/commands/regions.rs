@@ -9,21 +9,22 @@ use crate::status::Status;
 use anyhow::{Context, Result, anyhow, bail};
 use quarry_core::cloud::{self, CombineOptions};
 use quarry_core::mesh;
-use quarry_core::pipeline::ConvertOptions;
+use quarry_core::pipeline::{ConvertOptions, Shape};
 use quarry_core::reconstruct::regions::{
-    About, MANIFEST_FORMAT, Manifest, Plan, PointFile, RegionInput, RegionOptions, Regions, TerrainMesher,
-    decode_faces, decode_points, encode_faces, encode_points, mesh_leaf, plan_id, region_file_names,
-    terrain_from_merged,
+    About, MANIFEST_FORMAT, Manifest, Plan, PointFile, RegionFaces, RegionInput, RegionOptions, Regions,
+    TerrainMesher, closed_from_merged, closed_plan, decode_faces, decode_points, encode_faces, encode_points,
+    mesh_closed_leaf, mesh_leaf, plan_id, region_file_names, terrain_from_merged,
 };
-use quarry_core::reconstruct::{MaxEdge, TerrainOptions};
+use quarry_core::reconstruct::{ClosedOptions, MaxEdge, Method, MethodChoice, TerrainOptions};
 use quarry_core::{DVec3, Mesh, Survey};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The manifest's file name inside the plan's folder.
 pub const MANIFEST: &str = "manifest.json";
-/// The only mesher the regions run today.
-const METHOD: &str = "terrain";
+/// The meshers the regions run: the 2.5D terrain (faces) and the closed
+/// reconstruction (its Delaunay tetrahedra in the regions, the rest at the merge).
+const METHODS: [&str; 2] = ["terrain", "closed"];
 
 /// Write `bytes` to `path` through a temporary file and a rename, so that a killed
 /// task leaves no half-written file behind (a batch engine's retry starts clean).
@@ -83,9 +84,17 @@ pub fn plan(
         status.line(format_args!("Removed {stale} files of an earlier plan from {}", dir.display()));
     }
 
-    let plan = Plan::new(&cloud.points, &TerrainMesher, &ropts);
-    let settings: BTreeMap<String, String> = [("max_edge".to_string(), opts.max_edge.to_string())].into();
-    let id = plan_id(&cloud.points, METHOD, &settings, ropts.max_points, ropts.margin);
+    let choice = MethodChoice::new(opts.method, &cloud.points);
+    let (method, plan, settings) = if choice.method == Method::Closed {
+        let plan = closed_plan(&cloud.points, &ropts)
+            .map_err(|e| anyhow!("cannot plan the closed reconstruction of {input}: {e}"))?;
+        (METHODS[1], plan, BTreeMap::new())
+    } else {
+        let settings: BTreeMap<String, String> = [("max_edge".to_string(), opts.max_edge.to_string())].into();
+        (METHODS[0], Plan::new(&cloud.points, &TerrainMesher, &ropts), settings)
+    };
+    status.verbose(1, format_args!("Method: {method}"));
+    let id = plan_id(&cloud.points, method, &settings, ropts.max_points, ropts.margin);
     let n = plan.leaves.len();
     let mut borders = Vec::with_capacity(n);
     for (k, leaf) in plan.leaves.iter().enumerate() {
@@ -96,7 +105,7 @@ pub fn plan(
     }
     let about = About {
         id: id.clone(),
-        method: METHOD.into(),
+        method: method.into(),
         settings,
         input: input.into(),
         origin: cloud.origin,
@@ -146,7 +155,7 @@ fn read_manifest(dir: &Path) -> Result<Manifest> {
             manifest.format
         );
     }
-    if manifest.method != METHOD {
+    if !METHODS.contains(&manifest.method.as_str()) {
         bail!(
             "{} was planned for the `{}` method, which this quarry cannot mesh in regions",
             path.display(),
@@ -202,38 +211,35 @@ pub fn mesh_region(status: &Status, dir: &Path, k: usize) -> Result<()> {
     let frame = manifest.frame();
     let (cell, first) = (manifest.cell(k), manifest.covered(k));
     let mut neighbours: BTreeMap<usize, PointFile> = BTreeMap::new();
-    let (faces, widenings) =
-        mesh_leaf(&frame, &TerrainMesher, first.clone(), |covered| -> Result<RegionInput> {
-            if covered == first.as_slice() {
-                return Ok(own.input(cell, first.clone()));
-            }
-            // A wider border: the points of every region whose cell meets a new box.
-            for b in covered {
-                for j in manifest.regions_meeting(b) {
-                    if j != k && !neighbours.contains_key(&j) {
-                        neighbours.insert(j, read_points(dir, &manifest, j)?);
-                    }
+    let gather = |covered: &[quarry_core::geom::Aabb]| -> Result<RegionInput> {
+        if covered == first.as_slice() {
+            return Ok(own.input(cell, first.clone()));
+        }
+        // A wider border: the points of every region whose cell meets a new box.
+        for b in covered {
+            for j in manifest.regions_meeting(b) {
+                if j != k && !neighbours.contains_key(&j) {
+                    neighbours.insert(j, read_points(dir, &manifest, j)?);
                 }
             }
-            let theirs =
-                neighbours.values().flat_map(|f| f.points.iter().filter(|q| q.2).map(|q| (q.0, q.1, false)));
-            Ok(RegionInput::collect(
-                k,
-                cell,
-                covered.to_vec(),
-                &frame,
-                own.points.iter().copied().chain(theirs),
-            ))
-        })
-        .with_context(|| format!("cannot mesh region {k} of {}", dir.display()))?;
+        }
+        let theirs =
+            neighbours.values().flat_map(|f| f.points.iter().filter(|q| q.2).map(|q| (q.0, q.1, false)));
+        Ok(RegionInput::collect(k, cell, covered.to_vec(), &frame, own.points.iter().copied().chain(theirs)))
+    };
+    let context = || format!("cannot mesh region {k} of {}", dir.display());
+    let (bytes, border, count, widenings, what) = if manifest.method == METHODS[1] {
+        let (cells, w): (RegionFaces<4>, usize) =
+            mesh_closed_leaf(&frame, first.clone(), gather).with_context(context)?;
+        (encode_faces(&manifest.plan, n, &cells, w), cells.border, cells.triangles.len(), w, "tetrahedra")
+    } else {
+        let (faces, w) = mesh_leaf(&frame, &TerrainMesher, first.clone(), gather).with_context(context)?;
+        (encode_faces(&manifest.plan, n, &faces, w), faces.border, faces.triangles.len(), w, "faces")
+    };
     let path = dir.join(&manifest.regions[k].faces_file);
-    write_atomic(&path, &encode_faces(&manifest.plan, n, &faces, widenings))?;
+    write_atomic(&path, &bytes)?;
     let owned = manifest.regions[k].owned;
-    status.line(format_args!(
-        "Region {k} of {n}: {owned} points and {} border points, {} faces",
-        faces.border,
-        faces.triangles.len()
-    ));
+    status.line(format_args!("Region {k} of {n}: {owned} points and {border} border points, {count} {what}"));
     if widenings > 0 {
         let times = match widenings {
             1 => "once".to_string(),
@@ -245,7 +251,7 @@ pub fn mesh_region(status: &Status, dir: &Path, k: usize) -> Result<()> {
             neighbours.len()
         ));
     }
-    status.line(format_args!("{} contains {} faces", path.display(), faces.triangles.len()));
+    status.line(format_args!("{} contains {count} {what}", path.display()));
     Ok(())
 }
 
@@ -264,9 +270,8 @@ pub fn merge(status: &Status, dir: &Path) -> Result<MergedSurface> {
     let d = dir.display();
     let mut points = vec![DVec3::ZERO; count];
     let mut owner = vec![u32::MAX; count];
-    let mut faces = Vec::with_capacity(n);
+    let mut files = Vec::with_capacity(n);
     let mut missing = Vec::new();
-    let mut widened = 0;
     for k in 0..n {
         let file = read_points(dir, &manifest, k)?;
         for &(id, p, owned) in &file.points {
@@ -289,17 +294,7 @@ pub fn merge(status: &Status, dir: &Path) -> Result<MergedSurface> {
             missing.push(k);
             continue;
         };
-        let p = path.display();
-        let rerun = format!("mesh it again with `quarry points2tss --region {d} {k}`");
-        let file = decode_faces(&bytes).map_err(|e| anyhow!("{p}: {e}; {rerun}"))?;
-        if file.plan != manifest.plan {
-            bail!("{p} belongs to plan {}, but {MANIFEST} is plan {}: {rerun}", file.plan, manifest.plan);
-        }
-        if (file.faces.leaf, file.regions) != (k, n) {
-            bail!("{p} holds region {} of {}, not region {k} of {n}: {rerun}", file.faces.leaf, file.regions);
-        }
-        widened += usize::from(file.widenings > 0);
-        faces.push(file.faces);
+        files.push((path, bytes));
     }
     if !missing.is_empty() {
         let list: Vec<String> = missing.iter().map(|k| k.to_string()).collect();
@@ -312,15 +307,32 @@ pub fn merge(status: &Status, dir: &Path) -> Result<MergedSurface> {
     if let Some(lost) = owner.iter().position(|&o| o == u32::MAX) {
         bail!("no region of {d} holds point {lost} of the plan's {count}: {}", replan(dir));
     }
+    let said = |border: usize, widened: usize| {
+        status.line(format_args!(
+            "Merged {n} regions of {} ({count} points, {border} border points, {widened} widened)",
+            manifest.input
+        ));
+        if manifest.duplicates_removed > 0 {
+            status.line(format_args!("Removed {} repeated points", manifest.duplicates_removed));
+        }
+    };
+    if manifest.method == METHODS[1] {
+        let (cells, widened) = decode_all::<4>(dir, &manifest, &files)?;
+        let merged = quarry_core::reconstruct::regions::merge(cells, n, count)
+            .with_context(|| format!("cannot merge the regions of {d}"))?;
+        said(merged.stats.border_points, widened);
+        let (raw, _, mut warnings) = closed_from_merged(&points, merged, &ClosedOptions::default())
+            .with_context(|| format!("cannot reconstruct {}", manifest.input))?;
+        let repair = ConvertOptions::default().repair_options_for(Shape::Closed);
+        let (mesh, _, w) = mesh::repair(raw, &repair);
+        warnings.extend(w);
+        status.warnings(&warnings);
+        return Ok(MergedSurface { mesh, origin: DVec3::from_array(manifest.origin) });
+    }
+    let (faces, widened) = decode_all::<3>(dir, &manifest, &files)?;
     let merged = quarry_core::reconstruct::regions::merge(faces, n, count)
         .with_context(|| format!("cannot merge the regions of {d}"))?;
-    status.line(format_args!(
-        "Merged {n} regions of {} ({count} points, {} border points, {widened} widened)",
-        manifest.input, merged.stats.border_points
-    ));
-    if manifest.duplicates_removed > 0 {
-        status.line(format_args!("Removed {} repeated points", manifest.duplicates_removed));
-    }
+    said(merged.stats.border_points, widened);
     let mut terrain = TerrainOptions::default();
     if let Some(m) = manifest.settings.get("max_edge") {
         terrain.max_edge =
@@ -332,6 +344,32 @@ pub fn merge(status: &Status, dir: &Path) -> Result<MergedSurface> {
     warnings.extend(w);
     status.warnings(&warnings);
     Ok(MergedSurface { mesh, origin: DVec3::from_array(manifest.origin) })
+}
+
+/// Decode and check every region's faces (`N` = 3) or tetrahedra (`N` = 4) file, in
+/// region order; also counts the regions that widened.
+fn decode_all<const N: usize>(
+    dir: &Path,
+    manifest: &Manifest,
+    files: &[(PathBuf, Vec<u8>)],
+) -> Result<(Vec<RegionFaces<N>>, usize)> {
+    let (d, n) = (dir.display(), manifest.regions.len());
+    let mut out = Vec::with_capacity(files.len());
+    let mut widened = 0;
+    for (k, (path, bytes)) in files.iter().enumerate() {
+        let p = path.display();
+        let rerun = format!("mesh it again with `quarry points2tss --region {d} {k}`");
+        let file = decode_faces::<N>(bytes).map_err(|e| anyhow!("{p}: {e}; {rerun}"))?;
+        if file.plan != manifest.plan {
+            bail!("{p} belongs to plan {}, but {MANIFEST} is plan {}: {rerun}", file.plan, manifest.plan);
+        }
+        if (file.faces.leaf, file.regions) != (k, n) {
+            bail!("{p} holds region {} of {}, not region {k} of {n}: {rerun}", file.faces.leaf, file.regions);
+        }
+        widened += usize::from(file.widenings > 0);
+        out.push(file.faces);
+    }
+    Ok((out, widened))
 }
 
 #[cfg(test)]

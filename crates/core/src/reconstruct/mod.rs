@@ -12,7 +12,7 @@ mod method;
 pub mod regions;
 mod terrain;
 
-pub use closed::{ClosedOptions, ClosedReport, Place, closed};
+pub use closed::{ClosedOptions, ClosedReport, Place, closed, closed_from};
 pub use delaunay2::{PlanTriangulation, plan_delaunay};
 pub use method::{Layering, Method, MethodChoice};
 pub use terrain::{TerrainOptions, terrain};

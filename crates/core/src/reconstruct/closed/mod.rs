@@ -151,6 +151,15 @@ pub fn closed(
     opts: &ClosedOptions,
 ) -> Result<(Mesh, ClosedReport, Vec<Warning>), ReconstructError> {
     let dt = delaunay3(points, &opts.delaunay)?;
+    Ok(closed_from(&dt, opts))
+}
+
+/// [`closed`] on a tetrahedralization made already (its points are the cloud): the
+/// global steps (labels, islands and bubbles, mending, the report), for a run whose
+/// Delaunay tetrahedra were made in k-d regions and merged
+/// ([`super::delaunay3::from_tets`]).
+pub fn closed_from(dt: &Tetrahedralization, opts: &ClosedOptions) -> (Mesh, ClosedReport, Vec<Warning>) {
+    let points = dt.points();
     let star = dt.vertex_tets();
     let balls = Balls::new(&dt);
     let spacing = spacing(&dt);
@@ -173,7 +182,7 @@ pub fn closed(
     report.unused = unused_places(&dt, &mesh);
     report.bridged = bridged_places(&mesh, &spacing, opts.thin_factor);
     let warnings = warnings(&report);
-    Ok((mesh, report, warnings))
+    (mesh, report, warnings)
 }
 
 /// Connected surfaces and their total genus, from V - E + F = 2 - 2g per surface.

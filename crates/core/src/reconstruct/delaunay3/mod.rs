@@ -85,6 +85,9 @@ pub enum Delaunay3Error {
         /// Unit normal of the plane.
         normal: DVec3,
     },
+    /// Tetrahedra handed to [`from_tets`] that do not fit together.
+    #[error("the tetrahedra do not form a tetrahedralization: {0}")]
+    NotATetrahedralization(String),
     /// More points than 32-bit indices can number.
     #[error("{0} points: at most 4,294,967,294 can be triangulated")]
     TooManyPoints(usize),
@@ -280,6 +283,138 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     duplicates
         .extend(dups.into_iter().map(|(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] }));
     Ok(finish(points, &ids, store, duplicates))
+}
+
+/// The tetrahedralization of `points` rebuilt from its finite tetrahedra (input
+/// indices, positively oriented, any order: the merge of a run in k-d regions). The
+/// hull tetrahedra are the finite ones' faces without a twin; the order is the one
+/// [`delaunay3`] gives with the same `seed`, so every array is the same as if the whole
+/// cloud had been tetrahedralized in one piece.
+///
+/// # Errors
+/// As [`delaunay3`], and [`Delaunay3Error::NotATetrahedralization`] when a corner is
+/// out of range or a face is shared by more than two tetrahedra.
+pub fn from_tets(
+    points: &[DVec3],
+    finite: &[[u32; 4]],
+    seed: u64,
+) -> Result<Tetrahedralization, Delaunay3Error> {
+    if points.len() >= INF as usize {
+        return Err(Delaunay3Error::TooManyPoints(points.len()));
+    }
+    if let Some(index) = points.iter().position(|p| !p.is_finite()) {
+        return Err(Delaunay3Error::NotFinite { index, point: points[index] });
+    }
+    let (kept, duplicates) = unique(points);
+    let raw: Vec<P> = kept.iter().map(|&i| points[i as usize].to_array()).collect();
+    let (order, _) = sort::brio(&raw, seed);
+    let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
+    let mut internal = vec![NONE; points.len()];
+    for (k, &g) in ids.iter().enumerate() {
+        internal[g as usize] = k as u32;
+    }
+    let bad = |why: String| Delaunay3Error::NotATetrahedralization(why);
+    let mut slots: Vec<[u32; 8]> = Vec::with_capacity(finite.len() + finite.len() / 4 + 16);
+    for t in finite {
+        let mut r = [NONE; 8];
+        for k in 0..4 {
+            let g = t[k] as usize;
+            let i = internal.get(g).copied().unwrap_or(NONE);
+            if i == NONE {
+                return Err(bad(format!(
+                    "tetrahedron {t:?} names point {g}, which is past the cloud or a repeat"
+                )));
+            }
+            r[k] = i;
+        }
+        slots.push(r);
+    }
+    // Twins among the finite tetrahedra; a face without one is a hull facet.
+    link(&mut slots, ids.len())?;
+    let hull: Vec<[u32; 8]> = slots
+        .iter()
+        .flat_map(|r| (0..4).filter(move |&f| r[4 + f] == NONE).map(move |f| (r, f)))
+        .map(|(r, f)| {
+            // The infinite corner in the face's opposite place, two others swapped:
+            // a point far outside the facet in its place is then positive.
+            let mut v = [r[0], r[1], r[2], r[3]];
+            v[f] = INF;
+            v.swap((f + 1) % 4, (f + 2) % 4);
+            [v[0], v[1], v[2], v[3], NONE, NONE, NONE, NONE]
+        })
+        .collect();
+    for r in &mut slots {
+        for k in 4..8 {
+            r[k] = NONE;
+        }
+    }
+    slots.extend(hull);
+    link(&mut slots, ids.len())?;
+    if let Some(r) = slots.iter().find(|r| r[4..].contains(&NONE)) {
+        return Err(bad(format!("a face of tetrahedron {:?} has no twin after closing the hull", &r[..4])));
+    }
+    Ok(finish(points, &ids, VecStore { tets: slots, free: Vec::new() }, duplicates))
+}
+
+/// Fill every slot's neighbours (`r[4 + f]`, across the face opposite corner `f`) by
+/// matching faces through their lowest corner's tetrahedra; faces without a twin keep
+/// `NONE`. `n`: vertices.
+fn link(slots: &mut [[u32; 8]], n: usize) -> Result<(), Delaunay3Error> {
+    let mut start = vec![0u32; n + 1];
+    for r in slots.iter() {
+        for &x in &r[..4] {
+            if x != INF {
+                start[x as usize + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut star = vec![0u32; start[n] as usize];
+    for (t, r) in slots.iter().enumerate() {
+        for &x in &r[..4] {
+            if x != INF {
+                star[fill[x as usize] as usize] = t as u32;
+                fill[x as usize] += 1;
+            }
+        }
+    }
+    let found: Vec<Result<[u32; 4], String>> = slots
+        .par_iter()
+        .enumerate()
+        .with_min_len(4096)
+        .map(|(t, r)| {
+            let mut nb = [NONE; 4];
+            for (f, slot) in nb.iter_mut().enumerate() {
+                let face = FACES[f].map(|k| r[k]);
+                let low = face.iter().copied().filter(|&x| x != INF).min().unwrap_or(INF);
+                if low == INF {
+                    continue;
+                }
+                let around = &star[start[low as usize] as usize..start[low as usize + 1] as usize];
+                for &o in around {
+                    if o as usize == t {
+                        continue;
+                    }
+                    let v = &slots[o as usize][..4];
+                    if face.iter().all(|x| v.contains(x)) {
+                        if *slot != NONE {
+                            return Err(format!("face {face:?} is shared by more than two tetrahedra"));
+                        }
+                        *slot = o;
+                    }
+                }
+            }
+            Ok(nb)
+        })
+        .collect();
+    for (r, nb) in slots.iter_mut().zip(found) {
+        let nb = nb.map_err(Delaunay3Error::NotATetrahedralization)?;
+        r[4..].copy_from_slice(&nb);
+    }
+    Ok(())
 }
 
 /// The first occurrence of every point (ascending input indices) and the repeats.

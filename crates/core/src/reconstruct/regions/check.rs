@@ -28,7 +28,7 @@ impl Witness {
         Witness::Ball { centre, radius }
     }
 
-    fn is_finite(&self, space: Space) -> bool {
+    pub(super) fn is_finite(&self, space: Space) -> bool {
         match self {
             Witness::Ball { centre, radius } => {
                 radius.is_finite() && space.axes().iter().all(|&a| centre[a].is_finite())
@@ -38,7 +38,7 @@ impl Witness {
     }
 
     /// The witness's box, grown by `reach` on every side, clipped to `bounds`.
-    fn reach_box(&self, bounds: &Aabb, space: Space, reach: f64) -> Aabb {
+    pub(super) fn reach_box(&self, bounds: &Aabb, space: Space, reach: f64) -> Aabb {
         let mut b = Aabb { min: DVec3::NEG_INFINITY, max: DVec3::INFINITY };
         for &a in space.axes() {
             let (lo, hi) = if self.is_finite(space) {
@@ -58,14 +58,14 @@ impl Witness {
     }
 }
 
-/// The faces one leaf keeps.
+/// The faces one leaf keeps (or, for a volume mesher, its cells: `N` corners each).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct RegionFaces {
+pub struct RegionFaces<const N: usize = 3> {
     /// Which leaf.
     pub leaf: usize,
     /// Faces (indices in the whole cloud), each starting at its lowest corner, in the
     /// mesher's order.
-    pub triangles: Vec<[u32; 3]>,
+    pub triangles: Vec<[u32; N]>,
     /// Owned points the mesher left out on purpose.
     pub dropped: Vec<u32>,
     /// Border points meshed with the leaf's own.
@@ -74,9 +74,9 @@ pub struct RegionFaces {
 
 /// What meshing one leaf gave.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
+pub enum Outcome<const N: usize = 3> {
     /// Every face around the leaf's points passed the checks.
-    Done(RegionFaces),
+    Done(RegionFaces<N>),
     /// The border must hold every point in these boxes: gather again and re-mesh.
     Wider(Vec<Aabb>),
 }
@@ -183,12 +183,12 @@ fn margin(input: &RegionInput, space: Space) -> f64 {
 
 /// Room added around a failing witness: a quarter of the border, at least a millionth
 /// of the cloud.
-fn room(input: &RegionInput, frame: &Frame) -> f64 {
+pub(super) fn room(input: &RegionInput, frame: &Frame) -> f64 {
     (0.25 * margin(input, frame.space)).max(1e-6 * max_side(&frame.bounds, frame.space))
 }
 
 /// Whether every point of the cloud that could lie in `w` lies in one of the boxes.
-fn covers(covered: &[Aabb], bounds: &Aabb, w: &Witness, space: Space, tol: f64) -> bool {
+pub(super) fn covers(covered: &[Aabb], bounds: &Aabb, w: &Witness, space: Space, tol: f64) -> bool {
     if !w.is_finite(space) {
         return false;
     }
@@ -249,7 +249,7 @@ fn covered_by(covered: &Aabb, bounds: &Aabb, w: &Witness, space: Space, tol: f64
 
 /// The next border: the old boxes, a box around each failing witness, and, where a fan
 /// stayed open or a point went unused, the main box at twice the old margin.
-fn wider(input: &RegionInput, frame: &Frame, failing: Vec<Aabb>, double: bool) -> Vec<Aabb> {
+pub(super) fn wider(input: &RegionInput, frame: &Frame, failing: Vec<Aabb>, double: bool) -> Vec<Aabb> {
     let space = frame.space;
     let mut boxes = input.covered.clone();
     let before = boxes.clone();

@@ -66,6 +66,9 @@ pub struct Manifest {
     pub boundary: Vec<[u32; 2]>,
     /// The boundary's ends: `[index, x, y, z]` (index as a number).
     pub corners: Vec<[f64; 4]>,
+    /// The cloud's convex hull facets (the closed mesher's known boundary).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub facets: Vec<[u32; 3]>,
     /// One entry per leaf; region K is `regions[K]`.
     pub regions: Vec<ManifestRegion>,
 }
@@ -167,6 +170,7 @@ impl Manifest {
             bounds: to_repr(&f.bounds),
             boundary: f.boundary.clone(),
             corners: f.corners.iter().map(|(i, p)| [*i as f64, p.x, p.y, p.z]).collect(),
+            facets: f.facets.clone(),
             regions,
         }
     }
@@ -175,6 +179,7 @@ impl Manifest {
     pub fn frame(&self) -> Frame {
         let corners = self.corners.iter().map(|c| (c[0] as u32, DVec3::new(c[1], c[2], c[3]))).collect();
         Frame::new(self.space, from_repr(&self.bounds), self.boundary.clone(), self.points, corners)
+            .with_facets(self.facets.clone())
     }
 
     /// Leaf `k`'s cell.
@@ -378,20 +383,26 @@ pub fn decode_points(bytes: &[u8]) -> Result<PointFile, RegionFileError> {
 
 /// A decoded region faces file.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FaceFile {
+pub struct FaceFile<const N: usize = 3> {
     /// Its plan.
     pub plan: String,
     /// Leaves in its plan.
     pub regions: usize,
     /// The faces and figures.
-    pub faces: RegionFaces,
+    pub faces: RegionFaces<N>,
     /// How many times the leaf's border was widened.
     pub widenings: usize,
 }
 
-/// The faces leaf `faces.leaf` of `n` kept, for the merge step.
-pub fn encode_faces(plan: &str, n: usize, faces: &RegionFaces, widenings: usize) -> Vec<u8> {
-    let mut body = Vec::with_capacity(faces.triangles.len() * 12 + faces.dropped.len() * 4);
+/// The faces (or, `N` = 4, tetrahedra) leaf `faces.leaf` of `n` kept, for the merge
+/// step.
+pub fn encode_faces<const N: usize>(
+    plan: &str,
+    n: usize,
+    faces: &RegionFaces<N>,
+    widenings: usize,
+) -> Vec<u8> {
+    let mut body = Vec::with_capacity(faces.triangles.len() * 4 * N + faces.dropped.len() * 4);
     for t in &faces.triangles {
         for v in t {
             body.extend_from_slice(&v.to_le_bytes());
@@ -400,8 +411,9 @@ pub fn encode_faces(plan: &str, n: usize, faces: &RegionFaces, widenings: usize)
     for d in &faces.dropped {
         body.extend_from_slice(&d.to_le_bytes());
     }
+    let corners = if N == 3 { String::new() } else { format!("corners {N}\n") };
     let mut out = format!(
-        "{FACES_MAGIC}\nplan {plan}\nregion {} of {n}\nfaces {}\ndropped {}\nborder {}\nwidenings {widenings}\ndigest {}\nend_header\n",
+        "{FACES_MAGIC}\nplan {plan}\nregion {} of {n}\n{corners}faces {}\ndropped {}\nborder {}\nwidenings {widenings}\ndigest {}\nend_header\n",
         faces.leaf,
         faces.triangles.len(),
         faces.dropped.len(),
@@ -417,7 +429,7 @@ pub fn encode_faces(plan: &str, n: usize, faces: &RegionFaces, widenings: usize)
 ///
 /// # Errors
 /// Not such a file, cut short, or damaged.
-pub fn decode_faces(bytes: &[u8]) -> Result<FaceFile, RegionFileError> {
+pub fn decode_faces<const N: usize>(bytes: &[u8]) -> Result<FaceFile<N>, RegionFileError> {
     const KIND: &str = "faces";
     if !bytes.starts_with(FACES_MAGIC.as_bytes()) {
         return Err(RegionFileError::NotRegionFile {
@@ -428,12 +440,22 @@ pub fn decode_faces(bytes: &[u8]) -> Result<FaceFile, RegionFileError> {
     let (lines, body) = split_header(bytes, KIND)?;
     let plan = field(&lines, "plan ", KIND)?.to_string();
     let (leaf, regions) = region_of(field(&lines, "region ", KIND)?, KIND)?;
+    let corners = match field(&lines, "corners ", KIND) {
+        Ok(c) => number(c, "corner count", KIND)?,
+        Err(_) => 3,
+    };
+    if corners != N {
+        return Err(RegionFileError::NotRegionFile {
+            kind: KIND,
+            why: format!("its cells have {corners} corners, not {N}: it is from another method's plan"),
+        });
+    }
     let faces = number(field(&lines, "faces ", KIND)?, "face count", KIND)?;
     let dropped = number(field(&lines, "dropped ", KIND)?, "count", KIND)?;
     let border = number(field(&lines, "border ", KIND)?, "count", KIND)?;
     let widenings = number(field(&lines, "widenings ", KIND)?, "count", KIND)?;
     let digest = field(&lines, "digest ", KIND)?;
-    let expected = faces.saturating_mul(12).saturating_add(dropped.saturating_mul(4));
+    let expected = faces.saturating_mul(4 * N).saturating_add(dropped.saturating_mul(4));
     if body.len() < expected {
         return Err(RegionFileError::Truncated { expected, found: body.len() });
     }
@@ -442,8 +464,8 @@ pub fn decode_faces(bytes: &[u8]) -> Result<FaceFile, RegionFileError> {
         return Err(RegionFileError::Damaged);
     }
     let words: Vec<u32> = body.as_chunks::<4>().0.iter().map(|w| u32::from_le_bytes(*w)).collect();
-    let (tri, drop) = words.split_at(faces * 3);
-    let triangles = tri.as_chunks::<3>().0.to_vec();
+    let (tri, drop) = words.split_at(faces * N);
+    let triangles = tri.as_chunks::<N>().0.to_vec();
     Ok(FaceFile {
         plan,
         regions,

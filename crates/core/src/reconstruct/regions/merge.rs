@@ -33,13 +33,12 @@ pub enum MergeError {
     },
     /// Two leaves kept faces at the same lowest corner: the ownership rule was broken.
     #[error(
-        "regions {0} and {1} both kept faces at point {point}: each point has one owner, so these faces come from two different plans or a damaged faces file",
-        point = .2[0]
+        "regions {0} and {1} both kept faces at point {2}: each point has one owner, so these faces come from two different plans or a damaged faces file"
     )]
-    Conflict(usize, usize, [u32; 3]),
+    Conflict(usize, usize, u32),
     /// A leaf holds one face twice.
     #[error("region {0} holds face {1:?} twice: the faces file was not written by this tool")]
-    RepeatedFace(usize, [u32; 3]),
+    RepeatedFace(usize, Vec<u32>),
     /// A leaf's faces do not start at their lowest corner.
     #[error(
         "a face of region {0} does not start at its lowest corner (or repeats a corner): the faces file was not written by this tool"
@@ -49,9 +48,9 @@ pub enum MergeError {
 
 /// The faces of every leaf, merged.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Merged {
-    /// The whole cloud's faces, each starting at its lowest corner, sorted.
-    pub triangles: Vec<[u32; 3]>,
+pub struct Merged<const N: usize = 3> {
+    /// The whole cloud's faces (or cells), each starting at its lowest corner, sorted.
+    pub triangles: Vec<[u32; N]>,
     /// Points the mesher left out on purpose.
     pub dropped: usize,
     /// Figures.
@@ -74,8 +73,12 @@ pub struct RegionStats {
 /// # Errors
 /// A leaf missing, repeated or unknown; a face naming a point past the cloud; two
 /// leaves keeping one face.
-pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Merged, MergeError> {
-    let mut by_leaf: Vec<Option<RegionFaces>> = vec![None; leaves];
+pub fn merge<const N: usize>(
+    faces: Vec<RegionFaces<N>>,
+    leaves: usize,
+    points: usize,
+) -> Result<Merged<N>, MergeError> {
+    let mut by_leaf: Vec<Option<RegionFaces<N>>> = vec![None; leaves];
     for f in faces {
         let k = f.leaf;
         let slot = by_leaf.get_mut(k).ok_or(MergeError::Unknown { leaf: k, leaves })?;
@@ -89,7 +92,7 @@ pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Me
     }
     // Every face starts at its lowest corner and each corner has one owner: a
     // counting sort by that corner, then a sort of each (small) bucket.
-    let mut leaves_faces: Vec<RegionFaces> = Vec::with_capacity(leaves);
+    let mut leaves_faces: Vec<RegionFaces<N>> = Vec::with_capacity(leaves);
     for (k, f) in by_leaf.into_iter().enumerate() {
         leaves_faces.push(f.ok_or(MergeError::Missing(k))?);
     }
@@ -102,12 +105,12 @@ pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Me
         out.stats.leaves += 1;
         out.stats.border_points += f.border;
         for t in &f.triangles {
-            if t[0] >= t[1] || t[0] >= t[2] {
+            if t[1..].iter().any(|&x| x <= t[0]) {
                 return Err(MergeError::Unsorted(k));
             }
             let o = &mut owner[t[0] as usize];
             if *o != NONE && *o != k as u32 {
-                return Err(MergeError::Conflict(*o as usize, k, *t));
+                return Err(MergeError::Conflict(*o as usize, k, t[0]));
             }
             *o = k as u32;
             start[t[0] as usize + 1] += 1;
@@ -117,7 +120,7 @@ pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Me
         start[v + 1] += start[v];
     }
     let mut at = start.clone();
-    let mut sorted = vec![[0u32; 3]; start[points]];
+    let mut sorted = vec![[0u32; N]; start[points]];
     for f in &leaves_faces {
         for t in &f.triangles {
             let slot = &mut at[t[0] as usize];
@@ -129,7 +132,7 @@ pub fn merge(faces: Vec<RegionFaces>, leaves: usize, points: usize) -> Result<Me
         let bucket = &mut sorted[start[v]..start[v + 1]];
         bucket.sort_unstable();
         if let Some(w) = bucket.windows(2).find(|w| w[0] == w[1]) {
-            return Err(MergeError::RepeatedFace(owner[v] as usize, w[0]));
+            return Err(MergeError::RepeatedFace(owner[v] as usize, w[0].to_vec()));
         }
     }
     out.triangles = sorted;

@@ -31,6 +31,7 @@
 //! the tetrahedra that chose the face) as witnesses.
 
 mod check;
+mod closed_mesher;
 mod files;
 mod kdsplit;
 mod merge;
@@ -39,6 +40,9 @@ mod terrain_mesher;
 pub use check::{Outcome, RegionFaces, Witness, mesh_region};
 pub use merge::{MergeError, Merged, RegionStats, merge};
 
+pub use closed_mesher::{
+    closed_from_merged, closed_in_regions, closed_plan, hull_facets, mesh_closed_leaf, mesh_closed_region,
+};
 pub use files::{
     About, BoxRepr, FaceFile, MANIFEST_FORMAT, Manifest, ManifestRegion, PointFile, RegionFileError,
     decode_faces, decode_points, encode_faces, encode_points, plan_id, region_file_names,
@@ -257,6 +261,10 @@ pub struct Frame {
     /// ends exactly where the whole cloud's does (a survey's straight edge can have hull
     /// edges far longer than any border).
     pub corners: Vec<(u32, DVec3)>,
+    /// For a volume mesher, the facets of the cloud's convex hull (each corner triple
+    /// ascending, sorted): a leaf's tetrahedra may end on these, anywhere else its
+    /// stars must close.
+    pub facets: Vec<[u32; 3]>,
 }
 
 impl Frame {
@@ -272,7 +280,18 @@ impl Frame {
         boundary.sort_unstable();
         corners.sort_unstable_by_key(|c| c.0);
         corners.dedup_by_key(|c| c.0);
-        Frame { space, bounds, boundary, points, corners }
+        Frame { space, bounds, boundary, points, corners, facets: Vec::new() }
+    }
+
+    /// The same frame with the hull `facets` (any order, corners in any order).
+    pub fn with_facets(mut self, mut facets: Vec<[u32; 3]>) -> Frame {
+        for f in &mut facets {
+            f.sort_unstable();
+        }
+        facets.sort_unstable();
+        facets.dedup();
+        self.facets = facets;
+        self
     }
 
     /// The frame of `points` with `boundary`.
@@ -353,8 +372,12 @@ pub struct Plan {
 impl Plan {
     /// Split `points` for `mesher`.
     pub fn new(points: &[DVec3], mesher: &dyn Mesher, opts: &RegionOptions) -> Plan {
-        let space = mesher.space();
-        let frame = Frame::of(space, points, mesher.boundary(points));
+        Plan::with_frame(points, Frame::of(mesher.space(), points, mesher.boundary(points)), opts)
+    }
+
+    /// Split `points`, whose frame is `frame` (e.g. with hull facets).
+    pub fn with_frame(points: &[DVec3], frame: Frame, opts: &RegionOptions) -> Plan {
+        let space = frame.space;
         let bounds = frame.bounds;
         let cells = kdsplit::split(points, space, opts.max_points, bounds);
         let leaves = cells
@@ -607,13 +630,23 @@ pub fn mesh_leaf<E: From<ReconstructError>>(
     frame: &Frame,
     mesher: &dyn Mesher,
     first: Vec<Aabb>,
-    mut gather: impl FnMut(&[Aabb]) -> Result<RegionInput, E>,
+    gather: impl FnMut(&[Aabb]) -> Result<RegionInput, E>,
 ) -> Result<(RegionFaces, usize), E> {
+    widen_until_done(frame, first, gather, |input| mesh_region(input, frame, mesher))
+}
+
+/// The widening loop of [`mesh_leaf`] around any one-leaf step (`once`: mesh and check).
+fn widen_until_done<const N: usize, E: From<ReconstructError>>(
+    frame: &Frame,
+    first: Vec<Aabb>,
+    mut gather: impl FnMut(&[Aabb]) -> Result<RegionInput, E>,
+    mut once: impl FnMut(&RegionInput) -> Result<Outcome<N>, ReconstructError>,
+) -> Result<(RegionFaces<N>, usize), E> {
     let mut covered = first;
     let mut widenings = 0;
     loop {
         let input = gather(&covered)?;
-        match mesh_region(&input, frame, mesher)? {
+        match once(&input)? {
             Outcome::Done(f) => return Ok((f, widenings)),
             Outcome::Wider(c) => {
                 widenings += 1;

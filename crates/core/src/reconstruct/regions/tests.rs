@@ -203,17 +203,11 @@ fn merge_refuses_missing_repeated_unknown_and_conflicting_leaves() {
         merge(vec![face(0, [0, 1, 9]), face(1, [0, 1, 2])], 2, 3),
         Err(MergeError::PointOutOfRange { leaf: 0, point: 9, points: 3 })
     );
-    assert_eq!(
-        merge(vec![face(0, [0, 1, 2]), face(1, [0, 1, 2])], 2, 3),
-        Err(MergeError::Conflict(0, 1, [0, 1, 2]))
-    );
-    assert_eq!(
-        merge(vec![face(0, [0, 1, 2]), face(1, [0, 2, 3])], 2, 4),
-        Err(MergeError::Conflict(0, 1, [0, 2, 3]))
-    );
+    assert_eq!(merge(vec![face(0, [0, 1, 2]), face(1, [0, 1, 2])], 2, 3), Err(MergeError::Conflict(0, 1, 0)));
+    assert_eq!(merge(vec![face(0, [0, 1, 2]), face(1, [0, 2, 3])], 2, 4), Err(MergeError::Conflict(0, 1, 0)));
     assert_eq!(merge(vec![face(0, [1, 0, 2]), face(1, [3, 4, 5])], 2, 6), Err(MergeError::Unsorted(0)));
     let twice = RegionFaces { leaf: 1, triangles: vec![[3, 4, 5], [3, 4, 5]], ..RegionFaces::default() };
-    assert_eq!(merge(vec![face(0, [0, 1, 2]), twice], 2, 6), Err(MergeError::RepeatedFace(1, [3, 4, 5])));
+    assert_eq!(merge(vec![face(0, [0, 1, 2]), twice], 2, 6), Err(MergeError::RepeatedFace(1, vec![3, 4, 5])));
     let ok = merge(vec![face(1, [1, 2, 3]), face(0, [0, 1, 2])], 2, 4).unwrap();
     assert_eq!(ok.triangles, vec![[0, 1, 2], [1, 2, 3]]);
 }
@@ -247,14 +241,14 @@ fn region_files_round_trip_and_refuse_damage() {
     .unwrap();
     assert!(!faces.triangles.is_empty());
     let bytes = encode_faces("00ff", n, &faces, 1);
-    let back = decode_faces(&bytes).unwrap();
+    let back = decode_faces::<3>(&bytes).unwrap();
     assert_eq!((back.plan.as_str(), back.regions, back.widenings), ("00ff", n, 1));
     assert_eq!(
         (back.faces.leaf, &back.faces.triangles, back.faces.border),
         (k, &faces.triangles, faces.border)
     );
-    assert!(matches!(decode_faces(&bytes[..bytes.len() - 1]), Err(RegionFileError::Truncated { .. })));
-    assert!(matches!(decode_faces(&bytes[1..]), Err(RegionFileError::NotRegionFile { .. })));
+    assert!(matches!(decode_faces::<3>(&bytes[..bytes.len() - 1]), Err(RegionFileError::Truncated { .. })));
+    assert!(matches!(decode_faces::<3>(&bytes[1..]), Err(RegionFileError::NotRegionFile { .. })));
 }
 
 #[test]
