@@ -334,6 +334,38 @@ fn regions_as_separate_processes_merge_to_the_one_process_surface() {
     );
 }
 
+#[test]
+fn closed_regions_as_separate_processes_merge_to_the_one_process_surface() {
+    let dir = scratch("closed-regions");
+    let xyz = dir.join("tunnels.xyz");
+    ok(&["demo", "--shape", "tunnels", "--points", "3000", "-o", s(&xyz)]);
+    let one = dir.join("one.tss");
+    ok(&["points2tss", "--method", "closed", "--regions", "off", "-o", s(&one), s(&xyz)]);
+    let one = std::fs::read(&one).expect("one-process surface");
+
+    let split = dir.join("split.tss");
+    let log = ok(&["points2tss", "--method", "closed", "--regions", "700", "-o", s(&split), s(&xyz)]);
+    assert!(log.contains(" k-d regions"), "{log}");
+    assert!(std::fs::read(&split).expect("split") == one, "closed in regions changed the surface");
+
+    let plan = dir.join("plan");
+    let log = ok(&["points2tss", "--method", "closed", "--plan", s(&plan), "--regions", "700", s(&xyz)]);
+    assert!(log.contains("manifest.json: plan "), "{log}");
+    let n = plan_regions(&plan);
+    assert!(n >= 4, "{n} regions");
+    for k in (0..n).rev() {
+        let log = ok(&["points2tss", "--region", s(&plan), &k.to_string()]);
+        assert!(
+            log.contains(&format!("points2tss - Region {k} of {n}: ")) && log.contains("tetrahedra"),
+            "{log}"
+        );
+    }
+    let merged = dir.join("merged.tss");
+    let log = ok(&["points2tss", "--merge", s(&plan), "-o", s(&merged)]);
+    assert!(log.contains(&format!("points2tss - Merged {n} regions of ")), "{log}");
+    assert!(std::fs::read(&merged).expect("merged") == one, "the merged closed surface differs");
+}
+
 /// Run and insist on failure; return stderr.
 fn fails(args: &[&str]) -> String {
     let out = run(args);

@@ -42,7 +42,7 @@ pub struct Manifest {
     pub format: String,
     /// The plan's id ([`plan_id`]): every region file names it.
     pub plan: String,
-    /// The mesher (`terrain`).
+    /// The mesher (`terrain` or `closed`).
     pub method: String,
     /// The mesher's settings by name (e.g. `max_edge`), as the CLI spells them.
     pub settings: BTreeMap<String, String>,
@@ -123,7 +123,7 @@ pub fn plan_id(
 pub struct About {
     /// The plan's id ([`plan_id`]).
     pub id: String,
-    /// The mesher (`terrain`).
+    /// The mesher (`terrain` or `closed`).
     pub method: String,
     /// The mesher's settings by name.
     pub settings: BTreeMap<String, String>,
