@@ -161,13 +161,13 @@ pub fn closed(
 pub fn closed_from(dt: &Tetrahedralization, opts: &ClosedOptions) -> (Mesh, ClosedReport, Vec<Warning>) {
     let points = dt.points();
     let star = dt.vertex_tets();
-    let balls = Balls::new(&dt);
-    let spacing = spacing(&dt);
-    let labels = label::label(&dt, &balls, &star, &spacing);
+    let balls = Balls::new(dt);
+    let spacing = spacing(dt);
+    let labels = label::label(dt, &balls, &star, &spacing);
     let mut side = labels.side;
-    let cleaned = manifold::clean(&dt, &mut side, opts.min_component);
-    let repaired = manifold::make_manifold(&dt, &star, &mut side, &labels.confidence);
-    let triangles = manifold::boundary(&dt, &side);
+    let cleaned = manifold::clean(dt, &mut side, opts.min_component);
+    let repaired = manifold::make_manifold(dt, &star, &mut side, &labels.confidence);
+    let triangles = manifold::boundary(dt, &side);
     let mut report = ClosedReport {
         points: points.len() - dt.duplicates().len(),
         tets: dt.finite_count(),
@@ -179,7 +179,7 @@ pub fn closed_from(dt: &Tetrahedralization, opts: &ClosedOptions) -> (Mesh, Clos
     };
     let mesh = Mesh::new(points.to_vec(), triangles);
     (report.surfaces, report.genus) = topology(&mesh);
-    report.unused = unused_places(&dt, &mesh);
+    report.unused = unused_places(dt, &mesh);
     report.bridged = bridged_places(&mesh, &spacing, opts.thin_factor);
     let warnings = warnings(&report);
     (mesh, report, warnings)
