@@ -738,7 +738,12 @@ pub fn surface(
         method = Some(choice);
         if choice.method == Method::Closed {
             let copts = ClosedOptions::default();
-            let (m, report, w) = match opts.regions.resolve(cloud.points.len()) {
+            // `auto` keeps the closed reconstruction in one piece: the Delaunay balls
+            // of a tunnel network span its voids, so every leaf widens to the whole
+            // cloud (docs/benchmarks.md); an explicit size still splits.
+            let split =
+                if opts.regions == Regions::Auto { None } else { opts.regions.resolve(cloud.points.len()) };
+            let (m, report, w) = match split {
                 Some(r) => {
                     let (m, report, w, stats) = regions::closed_in_regions(&cloud.points, &copts, &r)?;
                     region_stats = stats;
