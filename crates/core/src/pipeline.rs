@@ -90,8 +90,9 @@ pub struct ConvertOptions {
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
     /// Mesh big clouds in k-d regions (thesis 2.4): `off`, `auto` (clouds of at least
-    /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
-    /// are the same either way; only the time differs.
+    /// [`Regions::AUTO_MIN_POINTS`] points; the closed method stays in one piece on
+    /// `auto`) or the most points per region. The faces are the same either way; only
+    /// the time differs.
     pub regions: Regions,
     /// How far the surface may move to need fewer brushes (coplanar triangles merged
     /// into one brush, edge-collapse simplification): `auto` (2% of the median edge),
