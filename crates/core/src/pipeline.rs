@@ -90,8 +90,9 @@ pub struct ConvertOptions {
     /// Longest border triangle edge the 2.5D triangulation keeps.
     pub max_edge: MaxEdge,
     /// Mesh big clouds in k-d regions (thesis 2.4): `off`, `auto` (clouds of at least
-    /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
-    /// are the same either way; only the time differs.
+    /// [`Regions::AUTO_MIN_POINTS`] points; the closed method stays in one piece on
+    /// `auto`) or the most points per region. The faces are the same either way; only
+    /// the time differs.
     pub regions: Regions,
     /// How far the surface may move to need fewer brushes (coplanar triangles merged
     /// into one brush, edge-collapse simplification): `auto` (2% of the median edge),
@@ -737,7 +738,20 @@ pub fn surface(
         let choice = MethodChoice::new(opts.method, &cloud.points);
         method = Some(choice);
         if choice.method == Method::Closed {
-            let (m, report, w) = reconstruct::closed(&cloud.points, &ClosedOptions::default())?;
+            let copts = ClosedOptions::default();
+            // `auto` keeps the closed reconstruction in one piece: the Delaunay balls
+            // of a tunnel network span its voids, so every leaf widens to the whole
+            // cloud (docs/benchmarks.md); an explicit size still splits.
+            let split =
+                if opts.regions == Regions::Auto { None } else { opts.regions.resolve(cloud.points.len()) };
+            let (m, report, w) = match split {
+                Some(r) => {
+                    let (m, report, w, stats) = regions::closed_in_regions(&cloud.points, &copts, &r)?;
+                    region_stats = stats;
+                    (m, report, w)
+                }
+                None => reconstruct::closed(&cloud.points, &copts)?,
+            };
             warnings.extend(w);
             closed = Some(report);
             m

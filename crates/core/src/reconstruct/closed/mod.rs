@@ -151,14 +151,23 @@ pub fn closed(
     opts: &ClosedOptions,
 ) -> Result<(Mesh, ClosedReport, Vec<Warning>), ReconstructError> {
     let dt = delaunay3(points, &opts.delaunay)?;
+    Ok(closed_from(&dt, opts))
+}
+
+/// [`closed`] on a tetrahedralization made already (its points are the cloud): the
+/// global steps (labels, islands and bubbles, mending, the report), for a run whose
+/// Delaunay tetrahedra were made in k-d regions and merged
+/// ([`super::delaunay3::from_tets`]).
+pub fn closed_from(dt: &Tetrahedralization, opts: &ClosedOptions) -> (Mesh, ClosedReport, Vec<Warning>) {
+    let points = dt.points();
     let star = dt.vertex_tets();
-    let balls = Balls::new(&dt);
-    let spacing = spacing(&dt);
-    let labels = label::label(&dt, &balls, &star, &spacing);
+    let balls = Balls::new(dt);
+    let spacing = spacing(dt);
+    let labels = label::label(dt, &balls, &star, &spacing);
     let mut side = labels.side;
-    let cleaned = manifold::clean(&dt, &mut side, opts.min_component);
-    let repaired = manifold::make_manifold(&dt, &star, &mut side, &labels.confidence);
-    let triangles = manifold::boundary(&dt, &side);
+    let cleaned = manifold::clean(dt, &mut side, opts.min_component);
+    let repaired = manifold::make_manifold(dt, &star, &mut side, &labels.confidence);
+    let triangles = manifold::boundary(dt, &side);
     let mut report = ClosedReport {
         points: points.len() - dt.duplicates().len(),
         tets: dt.finite_count(),
@@ -170,10 +179,10 @@ pub fn closed(
     };
     let mesh = Mesh::new(points.to_vec(), triangles);
     (report.surfaces, report.genus) = topology(&mesh);
-    report.unused = unused_places(&dt, &mesh);
+    report.unused = unused_places(dt, &mesh);
     report.bridged = bridged_places(&mesh, &spacing, opts.thin_factor);
     let warnings = warnings(&report);
-    Ok((mesh, report, warnings))
+    (mesh, report, warnings)
 }
 
 /// Connected surfaces and their total genus, from V - E + F = 2 - 2g per surface.
