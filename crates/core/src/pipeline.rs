@@ -304,7 +304,24 @@ pub struct SimplifyStats {
     pub deviation: f64,
     /// Border vertices moved along a straight enough border.
     pub border_collapses: usize,
+    /// The compile budget `auto` simplified a large survey to (the most triangles kept,
+    /// [`AUTO_MAX_TRIANGLES`]); 0 when the tolerance alone decided.
+    pub max_triangles: usize,
 }
+
+/// A survey surface of more triangles than this is too much for q3map2 at `auto`'s 2%
+/// of the median edge (its BSP stage is quadratic in the brushes: `CullSides` tests
+/// every pair, and the loader's planes grow with the bevels of every brush; the
+/// 78,690-point scan's 155,339 faces did not finish in 40 minutes). `auto` then
+/// simplifies it, cheapest collapses first, until this many triangles are left or the
+/// tolerance reaches [`AUTO_MAX_FACTOR`] times the median edge: merged, about 10,000
+/// brushes, the number near which the thesis (4.6) saw the engine's 2,048 drawn
+/// entities a frame run out.
+pub const AUTO_MAX_TRIANGLES: usize = 15_000;
+
+/// The largest tolerance (times the survey surface's median edge) `auto` goes to for
+/// the compile budget.
+pub const AUTO_MAX_FACTOR: f64 = 1.0;
 
 /// What one input gave.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -775,6 +792,7 @@ pub fn surface(
 pub fn simplify_surface(
     surface: Mesh,
     tolerance: Tolerance,
+    max_triangles: usize,
     progress: &mut dyn Progress,
 ) -> (Mesh, Option<SimplifyStats>) {
     progress.report(Stage::Simplify, 0.0);
@@ -782,7 +800,9 @@ pub fn simplify_surface(
         progress.report(Stage::Simplify, 1.0);
         return (surface, None);
     };
-    let (simple, report) = mesh::simplify(&surface, &SimplifyOptions::new(tol));
+    let mut simplify_opts = SimplifyOptions::new(tol);
+    simplify_opts.max_triangles = max_triangles;
+    let (simple, report) = mesh::simplify(&surface, &simplify_opts);
     let measured = spatial::deviation(&surface, &simple);
     progress.report(Stage::Simplify, 1.0);
     let stats = SimplifyStats {
@@ -791,19 +811,32 @@ pub fn simplify_surface(
         tolerance: tol,
         deviation: measured.max(),
         border_collapses: report.border_collapses,
+        max_triangles,
     };
     (simple, Some(stats))
 }
 
-/// `tolerance` resolved on the survey surface (median edge `median_edge`) and shared by
-/// the two reductions, half each: (simplification's, merging's).
-pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, Tolerance) {
+/// `tolerance` resolved on the survey surface (median edge `median_edge`, `faces`
+/// triangles) and shared by the two reductions, half each: (simplification's,
+/// merging's, the most triangles the simplification keeps, 0 for no limit). `auto` on
+/// a survey of more than [`AUTO_MAX_TRIANGLES`] faces goes up to
+/// [`AUTO_MAX_FACTOR`] times the median edge for the compile budget.
+pub fn split_tolerance(
+    tolerance: Tolerance,
+    median_edge: f64,
+    faces: usize,
+) -> (Tolerance, Tolerance, usize) {
+    let (tolerance, max_triangles) = if tolerance == Tolerance::Auto && faces > AUTO_MAX_TRIANGLES {
+        (Tolerance::Length(reconstruct::Length::Absolute(AUTO_MAX_FACTOR * median_edge)), AUTO_MAX_TRIANGLES)
+    } else {
+        (tolerance, 0)
+    };
     match tolerance.resolve(median_edge) {
         Some(t) => {
             let half = Tolerance::Length(reconstruct::Length::Absolute(t / 2.0));
-            (half, half)
+            (half, half, max_triangles)
         }
-        None => (Tolerance::None, Tolerance::None),
+        None => (Tolerance::None, Tolerance::None, 0),
     }
 }
 
@@ -845,8 +878,9 @@ pub fn convert(
     // within the whole of it: simplification keeps every survey point within half of
     // it of the simplified triangles, and merging keeps their corners within the other
     // half of their polygon's plane (a triangle lies within what its corners do).
-    let (simplify_tolerance, merge_tolerance) = split_tolerance(opts.tolerance, surface.median_edge_length());
-    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, progress);
+    let (simplify_tolerance, merge_tolerance, max_triangles) =
+        split_tolerance(opts.tolerance, surface.median_edge_length(), surface.triangles.len());
+    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, max_triangles, progress);
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
@@ -1028,6 +1062,22 @@ mod tests {
         // The option is part of the URL vocabulary.
         let back: ConvertOptions = toml_round_trip(&split);
         assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// `auto` keeps 2% of the median edge on a survey q3map2 compiles quickly, and goes
+    /// up to the median edge, with a triangle budget, on one it would not.
+    #[test]
+    fn auto_raises_the_tolerance_for_the_compile_budget() {
+        let near = |t: Tolerance, x: f64| (t.resolve(1.0).unwrap() - x).abs() < 1e-12;
+        let (s, m, max) = split_tolerance(Tolerance::Auto, 0.7, AUTO_MAX_TRIANGLES);
+        assert!(near(s, 0.007) && near(m, 0.007) && max == 0, "{s:?} {m:?} {max}");
+        let (s, m, max) = split_tolerance(Tolerance::Auto, 0.7, AUTO_MAX_TRIANGLES + 1);
+        assert!(near(s, 0.35) && near(m, 0.35) && max == AUTO_MAX_TRIANGLES, "{s:?} {m:?} {max}");
+        // A tolerance the user states is kept, whatever the size.
+        let stated = "0.25".parse().unwrap();
+        let (s, _, max) = split_tolerance(stated, 0.7, 10 * AUTO_MAX_TRIANGLES);
+        assert!(near(s, 0.125) && max == 0, "{s:?} {max}");
+        assert_eq!(split_tolerance(Tolerance::None, 0.7, 1_000_000), (Tolerance::None, Tolerance::None, 0));
     }
 
     /// Issue 6: a benched pit (flat benches and faces) needs at least 3x fewer

@@ -40,6 +40,15 @@ impl Report<'_> {
         let [x, y, z] = s.dimensions;
         let _ = writeln!(t, "Surface of {} faces, {x:.3} x {y:.3} x {z:.3}, area {:.3}", s.faces, s.area);
         if let Some(x) = &s.simplified {
+            if x.max_triangles > 0 {
+                let _ = writeln!(
+                    t,
+                    "Tolerance auto: {} faces are more than the compile budget of {}; simplified up to {:.4} (the median edge)",
+                    x.triangles_before,
+                    x.max_triangles,
+                    2.0 * x.tolerance
+                );
+            }
             let _ = writeln!(
                 t,
                 "Simplified {} faces to {} within {:.4} (largest deviation measured {:.4})",
@@ -137,6 +146,7 @@ mod tests {
                 tolerance: 0.02,
                 deviation: 0.0193,
                 border_collapses: 12,
+                max_triangles: 0,
             }),
             merge: Some(quarry_core::solid::MergeReport {
                 tolerance: 0.02,

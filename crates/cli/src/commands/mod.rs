@@ -741,6 +741,16 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 /// given made no prism (degenerate, repeated, or collapsed edges).
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
     if let Some(x) = &stats.simplified {
+        if x.max_triangles > 0 {
+            status.line(format_args!(
+                "--tolerance auto: {} faces are more than q3map2's compile budget of {}; tolerance {:.4} \
+                 (the median edge), simplified cheapest first until {} were left",
+                x.triangles_before,
+                x.max_triangles,
+                2.0 * x.tolerance,
+                x.max_triangles
+            ));
+        }
         status.line(format_args!(
             "Simplified {} faces to {} within {:.4} units (half of --tolerance; largest deviation measured {:.4})",
             x.triangles_before, x.triangles_after, x.tolerance, x.deviation

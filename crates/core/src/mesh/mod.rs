@@ -17,7 +17,7 @@ pub use holes::{Fill, HoleOptions, HoleReport};
 pub use interpolate::InterpolateReport;
 pub use orient::{Orientation, orient};
 pub use repair::{RepairOptions, RepairReport, repair};
-pub use simplify::{SimplifyOptions, SimplifyReport, simplify, triangle_quality};
+pub use simplify::{Refusals, SimplifyOptions, SimplifyReport, simplify, triangle_quality};
 pub use umbrella::UmbrellaReport;
 
 use crate::geom::{Aabb, DVec3, triangle_area, triangle_normal};

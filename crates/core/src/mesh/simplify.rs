@@ -10,7 +10,8 @@
 //! and its triangles' centroids) within the tolerance of the simplified one: each
 //! sample is carried by the face nearest to it among those the collapses around it
 //! made, and a collapse that would leave a sample further than the tolerance from every
-//! new face is refused.
+//! new face is refused. A triangle budget ([`SimplifyOptions::max_triangles`]) stops
+//! the collapses early, at the count.
 //!
 //! Borders: a border vertex may only move along its border onto a border neighbour,
 //! and only when every original border vertex on the two border edges it joins stays
@@ -41,6 +42,10 @@ pub struct SimplifyOptions {
     /// Least quality (`4√3 area / sum of squared edges`: 1 equilateral, 0 degenerate) a
     /// new triangle may have, unless the triangles it replaces had worse.
     pub min_quality: f64,
+    /// Stop once at most this many triangles are left (0: go on while any collapse
+    /// keeps within the tolerance). The collapses still come cheapest first, so the
+    /// surface stopped at a count is the one the tolerance would give up to there.
+    pub max_triangles: usize,
 }
 
 impl SimplifyOptions {
@@ -56,6 +61,7 @@ impl SimplifyOptions {
             tolerance,
             max_normal_turn: Self::DEFAULT_MAX_NORMAL_TURN,
             min_quality: Self::DEFAULT_MIN_QUALITY,
+            max_triangles: 0,
         }
     }
 }
@@ -76,6 +82,25 @@ pub struct SimplifyReport {
     /// The largest distance of a carried sample from its face: the bound the
     /// collapses kept (at most the tolerance).
     pub carried_max: f64,
+    /// Collapses tried and refused, by the rule that refused them.
+    pub refused: Refusals,
+}
+
+/// Collapses refused, by rule (a vertex may be refused several times before it goes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Refusals {
+    /// Not a manifold edge, or the link condition.
+    pub link: usize,
+    /// A moved triangle's normal would turn past the limit (or vanish).
+    pub fold: usize,
+    /// A new triangle under the quality floor.
+    pub sliver: usize,
+    /// A border vertex off the straight edge that would replace its border.
+    pub border: usize,
+    /// A carried sample (original vertex or centroid) beyond the tolerance of every new face.
+    pub carried: usize,
+    /// A new face's centroid or edge midpoint beyond the tolerance of the original surface.
+    pub back: usize,
 }
 
 /// The quality of a triangle: `4√3 area / (sum of squared edge lengths)`.
@@ -187,6 +212,7 @@ struct State<'a> {
     nu_scratch: Vec<u32>,
     assign: Vec<(u32, u32)>,
     border_collapses_done: usize,
+    refused: Refusals,
 }
 
 /// Simplify `mesh` by half-edge collapses within `opts.tolerance` (see the module's
@@ -247,6 +273,7 @@ pub fn simplify(mesh: &Mesh, opts: &SimplifyOptions) -> (Mesh, SimplifyReport) {
         nu_scratch: Vec::new(),
         assign: Vec::new(),
         border_collapses_done: 0,
+        refused: Refusals::default(),
     };
     let valid = opts.tolerance.is_finite() && opts.tolerance >= 0.0;
     for t in 0..nt {
@@ -283,20 +310,26 @@ pub fn simplify(mesh: &Mesh, opts: &SimplifyOptions) -> (Mesh, SimplifyReport) {
         for v in 0..nv as u32 {
             st.push_best(v, None);
         }
+        let mut left = nt;
         while let Some(e) = st.heap.pop() {
+            if left <= opts.max_triangles {
+                break;
+            }
             if e.version != st.version[e.v as usize]
                 || matches!(st.kind[e.v as usize], Kind::Dead | Kind::Fixed)
             {
                 continue;
             }
-            if st.try_collapse(e.v, e.u) {
+            if let Some(removed) = st.try_collapse(e.v, e.u) {
                 report.collapses += 1;
+                left -= removed;
             } else {
                 st.push_best(e.v, Some((e.cost, e.u)));
             }
         }
     }
     report.border_collapses = st.border_collapses_done;
+    report.refused = st.refused;
     // The bound kept, measured on the carried samples.
     let mut carried_max = 0.0f64;
     for t in 0..nt {
@@ -420,8 +453,8 @@ impl State<'_> {
         }
     }
 
-    /// Collapse `v` onto `u` when every rule allows it.
-    fn try_collapse(&mut self, v: u32, u: u32) -> bool {
+    /// Collapse `v` onto `u` when every rule allows it; the triangles removed.
+    fn try_collapse(&mut self, v: u32, u: u32) -> Option<usize> {
         let (vi, ui) = (v as usize, u as usize);
         // Border collapses run along the border only; `seg` is the border edge that
         // replaces the two meeting at v, `key` where its samples are kept.
@@ -433,16 +466,16 @@ impl State<'_> {
                 } else if u == prev && un == v && up != next {
                     Some((u, next))
                 } else {
-                    return false;
+                    return None;
                 }
             }
-            _ => return false,
+            _ => return None,
         };
         let fv = std::mem::take(&mut self.faces[vi]);
         let ok = self.check(v, u, &fv, border);
         if !ok {
             self.faces[vi] = fv;
-            return false;
+            return None;
         }
         // Apply.
         let removed: Vec<u32> = fv.iter().copied().filter(|&t| self.tris[t as usize].contains(&u)).collect();
@@ -491,7 +524,7 @@ impl State<'_> {
             self.push_best(w, None);
         }
         self.nu_scratch = around;
-        true
+        Some(removed.len())
     }
 
     /// Every rule for collapsing `v` (faces `fv`) onto `u`; fills `self.assign` with
@@ -499,6 +532,7 @@ impl State<'_> {
     fn check(&mut self, v: u32, u: u32, fv: &[u32], border: Option<(u32, u32)>) -> bool {
         let removed = fv.iter().filter(|&&t| self.tris[t as usize].contains(&u)).count();
         if removed != if border.is_some() { 1 } else { 2 } {
+            self.refused.link += 1;
             return false;
         }
         // Link condition: u and v share exactly the opposite corners of the faces on uv.
@@ -525,6 +559,7 @@ impl State<'_> {
         self.nv_scratch = nv;
         self.nu_scratch = nu;
         if !link {
+            self.refused.link += 1;
             return false;
         }
         let p = |i: u32| self.pos[i as usize];
@@ -542,6 +577,7 @@ impl State<'_> {
             }
             let others: Vec<u32> = tri.iter().copied().filter(|&c| c != v).collect();
             if others.iter().all(|o| opposite.contains(o)) {
+                self.refused.link += 1;
                 return false; // it would repeat a face (a tetrahedron's last collapse)
             }
             let old = tri.map(p);
@@ -549,9 +585,11 @@ impl State<'_> {
             let (n0, n1) = (triangle_normal(old[0], old[1], old[2]), triangle_normal(new[0], new[1], new[2]));
             let (l0, l1) = (n0.length(), n1.length());
             if l1 <= 0.0 || n0.dot(n1) < self.cos_turn * l0 * l1 {
+                self.refused.fold += 1;
                 return false;
             }
             if triangle_quality(new[0], new[1], new[2]) < floor {
+                self.refused.sliver += 1;
                 return false;
             }
             moved.push((t, new));
@@ -566,10 +604,19 @@ impl State<'_> {
             let key_list = &self.border_carried[a as usize];
             let v_list = &self.border_carried[v as usize];
             if !on(v) || !key_list.iter().all(|&s| on(s)) || !v_list.iter().all(|&s| on(s)) {
+                self.refused.border += 1;
                 return false;
             }
         }
         self.assign.clear();
+        // The faces a sample may go to: the moved ones, and u's that stay as they are.
+        let kept = moved.len();
+        for &t in &self.faces[u as usize] {
+            let tri = self.tris[t as usize];
+            if !tri.contains(&v) {
+                moved.push((t, tri.map(p)));
+            }
+        }
         let carried =
             std::iter::once(v).chain(fv.iter().flat_map(|&t| self.carried[t as usize].iter().copied()));
         for s in carried {
@@ -582,10 +629,12 @@ impl State<'_> {
                 }
             }
             if best.0.sqrt() > tol {
+                self.refused.carried += 1;
                 return false;
             }
             self.assign.push((s, best.1));
         }
+        moved.truncate(kept);
         // Back: the new faces' centroids and the midpoints of their new edges (u to the
         // link) lie within the tolerance of the original triangles here (those whose
         // centroids the fan carries, and those around u and v). The faces' other
@@ -594,9 +643,13 @@ impl State<'_> {
         let nv = self.pos.len() as u32;
         let mut patch = std::mem::take(&mut self.patch);
         patch.clear();
-        patch.extend(
-            fv.iter().flat_map(|&t| self.carried[t as usize].iter()).filter(|&&s| s >= nv).map(|&s| s - nv),
-        );
+        for &s in fv.iter().flat_map(|&t| self.carried[t as usize].iter()) {
+            if s >= nv {
+                patch.push(s - nv);
+            } else {
+                patch.extend_from_slice(&self.original_faces[s as usize]);
+            }
+        }
         patch.extend_from_slice(&self.original_faces[v as usize]);
         patch.extend_from_slice(&self.original_faces[u as usize]);
         patch.sort_unstable();
@@ -615,6 +668,9 @@ impl State<'_> {
             near((*a + *b + *c) / 3.0) && near((pu + next) * 0.5)
         });
         self.patch = patch;
+        if !ok {
+            self.refused.back += 1;
+        }
         ok
     }
 }
@@ -767,6 +823,24 @@ mod tests {
         // Zero tolerance: only exactly flat places go (none here but the corners).
         let (z, _) = simplify(&m, &SimplifyOptions::new(0.0));
         assert!(deviation(&m, &z).forward < 1e-12);
+    }
+
+    #[test]
+    fn a_triangle_budget_stops_the_cheapest_first_collapses() {
+        let mut state = 11u64;
+        let noise: Vec<f64> = (0..30 * 30).map(|_| demo::next(&mut state) * 0.2).collect();
+        let m = grid(30, |i, j| noise[j * 30 + i] + 0.1 * i as f64);
+        let tol = 0.3;
+        let (free, _) = simplify(&m, &SimplifyOptions::new(tol));
+        let mut opts = SimplifyOptions::new(tol);
+        opts.max_triangles = 800;
+        let (capped, r) = simplify(&m, &opts);
+        assert!(free.triangles.len() < 800, "{}", free.triangles.len());
+        // Each collapse removes one or two triangles: the count lands on the budget or one under.
+        assert!((799..=800).contains(&capped.triangles.len()), "{}", capped.triangles.len());
+        assert_eq!(r.triangles_after, capped.triangles.len());
+        let (d_capped, d_free) = (deviation(&m, &capped).max(), deviation(&m, &free).max());
+        assert!(d_capped <= d_free && d_free <= tol + 1e-12, "{d_capped} {d_free}");
     }
 
     #[test]

@@ -1,0 +1,43 @@
+//! The surface simplification on one file at several tolerances (issue 6):
+//! `cargo run --release -p quarry-core --example simplify -- FILE [TOL...]`
+//! prints, a tolerance, the triangles left, the seconds `mesh::simplify` took, the
+//! deviation measured both ways and the collapses each rule refused.
+
+use quarry_core::mesh::{SimplifyOptions, simplify};
+use quarry_core::pipeline::{ConvertOptions, Input, read_inputs, surface};
+use quarry_core::spatial::deviation;
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().ok_or("usage: simplify FILE [TOL...]")?;
+    let mut tols: Vec<f64> = args.map(|t| t.parse()).collect::<Result<_, _>>()?;
+    if tols.is_empty() {
+        tols = vec![0.005, 0.025, 0.05];
+    }
+    let opts = ConvertOptions::default();
+    let input = Input::new(path.clone(), std::fs::read(&path)?);
+    let (surveys, _) = read_inputs(&[input], &opts, &mut quarry_core::NoProgress)?;
+    let mut warnings = Vec::new();
+    let s = surface(&surveys, &opts, &mut quarry_core::NoProgress, &mut warnings)?;
+    let mesh = s.mesh;
+    println!("{} triangles, median edge {:.4}", mesh.triangles.len(), mesh.median_edge_length());
+    for tol in tols {
+        let start = Instant::now();
+        let (out, r) = simplify(&mesh, &SimplifyOptions::new(tol));
+        let secs = start.elapsed().as_secs_f64();
+        let d = deviation(&mesh, &out);
+        println!(
+            "tol {tol}: {} -> {} ({:.2}x) in {secs:.3} s, deviation {:.4} (forward {:.4}, back {:.4}), border collapses {}, refused {:?}",
+            r.triangles_before,
+            r.triangles_after,
+            r.triangles_before as f64 / r.triangles_after.max(1) as f64,
+            d.max(),
+            d.forward,
+            d.back,
+            r.border_collapses,
+            r.refused
+        );
+    }
+    Ok(())
+}
