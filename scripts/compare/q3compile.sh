@@ -3,7 +3,10 @@
 # input (default: the 78,690-point pit scan), then the real q3map2 (../shared/tools/q3map2/
 # compile.sh) runs bsp -meta, vis -fast and light -fast, and the engine (../shared/tools/
 # engine/load.sh) loads the level with a bot. Prints the brush counts, q3map2's figures
-# (world brushes, clusters, seconds a stage) and the engine's line.
+# (world brushes, clusters, seconds a stage), the CPU time of the whole compile and the
+# engine's line. The scan with the default `--tolerance auto` is issue 6's compile budget
+# (under 5 minutes on 2 cores, aim for one; docs/benchmarks.md); give `-- --tolerance X`
+# to try others.
 #
 #   scripts/compare/q3compile.sh [INPUT] [-- extra quarry convert flags]
 #
@@ -38,6 +41,9 @@ end=$(date +%s.%N)
 [ $rc = 0 ] || { tail -5 "$WORK/convert.log"; echo "quarry convert failed ($rc)"; exit 1; }
 echo "quarry convert: $(printf '%.2f' "$(echo "$end - $start" | bc)") s, $(stat -c %s "$map") bytes, $(head -1 "$map")"
 grep -E '_blocksize|_lightmapscale|gridsize' "$map" | head -3 | sed 's/^/  worldspawn /'
+# The reduction and the deviation it kept (issue 6's budget: the visible surface within
+# the tolerance of the survey).
+grep -E 'tolerance auto|Simplified|Merged|surface brushes|prisms \(' "$WORK/convert.log" | sed 's/^convert - /  /'
 
 # shellcheck disable=SC2086
 line=$(/usr/bin/time -f "cpu_s=%U+%S max_rss_kb=%M" "$TOOLS/q3map2/compile.sh" "$map" $STAGES 2>"$WORK/time.log" | tail -1)

@@ -22,6 +22,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = surface(&surveys, &opts, &mut quarry_core::NoProgress, &mut warnings)?;
     let mesh = s.mesh;
     println!("{} triangles, median edge {:.4}", mesh.triangles.len(), mesh.median_edge_length());
+    // Roughness: each vertex's distance from the plane through its neighbours' centroid
+    // along their area-weighted normal (what no collapse within a smaller tolerance can
+    // remove).
+    let mut normal = vec![quarry_core::DVec3::ZERO; mesh.vertices.len()];
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); mesh.vertices.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = mesh.corners(t);
+        let n = (b - a).cross(c - a);
+        for k in 0..3 {
+            normal[tri[k] as usize] += n;
+            ring[tri[k] as usize].extend([tri[(k + 1) % 3], tri[(k + 2) % 3]]);
+        }
+    }
+    let mut rough: Vec<f64> = (0..mesh.vertices.len())
+        .filter(|&v| !ring[v].is_empty())
+        .map(|v| {
+            let n = normal[v].normalize_or_zero();
+            let c = ring[v].iter().map(|&w| mesh.vertices[w as usize]).sum::<quarry_core::DVec3>()
+                / ring[v].len() as f64;
+            (mesh.vertices[v] - c).dot(n).abs()
+        })
+        .collect();
+    rough.sort_by(f64::total_cmp);
+    let q = |f: f64| rough[((rough.len() - 1) as f64 * f) as usize];
+    println!(
+        "roughness (vertex from its ring's plane): median {:.4}, 75% {:.4}, 90% {:.4}, 99% {:.4}",
+        q(0.5),
+        q(0.75),
+        q(0.9),
+        q(0.99)
+    );
     for tol in tols {
         let start = Instant::now();
         let (out, r) = simplify(&mesh, &SimplifyOptions::new(tol));
