@@ -13,9 +13,11 @@ mod status;
 use clap::{Parser, Subcommand};
 use commands::convert::Convert;
 use commands::demo::Demo;
+use commands::maphints::MapHints;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
+use commands::tss2rmat::Tss2Rmat;
 use status::Status;
 use std::process::ExitCode;
 
@@ -45,6 +47,12 @@ enum Command {
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
     #[command(name = "tss2map")]
     Tss2map(Tss2Map),
+    /// The reduced medial axis of a closed surface (nodes and segments) as .rmat, OBJ or PLY.
+    #[command(name = "tss2rmat")]
+    Tss2rmat(Tss2Rmat),
+    /// Add hint brushes at the volumetric thresholds of a closed surface to its .map.
+    #[command(name = "maphints")]
+    Maphints(MapHints),
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
@@ -60,6 +68,8 @@ fn main() -> ExitCode {
         Command::Ascii2points(_) => "ascii2points",
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
+        Command::Tss2rmat(_) => "tss2rmat",
+        Command::Maphints(_) => "maphints",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
@@ -68,6 +78,8 @@ fn main() -> ExitCode {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
+        Command::Tss2rmat(c) => c.run(&mut status),
+        Command::Maphints(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
     };

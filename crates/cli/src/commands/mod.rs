@@ -2,10 +2,13 @@
 
 pub mod convert;
 pub mod demo;
+pub mod maphints;
 pub mod points;
 pub mod points2tss;
 pub mod regions;
+pub mod skeleton;
 pub mod tss2map;
+pub mod tss2rmat;
 
 use crate::files::{Output, read_input};
 use crate::status::Status;

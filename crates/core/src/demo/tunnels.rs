@@ -178,6 +178,37 @@ impl TunnelLayout {
         }
     }
 
+    /// Centreline length of segment `s` (node to node).
+    pub fn segment_length(&self, s: usize) -> f64 {
+        let g = &self.segments[s];
+        self.nodes[g.from].position.distance(self.nodes[g.to].position)
+    }
+
+    /// Segments meeting at each node.
+    pub fn degrees(&self) -> Vec<usize> {
+        let mut d = vec![0; self.nodes.len()];
+        for s in &self.segments {
+            d[s.from] += 1;
+            d[s.to] += 1;
+        }
+        d
+    }
+
+    /// Area of segment `s`'s cross-section square to its axis (square metres): width
+    /// times height, a ramp's height taken across its incline (its vertical height
+    /// times the cosine of the incline between the drifts it joins).
+    pub fn cross_section(&self, s: usize) -> f64 {
+        let g = &self.segments[s];
+        let area = g.width * g.height;
+        if g.kind != SegmentKind::Ramp {
+            return area;
+        }
+        let (a, b) = (self.nodes[g.from].position, self.nodes[g.to].position);
+        let run = (b - a).truncate().length() - Self::DRIFT;
+        let rise = (b.z - a.z).abs() / run;
+        area / (1.0 + rise * rise).sqrt()
+    }
+
     /// Total centreline length of the segments.
     pub fn length(&self) -> f64 {
         self.segments.iter().map(|s| self.nodes[s.from].position.distance(self.nodes[s.to].position)).sum()

@@ -5,10 +5,12 @@
 //! Output is deterministic: floats are formatted by [`num`] with fixed rules, so the
 //! same level gives the same bytes on every target and thread count.
 
+pub mod hints;
 pub mod lin;
 pub mod num;
 pub mod ply;
 pub mod quake3;
+pub mod rmat;
 pub mod tets;
 pub mod torque;
 

@@ -1,0 +1,815 @@
+//! The reduced medial axis (`quarry tss2rmat`, thesis 3.1): the skeleton of a closed
+//! surface as a graph of straight segments between ends, junctions and corners, each
+//! node with the radius of the largest ball centred there inside the surface.
+//!
+//! Method:
+//! 1. The medial axis from the Delaunay/Voronoi structure: the tetrahedra inside the
+//!    surface ([`crate::analyse::tets`]); their circumcentres are the inner Voronoi
+//!    vertices, and each sample's farthest one is its inner pole (Amenta's poles),
+//!    with the circumradius as its radius. A pole whose ball reaches through the
+//!    surface by more than [`RmatOptions::spike`] of its radius (or whose centre is
+//!    outside) is a spike of a thinly sampled spot and is dropped.
+//! 2. The reduction (3.1: "solids are reduced to points at their centroids and
+//!    segments are formed between neighbours"): the inside tetrahedra joined across
+//!    their shared faces (the inner Voronoi graph) are ordered by their graph distance
+//!    from a root and cut into slices [`RmatOptions::step`] times the scale (the 90th
+//!    percentile pole radius) thick; each connected piece of a slice becomes a node at
+//!    its volume centroid, joined to the pieces it touches. A cross-section of a tunnel
+//!    is one piece, so the nodes run down the tunnels' centres and split where they
+//!    branch.
+//! 3. Clean-up: branches ending within [`RmatOptions::spur`] radii of their junction
+//!    are spurs of ragged slices and are dropped; junctions closer to each other than
+//!    the sum of their radii share one volume and become one (thesis 3.2); each run
+//!    between ends and junctions is cut into straight segments where it strays more
+//!    than [`RmatOptions::bend`] radii from straight (Douglas-Peucker), the cuts being
+//!    corners; every junction and corner is then placed where the lines fitted to its
+//!    segments meet (least squares), and every end where the radius along its run
+//!    first reaches the run's typical radius (the medial axis ends one radius short of
+//!    a dead end).
+
+use crate::analyse::tets::{TetError, TetMesh, TetOptions, tetrahedralize};
+use crate::geom::DVec3;
+use crate::mesh::Mesh;
+use crate::reconstruct::delaunay3::circumcenter;
+use crate::spatial::TriangleBvh;
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+
+/// Options of [`rmat`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct RmatOptions {
+    /// Slice thickness, as a fraction of the scale (the 90th percentile pole radius).
+    pub step: f64,
+    /// A pole whose ball reaches through the surface by more than this fraction of its
+    /// radius is a spike.
+    pub spike: f64,
+    /// A run is cut into two segments where it strays more than this many radii from
+    /// the straight line between its ends.
+    pub bend: f64,
+    /// A branch from a junction to an end shorter than this many junction radii is a
+    /// spur and is dropped.
+    pub spur: f64,
+    /// The tetrahedra's options.
+    pub tets: TetOptions,
+}
+
+impl RmatOptions {
+    /// Default [`RmatOptions::step`].
+    pub const DEFAULT_STEP: f64 = 0.4;
+    /// Default [`RmatOptions::spike`].
+    pub const DEFAULT_SPIKE: f64 = 0.25;
+    /// Default [`RmatOptions::bend`].
+    pub const DEFAULT_BEND: f64 = 0.4;
+    /// Default [`RmatOptions::spur`].
+    pub const DEFAULT_SPUR: f64 = 1.5;
+}
+
+impl Default for RmatOptions {
+    fn default() -> Self {
+        RmatOptions {
+            step: Self::DEFAULT_STEP,
+            spike: Self::DEFAULT_SPIKE,
+            bend: Self::DEFAULT_BEND,
+            spur: Self::DEFAULT_SPUR,
+            tets: TetOptions::default(),
+        }
+    }
+}
+
+/// Why a surface has no skeleton.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RmatError {
+    /// The surface has no tetrahedra (open, degenerate, self-crossing).
+    #[error("{0}")]
+    Tets(#[from] TetError),
+    /// The surface encloses nothing.
+    #[error("the surface encloses no volume: there is no medial axis")]
+    Empty,
+}
+
+/// What a skeleton node is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RmatKind {
+    /// One segment ends here (a dead end).
+    End,
+    /// Two segments meet at an angle (a bend of one run).
+    Corner,
+    /// Three or more segments meet.
+    Junction,
+}
+
+impl RmatKind {
+    /// The word used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            RmatKind::End => "end",
+            RmatKind::Corner => "corner",
+            RmatKind::Junction => "junction",
+        }
+    }
+}
+
+/// A node of the reduced medial axis.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RmatNode {
+    /// Position (the surface's coordinates).
+    pub position: DVec3,
+    /// Radius of the largest ball centred here inside the surface.
+    pub radius: f64,
+    /// End, corner or junction.
+    pub kind: RmatKind,
+}
+
+/// A straight segment between two nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct RmatSegment {
+    /// First node.
+    pub from: u32,
+    /// Second node.
+    pub to: u32,
+}
+
+/// The reduced medial axis of a closed surface.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Rmat {
+    /// Nodes.
+    pub nodes: Vec<RmatNode>,
+    /// Segments.
+    pub segments: Vec<RmatSegment>,
+    /// Inner poles found (distinct ones).
+    pub poles: usize,
+    /// Poles dropped as spikes.
+    pub spikes: usize,
+    /// The scale: the 90th percentile radius of the kept poles.
+    pub scale: f64,
+    /// Slice pieces the reduction started from.
+    pub slices: usize,
+}
+
+impl Rmat {
+    /// Length of segment `s`.
+    pub fn length(&self, s: usize) -> f64 {
+        let g = self.segments[s];
+        self.nodes[g.from as usize].position.distance(self.nodes[g.to as usize].position)
+    }
+
+    /// Nodes of `kind`.
+    pub fn count(&self, kind: RmatKind) -> usize {
+        self.nodes.iter().filter(|n| n.kind == kind).count()
+    }
+
+    /// Segments at each node.
+    pub fn degrees(&self) -> Vec<usize> {
+        let mut d = vec![0; self.nodes.len()];
+        for s in &self.segments {
+            d[s.from as usize] += 1;
+            d[s.to as usize] += 1;
+        }
+        d
+    }
+}
+
+/// An inner pole: a circumcentre of an inside tetrahedron, the farthest of a sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pole {
+    /// The ball's centre.
+    pub center: DVec3,
+    /// Its radius.
+    pub radius: f64,
+    /// The tetrahedron (index into [`TetMesh::tets`]).
+    pub tet: u32,
+    /// False for a spike.
+    pub kept: bool,
+}
+
+/// The reduced medial axis of the solid a closed surface bounds.
+///
+/// # Errors
+/// The surface has no tetrahedra ([`TetError`]) or encloses nothing.
+pub fn rmat(mesh: &Mesh, opts: &RmatOptions) -> Result<Rmat, RmatError> {
+    let tets = tetrahedralize(mesh, &opts.tets)?;
+    Ok(reduce(&tets, opts)?.0)
+}
+
+/// The inside tetrahedra of `tets` with the surface they fill: shared faces, poles,
+/// distances to the surface. Built once and used by [`reduce`] and the thresholds.
+pub struct Interior<'a> {
+    /// The tetrahedra.
+    pub mesh: &'a TetMesh,
+    /// The refined surface's triangles.
+    pub surface: TriangleBvh,
+    /// Centroid of each tetrahedron.
+    pub centroid: Vec<DVec3>,
+    /// Volume of each tetrahedron.
+    pub volume: Vec<f64>,
+    /// Pairs of tetrahedra sharing a face, ascending.
+    pub adjacent: Vec<(u32, u32)>,
+    /// +1 when the surface's triangles face out of the solid, -1 when they face in.
+    pub orientation: f64,
+}
+
+impl<'a> Interior<'a> {
+    /// Build it.
+    pub fn new(mesh: &'a TetMesh) -> Interior<'a> {
+        let surface = TriangleBvh::new(&Mesh::new(mesh.points.clone(), mesh.surface.clone()));
+        let mut centroid = Vec::with_capacity(mesh.tets.len());
+        let mut volume = Vec::with_capacity(mesh.tets.len());
+        for t in &mesh.tets {
+            let [a, b, c, d] = t.map(|i| mesh.points[i as usize]);
+            centroid.push((a + b + c + d) * 0.25);
+            volume.push((b - a).cross(c - a).dot(d - a) / 6.0);
+        }
+        let mut faces: Vec<([u32; 3], u32)> = Vec::with_capacity(mesh.tets.len() * 4);
+        for (i, t) in mesh.tets.iter().enumerate() {
+            for skip in 0..4 {
+                let mut f = [0u32; 3];
+                let mut k = 0;
+                for (j, &v) in t.iter().enumerate() {
+                    if j != skip {
+                        f[k] = v;
+                        k += 1;
+                    }
+                }
+                f.sort_unstable();
+                faces.push((f, i as u32));
+            }
+        }
+        faces.sort_unstable();
+        let mut adjacent = Vec::with_capacity(faces.len() / 2);
+        for w in faces.windows(2) {
+            if w[0].0 == w[1].0 {
+                adjacent.push((w[0].1.min(w[1].1), w[0].1.max(w[1].1)));
+            }
+        }
+        adjacent.sort_unstable();
+        let orientation = if mesh.surface_volume() >= 0.0 { 1.0 } else { -1.0 };
+        Interior { mesh, surface, centroid, volume, adjacent, orientation }
+    }
+
+    /// Distance from `p` to the surface, negative outside the solid.
+    pub fn depth(&self, p: DVec3) -> f64 {
+        match self.surface.closest(p, f64::INFINITY, |_| false) {
+            Some(c) => {
+                let d = c.distance.sqrt();
+                let [a, b, q] = self.surface.corners(c.triangle);
+                let n = (b - a).cross(q - a) * self.orientation;
+                if n.dot(p - c.point) > 0.0 { -d } else { d }
+            }
+            None => f64::NEG_INFINITY,
+        }
+    }
+
+    /// The inner poles: per surface vertex the inside tetrahedron with the largest
+    /// circumradius, one pole per distinct tetrahedron (ascending), spikes marked.
+    pub fn poles(&self, spike: f64) -> Vec<Pole> {
+        let m = self.mesh;
+        let radius: Vec<(DVec3, f64)> = m
+            .tets
+            .iter()
+            .map(|t| {
+                let [a, b, c, d] = t.map(|i| m.points[i as usize]);
+                let o = circumcenter(a, b, c, d);
+                (o, o.distance(a))
+            })
+            .collect();
+        let mut best: Vec<u32> = vec![u32::MAX; m.points.len()];
+        for (i, t) in m.tets.iter().enumerate() {
+            for &v in t {
+                let b = &mut best[v as usize];
+                if *b == u32::MAX || radius[i].1 > radius[*b as usize].1 {
+                    *b = i as u32;
+                }
+            }
+        }
+        let mut on_surface = vec![false; m.points.len()];
+        for f in &m.surface {
+            for &v in f {
+                on_surface[v as usize] = true;
+            }
+        }
+        let chosen: BTreeSet<u32> =
+            best.iter().zip(&on_surface).filter(|(b, s)| **s && **b != u32::MAX).map(|(b, _)| *b).collect();
+        chosen
+            .into_iter()
+            .map(|t| {
+                let (center, r) = radius[t as usize];
+                let depth = self.depth(center);
+                let kept = r.is_finite() && depth > 0.0 && depth >= (1.0 - spike) * r;
+                Pole { center, radius: r, tet: t, kept }
+            })
+            .collect()
+    }
+}
+
+/// [`rmat`] on tetrahedra made already; also hands back the poles.
+///
+/// # Errors
+/// No tetrahedra.
+pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), RmatError> {
+    if tets.tets.is_empty() {
+        return Err(RmatError::Empty);
+    }
+    let inside = Interior::new(tets);
+    let poles = inside.poles(opts.spike);
+    let mut radii: Vec<f64> = poles.iter().filter(|p| p.kept).map(|p| p.radius).collect();
+    radii.sort_by(f64::total_cmp);
+    let scale = if radii.is_empty() {
+        // No trustworthy pole: the size of the solid gives the scale.
+        (inside.volume.iter().sum::<f64>()).cbrt() * 0.1
+    } else {
+        radii[(radii.len() * 9 / 10).min(radii.len() - 1)]
+    };
+    let step = (opts.step * scale).max(f64::MIN_POSITIVE);
+    let slices = slice(&inside, step);
+    let mut graph = SliceGraph::new(&inside, &slices);
+    let slice_count = graph.pos.len();
+    graph.prune_spurs(opts.spur);
+    let mut out = graph.reduce(&inside, opts.bend);
+    out.poles = poles.len();
+    out.spikes = poles.iter().filter(|p| !p.kept).count();
+    out.scale = scale;
+    out.slices = slice_count;
+    Ok((out, poles))
+}
+
+/// Slice pieces: for each tetrahedron its piece, and the number of pieces.
+struct Slices {
+    piece: Vec<u32>,
+    count: usize,
+}
+
+#[derive(PartialEq)]
+struct Item(f64, u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+fn slice(inside: &Interior, step: f64) -> Slices {
+    let n = inside.centroid.len();
+    // Neighbour lists (CSR) from the sorted pairs.
+    let mut offsets = vec![0u32; n + 1];
+    for &(a, b) in &inside.adjacent {
+        offsets[a as usize + 1] += 1;
+        offsets[b as usize + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut nbr = vec![0u32; offsets[n] as usize];
+    for &(a, b) in &inside.adjacent {
+        nbr[fill[a as usize] as usize] = b;
+        fill[a as usize] += 1;
+        nbr[fill[b as usize] as usize] = a;
+        fill[b as usize] += 1;
+    }
+    // Graph distance from a root per connected piece: the tetrahedron with the
+    // smallest centroid x (then index) of each piece not yet reached.
+    let mut dist = vec![f64::INFINITY; n];
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by(|&a, &b| inside.centroid[a as usize].x.total_cmp(&inside.centroid[b as usize].x).then(a.cmp(&b)));
+    let mut heap = BinaryHeap::new();
+    for &root in &order {
+        if dist[root as usize].is_finite() {
+            continue;
+        }
+        dist[root as usize] = 0.0;
+        heap.push(Item(0.0, root));
+        while let Some(Item(d, t)) = heap.pop() {
+            if d > dist[t as usize] {
+                continue;
+            }
+            let c = inside.centroid[t as usize];
+            for &u in &nbr[offsets[t as usize] as usize..offsets[t as usize + 1] as usize] {
+                let e = d + c.distance(inside.centroid[u as usize]);
+                if e < dist[u as usize] {
+                    dist[u as usize] = e;
+                    heap.push(Item(e, u));
+                }
+            }
+        }
+    }
+    let bin: Vec<i64> = dist.iter().map(|d| (d / step).floor() as i64).collect();
+    let mut uf = UnionFind::new(n);
+    for &(a, b) in &inside.adjacent {
+        if bin[a as usize] == bin[b as usize] {
+            uf.union(a, b);
+        }
+    }
+    let mut id = vec![u32::MAX; n];
+    let mut piece = vec![0u32; n];
+    let mut count = 0;
+    for t in 0..n {
+        let r = uf.find(t as u32) as usize;
+        if id[r] == u32::MAX {
+            id[r] = count;
+            count += 1;
+        }
+        piece[t] = id[r];
+    }
+    Slices { piece, count: count as usize }
+}
+
+/// Union-find with path halving; the smaller index is the root.
+struct UnionFind(Vec<u32>);
+
+impl UnionFind {
+    fn new(n: usize) -> UnionFind {
+        UnionFind((0..n as u32).collect())
+    }
+
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.0[x as usize] != x {
+            self.0[x as usize] = self.0[self.0[x as usize] as usize];
+            x = self.0[x as usize];
+        }
+        x
+    }
+
+    fn union(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            let (lo, hi) = (a.min(b), a.max(b));
+            self.0[hi as usize] = lo;
+        }
+    }
+}
+
+/// The graph of slice pieces.
+struct SliceGraph {
+    pos: Vec<DVec3>,
+    radius: Vec<f64>,
+    alive: Vec<bool>,
+    adj: Vec<BTreeSet<u32>>,
+}
+
+impl SliceGraph {
+    fn new(inside: &Interior, s: &Slices) -> SliceGraph {
+        let mut vol = vec![0.0; s.count];
+        let mut sum = vec![DVec3::ZERO; s.count];
+        for (t, &p) in s.piece.iter().enumerate() {
+            let v = inside.volume[t].abs();
+            vol[p as usize] += v;
+            sum[p as usize] += inside.centroid[t] * v;
+        }
+        let pos: Vec<DVec3> = sum.iter().zip(&vol).map(|(s, v)| if *v > 0.0 { *s / *v } else { *s }).collect();
+        let radius = pos.iter().map(|&p| inside.depth(p).max(0.0)).collect();
+        let mut adj = vec![BTreeSet::new(); s.count];
+        for &(a, b) in &inside.adjacent {
+            let (pa, pb) = (s.piece[a as usize], s.piece[b as usize]);
+            if pa != pb {
+                adj[pa as usize].insert(pb);
+                adj[pb as usize].insert(pa);
+            }
+        }
+        SliceGraph { pos, radius, alive: vec![true; s.count], adj }
+    }
+
+    fn degree(&self, v: u32) -> usize {
+        self.adj[v as usize].len()
+    }
+
+    /// Drop leaf branches shorter than `spur` radii of the junction they hang from.
+    fn prune_spurs(&mut self, spur: f64) {
+        loop {
+            let mut changed = false;
+            for leaf in 0..self.pos.len() as u32 {
+                if !self.alive[leaf as usize] || self.degree(leaf) != 1 {
+                    continue;
+                }
+                // Walk to the first node of degree >= 3.
+                let mut chain = vec![leaf];
+                let mut prev = u32::MAX;
+                let mut cur = leaf;
+                let mut length = 0.0;
+                let junction = loop {
+                    let next = self.adj[cur as usize].iter().copied().find(|&x| x != prev);
+                    let Some(next) = next else { break None };
+                    length += self.pos[cur as usize].distance(self.pos[next as usize]);
+                    if self.degree(next) >= 3 {
+                        break Some(next);
+                    }
+                    if self.degree(next) != 2 {
+                        break None;
+                    }
+                    chain.push(next);
+                    prev = cur;
+                    cur = next;
+                };
+                let Some(j) = junction else { continue };
+                if length < spur * self.radius[j as usize] {
+                    for &c in &chain {
+                        self.alive[c as usize] = false;
+                        for x in std::mem::take(&mut self.adj[c as usize]) {
+                            self.adj[x as usize].remove(&c);
+                        }
+                    }
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    /// Runs between key nodes (degree != 2), junction clusters, straight segments.
+    fn reduce(&self, inside: &Interior, bend: f64) -> Rmat {
+        let n = self.pos.len();
+        let key = |v: u32| self.alive[v as usize] && self.degree(v) != 2;
+        // Runs: from each key node along each neighbour to the next key node.
+        let mut runs: Vec<Vec<u32>> = Vec::new();
+        let mut seen_edge: BTreeSet<(u32, u32)> = BTreeSet::new();
+        let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+        for v in 0..n as u32 {
+            if !key(v) {
+                continue;
+            }
+            for &w in &self.adj[v as usize] {
+                if seen_edge.contains(&edge(v, w)) {
+                    continue;
+                }
+                let mut run = vec![v];
+                let (mut prev, mut cur) = (v, w);
+                seen_edge.insert(edge(v, w));
+                loop {
+                    run.push(cur);
+                    if key(cur) {
+                        break;
+                    }
+                    let Some(next) = self.adj[cur as usize].iter().copied().find(|&x| x != prev) else {
+                        break;
+                    };
+                    seen_edge.insert(edge(cur, next));
+                    prev = cur;
+                    cur = next;
+                }
+                runs.push(run);
+            }
+        }
+        // Rings with no key node: start at their smallest node.
+        for v in 0..n as u32 {
+            if !self.alive[v as usize] || key(v) || self.adj[v as usize].is_empty() {
+                continue;
+            }
+            let Some(&w) = self.adj[v as usize].iter().find(|&&w| !seen_edge.contains(&edge(v, w))) else {
+                continue;
+            };
+            let mut run = vec![v];
+            let (mut prev, mut cur) = (v, w);
+            seen_edge.insert(edge(v, w));
+            while cur != v {
+                run.push(cur);
+                let Some(next) = self.adj[cur as usize].iter().copied().find(|&x| x != prev) else { break };
+                seen_edge.insert(edge(cur, next));
+                prev = cur;
+                cur = next;
+            }
+            run.push(v);
+            runs.push(run);
+        }
+        // Junction clusters: key nodes of degree >= 3 joined by a run shorter than the
+        // sum of their radii share one volume.
+        let mut uf = UnionFind::new(n);
+        let run_length = |r: &[u32]| r.windows(2).map(|w| self.pos[w[0] as usize].distance(self.pos[w[1] as usize])).sum::<f64>();
+        let mut merged = vec![false; runs.len()];
+        for (i, r) in runs.iter().enumerate() {
+            let (a, b) = (r[0], r[r.len() - 1]);
+            if a != b
+                && self.degree(a) >= 3
+                && self.degree(b) >= 3
+                && run_length(r) < self.radius[a as usize] + self.radius[b as usize]
+            {
+                uf.union(a, b);
+                merged[i] = true;
+            }
+        }
+        // Nodes of the result: one per cluster root (key nodes), then corners.
+        let mut nodes: Vec<RmatNode> = Vec::new();
+        let mut node_of: BTreeMap<u32, u32> = BTreeMap::new();
+        let mut members: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+        for v in 0..n as u32 {
+            if key(v) {
+                members.entry(uf.find(v)).or_default().push(v);
+            }
+        }
+        for (root, m) in &members {
+            let p = m.iter().map(|&v| self.pos[v as usize]).sum::<DVec3>() / m.len() as f64;
+            node_of.insert(*root, nodes.len() as u32);
+            nodes.push(RmatNode { position: p, radius: 0.0, kind: RmatKind::End });
+        }
+        // Straight pieces of every run, with the slice positions strictly inside each.
+        let mut pieces: Vec<(u32, u32, Vec<DVec3>)> = Vec::new();
+        for (i, r) in runs.iter().enumerate() {
+            if merged[i] {
+                continue;
+            }
+            let (a, b) = (node_of[&uf.find(r[0])], node_of[&uf.find(r[r.len() - 1])]);
+            let pts: Vec<DVec3> = r.iter().map(|&v| self.pos[v as usize]).collect();
+            let rad: Vec<f64> = r.iter().map(|&v| self.radius[v as usize]).collect();
+            let mut typical = rad.clone();
+            typical.sort_by(f64::total_cmp);
+            let tol = bend * typical[typical.len() / 2];
+            let mut cuts = vec![0, pts.len() - 1];
+            douglas_peucker(&pts, 0, pts.len() - 1, tol, &mut cuts);
+            if a == b && cuts.len() == 2 && pts.len() >= 4 {
+                // A ring on one node: cut it at its farthest point and at a third.
+                cuts.push(pts.len() / 3);
+                cuts.push(2 * pts.len() / 3);
+            }
+            cuts.sort_unstable();
+            cuts.dedup();
+            let mut ids = Vec::with_capacity(cuts.len());
+            for (k, &c) in cuts.iter().enumerate() {
+                if k == 0 {
+                    ids.push(a);
+                } else if k == cuts.len() - 1 {
+                    ids.push(b);
+                } else {
+                    ids.push(nodes.len() as u32);
+                    nodes.push(RmatNode { position: pts[c], radius: 0.0, kind: RmatKind::Corner });
+                }
+            }
+            for k in 0..cuts.len() - 1 {
+                let inner = pts[cuts[k] + 1..cuts[k + 1]].to_vec();
+                pieces.push((ids[k], ids[k + 1], inner));
+            }
+        }
+        // Lines fitted to each piece's inner points, away from its ends.
+        let mut degree = vec![0usize; nodes.len()];
+        for p in &pieces {
+            degree[p.0 as usize] += 1;
+            degree[p.1 as usize] += 1;
+        }
+        let lines: Vec<Option<(DVec3, DVec3)>> = pieces
+            .iter()
+            .map(|(a, b, inner)| {
+                let (pa, pb) = (nodes[*a as usize].position, nodes[*b as usize].position);
+                let ra = inside.depth(pa).max(0.0);
+                let rb = inside.depth(pb).max(0.0);
+                let keep: Vec<DVec3> =
+                    inner.iter().copied().filter(|p| p.distance(pa) > ra && p.distance(pb) > rb).collect();
+                fit_line(if keep.len() >= 2 { &keep } else { inner })
+            })
+            .collect();
+        let mut placed: Vec<DVec3> = nodes.iter().map(|n| n.position).collect();
+        for (v, node) in nodes.iter().enumerate() {
+            if degree[v] < 2 {
+                continue;
+            }
+            let mut m = [[0.0f64; 3]; 3];
+            let mut rhs = DVec3::ZERO;
+            for (i, (a, b, _)) in pieces.iter().enumerate() {
+                if *a as usize != v && *b as usize != v {
+                    continue;
+                }
+                let Some((p, d)) = lines[i] else { continue };
+                // (I - d d^T) x = (I - d d^T) p
+                let proj = |x: DVec3| x - d * d.dot(x);
+                for (r, row) in m.iter_mut().enumerate() {
+                    let e = proj(DVec3::AXES[r]);
+                    row[0] += e.x;
+                    row[1] += e.y;
+                    row[2] += e.z;
+                }
+                rhs += proj(p);
+            }
+            if let Some(x) = solve3(m, rhs)
+                && x.distance(node.position) < 2.0 * inside.depth(node.position).abs().max(f64::MIN_POSITIVE)
+            {
+                placed[v] = x;
+            }
+        }
+        // Ends: where the radius along the run first reaches its typical radius.
+        for (i, (a, b, inner)) in pieces.iter().enumerate() {
+            for (end, forward) in [(*a, true), (*b, false)] {
+                if degree[end as usize] != 1 || inner.is_empty() {
+                    continue;
+                }
+                let mut path: Vec<DVec3> = inner.clone();
+                if !forward {
+                    path.reverse();
+                }
+                let r: Vec<f64> = path.iter().map(|&p| inside.depth(p)).collect();
+                let mut typical = r.clone();
+                typical.sort_by(f64::total_cmp);
+                let target = 0.95 * typical[typical.len() / 2];
+                let mut at = path[path.len() - 1];
+                for (k, &p) in path.iter().enumerate() {
+                    if r[k] >= target {
+                        at = p;
+                        break;
+                    }
+                }
+                if let Some((q, d)) = lines[i] {
+                    at = q + d * d.dot(at - q);
+                }
+                placed[end as usize] = at;
+            }
+        }
+        let mut segments: Vec<RmatSegment> =
+            pieces.iter().filter(|p| p.0 != p.1).map(|p| RmatSegment { from: p.0, to: p.1 }).collect();
+        segments.sort_by_key(|s| (s.from.min(s.to), s.from.max(s.to)));
+        segments.dedup_by_key(|s| (s.from.min(s.to), s.from.max(s.to)));
+        let mut d = vec![0usize; nodes.len()];
+        for s in &segments {
+            d[s.from as usize] += 1;
+            d[s.to as usize] += 1;
+        }
+        for (v, node) in nodes.iter_mut().enumerate() {
+            node.position = placed[v];
+            node.radius = inside.depth(placed[v]).max(0.0);
+            node.kind = match d[v] {
+                0 | 1 => RmatKind::End,
+                2 => RmatKind::Corner,
+                _ => RmatKind::Junction,
+            };
+        }
+        // Drop nodes without segments (a solid with no run: keep its one node).
+        if !segments.is_empty() {
+            let mut map = vec![u32::MAX; nodes.len()];
+            let mut kept = Vec::new();
+            for (v, node) in nodes.iter().enumerate() {
+                if d[v] > 0 {
+                    map[v] = kept.len() as u32;
+                    kept.push(*node);
+                }
+            }
+            for s in &mut segments {
+                s.from = map[s.from as usize];
+                s.to = map[s.to as usize];
+            }
+            nodes = kept;
+        }
+        Rmat { nodes, segments, ..Rmat::default() }
+    }
+}
+
+/// Douglas-Peucker: indices of the points where the polyline strays more than `tol`.
+fn douglas_peucker(p: &[DVec3], i: usize, j: usize, tol: f64, out: &mut Vec<usize>) {
+    if j <= i + 1 {
+        return;
+    }
+    let (a, b) = (p[i], p[j]);
+    let mut worst = (0.0, i);
+    for (k, &q) in p.iter().enumerate().take(j).skip(i + 1) {
+        let d = crate::geom::distance::closest_point_on_segment(q, a, b).distance(q);
+        if d > worst.0 {
+            worst = (d, k);
+        }
+    }
+    if worst.0 > tol {
+        out.push(worst.1);
+        douglas_peucker(p, i, worst.1, tol, out);
+        douglas_peucker(p, worst.1, j, tol, out);
+    }
+}
+
+/// A line through points (their mean, principal direction), if they spread.
+fn fit_line(p: &[DVec3]) -> Option<(DVec3, DVec3)> {
+    if p.len() < 2 {
+        return None;
+    }
+    let c = p.iter().copied().sum::<DVec3>() / p.len() as f64;
+    // Power iteration on the covariance, started along the chord.
+    let mut d = p[p.len() - 1] - p[0];
+    if d.length_squared() == 0.0 {
+        return None;
+    }
+    for _ in 0..16 {
+        let mut e = DVec3::ZERO;
+        for &q in p {
+            let x = q - c;
+            e += x * x.dot(d);
+        }
+        if e.length_squared() == 0.0 {
+            return None;
+        }
+        d = e.normalize();
+    }
+    Some((c, d))
+}
+
+/// Solve a symmetric 3x3 system; `None` when it is near singular (parallel lines).
+fn solve3(m: [[f64; 3]; 3], b: DVec3) -> Option<DVec3> {
+    let a = glam::DMat3::from_cols_array_2d(&m).transpose();
+    let det = a.determinant();
+    let size = m.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
+    if size == 0.0 || det.abs() < 1e-3 * size * size * size {
+        return None;
+    }
+    Some(a.inverse() * b)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,84 @@
+use super::*;
+use crate::analyse::tets::{TetOptions, tetrahedralize};
+use crate::analyse::thresholds::{RegionKind, ThresholdOptions, Thresholds, thresholds};
+use crate::demo::{TunnelLayout, TunnelOptions, Tunnels, tunnel_points};
+use crate::reconstruct::{ClosedOptions, closed};
+use std::sync::OnceLock;
+
+/// The demo mine sampled every 0.6 m, reconstructed, tetrahedralized, reduced, cut.
+pub(crate) struct Fixture {
+    pub tunnels: Tunnels,
+    pub tets: TetMesh,
+    pub rmat: Rmat,
+    pub poles: Vec<Pole>,
+    pub thresholds: Thresholds,
+}
+
+pub(crate) fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let tunnels = tunnel_points(&TunnelOptions { spacing: 0.6, ..TunnelOptions::default() });
+        let local: Vec<DVec3> = tunnels.points.iter().map(|p| *p - tunnels.origin).collect();
+        let (mesh, _, _) = closed(&local, &ClosedOptions::default()).unwrap();
+        let tets = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+        let (rmat, poles) = reduce(&tets, &RmatOptions::default()).unwrap();
+        let inside = Interior::new(&tets);
+        let thresholds = thresholds(&inside, &rmat, &ThresholdOptions::default());
+        Fixture { tunnels, tets, rmat, poles, thresholds }
+    })
+}
+
+/// The generator's layout as a skeleton sees it: an end segment shorter than its
+/// junction's radius (the 1 m collar above the top station, inside the 6 m shaft's
+/// sphere there) is part of the junction's volume (thesis 3.2).
+fn expected(layout: &TunnelLayout) -> (Vec<(DVec3, RmatKind)>, Vec<(usize, usize, f64)>) {
+    let degree = layout.degrees();
+    let mut keep = vec![true; layout.segments.len()];
+    for (s, g) in layout.segments.iter().enumerate() {
+        let end = degree[g.from] == 1 || degree[g.to] == 1;
+        if end && layout.segment_length(s) < g.radius() {
+            keep[s] = false;
+        }
+    }
+    let mut d = vec![0; layout.nodes.len()];
+    let mut segs = Vec::new();
+    for (s, g) in layout.segments.iter().enumerate() {
+        if keep[s] {
+            d[g.from] += 1;
+            d[g.to] += 1;
+            segs.push((g.from, g.to, layout.cross_section(s)));
+        }
+    }
+    let nodes = layout
+        .nodes
+        .iter()
+        .zip(&d)
+        .map(|(n, &k)| {
+            let kind = match k {
+                0 | 1 => RmatKind::End,
+                2 => RmatKind::Corner,
+                _ => RmatKind::Junction,
+            };
+            (n.position, kind)
+        })
+        .collect();
+    (nodes, segs)
+}
+
+#[test]
+fn the_mine_has_its_skeleton() {
+    let f = fixture();
+    let r = &f.rmat;
+    for (i, n) in r.nodes.iter().enumerate() {
+        eprintln!("node {i} {:?} {:.2} {:?}", n.position, n.radius, n.kind);
+    }
+    for (i, s) in r.segments.iter().enumerate() {
+        eprintln!("segment {i} {} {} {:.2}", s.from, s.to, r.length(i));
+    }
+    eprintln!("poles {} spikes {} scale {} slices {}", r.poles, r.spikes, r.scale, r.slices);
+    for g in &f.thresholds.regions {
+        eprintln!("{:?} v {:.1} a {:.1} len {:.1} smallest {:?}", g.kind, g.volume, g.area, g.length, g.smallest.as_ref().map(|s| s.area));
+    }
+    let (nodes, segs) = expected(&f.tunnels.layout);
+    let _ = (nodes, segs, &f.poles, &f.tets, RegionKind::Segment(0));
+}
