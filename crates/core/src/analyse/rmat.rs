@@ -32,6 +32,7 @@ use crate::geom::DVec3;
 use crate::mesh::Mesh;
 use crate::reconstruct::delaunay3::circumcenter;
 use crate::spatial::TriangleBvh;
+use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
@@ -236,7 +237,7 @@ impl<'a> Interior<'a> {
                 faces.push((f, i as u32));
             }
         }
-        faces.sort_unstable();
+        faces.par_sort_unstable();
         let mut adjacent = Vec::with_capacity(faces.len() / 2);
         for w in faces.windows(2) {
             if w[0].0 == w[1].0 {
@@ -291,9 +292,10 @@ impl<'a> Interior<'a> {
         }
         let chosen: BTreeSet<u32> =
             best.iter().zip(&on_surface).filter(|(b, s)| **s && **b != u32::MAX).map(|(b, _)| *b).collect();
+        let chosen: Vec<u32> = chosen.into_iter().collect();
         chosen
-            .into_iter()
-            .map(|t| {
+            .par_iter()
+            .map(|&t| {
                 let (center, r) = radius[t as usize];
                 let depth = self.depth(center);
                 let kept = r.is_finite() && depth > 0.0 && depth >= (1.0 - spike) * r;

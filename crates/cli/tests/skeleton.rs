@@ -1,0 +1,75 @@
+//! `tss2rmat` and `maphints` end to end on the demo tunnel network: the skeleton as
+//! .rmat / OBJ / PLY, the ventilation CSV, and hint brushes that q3map2 compiles.
+
+use quarry_core::write::quake3::parse_map;
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+use common::*;
+
+/// compile.sh's exit status and output (`None`: q3map2 cannot run here, said on stderr).
+fn q3map2(map: &Path) -> Option<(Option<i32>, String)> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    if !script.exists() {
+        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
+        return None;
+    }
+    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
+        return None;
+    }
+    Some((out.status.code(), text))
+}
+
+#[test]
+fn the_tunnels_skeleton_and_hints_compile() {
+    let dir = scratch("skeleton");
+    let (xyz, tss, map) = (dir.join("t.xyz"), dir.join("t.tss"), dir.join("t.map"));
+    ok(&["demo", "--shape", "tunnels", "--points", "20000", "-o", s(&xyz)]);
+    ok(&["points2tss", "--method", "closed", "-o", s(&tss), s(&xyz)]);
+    // Points in: reconstructed, and said so.
+    let (rmat, obj, ply, csv) = (dir.join("t.rmat"), dir.join("t.obj"), dir.join("t.ply"), dir.join("t.csv"));
+    let log = ok(&["tss2rmat", "--output", s(&rmat), s(&xyz)]);
+    assert!(log.contains("were reconstructed as `points2tss --method closed` would"), "{log}");
+    let log = ok(&["tss2rmat", "--output", s(&rmat), "--network", s(&csv), s(&tss)]);
+    eprintln!("{log}");
+    assert!(log.contains("tss2rmat - Reduced medial axis: 19 nodes (7 junctions, 6 corners, 6 ends), 20 segments"), "{log}");
+    let text = std::fs::read_to_string(&rmat).expect("rmat");
+    assert!(text.contains("\nrmat 1\nnodes 19\n") && text.contains("\nsegments 20\n"), "{text}");
+    ok(&["tss2rmat", "-o", s(&obj), s(&tss)]);
+    let o = std::fs::read_to_string(&obj).expect("obj");
+    assert_eq!((o.lines().filter(|l| l.starts_with("v ")).count(), o.lines().filter(|l| l.starts_with("l ")).count()), (19, 20));
+    ok(&["tss2rmat", "-o", s(&ply), s(&tss)]);
+    let p = std::fs::read_to_string(&ply).expect("ply");
+    assert!(p.contains("element vertex 19\n") && p.contains("element edge 20\n"), "{p}");
+    let net = std::fs::read_to_string(&csv).expect("csv");
+    assert!(net.starts_with("node,x,y,z,kind,volume\n") && net.contains("\nbranch,from,to,length,area,perimeter,volume\n"));
+    assert_eq!(net.lines().count(), 1 + 19 + 1 + 1 + 20, "{net}");
+
+    // The level, its hints (the skeleton from the file and computed give the same map).
+    ok(&["convert", "--method", "closed", "-o", s(&map), s(&xyz)]);
+    let (h1, h2) = (dir.join("h1.map"), dir.join("h2.map"));
+    let log = ok(&["maphints", "--output", s(&h1), "--rmat", s(&rmat), s(&map), s(&tss)]);
+    eprintln!("{log}");
+    assert!(log.contains("maphints - Added "), "{log}");
+    ok(&["maphints", "-o", s(&h2), s(&map), s(&tss)]);
+    let (a, b) = (std::fs::read_to_string(&h1).expect("h1"), std::fs::read_to_string(&h2).expect("h2"));
+    assert!(a == b, "the .rmat skeleton and the computed one gave different hints");
+    let before = parse_map(&std::fs::read_to_string(&map).expect("map")).expect("parse");
+    let after = parse_map(&a).expect("parse hints");
+    let hints = after.worldspawn().expect("world").brushes.iter().filter(|b| b.sides.iter().any(|s| s.texture == "common/hint")).count();
+    assert_eq!(after.brush_count(), before.brush_count() + hints);
+    assert!(hints >= 30, "{hints} hint brushes");
+    if let Some((code, text)) = q3map2(&h1) {
+        assert_eq!(code, Some(0), "q3map2 rejected the hinted level:\n{text}");
+    }
+    // Wrong inputs say what to give.
+    let log = fails(&["maphints", "-o", s(&h2), s(&map)]);
+    assert!(log.contains("give the surface the level was made from"), "{log}");
+    let log = fails(&["maphints", "-o", s(&h2), s(&tss), s(&tss)]);
+    assert!(log.contains("does not give its units") || log.contains("cannot read"), "{log}");
+}
