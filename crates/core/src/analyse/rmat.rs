@@ -113,7 +113,7 @@ impl RmatKind {
 }
 
 /// A node of the reduced medial axis.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RmatNode {
     /// Position (the surface's coordinates).
     pub position: DVec3,
@@ -133,7 +133,7 @@ pub struct RmatSegment {
 }
 
 /// The reduced medial axis of a closed surface.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Rmat {
     /// Nodes.
     pub nodes: Vec<RmatNode>,

@@ -68,7 +68,7 @@ pub enum RegionKind {
 }
 
 /// A planar section of the surface.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Section {
     /// The point on the skeleton it is taken at.
     pub center: DVec3,
@@ -81,7 +81,7 @@ pub struct Section {
 }
 
 /// A sphere inside the surface.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
     /// Centre (on the skeleton).
     pub center: DVec3,
@@ -90,7 +90,7 @@ pub struct Sphere {
 }
 
 /// One region of the solid.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Region {
     /// Segment or junction.
     pub kind: RegionKind,
@@ -110,7 +110,7 @@ pub struct Region {
 }
 
 /// The boundary between a junction and a segment.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Portal {
     /// The junction's region (index into [`Thresholds::regions`]).
     pub junction: u32,
@@ -121,7 +121,7 @@ pub struct Portal {
 }
 
 /// Regions and portals of a solid.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Thresholds {
     /// Segments first (region `s` is segment `s`), then one junction per node where two
     /// or more segments meet, in node order.
@@ -133,7 +133,6 @@ pub struct Thresholds {
     /// Total surface area.
     pub area: f64,
     /// Interior spheres of each segment.
-    #[serde(skip)]
     pub spheres: Vec<Vec<Sphere>>,
 }
 
@@ -398,9 +397,7 @@ fn outline(inside: &Interior, p: DVec3, n: DVec3, u: DVec3, v: DVec3, reach: f64
         let poly: Vec<[f64; 2]> = keys.iter().map(|k| flat(point[k])).collect();
         if !closed {
             // An open chain leaves the box: it may be part of an outline around p.
-            if poly.iter().any(|q| q[0].hypot(q[1]) < 0.5 * reach) || keys.len() > 2 {
-                open_near = true;
-            }
+            open_near = true;
             continue;
         }
         if !contains(&poly, [0.0, 0.0]) {
