@@ -37,17 +37,31 @@ fn the_tunnels_skeleton_and_hints_compile() {
     assert!(log.contains("were reconstructed as `points2tss --method closed` would"), "{log}");
     let log = ok(&["tss2rmat", "--output", s(&rmat), "--network", s(&csv), s(&tss)]);
     eprintln!("{log}");
-    assert!(log.contains("tss2rmat - Reduced medial axis: 19 nodes (7 junctions, 6 corners, 6 ends), 20 segments"), "{log}");
+    assert!(
+        log.contains(
+            "tss2rmat - Reduced medial axis: 19 nodes (7 junctions, 6 corners, 6 ends), 20 segments"
+        ),
+        "{log}"
+    );
     let text = std::fs::read_to_string(&rmat).expect("rmat");
     assert!(text.contains("\nrmat 1\nnodes 19\n") && text.contains("\nsegments 20\n"), "{text}");
     ok(&["tss2rmat", "-o", s(&obj), s(&tss)]);
     let o = std::fs::read_to_string(&obj).expect("obj");
-    assert_eq!((o.lines().filter(|l| l.starts_with("v ")).count(), o.lines().filter(|l| l.starts_with("l ")).count()), (19, 20));
+    assert_eq!(
+        (
+            o.lines().filter(|l| l.starts_with("v ")).count(),
+            o.lines().filter(|l| l.starts_with("l ")).count()
+        ),
+        (19, 20)
+    );
     ok(&["tss2rmat", "-o", s(&ply), s(&tss)]);
     let p = std::fs::read_to_string(&ply).expect("ply");
     assert!(p.contains("element vertex 19\n") && p.contains("element edge 20\n"), "{p}");
     let net = std::fs::read_to_string(&csv).expect("csv");
-    assert!(net.starts_with("node,x,y,z,kind,volume\n") && net.contains("\nbranch,from,to,length,area,perimeter,volume\n"));
+    assert!(
+        net.starts_with("node,x,y,z,kind,volume\n")
+            && net.contains("\nbranch,from,to,length,area,perimeter,volume\n")
+    );
     assert_eq!(net.lines().count(), 1 + 19 + 1 + 1 + 20, "{net}");
 
     // The level, its hints (the skeleton from the file and computed give the same map).
@@ -61,7 +75,13 @@ fn the_tunnels_skeleton_and_hints_compile() {
     assert!(a == b, "the .rmat skeleton and the computed one gave different hints");
     let before = parse_map(&std::fs::read_to_string(&map).expect("map")).expect("parse");
     let after = parse_map(&a).expect("parse hints");
-    let hints = after.worldspawn().expect("world").brushes.iter().filter(|b| b.sides.iter().any(|s| s.texture == "common/hint")).count();
+    let hints = after
+        .worldspawn()
+        .expect("world")
+        .brushes
+        .iter()
+        .filter(|b| b.sides.iter().any(|s| s.texture == "common/hint"))
+        .count();
     assert_eq!(after.brush_count(), before.brush_count() + hints);
     assert!(hints >= 30, "{hints} hint brushes");
     if let Some((code, text)) = q3map2(&h1) {

@@ -48,7 +48,11 @@ impl MapHints {
             bail!(
                 "give the surface the level was made from after LEVEL.map (e.g. `quarry maphints -o d2.map d.map d.tss`): \
                  the thresholds need its tetrahedra{}",
-                if self.tets.is_some() { ", and --tets files are not read (they are computed again)" } else { "" }
+                if self.tets.is_some() {
+                    ", and --tets files are not read (they are computed again)"
+                } else {
+                    ""
+                }
             );
         };
         if !(self.margin.is_finite() && self.margin >= 0.0) {

@@ -55,7 +55,8 @@ pub fn load_solid(status: &mut Status, input: Option<&Path>, read: &ReadArgs) ->
             "{name} has no faces: its {} points were reconstructed as `points2tss --method closed` would",
             surfaced.cloud.points.len()
         ));
-        let figures = surfaced.closed.as_ref().map(|r| ClosedStats::from_report(r, surfaced.mesh.signed_volume()));
+        let figures =
+            surfaced.closed.as_ref().map(|r| ClosedStats::from_report(r, surfaced.mesh.signed_volume()));
         report_method(status, surfaced.method.as_ref(), figures.as_ref());
     }
     status.warnings(&warnings);
@@ -137,7 +138,10 @@ pub fn report_thresholds(status: &Status, th: &Thresholds) {
         let smallest = g.smallest.as_ref().map_or("-".to_string(), |s| format!("{:.4}", s.area));
         status.verbose(
             1,
-            format_args!("  {what}: volume {:.4}, area {:.4}, smallest cross-section {smallest}", g.volume, g.area),
+            format_args!(
+                "  {what}: volume {:.4}, area {:.4}, smallest cross-section {smallest}",
+                g.volume, g.area
+            ),
         );
     }
 }

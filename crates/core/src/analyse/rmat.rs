@@ -51,6 +51,9 @@ pub struct RmatOptions {
     /// A branch from a junction to an end shorter than this many junction radii is a
     /// spur and is dropped.
     pub spur: f64,
+    /// Slice the surface's vertices (joined along its edges) instead of the inside
+    /// tetrahedra (joined across their faces).
+    pub surface_slices: bool,
     /// The tetrahedra's options.
     pub tets: TetOptions,
 }
@@ -73,6 +76,7 @@ impl Default for RmatOptions {
             spike: Self::DEFAULT_SPIKE,
             bend: Self::DEFAULT_BEND,
             spur: Self::DEFAULT_SPUR,
+            surface_slices: false,
             tets: TetOptions::default(),
         }
     }
@@ -324,8 +328,9 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
         radii[(radii.len() * 9 / 10).min(radii.len() - 1)]
     };
     let step = (opts.step * scale).max(f64::MIN_POSITIVE);
-    let slices = slice(&inside, step);
-    let mut graph = SliceGraph::new(&inside, &slices);
+    let carrier = if opts.surface_slices { Carrier::surface(&inside) } else { Carrier::tets(&inside) };
+    let slices = slice(&carrier, step);
+    let mut graph = SliceGraph::new(&inside, &carrier, &slices);
     let slice_count = graph.pos.len();
     graph.prune_spurs(opts.spur);
     let mut out = graph.reduce(&inside, opts.bend);
@@ -356,11 +361,49 @@ impl Ord for Item {
     }
 }
 
-fn slice(inside: &Interior, step: f64) -> Slices {
-    let n = inside.centroid.len();
+/// What the slices are made of: items with a position, a weight, and neighbour pairs.
+struct Carrier {
+    pos: Vec<DVec3>,
+    weight: Vec<f64>,
+    pairs: Vec<(u32, u32)>,
+}
+
+impl Carrier {
+    /// The inside tetrahedra (centroids, volumes) joined across shared faces.
+    fn tets(inside: &Interior) -> Carrier {
+        Carrier {
+            pos: inside.centroid.clone(),
+            weight: inside.volume.iter().map(|v| v.abs()).collect(),
+            pairs: inside.adjacent.clone(),
+        }
+    }
+
+    /// The surface's vertices (a third of the area of their triangles each) joined
+    /// along its edges.
+    fn surface(inside: &Interior) -> Carrier {
+        let m = inside.mesh;
+        let mut weight = vec![0.0; m.points.len()];
+        let mut pairs = Vec::with_capacity(m.surface.len() * 3);
+        for f in &m.surface {
+            let [a, b, c] = f.map(|i| m.points[i as usize]);
+            let w = (b - a).cross(c - a).length() / 6.0;
+            for k in 0..3 {
+                weight[f[k] as usize] += w;
+                let (x, y) = (f[k], f[(k + 1) % 3]);
+                pairs.push((x.min(y), x.max(y)));
+            }
+        }
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        Carrier { pos: m.points.clone(), weight, pairs }
+    }
+}
+
+fn slice(c: &Carrier, step: f64) -> Slices {
+    let n = c.pos.len();
     // Neighbour lists (CSR) from the sorted pairs.
     let mut offsets = vec![0u32; n + 1];
-    for &(a, b) in &inside.adjacent {
+    for &(a, b) in &c.pairs {
         offsets[a as usize + 1] += 1;
         offsets[b as usize + 1] += 1;
     }
@@ -369,7 +412,7 @@ fn slice(inside: &Interior, step: f64) -> Slices {
     }
     let mut fill = offsets.clone();
     let mut nbr = vec![0u32; offsets[n] as usize];
-    for &(a, b) in &inside.adjacent {
+    for &(a, b) in &c.pairs {
         nbr[fill[a as usize] as usize] = b;
         fill[a as usize] += 1;
         nbr[fill[b as usize] as usize] = a;
@@ -379,7 +422,7 @@ fn slice(inside: &Interior, step: f64) -> Slices {
     // smallest centroid x (then index) of each piece not yet reached.
     let mut dist = vec![f64::INFINITY; n];
     let mut order: Vec<u32> = (0..n as u32).collect();
-    order.sort_by(|&a, &b| inside.centroid[a as usize].x.total_cmp(&inside.centroid[b as usize].x).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| c.pos[a as usize].x.total_cmp(&c.pos[b as usize].x).then(a.cmp(&b)));
     let mut heap = BinaryHeap::new();
     for &root in &order {
         if dist[root as usize].is_finite() {
@@ -391,9 +434,9 @@ fn slice(inside: &Interior, step: f64) -> Slices {
             if d > dist[t as usize] {
                 continue;
             }
-            let c = inside.centroid[t as usize];
+            let here = c.pos[t as usize];
             for &u in &nbr[offsets[t as usize] as usize..offsets[t as usize + 1] as usize] {
-                let e = d + c.distance(inside.centroid[u as usize]);
+                let e = d + here.distance(c.pos[u as usize]);
                 if e < dist[u as usize] {
                     dist[u as usize] = e;
                     heap.push(Item(e, u));
@@ -403,7 +446,7 @@ fn slice(inside: &Interior, step: f64) -> Slices {
     }
     let bin: Vec<i64> = dist.iter().map(|d| (d / step).floor() as i64).collect();
     let mut uf = UnionFind::new(n);
-    for &(a, b) in &inside.adjacent {
+    for &(a, b) in &c.pairs {
         if bin[a as usize] == bin[b as usize] {
             uf.union(a, b);
         }
@@ -456,25 +499,28 @@ struct SliceGraph {
 }
 
 impl SliceGraph {
-    fn new(inside: &Interior, s: &Slices) -> SliceGraph {
+    fn new(inside: &Interior, c: &Carrier, s: &Slices) -> SliceGraph {
         let mut vol = vec![0.0; s.count];
         let mut sum = vec![DVec3::ZERO; s.count];
         for (t, &p) in s.piece.iter().enumerate() {
-            let v = inside.volume[t].abs();
+            let v = c.weight[t];
             vol[p as usize] += v;
-            sum[p as usize] += inside.centroid[t] * v;
+            sum[p as usize] += c.pos[t] * v;
         }
-        let pos: Vec<DVec3> = sum.iter().zip(&vol).map(|(s, v)| if *v > 0.0 { *s / *v } else { *s }).collect();
-        let radius = pos.iter().map(|&p| inside.depth(p).max(0.0)).collect();
+        let pos: Vec<DVec3> =
+            sum.iter().zip(&vol).map(|(s, v)| if *v > 0.0 { *s / *v } else { *s }).collect();
+        let radius = pos.par_iter().map(|&p| inside.depth(p).max(0.0)).collect();
         let mut adj = vec![BTreeSet::new(); s.count];
-        for &(a, b) in &inside.adjacent {
+        for &(a, b) in &c.pairs {
             let (pa, pb) = (s.piece[a as usize], s.piece[b as usize]);
             if pa != pb {
                 adj[pa as usize].insert(pb);
                 adj[pb as usize].insert(pa);
             }
         }
-        SliceGraph { pos, radius, alive: vec![true; s.count], adj }
+        // Pieces of nothing (points no triangle uses) are left out.
+        let alive = vol.iter().map(|&v| v > 0.0).collect();
+        SliceGraph { pos, radius, alive, adj }
     }
 
     fn degree(&self, v: u32) -> usize {
@@ -583,7 +629,9 @@ impl SliceGraph {
         // Junction clusters: key nodes of degree >= 3 joined by a run shorter than the
         // sum of their radii share one volume.
         let mut uf = UnionFind::new(n);
-        let run_length = |r: &[u32]| r.windows(2).map(|w| self.pos[w[0] as usize].distance(self.pos[w[1] as usize])).sum::<f64>();
+        let run_length = |r: &[u32]| {
+            r.windows(2).map(|w| self.pos[w[0] as usize].distance(self.pos[w[1] as usize])).sum::<f64>()
+        };
         let mut merged = vec![false; runs.len()];
         for (i, r) in runs.iter().enumerate() {
             let (a, b) = (r[0], r[r.len() - 1]);

@@ -178,7 +178,9 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
                     continue;
                 }
                 let inside_other = list.iter().filter(|&&t| t != s).any(|&t| {
-                    spheres[t].iter().any(|o| o.center.distance(j) > 1e-9 && o.center.distance(c.center) < o.radius)
+                    spheres[t]
+                        .iter()
+                        .any(|o| o.center.distance(j) > 1e-9 && o.center.distance(c.center) < o.radius)
                 });
                 if inside_other {
                     e = e.max(u);
@@ -338,7 +340,14 @@ pub fn section(inside: &Interior, p: DVec3, n: DVec3) -> Option<Section> {
 }
 
 /// `Some(Err)`: an outline around `p` may reach past `reach`; `None`: none is there.
-fn outline(inside: &Interior, p: DVec3, n: DVec3, u: DVec3, v: DVec3, reach: f64) -> Option<Result<Section, ()>> {
+fn outline(
+    inside: &Interior,
+    p: DVec3,
+    n: DVec3,
+    u: DVec3,
+    v: DVec3,
+    reach: f64,
+) -> Option<Result<Section, ()>> {
     let b = crate::geom::Aabb { min: p - DVec3::splat(reach), max: p + DVec3::splat(reach) };
     let side = |q: DVec3| n.dot(q - p) >= 0.0;
     // Crossing pieces keyed by the mesh edges they join.

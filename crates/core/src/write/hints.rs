@@ -72,11 +72,12 @@ pub fn map_units(text: &str) -> Option<MapUnits> {
     if f.next()? != "map" || f.next()? != "units," || f.next()? != "origin" {
         return None;
     }
-    let mut o = [0.0; 3];
+    let mut o = [0.0f64; 3];
     for x in &mut o {
         *x = f.next()?.trim_end_matches(',').parse().ok()?;
     }
-    (scale.is_finite() && scale > 0.0 && o.iter().all(|x| x.is_finite())).then_some(MapUnits { origin: o, scale })
+    (scale.is_finite() && scale > 0.0 && o.iter().all(|x| x.is_finite()))
+        .then_some(MapUnits { origin: o, scale })
 }
 
 /// One hint brush per portal, as `.map` brush text (portal coordinates are file
@@ -204,7 +205,8 @@ fn convex_hull(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
     if pts.len() < 3 {
         return pts;
     }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross =
+        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
     let mut lower: Vec<[f64; 2]> = Vec::new();
     for &q in &pts {
         while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], q) <= 0.0 {

@@ -80,18 +80,28 @@ pub fn read_rmat(text: &str, offset: DVec3) -> Result<Rmat, String> {
                 }
                 header = true;
             }
-            _ if !header => return Err(format!("line {at}: an .rmat file starts with `rmat 1`, found `{line}`")),
+            _ if !header => {
+                return Err(format!("line {at}: an .rmat file starts with `rmat 1`, found `{line}`"));
+            }
             "nodes" => expect_nodes = Some(index(1)?),
             "segments" => expect_segments = Some(index(1)?),
             "node" => {
                 if index(1)? != rmat.nodes.len() {
-                    return Err(format!("line {at}: node {} out of order (expected {})", f[1], rmat.nodes.len()));
+                    return Err(format!(
+                        "line {at}: node {} out of order (expected {})",
+                        f[1],
+                        rmat.nodes.len()
+                    ));
                 }
                 let kind = match f.get(6).copied() {
                     Some("end") => RmatKind::End,
                     Some("corner") => RmatKind::Corner,
                     Some("junction") => RmatKind::Junction,
-                    _ => return Err(format!("line {at}: the kind of a node is end, corner or junction: `{line}`")),
+                    _ => {
+                        return Err(format!(
+                            "line {at}: the kind of a node is end, corner or junction: `{line}`"
+                        ));
+                    }
                 };
                 let p = DVec3::new(num(2)?, num(3)?, num(4)?) - offset;
                 rmat.nodes.push(RmatNode { position: p, radius: num(5)?, kind });

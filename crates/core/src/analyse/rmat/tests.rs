@@ -77,7 +77,14 @@ fn the_mine_has_its_skeleton() {
     }
     eprintln!("poles {} spikes {} scale {} slices {}", r.poles, r.spikes, r.scale, r.slices);
     for g in &f.thresholds.regions {
-        eprintln!("{:?} v {:.1} a {:.1} len {:.1} smallest {:?}", g.kind, g.volume, g.area, g.length, g.smallest.as_ref().map(|s| s.area));
+        eprintln!(
+            "{:?} v {:.1} a {:.1} len {:.1} smallest {:?}",
+            g.kind,
+            g.volume,
+            g.area,
+            g.length,
+            g.smallest.as_ref().map(|s| s.area)
+        );
     }
     let (nodes, segs) = expected(&f.tunnels.layout);
     let _ = (nodes, segs, &f.poles, &f.tets, RegionKind::Segment(0));
