@@ -327,7 +327,10 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     } else {
         radii[(radii.len() * 9 / 10).min(radii.len() - 1)]
     };
-    let step = (opts.step * scale).max(f64::MIN_POSITIVE);
+    // A slice must be several sample spacings thick or its pieces fall apart (the
+    // first runs on the 0.8 m tunnels, at 0.4 scale = 0.64 m, gave 24,319 pieces).
+    let spacing = mean_edge(tets);
+    let step = (opts.step * scale).max(3.0 * spacing).max(f64::MIN_POSITIVE);
     let carrier = if opts.surface_slices { Carrier::surface(&inside) } else { Carrier::tets(&inside) };
     let slices = slice(&carrier, step);
     let mut graph = SliceGraph::new(&inside, &carrier, &slices);
@@ -339,6 +342,18 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     out.scale = scale;
     out.slices = slice_count;
     Ok((out, poles))
+}
+
+/// Mean length of the surface's edges.
+fn mean_edge(m: &TetMesh) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for f in &m.surface {
+        for k in 0..3 {
+            sum += m.points[f[k] as usize].distance(m.points[f[(k + 1) % 3] as usize]);
+            n += 1;
+        }
+    }
+    if n > 0 { sum / n as f64 } else { 0.0 }
 }
 
 /// Slice pieces: for each tetrahedron its piece, and the number of pieces.

@@ -169,16 +169,22 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
             continue;
         }
         let j = nodes[v as usize].position;
+        // Only spheres near the node can overlap another segment's there.
+        let near = 4.0 * list.iter().flat_map(|&s| spheres[s].iter()).map(|c| c.radius).fold(0.0, f64::max);
+        let close: BTreeMap<usize, Vec<Sphere>> = list
+            .iter()
+            .map(|&t| (t, spheres[t].iter().copied().filter(|c| c.center.distance(j) < near).collect()))
+            .collect();
         for &s in list {
             let len = rmat.length(s);
             let mut e: f64 = 0.0;
-            for c in &spheres[s] {
+            for c in &close[&s] {
                 let u = c.center.distance(j);
                 if u <= 1e-9 || u > ThresholdOptions::MAX_EXTENT * len {
                     continue;
                 }
                 let inside_other = list.iter().filter(|&&t| t != s).any(|&t| {
-                    spheres[t]
+                    close[&t]
                         .iter()
                         .any(|o| o.center.distance(j) > 1e-9 && o.center.distance(c.center) < o.radius)
                 });
