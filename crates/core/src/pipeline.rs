@@ -3,18 +3,22 @@
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
-use crate::mesh::{self, Mesh};
+use crate::mesh::{self, Mesh, SimplifyOptions};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
-use crate::reconstruct::{self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions};
+use crate::reconstruct::{
+    self, ClosedOptions, ClosedReport, MaxEdge, Method, MethodChoice, TerrainOptions, Tolerance,
+};
 use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
 };
+use crate::spatial;
 use crate::survey::{Survey, Warning};
+use crate::write::profile::{self, Engine};
 use crate::write::torque::{self, TorqueOptions};
-use crate::write::{self, MapOptions, WriteError};
+use crate::write::{self, MapFormat, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
 
 mod leak;
@@ -73,6 +77,10 @@ pub struct ConvertOptions {
     /// [`Regions::AUTO_MIN_POINTS`] points) or the most points per region. The faces
     /// are the same either way; only the time differs.
     pub regions: Regions,
+    /// How far the surface may move to need fewer brushes (coplanar triangles merged
+    /// into one brush, edge-collapse simplification): `auto` (2% of the median edge),
+    /// `none`, a length in file units or `@x` times the median edge.
+    pub tolerance: Tolerance,
     /// Map units per file unit (metre); `None` picks one that fits the world.
     pub scale: Option<f64>,
     /// Also write the Torque package.
@@ -86,6 +94,13 @@ pub struct ConvertOptions {
     pub torque_compression: torque::Compression,
     /// Textures.
     pub map: MapOptions,
+    /// The Quake III compiler the `.map` is for: `q3map` (id's, 32,768 brushes),
+    /// `q3map2-gtk` (GtkRadiant 1.5's, 65,536 brushes) or `q3map2` (2.5.17n, no fixed
+    /// limit); a level past its limits is refused with the figure.
+    pub engine: Engine,
+    /// How the `.map`'s sides are written: `quake3` or `valve220` (TrenchBroom,
+    /// ericw-tools).
+    pub format: MapFormat,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
     /// `None` (written `none`) refuses to build a level with any (thesis 4.4).
     #[serde(with = "crate::solid::overlap::serde_choice")]
@@ -123,12 +138,15 @@ impl Default for ConvertOptions {
             method: Method::Auto,
             max_edge: MaxEdge::default(),
             regions: Regions::default(),
+            tolerance: Tolerance::Auto,
             scale: None,
             torque: true,
             name: "quarry".into(),
             torque_profile: torque::TorqueProfile::Float,
             torque_compression: torque::Compression::Stored,
             map: MapOptions::default(),
+            engine: Engine::default(),
+            format: MapFormat::default(),
             overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
@@ -151,8 +169,11 @@ pub struct Stats {
     pub duplicates_removed: usize,
     /// Points in the combined cloud.
     pub points: usize,
-    /// Triangles of the thin-surface solid.
+    /// Triangles of the thin-surface solid (after the simplification, when it ran).
     pub faces: usize,
+    /// What the simplification to [`ConvertOptions::tolerance`] did (`None`: the
+    /// tolerance was `none`, or the surface had no length to take 2% of).
+    pub simplified: Option<SimplifyStats>,
     /// k-d regions the surface was meshed in (0: in one piece).
     pub regions: usize,
     /// Brushes written (prisms + hull).
@@ -197,6 +218,23 @@ pub struct Stats {
     pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
+}
+
+/// What the surface's simplification did ([`mesh::simplify`]; file units).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct SimplifyStats {
+    /// Triangles before.
+    pub triangles_before: usize,
+    /// Triangles after.
+    pub triangles_after: usize,
+    /// The tolerance used.
+    pub tolerance: f64,
+    /// The largest deviation measured afterwards, both ways ([`spatial::deviation`]:
+    /// the survey surface's vertices and centroids to the simplified surface, its
+    /// vertices, edge midpoints and centroids back to the survey surface).
+    pub deviation: f64,
+    /// Border vertices moved along a straight enough border.
+    pub border_collapses: usize,
 }
 
 /// What one input gave.
@@ -291,8 +329,9 @@ pub struct Products {
     pub map: Vec<u8>,
     /// The Torque package (.mis + .map pieces) as a .zip, when asked for.
     pub torque_zip: Option<Vec<u8>>,
-    /// The oriented surface, in file units relative to `stats.origin`; as altered by
-    /// the overlap handler when it changed the surface (`stats.overlap`).
+    /// The oriented surface, in file units relative to `stats.origin`: simplified to
+    /// the tolerance (`stats.simplified`) and as altered by the overlap handler when it
+    /// changed the surface (`stats.overlap`). The surface the brushes were made of.
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
@@ -376,6 +415,10 @@ impl ConvertError {
             ConvertError::Solid(SolidError::TooThin { .. }) => ("offset", Change::Raise),
             ConvertError::Solid(SolidError::TooLarge { fit, .. }) => ("scale", Change::AtMost(*fit)),
             ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
+            ConvertError::Solid(SolidError::Unplayable { fit, .. }) => ("scale", Change::AtMost(*fit)),
+            ConvertError::Write(WriteError::OverLimit { larger, .. }) => {
+                ("engine", Change::Use(larger.name()))
+            }
             ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
                 ("mesh", Change::Use("delaunay"))
             }
@@ -648,6 +691,32 @@ pub fn surface(
     Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
 }
 
+/// Simplify the oriented surface to `tolerance` ([`mesh::simplify`]; `auto` and `@x`
+/// from its median edge) and measure the largest deviation afterwards, both ways.
+/// Returns the surface unchanged and `None` when the tolerance resolves to none.
+pub fn simplify_surface(
+    surface: Mesh,
+    tolerance: Tolerance,
+    progress: &mut dyn Progress,
+) -> (Mesh, Option<SimplifyStats>) {
+    progress.report(Stage::Simplify, 0.0);
+    let Some(tol) = tolerance.resolve(surface.median_edge_length()) else {
+        progress.report(Stage::Simplify, 1.0);
+        return (surface, None);
+    };
+    let (simple, report) = mesh::simplify(&surface, &SimplifyOptions::new(tol));
+    let measured = spatial::deviation(&surface, &simple);
+    progress.report(Stage::Simplify, 1.0);
+    let stats = SimplifyStats {
+        triangles_before: report.triangles_before,
+        triangles_after: report.triangles_after,
+        tolerance: tol,
+        deviation: measured.max(),
+        border_collapses: report.border_collapses,
+    };
+    (simple, Some(stats))
+}
+
 /// The whole path.
 ///
 /// # Errors
@@ -677,15 +746,27 @@ pub fn convert(
     }
     check(progress)?;
 
+    // A relative offset is the survey surface's mean edge, before simplification
+    // lengthens the edges: the brush depth does not depend on the tolerance.
+    let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
+    let (surface, simplified) = simplify_surface(surface, opts.tolerance, progress);
+    check(progress)?;
+
     progress.report(Stage::Solid, 0.0);
     let mut solid_opts =
-        SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+        SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
-    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts).map_err(|e| match e {
+        // Named as the user wrote it.
+        SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
+        e => e,
+    })?;
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
+    let (_, w) = profile::check(&built.level, opts.engine)?;
+    warnings.extend(w);
     progress.report(Stage::Solid, 1.0);
     check(progress)?;
 
@@ -697,7 +778,7 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Write, 0.0);
-    let map = write::quake3::write_map(&built.level, &opts.map);
+    let map = write::quake3::write_map_as(&built.level, &opts.map, opts.format);
     progress.report(Stage::Write, 1.0);
     let (torque_zip, torque_pieces, torque_brushes, torque_skipped) = if opts.torque {
         progress.report(Stage::Torque, 0.0);
@@ -734,6 +815,7 @@ pub fn convert(
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
         faces: surface.triangles.len(),
+        simplified,
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
@@ -840,6 +922,25 @@ mod tests {
         // The option is part of the URL vocabulary.
         let back: ConvertOptions = toml_round_trip(&split);
         assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// Issue 6: a benched pit (flat benches and faces) needs at least 3x fewer
+    /// triangles at the default tolerance, and the surface stays within it.
+    #[test]
+    fn the_benched_pit_simplifies_three_times_within_the_tolerance() {
+        let input = Input::new("pit.xyz", demo::pit(&PitOptions { grid: 60, ..Default::default() }));
+        let auto = ConvertOptions { torque: false, ..Default::default() };
+        let none = ConvertOptions { tolerance: Tolerance::None, ..auto.clone() };
+        let a = convert(std::slice::from_ref(&input), &auto, &mut NoProgress).unwrap();
+        let n = convert(std::slice::from_ref(&input), &none, &mut NoProgress).unwrap();
+        let x = a.stats.simplified.unwrap();
+        assert_eq!(n.stats.simplified, None);
+        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, x.triangles_after));
+        assert!(3 * x.triangles_after <= x.triangles_before, "{x:?}");
+        assert!(x.deviation <= x.tolerance, "{x:?}");
+        // The same brush depth either way: the offset is the survey surface's.
+        assert_eq!(a.stats.offset, n.stats.offset);
+        assert!(a.stats.brushes * 3 <= n.stats.brushes, "{} of {}", a.stats.brushes, n.stats.brushes);
     }
 
     /// Through TOML (the case files' format) and back.

@@ -322,9 +322,10 @@ fn the_pit_scan_keeps_map2dif_rules() {
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
 }
 
-/// Corpus levels whose Torque pieces still break a map2dif rule (found 2026-12-16).
-const KNOWN_BROKEN: &[&str] =
-    &["dxf/kirra_holes_3dpolyline_r12_duphandles.dxf", "surpac/mka_pd_stg4_202406_v1.dtm"];
+/// Corpus levels whose Torque pieces still break a map2dif rule (docs/torque.md): the
+/// Surpac DTM, one face of piece 099 within 1e-4 of another brush's plane
+/// (breakWindingS). The blast-hole DXF, listed here until 2026-12-16 14:00, passes.
+const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
 
 /// Every other corpus file that converts to a level with the default settings (the
 /// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make
@@ -384,8 +385,12 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     // Known defects (issue 11, open): pieces that break a rule (the panic above says
     // which brush and rule). When one is fixed, take it off this list.
     assert_eq!(broken, KNOWN_BROKEN, "Torque pieces breaking map2dif's rules");
-    for must in ["points/pdal_gdal_grid_terrain.xyz", "points/pdal_test1_4_pf6.las", "surpac/test310text.str"]
-    {
+    for must in [
+        "points/pdal_gdal_grid_terrain.xyz",
+        "points/pdal_test1_4_pf6.las",
+        "surpac/test310text.str",
+        "dxf/kirra_holes_3dpolyline_r12_duphandles.dxf",
+    ] {
         assert!(checked.contains(&must), "{must} should convert: {checked:?}");
     }
 }

@@ -124,12 +124,30 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("terrain", "terrain (2.5D: pits, ground)"), ("closed", "closed (3D: underground)")],
+        ..words(
+            "method",
+            "Method",
+            "Surface",
+            "How points become a surface: terrain (2.5D Delaunay: open pits, ground), closed (3D Delaunay and the crust: drives, stopes, caves), or auto (closed when the points are layered in plan view; the figures say which)",
+        )
+    },
+    Words {
         hint: "@factor, metres or none",
         ..words(
             "max_edge",
             "Max edge",
             "Surface",
             "Longest border triangle edge the Delaunay mesh keeps: @x = x times the median edge, metres, or none (the whole convex hull)",
+        )
+    },
+    Words {
+        hint: "auto, none, metres or @factor",
+        ..words(
+            "tolerance",
+            "Tolerance",
+            "Brushes",
+            "How far the surface may move to need fewer brushes (coplanar triangles merged, the surface simplified): auto (2% of the median edge), none (a brush per triangle), metres, or @x times the median edge",
         )
     },
     Words {
@@ -158,7 +176,7 @@ pub const WORDS: &[Words] = &[
             "scale",
             "Scale",
             "Level",
-            "Map units per metre; auto: 32 (a player 1.75 m tall), or less so the level fits the engine's world",
+            "Map units per metre; auto: 32 (a player 1.75 m tall), more for a small model (its longest side at least 8 player heights), less so the level fits the engine's world; auto refuses a level where a player would be over 28 m tall",
         )
     },
     Words {
@@ -190,6 +208,28 @@ pub const WORDS: &[Words] = &[
         "Downloads",
         "Also make the Torque package: .map pieces for map2dif and a .mis mission, in a .zip",
     ),
+    Words {
+        choices: &[
+            ("q3map", "q3map (Quake III, 32,768 brushes)"),
+            ("q3map2-gtk", "q3map2 of GtkRadiant 1.5 (65,536 brushes)"),
+            ("q3map2", "q3map2 2.5.17n (no fixed limit)"),
+        ],
+        ..words(
+            "engine",
+            "Compiler",
+            "Downloads",
+            "The Quake III map compiler the level is for: a level past its limits (brushes, planes, brush sides) is refused with the figure",
+        )
+    },
+    Words {
+        choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
+        ..words(
+            "format",
+            "Map format",
+            "Downloads",
+            "How the .map's brush sides are written: Quake III (q3map2, NetRadiant) or Valve 220 with texture axes (TrenchBroom, ericw-tools)",
+        )
+    },
     Words {
         hint: "file units",
         ..words(

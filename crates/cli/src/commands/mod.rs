@@ -22,9 +22,13 @@ use quarry_core::pipeline::{
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::regions::Regions;
-use quarry_core::reconstruct::{ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError};
+use quarry_core::reconstruct::{
+    ClosedReport, Length, MaxEdge, Method, MethodChoice, ReconstructError, Tolerance,
+};
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
+use quarry_core::write::MapFormat;
+use quarry_core::write::profile::Engine as QuakeEngine;
 use quarry_core::write::torque::{Compression, TorqueProfile};
 use quarry_core::{DVec3, Stage, Survey};
 use std::path::Path;
@@ -59,12 +63,53 @@ impl MeshArgs {
 /// Target engine of `tss2map`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
-    /// A Quake III `.map` (q3map2, NetRadiant).
+    /// A Quake III `.map` for the current q3map2 (the same as `q3map2`).
     #[value(name = "quake3")]
     Quake3,
+    /// A Quake III `.map` for id's q3map (32,768 brushes, 131,072 planes at most).
+    #[value(name = "q3map")]
+    Q3map,
+    /// A Quake III `.map` for GtkRadiant 1.5's q3map2 (65,536 brushes, 1,048,576 planes).
+    #[value(name = "q3map2-gtk")]
+    Q3map2Gtk,
+    /// A Quake III `.map` for q3map2 2.5.17n (netradiant-custom): no fixed limit.
+    #[value(name = "q3map2")]
+    Q3map2,
     /// A Torque package: `.mis` and `.map` pieces for map2dif, in a `.zip`.
     #[value(name = "torque")]
     Torque,
+}
+
+impl Engine {
+    /// The Quake III compiler profile (Torque: the default one, for the map beside it).
+    pub fn profile(self) -> QuakeEngine {
+        match self {
+            Engine::Q3map => QuakeEngine::Q3map,
+            Engine::Q3map2Gtk => QuakeEngine::Q3map2Gtk,
+            Engine::Quake3 | Engine::Q3map2 | Engine::Torque => QuakeEngine::Q3map2,
+        }
+    }
+}
+
+/// How the `.map`'s brush sides are written (`--format`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FormatChoice {
+    /// Quake III (q3map2, NetRadiant, GtkRadiant).
+    #[default]
+    #[value(name = "quake3")]
+    Quake3,
+    /// Valve 220 (TrenchBroom, ericw-tools): texture axes on every side.
+    #[value(name = "valve220")]
+    Valve220,
+}
+
+impl From<FormatChoice> for MapFormat {
+    fn from(f: FormatChoice) -> MapFormat {
+        match f {
+            FormatChoice::Quake3 => MapFormat::Quake3,
+            FormatChoice::Valve220 => MapFormat::Valve220,
+        }
+    }
 }
 
 /// Which map2dif the Torque pieces are written for.
@@ -127,15 +172,26 @@ pub struct SolidArgs {
     /// Brush depth: `@x` = x times the mean edge length, or a length in file units.
     #[arg(long, value_name = "X|@X", default_value_t = Length::default())]
     pub offset: Length,
+    /// How far the surface may move to need fewer brushes (coplanar triangles merged,
+    /// the surface simplified): `auto` (2% of the median edge), `none` (a brush per
+    /// triangle), a length in file units or `@x` times the median edge.
+    #[arg(long, value_name = "auto|none|X|@X", default_value_t = Tolerance::Auto)]
+    pub tolerance: Tolerance,
     /// Put the brushes below the surface (open pits and terrain; adds the bounding hull).
     #[arg(long, conflicts_with = "extrude")]
     pub intrude: bool,
     /// Put the brushes outside the surface (closed underground workings).
     #[arg(long)]
     pub extrude: bool,
-    /// Map units per file unit (default: 32, or less so the level fits the world).
+    /// Map units per file unit. Default: 32 (a player 1.75 file units tall), more for a
+    /// small model (its longest side spans at least 8 player heights, 448 map units),
+    /// less so the level fits the world; refused when fitting makes a player taller
+    /// than 28 file units (give the scale to write it anyway).
     #[arg(long, value_name = "S")]
     pub scale: Option<f64>,
+    /// How the `.map`'s sides are written: quake3, or valve220 (TrenchBroom, ericw-tools).
+    #[arg(long, value_enum, value_name = "F", default_value_t = FormatChoice::Quake3)]
+    pub format: FormatChoice,
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
@@ -176,6 +232,7 @@ impl SolidArgs {
     /// Into the pipeline's options.
     pub fn apply(&self, opts: &mut ConvertOptions) {
         opts.offset = self.offset;
+        opts.tolerance = self.tolerance;
         opts.side = if self.intrude {
             SideChoice::Intrude
         } else if self.extrude {
@@ -184,6 +241,7 @@ impl SolidArgs {
             SideChoice::Auto
         };
         opts.scale = self.scale;
+        opts.format = self.format.into();
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
         }
@@ -629,6 +687,12 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 /// The figures of a built level: offset, units, brushes, and how many of the `faces`
 /// given made no prism (degenerate, repeated, or collapsed edges).
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
+    if let Some(x) = &stats.simplified {
+        status.line(format_args!(
+            "Simplified {} faces to {} within {:.4} units (--tolerance; largest deviation measured {:.4})",
+            x.triangles_before, x.triangles_after, x.tolerance, x.deviation
+        ));
+    }
     status.line(format_args!("Offset is {:.4}", stats.offset));
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
