@@ -72,7 +72,8 @@ impl MapHints {
         report_rmat(status, &r);
         let th = cut(&solid, &r);
         report_thresholds(status, &th);
-        let opts = HintOptions { margin: self.margin, ..HintOptions::default() };
+        let mut opts = HintOptions::default();
+        opts.margin = self.margin;
         let brushes = hint_brushes(&th.portals, solid.origin(), &units, &opts);
         let with = add_brushes(&text, &brushes).with_context(|| format!("cannot add hints to {map_name}"))?;
         out.write(with.as_bytes())?;
