@@ -13,6 +13,7 @@ mod status;
 use clap::{Parser, Subcommand};
 use commands::convert::Convert;
 use commands::demo::Demo;
+use commands::geometryinfo::GeometryInfo;
 use commands::maphints::MapHints;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
@@ -47,6 +48,10 @@ enum Command {
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
     #[command(name = "tss2map")]
     Tss2map(Tss2Map),
+    /// Measure a surface (or points, reconstructed): points, faces, dimensions, area,
+    /// closed volume; `--repair` first; text or `--json`.
+    #[command(name = "geometryinfo")]
+    Geometryinfo(GeometryInfo),
     /// The reduced medial axis of a closed surface (nodes and segments) as .rmat, OBJ or PLY.
     #[command(name = "tss2rmat")]
     Tss2rmat(Tss2Rmat),
@@ -68,6 +73,7 @@ fn main() -> ExitCode {
         Command::Ascii2points(_) => "ascii2points",
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
+        Command::Geometryinfo(_) => "geometryinfo",
         Command::Tss2rmat(_) => "tss2rmat",
         Command::Maphints(_) => "maphints",
         Command::Convert(_) => "convert",
@@ -78,6 +84,7 @@ fn main() -> ExitCode {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
+        Command::Geometryinfo(c) => c.run(&mut status),
         Command::Tss2rmat(c) => c.run(&mut status),
         Command::Maphints(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),

@@ -3,7 +3,7 @@
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
-use crate::mesh::{self, Mesh, SimplifyOptions};
+use crate::mesh::{self, Fill, HoleOptions, Mesh, RepairOptions, RepairReport, SimplifyOptions};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
@@ -56,6 +56,21 @@ pub enum MeshSource {
     Delaunay,
     /// Keep the input's faces (error when there are none).
     Keep,
+}
+
+/// Which holes of the surface are filled (thesis 2.5.1, Liepa's method).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoleFilling {
+    /// The holes of a closed surface (one extruded, `side` = extrude, or made by the
+    /// closed reconstruction); an open surface keeps its holes (the leak search
+    /// reports them).
+    #[default]
+    Auto,
+    /// Also the holes of an open surface; its outer rim stays open.
+    All,
+    /// None.
+    Off,
 }
 
 /// Everything [`convert`] can be told. Serialised into the web app's URL.
@@ -119,6 +134,15 @@ pub struct ConvertOptions {
     /// Memory the conversion may use, in bytes (the page: what is left of the wasm 4 GiB);
     /// inputs estimated to need more are refused before they are read in full.
     pub memory_limit: Option<u64>,
+    /// Which holes of the surface are filled: `auto` (a closed surface's), `all` (an open
+    /// surface's too, never its outer rim) or `off`.
+    pub holes: HoleFilling,
+    /// Where holes are filled, first remove the triangles that break the umbrella test
+    /// (types 2 and 3: fins, pinched sheets), so their holes are filled too.
+    pub umbrella: bool,
+    /// Even out resolution (thesis 2.6.2): split faces more than a standard deviation
+    /// above the mean area into four, round after round.
+    pub interpolate: bool,
 }
 
 impl ConvertOptions {
@@ -154,8 +178,48 @@ impl Default for ConvertOptions {
             read: ReadOptions::default(),
             merge_distance: CombineOptions::DEFAULT_MERGE_DISTANCE,
             memory_limit: None,
+            holes: HoleFilling::Auto,
+            umbrella: true,
+            interpolate: false,
         }
     }
+}
+
+impl ConvertOptions {
+    /// The mesh repair these options ask for, for a surface that is closed (to be
+    /// extruded, or made closed) or open.
+    pub fn repair_options(&self, closed: bool) -> RepairOptions {
+        self.repair_options_for(if closed { Shape::Closed } else { Shape::Open })
+    }
+
+    /// The repair steps for a surface of this `shape`: `auto` fills every hole of a
+    /// closed reconstruction, and the holes (never the outer rim: `mesh::is_rim`) of a
+    /// surface of its own faces that is extruded.
+    pub fn repair_options_for(&self, shape: Shape) -> RepairOptions {
+        let fill = match (self.holes, shape) {
+            (HoleFilling::Off, _) | (HoleFilling::Auto, Shape::Open) => Fill::Off,
+            (_, Shape::Closed) => Fill::Every,
+            (HoleFilling::All | HoleFilling::Auto, Shape::Extruded) | (HoleFilling::All, Shape::Open) => {
+                Fill::Openings
+            }
+        };
+        RepairOptions {
+            holes: HoleOptions { fill, ..HoleOptions::default() },
+            umbrella: self.umbrella,
+            interpolate: self.interpolate,
+        }
+    }
+}
+
+/// What kind of surface is repaired, for [`ConvertOptions::repair_options_for`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A closed reconstruction (or a surface measured as closed): every loop is a hole.
+    Closed,
+    /// A surface of its own faces, extruded: its holes are holes, its outer rim stays.
+    Extruded,
+    /// An open surface, intruded (pits, terrain).
+    Open,
 }
 
 /// Figures of a run, shown by the CLI and the web app.
@@ -178,8 +242,11 @@ pub struct Stats {
     pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
-    /// Prism brushes.
+    /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// What merging coplanar triangles into polygon brushes did (`tolerance`; `None`:
+    /// no tolerance), lengths in file units.
+    pub merge: Option<solid::MergeReport>,
     /// Prisms whose containing plane was dropped (border planes converge first).
     pub converged: usize,
     /// Extent of the surface in file units.
@@ -218,6 +285,8 @@ pub struct Stats {
     pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
+    /// What mesh repair found and changed.
+    pub repair: RepairReport,
 }
 
 /// What the surface's simplification did ([`mesh::simplify`]; file units).
@@ -320,6 +389,8 @@ pub struct Surfaced {
     pub closed: Option<ClosedReport>,
     /// Figures of the k-d regions the terrain was meshed in (all zero: one piece).
     pub regions: RegionStats,
+    /// What repair found and changed.
+    pub repair: RepairReport,
 }
 
 /// What [`convert`] makes.
@@ -618,7 +689,8 @@ pub fn read_inputs(
     Ok((surveys, stats))
 }
 
-/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Points
+/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair (clean,
+/// orient; fill holes, umbrella test and interpolation as the options say). Points
 /// are meshed by [`ConvertOptions::method`]: terrain (2.5D Delaunay), closed (3D
 /// Delaunay and the crust), or auto, which decides from the points ([`MethodChoice`]
 /// says what it chose and why). Inputs that do not overlap in plan view, and inputs
@@ -682,13 +754,19 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Repair, 0.0);
-    let (oriented, w) = mesh::repair(raw);
+    let shape = match (opts.side, closed.is_some()) {
+        (SideChoice::Intrude, _) => Shape::Open,
+        (_, true) => Shape::Closed,
+        (SideChoice::Extrude, false) => Shape::Extruded,
+        (SideChoice::Auto, false) => Shape::Open,
+    };
+    let (oriented, repair, w) = mesh::repair(raw, &opts.repair_options_for(shape));
     warnings.extend(w);
     if !keep && closed.is_none() {
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
+    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats, repair })
 }
 
 /// Simplify the oriented surface to `tolerance` ([`mesh::simplify`]; `auto` and `@x`
@@ -717,6 +795,18 @@ pub fn simplify_surface(
     (simple, Some(stats))
 }
 
+/// `tolerance` resolved on the survey surface (median edge `median_edge`) and shared by
+/// the two reductions, half each: (simplification's, merging's).
+pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, Tolerance) {
+    match tolerance.resolve(median_edge) {
+        Some(t) => {
+            let half = Tolerance::Length(reconstruct::Length::Absolute(t / 2.0));
+            (half, half)
+        }
+        None => (Tolerance::None, Tolerance::None),
+    }
+}
+
 /// The whole path.
 ///
 /// # Errors
@@ -728,7 +818,9 @@ pub fn simplify_surface(
 /// let demo = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 24, ..Default::default() });
 /// let input = Input::new("demo.xyz", demo);
 /// let out = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
-/// assert!(out.stats.brushes > out.stats.faces);
+/// // The benched pit's flat benches need fewer brushes than triangles (`tolerance`).
+/// let simplified = out.stats.simplified.as_ref().unwrap();
+/// assert!(out.stats.prisms <= simplified.triangles_after && simplified.triangles_after < out.stats.faces);
 /// ```
 pub fn convert(
     inputs: &[Input],
@@ -739,7 +831,7 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats } =
+    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats, repair } =
         surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
@@ -749,12 +841,22 @@ pub fn convert(
     // A relative offset is the survey surface's mean edge, before simplification
     // lengthens the edges: the brush depth does not depend on the tolerance.
     let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
-    let (surface, simplified) = simplify_surface(surface, opts.tolerance, progress);
+    // The two reductions share the tolerance, half each, so the visible surface stays
+    // within the whole of it: simplification keeps every survey point within half of
+    // it of the simplified triangles, and merging keeps their corners within the other
+    // half of their polygon's plane (a triangle lies within what its corners do).
+    let (simplify_tolerance, merge_tolerance) = split_tolerance(opts.tolerance, surface.median_edge_length());
+    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, progress);
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts =
-        SolidOptions { offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts = SolidOptions {
+        offset,
+        side: opts.side,
+        scale: opts.scale,
+        tolerance: merge_tolerance,
+        ..SolidOptions::default()
+    };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
@@ -814,11 +916,14 @@ pub fn convert(
         faces_read,
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
-        faces: surface.triangles.len(),
+        // The survey surface's faces (the thesis's TSS); `simplified` says how many
+        // the brushes were made of.
+        faces: simplified.as_ref().map_or(surface.triangles.len(), |s| s.triangles_before),
         simplified,
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        merge: built.merge,
         converged: built.converged,
         dimensions: bounds.size().to_array(),
         area: surface.area(),
@@ -837,6 +942,7 @@ pub fn convert(
         openings: built.limits.openings.len(),
         leak_cells,
         inputs: input_stats,
+        repair,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }
@@ -935,7 +1041,8 @@ mod tests {
         let n = convert(std::slice::from_ref(&input), &none, &mut NoProgress).unwrap();
         let x = a.stats.simplified.unwrap();
         assert_eq!(n.stats.simplified, None);
-        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, x.triangles_after));
+        // `faces` is the survey surface's either way; the brushes are made of the simplified.
+        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, n.stats.faces));
         assert!(3 * x.triangles_after <= x.triangles_before, "{x:?}");
         assert!(x.deviation <= x.tolerance, "{x:?}");
         // The same brush depth either way: the offset is the survey surface's.
