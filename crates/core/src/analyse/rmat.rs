@@ -257,7 +257,8 @@ impl<'a> Interior<'a> {
     pub fn depth(&self, p: DVec3) -> f64 {
         match self.surface.closest(p, f64::INFINITY, |_| false) {
             Some(c) => {
-                let d = c.distance.sqrt();
+                // `Closest::distance` is the distance itself (the BVH takes the root).
+                let d = c.distance;
                 let [a, b, q] = self.surface.corners(c.triangle);
                 let n = (b - a).cross(q - a) * self.orientation;
                 if n.dot(p - c.point) > 0.0 { -d } else { d }

@@ -3,6 +3,7 @@ use crate::analyse::tets::{TetOptions, tetrahedralize};
 use crate::analyse::thresholds::{RegionKind, ThresholdOptions, Thresholds, thresholds};
 use crate::demo::{TunnelLayout, TunnelOptions, Tunnels, tunnel_points};
 use crate::reconstruct::{ClosedOptions, closed};
+use std::collections::BTreeSet;
 use std::sync::OnceLock;
 
 /// The demo mine sampled every 0.6 m, reconstructed, tetrahedralized, reduced, cut.
@@ -89,6 +90,54 @@ fn expected(layout: &TunnelLayout) -> (Vec<(DVec3, RmatKind)>, Vec<(usize, usize
     (nodes, segs)
 }
 
+/// Distance from `p` to the generator's centre lines (every segment, the collar's too),
+/// and the radius of the nearest one.
+fn to_centre_lines(layout: &TunnelLayout, p: DVec3) -> (f64, f64) {
+    let mut best = (f64::INFINITY, 0.0);
+    for g in &layout.segments {
+        let (a, b) = (layout.nodes[g.from].position, layout.nodes[g.to].position);
+        let d = crate::geom::distance::closest_point_on_segment(p, a, b).distance(p);
+        if d < best.0 {
+            best = (d, g.radius());
+        }
+    }
+    best
+}
+
+/// How a skeleton compares with the generator's graph: (nodes, segments, junctions,
+/// corners, ends), the farthest node from the centre lines, the farthest generator
+/// node from the skeleton's nodes of its kind, and the worst radius error of a
+/// corner or junction as a fraction of its centre line's radius.
+pub(crate) fn compare(layout: &TunnelLayout, r: &Rmat) -> ([usize; 5], f64, f64, f64) {
+    let counts = [
+        r.nodes.len(),
+        r.segments.len(),
+        r.count(RmatKind::Junction),
+        r.count(RmatKind::Corner),
+        r.count(RmatKind::End),
+    ];
+    let mut off: f64 = 0.0;
+    let mut radius: f64 = 0.0;
+    for n in &r.nodes {
+        let (d, want) = to_centre_lines(layout, n.position);
+        off = off.max(d);
+        radius = radius.max((n.radius - want).abs() / want);
+    }
+    let (nodes, segs) = expected(layout);
+    let used: BTreeSet<usize> = segs.iter().flat_map(|s| [s.0, s.1]).collect();
+    let mut missed: f64 = 0.0;
+    for (p, kind) in used.iter().map(|&v| &nodes[v]) {
+        let d = r
+            .nodes
+            .iter()
+            .filter(|n| n.kind == *kind)
+            .map(|n| n.position.distance(*p))
+            .fold(f64::INFINITY, f64::min);
+        missed = missed.max(d);
+    }
+    (counts, off, missed, radius)
+}
+
 #[test]
 #[ignore = "the reduction does not yet give the generator's graph (first run: 1,448 nodes for 19); see the report"]
 fn the_mine_has_its_skeleton() {
@@ -111,6 +160,20 @@ fn the_mine_has_its_skeleton() {
             g.smallest.as_ref().map(|s| s.area)
         );
     }
-    let (nodes, segs) = expected(&f.tunnels.layout);
-    let _ = (nodes, segs, &f.poles, &f.tets, RegionKind::Segment(0));
+    let (counts, off, missed, radius) = compare(&f.tunnels.layout, r);
+    eprintln!("counts {counts:?} off {off:.2} missed {missed:.2} radius {radius:.3}");
+    let _ = (&f.poles, &f.tets, RegionKind::Segment(0));
+}
+
+#[test]
+#[ignore]
+fn probe_depth() {
+    let f = fixture();
+    let inside = Interior::new(&f.tets);
+    for p in [DVec3::new(-9.75, 0.0, 2.0), DVec3::new(-15.0, 0.0, 2.0), DVec3::new(0.0, 0.0, -10.0)] {
+        let c = inside.surface.closest(p, f64::INFINITY, |_| false).unwrap();
+        eprintln!("{p:?} depth {} closest {:?} d2 {}", inside.depth(p), c.point, c.distance);
+    }
+    let b = crate::mesh::Mesh::new(f.tets.points.clone(), f.tets.surface.clone()).bounds();
+    eprintln!("bounds {b:?} points {} surface {}", f.tets.points.len(), f.tets.surface.len());
 }
