@@ -64,7 +64,7 @@ impl RmatOptions {
     /// Default [`RmatOptions::spike`].
     pub const DEFAULT_SPIKE: f64 = 0.25;
     /// Default [`RmatOptions::bend`].
-    pub const DEFAULT_BEND: f64 = 0.4;
+    pub const DEFAULT_BEND: f64 = 1.5;
     /// Default [`RmatOptions::spur`].
     pub const DEFAULT_SPUR: f64 = 1.5;
 }
@@ -338,6 +338,7 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     let slice_count = graph.pos.len();
     graph.prune_spurs(opts.spur);
     let mut out = graph.reduce(&inside, opts.bend);
+    tidy(&mut out, &inside, opts.spur);
     out.poles = poles.len();
     out.spikes = poles.iter().filter(|p| !p.kept).count();
     out.scale = scale;
@@ -467,6 +468,7 @@ fn slice(c: &Carrier, step: f64) -> Slices {
             uf.union(a, b);
         }
     }
+    merge_fragments(c, &mut uf);
     let mut id = vec![u32::MAX; n];
     let mut piece = vec![0u32; n];
     let mut count = 0;
@@ -480,6 +482,65 @@ fn slice(c: &Carrier, step: f64) -> Slices {
     }
     Slices { piece, count: count as usize }
 }
+
+/// Fragments of a slice (a few tetrahedra by the wall cut off from their slice by the
+/// ragged level set) would each become a node and a spur: every piece lighter than
+/// [`FRAGMENT`] of the weighted median piece joins the neighbour it shares the most
+/// faces with, lightest first, until none is left.
+fn merge_fragments(c: &Carrier, uf: &mut UnionFind) {
+    let n = c.pos.len();
+    for _ in 0..8 {
+        let mut weight = vec![0.0; n];
+        for t in 0..n {
+            weight[uf.find(t as u32) as usize] += c.weight[t];
+        }
+        let mut sizes: Vec<f64> = weight.iter().copied().filter(|&w| w > 0.0).collect();
+        sizes.sort_by(f64::total_cmp);
+        let total: f64 = sizes.iter().sum();
+        let (mut acc, mut median) = (0.0, 0.0);
+        for &w in &sizes {
+            acc += w;
+            if acc >= 0.5 * total {
+                median = w;
+                break;
+            }
+        }
+        let limit = FRAGMENT * median;
+        let mut contact: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+        for &(a, b) in &c.pairs {
+            let (ra, rb) = (uf.find(a), uf.find(b));
+            if ra != rb {
+                *contact.entry((ra, rb)).or_default() += 1;
+                *contact.entry((rb, ra)).or_default() += 1;
+            }
+        }
+        let mut small: Vec<u32> =
+            (0..n as u32).filter(|&r| uf.find(r) == r && weight[r as usize] < limit).collect();
+        if small.is_empty() {
+            break;
+        }
+        small.sort_by(|&a, &b| weight[a as usize].total_cmp(&weight[b as usize]).then(a.cmp(&b)));
+        let mut changed = false;
+        for r in small {
+            let mut best: Option<(u32, u32)> = None;
+            for (&(_, o), &k) in contact.range((r, 0)..=(r, u32::MAX)) {
+                if best.is_none_or(|(bk, bo)| k > bk || (k == bk && o < bo)) {
+                    best = Some((k, o));
+                }
+            }
+            if let Some((_, o)) = best {
+                uf.union(r, o);
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// A slice piece lighter than this fraction of the weighted median piece is a fragment.
+const FRAGMENT: f64 = 0.25;
 
 /// Union-find with path halving; the smaller index is the root.
 struct UnionFind(Vec<u32>);
@@ -751,7 +812,7 @@ impl SliceGraph {
                 rhs += proj(p);
             }
             if let Some(x) = solve3(m, rhs)
-                && x.distance(node.position) < 2.0 * inside.depth(node.position).abs().max(f64::MIN_POSITIVE)
+                && x.distance(node.position) < 3.0 * inside.depth(node.position).abs().max(f64::MIN_POSITIVE)
             {
                 placed[v] = x;
             }
@@ -819,6 +880,126 @@ impl SliceGraph {
         }
         Rmat { nodes, segments, ..Rmat::default() }
     }
+}
+
+/// A segment shorter than this many radii of its larger end lies inside that end's
+/// ball: its two nodes are one (a corner cut twice, a ring of pieces at a junction, the
+/// pocket of a corner's outer wall).
+const COLLAPSE: f64 = 1.5;
+
+/// A dead end whose tip radius is under this fraction of its base's is a spur.
+const THIN: f64 = 0.6;
+
+/// A corner bending less than this (radians) is no corner: its two segments are one.
+const STRAIGHT: f64 = 0.35;
+
+/// Collapse segments shorter than [`COLLAPSE`] radii (the node with more segments, or
+/// else the one that is not an end, stays), then straighten corners bending less than
+/// [`STRAIGHT`]; kinds and radii follow.
+fn tidy(r: &mut Rmat, inside: &Interior, spur: f64) {
+    let key = |s: &RmatSegment| (s.from.min(s.to), s.from.max(s.to));
+    loop {
+        let degree = r.degrees();
+        let short = (0..r.segments.len())
+            .filter(|&s| {
+                let g = r.segments[s];
+                let big = r.nodes[g.from as usize].radius.max(r.nodes[g.to as usize].radius);
+                r.length(s) < COLLAPSE * big
+            })
+            .min_by(|&a, &b| r.length(a).total_cmp(&r.length(b)).then(a.cmp(&b)));
+        // A dead end shorter than `spur` radii of the node it hangs from, or thinning
+        // to under [`THIN`] of that radius (the medial sheet toward a wall's edge, a
+        // corner's outer pocket; a drift's face keeps its radius to the end), is a spur.
+        let spurs = (0..r.segments.len()).filter(|&s| {
+            let g = r.segments[s];
+            let (tip, base) = if degree[g.from as usize] == 1 { (g.from, g.to) } else { (g.to, g.from) };
+            if degree[tip as usize] != 1 || degree[base as usize] < 3 {
+                return false;
+            }
+            let (t, b) = (r.nodes[tip as usize].radius, r.nodes[base as usize].radius);
+            r.length(s) < spur * b || t < THIN * b
+        });
+        let short = short.or(spurs.min_by(|&a, &b| r.length(a).total_cmp(&r.length(b)).then(a.cmp(&b))));
+        let Some(s) = short else { break };
+        let g = r.segments[s];
+        let (a, b) = (g.from.min(g.to), g.from.max(g.to));
+        let (keep, gone) = if degree[b as usize] > degree[a as usize] { (b, a) } else { (a, b) };
+        let keep_position = r.nodes[keep as usize].position;
+        r.nodes[keep as usize].position = keep_position;
+        for t in &mut r.segments {
+            for v in [&mut t.from, &mut t.to] {
+                if *v == gone {
+                    *v = keep;
+                }
+            }
+        }
+        r.segments.retain(|t| t.from != t.to);
+        r.segments.sort_by_key(key);
+        r.segments.dedup_by_key(|t| key(t));
+        compact(r);
+    }
+    loop {
+        let degree = r.degrees();
+        let mut straight = None;
+        for v in 0..r.nodes.len() {
+            if degree[v] != 2 {
+                continue;
+            }
+            let at: Vec<usize> = (0..r.segments.len())
+                .filter(|&s| r.segments[s].from as usize == v || r.segments[s].to as usize == v)
+                .collect();
+            let other = |s: usize| {
+                let g = r.segments[s];
+                if g.from as usize == v { g.to } else { g.from }
+            };
+            let (x, y) = (other(at[0]), other(at[1]));
+            if x == y {
+                continue;
+            }
+            let p = r.nodes[v].position;
+            let (dx, dy) = (p - r.nodes[x as usize].position, r.nodes[y as usize].position - p);
+            if dx.angle_between(dy) < STRAIGHT {
+                straight = Some((v, at, x, y));
+                break;
+            }
+        }
+        let Some((_, at, x, y)) = straight else { break };
+        r.segments[at[0]] = RmatSegment { from: x.min(y), to: x.max(y) };
+        r.segments.remove(at[1]);
+        r.segments.sort_by_key(key);
+        r.segments.dedup_by_key(|t| key(t));
+        compact(r);
+    }
+    let degree = r.degrees();
+    for (v, node) in r.nodes.iter_mut().enumerate() {
+        node.radius = inside.depth(node.position).max(0.0);
+        node.kind = match degree[v] {
+            0 | 1 => RmatKind::End,
+            2 => RmatKind::Corner,
+            _ => RmatKind::Junction,
+        };
+    }
+}
+
+/// Drop nodes no segment uses (when there are segments), renumbering the rest.
+fn compact(r: &mut Rmat) {
+    if r.segments.is_empty() {
+        return;
+    }
+    let degree = r.degrees();
+    let mut map = vec![u32::MAX; r.nodes.len()];
+    let mut kept = Vec::new();
+    for (v, node) in r.nodes.iter().enumerate() {
+        if degree[v] > 0 {
+            map[v] = kept.len() as u32;
+            kept.push(*node);
+        }
+    }
+    for s in &mut r.segments {
+        s.from = map[s.from as usize];
+        s.to = map[s.to as usize];
+    }
+    r.nodes = kept;
 }
 
 /// Douglas-Peucker: indices of the points where the polyline strays more than `tol`.
