@@ -110,6 +110,7 @@ function settingsQuery(demo) {
   state.settings?.query(q);
   for (const keep of ['backend', 'grid', 'notify_ms']) if (params.has(keep)) q.set(keep, params.get(keep));
   if ($('color').value !== 'height') q.set('color', $('color').value);
+  if ($('layer').value !== 'surface') q.set('layer', $('layer').value);
   return q;
 }
 
@@ -285,10 +286,12 @@ function clearResults() {
   state.urls = [];
   download('download-map', null);
   download('download-torque', null);
-  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json']) download(id, null);
+  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json', 'download-lin']) download(id, null);
   $('torque-status').hidden = true;
   $('extras-status').hidden = true;
   $('timings').hidden = true;
+  $('geometry').hidden = true;
+  $('geometry-body').replaceChildren();
   $('figures').replaceChildren();
   showWarnings([]);
   $('results').hidden = true;
@@ -360,12 +363,27 @@ function showResult(msg, opts) {
   state.files.showRead(s.inputs);
   showStageTimes(t);
   showTimings(s, t);
+  showGeometry(result.geometry ?? []);
   $('results').hidden = false;
-  $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
-  document.body.dataset.state = 'done';
+  const leak = result.leak;
+  figure(dl, 'leak', 'Leak', leak ? `leaks (${fmtInt(leak.path.length / 3)} points to the player start, in red in the view)` : s.leak_cells ? 'none: sealed' : 'not searched', leak ? 'yes' : 'no');
+  if (leak) {
+    // A leaking level is written, to look at, but never reported as fine.
+    download('download-lin', leak.lin, `${opts.name}.lin`, 'text/plain', 'Leak path');
+    showError('The level leaks: a player could fall out of it.', leak.message,
+      leak.holes > 0
+        ? 'Close the holes in the survey, or set Fill holes to auto or all under Settings, then press Convert again. ' +
+          'Load the leak path (.lin) in Radiant as its pointfile to see where it gets out.'
+        : 'Load the leak path (.lin) in Radiant as its pointfile to see where it gets out; the path is drawn in red in the view.');
+    $('status').textContent = `Written, but the level leaks: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
+    document.body.dataset.state = 'leaked';
+  } else {
+    $('status').textContent = `Done: ${fmtInt(s.brushes)} brushes in ${fmtMs(t.total)}.`;
+    document.body.dataset.state = 'done';
+  }
 
   $('empty').hidden = true;
-  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points };
+  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points, path: leak?.path };
   showScene();
 }
 
@@ -449,6 +467,19 @@ function showTimings(s, t) {
     );
   }
   $('timings').hidden = false;
+}
+
+/** The survey surface's geometry report: a heading row per section, then its rows. */
+function showGeometry(sections) {
+  const body = $('geometry-body');
+  body.replaceChildren();
+  for (const { title, rows } of sections) {
+    body.append(el('tr', { class: 'section' }, el('th', { scope: 'rowgroup', colspan: '2' }, title)));
+    for (const [name, value] of rows) {
+      body.append(el('tr', { dataset: { row: name } }, el('th', { scope: 'row' }, name), el('td', { class: 'num' }, value)));
+    }
+  }
+  $('geometry').hidden = sections.length === 0;
 }
 
 /** A browser notification when a long conversion finishes (the thesis's --notify). */
@@ -536,6 +567,14 @@ function onWorkerMessage(msg) {
   }
   if (msg.type === 'extras' || msg.type === 'extras-error') {
     if (msg.id === state.shownId) showExtras(msg);
+    return;
+  }
+  if (msg.type === 'brushes' || msg.type === 'brushes-error') {
+    if (msg.id === state.shownId && state.scene) {
+      if (msg.type === 'brushes') state.scene.brushes = msg;
+      else console.error('brushes', msg.message);
+      showLayer();
+    }
     return;
   }
   if (!state.running || msg.id !== state.running.id) return;
@@ -725,6 +764,35 @@ function showScene() {
   try {
     v.set_mesh(scene.positions, scene.indices);
     v.set_points(scene.points);
+    v.set_path(scene.path ?? new Float32Array(0));
+  } catch (e) {
+    console.error('viewer', e);
+  }
+  showLayer();
+}
+
+/** The view's layer: the surface, or the level's brushes exploded (asked of the worker once a run). */
+function showLayer() {
+  const v = state.viewer;
+  const scene = state.scene;
+  const layer = $('layer').value;
+  const canvas = $('canvas');
+  if (!v || !scene) return;
+  if (layer === 'brushes' && !scene.brushes) {
+    if (!scene.askedBrushes) {
+      scene.askedBrushes = true;
+      $('layer-status').hidden = false;
+      $('layer-status').textContent = 'Building the brush view…';
+      state.worker.postMessage({ type: 'brushes', id: state.shownId });
+    }
+    return;
+  }
+  $('layer-status').hidden = true;
+  try {
+    if (layer === 'brushes') v.swap_mesh(scene.brushes.positions, scene.brushes.indices);
+    else v.swap_mesh(scene.positions, scene.indices);
+    canvas.dataset.layer = layer;
+    canvas.dataset.brushes = layer === 'brushes' ? String(scene.brushes.brushes) : '';
   } catch (e) {
     console.error('viewer', e);
   }
@@ -796,6 +864,11 @@ function wire() {
   $('notify').addEventListener('change', askToNotify);
   $('cancel').addEventListener('click', () => cancel());
   $('show-points').addEventListener('change', (e) => state.viewer?.set_show_points(e.target.checked));
+  $('layer').addEventListener('change', () => {
+    showLayer();
+    updateUrl();
+  });
+  if (['surface', 'brushes'].includes(params.get('layer'))) $('layer').value = params.get('layer');
   $('color').addEventListener('change', setColor);
   if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
