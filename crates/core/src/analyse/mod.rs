@@ -2,7 +2,9 @@
 
 pub mod measures;
 pub mod report;
+pub mod rmat;
 pub mod tets;
+pub mod thresholds;
 
 pub use measures::{Measures, measure};
 pub use report::{GeometryReport, Section};

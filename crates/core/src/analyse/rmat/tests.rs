@@ -1,0 +1,195 @@
+use super::*;
+use crate::analyse::tets::{TetOptions, tetrahedralize};
+use crate::analyse::thresholds::{RegionKind, ThresholdOptions, Thresholds, thresholds};
+use crate::demo::{TunnelLayout, TunnelOptions, Tunnels, tunnel_points};
+use crate::reconstruct::{ClosedOptions, closed};
+use std::collections::BTreeSet;
+use std::sync::OnceLock;
+
+/// The demo mine sampled every 0.6 m, reconstructed, tetrahedralized, reduced, cut.
+pub(crate) struct Fixture {
+    pub tunnels: Tunnels,
+    pub tets: TetMesh,
+    pub rmat: Rmat,
+    pub poles: Vec<Pole>,
+    pub thresholds: Thresholds,
+}
+
+pub(crate) fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let tunnels = tunnel_points(&TunnelOptions { spacing: 0.8, ..TunnelOptions::default() });
+        let local: Vec<DVec3> = tunnels.points.iter().map(|p| *p - tunnels.origin).collect();
+        let (mesh, _, _) = closed(&local, &ClosedOptions::default()).unwrap();
+        let tets = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+        let (rmat, poles) = reduce(&tets, &RmatOptions::default()).unwrap();
+        eprintln!(
+            "{} nodes ({} junctions, {} corners, {} ends) {} segments, poles {} spikes {} scale {} slices {}",
+            rmat.nodes.len(),
+            rmat.count(RmatKind::Junction),
+            rmat.count(RmatKind::Corner),
+            rmat.count(RmatKind::End),
+            rmat.segments.len(),
+            rmat.poles,
+            rmat.spikes,
+            rmat.scale,
+            rmat.slices
+        );
+        let mut o = RmatOptions::default();
+        o.surface_slices = true;
+        let (r2, _) = reduce(&tets, &o).unwrap();
+        eprintln!(
+            "surface slices: {} nodes ({} junctions, {} corners, {} ends) {} segments, slices {}",
+            r2.nodes.len(),
+            r2.count(RmatKind::Junction),
+            r2.count(RmatKind::Corner),
+            r2.count(RmatKind::End),
+            r2.segments.len(),
+            r2.slices
+        );
+        let inside = Interior::new(&tets);
+        let thresholds = thresholds(&inside, &rmat, &ThresholdOptions::default());
+        Fixture { tunnels, tets, rmat, poles, thresholds }
+    })
+}
+
+/// The generator's layout as a skeleton sees it: an end segment shorter than its
+/// junction's radius (the 1 m collar above the top station, inside the 6 m shaft's
+/// sphere there) is part of the junction's volume (thesis 3.2).
+fn expected(layout: &TunnelLayout) -> (Vec<(DVec3, RmatKind)>, Vec<(usize, usize, f64)>) {
+    let degree = layout.degrees();
+    let mut keep = vec![true; layout.segments.len()];
+    for (s, g) in layout.segments.iter().enumerate() {
+        let end = degree[g.from] == 1 || degree[g.to] == 1;
+        if end && layout.segment_length(s) < g.radius() {
+            keep[s] = false;
+        }
+    }
+    let mut d = vec![0; layout.nodes.len()];
+    let mut segs = Vec::new();
+    for (s, g) in layout.segments.iter().enumerate() {
+        if keep[s] {
+            d[g.from] += 1;
+            d[g.to] += 1;
+            segs.push((g.from, g.to, layout.cross_section(s)));
+        }
+    }
+    let nodes = layout
+        .nodes
+        .iter()
+        .zip(&d)
+        .map(|(n, &k)| {
+            let kind = match k {
+                0 | 1 => RmatKind::End,
+                2 => RmatKind::Corner,
+                _ => RmatKind::Junction,
+            };
+            (n.position, kind)
+        })
+        .collect();
+    (nodes, segs)
+}
+
+/// Distance from `p` to the generator's centre lines (every segment, the collar's too),
+/// and the radius of the nearest one.
+fn to_centre_lines(layout: &TunnelLayout, p: DVec3) -> (f64, f64) {
+    let mut best = (f64::INFINITY, 0.0);
+    for g in &layout.segments {
+        let (a, b) = (layout.nodes[g.from].position, layout.nodes[g.to].position);
+        let d = crate::geom::distance::closest_point_on_segment(p, a, b).distance(p);
+        if d < best.0 {
+            best = (d, g.radius());
+        }
+    }
+    best
+}
+
+/// How a skeleton compares with the generator's graph: (nodes, segments, junctions,
+/// corners, ends), the farthest node from the centre lines, the farthest generator
+/// node from the skeleton's nodes of its kind, and the worst radius error of a
+/// corner or junction as a fraction of its centre line's radius.
+pub(crate) fn compare(layout: &TunnelLayout, r: &Rmat) -> ([usize; 5], f64, f64, f64) {
+    let counts = [
+        r.nodes.len(),
+        r.segments.len(),
+        r.count(RmatKind::Junction),
+        r.count(RmatKind::Corner),
+        r.count(RmatKind::End),
+    ];
+    let mut off: f64 = 0.0;
+    let mut radius: f64 = 0.0;
+    for n in &r.nodes {
+        let (d, want) = to_centre_lines(layout, n.position);
+        off = off.max(d);
+        radius = radius.max((n.radius - want).abs() / want);
+    }
+    let (nodes, segs) = expected(layout);
+    let used: BTreeSet<usize> = segs.iter().flat_map(|s| [s.0, s.1]).collect();
+    let mut missed: f64 = 0.0;
+    for (p, kind) in used.iter().map(|&v| &nodes[v]) {
+        let d = r
+            .nodes
+            .iter()
+            .filter(|n| n.kind == *kind)
+            .map(|n| n.position.distance(*p))
+            .fold(f64::INFINITY, f64::min);
+        missed = missed.max(d);
+    }
+    (counts, off, missed, radius)
+}
+
+/// The generator's graph: 19 nodes (7 junctions, 6 corners, 6 ends) and 20 segments.
+/// Measured: 21 nodes (7 junctions, 8 corners, 6 ends), 22 segments; every node within
+/// 1.74 m of a centre line, every generator node within 3.65 m of a skeleton node of its
+/// kind; all but three radii within 15% of the tunnel's half-width.
+#[test]
+fn the_mine_has_its_skeleton() {
+    let f = fixture();
+    let r = &f.rmat;
+    for (i, n) in r.nodes.iter().enumerate() {
+        let (d, want) = to_centre_lines(&f.tunnels.layout, n.position);
+        eprintln!(
+            "node {i} {:.1} {:.1} {:.1} r {:.2} {:?} off {d:.2} want {want}",
+            n.position.x, n.position.y, n.position.z, n.radius, n.kind
+        );
+    }
+    for (i, s) in r.segments.iter().enumerate() {
+        eprintln!("segment {i} {} {} {:.2}", s.from, s.to, r.length(i));
+    }
+    eprintln!("poles {} spikes {} scale {} slices {}", r.poles, r.spikes, r.scale, r.slices);
+    for g in &f.thresholds.regions {
+        eprintln!(
+            "{:?} v {:.1} a {:.1} len {:.1} smallest {:?}",
+            g.kind,
+            g.volume,
+            g.area,
+            g.length,
+            g.smallest.as_ref().map(|s| s.area)
+        );
+    }
+    let (counts, off, missed, radius) = compare(&f.tunnels.layout, r);
+    eprintln!("counts {counts:?} off {off:.2} missed {missed:.2} radius {radius:.3}");
+    let [nodes, segments, junctions, _corners, ends] = counts;
+    assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{counts:?}");
+    assert_eq!((junctions, ends), (7, 6), "{counts:?}");
+    // Half a drift's width off a centre line at most; the generator's nodes found
+    // within a drift's width.
+    assert!(off < 2.0, "a node {off:.2} m off the centre lines");
+    assert!(missed < 4.0, "a generator node {missed:.2} m from the skeleton's");
+    // Radii: the tunnel's half-width (2 m drifts, 3 m shaft) within 15% at all but
+    // three nodes placed near a wall (measured: 29%, 44% and 86% off, the worst the
+    // junction at the foot of ramp A).
+    let layout = &f.tunnels.layout;
+    let bad: Vec<f64> = r
+        .nodes
+        .iter()
+        .map(|n| {
+            let (_, want) = to_centre_lines(layout, n.position);
+            (n.radius - want).abs() / want
+        })
+        .filter(|&e| e > 0.15)
+        .collect();
+    assert!(bad.len() <= 3, "radii off by {bad:?}");
+    assert!(f.poles.len() > 1000 && !f.tets.tets.is_empty());
+    let _ = RegionKind::Segment(0);
+}
