@@ -86,20 +86,41 @@ const LEAN: &[&str] = &[
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
     ("case-demo-pit-40", "bspc builds no .aas within its limit (the pit shell's takes 145 s of CPU)"),
     ("case-demo-pit-40-extrude-scaled", "bspc builds no .aas within its limit"),
-    ("kirra_pitshell_3dface_r2000", "bspc builds no .aas within its limit: 145 s of CPU, 17,174 areas when let run"),
+    (
+        "kirra_pitshell_3dface_r2000",
+        "bspc builds no .aas within its limit: 145 s of CPU, 17,174 areas when let run",
+    ),
     ("kirra_pitshell_cloudcompare", "bspc builds no .aas within its limit"),
     ("kirra_pitshell_contours_r12", "bspc builds no .aas within its limit"),
-    ("jscad_pyramid-base_polygonmesh_r2000", "the engine did not finish loading in 5 s at load 20 (not re-run at 10 s)"),
+    (
+        "jscad_pyramid-base_polygonmesh_r2000",
+        "the engine did not finish loading in 5 s at load 20 (not re-run at 10 s)",
+    ),
     ("kirra_holes_3dpolyline_r12_duphandles", "bspc builds no .aas within its limit"),
     ("trimesh_busted", "bspc builds no .aas within its limit"),
-    ("pdal_1.2-with-color", "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them)"),
+    (
+        "pdal_1.2-with-color",
+        "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them)",
+    ),
     ("pdal_4_6_crop", "31,062 brushes: over the test's budget of 5,000 (q3map2's bsp over 120 s)"),
     ("pdal_autzen_bmx_2010_pf7", "bspc builds no .aas within its limit"),
-    ("pdal_gdal_grid_terrain", "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them)"),
-    ("pdal_simple", "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them)"),
+    (
+        "pdal_gdal_grid_terrain",
+        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them)",
+    ),
+    (
+        "pdal_simple",
+        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them)",
+    ),
     ("pdal_test1_4_pf6", "bspc builds no .aas within its limit"),
-    ("mka_pd_stg4_202406_v1", "light over the stage limit (15,236 sky area lights before solid/compile.rs counted them)"),
-    ("test310binary", "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it"),
+    (
+        "mka_pd_stg4_202406_v1",
+        "light over the stage limit (15,236 sky area lights before solid/compile.rs counted them)",
+    ),
+    (
+        "test310binary",
+        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it",
+    ),
 ];
 
 /// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's

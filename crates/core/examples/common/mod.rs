@@ -13,6 +13,7 @@ pub fn cpu_seconds() -> f64 {
 
 /// Shift the points so their box is centred on the origin (rounded to whole units),
 /// as the pipeline's origin shift does, so the predicates see small coordinates.
+#[allow(dead_code, reason = "the examples that read raw points use it, not all")]
 pub fn centre(pts: &mut [quarry_core::DVec3]) {
     let lo = pts.iter().fold(quarry_core::DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
     let hi = pts.iter().fold(quarry_core::DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));

@@ -924,8 +924,6 @@ fn tidy(r: &mut Rmat, inside: &Interior, spur: f64) {
         let g = r.segments[s];
         let (a, b) = (g.from.min(g.to), g.from.max(g.to));
         let (keep, gone) = if degree[b as usize] > degree[a as usize] { (b, a) } else { (a, b) };
-        let keep_position = r.nodes[keep as usize].position;
-        r.nodes[keep as usize].position = keep_position;
         for t in &mut r.segments {
             for v in [&mut t.from, &mut t.to] {
                 if *v == gone {

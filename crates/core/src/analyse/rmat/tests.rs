@@ -35,8 +35,7 @@ pub(crate) fn fixture() -> &'static Fixture {
             rmat.scale,
             rmat.slices
         );
-        let mut o = RmatOptions::default();
-        o.surface_slices = true;
+        let o = RmatOptions { surface_slices: true, ..RmatOptions::default() };
         let (r2, _) = reduce(&tets, &o).unwrap();
         eprintln!(
             "surface slices: {} nodes ({} junctions, {} corners, {} ends) {} segments, slices {}",
@@ -56,7 +55,10 @@ pub(crate) fn fixture() -> &'static Fixture {
 /// The generator's layout as a skeleton sees it: an end segment shorter than its
 /// junction's radius (the 1 m collar above the top station, inside the 6 m shaft's
 /// sphere there) is part of the junction's volume (thesis 3.2).
-fn expected(layout: &TunnelLayout) -> (Vec<(DVec3, RmatKind)>, Vec<(usize, usize, f64)>) {
+/// Nodes (position, kind) and segments (from, to, radius) of a skeleton.
+type Graph = (Vec<(DVec3, RmatKind)>, Vec<(usize, usize, f64)>);
+
+fn expected(layout: &TunnelLayout) -> Graph {
     let degree = layout.degrees();
     let mut keep = vec![true; layout.segments.len()];
     for (s, g) in layout.segments.iter().enumerate() {
