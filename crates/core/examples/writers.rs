@@ -1,6 +1,7 @@
 //! The two writers side by side on one level, in the same run:
 //! `cargo run --release -p quarry-core --example writers -- FILE [RUNS] [THREADS]`
-//! (`OVERLAP=deform` etc. sets the overlap handler, which the scan needs; `ONLY=torque`
+//! (`OVERLAP=deform` etc. sets the overlap handler, which the scan needs; `TOLERANCE=none`
+//! etc. the simplification (default `auto`); `ONLY=torque`
 //! or `ONLY=map` runs one writer once, e.g. under callgrind; with `ONLY=torque`,
 //! `ZIP=path` also saves the package).
 //!
@@ -49,6 +50,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     opts.torque = false;
     if let Ok(h) = std::env::var("OVERLAP") {
         opts.overlap = Some(h.parse()?);
+    }
+    if let Ok(t) = std::env::var("TOLERANCE") {
+        opts.tolerance = t.parse()?;
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bytes = std::fs::read(&path)?;
