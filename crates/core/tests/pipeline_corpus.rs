@@ -38,24 +38,24 @@ fn kirra_pit_shell_keeps_its_489_faces_and_area() {
     // At the default tolerance (2% of the median edge, half for each reduction) the
     // surface is simplified, then its coplanar faces merged.
     let simplified = p.stats.simplified.as_ref().unwrap();
-    assert_eq!((simplified.triangles_before, simplified.triangles_after), (489, 445), "{simplified:?}");
+    assert_eq!((simplified.triangles_before, simplified.triangles_after), (489, 443), "{simplified:?}");
     assert!(simplified.deviation <= simplified.tolerance, "{simplified:?}");
     let m = p.stats.merge.unwrap();
-    assert_eq!((m.before, m.after), (445, 270), "{m:?}");
+    assert_eq!((m.before, m.after), (443, 267), "{m:?}");
     assert!(m.deviation <= m.tolerance, "{m:?}");
     assert!((m.tolerance + simplified.tolerance - 0.7486).abs() < 1e-3, "{m:?}");
-    assert_eq!(p.stats.prisms, 270);
-    assert_eq!(p.stats.brushes, 270 + 6);
+    assert_eq!(p.stats.prisms, 267);
+    assert_eq!(p.stats.brushes, 267 + 6);
     assert!(sanity_check(&p.level).is_empty(), "{:?}", sanity_check(&p.level));
     // The shell is an open pit seen from above: every visible face looks up-ish.
     let normals = visible_normals(&p);
-    assert_eq!(normals.len(), 270);
+    assert_eq!(normals.len(), 267);
     assert!(normals.iter().all(|n| n.z > 0.0), "a visible face points down");
     // The written map has exactly those brushes.
     let text = String::from_utf8(p.map.clone()).unwrap();
     let parsed = parse_map(&text).unwrap();
     let brushes: usize = parsed.entities.iter().map(|e| e.brushes.len()).sum();
-    assert_eq!(brushes, 276);
+    assert_eq!(brushes, 273);
     // UTM coordinates were shifted: the map sits well inside the world.
     assert!(p.level.bounds.min.abs().max_element() < 65536.0);
     assert!(p.level.bounds.max.abs().max_element() < 65536.0);

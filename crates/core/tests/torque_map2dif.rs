@@ -334,14 +334,15 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
     }
 }
 
-/// The pit scan: 155,300 brushes in many pieces written in parallel.
+/// The pit scan: at the default tolerance simplified to q3map2's compile budget
+/// (15,000 triangles, about 9,000 brushes), in many pieces written in parallel.
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
     let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
-    assert!(c.pieces >= 100, "{} pieces", c.pieces);
+    assert!(c.pieces >= 10, "{} pieces", c.pieces);
 }
 
 /// Corpus levels whose Torque pieces still break a check here (docs/torque.md). With

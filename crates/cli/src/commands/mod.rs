@@ -743,6 +743,8 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 /// The figures of a built level: offset, units, brushes, and how many of the `faces`
 /// given made no prism (degenerate, repeated, or collapsed edges).
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
+    // Simplified, the prisms are made of the simplified faces.
+    let faces = stats.simplified.as_ref().map_or(faces, |x| x.triangles_after);
     if let Some(x) = &stats.simplified {
         if x.max_triangles > 0 {
             status.line(format_args!(

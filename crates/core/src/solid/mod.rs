@@ -51,6 +51,10 @@ pub enum SideChoice {
     Extrude,
 }
 
+/// The share of the brush depth by which merging coplanar triangles may stand a
+/// polygon's face off its triangles: `tolerance` is capped at it.
+pub const MERGE_DEPTH_SHARE: f64 = 0.25;
+
 /// Options for [`build_level`].
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
@@ -398,8 +402,27 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     })?;
     // Coplanar triangles into polygon brushes, after overlap handling (which works on
     // per-triangle prisms) and on the prisms it left as they were.
+    // A polygon's face may stand off its triangles by the tolerance; a neighbour's
+    // brush only meets it while that stays well inside the brush depth (past the depth
+    // the brushes part and the surface has a hole a player falls through), so merging
+    // takes at most a quarter of the depth.
     let tolerance = opts.tolerance.resolve(median_edge(surface)).map(|t| t * units.scale);
-    let merged = tolerance.map(|tol| merge::merge_resolved(&resolved.work, &resolved.extrusion, tol));
+    let most = depth * MERGE_DEPTH_SHARE;
+    if let Some(t) = tolerance
+        && t > most
+    {
+        warnings.push(Warning::new(
+            "solid",
+            format!(
+                "merging coplanar triangles within {:.4} instead of {:.4} (a quarter of the brush depth {:.4}), so neighbouring brushes still meet; a larger offset lets more merge",
+                most / units.scale,
+                t / units.scale,
+                depth_file
+            ),
+        ));
+    }
+    let merged =
+        tolerance.map(|tol| merge::merge_resolved(&resolved.work, &resolved.extrusion, tol.min(most)));
     let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
     warnings.extend(overlap.warnings());
