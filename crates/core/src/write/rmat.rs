@@ -10,8 +10,10 @@
 //! segments M
 //! segment INDEX FROM TO LENGTH
 //! ```
-//! Coordinates and radii in the surface file's units and frame; indices 0-based, in
-//! order; LENGTH is the distance between the two nodes (a check, recomputed on read).
+//! Coordinates and radii in the surface file's units and frame, written in full (the
+//! shortest text that reads back as the same f64, so `maphints --rmat` sees the
+//! skeleton it was given); indices 0-based, in order; LENGTH is the distance between
+//! the two nodes (a check, recomputed on read).
 
 use super::num::f64_string;
 use crate::analyse::rmat::{Rmat, RmatKind, RmatNode, RmatSegment};
@@ -32,10 +34,10 @@ pub fn write_rmat(rmat: &Rmat, offset: DVec3, comment: &str) -> Vec<u8> {
         let _ = writeln!(
             s,
             "node {i} {} {} {} {} {}",
-            f64_string(p.x),
-            f64_string(p.y),
-            f64_string(p.z),
-            f64_string(n.radius),
+            p.x,
+            p.y,
+            p.z,
+            n.radius,
             n.kind.name()
         );
     }
