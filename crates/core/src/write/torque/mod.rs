@@ -213,7 +213,10 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     let (lo, hi) =
         if integer { TorqueOptions::INTEGER_RESOLUTIONS } else { TorqueOptions::FLOAT_RESOLUTIONS };
-    let (brushes, resolution) = pieces::torque_brushes(level, opts.resolution.map(DVec3::from_array), lo, hi);
+    // Written coordinates are rounded by up to half a whole unit or half the 4th decimal.
+    let half = if integer { 0.5 } else { 0.5e-4 };
+    let (brushes, resolution) =
+        pieces::torque_brushes(level, opts.resolution.map(DVec3::from_array), lo, hi, half);
     let geometry_scale = WORLD_UNIT * resolution.min_element();
     let hull_left_out = level.brushes.len() - {
         let mut sources: Vec<usize> = brushes.iter().map(|b| b.source).collect();

@@ -174,28 +174,98 @@ fn through_corners(sides: &mut [Side]) {
     }
     let (pts, _) = corners(&planes);
     for (s, pl) in sides.iter_mut().zip(&planes) {
-        let on: Vec<DVec3> = pts
-            .iter()
-            .copied()
-            .filter(|q| pl.distance(*q).abs() <= 1e-7 * (1.0 + q.abs().max_element()))
-            .collect();
-        let mut best = (0.0, [0, 0, 0]);
-        for i in 0..on.len() {
-            for j in i + 1..on.len() {
-                for k in j + 1..on.len() {
-                    let c = (on[k] - on[i]).cross(on[j] - on[i]);
-                    let area = c.length();
-                    if area > best.0 {
-                        // Keep the side's orientation: (p2 - p0) x (p1 - p0) along its normal.
-                        best = (area, if c.dot(pl.normal) > 0.0 { [i, j, k] } else { [i, k, j] });
-                    }
+        if let Some(t) = largest_triangle(&on_plane(&pts, pl), pl) {
+            s.points = t;
+        }
+    }
+}
+
+/// The corners `pts` lying on plane `pl`.
+fn on_plane(pts: &[DVec3], pl: &Plane) -> Vec<DVec3> {
+    pts.iter().copied().filter(|q| pl.distance(*q).abs() <= 1e-7 * (1.0 + q.abs().max_element())).collect()
+}
+
+/// The largest triangle of the points `on` (corners of a side on `pl`), oriented as the
+/// side: `(p2 - p0) x (p1 - p0)` along its normal.
+fn largest_triangle(on: &[DVec3], pl: &Plane) -> Option<[DVec3; 3]> {
+    let mut best = (0.0, [0, 0, 0]);
+    for i in 0..on.len() {
+        for j in i + 1..on.len() {
+            for k in j + 1..on.len() {
+                let c = (on[k] - on[i]).cross(on[j] - on[i]);
+                let area = c.length();
+                if area > best.0 {
+                    best = (area, if c.dot(pl.normal) > 0.0 { [i, j, k] } else { [i, k, j] });
                 }
             }
         }
-        if best.0 > 0.0 {
-            s.points = best.1.map(|i| on[i]);
+    }
+    (best.0 > 0.0).then(|| best.1.map(|i| on[i]))
+}
+
+/// How far a plane through `p` moves at `x` (on it) when each point moves by one unit
+/// across it: the sum of `x`'s barycentric coordinates' magnitudes (1 inside the
+/// triangle, large far from a thin one).
+fn lever(p: &[DVec3; 3], x: DVec3) -> f64 {
+    let n = (p[1] - p[0]).cross(p[2] - p[0]);
+    let a = n.length_squared();
+    if a <= 0.0 {
+        return f64::INFINITY;
+    }
+    let l0 = (p[1] - x).cross(p[2] - x).dot(n) / a;
+    let l1 = (p[2] - x).cross(p[0] - x).dot(n) / a;
+    l0.abs() + l1.abs() + (1.0 - l0 - l1).abs()
+}
+
+/// A written side's plane may move by at most this many map units at its corners from
+/// the rounding of its points: far less than a snap ([`super::rules::SNAP`]).
+const ROUNDING_MOVE: f64 = 1.0 / 512.0;
+
+/// The sides of a brush whose written points, rounded by up to `half` file units each,
+/// would move the side's plane by more than [`ROUNDING_MOVE`] at one of its corners
+/// (three nearly collinear points, as a merged polygon's fitted plane can have, tilt
+/// it far from them), written through their largest triangle of corners instead.
+/// `None` when every side is fine as it is.
+fn well_pointed(sides: &[Side], bounds: &Aabb, resolution: DVec3, half: f64) -> Option<Vec<Side>> {
+    let limit = ROUNDING_MOVE * resolution.min_element() / half;
+    let reach = bounds.size().length();
+    // A side's corners lie within the brush's box: the lever there is at most
+    // 1 + 2 reach / (the triangle's smallest height).
+    let suspect = |s: &Side| {
+        let p = s.points.map(|q| q * resolution);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).length();
+        let edge = p[0].distance(p[1]).max(p[1].distance(p[2])).max(p[2].distance(p[0]));
+        n <= 0.0 || 1.0 + 2.0 * reach * edge / n > limit
+    };
+    if !sides.iter().any(suspect) {
+        return None;
+    }
+    let planes: Vec<Plane> = sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect();
+    if planes.len() != sides.len() {
+        return None;
+    }
+    let (pts, _) = corners(&planes);
+    let worst = |p: &[DVec3; 3], on: &[DVec3]| {
+        let p = p.map(|q| q * resolution);
+        on.iter().map(|q| lever(&p, *q * resolution)).fold(0.0, f64::max)
+    };
+    let mut out: Option<Vec<Side>> = None;
+    for (i, (s, pl)) in sides.iter().zip(&planes).enumerate() {
+        if !suspect(s) {
+            continue;
+        }
+        let on = on_plane(&pts, pl);
+        let own = worst(&s.points, &on);
+        if own <= limit {
+            continue;
+        }
+        if let Some(t) = largest_triangle(&on, pl)
+            && worst(&t, &on) * 2.0 < own
+        {
+            out.get_or_insert_with(|| sides.to_vec())[i].points = t;
         }
     }
+    out
 }
 
 /// Cut a brush until every part is at most [`MAX_BRUSH_WIDTH`] file units wide.
@@ -248,12 +318,14 @@ pub fn resolution_for(widths: &mut [f64], lo: f64, hi: f64) -> f64 {
 const BRUSHES_ACROSS: f64 = 40.0;
 
 /// The prisms of `level` as Torque brushes (the hull left out), wide ones cut, at
-/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`.
+/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`; coordinates
+/// are written rounded by up to `half` file units ([`well_pointed`]).
 pub fn torque_brushes(
     level: &Level,
     resolution: Option<DVec3>,
     lo: f64,
     hi: f64,
+    half: f64,
 ) -> (Vec<TBrush<'_>>, DVec3) {
     let shapes: Vec<(usize, Aabb, u64)> = level
         .brushes
@@ -275,7 +347,13 @@ pub fn torque_brushes(
             let b = &level.brushes[i];
             let bounds = Aabb { min: bounds.min * resolution, max: bounds.max * resolution };
             if bounds.size().max_element() <= MAX_BRUSH_WIDTH {
-                vec![TBrush { source: i, sides: Cow::Borrowed(&b.sides[..]), bounds, free }]
+                match well_pointed(&b.sides, &bounds, resolution, half) {
+                    None => vec![TBrush { source: i, sides: Cow::Borrowed(&b.sides[..]), bounds, free }],
+                    Some(sides) => {
+                        let (bounds, free) = shape(&sides, resolution);
+                        vec![TBrush { source: i, sides: Cow::Owned(sides), bounds, free }]
+                    }
+                }
             } else {
                 let mut out = Vec::new();
                 split_wide(i, b.sides.clone(), resolution, &mut out);
