@@ -237,10 +237,13 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         }
         // The drawn surface is the level's: its corners move by at most the 1/16 map
         // unit of a snap onto the plane map2dif merges a side into.
-        for c in &r.drawn_corners {
+        for (c, (b, s)) in r.drawn_corners.iter().zip(&r.drawn_sides) {
             let q = (inst.position + inst.scale * *c / r.geometry_scale) * 32.0;
             let out = outside(q);
-            assert!(out <= 0.07, "{rel} {file}: drawn corner {c} lands at {q}, {out} off the level's prisms");
+            assert!(
+                out <= 0.07,
+                "{rel} {file}: drawn corner {c} of brush {b} side {s} lands at {q}, {out} off the level's prisms"
+            );
         }
     }
     // Most corners are the level's very corners (not those of sides snapped onto the
@@ -344,12 +347,14 @@ fn the_pit_scan_keeps_map2dif_rules() {
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
 }
 
-/// Corpus levels whose Torque pieces still break a check here (docs/torque.md). With
-/// prisms (`tolerance: none`) none: the Surpac DTM's piece 099 (a face 9.6e-5 off another
-/// brush's plane, in a hash bucket the writer did not search) passes since 2026-12-16
-/// 16:00. With the default options (polygon brushes) the DTM keeps map2dif's rules but
-/// one drawn corner of piece 06 lands 0.79 map units off the level's brushes (not traced).
-const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
+/// Corpus levels whose Torque pieces still break a check here (docs/torque.md): none.
+/// The Surpac DTM passes with prisms since 2026-12-16 16:00 (piece 099: a face 9.6e-5
+/// off another brush's plane, in a hash bucket the writer did not search) and with the
+/// default options (polygon brushes) since 17:45: a merged polygon's drawn side through
+/// three nearly collinear points was tilted 0.19 map units at its far corner by the
+/// rounding of its points (now written through its corners), and a hidden side snapped
+/// onto another side of its own brush gave it one plane twice.
+const KNOWN_BROKEN: &[&str] = &[];
 
 /// Every other corpus file that converts to a level with the default settings (the
 /// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make

@@ -205,6 +205,8 @@ pub struct Report {
     pub corners: Vec<DVec3>,
     /// The corners of its drawn (not `NULL`) faces, a face after another.
     pub drawn_corners: Vec<DVec3>,
+    /// Per drawn corner: its brush and side (0-based, in file order).
+    pub drawn_sides: Vec<(usize, usize)>,
     pub violations: Vec<Violation>,
 }
 
@@ -710,6 +712,7 @@ pub fn check_piece(text: &str) -> Result<Report, String> {
             windings[bi].push((si, kept[k].1, pts.clone()));
             if !is_null(&b.sides[si].texture) {
                 r.drawn_corners.extend_from_slice(&pts);
+                r.drawn_sides.extend(std::iter::repeat_n((bi, si), pts.len()));
                 let size = lightmap_size(&pts, planes[k].n, lumel.trunc().max(1.0));
                 if size[0] > MAX_LIGHTMAP || size[1] > MAX_LIGHTMAP {
                     v.push(Violation::Lightmap { brush: bi, side: si, size });

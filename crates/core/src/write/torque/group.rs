@@ -101,7 +101,6 @@ impl Model {
                 for p in &w {
                     m.radius = m.radius.max(p.abs().max_element());
                 }
-                m.eqs.push(plane(&w, &mut m.flaws[k]));
                 m.points.push(w);
                 m.brush_of.push(k as u32);
                 m.free.push(f as u8);
@@ -109,6 +108,12 @@ impl Model {
             }
         }
         m.start.push(m.points.len());
+        // map2dif's error on a plane, judged out to the group's largest coordinate (a
+        // piece's is at most that).
+        for s in 0..m.points.len() {
+            let e = plane(&m.points[s], m.radius, &mut m.flaws[m.brush_of[s] as usize]);
+            m.eqs.push(e);
+        }
         m.level_eqs.clone_from(&m.eqs);
         for k in 0..n {
             if m.flaws[k].is_none()
@@ -195,7 +200,7 @@ impl Model {
         let (old_p, old_e, old_r) = (self.points[s], self.eqs[s], self.crange[k]);
         let mut flaw = None;
         self.points[s] = p;
-        self.eqs[s] = plane(&p, &mut flaw);
+        self.eqs[s] = plane(&p, self.radius, &mut flaw);
         if flaw.is_none()
             && self.recompute(k).is_ok()
             && within.is_none_or(|w| {
@@ -450,6 +455,14 @@ fn place(m: &mut Model) -> Placed {
             let first = m.eqs[s];
             loop {
                 let mut v = judge(m, &table, &merges, s, &mut buckets, snap_max);
+                // A snap onto another side of the same brush would give it one plane
+                // twice (map2dif's disambiguate keeps one): a conflict instead.
+                if let Some(j) = v.snap
+                    && m.brush_of[table.owner(j).0 as usize] as usize == k
+                {
+                    v.snap = None;
+                    v.conflicts.push(table.owner(j).0);
+                }
                 if let Some(j) = v.snap
                     && snaps < 2
                 {
@@ -598,9 +611,10 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
 const FINE_CELL: f64 = 0.01;
 const COARSE_CELL: f64 = 0.08;
 
-/// map2dif's plane of written points; a flaw when it has none or computes it badly.
-fn plane(w: &[DVec3; 3], flaw: &mut Option<Flaw>) -> Eq {
-    match rules::construct(w) {
+/// map2dif's plane of written points; a flaw when it has none or computes it badly
+/// (out to `radius`).
+fn plane(w: &[DVec3; 3], radius: f64, flaw: &mut Option<Flaw>) -> Eq {
+    match rules::construct(w, radius) {
         Some((e, err)) => {
             if err > rules::PRECISION {
                 flaw.get_or_insert(Flaw::Precision);

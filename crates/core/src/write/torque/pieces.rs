@@ -474,6 +474,96 @@ mod tests {
         assert!((total - 20_000.0).abs() < 1e-6);
     }
 
+    /// Polygon brush 983 of the Surpac DTM (`mka_pd_stg4_202406_v1`, default options),
+    /// map units: its drawn side's points are nearly collinear and 2.6 units apart,
+    /// its face reaches 420 units from them.
+    const POLYGON_983: [([[f64; 3]; 3], bool); 6] = [
+        (
+            [
+                [4555.389335455632, -19389.439843443964, -990.7817599931589],
+                [4544.797335455453, -19368.255843458508, -1004.8617599931588],
+                [4554.498664544636, -19387.136156561042, -992.0022400068402],
+            ],
+            true,
+        ),
+        (
+            [
+                [4555.392000000924, -19389.439999997616, -990.7839999999997],
+                [4554.495999999344, -19387.13600000739, -992.0],
+                [4590.402624602624, -19388.555973726263, -1021.1479894207573],
+            ],
+            false,
+        ),
+        (
+            [
+                [4554.495999999344, -19387.13600000739, -992.0],
+                [4544.800000000745, -19368.25600001216, -1004.8639999999996],
+                [4580.706624604025, -19369.67597373103, -1034.011989420757],
+            ],
+            false,
+        ),
+        (
+            [
+                [4544.800000000745, -19368.25600001216, -1004.8639999999996],
+                [4283.679999999702, -19417.79199999571, -1312.0],
+                [4594.2856981473815, -19436.592902891458, -1573.037580664954],
+            ],
+            false,
+        ),
+        (
+            [
+                [4283.679999999702, -19417.79199999571, -1312.0],
+                [4555.392000000924, -19389.439999997616, -990.7839999999997],
+                [4606.123800347028, -19436.885163465966, -1583.0653283450831],
+            ],
+            false,
+        ),
+        (
+            [
+                [4590.770976652055, -19391.518669124132, -1020.5260914375675],
+                [4589.880305741059, -19389.21498224121, -1021.7465714512489],
+                [4580.178976651876, -19370.334669138676, -1034.6060914375676],
+            ],
+            false,
+        ),
+    ];
+
+    #[test]
+    fn a_drawn_side_through_nearly_collinear_points_is_written_through_its_corners() {
+        let sides: Vec<Side> = POLYGON_983
+            .iter()
+            .map(|(p, drawn)| Side {
+                points: p.map(DVec3::from_array),
+                surface: if *drawn { Surface::Visible } else { Surface::Hidden },
+            })
+            .collect();
+        // The piece of that brush: 0.25 file units a map unit, 4 decimals.
+        let (res, half) = (DVec3::splat(0.25), 0.5e-4);
+        let (bounds, _) = shape(&sides, res);
+        let far = DVec3::new(4283.68, -19417.792, -1312.0);
+        // How far the written (rounded) plane of side 0 is from that corner, map units.
+        let written_off = |p: [DVec3; 3]| {
+            let w = p.map(|q| (q * res * 1e4).round() / 1e4 / res);
+            Plane::from_map_points(&w).expect("a plane").distance(far).abs()
+        };
+        let before = written_off(sides[0].points);
+        assert!(before > 0.05, "{before}");
+        let fixed = well_pointed(&sides, &bounds, res, half).expect("side 0 re-pointed");
+        // Only the drawn side changes, to three of its corners on the same plane.
+        assert_ne!(fixed[0].points, sides[0].points);
+        assert_eq!(fixed[1..], sides[1..]);
+        let level = Plane::from_map_points(&sides[0].points).expect("a plane");
+        let new = Plane::from_map_points(&fixed[0].points).expect("a plane");
+        assert!(new.normal.dot(level.normal) > 1.0 - 1e-12);
+        for p in fixed[0].points {
+            assert!(level.distance(p).abs() < 1e-6);
+        }
+        let after = written_off(fixed[0].points);
+        assert!(after < ROUNDING_MOVE, "{after}");
+        // Written through its corners, the brush is left as it is.
+        assert!(well_pointed(&fixed, &bounds, res, half).is_none());
+    }
+
     #[test]
     fn resolution_follows_the_brush_size() {
         // 40 brushes of 40 map units span 1,600: 6,200 / 1,600 = 3.9 -> 2.

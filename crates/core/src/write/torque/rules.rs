@@ -76,8 +76,10 @@ impl Eq {
 
 /// The plane map2dif computes from a side's three points (`CSGPlane::construct`: a
 /// determinant expansion in absolute coordinates, then normalised), with its error
-/// against the points' exact plane. `None` for collinear points.
-pub fn construct(p: &[DVec3; 3]) -> Option<(Eq, f64)> {
+/// against the points' exact plane: at the points, or as far out as `radius` (the
+/// largest coordinate of the piece, where a tilt of the normal moves the plane most).
+/// `None` for collinear points.
+pub fn construct(p: &[DVec3; 3], radius: f64) -> Option<(Eq, f64)> {
     let (a, b, c) = (p[0], p[1], p[2]);
     let nx = a.y * b.z - a.y * c.z + c.y * a.z - b.y * a.z + b.y * c.z - c.y * b.z;
     let ny = a.x * b.z - a.x * c.z + c.x * a.z - b.x * a.z + b.x * c.z - c.x * b.z;
@@ -97,7 +99,7 @@ pub fn construct(p: &[DVec3; 3]) -> Option<(Eq, f64)> {
         return None;
     }
     let en = e / elen;
-    let reach = a.abs().max(b.abs()).max(c.abs()).max_element().max(1.0);
+    let reach = a.abs().max(b.abs()).max(c.abs()).max_element().max(radius).max(1.0);
     let error = (eq.d + en.dot(a)).abs() + (eq.n - en).length() * reach;
     Some((eq, error))
 }
@@ -421,18 +423,18 @@ mod tests {
     fn construct_matches_the_outward_normal() {
         // +z side, clockwise seen from above: normal (p2-p0) x (p1-p0) = +z.
         let p = [v(0.0, 0.0, 16.0), v(0.0, 32.0, 16.0), v(64.0, 0.0, 16.0)];
-        let (e, err) = construct(&p).unwrap();
+        let (e, err) = construct(&p, 0.0).unwrap();
         assert!((e.n - DVec3::Z).length() < 1e-15);
         assert_eq!(e.d, -16.0);
         assert!(err < 1e-12);
-        assert!(construct(&[v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), v(2.0, 2.0, 2.0)]).is_none());
+        assert!(construct(&[v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), v(2.0, 2.0, 2.0)], 0.0).is_none());
     }
 
     #[test]
     fn construct_loses_precision_far_out() {
         let o = 60_000.3;
         let p = [v(o, o, o + 0.7), v(o, o + 0.7, o + 0.7), v(o + 0.7, o, o + 0.7)];
-        let (_, err) = construct(&p).unwrap();
+        let (_, err) = construct(&p, 0.0).unwrap();
         assert!(err > PRECISION, "{err}");
     }
 
