@@ -337,14 +337,16 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
     }
 }
 
-/// The pit scan: 155,300 brushes in many pieces written in parallel.
+/// The pit scan: many pieces written in parallel (with the default options' auto
+/// tolerance, which meets q3map2's triangle budget since 2026-12-16 17:21, 9,038
+/// brushes in 18 pieces; 155,300 brushes in 321 pieces before).
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
     let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
-    assert!(c.pieces >= 100, "{} pieces", c.pieces);
+    assert!(c.pieces >= 16 && c.brushes > 9000, "{} pieces, {} brushes", c.pieces, c.brushes);
 }
 
 /// Corpus levels whose Torque pieces still break a check here (docs/torque.md): none.
