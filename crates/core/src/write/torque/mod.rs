@@ -213,8 +213,9 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     let (lo, hi) =
         if integer { TorqueOptions::INTEGER_RESOLUTIONS } else { TorqueOptions::FLOAT_RESOLUTIONS };
-    // Written coordinates are rounded by up to half a whole unit or half the 4th decimal.
-    let half = if integer { 0.5 } else { 0.5e-4 };
+    // Written coordinates are rounded by up to half the 4th decimal (whole numbers are
+    // coarser than any re-pointing of a side helps).
+    let half = (!integer).then_some(0.5e-4);
     let (brushes, resolution) =
         pieces::torque_brushes(level, opts.resolution.map(DVec3::from_array), lo, hi, half);
     let geometry_scale = WORLD_UNIT * resolution.min_element();

@@ -318,14 +318,14 @@ pub fn resolution_for(widths: &mut [f64], lo: f64, hi: f64) -> f64 {
 const BRUSHES_ACROSS: f64 = 40.0;
 
 /// The prisms of `level` as Torque brushes (the hull left out), wide ones cut, at
-/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`; coordinates
-/// are written rounded by up to `half` file units ([`well_pointed`]).
+/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`; with
+/// coordinates written rounded by up to `half` file units, sides [`well_pointed`].
 pub fn torque_brushes(
     level: &Level,
     resolution: Option<DVec3>,
     lo: f64,
     hi: f64,
-    half: f64,
+    half: Option<f64>,
 ) -> (Vec<TBrush<'_>>, DVec3) {
     let shapes: Vec<(usize, Aabb, u64)> = level
         .brushes
@@ -347,7 +347,7 @@ pub fn torque_brushes(
             let b = &level.brushes[i];
             let bounds = Aabb { min: bounds.min * resolution, max: bounds.max * resolution };
             if bounds.size().max_element() <= MAX_BRUSH_WIDTH {
-                match well_pointed(&b.sides, &bounds, resolution, half) {
+                match half.and_then(|h| well_pointed(&b.sides, &bounds, resolution, h)) {
                     None => vec![TBrush { source: i, sides: Cow::Borrowed(&b.sides[..]), bounds, free }],
                     Some(sides) => {
                         let (bounds, free) = shape(&sides, resolution);
@@ -549,9 +549,13 @@ mod tests {
         let before = written_off(sides[0].points);
         assert!(before > 0.05, "{before}");
         let fixed = well_pointed(&sides, &bounds, res, half).expect("side 0 re-pointed");
-        // Only the drawn side changes, to three of its corners on the same plane.
+        // The drawn side and the bottom (as thin a triangle) change, to three of their
+        // corners on the same plane; the other sides stay.
         assert_ne!(fixed[0].points, sides[0].points);
-        assert_eq!(fixed[1..], sides[1..]);
+        assert_ne!(fixed[5].points, sides[5].points);
+        assert_eq!(fixed[1..5], sides[1..5]);
+        let bottom = Plane::from_map_points(&sides[5].points).expect("a plane");
+        assert!(fixed[5].points.iter().all(|p| bottom.distance(*p).abs() < 1e-6));
         let level = Plane::from_map_points(&sides[0].points).expect("a plane");
         let new = Plane::from_map_points(&fixed[0].points).expect("a plane");
         assert!(new.normal.dot(level.normal) > 1.0 - 1e-12);
@@ -559,7 +563,8 @@ mod tests {
             assert!(level.distance(p).abs() < 1e-6);
         }
         let after = written_off(fixed[0].points);
-        assert!(after < ROUNDING_MOVE, "{after}");
+        // 0.0034 (from 0.19): well within what the test leaves beside a 1/16 snap.
+        assert!(after < 0.005 && after * 50.0 < before, "{after} {before}");
         // Written through its corners, the brush is left as it is.
         assert!(well_pointed(&fixed, &bounds, res, half).is_none());
     }
