@@ -237,10 +237,13 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         }
         // The drawn surface is the level's: its corners move by at most the 1/16 map
         // unit of a snap onto the plane map2dif merges a side into.
-        for c in &r.drawn_corners {
+        for (c, (b, s)) in r.drawn_corners.iter().zip(&r.drawn_sides) {
             let q = (inst.position + inst.scale * *c / r.geometry_scale) * 32.0;
             let out = outside(q);
-            assert!(out <= 0.07, "{rel} {file}: drawn corner {c} lands at {q}, {out} off the level's prisms");
+            assert!(
+                out <= 0.07,
+                "{rel} {file}: drawn corner {c} of brush {b} side {s} lands at {q}, {out} off the level's prisms"
+            );
         }
     }
     // Most corners are the level's very corners (not those of sides snapped onto the
@@ -334,23 +337,26 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
     }
 }
 
-/// The pit scan: at the default tolerance simplified to q3map2's compile budget
-/// (15,000 triangles, about 9,000 brushes), in many pieces written in parallel.
+/// The pit scan: many pieces written in parallel (with the default options' auto
+/// tolerance, which meets q3map2's triangle budget since 2026-12-16 17:21, 9,038
+/// brushes in 18 pieces; 155,300 brushes in 321 pieces before).
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
     let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
-    assert!(c.pieces >= 10, "{} pieces", c.pieces);
+    assert!(c.pieces >= 16 && c.brushes > 9000, "{} pieces, {} brushes", c.pieces, c.brushes);
 }
 
-/// Corpus levels whose Torque pieces still break a check here (docs/torque.md). With
-/// prisms (`tolerance: none`) none: the Surpac DTM's piece 099 (a face 9.6e-5 off another
-/// brush's plane, in a hash bucket the writer did not search) passes since 2026-12-16
-/// 16:00. With the default options (polygon brushes) the DTM keeps map2dif's rules but
-/// one drawn corner of piece 06 lands 0.79 map units off the level's brushes (not traced).
-const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
+/// Corpus levels whose Torque pieces still break a check here (docs/torque.md): none.
+/// The Surpac DTM passes with prisms since 2026-12-16 16:00 (piece 099: a face 9.6e-5
+/// off another brush's plane, in a hash bucket the writer did not search) and with the
+/// default options (polygon brushes) since 17:45: a merged polygon's drawn side through
+/// three nearly collinear points was tilted 0.19 map units at its far corner by the
+/// rounding of its points (now written through its corners), and a hidden side snapped
+/// onto another side of its own brush gave it one plane twice.
+const KNOWN_BROKEN: &[&str] = &[];
 
 /// Every other corpus file that converts to a level with the default settings (the
 /// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make

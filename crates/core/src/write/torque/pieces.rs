@@ -174,28 +174,98 @@ fn through_corners(sides: &mut [Side]) {
     }
     let (pts, _) = corners(&planes);
     for (s, pl) in sides.iter_mut().zip(&planes) {
-        let on: Vec<DVec3> = pts
-            .iter()
-            .copied()
-            .filter(|q| pl.distance(*q).abs() <= 1e-7 * (1.0 + q.abs().max_element()))
-            .collect();
-        let mut best = (0.0, [0, 0, 0]);
-        for i in 0..on.len() {
-            for j in i + 1..on.len() {
-                for k in j + 1..on.len() {
-                    let c = (on[k] - on[i]).cross(on[j] - on[i]);
-                    let area = c.length();
-                    if area > best.0 {
-                        // Keep the side's orientation: (p2 - p0) x (p1 - p0) along its normal.
-                        best = (area, if c.dot(pl.normal) > 0.0 { [i, j, k] } else { [i, k, j] });
-                    }
+        if let Some(t) = largest_triangle(&on_plane(&pts, pl), pl) {
+            s.points = t;
+        }
+    }
+}
+
+/// The corners `pts` lying on plane `pl`.
+fn on_plane(pts: &[DVec3], pl: &Plane) -> Vec<DVec3> {
+    pts.iter().copied().filter(|q| pl.distance(*q).abs() <= 1e-7 * (1.0 + q.abs().max_element())).collect()
+}
+
+/// The largest triangle of the points `on` (corners of a side on `pl`), oriented as the
+/// side: `(p2 - p0) x (p1 - p0)` along its normal.
+fn largest_triangle(on: &[DVec3], pl: &Plane) -> Option<[DVec3; 3]> {
+    let mut best = (0.0, [0, 0, 0]);
+    for i in 0..on.len() {
+        for j in i + 1..on.len() {
+            for k in j + 1..on.len() {
+                let c = (on[k] - on[i]).cross(on[j] - on[i]);
+                let area = c.length();
+                if area > best.0 {
+                    best = (area, if c.dot(pl.normal) > 0.0 { [i, j, k] } else { [i, k, j] });
                 }
             }
         }
-        if best.0 > 0.0 {
-            s.points = best.1.map(|i| on[i]);
+    }
+    (best.0 > 0.0).then(|| best.1.map(|i| on[i]))
+}
+
+/// How far a plane through `p` moves at `x` (on it) when each point moves by one unit
+/// across it: the sum of `x`'s barycentric coordinates' magnitudes (1 inside the
+/// triangle, large far from a thin one).
+fn lever(p: &[DVec3; 3], x: DVec3) -> f64 {
+    let n = (p[1] - p[0]).cross(p[2] - p[0]);
+    let a = n.length_squared();
+    if a <= 0.0 {
+        return f64::INFINITY;
+    }
+    let l0 = (p[1] - x).cross(p[2] - x).dot(n) / a;
+    let l1 = (p[2] - x).cross(p[0] - x).dot(n) / a;
+    l0.abs() + l1.abs() + (1.0 - l0 - l1).abs()
+}
+
+/// A written side's plane may move by at most this many map units at its corners from
+/// the rounding of its points: far less than a snap ([`super::rules::SNAP`]).
+const ROUNDING_MOVE: f64 = 1.0 / 512.0;
+
+/// The sides of a brush whose written points, rounded by up to `half` file units each,
+/// would move the side's plane by more than [`ROUNDING_MOVE`] at one of its corners
+/// (three nearly collinear points, as a merged polygon's fitted plane can have, tilt
+/// it far from them), written through their largest triangle of corners instead.
+/// `None` when every side is fine as it is.
+fn well_pointed(sides: &[Side], bounds: &Aabb, resolution: DVec3, half: f64) -> Option<Vec<Side>> {
+    let limit = ROUNDING_MOVE * resolution.min_element() / half;
+    let reach = bounds.size().length();
+    // A side's corners lie within the brush's box: the lever there is at most
+    // 1 + 2 reach / (the triangle's smallest height).
+    let suspect = |s: &Side| {
+        let p = s.points.map(|q| q * resolution);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).length();
+        let edge = p[0].distance(p[1]).max(p[1].distance(p[2])).max(p[2].distance(p[0]));
+        n <= 0.0 || 1.0 + 2.0 * reach * edge / n > limit
+    };
+    if !sides.iter().any(suspect) {
+        return None;
+    }
+    let planes: Vec<Plane> = sides.iter().filter_map(|s| Plane::from_map_points(&s.points)).collect();
+    if planes.len() != sides.len() {
+        return None;
+    }
+    let (pts, _) = corners(&planes);
+    let worst = |p: &[DVec3; 3], on: &[DVec3]| {
+        let p = p.map(|q| q * resolution);
+        on.iter().map(|q| lever(&p, *q * resolution)).fold(0.0, f64::max)
+    };
+    let mut out: Option<Vec<Side>> = None;
+    for (i, (s, pl)) in sides.iter().zip(&planes).enumerate() {
+        if !suspect(s) {
+            continue;
+        }
+        let on = on_plane(&pts, pl);
+        let own = worst(&s.points, &on);
+        if own <= limit {
+            continue;
+        }
+        if let Some(t) = largest_triangle(&on, pl)
+            && worst(&t, &on) * 2.0 < own
+        {
+            out.get_or_insert_with(|| sides.to_vec())[i].points = t;
         }
     }
+    out
 }
 
 /// Cut a brush until every part is at most [`MAX_BRUSH_WIDTH`] file units wide.
@@ -248,12 +318,14 @@ pub fn resolution_for(widths: &mut [f64], lo: f64, hi: f64) -> f64 {
 const BRUSHES_ACROSS: f64 = 40.0;
 
 /// The prisms of `level` as Torque brushes (the hull left out), wide ones cut, at
-/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`.
+/// `resolution`, or at [`resolution_for`] their widths between `lo` and `hi`; with
+/// coordinates written rounded by up to `half` file units, sides [`well_pointed`].
 pub fn torque_brushes(
     level: &Level,
     resolution: Option<DVec3>,
     lo: f64,
     hi: f64,
+    half: Option<f64>,
 ) -> (Vec<TBrush<'_>>, DVec3) {
     let shapes: Vec<(usize, Aabb, u64)> = level
         .brushes
@@ -275,7 +347,13 @@ pub fn torque_brushes(
             let b = &level.brushes[i];
             let bounds = Aabb { min: bounds.min * resolution, max: bounds.max * resolution };
             if bounds.size().max_element() <= MAX_BRUSH_WIDTH {
-                vec![TBrush { source: i, sides: Cow::Borrowed(&b.sides[..]), bounds, free }]
+                match half.and_then(|h| well_pointed(&b.sides, &bounds, resolution, h)) {
+                    None => vec![TBrush { source: i, sides: Cow::Borrowed(&b.sides[..]), bounds, free }],
+                    Some(sides) => {
+                        let (bounds, free) = shape(&sides, resolution);
+                        vec![TBrush { source: i, sides: Cow::Owned(sides), bounds, free }]
+                    }
+                }
             } else {
                 let mut out = Vec::new();
                 split_wide(i, b.sides.clone(), resolution, &mut out);
@@ -394,6 +472,101 @@ mod tests {
             assert!((1..=2).contains(&hidden), "{hidden}");
         }
         assert!((total - 20_000.0).abs() < 1e-6);
+    }
+
+    /// Polygon brush 983 of the Surpac DTM (`mka_pd_stg4_202406_v1`, default options),
+    /// map units: its drawn side's points are nearly collinear and 2.6 units apart,
+    /// its face reaches 420 units from them.
+    const POLYGON_983: [([[f64; 3]; 3], bool); 6] = [
+        (
+            [
+                [4555.389335455632, -19389.439843443964, -990.7817599931589],
+                [4544.797335455453, -19368.255843458508, -1004.8617599931588],
+                [4554.498664544636, -19387.136156561042, -992.0022400068402],
+            ],
+            true,
+        ),
+        (
+            [
+                [4555.392000000924, -19389.439999997616, -990.7839999999997],
+                [4554.495999999344, -19387.13600000739, -992.0],
+                [4590.402624602624, -19388.555973726263, -1021.1479894207573],
+            ],
+            false,
+        ),
+        (
+            [
+                [4554.495999999344, -19387.13600000739, -992.0],
+                [4544.800000000745, -19368.25600001216, -1004.8639999999996],
+                [4580.706624604025, -19369.67597373103, -1034.011989420757],
+            ],
+            false,
+        ),
+        (
+            [
+                [4544.800000000745, -19368.25600001216, -1004.8639999999996],
+                [4283.679999999702, -19417.79199999571, -1312.0],
+                [4594.2856981473815, -19436.592902891458, -1573.037580664954],
+            ],
+            false,
+        ),
+        (
+            [
+                [4283.679999999702, -19417.79199999571, -1312.0],
+                [4555.392000000924, -19389.439999997616, -990.7839999999997],
+                [4606.123800347028, -19436.885163465966, -1583.0653283450831],
+            ],
+            false,
+        ),
+        (
+            [
+                [4590.770976652055, -19391.518669124132, -1020.5260914375675],
+                [4589.880305741059, -19389.21498224121, -1021.7465714512489],
+                [4580.178976651876, -19370.334669138676, -1034.6060914375676],
+            ],
+            false,
+        ),
+    ];
+
+    #[test]
+    fn a_drawn_side_through_nearly_collinear_points_is_written_through_its_corners() {
+        let sides: Vec<Side> = POLYGON_983
+            .iter()
+            .map(|(p, drawn)| Side {
+                points: p.map(DVec3::from_array),
+                surface: if *drawn { Surface::Visible } else { Surface::Hidden },
+            })
+            .collect();
+        // The piece of that brush: 0.25 file units a map unit, 4 decimals.
+        let (res, half) = (DVec3::splat(0.25), 0.5e-4);
+        let (bounds, _) = shape(&sides, res);
+        let far = DVec3::new(4283.68, -19417.792, -1312.0);
+        // How far the written (rounded) plane of side 0 is from that corner, map units.
+        let written_off = |p: [DVec3; 3]| {
+            let w = p.map(|q| (q * res * 1e4).round() / 1e4 / res);
+            Plane::from_map_points(&w).expect("a plane").distance(far).abs()
+        };
+        let before = written_off(sides[0].points);
+        assert!(before > 0.05, "{before}");
+        let fixed = well_pointed(&sides, &bounds, res, half).expect("side 0 re-pointed");
+        // The drawn side and the bottom (as thin a triangle) change, to three of their
+        // corners on the same plane; the other sides stay.
+        assert_ne!(fixed[0].points, sides[0].points);
+        assert_ne!(fixed[5].points, sides[5].points);
+        assert_eq!(fixed[1..5], sides[1..5]);
+        let bottom = Plane::from_map_points(&sides[5].points).expect("a plane");
+        assert!(fixed[5].points.iter().all(|p| bottom.distance(*p).abs() < 1e-6));
+        let level = Plane::from_map_points(&sides[0].points).expect("a plane");
+        let new = Plane::from_map_points(&fixed[0].points).expect("a plane");
+        assert!(new.normal.dot(level.normal) > 1.0 - 1e-12);
+        for p in fixed[0].points {
+            assert!(level.distance(p).abs() < 1e-6);
+        }
+        let after = written_off(fixed[0].points);
+        // 0.0034 (from 0.19): well within what the test leaves beside a 1/16 snap.
+        assert!(after < 0.005 && after * 50.0 < before, "{after} {before}");
+        // Written through its corners, the brush is left as it is.
+        assert!(well_pointed(&fixed, &bounds, res, half).is_none());
     }
 
     #[test]
