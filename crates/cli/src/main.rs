@@ -1,5 +1,6 @@
 //! `quarry`: the command line of Quarry. Subcommands follow the thesis's tools
-//! (chapter 4): `dxf2points` / `ascii2points` -> `points2tss` -> `tss2map`, plus
+//! (chapter 4): `dxf2points` / `ascii2points` -> `points2tss` -> `tss2map` (and
+//! `tss2tets`, the solid's tetrahedra), plus
 //! `convert` for the whole path and `demo` for the built-in pit.
 //!
 //! Unix conventions (thesis 4.1): input from a file or stdin, output to `--output`
@@ -16,6 +17,7 @@ use commands::demo::Demo;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
+use commands::tss2tets::Tss2Tets;
 use status::Status;
 use std::process::ExitCode;
 
@@ -45,6 +47,9 @@ enum Command {
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
     #[command(name = "tss2map")]
     Tss2map(Tss2Map),
+    /// Fill a closed surface with tetrahedra (quality-refined, TetGen's -q): VTK or TetGen .node/.ele.
+    #[command(name = "tss2tets")]
+    Tss2tets(Tss2Tets),
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
@@ -60,6 +65,7 @@ fn main() -> ExitCode {
         Command::Ascii2points(_) => "ascii2points",
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
+        Command::Tss2tets(_) => "tss2tets",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
@@ -68,6 +74,7 @@ fn main() -> ExitCode {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
+        Command::Tss2tets(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
     };

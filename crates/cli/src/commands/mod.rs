@@ -6,6 +6,7 @@ pub mod points;
 pub mod points2tss;
 pub mod regions;
 pub mod tss2map;
+pub mod tss2tets;
 
 use crate::files::{Output, read_input};
 use crate::status::Status;

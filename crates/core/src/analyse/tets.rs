@@ -1,48 +1,88 @@
 //! Tetrahedra of a closed surface (`quarry tss2tets`, thesis 3.2 and 4.5): a
 //! tetrahedral mesh of the solid the surface encloses, whose volume is the surface's.
 //!
-//! Method: a boundary-conforming Delaunay tetrahedralization.
+//! Method: a boundary-conforming Delaunay tetrahedralization, refined for quality.
 //! 1. The 3D Delaunay tetrahedralization of the surface's vertices
-//!    ([`crate::reconstruct::delaunay3`]).
-//! 2. Every surface edge that is not an edge of it is split at its midpoint, and
-//!    every surface triangle that is not a face of it has its three edges split; the
-//!    triangles around a split edge are split with it, so the surface stays closed
-//!    and keeps its shape exactly (midpoints lie on the triangles). Repeat from 1
-//!    until every surface triangle is a Delaunay face (or [`TetOptions::max_rounds`]).
-//! 3. The tetrahedra are labelled by a walk across faces from the hull's outside:
+//!    ([`crate::reconstruct::delaunay3`]), then opened to more points
+//!    ([`crate::reconstruct::delaunay3::Incremental`]).
+//! 2. A surface triangle that is not a Delaunay face has its longest edge split at
+//!    the midpoint (the triangle on the other side of the edge with it), until every
+//!    surface triangle is a face: the surface stays closed and keeps its shape exactly.
+//! 3. With a quality bound ([`TetOptions::quality`], TetGen's `-q`): Delaunay
+//!    refinement (Shewchuk). Inside tetrahedra whose circumradius is over the bound
+//!    times their shortest edge (or, optionally, with a dihedral angle under a bound)
+//!    get their circumcentre inserted, unless it would destroy or encroach a surface
+//!    triangle (lie in its diametral sphere): then that triangle is split instead, so
+//!    the surface stays a union of Delaunay faces (see [`refine`] for why this is
+//!    exact). The points added for quality are bounded ([`TetOptions::max_added`]).
+//! 4. The tetrahedra are labelled by a walk across faces from the hull's outside:
 //!    crossing a surface triangle changes inside to outside and back. A tetrahedron
 //!    reached with both labels means the surface does not close (or crosses itself).
 //!
 //! Because the refined surface is a union of Delaunay faces, the inside tetrahedra
 //! fill exactly the solid it bounds: their volume is the surface's enclosed volume up
-//! to rounding. The tetrahedra are those of a Delaunay tetrahedralization restricted
-//! to the solid; no quality refinement is done, and [`Quality`] says how good they
-//! are (dihedral angles, radius-edge ratios).
+//! to rounding. [`Quality`] says how good they are (dihedral angles, radius-edge
+//! ratios); radius-edge refinement removes needles and caps, not every sliver.
+
+mod refine;
+mod surface;
 
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
 use crate::reconstruct::delaunay3::{Delaunay3Error, Delaunay3Options, Tetrahedralization, delaunay3};
-use std::collections::BTreeMap;
+
+/// A quality bound of the refinement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QualityBound {
+    /// Largest circumradius / shortest edge ratio left (TetGen's `-q`; > 2 is
+    /// guaranteed to end, smaller values may stop at [`TetOptions::max_added`]).
+    pub radius_edge: f64,
+    /// Smallest dihedral angle left, degrees (0: not checked; TetGen's `-q R/D`).
+    /// Not guaranteed to be reached: slivers' circumcentres may make new slivers.
+    pub min_dihedral: f64,
+}
+
+impl QualityBound {
+    /// TetGen's default `-q` ratio.
+    pub const DEFAULT_RADIUS_EDGE: f64 = 2.0;
+}
+
+impl Default for QualityBound {
+    fn default() -> Self {
+        QualityBound { radius_edge: Self::DEFAULT_RADIUS_EDGE, min_dihedral: 0.0 }
+    }
+}
 
 /// Options of [`tetrahedralize`].
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct TetOptions {
-    /// Rounds of edge splitting before giving up on triangles that are still not
-    /// Delaunay faces.
-    pub max_rounds: usize,
+    /// Refine to this bound (`None`: the conforming Delaunay tetrahedra only).
+    pub quality: Option<QualityBound>,
+    /// Most points the quality refinement adds (`None`:
+    /// [`TetOptions::DEFAULT_ADDED_PER_VERTEX`] per surface vertex, plus 10,000).
+    pub max_added: Option<usize>,
     /// Options of the 3D Delaunay tetrahedralization (threads, seed).
     pub delaunay: Delaunay3Options,
 }
 
 impl TetOptions {
-    /// Default of [`TetOptions::max_rounds`].
-    pub const DEFAULT_MAX_ROUNDS: usize = 16;
+    /// Default bound of the points refinement adds, per surface vertex.
+    pub const DEFAULT_ADDED_PER_VERTEX: usize = 8;
+
+    /// No quality refinement.
+    pub fn conforming() -> TetOptions {
+        TetOptions { quality: None, ..TetOptions::default() }
+    }
 }
 
 impl Default for TetOptions {
     fn default() -> Self {
-        TetOptions { max_rounds: Self::DEFAULT_MAX_ROUNDS, delaunay: Delaunay3Options::default() }
+        TetOptions {
+            quality: Some(QualityBound::default()),
+            max_added: None,
+            delaunay: Delaunay3Options::default(),
+        }
     }
 }
 
@@ -75,14 +115,14 @@ pub enum TetError {
     Delaunay(#[from] Delaunay3Error),
     /// Some triangles never became Delaunay faces.
     #[error(
-        "{missing} surface triangles are still not faces of the tetrahedralization after {rounds} rounds of \
-         splitting (near {near}): the surface has very sharp angles or crosses itself there"
+        "{missing} surface triangles are still not faces of the tetrahedralization after {added} points were \
+         added on the surface (near {near}): the surface has very sharp angles or crosses itself there"
     )]
     NotRecovered {
         /// Triangles still missing.
         missing: usize,
-        /// Rounds run.
-        rounds: usize,
+        /// Points added on the surface.
+        added: usize,
         /// A point on the first of them.
         near: DVec3,
     },
@@ -121,10 +161,17 @@ pub struct TetMesh {
     pub tets: Vec<[u32; 4]>,
     /// The refined surface: the input's triangles split at the added points.
     pub surface: Vec<[u32; 3]>,
-    /// Points added on surface edges to make every triangle a Delaunay face.
+    /// Points added at surface edge midpoints (to make every triangle a Delaunay
+    /// face, and for quality).
     pub steiner: usize,
-    /// Delaunay rounds run.
-    pub rounds: usize,
+    /// Circumcentres added inside for quality.
+    pub inside: usize,
+    /// Circumcentres left out because they would encroach the surface (the surface
+    /// triangles were split instead).
+    pub rejected: usize,
+    /// The refinement stopped at [`TetOptions::max_added`] points: some tetrahedra
+    /// may still be over the bound.
+    pub bound_reached: bool,
 }
 
 impl TetMesh {
@@ -147,6 +194,11 @@ impl TetMesh {
             sum.add(a.dot(b.cross(c)) / 6.0);
         }
         sum.value()
+    }
+
+    /// Tetrahedra whose radius-edge ratio is over `bound`.
+    pub fn over_ratio(&self, bound: f64) -> usize {
+        self.tets.iter().filter(|t| radius_edge(t.map(|i| self.points[i as usize])) > bound).count()
     }
 
     /// Dihedral angles and radius-edge ratios of the tetrahedra.
@@ -176,64 +228,51 @@ impl TetMesh {
 /// # Errors
 /// See [`TetError`]: an open surface, a zero-area triangle, vertices without
 /// volume, triangles that cannot be made Delaunay faces, a self-crossing surface.
+///
+/// # Examples
+/// ```
+/// use quarry_core::{DVec3, Mesh};
+/// use quarry_core::analyse::tets::{tetrahedralize, TetOptions};
+/// // A tetrahedron's four faces, counter-clockwise seen from outside.
+/// let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+/// let m = Mesh::new(p, vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]);
+/// let t = tetrahedralize(&m, &TetOptions::default()).unwrap();
+/// assert!((t.volume() - 1.0 / 6.0).abs() < 1e-15);
+/// ```
 pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetError> {
     let welded = Mesh::new(mesh.vertices.clone(), weld(&mesh.vertices, &mesh.triangles)?);
     let adj = Adjacency::new(&welded);
     if adj.border_edges > 0 || adj.non_manifold_edges > 0 || welded.triangles.is_empty() {
         return Err(TetError::NotClosed { border: adj.border_edges, overused: adj.non_manifold_edges });
     }
-    let Mesh { vertices: mut points, triangles: mut surface } = welded;
-    let mut rounds = 0;
-    loop {
-        rounds += 1;
-        let dt = delaunay3(&points, &opts.delaunay)?;
-        let edges = dt_edges(&dt);
-        let faces = dt_faces(&dt);
-        let mut split: Vec<(u32, u32)> = Vec::new();
-        for f in &surface {
-            for k in 0..3 {
-                let e = key2(f[k], f[(k + 1) % 3]);
-                if edges.binary_search(&e).is_err() {
-                    split.push(e);
-                }
-            }
-        }
-        let mut missing = 0;
-        let mut first_missing = None;
-        if split.is_empty() {
-            for f in &surface {
-                if faces.binary_search(&key3(*f)).is_err() {
-                    missing += 1;
-                    first_missing.get_or_insert(*f);
-                    for k in 0..3 {
-                        split.push(key2(f[k], f[(k + 1) % 3]));
-                    }
-                }
-            }
-        }
-        if split.is_empty() {
-            let inside = label(&dt, &surface)?;
-            let tets = inside.into_iter().map(|t| dt.tets()[t]).collect();
-            let steiner = points.len() - mesh.vertices.len();
-            return Ok(TetMesh { points, tets, surface, steiner, rounds });
-        }
-        if rounds >= opts.max_rounds {
-            let f = first_missing.unwrap_or(surface[0]);
-            let near = f.map(|i| points[i as usize]);
-            return Err(TetError::NotRecovered {
-                missing: missing.max(1),
-                rounds,
-                near: (near[0] + near[1] + near[2]) / 3.0,
-            });
-        }
-        split.sort_unstable();
-        split.dedup();
-        surface = subdivide(&mut points, &surface, &split);
+    let used = {
+        let mut u = vec![false; welded.vertices.len()];
+        welded.triangles.iter().flatten().for_each(|&v| u[v as usize] = true);
+        u.iter().filter(|&&x| x).count()
+    };
+    let Mesh { vertices: points, triangles: surface } = welded;
+    let dt = delaunay3(&points, &opts.delaunay)?;
+    let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
+    let r = refine::refine(dt, surface, opts.quality, budget);
+    if let Some(f) = r.missing.first() {
+        let near = f.map(|i| r.dt.points()[i as usize]);
+        return Err(TetError::NotRecovered {
+            missing: r.missing.len(),
+            added: r.on_surface,
+            near: (near[0] + near[1] + near[2]) / 3.0,
+        });
     }
-}
-
-fn key2(a: u32, b: u32) -> (u32, u32) {
-    if a < b { (a, b) } else { (b, a) }
+    let inside = label(&r.dt, &r.surface)?;
+    let tets = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
+    Ok(TetMesh {
+        points: r.dt.points().to_vec(),
+        tets,
+        surface: r.surface,
+        steiner: r.on_surface,
+        inside: r.inside,
+        rejected: r.rejected,
+        bound_reached: r.bound_reached,
+    })
 }
 
 fn key3(mut f: [u32; 3]) -> [u32; 3] {
@@ -273,27 +312,6 @@ fn weld(points: &[DVec3], surface: &[[u32; 3]]) -> Result<Vec<[u32; 3]>, TetErro
 
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
-fn dt_edges(dt: &Tetrahedralization) -> Vec<(u32, u32)> {
-    let mut out: Vec<(u32, u32)> = Vec::with_capacity(dt.finite_count() * 6);
-    for t in dt.finite_tets() {
-        let v = dt.tets()[t];
-        out.extend(EDGES.iter().map(|&(i, j)| key2(v[i], v[j])));
-    }
-    out.sort_unstable();
-    out.dedup();
-    out
-}
-
-fn dt_faces(dt: &Tetrahedralization) -> Vec<[u32; 3]> {
-    let mut out: Vec<[u32; 3]> = Vec::with_capacity(dt.finite_count() * 4);
-    for t in dt.finite_tets() {
-        out.extend((0..4).map(|f| key3(dt.face(t, f))));
-    }
-    out.sort_unstable();
-    out.dedup();
-    out
-}
-
 /// Inside tetrahedra, ascending: a breadth-first walk from the hull tetrahedra
 /// (outside), changing side at each surface triangle.
 fn label(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Result<Vec<usize>, TetError> {
@@ -331,57 +349,6 @@ fn label(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Result<Vec<usize>, Te
         }
     }
     Ok((0..n).filter(|&t| side[t] == 1).collect())
-}
-
-/// Split `edges` (sorted) at their midpoints and the triangles around them, keeping
-/// each triangle's orientation.
-fn subdivide(points: &mut Vec<DVec3>, surface: &[[u32; 3]], edges: &[(u32, u32)]) -> Vec<[u32; 3]> {
-    let mut mid = BTreeMap::new();
-    for &(a, b) in edges {
-        let m = points.len() as u32;
-        points.push((points[a as usize] + points[b as usize]) * 0.5);
-        mid.insert((a, b), m);
-    }
-    let mut out = Vec::with_capacity(surface.len() + 2 * edges.len());
-    for &f in surface {
-        let m = [0, 1, 2].map(|k| mid.get(&key2(f[k], f[(k + 1) % 3])).copied());
-        match m.iter().filter(|x| x.is_some()).count() {
-            0 => out.push(f),
-            1 => {
-                let k = m.iter().position(Option::is_some).unwrap_or(0);
-                let (a, b, c) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
-                let ab = m[k].unwrap_or(a);
-                out.push([a, ab, c]);
-                out.push([ab, b, c]);
-            }
-            2 => {
-                // Rotate so that edges a-b and b-c are split and c-a is not.
-                let k = m.iter().position(Option::is_none).unwrap_or(0);
-                let (a, b, c) = (f[(k + 1) % 3], f[(k + 2) % 3], f[k]);
-                let ab = m[(k + 1) % 3].unwrap_or(a);
-                let bc = m[(k + 2) % 3].unwrap_or(b);
-                out.push([ab, b, bc]);
-                // The quadrilateral a, ab, bc, c: cut along its shorter diagonal.
-                let p = |i: u32| points[i as usize];
-                if p(a).distance_squared(p(bc)) <= p(ab).distance_squared(p(c)) {
-                    out.push([a, ab, bc]);
-                    out.push([a, bc, c]);
-                } else {
-                    out.push([a, ab, c]);
-                    out.push([ab, bc, c]);
-                }
-            }
-            _ => {
-                let (a, b, c) = (f[0], f[1], f[2]);
-                let (ab, bc, ca) = (m[0].unwrap_or(a), m[1].unwrap_or(b), m[2].unwrap_or(c));
-                out.push([a, ab, ca]);
-                out.push([ab, b, bc]);
-                out.push([ca, bc, c]);
-                out.push([ab, bc, ca]);
-            }
-        }
-    }
-    out
 }
 
 fn signed_volume(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {

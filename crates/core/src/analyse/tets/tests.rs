@@ -29,6 +29,27 @@ fn cube(lo: DVec3, hi: DVec3, flip: bool) -> Mesh {
     Mesh::new(v, t)
 }
 
+/// Every surface triangle is a face of exactly one tetrahedron (the inside one), and
+/// every tetrahedron face is either shared by two tetrahedra or a surface triangle.
+fn assert_conforming(m: &TetMesh) {
+    let mut faces: Vec<[u32; 3]> =
+        m.tets.iter().flat_map(|t| (0..4).map(move |f| key3([t[(f + 1) % 4], t[(f + 2) % 4], t[(f + 3) % 4]]))).collect();
+    faces.sort_unstable();
+    let mut once = Vec::new();
+    let mut i = 0;
+    while i < faces.len() {
+        let j = faces[i..].iter().take_while(|&&f| f == faces[i]).count();
+        assert!(j <= 2, "face {:?} of {j} tetrahedra", faces[i]);
+        if j == 1 {
+            once.push(faces[i]);
+        }
+        i += j;
+    }
+    let mut surface: Vec<[u32; 3]> = m.surface.iter().map(|&f| key3(f)).collect();
+    surface.sort_unstable();
+    assert_eq!(once, surface, "the tetrahedra's boundary is not the surface");
+}
+
 fn assert_positive(m: &TetMesh) {
     for t in &m.tets {
         let [a, b, c, d] = t.map(|i| m.points[i as usize]);
@@ -39,8 +60,9 @@ fn assert_positive(m: &TetMesh) {
 #[test]
 fn a_cube_is_filled_exactly() {
     let m =
-        tetrahedralize(&cube(DVec3::ZERO, DVec3::new(2.0, 3.0, 4.0), false), &TetOptions::default()).unwrap();
+        tetrahedralize(&cube(DVec3::ZERO, DVec3::new(2.0, 3.0, 4.0), false), &TetOptions::conforming()).unwrap();
     assert_positive(&m);
+    assert_conforming(&m);
     assert!((m.volume() - 24.0).abs() < 1e-12, "{}", m.volume());
     assert!((m.surface_volume() - 24.0).abs() < 1e-12);
     // The box's corners are cospherical: its Delaunay is one of its 5- or 6-tetrahedron
@@ -74,8 +96,9 @@ fn schoenhardts_prism_needs_added_points_and_keeps_its_volume() {
         t.push([a, b2, a2]);
     }
     let mesh = Mesh::new(v, t);
-    let m = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+    let m = tetrahedralize(&mesh, &TetOptions::conforming()).unwrap();
     assert_positive(&m);
+    assert_conforming(&m);
     assert!(m.steiner > 0, "Schönhardt's prism cannot be done without added points");
     let exact = m.surface_volume();
     assert!(exact > 0.5, "{exact}");
@@ -102,8 +125,55 @@ fn a_hollow_box_keeps_only_its_wall() {
     let mut t = outer.triangles.clone();
     v.extend(&inner.vertices);
     t.extend(inner.triangles.iter().map(|f| f.map(|i| i + 8)));
-    let m = tetrahedralize(&Mesh::new(v, t), &TetOptions::default()).unwrap();
-    assert!((m.volume() - 56.0).abs() < 1e-9, "{}", m.volume());
+    let shell = Mesh::new(v, t);
+    for opts in [TetOptions::conforming(), TetOptions::default()] {
+        let m = tetrahedralize(&shell, &opts).unwrap();
+        assert_conforming(&m);
+        assert!((m.volume() - 56.0).abs() < 1e-9, "{}", m.volume());
+        // No tetrahedron inside the cavity.
+        for t in &m.tets {
+            let c = t.iter().map(|&i| m.points[i as usize]).sum::<DVec3>() / 4.0;
+            assert!(!(c.cmpgt(DVec3::ONE).all() && c.cmplt(DVec3::splat(3.0)).all()), "{c}");
+        }
+    }
+}
+
+/// Quality refinement of a long thin box (every Delaunay tetrahedron of its corners
+/// is a needle): the ratio bound is met, no point leaves the box, the volume stays
+/// exact and the surface is still made of tetrahedron faces.
+#[test]
+fn refinement_meets_the_ratio_and_keeps_the_box() {
+    let b = cube(DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5), false);
+    let coarse = tetrahedralize(&b, &TetOptions::conforming()).unwrap();
+    assert!(coarse.quality().max_radius_edge > 2.0, "{:?}", coarse.quality());
+    for ratio in [2.0, 1.5] {
+        let mut opts = TetOptions::default();
+        opts.quality = Some(QualityBound { radius_edge: ratio, min_dihedral: 0.0 });
+        let m = tetrahedralize(&b, &opts).unwrap();
+        let q = m.quality();
+        assert!(!m.bound_reached && q.max_radius_edge <= ratio, "{ratio}: {q:?}");
+        assert!(m.inside > 0 && m.steiner > 0, "{} inside, {} on the surface", m.inside, m.steiner);
+        assert_positive(&m);
+        assert_conforming(&m);
+        assert!((m.volume() - 15.0).abs() < 1e-12, "{}", m.volume());
+        let (lo, hi) = (DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5));
+        assert!(m.points.iter().all(|p| p.cmpge(lo).all() && p.cmple(hi).all()));
+        assert_eq!(m.over_ratio(ratio), 0);
+    }
+}
+
+/// The bound on added points ends the refinement and says so.
+#[test]
+fn the_bound_on_added_points_stops_refinement() {
+    let b = cube(DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5), false);
+    let mut opts = TetOptions::default();
+    opts.quality = Some(QualityBound { radius_edge: 1.1, min_dihedral: 20.0 });
+    opts.max_added = Some(25);
+    let m = tetrahedralize(&b, &opts).unwrap();
+    assert!(m.bound_reached);
+    assert!(m.inside <= 25, "{}", m.inside);
+    assert_conforming(&m);
+    assert!((m.volume() - 15.0).abs() < 1e-12, "{}", m.volume());
 }
 
 #[test]
@@ -146,6 +216,10 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     let (mesh, _, _) = closed(&tunnels.points, &ClosedOptions::default()).unwrap();
     let m = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
     assert_positive(&m);
+    assert_conforming(&m);
+    let q = m.quality();
+    assert!(!m.bound_reached && q.max_radius_edge <= 2.0, "{q:?}");
+    assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
     let (v, s) = (m.volume(), m.surface_volume());
     assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
     let exact = tunnels.volume;

@@ -166,6 +166,21 @@ impl Scratch {
         }
     }
 
+    /// The tetrahedra of the last conflict zone (deleted once it is filled).
+    pub fn cavity(&self) -> &[u32] {
+        &self.cavity
+    }
+
+    /// The tetrahedra the last insertion made, one per facet of the conflict zone's boundary.
+    pub fn new_tets(&self) -> &[u32] {
+        &self.new_tets
+    }
+
+    /// Whether `t` is in the last conflict zone (valid until the next search).
+    pub fn in_cavity(&self, t: u32) -> bool {
+        self.mark.get(t as usize) == Some(&(2 * self.stamp))
+    }
+
     #[inline]
     fn rand4(&mut self) -> usize {
         // xorshift64
@@ -307,10 +322,24 @@ pub fn insert<S: Store>(
     start: u32,
     next: Option<&P>,
 ) -> Outcome {
-    let t0 = match locate(store, s, g, v, start) {
-        Ok(t) => t,
-        Err(o) => return o,
-    };
+    if let Err(o) = conflict_zone(store, s, g, v, start) {
+        return o;
+    }
+    fill(store, s, g, v, next)
+}
+
+/// The conflict zone of point `v` (not yet a vertex), found from `start`: the
+/// tetrahedra it would delete go to [`Scratch::cavity`]. Nothing changes; follow with [`fill`] to insert, or with
+/// `store.release()` to leave the point out. `Err` for a repeated point or a lock
+/// held elsewhere (nothing held then).
+pub fn conflict_zone<S: Store>(
+    store: &mut S,
+    s: &mut Scratch,
+    g: &Geometry,
+    v: u32,
+    start: u32,
+) -> Result<(), Outcome> {
+    let t0 = locate(store, s, g, v, start)?;
     // Conflict zone: depth-first from t0, marking conflict (2 stamp) and tested-clear
     // (2 stamp + 1) tetrahedra.
     if s.mark.len() < store.slots() {
@@ -335,7 +364,7 @@ pub fn insert<S: Store>(
             if m != outside {
                 if !store.acquire(n) {
                     store.release();
-                    return Outcome::Locked;
+                    return Err(Outcome::Locked);
                 }
                 s.tests += 1;
                 if g.conflict(store.verts(n), v) {
@@ -349,6 +378,12 @@ pub fn insert<S: Store>(
             s.boundary.push(Facet { c, f: f as u8 });
         }
     }
+    Ok(())
+}
+
+/// Replace the conflict zone [`conflict_zone`] found for `v` by the star of `v`
+/// on its boundary; `next` (the next point, if known) chooses the hint returned.
+pub fn fill<S: Store>(store: &mut S, s: &mut Scratch, g: &Geometry, v: u32, next: Option<&P>) -> Outcome {
     if !store.reserve(s.boundary.len()) {
         store.release();
         return Outcome::NoRoom;

@@ -21,12 +21,14 @@
 //! all in a plane) are an error that says which.
 
 mod check;
+pub mod incremental;
 mod insert;
 mod parallel;
 pub mod predicates;
 mod sort;
 
 use crate::geom::DVec3;
+pub use incremental::{Incremental, Refused};
 use insert::{FACES, Geometry, INF, NONE, Scratch, VecStore};
 use predicates::P;
 use rayon::prelude::*;

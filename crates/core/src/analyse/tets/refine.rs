@@ -1,0 +1,426 @@
+//! Boundary-conforming Delaunay refinement (Shewchuk's, as TetGen's `-q` does it,
+//! with the surface protected by splitting its edges).
+//!
+//! The tetrahedralization grows one point at a time ([`Incremental`]). In order:
+//! 1. A surface triangle (subface) that is not a Delaunay face, or (with a quality
+//!    bound) that an apex of its two tetrahedra encroaches (lies strictly inside its
+//!    diametral sphere), has its longest edge split at the midpoint: the point lies
+//!    on the surface, so its shape and volume stay exact. The subfaces the new point
+//!    destroys or encroaches are checked again.
+//! 2. Once every subface is a Delaunay face, the tetrahedra new since the last time
+//!    are labelled inside or outside from their neighbours (crossing a subface
+//!    changes side), and the inside ones over the bound are queued.
+//! 3. A queued tetrahedron's circumcentre is inserted only when its conflict zone
+//!    holds no subface (one would be destroyed: then the centre would also be on the
+//!    other side of the surface) and encroaches none; otherwise those subfaces are
+//!    split (step 1) and the tetrahedron tried again later. An accepted centre's zone
+//!    is all inside, so its tetrahedra are inside.
+//!
+//! A subface is destroyed exactly when both its tetrahedra are in a conflict zone, so
+//! the test in step 3 is exact and the surface stays a union of Delaunay faces. The
+//! points added for quality are bounded ([`super::TetOptions::max_added`]); at the
+//! bound the refinement stops and says so.
+
+use super::surface::{NONE, Surface};
+use super::{QualityBound, dihedral_range, radius_edge};
+use crate::geom::DVec3;
+use crate::reconstruct::delaunay3::{Incremental, Tetrahedralization, circumcenter};
+use std::collections::VecDeque;
+
+const OUTSIDE: u8 = 0;
+const INSIDE: u8 = 1;
+const UNKNOWN: u8 = 2;
+const INF: u32 = Tetrahedralization::INFINITE;
+
+/// What the refinement made.
+pub struct Refined {
+    pub dt: Tetrahedralization,
+    pub surface: Vec<[u32; 3]>,
+    /// Points added on the surface and inside.
+    pub on_surface: usize,
+    pub inside: usize,
+    /// Circumcentres left out for encroaching the surface.
+    pub rejected: usize,
+    /// The quality bound stopped at `budget` points.
+    pub bound_reached: bool,
+    /// Subfaces that are still not Delaunay faces (recovery ran out of points).
+    pub missing: Vec<[u32; 3]>,
+}
+
+struct Refiner {
+    dt: Incremental,
+    surf: Surface,
+    label: Vec<u8>,
+    on_surface: Vec<bool>,
+    subq: VecDeque<(u32, bool)>,
+    tetq: VecDeque<(u32, [u32; 4])>,
+    unlabelled: Vec<u32>,
+    bound: Option<QualityBound>,
+    /// Points quality may still add.
+    budget: usize,
+    /// Points the recovery of missing subfaces may still add.
+    recovery: usize,
+    added_surface: usize,
+    added_inside: usize,
+    rejected: usize,
+    bound_reached: bool,
+    mark: Vec<u32>,
+    stamp: u32,
+    star: Vec<u32>,
+}
+
+/// Refine the Delaunay tetrahedralization `dt` of the surface `tris`' vertices.
+pub fn refine(
+    dt: Tetrahedralization,
+    tris: Vec<[u32; 3]>,
+    bound: Option<QualityBound>,
+    budget: usize,
+) -> Refined {
+    let n = dt.points().len();
+    let recovery = 16 * tris.len() + 1024;
+    let mut on_surface = vec![false; n];
+    for f in &tris {
+        for &v in f {
+            on_surface[v as usize] = true;
+        }
+    }
+    let dt = Incremental::new(dt);
+    let slots = dt.slots();
+    let mut label = vec![UNKNOWN; slots];
+    let mut unlabelled = Vec::with_capacity(slots);
+    for t in 0..slots as u32 {
+        match dt.tet(t) {
+            Some(v) if v.contains(&INF) => label[t as usize] = OUTSIDE,
+            Some(_) => unlabelled.push(t),
+            None => {}
+        }
+    }
+    let subq = (0..tris.len() as u32).map(|t| (t, false)).collect();
+    let mut r = Refiner {
+        dt,
+        surf: Surface::new(tris),
+        label,
+        on_surface,
+        subq,
+        tetq: VecDeque::new(),
+        unlabelled,
+        bound,
+        budget,
+        recovery,
+        added_surface: 0,
+        added_inside: 0,
+        rejected: 0,
+        bound_reached: false,
+        mark: Vec::new(),
+        stamp: 0,
+        star: Vec::new(),
+    };
+    r.run();
+    let mut missing = Vec::new();
+    for t in 0..r.surf.tris.len() {
+        let f = r.surf.tris[t];
+        if r.find_face(f).is_none() {
+            missing.push(f);
+        }
+    }
+    Refined {
+        on_surface: r.added_surface,
+        inside: r.added_inside,
+        rejected: r.rejected,
+        bound_reached: r.bound_reached,
+        missing,
+        surface: std::mem::take(&mut r.surf.tris),
+        dt: r.dt.finish(),
+    }
+}
+
+impl Refiner {
+    fn run(&mut self) {
+        loop {
+            while let Some((t, force)) = self.subq.pop_front() {
+                self.check_subface(t, force);
+            }
+            // Without a bound, or with subfaces the recovery could not make faces (the
+            // labels need them all), there is nothing more to do.
+            if self.bound.is_none() || self.recovery == 0 {
+                break;
+            }
+            self.propagate();
+            let Some((t, v)) = self.tetq.pop_front() else { break };
+            self.refine_tet(t, v);
+        }
+    }
+
+    fn point(&self, v: u32) -> DVec3 {
+        self.dt.point(v)
+    }
+
+    fn is_bad(&self, v: [u32; 4]) -> bool {
+        let Some(b) = self.bound else { return false };
+        let p = v.map(|i| self.point(i));
+        radius_edge(p) > b.radius_edge || (b.min_dihedral > 0.0 && dihedral_range(p).0 < b.min_dihedral)
+    }
+
+    /// The subface with corners `face`, if the three are surface vertices and it is one.
+    fn subface(&self, face: [u32; 3]) -> Option<u32> {
+        if face.iter().any(|&x| x == INF || !self.on_surface[x as usize]) {
+            return None;
+        }
+        self.surf.face(face)
+    }
+
+    /// Face `g` of tetrahedron `v` (the corners but `g`'s).
+    fn face_of(v: [u32; 4], g: usize) -> [u32; 3] {
+        [v[(g + 1) & 3], v[(g + 2) & 3], v[(g + 3) & 3]]
+    }
+
+    /// The tetrahedron and face index holding triangle `f`, by a search of the star
+    /// of its first corner.
+    fn find_face(&mut self, f: [u32; 3]) -> Option<(u32, usize)> {
+        let start = self.dt.vertex_tet(f[0])?;
+        if self.mark.len() < self.dt.slots() {
+            self.mark.resize(self.dt.slots() * 2, 0);
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.mark.fill(0);
+            self.stamp = 1;
+        }
+        self.star.clear();
+        self.star.push(start);
+        self.mark[start as usize] = self.stamp;
+        let mut i = 0;
+        while i < self.star.len() {
+            let t = self.star[i];
+            i += 1;
+            let v = self.dt.tet(t)?;
+            if v.contains(&f[1]) && v.contains(&f[2]) {
+                let k = (0..4).find(|&k| !f.contains(&v[k]))?;
+                return Some((t, k));
+            }
+            for g in 0..4 {
+                if v[g] == f[0] {
+                    continue;
+                }
+                let n = self.dt.neighbour(t, g);
+                if self.mark[n as usize] != self.stamp {
+                    self.mark[n as usize] = self.stamp;
+                    self.star.push(n);
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether point `p` lies strictly inside the diametral sphere of triangle `f`.
+    fn encroaches(&self, p: DVec3, f: [u32; 3]) -> bool {
+        let [a, b, c] = f.map(|i| self.point(i));
+        let (ab, ac) = (b - a, c - a);
+        let n = ab.cross(ac);
+        let d = 2.0 * n.length_squared();
+        if d <= 0.0 {
+            return false;
+        }
+        let cc = a + (n.cross(ab) * ac.length_squared() + ac.cross(n) * ab.length_squared()) / d;
+        let r2 = cc.distance_squared(a);
+        p.distance_squared(cc) < r2 * (1.0 - 1e-10)
+    }
+
+    fn check_subface(&mut self, t: u32, force: bool) {
+        let f = self.surf.tris[t as usize];
+        match self.find_face(f) {
+            None => {
+                if self.recovery == 0 {
+                    return;
+                }
+                self.recovery -= 1;
+            }
+            Some((tet, k)) => {
+                if !(force || self.bound.is_some() && self.encroached(f, tet, k)) {
+                    return;
+                }
+                if self.bound.is_none() || self.budget == 0 {
+                    self.stop();
+                    return;
+                }
+                self.budget -= 1;
+            }
+        }
+        if !self.split_longest(f) {
+            // The midpoint repeats a vertex: nothing smaller can be made here.
+            self.stop();
+        }
+    }
+
+    /// Stop refining for quality (the bound was reached).
+    fn stop(&mut self) {
+        if self.bound.is_some() {
+            self.bound_reached = true;
+            self.budget = 0;
+            self.tetq.clear();
+        }
+    }
+
+    /// Whether an apex of the two tetrahedra on face `k` of `tet` (subface `f`)
+    /// encroaches `f`.
+    fn encroached(&self, f: [u32; 3], tet: u32, k: usize) -> bool {
+        let Some(v) = self.dt.tet(tet) else { return false };
+        let n = self.dt.neighbour(tet, k);
+        let other = self.dt.tet(n).and_then(|w| w.into_iter().find(|x| !f.contains(x)));
+        [Some(v[k]), other]
+            .into_iter()
+            .flatten()
+            .any(|apex| apex != INF && self.encroaches(self.point(apex), f))
+    }
+
+    /// Split the longest edge of subface `f` at its midpoint. False when the midpoint
+    /// is already a vertex.
+    fn split_longest(&mut self, f: [u32; 3]) -> bool {
+        let p = f.map(|i| self.point(i));
+        let k = (0..3)
+            .max_by(|&i, &j| {
+                let li = p[i].distance_squared(p[(i + 1) % 3]);
+                let lj = p[j].distance_squared(p[(j + 1) % 3]);
+                li.total_cmp(&lj).then(j.cmp(&i))
+            })
+            .unwrap_or(0);
+        let (a, b) = (f[k], f[(k + 1) % 3]);
+        let m = (p[k] + p[(k + 1) % 3]) * 0.5;
+        let Some(start) = self.dt.vertex_tet(a) else { return false };
+        if self.dt.search(m, start).is_err() {
+            return false;
+        }
+        let mut recheck = Vec::new();
+        for &c in self.dt.cavity() {
+            let Some(v) = self.dt.tet(c) else { continue };
+            for g in 0..4 {
+                if let Some(s) = self.subface(Self::face_of(v, g)) {
+                    recheck.push(s);
+                }
+            }
+        }
+        let w = self.dt.commit();
+        self.on_surface.push(true);
+        self.added_surface += 1;
+        self.adopt_new(UNKNOWN);
+        let around = self.surf.split(a, b, w);
+        recheck.sort_unstable();
+        recheck.dedup();
+        self.subq.extend(recheck.into_iter().chain(around.into_iter().filter(|&t| t != NONE)).map(|t| (t, false)));
+        true
+    }
+
+    /// Give the last commit's tetrahedra `label` (unknown ones wait for [`Self::propagate`]).
+    fn adopt_new(&mut self, label: u8) {
+        if self.label.len() < self.dt.slots() {
+            self.label.resize(self.dt.slots(), UNKNOWN);
+        }
+        for i in 0..self.dt.new_tets().len() {
+            let t = self.dt.new_tets()[i];
+            self.label[t as usize] = label;
+            if label == UNKNOWN {
+                self.unlabelled.push(t);
+            } else if label == INSIDE {
+                self.queue_if_bad(t);
+            }
+        }
+    }
+
+    fn queue_if_bad(&mut self, t: u32) {
+        if let Some(v) = self.dt.tet(t)
+            && !v.contains(&INF)
+            && self.is_bad(v)
+        {
+            self.tetq.push_back((t, v));
+        }
+    }
+
+    /// Whether face `g` of `t` is a subface.
+    fn wall(&self, v: [u32; 4], g: usize) -> bool {
+        self.subface(Self::face_of(v, g)).is_some()
+    }
+
+    /// Label the unlabelled tetrahedra from their labelled neighbours (every subface
+    /// is a Delaunay face now), and queue the bad inside ones.
+    fn propagate(&mut self) {
+        if self.unlabelled.is_empty() {
+            return;
+        }
+        let list = std::mem::take(&mut self.unlabelled);
+        let mut queue = VecDeque::new();
+        for &u in &list {
+            let Some(v) = self.dt.tet(u) else { continue };
+            if self.label[u as usize] != UNKNOWN {
+                continue;
+            }
+            for g in 0..4 {
+                let n = self.dt.neighbour(u, g);
+                let l = self.label[n as usize];
+                if l != UNKNOWN {
+                    self.label[u as usize] = l ^ u8::from(self.wall(v, g));
+                    queue.push_back(u);
+                    break;
+                }
+            }
+        }
+        while let Some(t) = queue.pop_front() {
+            let Some(v) = self.dt.tet(t) else { continue };
+            for g in 0..4 {
+                let n = self.dt.neighbour(t, g);
+                if self.label[n as usize] == UNKNOWN {
+                    self.label[n as usize] = self.label[t as usize] ^ u8::from(self.wall(v, g));
+                    queue.push_back(n);
+                }
+            }
+        }
+        for u in list {
+            if self.label[u as usize] == INSIDE {
+                self.queue_if_bad(u);
+            }
+        }
+    }
+
+    /// Insert the circumcentre of bad tetrahedron `t` (corners `v`, if it still
+    /// exists), or split the subfaces it would destroy or encroach.
+    fn refine_tet(&mut self, t: u32, v: [u32; 4]) {
+        if self.dt.tet(t) != Some(v) || self.label[t as usize] != INSIDE {
+            return;
+        }
+        if self.budget == 0 {
+            self.stop();
+            return;
+        }
+        let [a, b, c, d] = v.map(|i| self.point(i));
+        let centre = circumcenter(a, b, c, d);
+        if self.dt.search(centre, t).is_err() {
+            return;
+        }
+        let mut reject = Vec::new();
+        for &ct in self.dt.cavity() {
+            let Some(cv) = self.dt.tet(ct) else { continue };
+            for g in 0..4 {
+                let face = Self::face_of(cv, g);
+                if let Some(s) = self.subface(face)
+                    && (self.dt.in_cavity(self.dt.neighbour(ct, g)) || self.encroaches(centre, face))
+                {
+                    reject.push(s);
+                }
+            }
+        }
+        if !reject.is_empty() {
+            self.dt.discard();
+            self.rejected += 1;
+            reject.sort_unstable();
+            reject.dedup();
+            self.subq.extend(reject.into_iter().map(|s| (s, true)));
+            self.tetq.push_back((t, v));
+            return;
+        }
+        debug_assert!(self.dt.cavity().iter().all(|&c| self.label[c as usize] == INSIDE));
+        self.dt.commit();
+        self.on_surface.push(false);
+        self.added_inside += 1;
+        self.budget -= 1;
+        self.adopt_new(INSIDE);
+    }
+}

@@ -1,0 +1,149 @@
+//! The protected surface of the refinement: its triangles (subfaces), found by
+//! their corners, and split at edge midpoints so it stays closed and keeps its shape.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// No triangle.
+pub const NONE: u32 = u32::MAX;
+
+/// A multiplicative hash for integer keys (the maps are looked up, never iterated,
+/// so their order cannot reach the output).
+#[derive(Default)]
+pub struct IntHasher(u64);
+
+impl Hasher for IntHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7CC1_B727_220A_95);
+    }
+    fn write_u128(&mut self, x: u128) {
+        self.write_u64(x as u64);
+        self.write_u64((x >> 64) as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0 ^ (self.0 >> 29)
+    }
+}
+
+type Map<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
+
+/// Key of an undirected edge.
+pub fn edge_key(a: u32, b: u32) -> u64 {
+    let (a, b) = if a < b { (a, b) } else { (b, a) };
+    (u64::from(a) << 32) | u64::from(b)
+}
+
+/// Key of a triangle whatever the order of its corners.
+pub fn face_key(f: [u32; 3]) -> u128 {
+    let mut k = f;
+    k.sort_unstable();
+    (u128::from(k[0]) << 64) | (u128::from(k[1]) << 32) | u128::from(k[2])
+}
+
+/// A closed triangle mesh that can be split along its edges.
+pub struct Surface {
+    /// Triangles, as oriented in the input; a split triangle keeps its index for one
+    /// half and the other half is appended.
+    pub tris: Vec<[u32; 3]>,
+    faces: Map<u128, u32>,
+    edges: Map<u64, [u32; 2]>,
+}
+
+impl Surface {
+    /// `tris` must be closed and manifold: every edge in exactly two triangles.
+    pub fn new(tris: Vec<[u32; 3]>) -> Surface {
+        let mut s = Surface { tris: Vec::new(), faces: Map::default(), edges: Map::default() };
+        s.faces.reserve(tris.len() * 2);
+        s.edges.reserve(tris.len() * 3);
+        for (t, &f) in tris.iter().enumerate() {
+            s.faces.insert(face_key(f), t as u32);
+            for k in 0..3 {
+                s.edge_add(edge_key(f[k], f[(k + 1) % 3]), t as u32);
+            }
+        }
+        s.tris = tris;
+        s
+    }
+
+    /// The triangle with corners `f` (any order).
+    pub fn face(&self, f: [u32; 3]) -> Option<u32> {
+        self.faces.get(&face_key(f)).copied()
+    }
+
+    fn edge_add(&mut self, e: u64, t: u32) {
+        let pair = self.edges.entry(e).or_insert([NONE; 2]);
+        if pair[0] == NONE {
+            pair[0] = t;
+        } else {
+            pair[1] = t;
+        }
+    }
+
+    fn edge_replace(&mut self, e: u64, old: u32, new: u32) {
+        if let Some(pair) = self.edges.get_mut(&e) {
+            for x in pair {
+                if *x == old {
+                    *x = new;
+                }
+            }
+        }
+    }
+
+    /// Split edge `a`-`b` at vertex `m` (its midpoint) and the two triangles on it;
+    /// returns the four triangles around `m`.
+    pub fn split(&mut self, a: u32, b: u32, m: u32) -> [u32; 4] {
+        let e = edge_key(a, b);
+        let pair = self.edges.remove(&e).unwrap_or([NONE; 2]);
+        let mut out = [NONE; 4];
+        for (k, &t) in pair.iter().enumerate() {
+            if t == NONE {
+                continue;
+            }
+            let f = self.tris[t as usize];
+            let i = (0..3).find(|&i| edge_key(f[i], f[(i + 1) % 3]) == e).unwrap_or(0);
+            let (x, y, z) = (f[i], f[(i + 1) % 3], f[(i + 2) % 3]);
+            let n = self.tris.len() as u32;
+            self.faces.remove(&face_key(f));
+            self.tris[t as usize] = [x, m, z];
+            self.tris.push([m, y, z]);
+            self.faces.insert(face_key([x, m, z]), t);
+            self.faces.insert(face_key([m, y, z]), n);
+            self.edge_replace(edge_key(y, z), t, n);
+            self.edge_add(edge_key(m, z), t);
+            self.edge_add(edge_key(m, z), n);
+            self.edge_add(edge_key(x, m), t);
+            self.edge_add(edge_key(m, y), n);
+            out[2 * k] = t;
+            out[2 * k + 1] = n;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitting_an_edge_of_a_tetrahedron_keeps_it_closed() {
+        let mut s = Surface::new(vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]);
+        let around = s.split(0, 1, 4);
+        assert_eq!(s.tris.len(), 6);
+        assert!(around.iter().all(|&t| t != NONE && s.tris[t as usize].contains(&4)));
+        // Every edge in exactly two triangles, used once in each direction.
+        let mut directed: Vec<(u32, u32)> =
+            s.tris.iter().flat_map(|f| (0..3).map(move |k| (f[k], f[(k + 1) % 3]))).collect();
+        directed.sort_unstable();
+        for &(a, b) in &directed {
+            assert!(directed.binary_search(&(b, a)).is_ok(), "{a}-{b} has no twin");
+        }
+        assert_eq!(s.face([4, 0, 2]), Some(0));
+        assert_eq!(s.face([0, 1, 2]), None);
+        assert_eq!(s.edges.len(), 9);
+    }
+}
