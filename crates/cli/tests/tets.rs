@@ -31,7 +31,9 @@ fn numbers(line: &str) -> Vec<f64> {
 fn read_tetgen(node: &Path, ele: &Path) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
     let node = std::fs::read_to_string(node).unwrap();
     let ele = std::fs::read_to_string(ele).unwrap();
-    let data = |t: &str| t.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).map(numbers).collect::<Vec<_>>();
+    let data = |t: &str| {
+        t.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).map(numbers).collect::<Vec<_>>()
+    };
     let (n, e) = (data(&node), data(&ele));
     assert_eq!(n[0][1..], [3.0, 0.0, 0.0]);
     assert_eq!(e[0][1..], [4.0, 0.0]);
@@ -47,8 +49,10 @@ fn read_vtk(text: &str) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "# vtk DataFile Version 3.0");
     assert_eq!(lines[3], "DATASET UNSTRUCTURED_GRID");
-    let np: usize = lines[4].strip_prefix("POINTS ").unwrap().strip_suffix(" double").unwrap().parse().unwrap();
-    let points: Vec<[f64; 3]> = lines[5..5 + np].iter().map(|l| numbers(l)).map(|r| [r[0], r[1], r[2]]).collect();
+    let np: usize =
+        lines[4].strip_prefix("POINTS ").unwrap().strip_suffix(" double").unwrap().parse().unwrap();
+    let points: Vec<[f64; 3]> =
+        lines[5..5 + np].iter().map(|l| numbers(l)).map(|r| [r[0], r[1], r[2]]).collect();
     let cells = numbers(lines[5 + np].strip_prefix("CELLS ").unwrap());
     let nc = cells[0] as usize;
     assert_eq!(cells[1] as usize, 5 * nc);

@@ -25,7 +25,9 @@ fn parse_quality(s: &str) -> Result<QualityArg, String> {
     }
     let (ratio, angle) = t.split_once('/').unwrap_or((t, "0"));
     let bad = || {
-        format!("'{s}': expected a radius-edge ratio over 1 (e.g. 2.0), optionally /DEGREES (e.g. 2.0/10), or none")
+        format!(
+            "'{s}': expected a radius-edge ratio over 1 (e.g. 2.0), optionally /DEGREES (e.g. 2.0/10), or none"
+        )
     };
     let radius_edge: f64 = ratio.trim().parse().map_err(|_| bad())?;
     let min_dihedral: f64 = angle.trim().parse().map_err(|_| bad())?;
@@ -128,7 +130,9 @@ impl Tss2Tets {
                 "Tetrahedralizing: radius-edge ratio at most {}, dihedral angles at least {} degrees",
                 q.radius_edge, q.min_dihedral
             )),
-            Some(q) => status.line(format_args!("Tetrahedralizing: radius-edge ratio at most {}", q.radius_edge)),
+            Some(q) => {
+                status.line(format_args!("Tetrahedralizing: radius-edge ratio at most {}", q.radius_edge))
+            }
             None => status.line("Tetrahedralizing: conforming Delaunay, no quality refinement (-q none)"),
         }
         let start = Instant::now();
@@ -157,6 +161,11 @@ impl Tss2Tets {
             "Dihedral angles {:.2} to {:.2} degrees ({} tetrahedra under 5 degrees); radius-edge ratio at most {:.3}",
             q.min_dihedral, q.max_dihedral, q.under_5_degrees, q.max_radius_edge
         ));
+        if tets.abandoned {
+            status.warn(
+                "the quality refinement could not keep every surface triangle a face of the tetrahedra (sharp creases or near-flat strips): these are the unrefined conforming tetrahedra",
+            );
+        }
         if tets.bound_reached {
             status.warn(format_args!(
                 "the refinement stopped at its bound of added points (--max-added): {} tetrahedra are still over the ratio",
@@ -193,7 +202,10 @@ mod tests {
 
     #[test]
     fn quality_parses_like_tetgen() {
-        assert_eq!(parse_quality("2.0"), Ok(QualityArg(Some(QualityBound { radius_edge: 2.0, min_dihedral: 0.0 }))));
+        assert_eq!(
+            parse_quality("2.0"),
+            Ok(QualityArg(Some(QualityBound { radius_edge: 2.0, min_dihedral: 0.0 })))
+        );
         assert_eq!(
             parse_quality("1.4/10"),
             Ok(QualityArg(Some(QualityBound { radius_edge: 1.4, min_dihedral: 10.0 })))

@@ -172,6 +172,10 @@ pub struct TetMesh {
     /// The refinement stopped at [`TetOptions::max_added`] points: some tetrahedra
     /// may still be over the bound.
     pub bound_reached: bool,
+    /// The quality refinement lost surface triangles it could not recover (sharp
+    /// creases, near-flat strips of the surface), so these are the unrefined
+    /// conforming tetrahedra.
+    pub abandoned: bool,
 }
 
 impl TetMesh {
@@ -253,7 +257,13 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     let Mesh { vertices: points, triangles: surface } = welded;
     let dt = delaunay3(&points, &opts.delaunay)?;
     let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
-    let r = refine::refine(dt, surface, opts.quality, budget);
+    let mut r = refine::refine(dt.clone(), surface.clone(), opts.quality, budget);
+    let abandoned = opts.quality.is_some() && !r.missing.is_empty();
+    if abandoned {
+        // The quality refinement could not keep every surface triangle a face (sharp
+        // creases, near-flat strips): the conforming tetrahedra, unrefined, instead.
+        r = refine::refine(dt, surface, None, 0);
+    }
     if let Some(f) = r.missing.first() {
         let near = f.map(|i| r.dt.points()[i as usize]);
         return Err(TetError::NotRecovered {
@@ -272,6 +282,7 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         inside: r.inside,
         rejected: r.rejected,
         bound_reached: r.bound_reached,
+        abandoned,
     })
 }
 

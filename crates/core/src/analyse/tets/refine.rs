@@ -32,6 +32,15 @@ const INSIDE: u8 = 1;
 const UNKNOWN: u8 = 2;
 const INF: u32 = Tetrahedralization::INFINITE;
 
+/// Quality splits a surface triangle may take (each halves its area): near sharp
+/// creases, points on one side encroach the other side without end; past this the
+/// tetrahedra there are left as they are.
+const MAX_DEPTH: u8 = 6;
+
+/// Four surface points whose tetrahedron's volume (times 6) is under this times the
+/// cube of their longest distance are flat: their two triangles may be flipped.
+const FLAT: f64 = 1e-12;
+
 /// What the refinement made.
 pub struct Refined {
     pub dt: Tetrahedralization,
@@ -230,13 +239,18 @@ impl Refiner {
         let f = self.surf.tris[t as usize];
         match self.find_face(f) {
             None => {
+                if self.flip_coplanar(t, f) {
+                    return;
+                }
                 if self.recovery == 0 {
                     return;
                 }
                 self.recovery -= 1;
             }
             Some((tet, k)) => {
-                if !(force || self.bound.is_some() && self.encroached(f, tet, k)) {
+                if self.surf.depth[t as usize] >= MAX_DEPTH
+                    || !(force || self.bound.is_some() && self.encroached(f, tet, k))
+                {
                     return;
                 }
                 if self.bound.is_none() || self.budget == 0 {
@@ -250,6 +264,45 @@ impl Refiner {
             // The midpoint repeats a vertex: nothing smaller can be made here.
             self.stop();
         }
+    }
+
+    /// Flip an edge of missing subface `t` (corners `f`) shared with a coplanar
+    /// triangle when the other diagonal's two triangles are Delaunay faces: the
+    /// surface keeps its shape (flat there) and its volume, and needs no new point.
+    fn flip_coplanar(&mut self, t: u32, f: [u32; 3]) -> bool {
+        for k in 0..3 {
+            let (x, y, z) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+            let Some(u) = self.surf.across(t, x, y) else { continue };
+            let Some(w) = self.surf.tris[u as usize].into_iter().find(|&v| v != x && v != y) else {
+                continue;
+            };
+            // Flat: exactly, or to rounding (midpoints of edges in a plane are off it
+            // by an ulp): the volume changes by at most FLAT times the cube of the edge.
+            let [px, py, pz, pw] = [x, y, z, w].map(|v| self.point(v));
+            let n = (py - px).cross(pz - px);
+            let scale = [py - px, pz - px, pw - px, pw - py, pw - pz]
+                .map(DVec3::length)
+                .into_iter()
+                .fold(0.0, f64::max);
+            if n.dot(pw - px).abs() > FLAT * scale * scale * scale {
+                continue;
+            }
+            let (sx, sy) = ((pw - pz).cross(px - pz).dot(n), (pw - pz).cross(py - pz).dot(n));
+            if !(sx * sy < 0.0) {
+                continue;
+            }
+            // Lawson's flip (w inside the circle of x, y, z), or the Delaunay faces
+            // already have the other diagonal (a tie the perturbation decided).
+            if self.encroaches(pw, f)
+                || self.find_face([x, w, z]).is_some() && self.find_face([w, y, z]).is_some()
+            {
+                self.surf.flip(t, u, [x, y, z], w);
+                self.subq.push_back((t, false));
+                self.subq.push_back((u, false));
+                return true;
+            }
+        }
+        false
     }
 
     /// Stop refining for quality (the bound was reached).
@@ -306,7 +359,8 @@ impl Refiner {
         let around = self.surf.split(a, b, w);
         recheck.sort_unstable();
         recheck.dedup();
-        self.subq.extend(recheck.into_iter().chain(around.into_iter().filter(|&t| t != NONE)).map(|t| (t, false)));
+        self.subq
+            .extend(recheck.into_iter().chain(around.into_iter().filter(|&t| t != NONE)).map(|t| (t, false)));
         true
     }
 
@@ -396,6 +450,7 @@ impl Refiner {
             return;
         }
         let mut reject = Vec::new();
+        let mut too_small = false;
         for &ct in self.dt.cavity() {
             let Some(cv) = self.dt.tet(ct) else { continue };
             for g in 0..4 {
@@ -403,9 +458,16 @@ impl Refiner {
                 if let Some(s) = self.subface(face)
                     && (self.dt.in_cavity(self.dt.neighbour(ct, g)) || self.encroaches(centre, face))
                 {
+                    too_small |= self.surf.depth[s as usize] >= MAX_DEPTH;
                     reject.push(s);
                 }
             }
+        }
+        if too_small {
+            // The surface there is as fine as it may get: leave this one.
+            self.dt.discard();
+            self.rejected += 1;
+            return;
         }
         if !reject.is_empty() {
             self.dt.discard();

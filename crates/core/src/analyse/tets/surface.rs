@@ -50,6 +50,8 @@ pub struct Surface {
     /// Triangles, as oriented in the input; a split triangle keeps its index for one
     /// half and the other half is appended.
     pub tris: Vec<[u32; 3]>,
+    /// Times each triangle's area was halved since the input.
+    pub depth: Vec<u8>,
     faces: Map<u128, u32>,
     edges: Map<u64, [u32; 2]>,
 }
@@ -57,7 +59,12 @@ pub struct Surface {
 impl Surface {
     /// `tris` must be closed and manifold: every edge in exactly two triangles.
     pub fn new(tris: Vec<[u32; 3]>) -> Surface {
-        let mut s = Surface { tris: Vec::new(), faces: Map::default(), edges: Map::default() };
+        let mut s = Surface {
+            tris: Vec::new(),
+            depth: vec![0; tris.len()],
+            faces: Map::default(),
+            edges: Map::default(),
+        };
         s.faces.reserve(tris.len() * 2);
         s.edges.reserve(tris.len() * 3);
         for (t, &f) in tris.iter().enumerate() {
@@ -94,6 +101,31 @@ impl Surface {
         }
     }
 
+    /// The other triangle on edge `a`-`b` of triangle `t`.
+    pub fn across(&self, t: u32, a: u32, b: u32) -> Option<u32> {
+        let pair = self.edges.get(&edge_key(a, b))?;
+        pair.iter().copied().find(|&u| u != t && u != NONE)
+    }
+
+    /// Flip edge `x`-`y` of triangle `t = [x, y, z]` (in this rotation) and of `u`,
+    /// the triangle across it with far corner `w`: they become `[x, w, z]` (in `t`)
+    /// and `[w, y, z]` (in `u`). Only for coplanar pairs forming a convex quadrilateral.
+    pub fn flip(&mut self, t: u32, u: u32, [x, y, z]: [u32; 3], w: u32) {
+        self.faces.remove(&face_key(self.tris[t as usize]));
+        self.faces.remove(&face_key(self.tris[u as usize]));
+        self.tris[t as usize] = [x, w, z];
+        self.tris[u as usize] = [w, y, z];
+        let d = self.depth[t as usize].max(self.depth[u as usize]);
+        self.depth[t as usize] = d;
+        self.depth[u as usize] = d;
+        self.faces.insert(face_key([x, w, z]), t);
+        self.faces.insert(face_key([w, y, z]), u);
+        self.edges.remove(&edge_key(x, y));
+        self.edge_replace(edge_key(x, w), u, t);
+        self.edge_replace(edge_key(y, z), t, u);
+        self.edges.insert(edge_key(w, z), [t, u]);
+    }
+
     /// Split edge `a`-`b` at vertex `m` (its midpoint) and the two triangles on it;
     /// returns the four triangles around `m`.
     pub fn split(&mut self, a: u32, b: u32, m: u32) -> [u32; 4] {
@@ -111,6 +143,9 @@ impl Surface {
             self.faces.remove(&face_key(f));
             self.tris[t as usize] = [x, m, z];
             self.tris.push([m, y, z]);
+            let d = self.depth[t as usize].saturating_add(1);
+            self.depth[t as usize] = d;
+            self.depth.push(d);
             self.faces.insert(face_key([x, m, z]), t);
             self.faces.insert(face_key([m, y, z]), n);
             self.edge_replace(edge_key(y, z), t, n);
@@ -142,8 +177,27 @@ mod tests {
         for &(a, b) in &directed {
             assert!(directed.binary_search(&(b, a)).is_ok(), "{a}-{b} has no twin");
         }
-        assert_eq!(s.face([4, 0, 2]), Some(0));
+        assert_eq!(s.face([4, 0, 2]), Some(4));
+        assert_eq!(s.face([1, 4, 2]), Some(0));
         assert_eq!(s.face([0, 1, 2]), None);
+        assert_eq!(s.edges.len(), 9);
+    }
+
+    #[test]
+    fn flipping_keeps_the_orientation_and_the_edges() {
+        // A square 0 1 2 3 (counter-clockwise) cut along 0-2, closed by a cap on 4.
+        let mut s = Surface::new(vec![[0, 1, 2], [0, 2, 3], [1, 0, 4], [2, 1, 4], [3, 2, 4], [0, 3, 4]]);
+        let u = s.across(0, 2, 0).unwrap();
+        assert_eq!(u, 1);
+        // Triangle 0 rotated to [2, 0, 1]: edge 2-0, far corner of the other: 3.
+        s.flip(0, 1, [2, 0, 1], 3);
+        assert_eq!(s.tris[0], [2, 3, 1]);
+        assert_eq!(s.tris[1], [3, 0, 1]);
+        assert_eq!(s.face([1, 2, 3]), Some(0));
+        assert_eq!(s.face([0, 1, 2]), None);
+        assert_eq!(s.across(0, 1, 3), Some(1));
+        assert_eq!(s.across(0, 2, 3), None.or(s.across(0, 3, 2)));
+        assert_eq!(s.across(1, 0, 1), Some(2));
         assert_eq!(s.edges.len(), 9);
     }
 }
