@@ -14,6 +14,7 @@ const STAGES = [
   ['cloud', 'Combine'],
   ['reconstruct', 'Mesh'],
   ['repair', 'Orient'],
+  ['simplify', 'Simplify'],
   ['solid', 'Brushes'],
   ['write', 'Write .map'],
   ['torque', 'Torque'],
@@ -329,6 +330,18 @@ function showResult(msg, opts) {
     if (c.unused_samples) parts.push(`${fmtInt(c.unused_samples)} points left off`);
     figure(dl, 'closed', 'Closed surface', parts.join(', '), c.volume);
   }
+  if (s.simplified) {
+    const x = s.simplified;
+    figure(dl, 'simplified', 'Simplified',
+      `${fmtInt(x.triangles_before)} → ${fmtInt(x.triangles_after)} faces within ${fmtLength(x.tolerance)} (largest deviation ${fmtLength(x.deviation)})`,
+      x.triangles_after);
+  }
+  if (s.merge) {
+    const m = s.merge;
+    figure(dl, 'merged', 'Merged',
+      `${fmtInt(m.before)} prisms → ${fmtInt(m.after)} brushes within ${fmtLength(m.tolerance)} (largest deviation ${fmtLength(m.deviation)})`,
+      m.after);
+  }
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
   figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));
@@ -418,7 +431,7 @@ function showTimings(s, t) {
   const tools = [
     ['dx2points (read)', sum('read')],
     ['points2tss (combine, mesh, orient)', sum('cloud', 'reconstruct', 'repair')],
-    ['tss2map (brushes, write)', sum('solid', 'write')],
+    ['tss2map (simplify, brushes, write)', sum('simplify', 'solid', 'write')],
     ['Torque package', t.torque || null],
     ['Total', t.total + (t.torque || 0)],
   ];

@@ -14,6 +14,7 @@ mod status;
 use clap::{Parser, Subcommand};
 use commands::convert::Convert;
 use commands::demo::Demo;
+use commands::geometryinfo::GeometryInfo;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
@@ -50,6 +51,10 @@ enum Command {
     /// Fill a closed surface with tetrahedra (quality-refined, TetGen's -q): VTK or TetGen .node/.ele.
     #[command(name = "tss2tets")]
     Tss2tets(Tss2Tets),
+    /// Measure a surface (or points, reconstructed): points, faces, dimensions, area,
+    /// closed volume; `--repair` first; text or `--json`.
+    #[command(name = "geometryinfo")]
+    Geometryinfo(GeometryInfo),
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
@@ -66,6 +71,7 @@ fn main() -> ExitCode {
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
         Command::Tss2tets(_) => "tss2tets",
+        Command::Geometryinfo(_) => "geometryinfo",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
@@ -75,6 +81,7 @@ fn main() -> ExitCode {
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
         Command::Tss2tets(c) => c.run(&mut status),
+        Command::Geometryinfo(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
     };

@@ -189,7 +189,8 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
     };
     let dir = scratch("shell-map");
     let map = dir.join("shell.map");
-    let log = ok(&["tss2map", "--output", s(&map), s(&dxf)]);
+    // The thesis's one prism a face.
+    let log = ok(&["tss2map", "--tolerance", "none", "--output", s(&map), s(&dxf)]);
     assert!(log.contains(&format!("tss2map - {} contains 489 faces", s(&dxf))), "{log}");
 
     // "P prisms (C converged), H hull brushes" and maybe "N of 489 faces made no prism".
@@ -469,7 +470,7 @@ fn the_sharp_ridge_is_handled_by_convergence_propagation() {
     let obj = dir.join("ridge.obj");
     ok(&["demo", "--shape", "ridge", "-o", s(&obj)]);
     let map = dir.join("ridge.map");
-    let log = ok(&["tss2map", "--offset", "4", "-o", s(&map), s(&obj)]);
+    let log = ok(&["tss2map", "--tolerance", "none", "--offset", "4", "-o", s(&map), s(&obj)]);
     assert!(log.contains("convergence propagation: 120 prisms"), "{log}");
     assert!(!log.contains("altered geometry"), "{log}");
     let out =
@@ -492,7 +493,12 @@ fn a_holed_room_is_a_leak_with_its_lin_and_a_sealed_one_is_complete() {
     let holed = dir.join("holed.obj");
     ok(&["demo", "--shape", "holed-room", "-o", s(&holed)]);
     let map = dir.join("holed.map");
-    let out = run(&["tss2map", "--extrude", "-o", s(&map), s(&holed)]);
+    // By default an extruded surface's holes are filled (and said so): no leak.
+    let log = ok(&["tss2map", "--extrude", "-o", s(&map), s(&holed)]);
+    assert!(log.contains("filled 1 holes with 2 triangles (the largest had 4 edges)"), "{log}");
+    assert!(log.contains("no leak") && log.contains("is complete"), "{log}");
+    // Left open, the hole leaks.
+    let out = run(&["tss2map", "--extrude", "--holes", "off", "-o", s(&map), s(&holed)]);
     let log = stderr(&out);
     assert!(!out.status.success(), "{log}");
     assert!(!log.contains("is complete"), "{log}");
@@ -522,7 +528,7 @@ fn a_holed_room_is_a_leak_with_its_lin_and_a_sealed_one_is_complete() {
         assert!(theirs.lines().count() >= 2 && theirs.lines().all(lin_line), "{theirs}");
     }
     // Turned off, the level is written and called complete, and says so.
-    let log = ok(&["tss2map", "--extrude", "--no-leak-search", "-o", s(&map), s(&holed)]);
+    let log = ok(&["tss2map", "--extrude", "--holes", "off", "--no-leak-search", "-o", s(&map), s(&holed)]);
     assert!(log.contains("Leak search: not made") && log.contains("is complete"), "{log}");
 }
 
@@ -578,4 +584,169 @@ fn q3map2_run(map: &Path) -> Option<(Option<i32>, String)> {
         return None;
     }
     Some((out.status.code(), text))
+}
+
+/// The planes of every side of every brush of a `.map` file, in order.
+fn planes_of(path: &Path) -> Vec<(quarry_core::DVec3, f64)> {
+    let text = std::fs::read_to_string(path).expect("map");
+    let map = parse_map(&text).expect("the map parses");
+    map.entities
+        .iter()
+        .flat_map(|e| &e.brushes)
+        .flat_map(|b| &b.sides)
+        .map(|s| s.plane().map(|p| (p.normal, p.dist)).expect("a plane"))
+        .collect()
+}
+
+/// A grid of `n` x `n` text points `size` file units across with a bump in the middle.
+fn grid_points(path: &Path, n: usize, size: f64) {
+    let mut text = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f64 / (n - 1) as f64 - 0.5, j as f64 / (n - 1) as f64 - 0.5);
+            let z = size * 0.2 * (1.0 - 4.0 * (u * u + v * v)).max(0.0) + size * 0.01 * (i % 2) as f64;
+            text.push_str(&format!("{} {} {}\n", u * size, v * size, z));
+        }
+    }
+    std::fs::write(path, text).expect("write");
+}
+
+#[test]
+fn engine_profiles_refuse_a_level_past_their_limits_with_the_figure() {
+    let dir = scratch("engines");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "82", "-o", s(&xyz)]);
+    let map = dir.join("pit.map");
+    // One prism a face (no reduction), so the level passes q3map's limits.
+    let log = fails(&["convert", "--tolerance", "none", "--engine", "q3map", "-o", s(&map), s(&xyz)]);
+    let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
+    assert!(
+        error.contains(" brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by "),
+        "{log}"
+    );
+    assert!(error.ends_with(": use --engine q3map2-gtk"), "{error}");
+    assert!(!map.exists(), "nothing is written past the limit");
+    // GtkRadiant's q3map2 takes it; past 10,000 brushes the engine's drawn entities are named.
+    let log = ok(&["convert", "--tolerance", "none", "--engine", "q3map2-gtk", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("brushes: the Quake III engine draws at most 2,048 entities a frame"), "{log}");
+    let tss = dir.join("pit.tss");
+    ok(&["points2tss", "-o", s(&tss), s(&xyz)]);
+    let log =
+        fails(&["tss2map", "--tolerance", "none", "--engine", "q3map", "-o", s(&dir.join("t.map")), s(&tss)]);
+    assert!(
+        log.contains("of id's q3map (Quake III Arena 1.32) by ") && log.contains("use --engine q3map2-gtk"),
+        "{log}"
+    );
+    let log = fails(&["convert", "--engine", "quake2", "-o", s(&map), s(&xyz)]);
+    assert!(log.contains("expected q3map, q3map2-gtk or q3map2"), "{log}");
+}
+
+#[test]
+fn valve_220_maps_have_the_quake_maps_planes() {
+    let dir = scratch("valve");
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "24", "-o", s(&xyz)]);
+    let (quake, valve) = (dir.join("q.map"), dir.join("v.map"));
+    ok(&["convert", "-o", s(&quake), s(&xyz)]);
+    let log = ok(&["convert", "--format", "valve220", "-o", s(&valve), s(&xyz)]);
+    assert!(log.contains(&format!("{} is complete", s(&valve))), "{log}");
+    let (q, v) = (planes_of(&quake), planes_of(&valve));
+    assert!(q.len() > 1000, "{}", q.len());
+    assert!(q == v, "the planes differ");
+    let text = std::fs::read_to_string(&valve).expect("map");
+    let map = parse_map(&text).expect("parses");
+    let world = map.worldspawn().expect("worldspawn");
+    assert_eq!(world.get("mapversion"), Some("220"));
+    assert!(world.brushes.iter().flat_map(|b| &b.sides).all(|s| s.numbers.len() == 14));
+}
+
+#[test]
+fn a_small_model_is_scaled_up_and_a_huge_survey_refused_unless_the_scale_is_given() {
+    let dir = scratch("scale");
+    let (small, huge, map) = (dir.join("small.xyz"), dir.join("huge.xyz"), dir.join("out.map"));
+    grid_points(&small, 12, 0.15);
+    let log = ok(&["convert", "-o", s(&map), s(&small)]);
+    // 8 player heights (448 map units) over its 0.15 file units.
+    assert!(log.contains("Scale is 2986.66"), "{log}");
+    grid_points(&huge, 8, 1e7);
+    let map = dir.join("huge.map");
+    let log = fails(&["convert", "-o", s(&map), s(&huge)]);
+    let error = log.lines().find(|l| l.starts_with("convert - ERROR - ")).unwrap_or_default();
+    assert!(error.contains("the surface is 10000000 file units across"), "{log}");
+    // Its 8 x 8 points are 1,428,571 apart: the pads of twice the offset widen it to 5.28e6 a side.
+    assert!(error.contains("takes 0.0122 map units per file unit, where a player (56 map units) would be 4604 file units tall; nothing was written: crop the survey to at most 3801 file units across"), "{log}");
+    assert!(error.ends_with(": use --scale 0.0121 or less"), "{error}");
+    assert!(!map.exists());
+    let log = ok(&["convert", "--scale", "0.01", "-o", s(&map), s(&huge)]);
+    assert!(log.contains("Scale is 0.01 map units per unit"), "{log}");
+}
+
+#[test]
+fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
+    let dir = scratch("geometryinfo");
+    let room = dir.join("room.obj");
+    ok(&["demo", "--shape", "room", "-o", s(&room)]);
+    // The closed room: 40 x 32 x 16 m, 2 (40 x 32 + 40 x 16 + 32 x 16) square metres.
+    let out = run(&["geometryinfo", s(&room)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for row in [
+        format!("Statistics of {}\n", s(&room)),
+        "Points        1218\n".into(),
+        "Faces         2432\n".into(),
+        "Dimensions    (40.0, 32.0, 16.0)\n".into(),
+        "Surface Area  4864.0\n".into(),
+        "Volume        20480.0\n".into(),
+        "Closed              yes\n".into(),
+    ] {
+        assert!(text.contains(&row), "no '{row}' in\n{text}");
+    }
+    let out = run(&["geometryinfo", "--json", s(&room)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["input"], s(&room));
+    assert_eq!((json["points"].as_u64(), json["faces"].as_u64()), (Some(1218), Some(2432)));
+    assert_eq!(json["dimensions"], serde_json::json!([40.0, 32.0, 16.0]));
+    assert!((json["area"].as_f64().unwrap() - 4864.0).abs() < 1e-9, "{json}");
+    assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
+    assert_eq!(json["closed"], true);
+    assert!(json.get("repair").is_none());
+
+    // The thesis's form, on the holed room: open, no volume.
+    let holed = dir.join("holed.obj");
+    ok(&["demo", "--shape", "holed-room", "-o", s(&holed)]);
+    let report = dir.join("d.txt");
+    let log = ok(&["geometryinfo", "--output", s(&report), s(&holed)]);
+    assert!(log.contains(&format!("{} holds the report of {}", s(&report), s(&holed))), "{log}");
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("Volume        N/A\n") && text.contains("Border edges        4\n"), "{text}");
+    // Repaired as a closed surface: the hole is filled, the room's volume is back.
+    let out = run(&["geometryinfo", "--repair", "--closed", "--json", s(&holed)]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("filled 1 holes with 2 triangles"), "{log}");
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["repair"]["holes"]["filled"], 1, "{json}");
+    assert_eq!(json["repair"]["holes"]["triangles"], 2, "{json}");
+    assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
+    let out = run(&["geometryinfo", "--repair", "--closed", s(&holed)]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("\nRepair\n") && text.contains("  1 found (0 outer rims left as they are)"),
+        "{text}"
+    );
+
+    // Points: reconstructed as points2tss would, and said so.
+    let xyz = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "24", "-o", s(&xyz)]);
+    let out = run(&["geometryinfo", s(&xyz)]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains(&format!("{} has no faces: reconstructing it as points2tss would", s(&xyz))),
+        "{log}"
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Reconstructed  terrain\n") && text.contains("Points         576\n"), "{text}");
+    assert!(text.contains("Volume         N/A\n"), "{text}");
 }

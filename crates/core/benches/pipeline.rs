@@ -53,7 +53,7 @@ fn stages(c: &mut Criterion) {
     let surveys = std::slice::from_ref(&survey);
     let cloud = cloud::combine(surveys, &CombineOptions::default());
     let (raw, _) = reconstruct::terrain(&cloud.points, &TerrainOptions::default()).expect("it triangulates");
-    let (surface, _) = mesh::repair(raw.clone());
+    let (surface, _, _) = mesh::repair(raw.clone(), &mesh::RepairOptions::default());
     // The scan's mesh folds over itself on a few steep faces (offset overlap): deform them.
     let mut solid_opts = SolidOptions::default();
     solid_opts.overlap.handler = Some(OverlapHandler::Deform);
@@ -74,7 +74,13 @@ fn stages(c: &mut Criterion) {
     g.bench_function("reconstruct", |b| {
         b.iter(|| reconstruct::terrain(black_box(&cloud.points), &TerrainOptions::default()))
     });
-    g.bench_function("repair", |b| b.iter_batched(|| raw.clone(), mesh::repair, BatchSize::LargeInput));
+    g.bench_function("repair", |b| {
+        b.iter_batched(
+            || raw.clone(),
+            |m| mesh::repair(m, &mesh::RepairOptions::default()),
+            BatchSize::LargeInput,
+        )
+    });
     g.bench_function("solid", |b| {
         b.iter(|| solid::build_level(black_box(&surface), cloud.origin, &solid_opts))
     });
@@ -107,6 +113,18 @@ fn stages(c: &mut Criterion) {
     g.bench_function("write_quake3", |b| {
         b.iter(|| quake3::write_map(black_box(&built.level), &MapOptions::default()))
     });
+    // The two writers side by side, in CPU time (the machine may be shared): the
+    // Torque package's goal is within 1.5x of the .map (docs/benchmarks.md).
+    let (map_cpu, torque_cpu) = common::cpu_side_by_side(
+        5,
+        || quake3::write_map(&built.level, &MapOptions::default()),
+        || torque::write_package(&built.level, &TorqueOptions::default()),
+    );
+    eprintln!(
+        "pipeline bench: CPU time, median of 5 interleaved runs: write_quake3 {map_cpu:.2} s, \
+         write_torque {torque_cpu:.2} s: Torque / .map = {:.2}x",
+        torque_cpu / map_cpu
+    );
     g.bench_function("write_torque", |b| {
         b.iter(|| torque::write_package(black_box(&built.level), &TorqueOptions::default()))
     });

@@ -3,7 +3,7 @@
 use crate::bsp::LeakOptions;
 use crate::cloud::{self, CombineOptions};
 use crate::geom::{Aabb, DVec3};
-use crate::mesh::{self, Mesh};
+use crate::mesh::{self, Fill, HoleOptions, Mesh, RepairOptions, RepairReport, SimplifyOptions};
 use crate::progress::{Progress, Stage};
 use crate::read::{self, Classes, Format, Part, ReadError, ReadOptions};
 use crate::reconstruct::regions::{self, RegionStats, Regions};
@@ -14,9 +14,11 @@ use crate::register::{self, Kind, RegisterError, Registration};
 use crate::solid::{
     self, Level, Offset, OverlapHandler, OverlapReport, Precalc, SideChoice, SolidError, SolidOptions,
 };
+use crate::spatial;
 use crate::survey::{Survey, Warning};
+use crate::write::profile::{self, Engine};
 use crate::write::torque::{self, TorqueOptions};
-use crate::write::{self, MapOptions, WriteError};
+use crate::write::{self, MapFormat, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
 
 mod leak;
@@ -56,6 +58,21 @@ pub enum MeshSource {
     Keep,
 }
 
+/// Which holes of the surface are filled (thesis 2.5.1, Liepa's method).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoleFilling {
+    /// The holes of a closed surface (one extruded, `side` = extrude, or made by the
+    /// closed reconstruction); an open surface keeps its holes (the leak search
+    /// reports them).
+    #[default]
+    Auto,
+    /// Also the holes of an open surface; its outer rim stays open.
+    All,
+    /// None.
+    Off,
+}
+
 /// Everything [`convert`] can be told. Serialised into the web app's URL.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -92,6 +109,13 @@ pub struct ConvertOptions {
     pub torque_compression: torque::Compression,
     /// Textures.
     pub map: MapOptions,
+    /// The Quake III compiler the `.map` is for: `q3map` (id's, 32,768 brushes),
+    /// `q3map2-gtk` (GtkRadiant 1.5's, 65,536 brushes) or `q3map2` (2.5.17n, no fixed
+    /// limit); a level past its limits is refused with the figure.
+    pub engine: Engine,
+    /// How the `.map`'s sides are written: `quake3` or `valve220` (TrenchBroom,
+    /// ericw-tools).
+    pub format: MapFormat,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
     /// `None` (written `none`) refuses to build a level with any (thesis 4.4).
     #[serde(with = "crate::solid::overlap::serde_choice")]
@@ -110,6 +134,15 @@ pub struct ConvertOptions {
     /// Memory the conversion may use, in bytes (the page: what is left of the wasm 4 GiB);
     /// inputs estimated to need more are refused before they are read in full.
     pub memory_limit: Option<u64>,
+    /// Which holes of the surface are filled: `auto` (a closed surface's), `all` (an open
+    /// surface's too, never its outer rim) or `off`.
+    pub holes: HoleFilling,
+    /// Where holes are filled, first remove the triangles that break the umbrella test
+    /// (types 2 and 3: fins, pinched sheets), so their holes are filled too.
+    pub umbrella: bool,
+    /// Even out resolution (thesis 2.6.2): split faces more than a standard deviation
+    /// above the mean area into four, round after round.
+    pub interpolate: bool,
 }
 
 impl ConvertOptions {
@@ -136,6 +169,8 @@ impl Default for ConvertOptions {
             torque_profile: torque::TorqueProfile::Float,
             torque_compression: torque::Compression::Stored,
             map: MapOptions::default(),
+            engine: Engine::default(),
+            format: MapFormat::default(),
             overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
@@ -143,8 +178,48 @@ impl Default for ConvertOptions {
             read: ReadOptions::default(),
             merge_distance: CombineOptions::DEFAULT_MERGE_DISTANCE,
             memory_limit: None,
+            holes: HoleFilling::Auto,
+            umbrella: true,
+            interpolate: false,
         }
     }
+}
+
+impl ConvertOptions {
+    /// The mesh repair these options ask for, for a surface that is closed (to be
+    /// extruded, or made closed) or open.
+    pub fn repair_options(&self, closed: bool) -> RepairOptions {
+        self.repair_options_for(if closed { Shape::Closed } else { Shape::Open })
+    }
+
+    /// The repair steps for a surface of this `shape`: `auto` fills every hole of a
+    /// closed reconstruction, and the holes (never the outer rim: `mesh::is_rim`) of a
+    /// surface of its own faces that is extruded.
+    pub fn repair_options_for(&self, shape: Shape) -> RepairOptions {
+        let fill = match (self.holes, shape) {
+            (HoleFilling::Off, _) | (HoleFilling::Auto, Shape::Open) => Fill::Off,
+            (_, Shape::Closed) => Fill::Every,
+            (HoleFilling::All | HoleFilling::Auto, Shape::Extruded) | (HoleFilling::All, Shape::Open) => {
+                Fill::Openings
+            }
+        };
+        RepairOptions {
+            holes: HoleOptions { fill, ..HoleOptions::default() },
+            umbrella: self.umbrella,
+            interpolate: self.interpolate,
+        }
+    }
+}
+
+/// What kind of surface is repaired, for [`ConvertOptions::repair_options_for`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A closed reconstruction (or a surface measured as closed): every loop is a hole.
+    Closed,
+    /// A surface of its own faces, extruded: its holes are holes, its outer rim stays.
+    Extruded,
+    /// An open surface, intruded (pits, terrain).
+    Open,
 }
 
 /// Figures of a run, shown by the CLI and the web app.
@@ -158,14 +233,20 @@ pub struct Stats {
     pub duplicates_removed: usize,
     /// Points in the combined cloud.
     pub points: usize,
-    /// Triangles of the thin-surface solid.
+    /// Triangles of the thin-surface solid (after the simplification, when it ran).
     pub faces: usize,
+    /// What the simplification to [`ConvertOptions::tolerance`] did (`None`: the
+    /// tolerance was `none`, or the surface had no length to take 2% of).
+    pub simplified: Option<SimplifyStats>,
     /// k-d regions the surface was meshed in (0: in one piece).
     pub regions: usize,
     /// Brushes written (prisms + hull).
     pub brushes: usize,
-    /// Prism brushes.
+    /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// What merging coplanar triangles into polygon brushes did (`tolerance`; `None`:
+    /// no tolerance), lengths in file units.
+    pub merge: Option<solid::MergeReport>,
     /// Prisms whose containing plane was dropped (border planes converge first).
     pub converged: usize,
     /// Extent of the surface in file units.
@@ -204,6 +285,25 @@ pub struct Stats {
     pub leak_cells: Option<[usize; 2]>,
     /// Each input as read (a Surpac DTM with its string file counts once).
     pub inputs: Vec<InputStats>,
+    /// What mesh repair found and changed.
+    pub repair: RepairReport,
+}
+
+/// What the surface's simplification did ([`mesh::simplify`]; file units).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct SimplifyStats {
+    /// Triangles before.
+    pub triangles_before: usize,
+    /// Triangles after.
+    pub triangles_after: usize,
+    /// The tolerance used.
+    pub tolerance: f64,
+    /// The largest deviation measured afterwards, both ways ([`spatial::deviation`]:
+    /// the survey surface's vertices and centroids to the simplified surface, its
+    /// vertices, edge midpoints and centroids back to the survey surface).
+    pub deviation: f64,
+    /// Border vertices moved along a straight enough border.
+    pub border_collapses: usize,
 }
 
 /// What one input gave.
@@ -289,6 +389,8 @@ pub struct Surfaced {
     pub closed: Option<ClosedReport>,
     /// Figures of the k-d regions the terrain was meshed in (all zero: one piece).
     pub regions: RegionStats,
+    /// What repair found and changed.
+    pub repair: RepairReport,
 }
 
 /// What [`convert`] makes.
@@ -298,8 +400,9 @@ pub struct Products {
     pub map: Vec<u8>,
     /// The Torque package (.mis + .map pieces) as a .zip, when asked for.
     pub torque_zip: Option<Vec<u8>>,
-    /// The oriented surface, in file units relative to `stats.origin`; as altered by
-    /// the overlap handler when it changed the surface (`stats.overlap`).
+    /// The oriented surface, in file units relative to `stats.origin`: simplified to
+    /// the tolerance (`stats.simplified`) and as altered by the overlap handler when it
+    /// changed the surface (`stats.overlap`). The surface the brushes were made of.
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
@@ -383,6 +486,10 @@ impl ConvertError {
             ConvertError::Solid(SolidError::TooThin { .. }) => ("offset", Change::Raise),
             ConvertError::Solid(SolidError::TooLarge { fit, .. }) => ("scale", Change::AtMost(*fit)),
             ConvertError::Solid(SolidError::BadScale(_)) => ("scale", Change::Positive),
+            ConvertError::Solid(SolidError::Unplayable { fit, .. }) => ("scale", Change::AtMost(*fit)),
+            ConvertError::Write(WriteError::OverLimit { larger, .. }) => {
+                ("engine", Change::Use(larger.name()))
+            }
             ConvertError::Reconstruct(reconstruct::ReconstructError::NoFaces) => {
                 ("mesh", Change::Use("delaunay"))
             }
@@ -582,7 +689,8 @@ pub fn read_inputs(
     Ok((surveys, stats))
 }
 
-/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair. Points
+/// Surveys -> oriented thin-surface solid: combine, mesh (or keep faces), repair (clean,
+/// orient; fill holes, umbrella test and interpolation as the options say). Points
 /// are meshed by [`ConvertOptions::method`]: terrain (2.5D Delaunay), closed (3D
 /// Delaunay and the crust), or auto, which decides from the points ([`MethodChoice`]
 /// says what it chose and why). Inputs that do not overlap in plan view, and inputs
@@ -646,13 +754,57 @@ pub fn surface(
     check(progress)?;
 
     progress.report(Stage::Repair, 0.0);
-    let (oriented, w) = mesh::repair(raw);
+    let shape = match (opts.side, closed.is_some()) {
+        (SideChoice::Intrude, _) => Shape::Open,
+        (_, true) => Shape::Closed,
+        (SideChoice::Extrude, false) => Shape::Extruded,
+        (SideChoice::Auto, false) => Shape::Open,
+    };
+    let (oriented, repair, w) = mesh::repair(raw, &opts.repair_options_for(shape));
     warnings.extend(w);
     if !keep && closed.is_none() {
         warnings.extend(cloud::left_out(surveys, &cloud, &oriented.triangles));
     }
     progress.report(Stage::Repair, 1.0);
-    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats })
+    Ok(Surfaced { cloud, mesh: oriented, method, closed, regions: region_stats, repair })
+}
+
+/// Simplify the oriented surface to `tolerance` ([`mesh::simplify`]; `auto` and `@x`
+/// from its median edge) and measure the largest deviation afterwards, both ways.
+/// Returns the surface unchanged and `None` when the tolerance resolves to none.
+pub fn simplify_surface(
+    surface: Mesh,
+    tolerance: Tolerance,
+    progress: &mut dyn Progress,
+) -> (Mesh, Option<SimplifyStats>) {
+    progress.report(Stage::Simplify, 0.0);
+    let Some(tol) = tolerance.resolve(surface.median_edge_length()) else {
+        progress.report(Stage::Simplify, 1.0);
+        return (surface, None);
+    };
+    let (simple, report) = mesh::simplify(&surface, &SimplifyOptions::new(tol));
+    let measured = spatial::deviation(&surface, &simple);
+    progress.report(Stage::Simplify, 1.0);
+    let stats = SimplifyStats {
+        triangles_before: report.triangles_before,
+        triangles_after: report.triangles_after,
+        tolerance: tol,
+        deviation: measured.max(),
+        border_collapses: report.border_collapses,
+    };
+    (simple, Some(stats))
+}
+
+/// `tolerance` resolved on the survey surface (median edge `median_edge`) and shared by
+/// the two reductions, half each: (simplification's, merging's).
+pub fn split_tolerance(tolerance: Tolerance, median_edge: f64) -> (Tolerance, Tolerance) {
+    match tolerance.resolve(median_edge) {
+        Some(t) => {
+            let half = Tolerance::Length(reconstruct::Length::Absolute(t / 2.0));
+            (half, half)
+        }
+        None => (Tolerance::None, Tolerance::None),
+    }
 }
 
 /// The whole path.
@@ -666,7 +818,9 @@ pub fn surface(
 /// let demo = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 24, ..Default::default() });
 /// let input = Input::new("demo.xyz", demo);
 /// let out = convert(&[input], &ConvertOptions::default(), &mut quarry_core::NoProgress).unwrap();
-/// assert!(out.stats.brushes > out.stats.faces);
+/// // The benched pit's flat benches need fewer brushes than triangles (`tolerance`).
+/// let simplified = out.stats.simplified.as_ref().unwrap();
+/// assert!(out.stats.prisms <= simplified.triangles_after && simplified.triangles_after < out.stats.faces);
 /// ```
 pub fn convert(
     inputs: &[Input],
@@ -677,22 +831,44 @@ pub fn convert(
     let mut warnings: Vec<Warning> = surveys.iter().flat_map(|s| s.warnings.iter().cloned()).collect();
     let points_read = surveys.iter().map(|s| s.vertices.len()).sum();
     let faces_read = surveys.iter().map(|s| s.counts.faces).sum();
-    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats } =
+    let Surfaced { cloud, mesh: surface, method, closed, regions: region_stats, repair } =
         surface(&surveys, opts, progress, &mut warnings)?;
     for (st, unused) in input_stats.iter_mut().zip(cloud::unused(&cloud, &surface.triangles, surveys.len())) {
         st.unused = unused;
     }
     check(progress)?;
 
+    // A relative offset is the survey surface's mean edge, before simplification
+    // lengthens the edges: the brush depth does not depend on the tolerance.
+    let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
+    // The two reductions share the tolerance, half each, so the visible surface stays
+    // within the whole of it: simplification keeps every survey point within half of
+    // it of the simplified triangles, and merging keeps their corners within the other
+    // half of their polygon's plane (a triangle lies within what its corners do).
+    let (simplify_tolerance, merge_tolerance) = split_tolerance(opts.tolerance, surface.median_edge_length());
+    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, progress);
+    check(progress)?;
+
     progress.report(Stage::Solid, 0.0);
-    let mut solid_opts =
-        SolidOptions { offset: opts.offset, side: opts.side, scale: opts.scale, ..SolidOptions::default() };
+    let mut solid_opts = SolidOptions {
+        offset,
+        side: opts.side,
+        scale: opts.scale,
+        tolerance: merge_tolerance,
+        ..SolidOptions::default()
+    };
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
-    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts)?;
+    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts).map_err(|e| match e {
+        // Named as the user wrote it.
+        SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
+        e => e,
+    })?;
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
+    let (_, w) = profile::check(&built.level, opts.engine)?;
+    warnings.extend(w);
     progress.report(Stage::Solid, 1.0);
     check(progress)?;
 
@@ -704,7 +880,7 @@ pub fn convert(
     check(progress)?;
 
     progress.report(Stage::Write, 0.0);
-    let map = write::quake3::write_map(&built.level, &opts.map);
+    let map = write::quake3::write_map_as(&built.level, &opts.map, opts.format);
     progress.report(Stage::Write, 1.0);
     let (torque_zip, torque_pieces, torque_brushes, torque_skipped) = if opts.torque {
         progress.report(Stage::Torque, 0.0);
@@ -740,10 +916,14 @@ pub fn convert(
         faces_read,
         duplicates_removed: cloud.duplicates_removed,
         points: cloud.points.len(),
-        faces: surface.triangles.len(),
+        // The survey surface's faces (the thesis's TSS); `simplified` says how many
+        // the brushes were made of.
+        faces: simplified.as_ref().map_or(surface.triangles.len(), |s| s.triangles_before),
+        simplified,
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        merge: built.merge,
         converged: built.converged,
         dimensions: bounds.size().to_array(),
         area: surface.area(),
@@ -762,6 +942,7 @@ pub fn convert(
         openings: built.limits.openings.len(),
         leak_cells,
         inputs: input_stats,
+        repair,
     };
     Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
 }
@@ -847,6 +1028,26 @@ mod tests {
         // The option is part of the URL vocabulary.
         let back: ConvertOptions = toml_round_trip(&split);
         assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// Issue 6: a benched pit (flat benches and faces) needs at least 3x fewer
+    /// triangles at the default tolerance, and the surface stays within it.
+    #[test]
+    fn the_benched_pit_simplifies_three_times_within_the_tolerance() {
+        let input = Input::new("pit.xyz", demo::pit(&PitOptions { grid: 60, ..Default::default() }));
+        let auto = ConvertOptions { torque: false, ..Default::default() };
+        let none = ConvertOptions { tolerance: Tolerance::None, ..auto.clone() };
+        let a = convert(std::slice::from_ref(&input), &auto, &mut NoProgress).unwrap();
+        let n = convert(std::slice::from_ref(&input), &none, &mut NoProgress).unwrap();
+        let x = a.stats.simplified.unwrap();
+        assert_eq!(n.stats.simplified, None);
+        // `faces` is the survey surface's either way; the brushes are made of the simplified.
+        assert_eq!((x.triangles_before, a.stats.faces), (n.stats.faces, n.stats.faces));
+        assert!(3 * x.triangles_after <= x.triangles_before, "{x:?}");
+        assert!(x.deviation <= x.tolerance, "{x:?}");
+        // The same brush depth either way: the offset is the survey surface's.
+        assert_eq!(a.stats.offset, n.stats.offset);
+        assert!(a.stats.brushes * 3 <= n.stats.brushes, "{} of {}", a.stats.brushes, n.stats.brushes);
     }
 
     /// Through TOML (the case files' format) and back.

@@ -142,6 +142,27 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("auto", "auto (closed surfaces)"), ("all", "all (not an open rim)")],
+        ..words(
+            "holes",
+            "Fill holes",
+            "Surface",
+            "Fill holes by Liepa's method: auto those of a closed surface (extruded, or meshed closed), all an open surface's too (never its outer rim), off none (the leak search reports them)",
+        )
+    },
+    words(
+        "umbrella",
+        "Umbrella test",
+        "Surface",
+        "Where holes are filled, first remove the triangles that break the umbrella test (fins, pinched sheets) so their holes are filled too",
+    ),
+    words(
+        "interpolate",
+        "Interpolate",
+        "Surface",
+        "Even out resolution: split faces more than one standard deviation above the mean area into four, round after round",
+    ),
+    Words {
         hint: "auto, none, metres or @factor",
         ..words(
             "tolerance",
@@ -176,7 +197,7 @@ pub const WORDS: &[Words] = &[
             "scale",
             "Scale",
             "Level",
-            "Map units per metre; auto: 32 (a player 1.75 m tall), or less so the level fits the engine's world",
+            "Map units per metre; auto: 32 (a player 1.75 m tall), more for a small model (its longest side at least 8 player heights), less so the level fits the engine's world; auto refuses a level where a player would be over 28 m tall",
         )
     },
     Words {
@@ -208,6 +229,28 @@ pub const WORDS: &[Words] = &[
         "Downloads",
         "Also make the Torque package: .map pieces for map2dif and a .mis mission, in a .zip",
     ),
+    Words {
+        choices: &[
+            ("q3map", "q3map (Quake III, 32,768 brushes)"),
+            ("q3map2-gtk", "q3map2 of GtkRadiant 1.5 (65,536 brushes)"),
+            ("q3map2", "q3map2 2.5.17n (no fixed limit)"),
+        ],
+        ..words(
+            "engine",
+            "Compiler",
+            "Downloads",
+            "The Quake III map compiler the level is for: a level past its limits (brushes, planes, brush sides) is refused with the figure",
+        )
+    },
+    Words {
+        choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
+        ..words(
+            "format",
+            "Map format",
+            "Downloads",
+            "How the .map's brush sides are written: Quake III (q3map2, NetRadiant) or Valve 220 with texture axes (TrenchBroom, ericw-tools)",
+        )
+    },
     Words {
         hint: "file units",
         ..words(

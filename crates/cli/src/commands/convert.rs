@@ -2,8 +2,9 @@
 //! each stage took.
 
 use super::{
-    MeshArgs, MeshChoice, ReadArgs, SolidArgs, TorqueArgs, contents, failed, load, registration_line,
-    report_altered, report_leak, report_level, report_method, report_overlap, report_times,
+    MeshArgs, MeshChoice, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, contents, failed, load,
+    registration_line, report_altered, report_leak, report_level, report_method, report_overlap,
+    report_repair, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -11,6 +12,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use quarry_core::Stage;
 use quarry_core::pipeline::{self, ConvertOptions};
+use quarry_core::write::profile::Engine as QuakeEngine;
 use std::path::{Path, PathBuf};
 
 /// Survey files to a level in one go (dxf2points + points2tss + tss2map).
@@ -22,11 +24,19 @@ pub struct Convert {
     #[command(flatten)]
     pub mesh_args: MeshArgs,
     #[command(flatten)]
+    pub repair: RepairArgs,
+    #[command(flatten)]
     pub solid: SolidArgs,
     #[command(flatten)]
     pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
+    /// The Quake III compiler the map is for: q3map (id's: 32,768 brushes), q3map2-gtk
+    /// (GtkRadiant 1.5's: 65,536) or q3map2 (2.5.17n: no fixed limit); a level past its
+    /// limits is refused with the figure.
+    #[arg(long, value_name = "q3map|q3map2-gtk|q3map2", default_value_t = QuakeEngine::default(),
+          value_parser = parse_engine)]
+    pub engine: QuakeEngine,
     /// Level name (file names inside the Torque package; default: the first input's name).
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
@@ -74,7 +84,9 @@ impl Convert {
             None => stem(&inputs[0].name).unwrap_or_else(|| "quarry".into()),
         };
         self.mesh_args.apply(&mut opts);
+        self.repair.apply(&mut opts);
         self.solid.apply(&mut opts);
+        opts.engine = self.engine;
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);
@@ -91,6 +103,7 @@ impl Convert {
         }
         status.line(format_args!("Read {} points and {} faces", s.points_read, s.faces_read));
         report_method(status, s.method.as_ref(), s.closed.as_ref());
+        report_repair(status, &s.repair);
         status.warnings(&products.warnings);
         if s.duplicates_removed > 0 {
             status.line(format_args!("Removed {} repeated points", s.duplicates_removed));
@@ -120,6 +133,10 @@ impl Convert {
         status.verbose(3, format_args!("{s:?}"));
         Ok(())
     }
+}
+
+fn parse_engine(s: &str) -> Result<QuakeEngine, String> {
+    s.parse()
 }
 
 /// The file stem of an input name (`pit` for `data/pit.dxf`), unless it is stdin.

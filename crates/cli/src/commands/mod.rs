@@ -2,6 +2,7 @@
 
 pub mod convert;
 pub mod demo;
+pub mod geometryinfo;
 pub mod points;
 pub mod points2tss;
 pub mod regions;
@@ -14,9 +15,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::bsp::LeakOptions;
 use quarry_core::cloud::CombineOptions;
+use quarry_core::mesh::RepairReport;
 use quarry_core::pipeline::{
-    self, Change, ClosedStats, ConvertError, ConvertOptions, Fix, Input, InputStats, MeshSource, Products,
-    Stats,
+    self, Change, ClosedStats, ConvertError, ConvertOptions, Fix, HoleFilling, Input, InputStats, MeshSource,
+    Products, Stats,
 };
 use quarry_core::read::{self, Classes, Columns, Format, ReadOptions};
 use quarry_core::reconstruct::regions::Regions;
@@ -25,6 +27,8 @@ use quarry_core::reconstruct::{
 };
 use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
+use quarry_core::write::MapFormat;
+use quarry_core::write::profile::Engine as QuakeEngine;
 use quarry_core::write::torque::{Compression, TorqueProfile};
 use quarry_core::{DVec3, Stage, Survey};
 use std::path::Path;
@@ -56,15 +60,110 @@ impl MeshArgs {
     }
 }
 
+/// Which holes repair fills (`--holes`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum HolesChoice {
+    /// The holes of a closed surface (extruded, or made by the closed reconstruction).
+    #[default]
+    Auto,
+    /// Also the holes of an open surface (never its outer rim).
+    All,
+    /// None: the leak search reports them.
+    Off,
+}
+
+/// Mesh repair after the surface is made (thesis 2.5, 2.6.2).
+#[derive(Args, Clone, Debug, Default)]
+pub struct RepairArgs {
+    /// Fill holes (Liepa's method): `auto` fills those of closed surfaces (`--extrude`,
+    /// or `--method closed`), `all` those of open ones too (never the outer rim), `off`.
+    #[arg(long, value_enum, value_name = "auto|all|off", default_value_t = HolesChoice::Auto)]
+    pub holes: HolesChoice,
+    /// Where holes are filled, keep the triangles that fail the umbrella test (types 2
+    /// and 3: fins, pinched sheets) instead of removing them and filling their holes.
+    #[arg(long)]
+    pub no_umbrella: bool,
+    /// Even out resolution (thesis 2.6.2): split faces more than one standard deviation
+    /// above the mean area into four by their contact triangle, round after round.
+    #[arg(long)]
+    pub interpolate: bool,
+}
+
+impl RepairArgs {
+    /// Into the pipeline's options.
+    pub fn apply(&self, opts: &mut ConvertOptions) {
+        opts.holes = match self.holes {
+            HolesChoice::Auto => HoleFilling::Auto,
+            HolesChoice::All => HoleFilling::All,
+            HolesChoice::Off => HoleFilling::Off,
+        };
+        opts.umbrella = !self.no_umbrella;
+        opts.interpolate = self.interpolate;
+    }
+}
+
+/// What repair changed, a line a step at `-v` (always when it filled, removed or added).
+pub fn report_repair(status: &Status, report: &RepairReport) {
+    let level = if report.umbrella.removed + report.holes.triangles > 0 || report.interpolate.is_some() {
+        0
+    } else {
+        1
+    };
+    for line in report.lines() {
+        status.verbose(level, line);
+    }
+}
+
 /// Target engine of `tss2map`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
-    /// A Quake III `.map` (q3map2, NetRadiant).
+    /// A Quake III `.map` for the current q3map2 (the same as `q3map2`).
     #[value(name = "quake3")]
     Quake3,
+    /// A Quake III `.map` for id's q3map (32,768 brushes, 131,072 planes at most).
+    #[value(name = "q3map")]
+    Q3map,
+    /// A Quake III `.map` for GtkRadiant 1.5's q3map2 (65,536 brushes, 1,048,576 planes).
+    #[value(name = "q3map2-gtk")]
+    Q3map2Gtk,
+    /// A Quake III `.map` for q3map2 2.5.17n (netradiant-custom): no fixed limit.
+    #[value(name = "q3map2")]
+    Q3map2,
     /// A Torque package: `.mis` and `.map` pieces for map2dif, in a `.zip`.
     #[value(name = "torque")]
     Torque,
+}
+
+impl Engine {
+    /// The Quake III compiler profile (Torque: the default one, for the map beside it).
+    pub fn profile(self) -> QuakeEngine {
+        match self {
+            Engine::Q3map => QuakeEngine::Q3map,
+            Engine::Q3map2Gtk => QuakeEngine::Q3map2Gtk,
+            Engine::Quake3 | Engine::Q3map2 | Engine::Torque => QuakeEngine::Q3map2,
+        }
+    }
+}
+
+/// How the `.map`'s brush sides are written (`--format`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FormatChoice {
+    /// Quake III (q3map2, NetRadiant, GtkRadiant).
+    #[default]
+    #[value(name = "quake3")]
+    Quake3,
+    /// Valve 220 (TrenchBroom, ericw-tools): texture axes on every side.
+    #[value(name = "valve220")]
+    Valve220,
+}
+
+impl From<FormatChoice> for MapFormat {
+    fn from(f: FormatChoice) -> MapFormat {
+        match f {
+            FormatChoice::Quake3 => MapFormat::Quake3,
+            FormatChoice::Valve220 => MapFormat::Valve220,
+        }
+    }
 }
 
 /// Which map2dif the Torque pieces are written for.
@@ -138,9 +237,15 @@ pub struct SolidArgs {
     /// Put the brushes outside the surface (closed underground workings).
     #[arg(long)]
     pub extrude: bool,
-    /// Map units per file unit (default: 32, or less so the level fits the world).
+    /// Map units per file unit. Default: 32 (a player 1.75 file units tall), more for a
+    /// small model (its longest side spans at least 8 player heights, 448 map units),
+    /// less so the level fits the world; refused when fitting makes a player taller
+    /// than 28 file units (give the scale to write it anyway).
     #[arg(long, value_name = "S")]
     pub scale: Option<f64>,
+    /// How the `.map`'s sides are written: quake3, or valve220 (TrenchBroom, ericw-tools).
+    #[arg(long, value_enum, value_name = "F", default_value_t = FormatChoice::Quake3)]
+    pub format: FormatChoice,
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
@@ -190,6 +295,7 @@ impl SolidArgs {
             SideChoice::Auto
         };
         opts.scale = self.scale;
+        opts.format = self.format.into();
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
         }
@@ -635,17 +741,33 @@ pub fn report_altered(status: &Status, stats: &Stats, out: &str) {
 /// The figures of a built level: offset, units, brushes, and how many of the `faces`
 /// given made no prism (degenerate, repeated, or collapsed edges).
 pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize) {
+    if let Some(x) = &stats.simplified {
+        status.line(format_args!(
+            "Simplified {} faces to {} within {:.4} units (half of --tolerance; largest deviation measured {:.4})",
+            x.triangles_before, x.triangles_after, x.tolerance, x.deviation
+        ));
+    }
     status.line(format_args!("Offset is {:.4}", stats.offset));
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
     status.line(format_args!(
-        "{} prisms ({} converged), {} hull brushes",
+        "{} {} ({} converged), {} hull brushes",
         stats.prisms,
+        if stats.merge.is_some_and(|m| m.polygons > 0) { "surface brushes" } else { "prisms" },
         stats.converged,
         stats.brushes - stats.prisms
     ));
-    if stats.prisms < faces {
-        status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms));
+    match &stats.merge {
+        Some(m) => {
+            status.line(format_args!("{m}"));
+            if m.before < faces {
+                status.line(format_args!("{} of {faces} faces made no prism", faces - m.before));
+            }
+        }
+        None if stats.prisms < faces => {
+            status.line(format_args!("{} of {faces} faces made no prism", faces - stats.prisms))
+        }
+        None => {}
     }
 }
 

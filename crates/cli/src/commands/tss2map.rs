@@ -1,8 +1,8 @@
 //! `tss2map` (thesis 4.4): a surface -> brushes -> a Quake III `.map` or a Torque package.
 
 use super::{
-    Engine, ReadArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered, report_leak,
-    report_level, report_overlap, report_times,
+    Engine, ReadArgs, RepairArgs, SolidArgs, TorqueArgs, failed, level_name, load, report_altered,
+    report_leak, report_level, report_overlap, report_repair, report_times,
 };
 use crate::files::Output;
 use crate::status::Status;
@@ -16,12 +16,16 @@ use std::path::PathBuf;
 #[derive(Args, Debug, Clone)]
 pub struct Tss2Map {
     #[command(flatten)]
+    pub repair: RepairArgs,
+    #[command(flatten)]
     pub solid: SolidArgs,
     #[command(flatten)]
     pub torque_args: TorqueArgs,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Game engine to write for.
+    /// Game engine to write for: a Quake III `.map` for a compiler (quake3 is q3map2;
+    /// q3map and q3map2-gtk refuse a level past their limits with the figure) or a
+    /// Torque package.
     #[arg(long, value_enum, default_value_t = Engine::Quake3)]
     pub engine: Engine,
     /// The `.map` (quake3) or `.zip` (torque) to write (default: stdout).
@@ -52,7 +56,9 @@ impl Tss2Map {
         opts.mesh = MeshSource::Keep;
         opts.torque = torque;
         opts.name = level_name(out.stem(), &name);
+        self.repair.apply(&mut opts);
         self.solid.apply(&mut opts);
+        opts.engine = self.engine.profile();
         self.torque_args.apply(&mut opts);
         self.solid.announce(status);
         self.read.apply(&mut opts);
@@ -62,9 +68,15 @@ impl Tss2Map {
         let products = run.map_err(|e| failed(e, status.tool(), &name, &inputs))?;
         let stats = &products.stats;
         status.line(format_args!("{name} contains {} faces", stats.faces_read));
+        report_repair(status, &stats.repair);
         status.warnings(&products.warnings);
-        // Merging across a channel changes the faces: count those then extruded.
-        let faces = if stats.overlap.altered_surface() { stats.faces } else { stats.faces_read };
+        // Simplifying, or merging across a channel, changes the faces: count those then
+        // extruded.
+        let faces = if stats.overlap.altered_surface() || stats.simplified.is_some() {
+            stats.faces
+        } else {
+            stats.faces_read
+        };
         report_level(status, stats, &products.level, faces);
         report_overlap(status, stats, self.solid.overlap.0);
         match (torque, &products.torque_zip) {

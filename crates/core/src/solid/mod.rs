@@ -4,10 +4,13 @@
 //! entities are placed where a player can stand.
 
 mod border;
+mod compile;
 mod extrude;
 mod hull;
 mod level;
+mod merge;
 pub mod overlap;
+mod polygon;
 mod sanity;
 mod units;
 
@@ -15,13 +18,14 @@ pub use border::{Limits, Opening};
 pub use extrude::{Extrusion, extrude};
 pub use hull::{HULL_THICKNESS, Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
+pub use merge::MergeReport;
 pub use overlap::{OverlapHandler, OverlapOptions, OverlapReport, Precalc};
 pub use sanity::{BrushProblem, brush_vertices, check_brush, sanity_check};
 pub use units::choose_units;
 
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
-use crate::reconstruct::Length;
+use crate::reconstruct::{Length, Tolerance};
 use crate::survey::Warning;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +67,9 @@ pub struct SolidOptions {
     pub min_thickness: f64,
     /// Offset-overlap detection and handling (thesis 3.3.4).
     pub overlap: OverlapOptions,
+    /// Coplanar triangles within this distance of one plane become one brush
+    /// (file units; `auto` from the median edge of the surface given).
+    pub tolerance: Tolerance,
 }
 
 impl SolidOptions {
@@ -85,6 +92,7 @@ impl Default for SolidOptions {
             min_edge: Self::DEFAULT_MIN_EDGE,
             min_thickness: Self::DEFAULT_MIN_THICKNESS,
             overlap: OverlapOptions::default(),
+            tolerance: Tolerance::Auto,
         }
     }
 }
@@ -121,6 +129,37 @@ pub enum SolidError {
         /// Largest scale that fits.
         fit: f64,
     },
+    /// Fitting the level into the world makes it unplayable (the setting `scale`: give
+    /// it explicitly, at most `fit`; or crop the survey, or split it into pieces).
+    #[error(
+        "the surface is {} file units across: fitting it into the +-65,536 world takes {} map units per file unit, \
+         where a player (56 map units) would be {} file units tall; nothing was written: crop the survey to at most \
+         {} file units across (what fits at 32 map units a file unit), split it into pieces, or give the scale \
+         explicitly ({} or less) to write it anyway",
+        Sig3(*.span), Sig3(*.fit), Sig3(*.player), Sig3(*.crop), Sig3(*.fit)
+    )]
+    Unplayable {
+        /// The surface's longest side, file units.
+        span: f64,
+        /// The largest scale that fits.
+        fit: f64,
+        /// A player's height at that scale, file units.
+        player: f64,
+        /// The longest side that fits at the default scale, file units.
+        crop: f64,
+    },
+    /// Brushes fail the sanity check: q3map2 would break or drop them.
+    #[error("{}", insane_message(self))]
+    Insane {
+        /// Brushes of the level.
+        brushes: usize,
+        /// Brushes with at least one problem.
+        failing: usize,
+        /// Problems found.
+        problems: usize,
+        /// The first few, each naming its brush and what it comes from.
+        first: Vec<String>,
+    },
     /// The scale given is not a positive number (the setting `scale`).
     #[error("the scale must be a positive number, not {0}")]
     BadScale(f64),
@@ -144,6 +183,15 @@ pub enum SolidError {
         /// Where the first few are (their centroids, survey coordinates).
         at: Vec<[f64; 3]>,
     },
+}
+
+fn insane_message(e: &SolidError) -> String {
+    let SolidError::Insane { brushes, failing, problems, first } = e else { return String::new() };
+    let more = if *failing > first.len() { "; ..." } else { "" };
+    format!(
+        "{failing} of {brushes} brushes fail the sanity check ({problems} problems), so the level was not written: {}{more}",
+        first.join("; ")
+    )
 }
 
 fn overlap_message(e: &SolidError) -> String {
@@ -179,6 +227,31 @@ fn overlap_message(e: &SolidError) -> String {
     }
 }
 
+/// The sanity check's verdict on a level: how many brushes fail and the first five
+/// problems, each with what the brush was made from.
+fn insane(level: &Level, problems: &[BrushProblem]) -> SolidError {
+    let mut failing: Vec<usize> = problems.iter().map(|p| p.brush).collect();
+    failing.dedup();
+    let first = problems
+        .iter()
+        .take(5)
+        .map(|p| {
+            let from = match level.brushes.get(p.brush).map(|b| b.source) {
+                Some(BrushSource::Triangle(t)) => format!(" (the prism of surface triangle {t})"),
+                Some(_) => " (of the hull)".to_string(),
+                None => String::new(),
+            };
+            format!("{p}{from}")
+        })
+        .collect();
+    SolidError::Insane {
+        brushes: level.brushes.len(),
+        failing: failing.len(),
+        problems: problems.len(),
+        first,
+    }
+}
+
 /// A number to three significant digits, never in exponent form (for messages).
 struct Sig3(f64);
 
@@ -200,8 +273,11 @@ impl std::fmt::Display for Sig3 {
 pub struct Built {
     /// The level.
     pub level: Level,
-    /// Prism brushes (one per surviving triangle).
+    /// Brushes of the surface: one prism per surviving triangle, or after the merge
+    /// the polygons and the prisms left.
     pub prisms: usize,
+    /// What merging coplanar triangles did (`None`: no tolerance), lengths in file units.
+    pub merge: Option<MergeReport>,
     /// Prisms whose containing plane was dropped because the border planes converge first.
     pub converged: usize,
     /// Brush depth in file units.
@@ -220,6 +296,25 @@ pub struct Built {
     pub limits: Limits,
     /// Recoverable problems.
     pub warnings: Vec<Warning>,
+}
+
+/// The median length of the surface's edges (inner edges once), in its units.
+pub fn median_edge(mesh: &Mesh) -> f64 {
+    let mut lengths: Vec<f64> = Vec::with_capacity(mesh.triangles.len() * 3 / 2 + 1);
+    for t in &mesh.triangles {
+        for e in 0..3 {
+            // Inner edges go both ways: the one from the lower vertex counts.
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            if a < b {
+                lengths.push(mesh.vertices[a as usize].distance(mesh.vertices[b as usize]));
+            }
+        }
+    }
+    if lengths.is_empty() {
+        return 0.0;
+    }
+    let mid = lengths.len() / 2;
+    *lengths.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Oriented surface (file units, relative to `origin`) -> sealed level in map units.
@@ -242,6 +337,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let depth_file = opts.offset.resolve(surface.mean_edge_length());
     let bounds = surface.bounds();
     let units = choose_units(&bounds, depth_file, intrude, opts.scale, origin)?;
+    warnings.extend(units::playability(&units, opts.scale, bounds.size().max_element()));
     let depth = depth_file * units.scale;
     if depth.partial_cmp(&opts.min_thickness).is_none_or(|o| o == std::cmp::Ordering::Less) {
         return Err(SolidError::TooThin { offset: opts.offset, depth, min: opts.min_thickness });
@@ -300,6 +396,10 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         found: u.found,
         at: u.at.iter().map(|p| (*p / units.scale + survey).to_array()).collect(),
     })?;
+    // Coplanar triangles into polygon brushes, after overlap handling (which works on
+    // per-triangle prisms) and on the prisms it left as they were.
+    let tolerance = opts.tolerance.resolve(median_edge(surface)).map(|t| t * units.scale);
+    let merged = tolerance.map(|tol| merge::merge_resolved(&resolved.work, &resolved.extrusion, tol));
     let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
     warnings.extend(overlap.warnings());
@@ -322,25 +422,26 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             ),
         ));
     }
-    let prisms = ex.brushes.len();
-    let mut brushes = ex.brushes;
+    let (mut brushes, merged) = match merged {
+        Some(m) => (m.brushes, Some(m.report.in_units(1.0 / units.scale))),
+        None => (ex.brushes, None),
+    };
+    let prisms = brushes.len();
     let sealed = seal(&mesh, depth, intrude);
     brushes.extend(sealed.brushes);
     let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
+    worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area()));
     let limits = border::limits(&mesh, &adj, intrude, level_bounds.min.z, depth + HULL_THICKNESS);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
     if !problems.is_empty() {
-        let first: Vec<String> = problems.iter().take(5).map(|p| p.to_string()).collect();
-        warnings.push(Warning::new(
-            "solid",
-            format!("{} brushes fail the sanity check, e.g. {}", problems.len(), first.join("; ")),
-        ));
+        return Err(insane(&level, &problems));
     }
     Ok(Built {
         level,
         prisms,
+        merge: merged,
         converged: ex.converged,
         offset: depth_file,
         intruded: intrude,
@@ -350,4 +451,63 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         limits,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Aabb;
+
+    /// A level with a brush of three sides and one past the world's edge is refused,
+    /// naming how many fail and the first offenders with what they were made from.
+    #[test]
+    fn brushes_that_fail_the_sanity_check_refuse_the_level() {
+        let s = |p: [f64; 9]| Side {
+            points: [
+                DVec3::new(p[0], p[1], p[2]),
+                DVec3::new(p[3], p[4], p[5]),
+                DVec3::new(p[6], p[7], p[8]),
+            ],
+            surface: Surface::Hidden,
+        };
+        let flat = Brush {
+            sides: vec![
+                s([0., 0., 0., 0., 1., 0., 1., 0., 0.]),
+                s([0., 0., 0., 1., 0., 0., 0., 0., 1.]),
+                s([0., 0., 0., 0., 0., 1., 0., 1., 0.]),
+            ],
+            detail: true,
+            source: BrushSource::Triangle(7),
+        };
+        let far = box_brush(
+            DVec3::new(70_000.0, 0.0, 0.0),
+            DVec3::new(70_100.0, 100.0, 100.0),
+            [Surface::Hidden; 6],
+            false,
+        );
+        let fine = box_brush(DVec3::ZERO, DVec3::splat(64.0), [Surface::Hidden; 6], false);
+        let level = Level {
+            brushes: vec![fine, flat, far],
+            worldspawn: Vec::new(),
+            entities: Vec::new(),
+            units: MapUnits { origin: [0.0; 3], scale: 32.0 },
+            bounds: Aabb::EMPTY,
+        };
+        let problems = sanity_check(&level);
+        let e = insane(&level, &problems);
+        let SolidError::Insane { brushes, failing, problems: n, first } = &e else { panic!("{e:?}") };
+        assert_eq!((*brushes, *failing), (3, 2));
+        assert_eq!(*n, problems.len());
+        assert!(*n > 4, "{problems:?}");
+        assert_eq!(first[0], "brush 1: 3 sides (at least 4 needed) (the prism of surface triangle 7)");
+        assert!(
+            first[1].starts_with("brush 2: corner ")
+                && first[1].ends_with("outside the +-65536 world (of the hull)"),
+            "{}",
+            first[1]
+        );
+        let text = e.to_string();
+        assert!(text.starts_with("2 of 3 brushes fail the sanity check ("), "{text}");
+        assert!(text.contains("so the level was not written: brush 1: 3 sides"), "{text}");
+    }
 }
