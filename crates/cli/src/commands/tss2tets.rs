@@ -146,12 +146,13 @@ impl Tss2Tets {
         let (volume, enclosed) = (tets.volume(), tets.surface_volume().abs());
         let q = tets.quality();
         status.line(format_args!(
-            "{} tetrahedra on {} points ({} added on the surface, {} inside; {} circumcentres left out for encroaching the surface)",
+            "{} tetrahedra on {} points ({} added on the surface, {} inside; {} circumcentres left out for encroaching the surface, {} tetrahedra left at the surface's floor)",
             tets.tets.len(),
             tets.points.len(),
             tets.steiner,
             tets.inside,
-            tets.rejected
+            tets.rejected,
+            tets.unrefined
         ));
         status.line(format_args!(
             "Volume {volume:.6}, the surface encloses {enclosed:.6} (relative difference {:.1e})",
@@ -163,7 +164,7 @@ impl Tss2Tets {
         ));
         if tets.abandoned {
             status.warn(
-                "the quality refinement could not keep every surface triangle a face of the tetrahedra (sharp creases or near-flat strips): these are the unrefined conforming tetrahedra",
+                "the quality refinement lost a surface triangle (it should not: please report it): these are the unrefined conforming tetrahedra",
             );
         }
         if tets.bound_reached {

@@ -12,9 +12,12 @@
 //!    refinement (Shewchuk). Inside tetrahedra whose circumradius is over the bound
 //!    times their shortest edge (or, optionally, with a dihedral angle under a bound)
 //!    get their circumcentre inserted, unless it would destroy or encroach a surface
-//!    triangle (lie in its diametral sphere): then that triangle is split instead, so
-//!    the surface stays a union of Delaunay faces (see [`refine`] for why this is
-//!    exact). The points added for quality are bounded ([`TetOptions::max_added`]).
+//!    triangle (lie in its diametral sphere): then that triangle is split instead,
+//!    each split checked before it is made to keep every surface triangle a face,
+//!    so the surface stays a union of Delaunay faces (see [`refine`] for why this is
+//!    exact). Splits stop at a quarter of the input triangle's shortest edge; a
+//!    tetrahedron whose centre then still encroaches is left ([`TetMesh::unrefined`]).
+//!    The points added for quality are bounded ([`TetOptions::max_added`]).
 //! 4. The tetrahedra are labelled by a walk across faces from the hull's outside:
 //!    crossing a surface triangle changes inside to outside and back. A tetrahedron
 //!    reached with both labels means the surface does not close (or crosses itself).
@@ -161,6 +164,8 @@ pub struct TetMesh {
     pub tets: Vec<[u32; 4]>,
     /// The refined surface: the input's triangles split at the added points.
     pub surface: Vec<[u32; 3]>,
+    /// The input triangle each of `surface`'s lies in (index in the input mesh).
+    pub origin: Vec<u32>,
     /// Points added at surface edge midpoints (to make every triangle a Delaunay
     /// face, and for quality).
     pub steiner: usize,
@@ -169,12 +174,16 @@ pub struct TetMesh {
     /// Circumcentres left out because they would encroach the surface (the surface
     /// triangles were split instead).
     pub rejected: usize,
+    /// Tetrahedra over the bound left as they are: their circumcentre encroaches
+    /// surface triangles that may not be split further (at the floor, or a split
+    /// there would lose a surface triangle).
+    pub unrefined: usize,
     /// The refinement stopped at [`TetOptions::max_added`] points: some tetrahedra
     /// may still be over the bound.
     pub bound_reached: bool,
-    /// The quality refinement lost surface triangles it could not recover (sharp
-    /// creases, near-flat strips of the surface), so these are the unrefined
-    /// conforming tetrahedra.
+    /// The quality refinement lost surface triangles (it checks every split so that
+    /// it cannot: this is a safety net), so these are the unrefined conforming
+    /// tetrahedra.
     pub abandoned: bool,
 }
 
@@ -278,6 +287,8 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         points: r.dt.points().to_vec(),
         tets,
         surface: r.surface,
+        origin: r.origin,
+        unrefined: r.unrefined,
         steiner: r.on_surface,
         inside: r.inside,
         rejected: r.rejected,

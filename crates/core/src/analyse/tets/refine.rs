@@ -1,27 +1,39 @@
 //! Boundary-conforming Delaunay refinement (Shewchuk's, as TetGen's `-q` does it,
 //! with the surface protected by splitting its edges).
 //!
-//! The tetrahedralization grows one point at a time ([`Incremental`]). In order:
-//! 1. A surface triangle (subface) that is not a Delaunay face, or (with a quality
-//!    bound) that an apex of its two tetrahedra encroaches (lies strictly inside its
-//!    diametral sphere), has its longest edge split at the midpoint: the point lies
-//!    on the surface, so its shape and volume stay exact. The subfaces the new point
-//!    destroys or encroaches are checked again.
-//! 2. Once every subface is a Delaunay face, the tetrahedra new since the last time
-//!    are labelled inside or outside from their neighbours (crossing a subface
-//!    changes side), and the inside ones over the bound are queued.
-//! 3. A queued tetrahedron's circumcentre is inserted only when its conflict zone
-//!    holds no subface (one would be destroyed: then the centre would also be on the
-//!    other side of the surface) and encroaches none; otherwise those subfaces are
-//!    split (step 1) and the tetrahedron tried again later. An accepted centre's zone
-//!    is all inside, so its tetrahedra are inside.
+//! The tetrahedralization grows one point at a time ([`Incremental`]), in two phases.
 //!
-//! A subface is destroyed exactly when both its tetrahedra are in a conflict zone, so
-//! the test in step 3 is exact and the surface stays a union of Delaunay faces. The
-//! points added for quality are bounded ([`super::TetOptions::max_added`]); at the
-//! bound the refinement stops and says so.
+//! Recovery (the conforming tetrahedra): a surface triangle (subface) that is not a
+//! Delaunay face has its longest edge split at the midpoint (or, in a flat place,
+//! flipped): the point lies on the surface, so its shape and volume stay exact. The
+//! subfaces the new point destroys are checked again, until every one is a face.
+//!
+//! Quality (with a bound), which never loses a subface:
+//! 1. The tetrahedra new since the last time are labelled inside or outside from
+//!    their neighbours (crossing a subface changes side), and the inside ones over
+//!    the bound are queued.
+//! 2. A queued tetrahedron's circumcentre is inserted only when its conflict zone
+//!    holds no subface (one would be destroyed: then the centre would also be on the
+//!    other side of the surface) and the centre encroaches none (lies strictly inside
+//!    its diametral sphere); otherwise those subfaces are split instead (their
+//!    longest edge at the midpoint) and the tetrahedron tried again later.
+//! 3. A subface split is protected: it is made only when the midpoint's conflict
+//!    zone destroys no other subface and keeps the edges the four halves need (so
+//!    every subface stays a Delaunay face, checked before the point is added), and
+//!    only on edges at least [`SPLIT_FLOOR`] times the input triangle's shortest
+//!    edge. A subface an apex of its tetrahedra encroaches after a split is split
+//!    the same way.
+//! 4. A tetrahedron whose centre is refused and none of whose encroached subfaces
+//!    may be split is left as it is (counted: [`Refined::unrefined`]).
+//!
+//! A subface is destroyed exactly when both its tetrahedra are in a conflict zone,
+//! and a new triangle `x m z` through the added point `m` is a face exactly when
+//! edge `x z` is on the zone's boundary, so the checks are exact and the surface
+//! stays a union of Delaunay faces. The refinement ends: surface splits are bounded
+//! by the floor, every added point by [`super::TetOptions::max_added`] (at the bound
+//! it stops and says so).
 
-use super::surface::{NONE, Surface};
+use super::surface::{NONE, Surface, edge_key};
 use super::{QualityBound, dihedral_range, radius_edge};
 use crate::geom::DVec3;
 use crate::reconstruct::delaunay3::{Incremental, Tetrahedralization, circumcenter};
@@ -32,14 +44,29 @@ const INSIDE: u8 = 1;
 const UNKNOWN: u8 = 2;
 const INF: u32 = Tetrahedralization::INFINITE;
 
-/// Quality splits a surface triangle may take (each halves its area): near sharp
-/// creases, points on one side encroach the other side without end; past this the
-/// tetrahedra there are left as they are.
-const MAX_DEPTH: u8 = 6;
+/// The shortest edge a quality split may halve, as a fraction of the shortest edge of
+/// the input triangle it lies in: near sharp creases, points on one side encroach
+/// the other side without end; below this the tetrahedra there are left as they are.
+pub const SPLIT_FLOOR: f64 = 0.25;
 
 /// Four surface points whose tetrahedron's volume (times 6) is under this times the
 /// cube of their longest distance are flat: their two triangles may be flipped.
 const FLAT: f64 = 1e-12;
+
+/// Midpoint splits a repair after a quality split may add to get lost subfaces back.
+const REPAIR_SPLITS: usize = 8;
+
+/// Flips and splits a repair may make in all.
+const REPAIR_STEPS: usize = 64;
+
+/// What became of a subface split.
+enum Split {
+    Made,
+    /// The midpoint is already a vertex.
+    Repeats,
+    /// Not made: it would have lost a subface.
+    Loses,
+}
 
 /// What the refinement made.
 pub struct Refined {
@@ -54,8 +81,14 @@ pub struct Refined {
     pub bound_reached: bool,
     /// Subfaces that are still not Delaunay faces (recovery ran out of points).
     pub missing: Vec<[u32; 3]>,
+    /// The input triangle each subface lies in.
+    pub origin: Vec<u32>,
+    /// Tetrahedra over the bound left as they are (their centre encroaches subfaces
+    /// that may not be split).
+    pub unrefined: usize,
 }
 
+#[derive(Clone)]
 struct Refiner {
     dt: Incremental,
     surf: Surface,
@@ -72,7 +105,10 @@ struct Refiner {
     added_surface: usize,
     added_inside: usize,
     rejected: usize,
+    unrefined: usize,
     bound_reached: bool,
+    /// Recovery is done: every subface is a face and each split is protected.
+    quality: bool,
     mark: Vec<u32>,
     stamp: u32,
     star: Vec<u32>,
@@ -105,9 +141,18 @@ pub fn refine(
         }
     }
     let subq = (0..tris.len() as u32).map(|t| (t, false)).collect();
+    let mut surf = Surface::new(tris);
+    surf.floor = surf
+        .tris
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| dt.point(i));
+            SPLIT_FLOOR * a.distance(b).min(b.distance(c)).min(c.distance(a))
+        })
+        .collect();
     let mut r = Refiner {
         dt,
-        surf: Surface::new(tris),
+        surf,
         label,
         on_surface,
         subq,
@@ -119,7 +164,9 @@ pub fn refine(
         added_surface: 0,
         added_inside: 0,
         rejected: 0,
+        unrefined: 0,
         bound_reached: false,
+        quality: false,
         mark: Vec::new(),
         stamp: 0,
         star: Vec::new(),
@@ -138,6 +185,8 @@ pub fn refine(
         rejected: r.rejected,
         bound_reached: r.bound_reached,
         missing,
+        unrefined: r.unrefined,
+        origin: std::mem::take(&mut r.surf.origin),
         surface: std::mem::take(&mut r.surf.tris),
         dt: r.dt.finish(),
     }
@@ -145,14 +194,18 @@ pub fn refine(
 
 impl Refiner {
     fn run(&mut self) {
+        while let Some((t, force)) = self.subq.pop_front() {
+            self.check_subface(t, force);
+        }
+        // Without a bound, or with subfaces the recovery could not make faces (the
+        // labels need them all), there is nothing more to do.
+        if self.bound.is_none() || self.recovery == 0 {
+            return;
+        }
+        self.quality = true;
         loop {
             while let Some((t, force)) = self.subq.pop_front() {
                 self.check_subface(t, force);
-            }
-            // Without a bound, or with subfaces the recovery could not make faces (the
-            // labels need them all), there is nothing more to do.
-            if self.bound.is_none() || self.recovery == 0 {
-                break;
             }
             self.propagate();
             let Some((t, v)) = self.tetq.pop_front() else { break };
@@ -238,32 +291,139 @@ impl Refiner {
     fn check_subface(&mut self, t: u32, force: bool) {
         let f = self.surf.tris[t as usize];
         match self.find_face(f) {
+            // Never in the quality phase: its splits keep every subface (then the
+            // subface is reported missing).
+            None if self.quality => {}
             None => {
-                if self.flip_coplanar(t, f) {
-                    return;
-                }
-                if self.recovery == 0 {
+                if self.flip_coplanar(t, f) || self.recovery == 0 {
                     return;
                 }
                 self.recovery -= 1;
+                if !matches!(self.split_longest(f, false), Split::Made) {
+                    // The midpoint repeats a vertex: nothing smaller can be made here.
+                    self.recovery = 0;
+                }
             }
             Some((tet, k)) => {
-                if self.surf.depth[t as usize] >= MAX_DEPTH
-                    || !(force || self.bound.is_some() && self.encroached(f, tet, k))
-                {
-                    return;
+                if self.quality && (force || self.encroached(f, tet, k)) {
+                    self.split_protected(t);
                 }
-                if self.bound.is_none() || self.budget == 0 {
-                    self.stop();
-                    return;
-                }
-                self.budget -= 1;
             }
         }
-        if !self.split_longest(f) {
-            // The midpoint repeats a vertex: nothing smaller can be made here.
+    }
+
+    /// Split subface `t`'s longest edge if it is at least the floor and the split
+    /// keeps every subface (for quality: it costs a point of the budget).
+    fn split_protected(&mut self, t: u32) -> bool {
+        if self.budget == 0 {
             self.stop();
+            return false;
         }
+        let f = self.surf.tris[t as usize];
+        let p = f.map(|i| self.point(i));
+        let longest = (0..3).map(|i| p[i].distance(p[(i + 1) % 3])).fold(0.0, f64::max);
+        if longest < self.surf.floor[t as usize] {
+            return false;
+        }
+        match self.split_longest(f, true) {
+            Split::Made => {}
+            Split::Repeats => return false,
+            Split::Loses => {
+                // The split loses subfaces (most often a flat stretch of the surface
+                // whose triangulation must change around the new point): make it,
+                // then get them back by flips and a few more splits, or undo it all.
+                let before = self.clone();
+                if !matches!(self.split_longest(f, false), Split::Made) {
+                    *self = before;
+                    return false;
+                }
+                match self.repair() {
+                    None => {
+                        *self = before;
+                        return false;
+                    }
+                    Some(true) => self.relabel(),
+                    Some(false) => {}
+                }
+            }
+        }
+        self.budget -= 1;
+        true
+    }
+
+    /// Make every queued subface a face again after a split that lost some, by
+    /// coplanar flips and at most [`REPAIR_SPLITS`] midpoint splits. False when that
+    /// is not enough (the caller undoes the split); else whether it flipped.
+    fn repair(&mut self) -> Option<bool> {
+        let mut splits = REPAIR_SPLITS;
+        let mut flipped = false;
+        for _ in 0..REPAIR_STEPS {
+            let mut missing = None;
+            for i in 0..self.subq.len() {
+                let s = self.subq[i].0;
+                let f = self.surf.tris[s as usize];
+                if self.find_face(f).is_none() {
+                    missing = Some((s, f));
+                    break;
+                }
+            }
+            let Some((s, f)) = missing else { return Some(flipped) };
+            if self.flip_coplanar(s, f) {
+                flipped = true;
+                continue;
+            }
+            if splits == 0 || !matches!(self.split_longest(f, false), Split::Made) {
+                return None;
+            }
+            splits -= 1;
+        }
+        None
+    }
+
+    /// Label every tetrahedron again from the hull (a coplanar flip moves subfaces
+    /// past tetrahedra already labelled, flat ones between the two diagonals), and
+    /// queue the bad inside ones.
+    fn relabel(&mut self) {
+        self.label.resize(self.dt.slots().max(self.label.len()), UNKNOWN);
+        self.unlabelled.clear();
+        for t in 0..self.dt.slots() as u32 {
+            match self.dt.tet(t) {
+                Some(v) if v.contains(&INF) => self.label[t as usize] = OUTSIDE,
+                Some(_) => {
+                    self.label[t as usize] = UNKNOWN;
+                    self.unlabelled.push(t);
+                }
+                None => {}
+            }
+        }
+        self.propagate();
+    }
+
+    /// Whether adding the point searched for (the midpoint of surface edge `a`-`b`)
+    /// keeps every subface: its conflict zone destroys none but the two on `a`-`b`,
+    /// and the edges from `a` and `b` to their far corners stay (on the zone's
+    /// boundary), so the four halves are faces.
+    fn keeps_surface(&self, a: u32, b: u32) -> bool {
+        let mut edges: Vec<u64> = Vec::with_capacity(3 * self.dt.cavity().len());
+        for &c in self.dt.cavity() {
+            let Some(v) = self.dt.tet(c) else { continue };
+            for g in 0..4 {
+                let face = Self::face_of(v, g);
+                if self.dt.in_cavity(self.dt.neighbour(c, g)) {
+                    if self.subface(face).is_some() && !(face.contains(&a) && face.contains(&b)) {
+                        return false;
+                    }
+                } else {
+                    edges.extend((0..3).map(|i| edge_key(face[i], face[(i + 1) % 3])));
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        self.surf
+            .apexes(a, b)
+            .into_iter()
+            .all(|z| [a, b].iter().all(|&x| edges.binary_search(&edge_key(x, z)).is_ok()))
     }
 
     /// Flip an edge of missing subface `t` (corners `f`) shared with a coplanar
@@ -326,9 +486,9 @@ impl Refiner {
             .any(|apex| apex != INF && self.encroaches(self.point(apex), f))
     }
 
-    /// Split the longest edge of subface `f` at its midpoint. False when the midpoint
-    /// is already a vertex.
-    fn split_longest(&mut self, f: [u32; 3]) -> bool {
+    /// Split the longest edge of subface `f` at its midpoint, unless the midpoint is
+    /// already a vertex or (`protect`) the split would lose a subface.
+    fn split_longest(&mut self, f: [u32; 3], protect: bool) -> Split {
         let p = f.map(|i| self.point(i));
         let k = (0..3)
             .max_by(|&i, &j| {
@@ -339,9 +499,13 @@ impl Refiner {
             .unwrap_or(0);
         let (a, b) = (f[k], f[(k + 1) % 3]);
         let m = (p[k] + p[(k + 1) % 3]) * 0.5;
-        let Some(start) = self.dt.vertex_tet(a) else { return false };
+        let Some(start) = self.dt.vertex_tet(a) else { return Split::Repeats };
         if self.dt.search(m, start).is_err() {
-            return false;
+            return Split::Repeats;
+        }
+        if protect && !self.keeps_surface(a, b) {
+            self.dt.discard();
+            return Split::Loses;
         }
         let mut recheck = Vec::new();
         for &c in self.dt.cavity() {
@@ -361,7 +525,7 @@ impl Refiner {
         recheck.dedup();
         self.subq
             .extend(recheck.into_iter().chain(around.into_iter().filter(|&t| t != NONE)).map(|t| (t, false)));
-        true
+        Split::Made
     }
 
     /// Give the last commit's tetrahedra `label` (unknown ones wait for [`Self::propagate`]).
@@ -450,7 +614,6 @@ impl Refiner {
             return;
         }
         let mut reject = Vec::new();
-        let mut too_small = false;
         for &ct in self.dt.cavity() {
             let Some(cv) = self.dt.tet(ct) else { continue };
             for g in 0..4 {
@@ -458,24 +621,25 @@ impl Refiner {
                 if let Some(s) = self.subface(face)
                     && (self.dt.in_cavity(self.dt.neighbour(ct, g)) || self.encroaches(centre, face))
                 {
-                    too_small |= self.surf.depth[s as usize] >= MAX_DEPTH;
                     reject.push(s);
                 }
             }
-        }
-        if too_small {
-            // The surface there is as fine as it may get: leave this one.
-            self.dt.discard();
-            self.rejected += 1;
-            return;
         }
         if !reject.is_empty() {
             self.dt.discard();
             self.rejected += 1;
             reject.sort_unstable();
             reject.dedup();
-            self.subq.extend(reject.into_iter().map(|s| (s, true)));
-            self.tetq.push_back((t, v));
+            let mut split = false;
+            for s in reject {
+                split |= self.split_protected(s);
+            }
+            if split {
+                self.tetq.push_back((t, v));
+            } else {
+                // The surface there is as fine as it may get: leave this one.
+                self.unrefined += 1;
+            }
             return;
         }
         debug_assert!(self.dt.cavity().iter().all(|&c| self.label[c as usize] == INSIDE));

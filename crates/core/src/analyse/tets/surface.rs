@@ -46,12 +46,16 @@ pub fn face_key(f: [u32; 3]) -> u128 {
 }
 
 /// A closed triangle mesh that can be split along its edges.
+#[derive(Clone)]
 pub struct Surface {
     /// Triangles, as oriented in the input; a split triangle keeps its index for one
     /// half and the other half is appended.
     pub tris: Vec<[u32; 3]>,
-    /// Times each triangle's area was halved since the input.
-    pub depth: Vec<u8>,
+    /// The shortest edge a split may halve in each triangle (set by the caller; 0: any).
+    pub floor: Vec<f64>,
+    /// The input triangle each triangle lies in (a coplanar flip keeps each of its
+    /// two triangles' origins: both lie in the plane of either).
+    pub origin: Vec<u32>,
     faces: Map<u128, u32>,
     edges: Map<u64, [u32; 2]>,
 }
@@ -61,7 +65,8 @@ impl Surface {
     pub fn new(tris: Vec<[u32; 3]>) -> Surface {
         let mut s = Surface {
             tris: Vec::new(),
-            depth: vec![0; tris.len()],
+            floor: vec![0.0; tris.len()],
+            origin: (0..tris.len() as u32).collect(),
             faces: Map::default(),
             edges: Map::default(),
         };
@@ -107,6 +112,15 @@ impl Surface {
         pair.iter().copied().find(|&u| u != t && u != NONE)
     }
 
+    /// The corners opposite edge `a`-`b` in its (up to two) triangles.
+    pub fn apexes(&self, a: u32, b: u32) -> Vec<u32> {
+        let Some(pair) = self.edges.get(&edge_key(a, b)) else { return Vec::new() };
+        pair.iter()
+            .filter(|&&t| t != NONE)
+            .filter_map(|&t| self.tris[t as usize].into_iter().find(|&v| v != a && v != b))
+            .collect()
+    }
+
     /// Flip edge `x`-`y` of triangle `t = [x, y, z]` (in this rotation) and of `u`,
     /// the triangle across it with far corner `w`: they become `[x, w, z]` (in `t`)
     /// and `[w, y, z]` (in `u`). Only for coplanar pairs forming a convex quadrilateral.
@@ -115,9 +129,9 @@ impl Surface {
         self.faces.remove(&face_key(self.tris[u as usize]));
         self.tris[t as usize] = [x, w, z];
         self.tris[u as usize] = [w, y, z];
-        let d = self.depth[t as usize].max(self.depth[u as usize]);
-        self.depth[t as usize] = d;
-        self.depth[u as usize] = d;
+        let d = self.floor[t as usize].min(self.floor[u as usize]);
+        self.floor[t as usize] = d;
+        self.floor[u as usize] = d;
         self.faces.insert(face_key([x, w, z]), t);
         self.faces.insert(face_key([w, y, z]), u);
         self.edges.remove(&edge_key(x, y));
@@ -143,9 +157,8 @@ impl Surface {
             self.faces.remove(&face_key(f));
             self.tris[t as usize] = [x, m, z];
             self.tris.push([m, y, z]);
-            let d = self.depth[t as usize].saturating_add(1);
-            self.depth[t as usize] = d;
-            self.depth.push(d);
+            self.floor.push(self.floor[t as usize]);
+            self.origin.push(self.origin[t as usize]);
             self.faces.insert(face_key([x, m, z]), t);
             self.faces.insert(face_key([m, y, z]), n);
             self.edge_replace(edge_key(y, z), t, n);

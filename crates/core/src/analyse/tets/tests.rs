@@ -53,6 +53,45 @@ fn assert_conforming(m: &TetMesh) {
     assert_eq!(once, surface, "the tetrahedra's boundary is not the surface");
 }
 
+/// Every input triangle is kept: the refined surface's triangles each lie in the
+/// plane of the input triangle they came from, their area is the input's, and the
+/// tetrahedra's volume is the input's enclosed volume (`analyse::measures`), to 1e-9.
+fn assert_keeps(input: &Mesh, m: &TetMesh) {
+    use crate::analyse::measures;
+    let exact = measures::signed_volume(input).abs();
+    let v = m.volume();
+    assert!((v - exact).abs() <= 1e-9 * exact, "tetrahedra {v} vs the surface's {exact}");
+    let refined = Mesh::new(m.points.clone(), m.surface.clone());
+    let (a, b) = (measures::area(input), measures::area(&refined));
+    assert!((a - b).abs() <= 1e-9 * a, "area {b} vs the input's {a}");
+    let size = input.bounds().size().max_element();
+    assert_eq!(m.origin.len(), m.surface.len());
+    for (f, &o) in m.surface.iter().zip(&m.origin) {
+        let [p, q, r] = input.triangles[o as usize].map(|i| input.vertices[i as usize]);
+        let n = (q - p).cross(r - p).normalize();
+        for &c in f {
+            let d = n.dot(m.points[c as usize] - p).abs();
+            assert!(d <= 1e-9 * size, "{f:?} leaves input triangle {o}'s plane by {d}");
+        }
+    }
+}
+
+/// Tetrahedra over `ratio`, printed with the other figures of `m`.
+fn report(name: &str, m: &TetMesh, ratio: f64) -> usize {
+    let over = m.over_ratio(ratio);
+    eprintln!(
+        "{name}: {} tetrahedra, {} points ({} on the surface, {} inside), {} centres refused, {} left, {over} over {ratio}, {:?}",
+        m.tets.len(),
+        m.points.len(),
+        m.steiner,
+        m.inside,
+        m.rejected,
+        m.unrefined,
+        m.quality()
+    );
+    over
+}
+
 fn assert_positive(m: &TetMesh) {
     for t in &m.tets {
         let [a, b, c, d] = t.map(|i| m.points[i as usize]);
@@ -132,6 +171,8 @@ fn a_hollow_box_keeps_only_its_wall() {
     for opts in [TetOptions::conforming(), TetOptions::default()] {
         let m = tetrahedralize(&shell, &opts).unwrap();
         assert_conforming(&m);
+        assert_keeps(&shell, &m);
+        assert!(!m.abandoned);
         assert!((m.volume() - 56.0).abs() < 1e-9, "{}", m.volume());
         // No tetrahedron inside the cavity.
         for t in &m.tets {
@@ -154,18 +195,14 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
         opts.quality = Some(QualityBound { radius_edge: ratio, min_dihedral: 0.0 });
         let m = tetrahedralize(&b, &opts).unwrap();
         let q = m.quality();
-        // Along the box's edges the surface may be split only so far: a few
-        // tetrahedra there keep a larger ratio.
+        let over = report("box", &m, ratio);
         assert!(!m.bound_reached && !m.abandoned, "{ratio}: {q:?}");
-        assert!(
-            m.over_ratio(ratio) * 10 < coarse.over_ratio(ratio).max(1) * m.tets.len() / coarse.tets.len(),
-            "{ratio}: {} of {} over",
-            m.over_ratio(ratio),
-            m.tets.len()
-        );
+        // Every tetrahedron over the bound is one the surface's floor left.
+        assert!(over <= m.unrefined, "{ratio}: {over} over, {} left, {q:?}", m.unrefined);
         assert!(m.inside > 0 && m.steiner > 0, "{} inside, {} on the surface", m.inside, m.steiner);
         assert_positive(&m);
         assert_conforming(&m);
+        assert_keeps(&b, &m);
         assert!((m.volume() - 15.0).abs() < 1e-12, "{}", m.volume());
         let (lo, hi) = (DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5));
         assert!(m.points.iter().all(|p| p.cmpge(lo).all() && p.cmple(hi).all()));
@@ -226,14 +263,19 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     let (mesh, _, _) = closed(&tunnels.points, &ClosedOptions::default()).unwrap();
     let coarse = tetrahedralize(&mesh, &TetOptions::conforming()).unwrap();
     assert_conforming(&coarse);
-    let m = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+    let mut two = TetOptions::default();
+    two.delaunay.threads = 2;
+    let m = tetrahedralize(&mesh, &two).unwrap();
+    report("tunnels, conforming", &coarse, 2.0);
+    let over = report("tunnels", &m, 2.0);
+    assert!(!m.abandoned && !m.bound_reached);
     assert_positive(&m);
     assert_conforming(&m);
+    assert_keeps(&mesh, &m);
     let q = m.quality();
-    // Known limit: on the tunnels' near-flat strips the refinement loses surface
-    // triangles and falls back to the conforming tetrahedra (reported).
-    assert!(m.abandoned || q.max_radius_edge < coarse.quality().max_radius_edge, "{q:?}");
     assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
+    // Every tetrahedron over the bound is one the surface's floor left.
+    assert!(over <= m.unrefined, "{over} over, {} left", m.unrefined);
     let (v, s) = (m.volume(), m.surface_volume());
     assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
     let exact = tunnels.volume;

@@ -14,6 +14,7 @@ use super::{Duplicate, Tetrahedralization, finish};
 use crate::geom::DVec3;
 
 /// A tetrahedralization open to more points (serial).
+#[derive(Clone)]
 pub struct Incremental {
     pts: Vec<P>,
     ids: Vec<u32>,

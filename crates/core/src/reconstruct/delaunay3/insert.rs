@@ -43,7 +43,7 @@ pub trait Store {
 
 /// The serial store: per slot the four corners then the four neighbours (one
 /// 32-byte record, so a step of a walk or of the conflict search reads one line).
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct VecStore {
     /// Corners (0..4) and neighbours (4..8) per slot; a free slot has all corners `NONE`.
     pub tets: Vec<[u32; 8]>,
@@ -130,6 +130,7 @@ struct Facet {
 }
 
 /// Per-thread scratch: marks, stacks, the edge table that links the new star.
+#[derive(Clone)]
 pub struct Scratch {
     mark: Vec<u32>,
     stamp: u32,
