@@ -1,7 +1,8 @@
 //! The page's downloads besides the map: the conversion report (text in the thesis's
 //! style, and JSON) and one .zip of everything. Pure Rust: tested natively.
 
-use quarry_core::pipeline::Stats;
+use quarry_core::analyse::GeometryReport;
+use quarry_core::pipeline::{LeakReport, Stats};
 use quarry_core::survey::Warning;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -88,6 +89,59 @@ impl Report<'_> {
     pub fn json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
+}
+
+/// What the page says of a level that leaks, in its own words: where the flood from the
+/// player start got out, the largest hole (in the survey's units), and what to do.
+pub fn leak_message(name: &str, stats: &Stats, leak: &LeakReport) -> String {
+    let at = |p: [f64; 3]| format!("({:.1} {:.1} {:.1})", p[0], p[1], p[2]);
+    let origin = stats.origin;
+    let survey = |p: [f64; 3]| at([p[0] + origin[0], p[1] + origin[1], p[2] + origin[2]]);
+    let steps = leak.path.len().saturating_sub(1);
+    let mut text = match (leak.surface_path.first(), leak.surface_path.last()) {
+        (Some(&outside), Some(&start)) => format!(
+            "{name} leaks: the flood from the player start at {} reached the outside of the level at {} in {steps} steps (the survey's units).",
+            survey(start),
+            survey(outside)
+        ),
+        _ => format!("{name} leaks: the flood from the player start reached the outside of the level."),
+    };
+    if let Some(o) = leak.openings.first() {
+        let s = if leak.opening_count == 1 { "" } else { "s" };
+        text.push_str(&format!(
+            " The surface has {} hole{s}, the largest {} edges round {}.",
+            leak.opening_count,
+            o.edges,
+            survey(o.centre)
+        ));
+    }
+    text
+}
+
+/// The geometry report of a conversion's survey surface, as `quarry geometryinfo` words
+/// it: the statistics block, the surface's closure, and what repair changed when it did.
+pub fn geometry(files: &[String], stats: &Stats) -> GeometryReport {
+    GeometryReport {
+        input: files.join(", "),
+        reconstructed: stats.method.as_ref().map(|m| m.method.to_string()),
+        measures: stats.geometry.clone(),
+        repair: stats.repair.changed().then(|| stats.repair.clone()),
+    }
+}
+
+/// A geometry report's sections for the page's table: `[{title, rows: [[name,
+/// value]]}]`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table {
+    /// The section's heading.
+    pub title: String,
+    /// Its rows, (name, value).
+    pub rows: Vec<(String, String)>,
+}
+
+/// The page's tables of a geometry report.
+pub fn tables(report: &GeometryReport) -> Vec<Table> {
+    report.sections().into_iter().map(|s| Table { title: s.title, rows: s.rows }).collect()
 }
 
 /// One .zip of `(name, bytes)` entries, in the order given; the same bytes for the
@@ -193,6 +247,75 @@ mod tests {
         assert_eq!(json["times"][1], serde_json::json!(["solid", 10.0]));
         assert_eq!(json["warnings"][0]["line"], 7);
         assert_eq!(json["options"]["offset"], "@0.1");
+    }
+
+    fn row<'a>(tables: &'a [Table], name: &str) -> &'a str {
+        tables.iter().flat_map(|t| &t.rows).find(|r| r.0 == name).map_or("", |r| r.1.as_str())
+    }
+
+    #[test]
+    fn the_geometry_table_measures_the_survey_surface() {
+        use quarry_core::pipeline::{ConvertOptions, Input, convert};
+        // A closed 10 m cube of its own faces: area 600, volume 1000.
+        let mut obj = String::new();
+        for z in [0, 10] {
+            for (x, y) in [(0, 0), (10, 0), (10, 10), (0, 10)] {
+                obj.push_str(&format!("v {x} {y} {z}\n"));
+            }
+        }
+        for f in [
+            "1 3 2", "1 4 3", "5 6 7", "5 7 8", "1 2 6", "1 6 5", "2 3 7", "2 7 6", "3 4 8", "3 8 7",
+            "4 1 5", "4 5 8",
+        ] {
+            obj.push_str(&format!("f {f}\n"));
+        }
+        let files = vec!["cube.obj".to_string()];
+        let cube = Input::new("cube.obj", obj.into_bytes());
+        let out =
+            convert(&[cube], &ConvertOptions::default(), &mut quarry_core::NoProgress).expect("converts");
+        let t = tables(&geometry(&files, &out.stats));
+        assert_eq!(t[0].title, "Statistics of cube.obj");
+        assert_eq!(row(&t, "Faces"), "12");
+        assert_eq!(row(&t, "Points"), "8");
+        assert_eq!(row(&t, "Surface Area"), "600.0");
+        assert_eq!(row(&t, "Volume"), "1000.0");
+        assert_eq!(row(&t, "Closed"), "yes");
+        assert_eq!(row(&t, "Dimensions"), "(10.0, 10.0, 10.0)");
+        assert_eq!(row(&t, "Lowest corner"), "(0, 0, 0)", "in the survey's frame, not the map's");
+        assert_eq!(row(&t, "Reconstructed"), "", "its own faces were kept");
+
+        // Points of an open pit: reconstructed, open, no volume.
+        let pit = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 12, ..Default::default() });
+        let out =
+            convert(&[Input::new("pit.xyz", pit)], &ConvertOptions::default(), &mut quarry_core::NoProgress)
+                .expect("converts");
+        let t = tables(&geometry(&["pit.xyz".to_string()], &out.stats));
+        assert_eq!(
+            row(&t, "Faces"),
+            out.stats.faces.to_string(),
+            "the survey surface's, before simplification"
+        );
+        assert_eq!(row(&t, "Volume"), "N/A");
+        assert_eq!(row(&t, "Closed"), "no");
+        assert!(row(&t, "Reconstructed").contains("terrain"), "{t:?}");
+        assert!(geometry(&["pit.xyz".to_string()], &out.stats).text().contains("Statistics of pit.xyz"));
+    }
+
+    #[test]
+    fn a_leak_is_told_in_the_survey_s_units() {
+        use quarry_core::pipeline::OpeningReport;
+        let s = Stats { origin: [100.0, 200.0, 0.0], ..Stats::default() };
+        let leak = LeakReport {
+            path: vec![[0.0; 3]; 4],
+            surface_path: vec![[40.0, 17.0, 9.0], [30.0, 17.0, 9.0], [20.0, 15.0, 2.0], [10.0, 15.0, 2.0]],
+            openings: vec![OpeningReport { edges: 4, faces: vec![7, 8], centre: [40.0, 17.0, 9.0] }],
+            opening_count: 1,
+        };
+        assert_eq!(
+            leak_message("room.obj", &s, &leak),
+            "room.obj leaks: the flood from the player start at (110.0 215.0 2.0) reached the outside of the level at \
+             (140.0 217.0 9.0) in 3 steps (the survey's units). The surface has 1 hole, the largest 4 edges round (140.0 217.0 9.0)."
+        );
     }
 
     #[test]
