@@ -11,14 +11,19 @@ use quarry_core::DVec3;
 use quarry_core::geom::{Aabb, Plane};
 use quarry_core::pipeline::{ConvertOptions, Input, Products, convert};
 
-/// The thesis's one prism a face (`tolerance: none`): the Torque writer's checks here
-/// are made for prisms; merged polygon brushes (issue 6) do not pass them all yet.
+/// The page's and the CLI's options: brush reduction on (`tolerance` auto), so the
+/// levels hold merged polygon brushes beside the prisms.
+fn default_options() -> ConvertOptions {
+    ConvertOptions::default()
+}
+
+/// The thesis's one prism a face (`tolerance: none`).
 fn prism_options() -> ConvertOptions {
     let mut o = ConvertOptions::default();
     o.tolerance = quarry_core::reconstruct::Tolerance::None;
     o
 }
-use quarry_core::solid::SideChoice;
+use quarry_core::solid::{BrushSource, SideChoice};
 use quarry_core::solid::{Surface, brush_vertices};
 use std::collections::HashMap;
 use std::io::Read as _;
@@ -40,8 +45,8 @@ fn pieces(zip: &[u8]) -> Vec<(String, String)> {
 
 fn explore(rel: &str, opts: &ConvertOptions) {
     let Some(bytes) = data(rel) else { return };
-    let name = rel.rsplit('/').next().unwrap().to_string();
-    let p: Products = match convert(&[Input::new(name, bytes)], opts, &mut quarry_core::NoProgress) {
+    let inputs = with_strings(rel, bytes);
+    let p: Products = match convert(&inputs, opts, &mut quarry_core::NoProgress) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("{rel}: {e}");
@@ -49,6 +54,9 @@ fn explore(rel: &str, opts: &ConvertOptions) {
         }
     };
     let zip = p.torque_zip.clone().unwrap();
+    if let Ok(dir) = std::env::var("EXPLORE_DUMP") {
+        std::fs::write(format!("{dir}/{}.zip", rel.replace('/', "_")), &zip).unwrap();
+    }
     let pkg = quarry_core::write::torque::write_package(
         &p.level,
         &quarry_core::write::torque::TorqueOptions::default(),
@@ -102,10 +110,12 @@ struct Checked {
     pieces: usize,
     brushes: usize,
     drawn: usize,
+    /// The level's merged polygon brushes (`BrushSource::Polygon`), Torque pieces' too.
+    polygons: usize,
 }
 
 fn check_level(rel: &str, side: SideChoice, closed: bool) -> Option<Checked> {
-    let mut opts = prism_options();
+    let mut opts = default_options();
     opts.side = side;
     check_with(rel, opts, Some(closed))
 }
@@ -252,7 +262,9 @@ fn check_inputs(rel: &str, inputs: &[Input], opts: ConvertOptions, closed: Optio
         "{rel}: {} pieces, {brushes} brushes, {drawn} drawn faces of {visible}, {matched} of {points} corners placed on the level's, hidden ones up to {worst:.3} off",
         files.len()
     );
-    Checked { pieces: files.len(), brushes, drawn }
+    let polygons = p.level.brushes.iter().filter(|b| matches!(b.source, BrushSource::Polygon(_))).count();
+    eprintln!("{rel}: {polygons} polygon brushes");
+    Checked { pieces: files.len(), brushes, drawn, polygons }
 }
 
 fn read_entry(zip: &[u8], name: &str) -> String {
@@ -305,6 +317,8 @@ fn open_pits_keep_map2dif_rules_and_the_mission_places_every_piece() {
     ] {
         let Some(c) = check_level(rel, SideChoice::Auto, false) else { return };
         assert!(c.brushes > 0 && c.drawn > 0 && c.pieces >= 1);
+        // The default tolerance merges the pit's benches into polygon brushes.
+        assert!(c.polygons > 0, "{rel}: no polygon brush");
     }
 }
 
@@ -324,15 +338,17 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
-    let mut opts = prism_options();
+    let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
     assert!(c.pieces >= 100, "{} pieces", c.pieces);
 }
 
-/// Corpus levels whose Torque pieces still break a map2dif rule (docs/torque.md): the
-/// Surpac DTM, one face of piece 099 within 1e-4 of another brush's plane
-/// (breakWindingS). The blast-hole DXF, listed here until 2026-12-16 14:00, passes.
+/// Corpus levels whose Torque pieces still break a check here (docs/torque.md). With
+/// prisms (`tolerance: none`) none: the Surpac DTM's piece 099 (a face 9.6e-5 off another
+/// brush's plane, in a hash bucket the writer did not search) passes since 2026-12-16
+/// 16:00. With the default options (polygon brushes) the DTM keeps map2dif's rules but
+/// one drawn corner of piece 06 lands 0.79 map units off the level's brushes (not traced).
 const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
 
 /// Every other corpus file that converts to a level with the default settings (the
@@ -366,16 +382,10 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     let (mut checked, mut broken) = (Vec::new(), Vec::new());
     for rel in files {
         let Some(bytes) = data(rel) else { return };
-        let name = rel.rsplit('/').next().unwrap().to_string();
-        // A DTM reads its string file from beside it.
-        let mut inputs = vec![Input::new(name, bytes)];
-        if rel.ends_with(".dtm") {
-            let strings = rel.replace(".dtm", ".str");
-            inputs.push(Input::new(strings.rsplit('/').next().unwrap().to_string(), data(&strings).unwrap()));
-        }
-        match convert(&inputs, &prism_options(), &mut quarry_core::NoProgress) {
+        let inputs = with_strings(rel, bytes);
+        match convert(&inputs, &default_options(), &mut quarry_core::NoProgress) {
             Ok(p) if p.torque_zip.is_some() => {
-                let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, prism_options(), None));
+                let run = std::panic::catch_unwind(|| check_inputs(rel, &inputs, default_options(), None));
                 match run {
                     Ok(c) => {
                         assert!(c.brushes > 0 && c.drawn > 0, "{rel}");
@@ -402,12 +412,28 @@ fn every_other_corpus_level_keeps_map2dif_rules() {
     }
 }
 
+/// The input of corpus file `rel`: a DTM with its string file from beside it.
+fn with_strings(rel: &str, bytes: Vec<u8>) -> Vec<Input> {
+    let name = rel.rsplit('/').next().unwrap().to_string();
+    let mut inputs = vec![Input::new(name, bytes)];
+    if rel.ends_with(".dtm") {
+        let strings = rel.replace(".dtm", ".str");
+        inputs.push(Input::new(strings.rsplit('/').next().unwrap().to_string(), data(&strings).unwrap()));
+    }
+    inputs
+}
+
 /// Diagnostics: every piece's report, for the files in `EXPLORE`.
 #[test]
 #[ignore = "diagnostics, run by hand"]
 fn explore_corpus() {
     let files = std::env::var("EXPLORE").unwrap_or_else(|_| "dxf/kirra_pitshell_3dface_r2000.dxf dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf dxf/jscad_sphere_r12_3dface.dxf dxf/kirra_pitshell_contours_r12.dxf".into());
+    // EXPLORE_OPTIONS=default: the default options (polygon brushes), else prisms.
+    let opts = match std::env::var("EXPLORE_OPTIONS").as_deref() {
+        Ok("default") => ConvertOptions::default(),
+        _ => prism_options(),
+    };
     for rel in files.split_whitespace() {
-        explore(rel, &prism_options());
+        explore(rel, &opts);
     }
 }
