@@ -15,10 +15,12 @@ use clap::{Parser, Subcommand};
 use commands::convert::Convert;
 use commands::demo::Demo;
 use commands::geometryinfo::GeometryInfo;
+use commands::maphints::MapHints;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
 use commands::tss2tets::Tss2Tets;
+use commands::tss2rmat::Tss2Rmat;
 use status::Status;
 use std::process::ExitCode;
 
@@ -55,6 +57,12 @@ enum Command {
     /// closed volume; `--repair` first; text or `--json`.
     #[command(name = "geometryinfo")]
     Geometryinfo(GeometryInfo),
+    /// The reduced medial axis of a closed surface (nodes and segments) as .rmat, OBJ or PLY.
+    #[command(name = "tss2rmat")]
+    Tss2rmat(Tss2Rmat),
+    /// Add hint brushes at the volumetric thresholds of a closed surface to its .map.
+    #[command(name = "maphints")]
+    Maphints(MapHints),
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
@@ -72,6 +80,8 @@ fn main() -> ExitCode {
         Command::Tss2map(_) => "tss2map",
         Command::Tss2tets(_) => "tss2tets",
         Command::Geometryinfo(_) => "geometryinfo",
+        Command::Tss2rmat(_) => "tss2rmat",
+        Command::Maphints(_) => "maphints",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
     };
@@ -82,6 +92,8 @@ fn main() -> ExitCode {
         Command::Tss2map(c) => c.run(&mut status),
         Command::Tss2tets(c) => c.run(&mut status),
         Command::Geometryinfo(c) => c.run(&mut status),
+        Command::Tss2rmat(c) => c.run(&mut status),
+        Command::Maphints(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
     };
