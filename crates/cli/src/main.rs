@@ -19,8 +19,8 @@ use commands::maphints::MapHints;
 use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
-use commands::tss2tets::Tss2Tets;
 use commands::tss2rmat::Tss2Rmat;
+use commands::tss2tets::Tss2Tets;
 use status::Status;
 use std::process::ExitCode;
 

@@ -9,8 +9,8 @@ pub mod points2tss;
 pub mod regions;
 pub mod skeleton;
 pub mod tss2map;
-pub mod tss2tets;
 pub mod tss2rmat;
+pub mod tss2tets;
 
 use crate::files::{Output, read_input};
 use crate::status::Status;

@@ -24,7 +24,8 @@
 //!    edge. A subface an apex of its tetrahedra encroaches after a split is split
 //!    the same way.
 //! 4. A tetrahedron whose centre is refused and none of whose encroached subfaces
-//!    may be split is left as it is (counted: [`Refined::unrefined`]).
+//!    may be split is given up: marked once and never queued again (the inside
+//!    tetrahedra over the bound at the end are counted: [`Refined::unrefined`]).
 //!
 //! A subface is destroyed exactly when both its tetrahedra are in a conflict zone,
 //! and a new triangle `x m z` through the added point `m` is a face exactly when
@@ -37,7 +38,7 @@ use super::surface::{NONE, Surface, edge_key};
 use super::{QualityBound, dihedral_range, radius_edge};
 use crate::geom::DVec3;
 use crate::reconstruct::delaunay3::{Incremental, Tetrahedralization, circumcenter};
-use std::collections::VecDeque;
+use std::collections::{BTreeSet, VecDeque};
 
 const OUTSIDE: u8 = 0;
 const INSIDE: u8 = 1;
@@ -83,8 +84,8 @@ pub struct Refined {
     pub missing: Vec<[u32; 3]>,
     /// The input triangle each subface lies in.
     pub origin: Vec<u32>,
-    /// Tetrahedra over the bound left as they are (their centre encroaches subfaces
-    /// that may not be split).
+    /// Inside tetrahedra over the bound at the end (given up: their centre encroaches
+    /// subfaces that may not be split; or left when the bound on points stopped it).
     pub unrefined: usize,
 }
 
@@ -105,7 +106,10 @@ struct Refiner {
     added_surface: usize,
     added_inside: usize,
     rejected: usize,
-    unrefined: usize,
+    /// Tetrahedra given up on (sorted corners): never queued again.
+    given_up: BTreeSet<[u32; 4]>,
+    /// Corners of the coplanar flips since the last relabelling.
+    flipped: Vec<u32>,
     bound_reached: bool,
     /// Recovery is done: every subface is a face and each split is protected.
     quality: bool,
@@ -164,7 +168,8 @@ pub fn refine(
         added_surface: 0,
         added_inside: 0,
         rejected: 0,
-        unrefined: 0,
+        given_up: BTreeSet::new(),
+        flipped: Vec::new(),
         bound_reached: false,
         quality: false,
         mark: Vec::new(),
@@ -172,6 +177,7 @@ pub fn refine(
         star: Vec::new(),
     };
     r.run();
+    let unrefined = r.over_bound();
     let mut missing = Vec::new();
     for t in 0..r.surf.tris.len() {
         let f = r.surf.tris[t];
@@ -185,7 +191,7 @@ pub fn refine(
         rejected: r.rejected,
         bound_reached: r.bound_reached,
         missing,
-        unrefined: r.unrefined,
+        unrefined,
         origin: std::mem::take(&mut r.surf.origin),
         surface: std::mem::take(&mut r.surf.tris),
         dt: r.dt.finish(),
@@ -211,6 +217,23 @@ impl Refiner {
             let Some((t, v)) = self.tetq.pop_front() else { break };
             self.refine_tet(t, v);
         }
+    }
+
+    /// The inside tetrahedra over the bound.
+    fn over_bound(&self) -> usize {
+        if self.bound.is_none() || !self.quality {
+            return 0;
+        }
+        (0..self.dt.slots() as u32)
+            .filter(|&t| self.label[t as usize] == INSIDE)
+            .filter_map(|t| self.dt.tet(t))
+            .filter(|v| !v.contains(&INF) && self.is_bad(*v))
+            .count()
+    }
+
+    fn sorted(mut v: [u32; 4]) -> [u32; 4] {
+        v.sort_unstable();
+        v
     }
 
     fn point(&self, v: u32) -> DVec3 {
@@ -342,7 +365,7 @@ impl Refiner {
                         *self = before;
                         return false;
                     }
-                    Some(true) => self.relabel(),
+                    Some(true) => self.relabel_flipped(),
                     Some(false) => {}
                 }
             }
@@ -380,23 +403,52 @@ impl Refiner {
         None
     }
 
-    /// Label every tetrahedron again from the hull (a coplanar flip moves subfaces
-    /// past tetrahedra already labelled, flat ones between the two diagonals), and
-    /// queue the bad inside ones.
-    fn relabel(&mut self) {
-        self.label.resize(self.dt.slots().max(self.label.len()), UNKNOWN);
-        self.unlabelled.clear();
-        for t in 0..self.dt.slots() as u32 {
-            match self.dt.tet(t) {
-                Some(v) if v.contains(&INF) => self.label[t as usize] = OUTSIDE,
-                Some(_) => {
-                    self.label[t as usize] = UNKNOWN;
-                    self.unlabelled.push(t);
+    /// Label again the tetrahedra around the coplanar flips since the last time (a
+    /// flip moves subfaces past tetrahedra already labelled, flat ones between the
+    /// two diagonals, all of them in the stars of the flipped quadrilateral's
+    /// corners), from their neighbours, and queue the bad inside ones.
+    fn relabel_flipped(&mut self) {
+        let mut corners = std::mem::take(&mut self.flipped);
+        corners.sort_unstable();
+        corners.dedup();
+        if self.label.len() < self.dt.slots() {
+            self.label.resize(self.dt.slots(), UNKNOWN);
+        }
+        for v in corners {
+            for t in self.star_of(v) {
+                match self.dt.tet(t) {
+                    Some(w) if w.contains(&INF) => self.label[t as usize] = OUTSIDE,
+                    Some(_) if self.label[t as usize] != UNKNOWN => {
+                        self.label[t as usize] = UNKNOWN;
+                        self.unlabelled.push(t);
+                    }
+                    _ => {}
                 }
-                None => {}
             }
         }
         self.propagate();
+    }
+
+    /// The tetrahedra with corner `v`.
+    fn star_of(&mut self, v: u32) -> Vec<u32> {
+        let Some(start) = self.dt.vertex_tet(v) else { return Vec::new() };
+        let mut star = vec![start];
+        let mut i = 0;
+        while i < star.len() {
+            let t = star[i];
+            i += 1;
+            let Some(w) = self.dt.tet(t) else { continue };
+            for g in 0..4 {
+                if w[g] == v {
+                    continue;
+                }
+                let n = self.dt.neighbour(t, g);
+                if !star.contains(&n) {
+                    star.push(n);
+                }
+            }
+        }
+        star
     }
 
     /// Whether adding the point searched for (the midpoint of surface edge `a`-`b`)
@@ -457,6 +509,9 @@ impl Refiner {
                 || self.find_face([x, w, z]).is_some() && self.find_face([w, y, z]).is_some()
             {
                 self.surf.flip(t, u, [x, y, z], w);
+                if self.quality {
+                    self.flipped.extend([x, y, z, w]);
+                }
                 self.subq.push_back((t, false));
                 self.subq.push_back((u, false));
                 return true;
@@ -548,6 +603,7 @@ impl Refiner {
         if let Some(v) = self.dt.tet(t)
             && !v.contains(&INF)
             && self.is_bad(v)
+            && !self.given_up.contains(&Self::sorted(v))
         {
             self.tetq.push_back((t, v));
         }
@@ -601,7 +657,10 @@ impl Refiner {
     /// Insert the circumcentre of bad tetrahedron `t` (corners `v`, if it still
     /// exists), or split the subfaces it would destroy or encroach.
     fn refine_tet(&mut self, t: u32, v: [u32; 4]) {
-        if self.dt.tet(t) != Some(v) || self.label[t as usize] != INSIDE {
+        if self.dt.tet(t) != Some(v)
+            || self.label[t as usize] != INSIDE
+            || self.given_up.contains(&Self::sorted(v))
+        {
             return;
         }
         if self.budget == 0 {
@@ -637,8 +696,8 @@ impl Refiner {
             if split {
                 self.tetq.push_back((t, v));
             } else {
-                // The surface there is as fine as it may get: leave this one.
-                self.unrefined += 1;
+                // The surface there is as fine as it may get: give this one up.
+                self.given_up.insert(Self::sorted(v));
             }
             return;
         }

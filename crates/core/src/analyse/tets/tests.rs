@@ -198,7 +198,7 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
         let over = report("box", &m, ratio);
         assert!(!m.bound_reached && !m.abandoned, "{ratio}: {q:?}");
         // Every tetrahedron over the bound is one the surface's floor left.
-        assert!(over <= m.unrefined, "{ratio}: {over} over, {} left, {q:?}", m.unrefined);
+        assert_eq!(over, m.unrefined, "{ratio}: {q:?}");
         assert!(m.inside > 0 && m.steiner > 0, "{} inside, {} on the surface", m.inside, m.steiner);
         assert_positive(&m);
         assert_conforming(&m);
@@ -275,7 +275,7 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     let q = m.quality();
     assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
     // Every tetrahedron over the bound is one the surface's floor left.
-    assert!(over <= m.unrefined, "{over} over, {} left", m.unrefined);
+    assert_eq!(over, m.unrefined);
     let (v, s) = (m.volume(), m.surface_volume());
     assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
     let exact = tunnels.volume;
