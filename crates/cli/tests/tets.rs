@@ -106,7 +106,7 @@ fn the_room_round_trips_through_every_format() {
     // VTK on stdout, unrefined with -q none: fewer tetrahedra, the same volume.
     let out = run(&["tss2tets", "-q", "none", s(&room)]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (p3, t3) = read_vtk(&String::from_utf8(out.stdout).unwrap());
+    let (p3, t3) = read_vtk(&String::from_utf8_lossy(&out.stdout));
     assert!(t3.len() < t.len(), "{} vs {}", t3.len(), t.len());
     assert!((volume(&p3, &t3) - exact).abs() < 1e-9 * exact);
     assert!(stderr(&out).contains("no quality refinement (-q none)"));

@@ -71,7 +71,10 @@ fn assert_conforming(t: &TetMesh) {
     assert!(once == surface, "the tetrahedra's boundary is not the surface");
 }
 
-fn check(name: &str, m: &Mesh, t: &TetMesh) {
+/// `slivers`: the most tetrahedra with a dihedral angle under 5 degrees, as measured
+/// (radius-edge refinement does not remove slivers: four nearly cocircular points
+/// make a flat tetrahedron of small ratio; a regression guard, not a goal).
+fn check(name: &str, m: &Mesh, t: &TetMesh, slivers: usize) {
     let exact = enclosed(m).abs();
     let v = t.volume();
     let q = t.quality();
@@ -91,14 +94,16 @@ fn check(name: &str, m: &Mesh, t: &TetMesh) {
     assert_conforming(t);
     assert!(!t.bound_reached, "{name}: the refinement reached its bound");
     eprintln!("{name}: {} over the ratio 2, refinement abandoned: {}", t.over_ratio(2.0), t.abandoned);
-    assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{name}: {q:?}");
+    assert_eq!(t.over_ratio(2.0), 0, "{name}: {q:?}");
+    assert!(q.max_radius_edge <= 2.0, "{name}: {q:?}");
+    assert!(q.under_5_degrees <= slivers, "{name}: {q:?}");
 }
 
 #[test]
 fn the_closed_sphere_is_filled_to_its_faceted_volume() {
     let Some(m) = mesh("dxf/jscad_sphere_r12_3dface.dxf") else { return };
     let t = tetrahedralize(&m, &TetOptions::default()).unwrap();
-    check("sphere", &m, &t);
+    check("sphere", &m, &t, 20);
     // A little under the round sphere's 4/3 pi 10^3 (README).
     let round = 4.0 / 3.0 * std::f64::consts::PI * 1000.0;
     assert!(t.volume() < round && t.volume() > 0.85 * round, "{}", t.volume());
@@ -117,7 +122,7 @@ fn the_watertight_bunny_is_filled_to_its_volume_on_any_thread_count() {
     let mut opts = TetOptions::default();
     opts.delaunay.threads = 2;
     let t = tetrahedralize(&m, &opts).unwrap();
-    check("bunny", &m, &t);
+    check("bunny", &m, &t, 577);
     opts.delaunay.threads = 1;
     assert!(tetrahedralize(&m, &opts).unwrap() == t, "1 thread and 2 differ");
 }

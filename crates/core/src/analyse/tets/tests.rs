@@ -190,7 +190,10 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
     let b = cube(DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5), false);
     let coarse = tetrahedralize(&b, &TetOptions::conforming()).unwrap();
     assert!(coarse.quality().max_radius_edge > 2.0, "{:?}", coarse.quality());
-    for ratio in [2.0, 1.5] {
+    // The tetrahedra over the bound at the end (near-flat ones on the box's planar
+    // faces where the surface may not be split further), as measured: a regression
+    // guard, not a goal.
+    for (ratio, most) in [(2.0, 316), (1.5, 491)] {
         let mut opts = TetOptions::default();
         opts.quality = Some(QualityBound { radius_edge: ratio, min_dihedral: 0.0 });
         let m = tetrahedralize(&b, &opts).unwrap();
@@ -199,6 +202,7 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
         assert!(!m.bound_reached && !m.abandoned, "{ratio}: {q:?}");
         // Every tetrahedron over the bound is one the surface's floor left.
         assert_eq!(over, m.unrefined, "{ratio}: {q:?}");
+        assert!(over <= most, "{ratio}: {over} over of {}, {q:?}", m.tets.len());
         assert!(m.inside > 0 && m.steiner > 0, "{} inside, {} on the surface", m.inside, m.steiner);
         assert_positive(&m);
         assert_conforming(&m);
@@ -276,6 +280,9 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
     // Every tetrahedron over the bound is one the surface's floor left.
     assert_eq!(over, m.unrefined);
+    // Fewer over the bound than the conforming tetrahedra (249), as measured.
+    let before = coarse.over_ratio(2.0);
+    assert!(over < before && over <= 161, "{over} over 2.0, {before} before refinement");
     let (v, s) = (m.volume(), m.surface_volume());
     assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
     let exact = tunnels.volume;
