@@ -500,7 +500,7 @@ impl Refiner {
                 continue;
             }
             let (sx, sy) = ((pw - pz).cross(px - pz).dot(n), (pw - pz).cross(py - pz).dot(n));
-            if !(sx * sy < 0.0) {
+            if (sx * sy).partial_cmp(&0.0) != Some(std::cmp::Ordering::Less) {
                 continue;
             }
             // Lawson's flip (w inside the circle of x, y, z), or the Delaunay faces

@@ -194,8 +194,10 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
     // faces where the surface may not be split further), as measured: a regression
     // guard, not a goal.
     for (ratio, most) in [(2.0, 316), (1.5, 491)] {
-        let mut opts = TetOptions::default();
-        opts.quality = Some(QualityBound { radius_edge: ratio, min_dihedral: 0.0 });
+        let opts = TetOptions {
+            quality: Some(QualityBound { radius_edge: ratio, min_dihedral: 0.0 }),
+            ..TetOptions::default()
+        };
         let m = tetrahedralize(&b, &opts).unwrap();
         let q = m.quality();
         let over = report("box", &m, ratio);
@@ -217,9 +219,11 @@ fn refinement_meets_the_ratio_and_keeps_the_box() {
 #[test]
 fn the_bound_on_added_points_stops_refinement() {
     let b = cube(DVec3::ZERO, DVec3::new(10.0, 1.0, 1.5), false);
-    let mut opts = TetOptions::default();
-    opts.quality = Some(QualityBound { radius_edge: 1.1, min_dihedral: 20.0 });
-    opts.max_added = Some(25);
+    let opts = TetOptions {
+        quality: Some(QualityBound { radius_edge: 1.1, min_dihedral: 20.0 }),
+        max_added: Some(25),
+        ..TetOptions::default()
+    };
     let m = tetrahedralize(&b, &opts).unwrap();
     assert!(m.bound_reached);
     assert!(m.inside <= 25, "{}", m.inside);

@@ -42,12 +42,14 @@ impl Incremental {
         let Tetrahedralization { points, tets, neighbours, duplicates, .. } = dt;
         let pts: Vec<P> = points.iter().map(|p| p.to_array()).collect();
         let ids: Vec<u32> = (0..pts.len() as u32).collect();
-        let mut store = VecStore::default();
-        store.tets = tets
-            .iter()
-            .zip(&neighbours)
-            .map(|(v, n)| [v[0], v[1], v[2], v[3], n[0], n[1], n[2], n[3]])
-            .collect();
+        let store = VecStore {
+            tets: tets
+                .iter()
+                .zip(&neighbours)
+                .map(|(v, n)| [v[0], v[1], v[2], v[3], n[0], n[1], n[2], n[3]])
+                .collect(),
+            ..VecStore::default()
+        };
         let mut vtet = vec![NONE; pts.len()];
         for (t, v) in tets.iter().enumerate() {
             for &x in v {
