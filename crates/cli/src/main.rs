@@ -1,5 +1,6 @@
 //! `quarry`: the command line of Quarry. Subcommands follow the thesis's tools
-//! (chapter 4): `dxf2points` / `ascii2points` -> `points2tss` -> `tss2map`, plus
+//! (chapter 4): `dxf2points` / `ascii2points` -> `points2tss` -> `tss2map` (and
+//! `tss2tets`, the solid's tetrahedra), plus
 //! `convert` for the whole path and `demo` for the built-in pit.
 //!
 //! Unix conventions (thesis 4.1): input from a file or stdin, output to `--output`
@@ -19,6 +20,7 @@ use commands::points::ToPoints;
 use commands::points2tss::Points2Tss;
 use commands::tss2map::Tss2Map;
 use commands::tss2rmat::Tss2Rmat;
+use commands::tss2tets::Tss2Tets;
 use status::Status;
 use std::process::ExitCode;
 
@@ -48,6 +50,9 @@ enum Command {
     /// Turn a surface (.tss, PLY, OBJ, STL, DXF faces) into a Quake III map or a Torque package.
     #[command(name = "tss2map")]
     Tss2map(Tss2Map),
+    /// Fill a closed surface with tetrahedra (quality-refined, TetGen's -q): VTK or TetGen .node/.ele.
+    #[command(name = "tss2tets")]
+    Tss2tets(Tss2Tets),
     /// Measure a surface (or points, reconstructed): points, faces, dimensions, area,
     /// closed volume; `--repair` first; text or `--json`.
     #[command(name = "geometryinfo")]
@@ -73,6 +78,7 @@ fn main() -> ExitCode {
         Command::Ascii2points(_) => "ascii2points",
         Command::Points2tss(_) => "points2tss",
         Command::Tss2map(_) => "tss2map",
+        Command::Tss2tets(_) => "tss2tets",
         Command::Geometryinfo(_) => "geometryinfo",
         Command::Tss2rmat(_) => "tss2rmat",
         Command::Maphints(_) => "maphints",
@@ -84,6 +90,7 @@ fn main() -> ExitCode {
         Command::Dxf2points(c) | Command::Ascii2points(c) => c.run(&mut status),
         Command::Points2tss(c) => c.run(&mut status),
         Command::Tss2map(c) => c.run(&mut status),
+        Command::Tss2tets(c) => c.run(&mut status),
         Command::Geometryinfo(c) => c.run(&mut status),
         Command::Tss2rmat(c) => c.run(&mut status),
         Command::Maphints(c) => c.run(&mut status),
