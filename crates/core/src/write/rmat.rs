@@ -31,15 +31,7 @@ pub fn write_rmat(rmat: &Rmat, offset: DVec3, comment: &str) -> Vec<u8> {
     let _ = writeln!(s, "nodes {}", rmat.nodes.len());
     for (i, n) in rmat.nodes.iter().enumerate() {
         let p = n.position + offset;
-        let _ = writeln!(
-            s,
-            "node {i} {} {} {} {} {}",
-            p.x,
-            p.y,
-            p.z,
-            n.radius,
-            n.kind.name()
-        );
+        let _ = writeln!(s, "node {i} {} {} {} {} {}", p.x, p.y, p.z, n.radius, n.kind.name());
     }
     let _ = writeln!(s, "segments {}", rmat.segments.len());
     for (i, g) in rmat.segments.iter().enumerate() {
