@@ -2,28 +2,10 @@
 //! .rmat / OBJ / PLY, the ventilation CSV, and hint brushes that q3map2 compiles.
 
 use quarry_core::write::quake3::parse_map;
-use std::path::Path;
-use std::process::Command;
 
 mod common;
 
 use common::*;
-
-/// compile.sh's exit status and output (`None`: q3map2 cannot run here, said on stderr).
-fn q3map2(map: &Path) -> Option<(Option<i32>, String)> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
-    if !script.exists() {
-        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
-        return None;
-    }
-    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(3) {
-        eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
-        return None;
-    }
-    Some((out.status.code(), text))
-}
 
 #[test]
 #[ignore = "known broken (2026-12-16): maphints from the .rmat file and from the computed skeleton differ in one hint brush (a near-degenerate cross-section gains or loses a side at the last bit of the node positions); run with --ignored"]
@@ -89,7 +71,7 @@ fn the_tunnels_skeleton_and_hints_compile() {
         .count();
     assert_eq!(after.brush_count(), before.brush_count() + hints);
     assert!(hints >= 30, "{hints} hint brushes");
-    if let Some((code, text)) = q3map2(&h1) {
+    if let Some((code, text)) = q3map2_run(&h1) {
         assert_eq!(code, Some(0), "q3map2 rejected the hinted level:\n{text}");
     }
     // Wrong inputs say what to give.

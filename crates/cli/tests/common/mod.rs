@@ -75,3 +75,19 @@ pub fn fails(args: &[&str]) -> String {
     assert!(!log.contains("panicked"), "{log}");
     log
 }
+
+/// compile.sh's exit status and output for `map` (`None`: q3map2 cannot run here).
+pub fn q3map2_run(map: &Path) -> Option<(Option<i32>, String)> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/tools/q3map2/compile.sh");
+    if !script.exists() {
+        eprintln!("SKIPPED: q3map2 is absent ({})", script.display());
+        return None;
+    }
+    let out = Command::new("bash").arg(&script).arg(map).output().expect("compile.sh runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("SKIPPED: q3map2 cannot run here:\n{text}");
+        return None;
+    }
+    Some((out.status.code(), text))
+}

@@ -109,6 +109,13 @@ pub struct Region {
     pub smallest_sphere: Option<Sphere>,
 }
 
+impl Region {
+    /// A region of `kind` with nothing measured yet.
+    fn empty(kind: RegionKind) -> Region {
+        Region { kind, volume: 0.0, area: 0.0, tets: 0, length: 0.0, smallest: None, smallest_sphere: None }
+    }
+}
+
 /// The boundary between a junction and a segment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Portal {
@@ -200,29 +207,12 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
     }
     // Regions: segments, then junctions.
     let mut junction_region: BTreeMap<u32, u32> = BTreeMap::new();
-    let mut regions: Vec<Region> = (0..segs.len())
-        .map(|s| Region {
-            kind: RegionKind::Segment(s as u32),
-            volume: 0.0,
-            area: 0.0,
-            tets: 0,
-            length: 0.0,
-            smallest: None,
-            smallest_sphere: None,
-        })
-        .collect();
+    let mut regions: Vec<Region> =
+        (0..segs.len()).map(|s| Region::empty(RegionKind::Segment(s as u32))).collect();
     for (v, &d) in degree.iter().enumerate() {
         if d >= 2 {
             junction_region.insert(v as u32, regions.len() as u32);
-            regions.push(Region {
-                kind: RegionKind::Junction(v as u32),
-                volume: 0.0,
-                area: 0.0,
-                tets: 0,
-                length: 0.0,
-                smallest: None,
-                smallest_sphere: None,
-            });
+            regions.push(Region::empty(RegionKind::Junction(v as u32)));
         }
     }
     // 3. Assignment.
