@@ -298,7 +298,10 @@ function clearResults() {
   state.last = null;
   state.shownId = 0;
   state.scene = null;
+  state.viewer?.stop_walk();
   state.viewer?.clear();
+  showWalk(false);
+  $('walk').disabled = true;
   $('legend').hidden = true;
   $('empty').hidden = false;
 }
@@ -384,6 +387,9 @@ function showResult(msg, opts) {
 
   $('empty').hidden = true;
   state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points, path: leak?.path };
+  state.viewer?.stop_walk();
+  showWalk(false);
+  $('walk').disabled = false;
   showScene();
 }
 
@@ -567,6 +573,10 @@ function onWorkerMessage(msg) {
   }
   if (msg.type === 'extras' || msg.type === 'extras-error') {
     if (msg.id === state.shownId) showExtras(msg);
+    return;
+  }
+  if (msg.type === 'walk' || msg.type === 'walk-error') {
+    if (msg.id === state.shownId && state.scene) startWalk(msg);
     return;
   }
   if (msg.type === 'brushes' || msg.type === 'brushes-error') {
@@ -798,6 +808,46 @@ function showLayer() {
   }
 }
 
+// ---------- walkthrough ----------
+
+/** The Walk button and its note, for walking (`on`) or not. */
+function showWalk(on, note = '') {
+  const button = $('walk');
+  button.setAttribute('aria-pressed', on ? 'true' : 'false');
+  button.textContent = on ? 'Leave walk' : 'Walk';
+  document.body.dataset.walk = on ? '1' : '';
+  $('walk-status').hidden = !note;
+  $('walk-status').textContent = note;
+}
+
+/** Walk, or leave the walkthrough: the level's brushes come from the worker once a run. */
+function toggleWalk() {
+  const v = state.viewer;
+  if (!v || !state.scene) return;
+  if (v.walking()) {
+    v.stop_walk();
+    showWalk(false);
+    return;
+  }
+  showWalk(false, 'Loading the level\u2019s brushes\u2026');
+  state.worker.postMessage({ type: 'walk', id: state.shownId });
+}
+
+function startWalk(msg) {
+  const v = state.viewer;
+  if (!v) return;
+  if (msg.type === 'walk-error' || !msg.start) {
+    showWalk(false, msg.message ?? 'The level has no player start to walk from.');
+    return;
+  }
+  try {
+    v.walk(msg.sides, msg.counts, msg.start, msg.scale, msg.shift);
+    showWalk(true, 'W A S D or arrows: run and turn \u00b7 drag: look \u00b7 Space: jump \u00b7 Esc: leave');
+  } catch (e) {
+    showWalk(false, e?.message ?? String(e));
+  }
+}
+
 async function startViewer() {
   if (!(await wasmReady)) {
     showBackend('none', 'the WebAssembly module did not load');
@@ -810,6 +860,7 @@ async function startViewer() {
     return;
   }
   state.viewer.on_change(showBackend);
+  state.viewer.on_walk(() => showWalk(false));
   showBackend(state.viewer.backend(), state.viewer.note());
   state.viewer.set_show_points($('show-points').checked);
   state.viewer.set_color($('color').value);
@@ -872,6 +923,7 @@ function wire() {
   $('color').addEventListener('change', setColor);
   if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
+  $('walk').addEventListener('click', toggleWalk);
 }
 
 // A read-only handle for the browser tests and the timing script.

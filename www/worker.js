@@ -11,7 +11,9 @@
 // page -> worker  {type: 'torque', id}  (the page has shown the map: pack the Torque package now)
 //                 {type: 'extras', id}  (after the package: the other downloads)
 //                 {type: 'brushes', id}  (the level's brushes for the view)
+//                 {type: 'walk', id}  (the level's brush sides for the walkthrough)
 // worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
+// worker -> page  {type: 'walk', id, sides, counts, start, scale, shift} | {type: 'walk-error', id, message}
 // worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
 //                 {type: 'error', id, message, files, fatal, kind, setting?, change?, value?}
 //                   (kind 'settings': the setting named, as in the URL, is at fault; see
@@ -126,6 +128,16 @@ function brushes({ id }) {
   }
 }
 
+function walk({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const w = wasm.walk_level();
+    postMessage({ type: 'walk', id, ...w }, [w.sides.buffer, w.counts.buffer]);
+  } catch (e) {
+    postMessage({ type: 'walk-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
 function packTorque({ id }) {
   if (!pending || pending.id !== id) return;
   const { name } = pending;
@@ -149,4 +161,5 @@ self.onmessage = async (event) => {
   else if (msg?.type === 'torque') packTorque(msg);
   else if (msg?.type === 'extras') extras(msg);
   else if (msg?.type === 'brushes') brushes(msg);
+  else if (msg?.type === 'walk') walk(msg);
 };

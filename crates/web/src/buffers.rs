@@ -4,6 +4,7 @@
 //! (metres from the survey centre) and f32 keeps millimetres.
 
 use quarry_core::DVec3;
+use quarry_core::bsp::BrushTree;
 use quarry_core::solid::{Level, brush_faces};
 
 /// `xyz xyz ...` as f32.
@@ -67,6 +68,46 @@ pub fn bounds_f32(positions: &[f32]) -> Option<([f32; 3], [f32; 3])> {
     any.then_some((lo, hi))
 }
 
+/// The level's brushes as the walkthrough collides with them: every side's three map
+/// points (9 numbers a side, as the .map writes them) and the side count of each
+/// brush, hull included. [`walk_tree`] rebuilds the tree from them on the page's thread.
+pub fn walk_sides(level: &Level) -> (Vec<f64>, Vec<u32>) {
+    let sides: usize = level.brushes.iter().map(|b| b.sides.len()).sum();
+    let mut points = Vec::with_capacity(sides * 9);
+    let mut counts = Vec::with_capacity(level.brushes.len());
+    for b in &level.brushes {
+        counts.push(b.sides.len() as u32);
+        for s in &b.sides {
+            for p in s.points {
+                points.extend_from_slice(&p.to_array());
+            }
+        }
+    }
+    (points, counts)
+}
+
+/// The tree of the brushes [`walk_sides`] flattened; `None` when the arrays do not
+/// fit together (not 9 numbers a side, or more sides counted than given).
+pub fn walk_tree(points: &[f64], counts: &[u32]) -> Option<BrushTree> {
+    let sides = counts.iter().map(|&n| n as usize).sum::<usize>();
+    if points.len() != sides * 9 {
+        return None;
+    }
+    let side = |k: usize| {
+        let p = |j: usize| {
+            DVec3::new(points[k * 9 + j * 3], points[k * 9 + j * 3 + 1], points[k * 9 + j * 3 + 2])
+        };
+        [p(0), p(1), p(2)]
+    };
+    let mut first = 0usize;
+    let brushes = counts.iter().map(|&n| {
+        let range = first..first + n as usize;
+        first += n as usize;
+        range.map(side)
+    });
+    Some(BrushTree::from_sides(brushes))
+}
+
 /// Whether every index of `indices` points into `vertex_count` vertices and the list
 /// is made of whole triangles.
 pub fn indices_valid(indices: &[u32], vertex_count: usize) -> bool {
@@ -110,6 +151,30 @@ mod tests {
         let (shrunk, t2, b2) = brush_mesh(&out.level, origin, 0.2);
         assert_eq!((t2.len(), b2), (triangles.len(), brushes));
         assert!(shrunk.iter().all(|c| c.is_finite()));
+    }
+
+    #[test]
+    #[cfg(not(target_arch = "wasm32"))]
+    fn the_walkthrough_collides_with_the_brushes_the_level_writes() {
+        use quarry_core::bsp::walk::{Intent, TICK, Walker};
+        use quarry_core::pipeline::{ConvertOptions, Input, convert};
+        let pit = quarry_core::demo::pit(&quarry_core::demo::PitOptions { grid: 12, ..Default::default() });
+        let out =
+            convert(&[Input::new("pit.xyz", pit)], &ConvertOptions::default(), &mut quarry_core::NoProgress)
+                .expect("converts");
+        let (points, counts) = walk_sides(&out.level);
+        assert_eq!(counts.len(), out.stats.brushes, "every brush written, hull included");
+        let tree = walk_tree(&points, &counts).expect("fits");
+        assert_eq!(tree, BrushTree::new(&out.level.brushes), "the same tree as the core's own");
+        assert!(walk_tree(&points[1..], &counts).is_none());
+        assert!(walk_tree(&points, &[counts[0] + 1]).is_none());
+        // The player lands on the pit and stands there.
+        let start = quarry_core::bsp::player_start(&out.level).expect("a start");
+        let mut w = Walker::new(&tree, start);
+        for _ in 0..250 {
+            w.advance(&tree, &Intent::default(), TICK);
+        }
+        assert!(w.player.ground.is_some() && w.player.is_clear(&tree), "{:?}", w.player);
     }
 
     #[cfg_attr(not(target_arch = "wasm32"), test)]

@@ -19,6 +19,8 @@ pub struct Camera {
     pub aspect: f32,
     /// Radius of the scene (for near/far planes and zoom limits).
     pub radius: f32,
+    /// A fixed near plane (the walkthrough's eye), else one from the distance.
+    pub near: Option<f32>,
 }
 
 impl Camera {
@@ -41,6 +43,7 @@ impl Camera {
             fov_y: 45f32.to_radians(),
             aspect: aspect.max(1e-3),
             radius: 1.0,
+            near: None,
         };
         c.fit(lo, hi);
         c
@@ -48,6 +51,7 @@ impl Camera {
 
     /// Look at the centre of `lo..hi` from far enough to see all of it.
     pub fn fit(&mut self, lo: Vec3, hi: Vec3) {
+        self.near = None;
         self.target = (lo + hi) * 0.5;
         self.radius = ((hi - lo).length() * 0.5).max(1e-3);
         // The narrower of the vertical and horizontal half-angles.
@@ -78,10 +82,23 @@ impl Camera {
     /// Projection times view, depth 0..1 (wgpu).
     pub fn view_proj(&self) -> Mat4 {
         let view = look_at_rh(self.eye(), self.target, self.up());
-        let near = (self.distance - self.radius * 2.0).max(self.distance * 1e-3).max(1e-3);
+        let near = self
+            .near
+            .unwrap_or_else(|| (self.distance - self.radius * 2.0).max(self.distance * 1e-3).max(1e-3));
         let far = self.distance + self.radius * 2.0;
         let proj = perspective_rh(self.fov_y, self.aspect, near, far);
         proj * view
+    }
+
+    /// Look from `eye` towards `yaw` (radians around z, 0 = +x) and `pitch` (up +),
+    /// with the near plane at `near`: a first-person view. The orbit target goes a
+    /// near plane ahead, so orbiting after it turns about the eye's surroundings.
+    pub fn look_from(&mut self, eye: Vec3, yaw: f32, pitch: f32, near: f32) {
+        self.yaw = yaw + std::f32::consts::PI;
+        self.pitch = (-pitch).clamp(-Self::MAX_PITCH, Self::MAX_PITCH);
+        self.distance = near.max(1e-4);
+        self.target = eye - self.back() * self.distance;
+        self.near = Some(near.max(1e-4));
     }
 
     /// Rotate by a drag of `dx, dy` pixels.
@@ -166,6 +183,27 @@ mod tests {
             let p = c.view_proj() * c.target.extend(1.0);
             assert!((p.x / p.w).abs() < 1e-4 && (p.y / p.w).abs() < 1e-4);
         }
+    }
+
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
+    fn a_first_person_view_looks_from_the_eye() {
+        let mut c = Camera::framing(Vec3::splat(-100.0), Vec3::splat(100.0), 1.0);
+        let eye = Vec3::new(5.0, -3.0, 2.0);
+        c.look_from(eye, 0.0, 0.0, 0.1);
+        assert!(near(c.eye(), eye));
+        // Facing +x: a point ahead projects to the centre, one behind is clipped.
+        let ahead = c.view_proj() * Vec4::new(50.0, -3.0, 2.0, 1.0);
+        assert!((ahead.x / ahead.w).abs() < 1e-4 && (ahead.y / ahead.w).abs() < 1e-4 && ahead.w > 0.0);
+        let behind = c.view_proj() * Vec4::new(-50.0, -3.0, 2.0, 1.0);
+        assert!(behind.w < 0.0);
+        // Facing +y, looking 30 degrees up: a point up ahead is centred.
+        c.look_from(eye, std::f32::consts::FRAC_PI_2, 30f32.to_radians(), 0.1);
+        let up = c.view_proj() * (eye + Vec3::new(0.0, 10.0, 10.0 * 30f32.to_radians().tan())).extend(1.0);
+        assert!((up.x / up.w).abs() < 1e-4 && (up.y / up.w).abs() < 1e-4, "{up}");
+        // A point just past the near plane is in the depth range.
+        let close = c.view_proj() * (eye + Vec3::new(0.0, 0.2, 0.0)).extend(1.0);
+        assert!((0.0..=1.0).contains(&(close.z / close.w)));
     }
 
     #[cfg_attr(not(target_arch = "wasm32"), test)]

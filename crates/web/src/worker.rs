@@ -42,7 +42,7 @@ thread_local! {
 }
 
 /// Milliseconds from a monotonic clock (`performance.now()`, else `Date.now()`).
-fn now_ms() -> f64 {
+pub(crate) fn now_ms() -> f64 {
     let perf = Reflect::get(&js_sys::global(), &JsValue::from_str("performance")).ok();
     match perf.and_then(|p| p.dyn_into::<web_sys::Performance>().ok()) {
         Some(p) => p.now(),
@@ -382,6 +382,35 @@ pub fn brushes(shrink: f64) -> Result<JsValue, JsError> {
         set(&out, "positions", &Float32Array::from(positions_f32(&corners).as_slice()).into())?;
         set(&out, "indices", &Uint32Array::from(indices_u32(&triangles).as_slice()).into())?;
         set(&out, "brushes", &JsValue::from_f64(count as f64))?;
+        Ok(out.into())
+    })
+}
+
+/// The last [`convert`]'s level for the walkthrough: `{sides: Float64Array (every
+/// side's three map points, 9 numbers a side), counts: Uint32Array (sides a brush),
+/// start: Float64Array (the info_player_start, map units) or null, scale: number,
+/// shift: Float64Array}`, where a map point `p` is `p / scale + shift` in the
+/// surface's frame (the view's).
+///
+/// # Errors
+/// When nothing was converted yet.
+#[wasm_bindgen]
+pub fn walk_level() -> Result<JsValue, JsError> {
+    LAST.with(|last| {
+        let last = last.borrow();
+        let Some(l) = last.as_ref() else {
+            return Err(JsError::new("there is no level to walk: convert a file first"));
+        };
+        let (sides, counts) = crate::buffers::walk_sides(&l.level);
+        let shift = DVec3::from_array(l.level.units.origin) - DVec3::from_array(l.stats.origin);
+        let out = Object::new();
+        set(&out, "sides", &js_sys::Float64Array::from(sides.as_slice()).into())?;
+        set(&out, "counts", &Uint32Array::from(counts.as_slice()).into())?;
+        let start = quarry_core::bsp::player_start(&l.level)
+            .map_or(JsValue::NULL, |p| js_sys::Float64Array::from(p.to_array().as_slice()).into());
+        set(&out, "start", &start)?;
+        set(&out, "scale", &JsValue::from_f64(l.level.units.scale))?;
+        set(&out, "shift", &js_sys::Float64Array::from(shift.to_array().as_slice()).into())?;
         Ok(out.into())
     })
 }

@@ -12,6 +12,7 @@
 
 mod leak;
 mod level;
+pub mod walk;
 
 pub use leak::{Leak, LeakError, LeakOptions, LeakQuery, LeakSearch, Outside, Refine, find_leak};
 pub use level::{player_start, search_level};
@@ -103,21 +104,34 @@ pub(crate) enum Contact {
 impl BrushTree {
     /// Build over `brushes` (the level's, hull included).
     pub fn new(brushes: &[Brush]) -> BrushTree {
-        let mut planes = Vec::with_capacity(brushes.len() * 5);
-        let mut start = Vec::with_capacity(brushes.len() + 1);
-        let mut boxes = Vec::with_capacity(brushes.len());
+        Self::from_sides(brushes.iter().map(|b| b.sides.iter().map(|s| s.points)))
+    }
+
+    /// Build over brushes given as their sides' three map points each (as a .map file
+    /// writes them: normal = (p2 - p0) x (p1 - p0), out of the brush): the same tree
+    /// [`BrushTree::new`] builds from those brushes.
+    pub fn from_sides<B, S>(brushes: B) -> BrushTree
+    where
+        B: IntoIterator<Item = S>,
+        S: IntoIterator<Item = [DVec3; 3]>,
+    {
+        let brushes = brushes.into_iter();
+        let n = brushes.size_hint().0;
+        let mut planes = Vec::with_capacity(n * 5);
+        let mut start = Vec::with_capacity(n + 1);
+        let mut boxes = Vec::with_capacity(n);
         let mut own = Vec::with_capacity(8);
         let mut pts = Vec::with_capacity(16);
         start.push(0u32);
-        for b in brushes {
+        for sides in brushes {
             own.clear();
-            let ok = b.sides.iter().all(|s| match Plane::from_map_points(&s.points) {
-                Some(p) => {
-                    own.push(p);
-                    true
+            let mut ok = true;
+            for points in sides {
+                match Plane::from_map_points(&points) {
+                    Some(p) => own.push(p),
+                    None => ok = false,
                 }
-                None => false,
-            });
+            }
             corners(&own, &mut pts);
             if ok && own.len() >= 4 && pts.len() >= 4 {
                 planes.extend_from_slice(&own);

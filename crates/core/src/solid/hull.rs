@@ -72,17 +72,23 @@ pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
     if spots.is_empty() {
         // No open floor (steep faces only, or a surface seen from below): start in the
         // open in front of the face nearest the middle; the player falls to a floor.
-        spots.extend(open_spot(mesh, &bounds));
+        spots.extend(open_spot(mesh, &bounds).map(|p| (p, f64::INFINITY)));
     }
     let mut entities = Vec::new();
     let fmt = |p: DVec3| format!("{} {} {}", p.x.round(), p.y.round(), p.z.round());
-    if let Some(&first) = spots.first() {
+    // Under the lowest roof a player's box fits in (a drift, not the bottom of a shaft
+    // the player cannot climb out of); in the open (a pit: no roof anywhere), the spot
+    // nearest the middle; where no roofed spot fits, the first.
+    let fitting = spots.iter().enumerate().filter(|(_, s)| !s.1.is_nan());
+    let start =
+        fitting.min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(a.0.cmp(&b.0))).or(spots.first().map(|s| (0, s)));
+    if let Some((_, &(first, _))) = start {
         entities.push(Entity {
             classname: "info_player_start".into(),
             keys: vec![("origin".into(), fmt(first + DVec3::Z * 32.0)), ("angle".into(), "0".into())],
         });
     }
-    for &p in &spots {
+    for &(p, _) in &spots {
         entities.push(Entity {
             classname: "light".into(),
             // Under the hull's top: a light outside the hull is a leak to q3map2.
@@ -98,8 +104,9 @@ pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
 
 /// Open floor spots: centroids of walkable triangles (normal within ~45 degrees of
 /// up) with [`HEADROOM`] of clear space above, one per cell of a 3 x 3 plan grid,
-/// the cell nearest the middle first.
-fn standing_spots(mesh: &Mesh, bounds: &Aabb) -> Vec<DVec3> {
+/// the cell nearest the middle first, each with the height of the roof over it
+/// (infinity under the sky; NaN under a roof where a player's box does not fit).
+fn standing_spots(mesh: &Mesh, bounds: &Aabb) -> Vec<(DVec3, f64)> {
     const CELLS: usize = 3;
     const TRIES: usize = 4;
     let size = bounds.size();
@@ -136,8 +143,11 @@ fn standing_spots(mesh: &Mesh, bounds: &Aabb) -> Vec<DVec3> {
         for &(_, t) in b.iter().take(TRIES) {
             let [p, q, r] = mesh.corners(t);
             let g = (p + q + r) / 3.0;
-            if clear_above(mesh, &boxes, t, g, HEADROOM) {
-                spots.push(g);
+            let roof = roof_above(mesh, &boxes, t, g, f64::INFINITY);
+            if roof >= HEADROOM {
+                // Under a roof the start must fit the player's box too (below).
+                let fits = roof.is_infinite() || box_fits(mesh, &boxes, g);
+                spots.push((g, if fits { roof } else { f64::NAN }));
                 break;
             }
         }
@@ -182,20 +192,55 @@ fn ray_hits([a, b, c]: [DVec3; 3], from: DVec3, dir: DVec3) -> Option<f64> {
     (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && d > 1e-9).then_some(d)
 }
 
-/// Whether the vertical segment from `from` up `height` units misses every triangle
-/// except `own`.
-fn clear_above(mesh: &Mesh, boxes: &[Aabb], own: usize, from: DVec3, height: f64) -> bool {
-    let top = from.z + height;
-    for (t, b) in boxes.iter().enumerate() {
-        if t == own || from.x < b.min.x || from.x > b.max.x || from.y < b.min.y || from.y > b.max.y {
-            continue;
+/// How far above `from` the first triangle other than `own` is, looking no higher
+/// than `top` (infinity when none is below it: open sky, or a roof past `top`).
+fn roof_above(mesh: &Mesh, boxes: &[Aabb], own: usize, from: DVec3, top: f64) -> f64 {
+    let mut roof = f64::INFINITY;
+    heights_at(mesh, boxes, from, from.z, top, |t, z| {
+        if t != own && z > from.z + 1e-6 && z < top {
+            roof = roof.min(z - from.z);
         }
-        if b.max.z < from.z || b.min.z > top {
+    });
+    roof
+}
+
+/// Whether a player's box (32 units square, [`HEADROOM`] tall) stood at `spot` on a
+/// floor fits: over each corner a floor within a step below the spot and the headroom
+/// clear above it (a spot by a wall or at a drift's end has a corner out of the
+/// tunnel, over no floor of its own).
+fn box_fits(mesh: &Mesh, boxes: &[Aabb], spot: DVec3) -> bool {
+    const HALF: f64 = 16.0;
+    const STEP: f64 = 18.0;
+    [(-HALF, -HALF), (HALF, -HALF), (-HALF, HALF), (HALF, HALF)].iter().all(|&(dx, dy)| {
+        let c = spot + DVec3::new(dx, dy, 0.0);
+        let (mut floor, mut roof) = (f64::NEG_INFINITY, f64::INFINITY);
+        heights_at(mesh, boxes, c, spot.z - STEP, spot.z + HEADROOM, |_, z| {
+            if z <= spot.z + STEP * 0.5 {
+                floor = floor.max(z);
+            } else {
+                roof = roof.min(z);
+            }
+        });
+        floor >= spot.z - STEP && roof - floor.max(spot.z) >= HEADROOM
+    })
+}
+
+/// Call `f(triangle, z)` for every triangle the vertical line through `at` crosses
+/// between heights `lo` and `hi` (by the triangles' boxes, then exactly in plan).
+fn heights_at(mesh: &Mesh, boxes: &[Aabb], at: DVec3, lo: f64, hi: f64, mut f: impl FnMut(usize, f64)) {
+    for (t, b) in boxes.iter().enumerate() {
+        if at.x < b.min.x
+            || at.x > b.max.x
+            || at.y < b.min.y
+            || at.y > b.max.y
+            || b.max.z < lo
+            || b.min.z > hi
+        {
             continue;
         }
         let [a, bb, c] = mesh.corners(t);
         // Barycentric test in plan view, then the height at that point.
-        let (v0, v1, v2) = ((bb - a).truncate(), (c - a).truncate(), (from - a).truncate());
+        let (v0, v1, v2) = ((bb - a).truncate(), (c - a).truncate(), (at - a).truncate());
         let den = v0.perp_dot(v1);
         if den.abs() < 1e-12 {
             continue;
@@ -205,12 +250,8 @@ fn clear_above(mesh: &Mesh, boxes: &[Aabb], own: usize, from: DVec3, height: f64
         if s < 0.0 || u < 0.0 || s + u > 1.0 {
             continue;
         }
-        let z = a.z + s * (bb.z - a.z) + u * (c.z - a.z);
-        if z > from.z + 1e-6 && z < top {
-            return false;
-        }
+        f(t, a.z + s * (bb.z - a.z) + u * (c.z - a.z));
     }
-    true
 }
 
 #[cfg(test)]

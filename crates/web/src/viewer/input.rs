@@ -3,7 +3,7 @@
 //! and dropped with it (which removes the listeners), so a new canvas after a device loss
 //! always gets its own.
 
-use super::{State, lost, request_render};
+use super::{State, lost, request_render, walk_key, walk_release};
 use crate::controls::{self, Action};
 use gloo_events::{EventListener, EventListenerOptions};
 use std::cell::{Cell, RefCell};
@@ -89,9 +89,30 @@ impl Input {
             if k.ctrl_key() || k.meta_key() || k.alt_key() {
                 return; // the browser's shortcuts
             }
+            if let Some(rc) = v.upgrade()
+                && walk_key(&rc, &k.key(), true)
+            {
+                e.prevent_default();
+                return;
+            }
             if let Some(action) = controls::key(&k.key(), k.shift_key()) {
                 e.prevent_default();
                 act(&v, action);
+            }
+        }));
+
+        let v = view.clone();
+        listeners.push(EventListener::new(canvas, "keyup", move |e| {
+            let Some(k) = e.dyn_ref::<KeyboardEvent>() else { return };
+            if let Some(rc) = v.upgrade() {
+                walk_key(&rc, &k.key(), false);
+            }
+        }));
+
+        let v = view.clone();
+        listeners.push(EventListener::new(canvas, "blur", move |_| {
+            if let Some(rc) = v.upgrade() {
+                walk_release(&rc);
             }
         }));
 

@@ -17,15 +17,17 @@
 mod gpu;
 mod input;
 
-use crate::buffers::{bounds_f32, indices_valid};
+use crate::buffers::{bounds_f32, indices_valid, walk_tree};
 use crate::camera::Camera;
 use crate::controls::{self, Action};
+use crate::walkthrough::{Key, Walkthrough};
 use glam::Vec3;
 use gloo_events::EventListener;
 use gloo_render::AnimationFrame;
 use gpu::{Gpu, LOST_EVENT, Scene};
 use input::Input;
-use js_sys::{Float32Array, Uint8Array, Uint32Array};
+use js_sys::{Float32Array, Float64Array, Uint8Array, Uint32Array};
+use quarry_core::DVec3;
 use std::cell::RefCell;
 use std::rc::{Rc, Weak};
 use wasm_bindgen::prelude::*;
@@ -58,12 +60,45 @@ pub(crate) struct State {
     /// Why the backend is what it is (`"WebGPU device was lost"`), or empty.
     note: String,
     on_change: Option<js_sys::Function>,
+    /// The first-person walkthrough, while it runs, and the orbit camera to go back to.
+    walk: Option<(Walkthrough, Camera)>,
+    /// Called with `false` when the walkthrough ends from the view (Escape).
+    on_walk: Option<js_sys::Function>,
+    /// The last walkthrough frame's time stamp (ms) and our work per frame (sum ms, frames).
+    walk_clock: (Option<f64>, f64, u64),
 }
 
 impl State {
     fn apply(&mut self, action: Action) {
+        if let Some((w, _)) = &mut self.walk {
+            // Walking: a drag turns the eye; wheel, pan and reset do nothing.
+            if let Action::Orbit(dx, dy) | Action::Pan(dx, dy) = action {
+                w.look(f64::from(dx), f64::from(dy));
+            }
+            return;
+        }
         let height = self.canvas.client_height().max(1) as f32;
         controls::apply(&mut self.camera, action, height, self.bounds);
+    }
+
+    /// A walkthrough frame at `stamp` (ms): move the player, put the camera at its eye.
+    fn walk_frame(&mut self, stamp: f64) {
+        let Some((w, _)) = &mut self.walk else { return };
+        let dt = self.walk_clock.0.map_or(0.0, |last| (stamp - last).max(0.0) / 1000.0);
+        self.walk_clock.0 = Some(stamp);
+        w.frame(dt);
+        self.camera.look_from(w.eye(), w.yaw as f32, w.pitch as f32, w.near());
+    }
+
+    /// End the walkthrough: the orbit camera as it was.
+    fn end_walk(&mut self) -> bool {
+        match self.walk.take() {
+            Some((_, camera)) => {
+                self.camera = camera;
+                true
+            }
+            None => false,
+        }
     }
 
     /// Size the canvas to its CSS box (device pixels, at most 2 per CSS pixel) and the
@@ -119,8 +154,37 @@ impl State {
         self.bounds = bounds;
         if let Some((lo, hi)) = bounds {
             self.scene.heights = [lo[2], hi[2]];
+            self.end_walk();
             self.camera.fit(Vec3::from(lo), Vec3::from(hi));
         }
+    }
+}
+
+/// A key went down or up on the canvas: `true` when the walkthrough took it.
+fn walk_key(rc: &Rc<RefCell<State>>, key: &str, down: bool) -> bool {
+    let (taken, left) = {
+        let mut s = rc.borrow_mut();
+        let Some((w, _)) = &mut s.walk else { return false };
+        match w.key(key, down) {
+            Some(Key::Leave) if down => (true, s.end_walk()),
+            Some(_) => (true, false),
+            None => (false, false),
+        }
+    };
+    if left {
+        let callback = rc.borrow().on_walk.clone();
+        if let Some(f) = callback {
+            let _ = f.call1(&JsValue::NULL, &JsValue::FALSE);
+        }
+        request_render(rc);
+    }
+    taken
+}
+
+/// Let go of the walkthrough's keys (the canvas lost the focus).
+fn walk_release(rc: &Rc<RefCell<State>>) {
+    if let Some((w, _)) = &mut rc.borrow_mut().walk {
+        w.release();
     }
 }
 
@@ -133,15 +197,25 @@ fn request_render(rc: &Rc<RefCell<State>>) {
     s.frame_queued = true;
     let view = Rc::downgrade(rc);
     // Replacing the handle of a frame that already ran cancels nothing.
-    s.frame = Some(gloo_render::request_animation_frame(move |_| {
+    s.frame = Some(gloo_render::request_animation_frame(move |stamp| {
         let Some(rc) = view.upgrade() else { return };
-        let ok = {
+        let (ok, walking) = {
             let mut s = rc.borrow_mut();
             s.frame_queued = false;
-            s.draw()
+            let started = crate::worker::now_ms();
+            s.walk_frame(stamp);
+            let ok = s.draw();
+            let walking = s.walk.is_some();
+            if walking {
+                s.walk_clock.1 += crate::worker::now_ms() - started;
+                s.walk_clock.2 += 1;
+            }
+            (ok, walking)
         };
         if !ok {
             lost(&view, false);
+        } else if walking {
+            request_render(&rc); // the walkthrough draws every frame
         }
     }));
 }
@@ -308,6 +382,9 @@ impl Viewer {
             recoveries: 0,
             note: String::new(),
             on_change: None,
+            walk: None,
+            on_walk: None,
+            walk_clock: (None, 0.0, 0),
         }));
         let view = Rc::downgrade(&state);
         {
@@ -529,6 +606,87 @@ impl Viewer {
                 Err(e) => Err(JsError::new(&e).into()),
             }
         })
+    }
+
+    /// Walk the level as a Quake III player: `sides` every brush side's three map
+    /// points (9 numbers a side), `counts` the sides of each brush (the worker's
+    /// `walk_level`), `start` the player start (map units), a map point `p` at
+    /// `p / scale + shift` in the view. The view looks from the player's eye and draws
+    /// every frame until [`Viewer::stop_walk`] or Escape; keys as in `walkthrough`,
+    /// a drag turns the eye.
+    ///
+    /// # Errors
+    /// When the arrays do not fit together, or `start`/`shift` are not three numbers.
+    pub fn walk(
+        &mut self,
+        sides: &Float64Array,
+        counts: &Uint32Array,
+        start: &Float64Array,
+        scale: f64,
+        shift: &Float64Array,
+    ) -> Result<(), JsError> {
+        let (start, shift) = (start.to_vec(), shift.to_vec());
+        if start.len() != 3 || shift.len() != 3 {
+            return Err(JsError::new("walk: start and shift must be three numbers each"));
+        }
+        let tree = walk_tree(&sides.to_vec(), &counts.to_vec())
+            .ok_or_else(|| JsError::new("walk: sides must hold 9 numbers for every side counted"))?;
+        let start = DVec3::from_slice(&start);
+        // Facing the way the orbit view looked.
+        let yaw = f64::from(self.state.borrow().camera.yaw) + std::f64::consts::PI;
+        let w = Walkthrough::new(tree, start, yaw, scale, DVec3::from_slice(&shift));
+        {
+            let mut s = self.state.borrow_mut();
+            let orbit = s.walk.take().map_or_else(|| s.camera.clone(), |(_, c)| c);
+            s.walk = Some((w, orbit));
+            s.walk_clock = (None, 0.0, 0);
+            let _ = s.canvas.focus();
+        }
+        request_render(&self.state);
+        Ok(())
+    }
+
+    /// End the walkthrough (the orbit view comes back as it was).
+    pub fn stop_walk(&mut self) {
+        if self.state.borrow_mut().end_walk() {
+            request_render(&self.state);
+        }
+    }
+
+    /// Whether the walkthrough runs.
+    pub fn walking(&self) -> bool {
+        self.state.borrow().walk.is_some()
+    }
+
+    /// Call `callback(false)` when the walkthrough ends from the view (Escape).
+    pub fn on_walk(&self, callback: Option<js_sys::Function>) {
+        self.state.borrow_mut().on_walk = callback;
+    }
+
+    /// The walkthrough's figures: `[x, y, z (the player's origin, map units), standing
+    /// (1/0), ticks, respawns, mean frame interval ms (last 120), frames, mean work ms
+    /// a frame (moving and drawing), stuck (1/0), yaw, pitch (radians)]`; empty when
+    /// not walking.
+    pub fn walk_state(&self) -> Vec<f64> {
+        let s = self.state.borrow();
+        let Some((w, _)) = &s.walk else { return Vec::new() };
+        let wk = w.walker();
+        let p = wk.player;
+        let work = if s.walk_clock.2 > 0 { s.walk_clock.1 / s.walk_clock.2 as f64 } else { 0.0 };
+        vec![
+            p.origin.x,
+            p.origin.y,
+            p.origin.z,
+            f64::from(u8::from(p.ground.is_some())),
+            wk.ticks as f64,
+            f64::from(wk.respawns),
+            w.mean_frame_ms(),
+            w.frames as f64,
+            work,
+            f64::from(u8::from(p.stuck)),
+            w.yaw,
+            w.pitch,
+        ]
     }
 
     /// Width of the render target in pixels.
