@@ -92,3 +92,40 @@ test('every input format converts in the page to the bytes the CLI writes', TIME
     await b.close();
   }
 });
+
+test('broken files of every format get an error naming the file and where it breaks', TIMEOUT, async (t) => {
+  if (!fs.existsSync(DATA)) {
+    t.skip(`${DATA} is absent: the broken files are not tried`);
+    return;
+  }
+  const las = fs.readFileSync(path.join(DATA, 'points/pdal_1.2-with-color.las'));
+  const ply = Buffer.from('ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0\n');
+  const broken = [
+    // A LAS file cut in its point records.
+    { name: 'cut.las', buffer: las.subarray(0, 900), where: /cut\.las/ },
+    // Words, not coordinates.
+    { name: 'notes.xyz', buffer: Buffer.from('Survey notes\nbench 3 done, see the drawing\n'), where: /notes\.xyz/ },
+    // Text in a number field, line 3.
+    { name: 'bad.xyz', buffer: Buffer.from('0 0 0\n1 0 0\n1 one 0\n0 1 0\n'), where: /bad\.xyz.*line 3|line 3.*bad\.xyz/s },
+    // A PLY whose last vertex has two numbers.
+    { name: 'short.ply', buffer: ply, where: /short\.ply/ },
+    // Nothing at all.
+    { name: 'empty.stl', buffer: Buffer.alloc(0), where: /empty\.stl/ },
+  ];
+  const b = await browser();
+  try {
+    const { page } = b;
+    await page.goto(`${site.url}/?backend=webgl2`);
+    for (const f of broken) {
+      await page.setInputFiles('#files', { name: f.name, mimeType: 'application/octet-stream', buffer: f.buffer });
+      assert.equal(await settled(page), 'error', `${f.name} is refused`);
+      const error = await page.locator('#errors').innerText();
+      assert.match(error, f.where, `${f.name}: ${error}`);
+      assert.doesNotMatch(error, /--[a-z]/, `${f.name}: the page's words, not the CLI's flags: ${error}`);
+      assert.ok(await page.locator('#results').isHidden(), `${f.name}: no results`);
+      t.diagnostic(`${f.name}: ${error.replace(/\s+/g, ' ').slice(0, 200)}`);
+    }
+  } finally {
+    await b.close();
+  }
+});
