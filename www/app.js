@@ -286,7 +286,7 @@ function clearResults() {
   state.urls = [];
   download('download-map', null);
   download('download-torque', null);
-  for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json', 'download-lin']) download(id, null);
+  for (const id of ['download-all', 'download-surface', 'download-surface-obj', 'download-surface-glb', 'download-points', 'download-report', 'download-report-json', 'download-lin']) download(id, null);
   $('torque-status').hidden = true;
   $('extras-status').hidden = true;
   $('timings').hidden = true;
@@ -436,6 +436,8 @@ function showExtras(msg) {
   const text = (t) => new TextEncoder().encode(t);
   download('download-all', msg.zip, `${name}-all.zip`, 'application/zip', 'Everything');
   download('download-surface', msg.surface, `${name}-surface.ply`, 'application/octet-stream', 'Surface');
+  download('download-surface-obj', msg.surface_obj, `${name}-surface.obj`, 'text/plain', 'Surface');
+  download('download-surface-glb', msg.surface_glb, `${name}-surface.glb`, 'model/gltf-binary', 'Surface');
   download('download-points', msg.points, `${name}-points.ply`, 'application/octet-stream', 'Points');
   download('download-report', text(msg.report), `${name}-report.txt`, 'text/plain', 'Report');
   download('download-report-json', text(msg.report_json), `${name}-report.json`, 'application/json', 'Report');

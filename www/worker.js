@@ -112,7 +112,7 @@ function extras({ id }) {
   if (!lastRun || lastRun.id !== id) return;
   try {
     const x = wasm.extras(lastRun.name);
-    postMessage({ type: 'extras', id, ...x }, [x.surface.buffer, x.points.buffer, x.zip.buffer]);
+    postMessage({ type: 'extras', id, ...x }, [x.surface.buffer, x.surface_obj.buffer, x.surface_glb.buffer, x.points.buffer, x.zip.buffer]);
   } catch (e) {
     postMessage({ type: 'extras-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
   }

@@ -89,6 +89,19 @@ test('surface, points, report and a zip of everything download; the table and a 
     assert.equal(sh.face, simplified, 'the faces the page counts');
     assert.equal(sh.body, sh.vertex * 24 + sh.face * 13, 'double x y z, then uchar 3 + 3 ints per face');
     assert.ok(sh.comments.some((c) => /^comment quarry origin -?[\d.e-]+ -?[\d.e-]+ -?[\d.e-]+$/.test(c)), sh.comments.join('\n'));
+    // The same surface as OBJ (absolute file units) and binary glTF (origin-relative f32).
+    const obj = await download(page, '#download-surface-obj');
+    assert.equal(obj.name, 'demo-pit-surface.obj');
+    const lines = obj.bytes.toString('utf8').split('\n');
+    assert.equal(lines.filter((l) => l.startsWith('v ')).length, sh.vertex, 'OBJ: every vertex');
+    assert.equal(lines.filter((l) => l.startsWith('f ')).length, sh.face, 'OBJ: every face');
+    const glb = (await download(page, '#download-surface-glb')).bytes;
+    assert.equal(glb.subarray(0, 4).toString('latin1'), 'glTF');
+    assert.equal(glb.readUInt32LE(8), glb.length, 'glb: its length');
+    const gltf = JSON.parse(glb.subarray(20, 20 + glb.readUInt32LE(12)).toString('utf8'));
+    assert.equal(gltf.accessors[0].count, sh.vertex, 'glb: every vertex');
+    assert.equal(gltf.accessors[1].count, sh.face * 3, 'glb: every face');
+    assert.equal(gltf.asset.extras.origin.length, 3);
     const pts = plyHeader((await download(page, '#download-points')).bytes);
     assert.equal(pts.vertex, points);
     assert.equal(pts.face, 0);
@@ -157,7 +170,7 @@ test('surface, points, report and a zip of everything download; the table and a 
     await page.fill('input[name=offset]', '0.00001');
     await page.click('#demo');
     assert.equal(await settled(page), 'error');
-    for (const id of ['download-all', 'download-surface', 'download-points', 'download-report', 'download-report-json']) {
+    for (const id of ['download-all', 'download-surface', 'download-surface-obj', 'download-surface-glb', 'download-points', 'download-report', 'download-report-json']) {
       assert.ok(await page.locator(`#${id}`).isHidden(), `${id} is gone`);
     }
     assert.ok(await page.locator('#timings').isHidden());

@@ -8,7 +8,6 @@
 
 mod commands;
 mod files;
-mod obj;
 mod status;
 
 use clap::{Parser, Subcommand};

@@ -765,3 +765,29 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     assert!(text.contains("Reconstructed  terrain\n") && text.contains("Points         576\n"), "{text}");
     assert!(text.contains("Volume         N/A\n"), "{text}");
 }
+
+#[test]
+fn points2tss_writes_obj_and_glb_by_the_output_s_name() {
+    let dir = scratch("meshes");
+    let pts = dir.join("pit.xyz");
+    ok(&["demo", "--grid", "12", "-o", s(&pts)]);
+    let (obj, glb) = (dir.join("pit.obj"), dir.join("pit.glb"));
+    let log = ok(&["points2tss", "-o", s(&obj), s(&pts)]);
+    let faces: usize =
+        log.split("pit.obj contains ").nth(1).and_then(|t| t.split(' ').next()?.parse().ok()).unwrap();
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(text.lines().filter(|l| l.starts_with("f ")).count(), faces, "{log}");
+    assert_eq!(text.lines().filter(|l| l.starts_with("v ")).count(), 144, "every point a vertex");
+    ok(&["points2tss", "-o", s(&glb), s(&pts)]);
+    let bytes = std::fs::read(&glb).unwrap();
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!(u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, bytes.len());
+    let json_len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    assert_eq!(doc["accessors"][0]["count"].as_u64(), Some(144));
+    assert_eq!(doc["accessors"][1]["count"].as_u64(), Some(3 * faces as u64));
+    // The OBJ reads back as the same surface: tss2map takes it like the .tss.
+    let map = dir.join("pit.map");
+    ok(&["tss2map", "-o", s(&map), s(&obj)]);
+    assert!(std::fs::read_to_string(&map).unwrap().contains("info_player_start"));
+}

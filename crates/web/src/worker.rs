@@ -10,8 +10,8 @@ use quarry_core::pipeline::Stats;
 use quarry_core::pipeline::{self, Change, ConvertError, ConvertOptions, Fix, Input};
 use quarry_core::solid::Level;
 use quarry_core::survey::Warning;
-use quarry_core::write::ply;
 use quarry_core::write::torque::{self, TorqueOptions};
+use quarry_core::write::{glb, obj, ply};
 use quarry_core::{Progress, Stage, StageTimes};
 use serde::Serialize;
 use std::cell::RefCell;
@@ -305,10 +305,12 @@ pub fn torque_package(name: &str) -> Result<JsValue, JsError> {
 }
 
 /// The other downloads of the last [`convert`] (call it after [`torque_package`], if
-/// any, so the zip holds the package): `{surface: Uint8Array (binary PLY), points:
+/// any, so the zip holds the package): `{surface: Uint8Array (binary PLY), surface_obj
+/// (Wavefront OBJ, absolute file units), surface_glb (binary glTF), points:
 /// Uint8Array (binary PLY), report: string, report_json: string, zip: Uint8Array}`,
 /// each named by `name` in the zip (`name.map`, `name-torque.zip`, `name-surface.ply`,
-/// `name-points.ply`, `name-report.txt`, `name-report.json`, and `name.lin` when the level
+/// `name-surface.obj`, `name-surface.glb`, `name-points.ply`, `name-report.txt`,
+/// `name-report.json`, and `name.lin` when the level
 /// leaks). The PLY files are in file
 /// units relative to the level's origin, which their comment gives.
 ///
@@ -324,6 +326,19 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
         let [x, y, z] = l.stats.origin;
         let comment = format!("quarry origin {x} {y} {z}");
         let surface = ply::write_mesh(&l.surface.vertices, &l.surface.triangles, &comment);
+        let absolute: Vec<DVec3> =
+            l.surface.vertices.iter().map(|p| *p + DVec3::from_array(l.stats.origin)).collect();
+        let obj = obj::write_mesh(
+            &absolute,
+            &l.surface.triangles,
+            &format!("quarry surface of {name} (file units)"),
+        );
+        let glb = glb::write_mesh(
+            &l.surface.vertices,
+            &l.surface.triangles,
+            DVec3::from_array(l.stats.origin),
+            &comment,
+        );
         let points = ply::write_points(&l.points, &comment);
         let r = report::Report {
             version: format!("quarry-web {}", version()),
@@ -349,12 +364,16 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
             entries.push((format!("{name}.lin"), lin));
         }
         entries.push((format!("{name}-surface.ply"), &surface));
+        entries.push((format!("{name}-surface.obj"), &obj));
+        entries.push((format!("{name}-surface.glb"), &glb));
         entries.push((format!("{name}-points.ply"), &points));
         entries.push((format!("{name}-report.txt"), text.as_bytes()));
         entries.push((format!("{name}-report.json"), json.as_bytes()));
         let zip = report::zip_of(&entries).map_err(|e| JsError::new(&e))?;
         let out = Object::new();
         set(&out, "surface", &Uint8Array::from(surface.as_slice()).into())?;
+        set(&out, "surface_obj", &Uint8Array::from(obj.as_slice()).into())?;
+        set(&out, "surface_glb", &Uint8Array::from(glb.as_slice()).into())?;
         set(&out, "points", &Uint8Array::from(points.as_slice()).into())?;
         set(&out, "report", &JsValue::from_str(&text))?;
         set(&out, "report_json", &JsValue::from_str(&json))?;

@@ -74,7 +74,7 @@ impl Demo {
             Shape::HoledRoom => demo::room(&RoomOptions::holed()),
         };
         let comment = format!("Quarry demo: {:?} (metres)", self.shape).to_lowercase();
-        out.write(&crate::obj::write_mesh(&mesh.vertices, &mesh.triangles, &comment))?;
+        out.write(&quarry_core::write::obj::write_mesh(&mesh.vertices, &mesh.triangles, &comment))?;
         status.line(format_args!(
             "{} contains {} points, {} faces",
             out.name(),

@@ -9,12 +9,11 @@ use super::{
     report_places, report_repair, report_times,
 };
 use crate::files::Output;
-use crate::obj;
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use quarry_core::pipeline::{self, ClosedStats, ConvertOptions, MeshSource, Surfaced};
-use quarry_core::write::ply;
+use quarry_core::write::{glb, obj, ply};
 use quarry_core::{DVec3, Mesh, Stage};
 use std::path::{Path, PathBuf};
 
@@ -25,6 +24,9 @@ pub enum MeshFormat {
     Ply,
     /// Wavefront OBJ text (for tools that read OBJ only).
     Obj,
+    /// Binary glTF 2.0 (`.glb`, for viewers and engines): f32 relative to the survey
+    /// origin, which the file's `asset.extras.origin` keeps; not read back by Quarry.
+    Glb,
 }
 
 /// Triangulate a point cloud into a thin-surface solid (`.tss`).
@@ -36,7 +38,7 @@ pub struct Points2Tss {
     pub repair: RepairArgs,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Output format (default: `obj` when the output ends in `.obj`, else `ply`).
+    /// Output format (default: `obj` or `glb` when the output ends so, else `ply`).
     #[arg(long, value_enum)]
     pub format: Option<MeshFormat>,
     /// The `.tss` file to write (default: stdout).
@@ -139,9 +141,17 @@ impl Points2Tss {
     /// terminal before any work is done.
     fn format_for(&self, out: &Output) -> Result<MeshFormat> {
         let format = self.format.unwrap_or_else(|| {
-            let obj = out.path().and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-            if obj { MeshFormat::Obj } else { MeshFormat::Ply }
+            let ext =
+                out.path().and_then(|p| p.extension()).map(|e| e.to_string_lossy().to_ascii_lowercase());
+            match ext.as_deref() {
+                Some("obj") => MeshFormat::Obj,
+                Some("glb") => MeshFormat::Glb,
+                _ => MeshFormat::Ply,
+            }
         });
+        if format == MeshFormat::Glb {
+            out.check_binary("a binary glTF file")?;
+        }
         if format == MeshFormat::Ply {
             out.check_binary("a binary .tss file")?;
         }
@@ -163,6 +173,7 @@ pub fn write_surface(
     let bytes = match format {
         MeshFormat::Ply => ply::write_mesh(&absolute, &mesh.triangles, &comment),
         MeshFormat::Obj => obj::write_mesh(&absolute, &mesh.triangles, &comment),
+        MeshFormat::Glb => glb::write_mesh(&mesh.vertices, &mesh.triangles, origin, &comment),
     };
     out.write(&bytes)?;
     status.line(format_args!("{} contains {} faces", out.name(), mesh.triangles.len()));

@@ -1,13 +1,15 @@
 //! Writers: [`Level`](crate::solid::Level) -> Quake III `.map`, Torque pieces and mission
-//! (one `.zip`), PLY for the intermediate `.points` and `.tss` files, and q3map2's
-//! `.lin` leak point file.
+//! (one `.zip`), PLY for the intermediate `.points` and `.tss` files, OBJ and binary
+//! glTF of a surface for other tools, and q3map2's `.lin` leak point file.
 //!
 //! Output is deterministic: floats are formatted by [`num`] with fixed rules, so the
 //! same level gives the same bytes on every target and thread count.
 
+pub mod glb;
 pub mod hints;
 pub mod lin;
 pub mod num;
+pub mod obj;
 pub mod ply;
 pub mod profile;
 pub mod quake3;
