@@ -356,10 +356,13 @@ fn the_pit_scan_keeps_map2dif_rules() {
 /// three nearly collinear points was tilted 0.19 map units at its far corner by the
 /// rounding of its points (now written through its corners), and a hidden side snapped
 /// onto another side of its own brush gave it one plane twice. Since merging is held to a
-/// quarter of the brush depth (18:00) the DTM's level changed, and one side of piece 23
-/// (brush 445 side 0) has map2dif's plane 1.3e-6 off its points (CSGPlane::construct):
-/// listed until traced.
-const KNOWN_BROKEN: &[&str] = &["surpac/mka_pd_stg4_202406_v1.dtm"];
+/// quarter of the brush depth (18:00) the DTM's level changed, and one drawn side of
+/// piece 23 (brush 445 side 0, three nearly collinear points) had map2dif's plane 1.3e-6
+/// off its points (CSGPlane::construct): the writer judged that plane on coordinates one
+/// unit in the last place off the text's (`k * 1e-4` for `k / 1e4`), where it was 1.8e-7
+/// off; on the text's very bits it is 8.4e-7 and the brush is left out (since 19:40,
+/// `group::tests::planes_are_judged_on_the_bits_map2dif_reads_from_the_text`).
+const KNOWN_BROKEN: &[&str] = &[];
 
 /// Every other corpus file that converts to a level with the default settings (the
 /// page's and the CLI's): its Torque pieces keep map2dif's rules too. Files that make

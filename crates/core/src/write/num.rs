@@ -54,13 +54,6 @@ pub fn written(v: f64) -> f64 {
     scaled(v) as f64 / SCALE as f64
 }
 
-/// [`written`] up to one unit in the last place (a multiplication instead of the
-/// division): for models of the text that need its value, not its bits.
-#[inline]
-pub fn written_approx(v: f64) -> f64 {
-    scaled(v) as f64 * (1.0 / SCALE as f64)
-}
-
 /// Write the unsigned integer `n` (ASCII, no leading zeros) so that it ends just
 /// before `buf[end]`, returning the index of its first digit.
 #[inline]

@@ -9,7 +9,7 @@ use super::rules::{self, Eq, Flaw, MAX_LIGHTMAP, Table};
 use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
 use crate::geom::DVec3;
 use crate::solid::Surface;
-use crate::write::num::written_approx;
+use crate::write::num::written;
 
 /// How coordinates are written.
 #[derive(Clone, Copy, Debug)]
@@ -30,13 +30,15 @@ impl Quantum {
 }
 
 impl Quantum {
-    /// A file coordinate rounded as it is written.
+    /// A file coordinate rounded as it is written, to the very bits map2dif reads back
+    /// from the text: its plane of three nearly collinear points can move by more than
+    /// [`rules::PRECISION`] when one coordinate is one unit in the last place off.
     #[inline]
     pub fn round(&self, f: DVec3) -> DVec3 {
         if self.integer {
             f.round()
         } else {
-            DVec3::new(written_approx(f.x), written_approx(f.y), written_approx(f.z))
+            DVec3::new(written(f.x), written(f.y), written(f.z))
         }
     }
 
@@ -811,6 +813,19 @@ mod tests {
         ),
     ];
 
+    /// Brush 445 of piece 23 of the Surpac DTM (default options), in that piece's file
+    /// units: a drawn side on three nearly collinear points (a sliver of 0.03 square
+    /// units, 730 units from the origin).
+    const NEAR_COLLINEAR: Sides = &[
+        ([[412.692, -730.084, 300.78], [413.196, -729.24, 301.0], [413.128, -729.432, 301.0]], true),
+        (
+            [[412.692, -730.084, 300.78], [413.128, -729.432, 301.0], [416.7874, -731.5345, 296.9622]],
+            false,
+        ),
+        ([[413.128, -729.432, 301.0], [413.196, -729.24, 301.0], [417.2234, -730.8825, 297.1822]], false),
+        ([[413.196, -729.24, 301.0], [412.692, -730.084, 300.78], [416.9438, -731.6907, 297.2034]], false),
+    ];
+
     fn tbrush(source: usize, sides: Sides) -> TBrush<'static> {
         let sides: Vec<Side> = sides
             .iter()
@@ -842,5 +857,29 @@ mod tests {
         assert_eq!(place(&mut m).pairs, vec![(0, 1)]);
         let out = build(&brushes, &[0, 1], DVec3::ZERO, q, "rock");
         assert_eq!((out.pieces.len(), out.skipped.len()), (2, 0));
+    }
+
+    #[test]
+    fn planes_are_judged_on_the_bits_map2dif_reads_from_the_text() {
+        let brushes = [tbrush(0, NEAR_COLLINEAR)];
+        let q = Quantum { resolution: DVec3::ONE, integer: false };
+        let m = Model::new(&brushes, &[0], DVec3::ZERO, q);
+        // The model's points are the text's numbers, bit for bit.
+        let text = NEAR_COLLINEAR[0].0.map(DVec3::from_array);
+        assert_eq!(m.points[0], text);
+        // map2dif's determinant on them: 8.4e-7 off out to the brush's 730 units.
+        let (_, err) = rules::construct(&text, m.radius).unwrap();
+        assert!(err > 8.4e-7 && err < 8.5e-7, "{err}");
+        // The same decimals one unit in the last place off (k * 1e-4 instead of k / 1e4,
+        // as the model had them) gave 1.8e-7, under the writer's 5e-7: the brush was
+        // written and map2dif's plane came out 1.3e-6 off its points in piece 23.
+        let approx = text.map(|p| ((p * 1e4).round() * 1e-4));
+        assert_ne!(approx, text);
+        let (_, err) = rules::construct(&approx, m.radius).unwrap();
+        assert!(err < 1.8e-7, "{err}");
+        // Now the brush is left out, as map2dif could not build it as written.
+        assert_eq!(m.flaws, vec![Some(Flaw::Precision)]);
+        let out = build(&brushes, &[0], DVec3::ZERO, q, "rock");
+        assert_eq!((out.pieces.len(), out.skipped), (0, vec![(0, Flaw::Precision)]));
     }
 }
