@@ -337,6 +337,51 @@ fn closed_surfaces_keep_map2dif_rules_and_the_mission_places_every_piece() {
     }
 }
 
+/// The demo mine (`quarry demo --shape tunnels`: three levels, a shaft, ramps), a closed
+/// underground surface reconstructed from its points alone (the method left to auto):
+/// extruded with the inside open, its pieces keep map2dif's rules and the mission places
+/// them, with the default options as the page and the CLI run it.
+#[test]
+fn the_underground_tunnels_keep_map2dif_rules_and_the_mission_places_every_piece() {
+    use quarry_core::demo::{TunnelOptions, tunnel_points};
+    let t = tunnel_points(&TunnelOptions::with_points(6_813));
+    let inputs = [Input::new("tunnels.xyz", t.to_xyz())];
+    let c = check_inputs("demo tunnels", &inputs, default_options(), Some(true));
+    assert!(c.brushes > 0 && c.drawn > 0 && c.pieces >= 1);
+}
+
+/// The early-Torque profile (thesis 4.6) on an open pit and a closed surface: every
+/// coordinate a whole number within +-4096 of its piece's origin, and every piece keeps
+/// map2dif's rules on those rounded points.
+#[test]
+fn the_integer_profile_keeps_map2dif_rules_open_and_closed() {
+    for rel in ["dxf/kirra_pitshell_3dface_r2000.dxf", "dxf/jscad_sphere_r12_3dface.dxf"] {
+        let Some(bytes) = data(rel) else { return };
+        let mut opts = default_options();
+        opts.torque_profile = quarry_core::write::torque::TorqueProfile::Integer;
+        let inputs = with_strings(rel, bytes);
+        let p = convert(&inputs, &opts, &mut quarry_core::NoProgress).unwrap();
+        let files = pieces(p.torque_zip.as_ref().unwrap());
+        assert!(!files.is_empty() && files.len() == p.stats.torque_pieces, "{rel}");
+        let (mut brushes, mut drawn) = (0, 0);
+        for (file, text) in &files {
+            let r = map2dif::check_piece(text).unwrap();
+            assert!(r.violations.is_empty(), "{rel} {file}: {}", r.summary(12));
+            for line in text.lines().filter(|l| l.starts_with("( ")) {
+                let coords = &line[..line.rfind(')').unwrap()];
+                for x in coords.split_whitespace().filter(|w| *w != "(" && *w != ")") {
+                    let v: f64 = x.parse().unwrap();
+                    assert!(v == v.round() && v.abs() <= 4096.0, "{rel} {file}: {line}");
+                }
+            }
+            brushes += r.brushes;
+            drawn += r.textures.get("rock").copied().unwrap_or(0);
+        }
+        assert!(brushes > 0 && drawn > 0, "{rel}");
+        assert!(p.stats.torque_skipped * 200 <= drawn, "{rel}: {} left out", p.stats.torque_skipped);
+    }
+}
+
 /// The pit scan: many pieces written in parallel (with the default options' auto
 /// tolerance, which meets q3map2's triangle budget since 2026-12-16 17:21, 9,038
 /// brushes in 18 pieces; 155,300 brushes in 321 pieces before).

@@ -35,11 +35,7 @@ impl Quantum {
     /// [`rules::PRECISION`] when one coordinate is one unit in the last place off.
     #[inline]
     pub fn round(&self, f: DVec3) -> DVec3 {
-        if self.integer {
-            f.round()
-        } else {
-            DVec3::new(written(f.x), written(f.y), written(f.z))
-        }
+        if self.integer { f.round() } else { DVec3::new(written(f.x), written(f.y), written(f.z)) }
     }
 
     /// The written points of a side ([`pull_in`] in map units, then rounded).
@@ -818,10 +814,7 @@ mod tests {
     /// units, 730 units from the origin).
     const NEAR_COLLINEAR: Sides = &[
         ([[412.692, -730.084, 300.78], [413.196, -729.24, 301.0], [413.128, -729.432, 301.0]], true),
-        (
-            [[412.692, -730.084, 300.78], [413.128, -729.432, 301.0], [416.7874, -731.5345, 296.9622]],
-            false,
-        ),
+        ([[412.692, -730.084, 300.78], [413.128, -729.432, 301.0], [416.7874, -731.5345, 296.9622]], false),
         ([[413.128, -729.432, 301.0], [413.196, -729.24, 301.0], [417.2234, -730.8825, 297.1822]], false),
         ([[413.196, -729.24, 301.0], [412.692, -730.084, 300.78], [416.9438, -731.6907, 297.2034]], false),
     ];
