@@ -90,6 +90,32 @@ fn stdin_and_stdout_pipe_through_every_step() {
     assert!(small.status.success() && small.stdout.len() < zip.stdout.len(), "{}", stderr(&small));
 }
 
+/// `convert --torque` writes the Torque package for an open pit and for the closed,
+/// underground tunnels of the demo mine alike: a zip with the mission placing one
+/// `InteriorInstance` a piece and the pieces' Valve 220 text.
+#[test]
+fn convert_writes_the_torque_package_for_an_open_pit_and_closed_tunnels() {
+    let dir = scratch("torque");
+    let (pit, tunnels) = (dir.join("pit.xyz"), dir.join("tunnels.xyz"));
+    ok(&["demo", "--grid", "24", "-o", s(&pit)]);
+    ok(&["demo", "--shape", "tunnels", "--points", "6813", "-o", s(&tunnels)]);
+    for (input, name) in [(&pit, "pit"), (&tunnels, "tunnels")] {
+        let (map, zip) = (dir.join(format!("{name}.map")), dir.join(format!("{name}.zip")));
+        let log = ok(&["convert", "--torque", s(&zip), "-o", s(&map), s(input)]);
+        let done = format!("{} is complete (", s(&zip));
+        let at = log.find(&done).unwrap_or_else(|| panic!("no '{done}' in\n{log}")) + done.len();
+        let pieces: usize = log[at..].split(' ').next().and_then(|n| n.parse().ok()).expect("pieces");
+        assert!(pieces >= 1, "{log}");
+        let bytes = std::fs::read(&zip).expect("zip");
+        assert!(bytes.starts_with(b"PK"), "{name}: not a zip");
+        // Stored entries (the default): the mission and the pieces are plain text inside.
+        let text = String::from_utf8_lossy(&bytes);
+        assert_eq!(text.matches("new InteriorInstance() {").count(), pieces, "{name}");
+        assert!(text.matches("\"classname\" \"detail\"").count() >= pieces, "{name}");
+        assert!(text.matches("\"mapversion\" \"220\"").count() >= pieces, "{name}");
+    }
+}
+
 #[test]
 fn bad_input_exits_non_zero_naming_the_file() {
     let dir = scratch("bad");

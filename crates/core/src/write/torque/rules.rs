@@ -8,7 +8,7 @@
 //!
 //! | map2dif (file, function) | what it does | how the writer keeps it |
 //! |---|---|---|
-//! | `csgBrush.cc` `CSGPlane::construct` | plane of the three points by a determinant in absolute coordinates: its rounding grows with the cube of the coordinates | local origins keep pieces within +-4000 units; every side's plane is checked against its points ([`PRECISION`]) |
+//! | `csgBrush.cc` `CSGPlane::construct` | plane of the three points by a determinant in absolute coordinates: its rounding grows with the cube of the coordinates | local origins keep pieces within +-4000 units; every side's plane is checked against its points ([`PRECISION`]), on the very doubles the text gives back |
 //! | `editGeometry.cc` `insertPlaneEQ`, `calcHash` | a plane whose unit normal is within dot 0.99 of an earlier plane of its hash bucket and whose distance differs by less than 0.01 becomes that plane | within a piece, two sides within that tolerance are the same plane (the writer writes the later with the earlier's points: it snaps faces up to 1/16 map unit); a hidden side that is not turns about its edge or moves off; what is left goes to different pieces |
 //! | `csgBrush.cc` `CSGBrush::selfClip`, `morianUtil.cc` `createBaseWinding` | a brush takes fewer than 64 planes; its corners are the triple intersections no plane has in front by more than 1e-5; each side needs 3 to 32 corners | every brush's corners are computed from the written text; brushes that fail (or sit within a margin of the 1e-5 test) are not written |
 //! | `editGeometry.cc` `insertPoint` | points closer than 1e-5 are one point | distinct corners of a brush are kept 2e-4 apart or more |
