@@ -866,7 +866,7 @@ mod tests {
         // The same decimals one unit in the last place off (k * 1e-4 instead of k / 1e4,
         // as the model had them) gave 1.8e-7, under the writer's 5e-7: the brush was
         // written and map2dif's plane came out 1.3e-6 off its points in piece 23.
-        let approx = text.map(|p| ((p * 1e4).round() * 1e-4));
+        let approx = text.map(|p| (p * 1e4).round() * 1e-4);
         assert_ne!(approx, text);
         let (_, err) = rules::construct(&approx, m.radius).unwrap();
         assert!(err < 1.8e-7, "{err}");
