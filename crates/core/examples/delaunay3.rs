@@ -1,12 +1,13 @@
 //! Time the 3D Delaunay tetrahedralization on one point set (the peer comparison in
 //! `scripts/compare/delaunay3.sh` runs this beside CGAL and scipy):
 //!
-//! `cargo run --release -p quarry-core --example delaunay3 -- INPUT [--threads T] [--runs R] [--check]`
+//! `cargo run --release -p quarry-core --example delaunay3 -- INPUT [--threads T] [--runs R] [--check] [--digest]`
 //!
 //! INPUT is a point file (any format `read::read` takes), `random:N` (N uniform
 //! points in the unit cube, seeded), or `tunnels:N` (the demo tunnel network at about
 //! N points). The points are shifted to their bounding box's centre first, as the
-//! pipeline does. Prints one line per run: seconds, points, finite tetrahedra.
+//! pipeline does. Prints one line per run: seconds, points, finite tetrahedra;
+//! `--digest` adds a hash of the whole output (equal hashes: byte-identical output).
 
 use quarry_core::DVec3;
 use quarry_core::demo::{TunnelOptions, tunnel_points};
@@ -40,13 +41,14 @@ fn points(spec: &str) -> Result<Vec<DVec3>, Box<dyn std::error::Error>> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let spec = args.next().ok_or("usage: delaunay3 INPUT [--threads T] [--runs R] [--check]")?;
-    let (mut threads, mut runs, mut check) = (1usize, 1usize, false);
+    let spec = args.next().ok_or("usage: delaunay3 INPUT [--threads T] [--runs R] [--check] [--digest]")?;
+    let (mut threads, mut runs, mut check, mut digest) = (1usize, 1usize, false, false);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--threads" => threads = args.next().ok_or("--threads needs a number")?.parse()?,
             "--runs" => runs = args.next().ok_or("--runs needs a number")?.parse()?,
             "--check" => check = true,
+            "--digest" => digest = true,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -66,6 +68,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             dt.finite_count(),
             dt.duplicates().len()
         );
+        if digest {
+            // FNV-1a over every array of the output: equal digests, equal bytes.
+            let mut h = 0xcbf2_9ce4_8422_2325u64;
+            let words = dt.tets().iter().chain(dt.neighbours()).flatten().copied();
+            let dups = dt.duplicates().iter().flat_map(|d| [d.point, d.vertex]);
+            for w in words.chain(dups) {
+                for b in w.to_le_bytes() {
+                    h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+            println!("digest {h:016x}  tets {}", dt.tets().len());
+        }
         if check {
             let problems = dt.sanity_check();
             println!(
