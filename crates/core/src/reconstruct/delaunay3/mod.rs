@@ -485,23 +485,49 @@ fn build_serial(g: &Geometry, quad: [u32; 4]) -> (VecStore, Vec<(u32, u32)>) {
     (store, dups)
 }
 
-/// Canonical corners of a tetrahedron: the even permutation that starts with the
-/// smallest index and then the smallest of the rest. Returns the corners and, for
-/// each new position, the old one.
-fn canonical(v: [u32; 4]) -> ([u32; 4], [u8; 4]) {
-    let m = (0..4).min_by_key(|&k| v[k]).unwrap_or(0);
-    // Even permutations taking position m to the front.
-    let first: [u8; 4] = match m {
-        0 => [0, 1, 2, 3],
-        1 => [1, 0, 3, 2],
-        2 => [2, 3, 0, 1],
-        _ => [3, 2, 1, 0],
-    };
+/// Even permutations taking position `m` to the front (index `m`).
+const FRONT: [[u8; 4]; 4] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]];
+
+/// Canonical rotation of a tetrahedron's corners `g` (global indices, the infinite
+/// vertex largest): the even permutation that starts with the smallest index and then
+/// the smallest of the rest. Returns, for each new position, the old one.
+#[inline]
+fn canonical(g: [u32; 4]) -> [u8; 4] {
+    let m01 = if g[1] < g[0] { 1 } else { 0 };
+    let m23 = if g[3] < g[2] { 3 } else { 2 };
+    let m = if g[m23] < g[m01] { m23 } else { m01 };
+    let f = FRONT[m];
     // Rotate the last three (a 3-cycle is even) to put their smallest second.
-    let rest = [first[1], first[2], first[3]];
-    let r = (0..3).min_by_key(|&k| v[rest[k] as usize]).unwrap_or(0);
-    let perm = [first[0], rest[r], rest[(r + 1) % 3], rest[(r + 2) % 3]];
-    (perm.map(|k| v[k as usize]), perm)
+    let (a, b, c) = (g[f[1] as usize], g[f[2] as usize], g[f[3] as usize]);
+    let r = if a < b {
+        if a < c { 0 } else { 2 }
+    } else if b < c {
+        1
+    } else {
+        2
+    };
+    const ROT: [[usize; 3]; 3] = [[1, 2, 3], [2, 3, 1], [3, 1, 2]];
+    let q = ROT[r];
+    [f[0], f[q[0]], f[q[1]], f[q[2]]]
+}
+
+/// Sort key of a stored tetrahedron: its internal corners in descending order, the
+/// infinite vertex (if any) last, packed so the numeric order is the lexicographic
+/// one; `u128::MAX` for a free slot.
+#[inline]
+fn sort_key(r: &[u32; 8]) -> u128 {
+    if insert::is_free(r) {
+        return u128::MAX;
+    }
+    // The infinite vertex wraps to 0 and sorts last, then back.
+    let mut k = [r[0].wrapping_add(1), r[1].wrapping_add(1), r[2].wrapping_add(1), r[3].wrapping_add(1)];
+    for (i, j) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+        if k[i] < k[j] {
+            k.swap(i, j);
+        }
+    }
+    let k = k.map(|x| u128::from(x.wrapping_sub(1)));
+    (k[0] << 96) | (k[1] << 64) | (k[2] << 32) | k[3]
 }
 
 /// Live tetrahedra to input indices, canonical order, neighbours renumbered.
@@ -521,28 +547,14 @@ fn finish(
 ) -> Tetrahedralization {
     let VecStore { tets: slots, .. } = store;
     const CHUNK: usize = 1 << 15;
+    const BLOCK: usize = 1 << 12;
     let n = ids.len();
-    // Sort key (internal corners, descending; INF first) and the rotation per slot.
-    let keyed: Vec<([u32; 4], [u8; 4])> = slots
-        .par_iter()
-        .with_min_len(CHUNK)
-        .map(|r| {
-            if insert::is_free(r) {
-                return ([NONE; 4], [0; 4]);
-            }
-            let mut k = [r[0], r[1], r[2], r[3]];
-            let g = k.map(|x| if x == INF { INF } else { ids[x as usize] });
-            k.sort_unstable_by(|a, b| b.cmp(a));
-            if k[0] == INF {
-                k.rotate_left(1);
-            }
-            (k, canonical(g).1)
-        })
-        .collect();
+    let keys: Vec<u128> = slots.par_iter().with_min_len(CHUNK).map(sort_key).collect();
+    let last = |k: u128| (k >> 96) as u32;
     let mut start = vec![0u32; n + 1];
-    for (k, _) in &keyed {
-        if k[0] != NONE {
-            start[k[0] as usize + 1] += 1;
+    for &k in &keys {
+        if last(k) != NONE {
+            start[last(k) as usize + 1] += 1;
         }
     }
     for i in 0..n {
@@ -550,43 +562,64 @@ fn finish(
     }
     let mut order = vec![0u32; start[n] as usize];
     let mut fill = start.clone();
-    for (t, (k, _)) in keyed.iter().enumerate() {
-        if k[0] != NONE {
-            let f = &mut fill[k[0] as usize];
+    for (t, &k) in keys.iter().enumerate() {
+        if last(k) != NONE {
+            let f = &mut fill[last(k) as usize];
             order[*f as usize] = t as u32;
             *f += 1;
         }
     }
-    // Sort within each last corner's run (a handful of tetrahedra).
-    let mut runs: Vec<&mut [u32]> = Vec::with_capacity(n);
+    drop(fill);
+    // Sort within each last corner's run (a handful of tetrahedra), blocks of
+    // vertices in parallel.
+    let mut blocks: Vec<(usize, &mut [u32])> = Vec::with_capacity(n / BLOCK + 1);
     let mut rest: &mut [u32] = &mut order;
-    for i in 0..n {
-        let (run, tail) = rest.split_at_mut((start[i + 1] - start[i]) as usize);
-        runs.push(run);
+    for b in (0..n).step_by(BLOCK) {
+        let e = (b + BLOCK).min(n);
+        let (blk, tail) = rest.split_at_mut((start[e] - start[b]) as usize);
+        blocks.push((b, blk));
         rest = tail;
     }
-    runs.par_iter_mut().with_min_len(4096).for_each(|run| {
-        if run.len() > 1 {
-            run.sort_unstable_by_key(|&t| keyed[t as usize].0);
+    blocks.par_iter_mut().for_each(|(b, blk)| {
+        let base = start[*b];
+        for v in *b..(*b + BLOCK).min(n) {
+            let run = &mut blk[(start[v] - base) as usize..(start[v + 1] - base) as usize];
+            if run.len() > 1 {
+                run.sort_unstable_by_key(|&t| keys[t as usize]);
+            }
         }
     });
+    drop(blocks);
     let mut remap = vec![NONE; slots.len()];
     for (new, &t) in order.iter().enumerate() {
         remap[t as usize] = new as u32;
     }
-    let (tets, neighbours): (Vec<[u32; 4]>, Vec<[u32; 4]>) = order
-        .par_iter()
-        .with_min_len(CHUNK)
-        .map(|&t| {
-            let (r, perm) = (&slots[t as usize], keyed[t as usize].1);
-            let v = perm.map(|k| {
-                let x = r[k as usize];
-                if x == INF { INF } else { ids[x as usize] }
-            });
-            (v, perm.map(|k| remap[r[4 + k as usize] as usize]))
+    let m = order.len();
+    let mut tets = vec![[0u32; 4]; m];
+    let mut neighbours = vec![[0u32; 4]; m];
+    let finite: usize = tets
+        .par_chunks_mut(CHUNK)
+        .zip(neighbours.par_chunks_mut(CHUNK))
+        .zip(order.par_chunks(CHUNK))
+        .map(|((tc, nc), oc)| {
+            let mut finite = 0;
+            for ((tv, nv), &t) in tc.iter_mut().zip(nc.iter_mut()).zip(oc) {
+                let r = &slots[t as usize];
+                let gid = |x: u32| if x == INF { INF } else { ids[x as usize] };
+                let g = [gid(r[0]), gid(r[1]), gid(r[2]), gid(r[3])];
+                let p = canonical(g).map(usize::from);
+                *tv = [g[p[0]], g[p[1]], g[p[2]], g[p[3]]];
+                *nv = [
+                    remap[r[4 + p[0]] as usize],
+                    remap[r[4 + p[1]] as usize],
+                    remap[r[4 + p[2]] as usize],
+                    remap[r[4 + p[3]] as usize],
+                ];
+                finite += usize::from(g[3] != INF && g[0] != INF && g[1] != INF && g[2] != INF);
+            }
+            finite
         })
-        .unzip();
-    let finite = tets.iter().filter(|v| !v.contains(&INF)).count();
+        .sum();
     duplicates.sort_unstable_by_key(|d| d.point);
     Tetrahedralization { points: points.to_vec(), tets, neighbours, duplicates, finite }
 }
