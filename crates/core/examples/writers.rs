@@ -1,9 +1,9 @@
 //! The two writers side by side on one level, in the same run:
 //! `cargo run --release -p quarry-core --example writers -- FILE [RUNS] [THREADS]`
 //! (`OVERLAP=deform` etc. sets the overlap handler, which the scan needs; `TOLERANCE=none`
-//! etc. the simplification (default `auto`); `ONLY=torque`
-//! or `ONLY=map` runs one writer once, e.g. under callgrind; with `ONLY=torque`,
-//! `ZIP=path` also saves the package).
+//! etc. the simplification (default `auto`); `ONLY=torque` or `ONLY=map` runs one writer
+//! RUNS times (default once), e.g. under perf or callgrind; with `ONLY=torque`,
+//! `ZIP=path` also saves the package, with `ONLY=map`, `MAP=path` the `.map`).
 //!
 //! Converts FILE once, then writes its level with `write::quake3::write_map` and
 //! `write::torque::write_package` RUNS times each, interleaved, and prints each run's
@@ -61,8 +61,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let level = &out.level;
     let map_opts = MapOptions::default();
     let torque_opts = TorqueOptions::default();
+    let once = std::env::args().nth(2).is_none();
+    let runs_only = if once { 1 } else { runs };
     match std::env::var("ONLY").as_deref() {
         Ok("torque") => {
+            for _ in 1..runs_only {
+                pool.install(|| torque::write_package(level, &torque_opts))?;
+            }
             let p = pool.install(|| torque::write_package(level, &torque_opts))?;
             println!("torque {:016x} {} bytes", fnv(&p.zip), p.zip.len());
             if let Ok(to) = std::env::var("ZIP") {
@@ -71,8 +76,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             return Ok(());
         }
         Ok("map") => {
+            for _ in 1..runs_only {
+                pool.install(|| quake3::write_map(level, &map_opts));
+            }
             let m = pool.install(|| quake3::write_map(level, &map_opts));
             println!("map {:016x} {} bytes", fnv(&m), m.len());
+            if let Ok(to) = std::env::var("MAP") {
+                std::fs::write(to, &m)?;
+            }
             return Ok(());
         }
         _ => {}

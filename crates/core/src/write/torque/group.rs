@@ -10,6 +10,7 @@ use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
 use crate::geom::DVec3;
 use crate::solid::Surface;
 use crate::write::num::written_approx;
+use std::collections::HashSet;
 
 /// How coordinates are written.
 #[derive(Clone, Copy, Debug)]
@@ -438,12 +439,16 @@ struct Placed {
 /// Place every side in file order: a side map2dif merges into a slightly different
 /// plane, or the same plane map2dif keeps apart, is written with the earlier side's
 /// points; a hidden side in conflict turns or moves; the rest are conflicts.
-fn place(m: &mut Model) -> Placed {
+///
+/// `None` as soon as the distinct pairs reach `bound` (a placing that could only be
+/// kept with fewer pairs than an earlier one; `usize::MAX`: place it all).
+fn place(m: &mut Model, bound: usize) -> Option<Placed> {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
     let mut merges = Merges::new(m.points.len());
     let mut buckets = Vec::new();
     let mut out = Placed { pairs: Vec::new(), chance: 0 };
+    let mut distinct: HashSet<(u32, u32)> = HashSet::new();
     for k in 0..m.flaws.len() {
         if m.flaws[k].is_some() {
             continue;
@@ -489,7 +494,11 @@ fn place(m: &mut Model) -> Placed {
                     if other as usize == k {
                         m.flaws[k].get_or_insert(Flaw::SelfConflict);
                     } else {
-                        out.pairs.push((other.min(k as u32), other.max(k as u32)));
+                        let pair = (other.min(k as u32), other.max(k as u32));
+                        out.pairs.push(pair);
+                        if bound != usize::MAX && distinct.insert(pair) && distinct.len() >= bound {
+                            return None;
+                        }
                     }
                 }
                 out.chance += v.chance;
@@ -504,39 +513,79 @@ fn place(m: &mut Model) -> Placed {
     out.pairs.extend(on_plane_pairs(m));
     out.pairs.sort_unstable();
     out.pairs.dedup();
-    out
+    Some(out)
 }
 
 /// Planes of a group binned by their normal (and its negation) in cubes of a fixed
-/// size, as a sorted list of (cell, side): the same bins at any thread count.
+/// size: per column of cubes (x, y), its sides by z cell (a counting sort, then each
+/// column by z), so a query finds a column at once. The same bins at any thread count.
 struct NormalGrid {
     cell: f64,
-    bins: Vec<(u64, u32)>,
+    /// Cells per axis; cell `c` of an axis is stored at `c + half`.
+    dim: i64,
+    half: i64,
+    /// Per column `x * dim + y`: where its entries start (and, one further, end).
+    start: Vec<u32>,
+    /// `z << 32 | side`, column by column, each by z (then side).
+    entries: Vec<u64>,
 }
 
 impl NormalGrid {
     fn new(m: &Model, sides: &[u32], cell: f64) -> NormalGrid {
-        let mut bins = Vec::with_capacity(sides.len() * 2);
+        // Unit normals, and queries within MERGE_NORMAL of one, stay within +-1.2.
+        let half = (NORMAL_SPAN / cell).ceil() as i64 + 2;
+        let dim = 2 * half;
+        let mut g = NormalGrid {
+            cell,
+            dim,
+            half,
+            start: vec![0; (dim * dim) as usize + 1],
+            entries: vec![0; sides.len() * 2],
+        };
+        let mut keys = Vec::with_capacity(sides.len() * 2);
         for &s in sides {
             let n = m.eqs[s as usize].n;
-            bins.push((pack(cell_of(n, cell)), s));
-            bins.push((pack(cell_of(-n, cell)), s));
+            for n in [n, -n] {
+                let [x, y, z] = g.index(n);
+                let col = (x * dim + y) as usize;
+                keys.push((col as u32, (z as u64) << 32 | u64::from(s)));
+                g.start[col + 1] += 1;
+            }
         }
-        bins.sort_unstable();
-        NormalGrid { cell, bins }
+        for c in 1..g.start.len() {
+            g.start[c] += g.start[c - 1];
+        }
+        let mut at = g.start.clone();
+        for (col, e) in keys {
+            g.entries[at[col as usize] as usize] = e;
+            at[col as usize] += 1;
+        }
+        for c in 0..g.start.len() - 1 {
+            let r = g.start[c] as usize..g.start[c + 1] as usize;
+            if r.len() > 1 {
+                g.entries[r].sort_unstable();
+            }
+        }
+        g
+    }
+
+    /// The stored cell of `n` along each axis, clamped to the grid.
+    fn index(&self, n: DVec3) -> [i64; 3] {
+        cell_of(n, self.cell).map(|c| (c + self.half).clamp(0, self.dim - 1))
     }
 
     /// Every side binned within `r` (per component) of normal `n`, once a bin.
     fn near(&self, n: DVec3, r: f64, mut f: impl FnMut(u32)) {
-        let lo = cell_of(n - r, self.cell);
-        let hi = cell_of(n + r, self.cell);
+        let lo = self.index(n - r);
+        let hi = self.index(n + r);
+        let (z0, z1) = (lo[2] as u64, hi[2] as u64);
         for x in lo[0]..=hi[0] {
             for y in lo[1]..=hi[1] {
-                // The cells of one (x, y) column are contiguous in the order.
-                let (k0, k1) = (pack([x, y, lo[2]]), pack([x, y, hi[2]]));
-                let at = self.bins.partition_point(|b| b.0 < k0);
-                for b in self.bins[at..].iter().take_while(|b| b.0 <= k1) {
-                    f(b.1);
+                let col = (x * self.dim + y) as usize;
+                let column = &self.entries[self.start[col] as usize..self.start[col + 1] as usize];
+                let at = column.partition_point(|e| e >> 32 < z0);
+                for e in column[at..].iter().take_while(|e| *e >> 32 <= z1) {
+                    f(*e as u32);
                 }
             }
         }
@@ -548,11 +597,9 @@ fn cell_of(n: DVec3, cell: f64) -> [i64; 3] {
     [k.x as i64, k.y as i64, k.z as i64]
 }
 
-/// A cell of normals (components within +-2^20 cells) as one ordered key.
-fn pack(k: [i64; 3]) -> u64 {
-    let f = |v: i64| (v + (1 << 20)) as u64 & ((1 << 21) - 1);
-    f(k[0]) << 42 | f(k[1]) << 21 | f(k[2])
-}
+/// Components of the normals [`NormalGrid`] bins and is asked about stay within this
+/// (unit normals, and queries within [`MERGE_NORMAL`] of one).
+const NORMAL_SPAN: f64 = 1.2;
 
 /// Normals closer than map2dif's 0.99 dot product differ by at most this.
 const MERGE_NORMAL: f64 = 0.1415;
@@ -663,17 +710,19 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
     let n = group.len();
     let mut origin = origin;
     let mut model = Model::new(brushes, group, origin, q);
-    let mut placed = place(&mut model);
+    let mut placed = place(&mut model, usize::MAX).unwrap_or(Placed { pairs: Vec::new(), chance: 0 });
     // Distant planes merged by chance depend on the origin: a small shift of it
-    // (which moves no face) may leave none.
+    // (which moves no face) may leave none. A shift is kept only with fewer pairs, so
+    // its placing stops once it has as many.
     for s in SHIFTS {
         if placed.chance == 0 {
             break;
         }
         let shift = (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
         let mut m = Model::new(brushes, group, origin + shift, q);
-        let p = place(&mut m);
-        if p.pairs.len() < placed.pairs.len() {
+        if let Some(p) = place(&mut m, placed.pairs.len())
+            && p.pairs.len() < placed.pairs.len()
+        {
             (model, placed, origin) = (m, p, origin + shift);
         }
     }
@@ -839,7 +888,7 @@ mod tests {
         let off = m.off(0, &b);
         assert!(off > 9.5e-5 && off < 9.7e-5, "{off}");
         assert_eq!(on_plane_pairs(&m), vec![(0, 1)]);
-        assert_eq!(place(&mut m).pairs, vec![(0, 1)]);
+        assert_eq!(place(&mut m, usize::MAX).map(|p| p.pairs), Some(vec![(0, 1)]));
         let out = build(&brushes, &[0, 1], DVec3::ZERO, q, "rock");
         assert_eq!((out.pieces.len(), out.skipped.len()), (2, 0));
     }
