@@ -22,15 +22,6 @@ pub struct Quantum {
 }
 
 impl Quantum {
-    /// The written (file) coordinates of a level point `q` (map units) in a piece
-    /// whose origin is `origin` (file units, whole).
-    #[inline]
-    pub fn file(&self, q: DVec3, origin: DVec3) -> DVec3 {
-        self.round(q * self.resolution - origin)
-    }
-}
-
-impl Quantum {
     /// A file coordinate rounded as it is written.
     #[inline]
     pub fn round(&self, f: DVec3) -> DVec3 {
@@ -39,11 +30,6 @@ impl Quantum {
         } else {
             DVec3::new(written_approx(f.x), written_approx(f.y), written_approx(f.z))
         }
-    }
-
-    /// The written points of a side ([`pull_in`] in map units, then rounded).
-    pub fn side(&self, p: [DVec3; 3], free: u64, origin: DVec3) -> [DVec3; 3] {
-        pull_in(p, free, REACH / self.resolution.max_element()).map(|x| self.file(x, origin))
     }
 }
 
@@ -72,43 +58,81 @@ struct Model {
     radius: f64,
 }
 
+/// A group's sides before an origin is taken off: what [`Model::at`] needs of the
+/// level, read once for every origin tried.
+struct Scaled {
+    /// Per side: its points pulled in ([`pull_in`]) and times the resolution.
+    points: Vec<[DVec3; 3]>,
+    brush_of: Vec<u32>,
+    start: Vec<usize>,
+    free: Vec<u8>,
+    hidden: Vec<bool>,
+    q: Quantum,
+}
+
+impl Scaled {
+    fn new(brushes: &[TBrush<'_>], group: &[u32], q: Quantum) -> Scaled {
+        let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
+        let mut w = Scaled {
+            points: Vec::with_capacity(sides),
+            brush_of: Vec::with_capacity(sides),
+            start: Vec::with_capacity(group.len() + 1),
+            free: Vec::with_capacity(sides),
+            hidden: Vec::with_capacity(sides),
+            q,
+        };
+        let reach = REACH / q.resolution.max_element();
+        for (k, &i) in group.iter().enumerate() {
+            w.start.push(w.points.len());
+            let b = &brushes[i as usize];
+            for (si, s) in b.sides.iter().enumerate() {
+                let f = (b.free >> (3 * si.min(20))) & 7;
+                w.points.push(pull_in(s.points, f, reach).map(|x| x * q.resolution));
+                w.brush_of.push(k as u32);
+                w.free.push(f as u8);
+                w.hidden.push(s.surface != Surface::Visible);
+            }
+        }
+        w.start.push(w.points.len());
+        w
+    }
+}
+
 impl Model {
     /// The group written around `origin` (file units): points, map2dif's planes, each
     /// brush's corners (selfClip) and flaw.
+    #[cfg(test)]
     fn new(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum) -> Model {
-        let n = group.len();
-        let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
+        Model::at(&Scaled::new(brushes, group, q), origin)
+    }
+
+    /// [`Model::new`] of the group's [`Scaled`] sides.
+    fn at(w: &Scaled, origin: DVec3) -> Model {
+        let q = w.q;
+        let n = w.start.len() - 1;
+        let sides = w.points.len();
         let mut m = Model {
             points: Vec::with_capacity(sides),
             eqs: Vec::with_capacity(sides),
             level_eqs: Vec::new(),
-            brush_of: Vec::with_capacity(sides),
-            start: Vec::with_capacity(n + 1),
+            brush_of: w.brush_of.clone(),
+            start: w.start.clone(),
             flaws: vec![None; n],
             cpts: Vec::with_capacity(n * 6),
             con: Vec::with_capacity(n * 6),
             crange: vec![(0, 0); n],
-            free: Vec::with_capacity(sides),
-            hidden: Vec::with_capacity(sides),
+            free: w.free.clone(),
+            hidden: w.hidden.clone(),
             q,
             radius: 1.0,
         };
-        for (k, &i) in group.iter().enumerate() {
-            m.start.push(m.points.len());
-            let b = &brushes[i as usize];
-            for (si, s) in b.sides.iter().enumerate() {
-                let f = (b.free >> (3 * si.min(20))) & 7;
-                let w = q.side(s.points, f, origin);
-                for p in &w {
-                    m.radius = m.radius.max(p.abs().max_element());
-                }
-                m.points.push(w);
-                m.brush_of.push(k as u32);
-                m.free.push(f as u8);
-                m.hidden.push(s.surface != Surface::Visible);
+        for p in &w.points {
+            let p = p.map(|x| q.round(x - origin));
+            for x in &p {
+                m.radius = m.radius.max(x.abs().max_element());
             }
+            m.points.push(p);
         }
-        m.start.push(m.points.len());
         // map2dif's error on a plane, judged out to the group's largest coordinate (a
         // piece's is at most that).
         for s in 0..m.points.len() {
@@ -271,15 +295,26 @@ const SHIFT: f64 = 0.05;
 /// Times a hidden side in conflict may be changed.
 const TWEAKS: u32 = 3;
 
+/// The sum and count of a face's corners, and a lower bound of its width ([`width_of`]
+/// its first 8), in one pass.
+fn sum_count_width(face: impl Iterator<Item = DVec3>) -> (DVec3, f64, f64) {
+    let mut pts = [DVec3::ZERO; 8];
+    let (mut sum, mut count, mut n) = (DVec3::ZERO, 0.0, 0);
+    for p in face {
+        if n < 8 {
+            pts[n] = p;
+            n += 1;
+        }
+        sum += p;
+        count += 1.0;
+    }
+    (sum, count, width_of(&pts[..n]))
+}
+
 /// A lower bound of a face's width: twice the area of three of its corners over the
 /// largest distance between corners.
-fn width(face: impl Iterator<Item = DVec3> + Clone) -> f64 {
-    let mut pts = [DVec3::ZERO; 8];
-    let mut n = 0;
-    for p in face.take(8) {
-        pts[n] = p;
-        n += 1;
-    }
+fn width_of(pts: &[DVec3]) -> f64 {
+    let n = pts.len();
     if n < 3 {
         return 0.0;
     }
@@ -358,14 +393,11 @@ fn judge(
 ) -> Verdict {
     let e = m.eqs[s];
     let mut v = Verdict::default();
-    let face = m.face(s);
-    let centre = {
-        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
-        sum / count
-    };
+    let (sum, count, w) = sum_count_width(m.face(s));
+    let centre = sum / count;
     // A face within ON_PLANE of another plane at every corner: normals within
     // 2 ON_PLANE / width, so offsets within ON_PLANE + that * |centre|.
-    let reach = rules::ON_PLANE + 2.0 * rules::ON_PLANE / width(face).max(1e-6) * centre.length();
+    let reach = rules::ON_PLANE + 2.0 * rules::ON_PLANE / w.max(1e-6) * centre.length();
     rules::buckets_near(&e, reach.max(rules::PLANE_DIST), buckets);
     let merged = table.lookup(&e);
     let eb = rules::bucket(&e);
@@ -593,8 +625,15 @@ impl NormalGrid {
 }
 
 fn cell_of(n: DVec3, cell: f64) -> [i64; 3] {
-    let k = (n / cell).floor();
-    [k.x as i64, k.y as i64, k.z as i64]
+    let k = n / cell;
+    [floor(k.x), floor(k.y), floor(k.z)]
+}
+
+/// `x.floor() as i64` without the call to libm's `floor`.
+#[inline]
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t.saturating_sub(1) } else { t }
 }
 
 /// Components of the normals [`NormalGrid`] bins and is asked about stay within this
@@ -619,9 +658,7 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     let mut pairs = Vec::new();
     for &x in &sides {
         let xs = x as usize;
-        let face = m.face(xs);
-        let w = width(face.clone());
-        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
+        let (sum, count, w) = sum_count_width(m.face(xs));
         if count == 0.0 {
             continue;
         }
@@ -709,7 +746,8 @@ const SHIFTS: [[f64; 3]; 2] = [[23.0, -17.0, 7.0], [-31.0, 13.0, -11.0]];
 pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, texture: &str) -> GroupOut {
     let n = group.len();
     let mut origin = origin;
-    let mut model = Model::new(brushes, group, origin, q);
+    let scaled = Scaled::new(brushes, group, q);
+    let mut model = Model::at(&scaled, origin);
     let mut placed = place(&mut model, usize::MAX).unwrap_or(Placed { pairs: Vec::new(), chance: 0 });
     // Distant planes merged by chance depend on the origin: a small shift of it
     // (which moves no face) may leave none. A shift is kept only with fewer pairs, so
@@ -719,7 +757,7 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
             break;
         }
         let shift = (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
-        let mut m = Model::new(brushes, group, origin + shift, q);
+        let mut m = Model::at(&scaled, origin + shift);
         if let Some(p) = place(&mut m, placed.pairs.len())
             && p.pairs.len() < placed.pairs.len()
         {
