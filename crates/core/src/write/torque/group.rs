@@ -87,7 +87,8 @@ impl Scaled {
             let b = &brushes[i as usize];
             for (si, s) in b.sides.iter().enumerate() {
                 let f = (b.free >> (3 * si.min(20))) & 7;
-                w.points.push(pull_in(s.points, f, reach).map(|x| x * q.resolution));
+                let [a, b, c] = pull_in(s.points, f, reach);
+                w.points.push([a * q.resolution, b * q.resolution, c * q.resolution]);
                 w.brush_of.push(k as u32);
                 w.free.push(f as u8);
                 w.hidden.push(s.surface != Surface::Visible);
@@ -127,7 +128,7 @@ impl Model {
             radius: 1.0,
         };
         for p in &w.points {
-            let p = p.map(|x| q.round(x - origin));
+            let p = [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)];
             for x in &p {
                 m.radius = m.radius.max(x.abs().max_element());
             }
@@ -576,9 +577,10 @@ impl NormalGrid {
         };
         let mut keys = Vec::with_capacity(sides.len() * 2);
         for &s in sides {
-            let n = m.eqs[s as usize].n;
-            for n in [n, -n] {
-                let [x, y, z] = g.index(n);
+            // n / cell once: (-n) / cell is its negation.
+            let k = m.eqs[s as usize].n / cell;
+            for k in [k, -k] {
+                let [x, y, z] = g.stored([floor(k.x), floor(k.y), floor(k.z)]);
                 let col = (x * dim + y) as usize;
                 keys.push((col as u32, (z as u64) << 32 | u64::from(s)));
                 g.start[col + 1] += 1;
@@ -603,7 +605,12 @@ impl NormalGrid {
 
     /// The stored cell of `n` along each axis, clamped to the grid.
     fn index(&self, n: DVec3) -> [i64; 3] {
-        cell_of(n, self.cell).map(|c| (c + self.half).clamp(0, self.dim - 1))
+        self.stored(cell_of(n, self.cell))
+    }
+
+    /// Where cell `c` is stored, clamped to the grid.
+    fn stored(&self, c: [i64; 3]) -> [i64; 3] {
+        c.map(|c| (c + self.half).clamp(0, self.dim - 1))
     }
 
     /// Every side binned within `r` (per component) of normal `n`, once a bin.
