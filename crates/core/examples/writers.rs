@@ -7,8 +7,8 @@
 //!
 //! Converts FILE once, then writes its level with `write::quake3::write_map` and
 //! `write::torque::write_package` RUNS times each, interleaved, and prints each run's
-//! wall and CPU time (user + system of the whole process, all threads, from
-//! /proc/self/stat), the medians, the Torque / .map ratio, and a checksum of each
+//! wall and CPU time (of the whole process, all threads, from
+//! /proc/self/task/*/schedstat, else /proc/self/stat), the medians, the Torque / .map ratio, and a checksum of each
 //! output (FNV-1a of the bytes) to compare builds.
 
 use quarry_core::pipeline::{ConvertOptions, Input, convert};
@@ -16,8 +16,24 @@ use quarry_core::write::torque::{self, TorqueOptions};
 use quarry_core::write::{MapOptions, quake3};
 use std::time::Instant;
 
-/// CPU seconds used by the process so far (user + system, all threads).
+/// CPU seconds used by the process so far, all threads: the scheduler's nanoseconds
+/// (`/proc/self/task/*/schedstat`), or user + system in 1/100 s ticks.
 fn cpu() -> f64 {
+    let sched = std::fs::read_dir("/proc/self/task").ok().map(|tasks| {
+        tasks
+            .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+            .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+            .sum::<f64>()
+            * 1e-9
+    });
+    match sched {
+        Some(s) if s > 0.0 => s,
+        _ => cpu_ticks(),
+    }
+}
+
+/// CPU seconds used by the process so far (user + system, all threads, 1/100 s ticks).
+fn cpu_ticks() -> f64 {
     let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
     // After the command name in parentheses come fields 3 (state) on: utime and stime
     // (fields 14 and 15, clock ticks of 1/100 s) are the 12th and 13th.
@@ -99,7 +115,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let p = pool.install(|| torque::write_package(level, &torque_opts))?;
         let (w2, c2) = (t.elapsed().as_secs_f64(), cpu() - c);
         println!(
-            "run {run}: map {w1:.3} s wall {c1:.2} s cpu; torque {w2:.3} s wall {c2:.2} s cpu ({} pieces)",
+            "run {run}: map {w1:.3} s wall {c1:.3} s cpu; torque {w2:.3} s wall {c2:.3} s cpu ({} pieces)",
             p.pieces.len()
         );
         (map_sum, zip_sum) = (fnv(&m), fnv(&p.zip));
@@ -109,7 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tc.push(c2);
     }
     let (mw, mc, tw, tc) = (median(&mut mw), median(&mut mc), median(&mut tw), median(&mut tc));
-    println!("median: map {mw:.3} s wall {mc:.2} s cpu; torque {tw:.3} s wall {tc:.2} s cpu");
+    println!("median: map {mw:.3} s wall {mc:.3} s cpu; torque {tw:.3} s wall {tc:.3} s cpu");
     println!("torque / map: {:.2}x wall, {:.2}x cpu", tw / mw, tc / mc);
     println!("checksums: map {map_sum:016x}, torque zip {zip_sum:016x}");
     Ok(())
