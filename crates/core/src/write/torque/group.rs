@@ -10,6 +10,7 @@ use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
 use crate::geom::DVec3;
 use crate::solid::Surface;
 use crate::write::num::written;
+use std::collections::HashSet;
 
 /// How coordinates are written.
 #[derive(Clone, Copy, Debug)]
@@ -21,26 +22,12 @@ pub struct Quantum {
 }
 
 impl Quantum {
-    /// The written (file) coordinates of a level point `q` (map units) in a piece
-    /// whose origin is `origin` (file units, whole).
-    #[inline]
-    pub fn file(&self, q: DVec3, origin: DVec3) -> DVec3 {
-        self.round(q * self.resolution - origin)
-    }
-}
-
-impl Quantum {
     /// A file coordinate rounded as it is written, to the very bits map2dif reads back
     /// from the text: its plane of three nearly collinear points can move by more than
     /// [`rules::PRECISION`] when one coordinate is one unit in the last place off.
     #[inline]
     pub fn round(&self, f: DVec3) -> DVec3 {
         if self.integer { f.round() } else { DVec3::new(written(f.x), written(f.y), written(f.z)) }
-    }
-
-    /// The written points of a side ([`pull_in`] in map units, then rounded).
-    pub fn side(&self, p: [DVec3; 3], free: u64, origin: DVec3) -> [DVec3; 3] {
-        pull_in(p, free, REACH / self.resolution.max_element()).map(|x| self.file(x, origin))
     }
 }
 
@@ -69,43 +56,82 @@ struct Model {
     radius: f64,
 }
 
+/// A group's sides before an origin is taken off: what [`Model::at`] needs of the
+/// level, read once for every origin tried.
+struct Scaled {
+    /// Per side: its points pulled in ([`pull_in`]) and times the resolution.
+    points: Vec<[DVec3; 3]>,
+    brush_of: Vec<u32>,
+    start: Vec<usize>,
+    free: Vec<u8>,
+    hidden: Vec<bool>,
+    q: Quantum,
+}
+
+impl Scaled {
+    fn new(brushes: &[TBrush<'_>], group: &[u32], q: Quantum) -> Scaled {
+        let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
+        let mut w = Scaled {
+            points: Vec::with_capacity(sides),
+            brush_of: Vec::with_capacity(sides),
+            start: Vec::with_capacity(group.len() + 1),
+            free: Vec::with_capacity(sides),
+            hidden: Vec::with_capacity(sides),
+            q,
+        };
+        let reach = REACH / q.resolution.max_element();
+        for (k, &i) in group.iter().enumerate() {
+            w.start.push(w.points.len());
+            let b = &brushes[i as usize];
+            for (si, s) in b.sides.iter().enumerate() {
+                let f = (b.free >> (3 * si.min(20))) & 7;
+                let [a, b, c] = pull_in(s.points, f, reach);
+                w.points.push([a * q.resolution, b * q.resolution, c * q.resolution]);
+                w.brush_of.push(k as u32);
+                w.free.push(f as u8);
+                w.hidden.push(s.surface != Surface::Visible);
+            }
+        }
+        w.start.push(w.points.len());
+        w
+    }
+}
+
 impl Model {
     /// The group written around `origin` (file units): points, map2dif's planes, each
     /// brush's corners (selfClip) and flaw.
+    #[cfg(test)]
     fn new(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum) -> Model {
-        let n = group.len();
-        let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
+        Model::at(&Scaled::new(brushes, group, q), origin)
+    }
+
+    /// [`Model::new`] of the group's [`Scaled`] sides.
+    fn at(w: &Scaled, origin: DVec3) -> Model {
+        let q = w.q;
+        let n = w.start.len() - 1;
+        let sides = w.points.len();
         let mut m = Model {
             points: Vec::with_capacity(sides),
             eqs: Vec::with_capacity(sides),
             level_eqs: Vec::new(),
-            brush_of: Vec::with_capacity(sides),
-            start: Vec::with_capacity(n + 1),
+            brush_of: w.brush_of.clone(),
+            start: w.start.clone(),
             flaws: vec![None; n],
             cpts: Vec::with_capacity(n * 6),
             con: Vec::with_capacity(n * 6),
             crange: vec![(0, 0); n],
-            free: Vec::with_capacity(sides),
-            hidden: Vec::with_capacity(sides),
+            free: w.free.clone(),
+            hidden: w.hidden.clone(),
             q,
             radius: 1.0,
         };
-        for (k, &i) in group.iter().enumerate() {
-            m.start.push(m.points.len());
-            let b = &brushes[i as usize];
-            for (si, s) in b.sides.iter().enumerate() {
-                let f = (b.free >> (3 * si.min(20))) & 7;
-                let w = q.side(s.points, f, origin);
-                for p in &w {
-                    m.radius = m.radius.max(p.abs().max_element());
-                }
-                m.points.push(w);
-                m.brush_of.push(k as u32);
-                m.free.push(f as u8);
-                m.hidden.push(s.surface != Surface::Visible);
+        for p in &w.points {
+            let p = [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)];
+            for x in &p {
+                m.radius = m.radius.max(x.abs().max_element());
             }
+            m.points.push(p);
         }
-        m.start.push(m.points.len());
         // map2dif's error on a plane, judged out to the group's largest coordinate (a
         // piece's is at most that).
         for s in 0..m.points.len() {
@@ -268,15 +294,26 @@ const SHIFT: f64 = 0.05;
 /// Times a hidden side in conflict may be changed.
 const TWEAKS: u32 = 3;
 
+/// The sum and count of a face's corners, and a lower bound of its width ([`width_of`]
+/// its first 8), in one pass.
+fn sum_count_width(face: impl Iterator<Item = DVec3>) -> (DVec3, f64, f64) {
+    let mut pts = [DVec3::ZERO; 8];
+    let (mut sum, mut count, mut n) = (DVec3::ZERO, 0.0, 0);
+    for p in face {
+        if n < 8 {
+            pts[n] = p;
+            n += 1;
+        }
+        sum += p;
+        count += 1.0;
+    }
+    (sum, count, width_of(&pts[..n]))
+}
+
 /// A lower bound of a face's width: twice the area of three of its corners over the
 /// largest distance between corners.
-fn width(face: impl Iterator<Item = DVec3> + Clone) -> f64 {
-    let mut pts = [DVec3::ZERO; 8];
-    let mut n = 0;
-    for p in face.take(8) {
-        pts[n] = p;
-        n += 1;
-    }
+fn width_of(pts: &[DVec3]) -> f64 {
+    let n = pts.len();
     if n < 3 {
         return 0.0;
     }
@@ -355,14 +392,11 @@ fn judge(
 ) -> Verdict {
     let e = m.eqs[s];
     let mut v = Verdict::default();
-    let face = m.face(s);
-    let centre = {
-        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
-        sum / count
-    };
+    let (sum, count, w) = sum_count_width(m.face(s));
+    let centre = sum / count;
     // A face within ON_PLANE of another plane at every corner: normals within
     // 2 ON_PLANE / width, so offsets within ON_PLANE + that * |centre|.
-    let reach = rules::ON_PLANE + 2.0 * rules::ON_PLANE / width(face).max(1e-6) * centre.length();
+    let reach = rules::ON_PLANE + 2.0 * rules::ON_PLANE / w.max(1e-6) * centre.length();
     rules::buckets_near(&e, reach.max(rules::PLANE_DIST), buckets);
     let merged = table.lookup(&e);
     let eb = rules::bucket(&e);
@@ -436,12 +470,16 @@ struct Placed {
 /// Place every side in file order: a side map2dif merges into a slightly different
 /// plane, or the same plane map2dif keeps apart, is written with the earlier side's
 /// points; a hidden side in conflict turns or moves; the rest are conflicts.
-fn place(m: &mut Model) -> Placed {
+///
+/// `None` as soon as the distinct pairs reach `bound` (a placing that could only be
+/// kept with fewer pairs than an earlier one; `usize::MAX`: place it all).
+fn place(m: &mut Model, bound: usize) -> Option<Placed> {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
     let mut merges = Merges::new(m.points.len());
     let mut buckets = Vec::new();
     let mut out = Placed { pairs: Vec::new(), chance: 0 };
+    let mut distinct: HashSet<(u32, u32)> = HashSet::new();
     for k in 0..m.flaws.len() {
         if m.flaws[k].is_some() {
             continue;
@@ -487,7 +525,11 @@ fn place(m: &mut Model) -> Placed {
                     if other as usize == k {
                         m.flaws[k].get_or_insert(Flaw::SelfConflict);
                     } else {
-                        out.pairs.push((other.min(k as u32), other.max(k as u32)));
+                        let pair = (other.min(k as u32), other.max(k as u32));
+                        out.pairs.push(pair);
+                        if bound != usize::MAX && distinct.insert(pair) && distinct.len() >= bound {
+                            return None;
+                        }
                     }
                 }
                 out.chance += v.chance;
@@ -502,39 +544,85 @@ fn place(m: &mut Model) -> Placed {
     out.pairs.extend(on_plane_pairs(m));
     out.pairs.sort_unstable();
     out.pairs.dedup();
-    out
+    Some(out)
 }
 
 /// Planes of a group binned by their normal (and its negation) in cubes of a fixed
-/// size, as a sorted list of (cell, side): the same bins at any thread count.
+/// size: per column of cubes (x, y), its sides by z cell (a counting sort, then each
+/// column by z), so a query finds a column at once. The same bins at any thread count.
 struct NormalGrid {
     cell: f64,
-    bins: Vec<(u64, u32)>,
+    /// Cells per axis; cell `c` of an axis is stored at `c + half`.
+    dim: i64,
+    half: i64,
+    /// Per column `x * dim + y`: where its entries start (and, one further, end).
+    start: Vec<u32>,
+    /// `z << 32 | side`, column by column, each by z (then side).
+    entries: Vec<u64>,
 }
 
 impl NormalGrid {
     fn new(m: &Model, sides: &[u32], cell: f64) -> NormalGrid {
-        let mut bins = Vec::with_capacity(sides.len() * 2);
+        // Unit normals, and queries within MERGE_NORMAL of one, stay within +-1.2.
+        let half = (NORMAL_SPAN / cell).ceil() as i64 + 2;
+        let dim = 2 * half;
+        let mut g = NormalGrid {
+            cell,
+            dim,
+            half,
+            start: vec![0; (dim * dim) as usize + 1],
+            entries: vec![0; sides.len() * 2],
+        };
+        let mut keys = Vec::with_capacity(sides.len() * 2);
         for &s in sides {
-            let n = m.eqs[s as usize].n;
-            bins.push((pack(cell_of(n, cell)), s));
-            bins.push((pack(cell_of(-n, cell)), s));
+            // n / cell once: (-n) / cell is its negation.
+            let k = m.eqs[s as usize].n / cell;
+            for k in [k, -k] {
+                let [x, y, z] = g.stored([floor(k.x), floor(k.y), floor(k.z)]);
+                let col = (x * dim + y) as usize;
+                keys.push((col as u32, (z as u64) << 32 | u64::from(s)));
+                g.start[col + 1] += 1;
+            }
         }
-        bins.sort_unstable();
-        NormalGrid { cell, bins }
+        for c in 1..g.start.len() {
+            g.start[c] += g.start[c - 1];
+        }
+        let mut at = g.start.clone();
+        for (col, e) in keys {
+            g.entries[at[col as usize] as usize] = e;
+            at[col as usize] += 1;
+        }
+        for c in 0..g.start.len() - 1 {
+            let r = g.start[c] as usize..g.start[c + 1] as usize;
+            if r.len() > 1 {
+                g.entries[r].sort_unstable();
+            }
+        }
+        g
+    }
+
+    /// The stored cell of `n` along each axis, clamped to the grid.
+    fn index(&self, n: DVec3) -> [i64; 3] {
+        self.stored(cell_of(n, self.cell))
+    }
+
+    /// Where cell `c` is stored, clamped to the grid.
+    fn stored(&self, c: [i64; 3]) -> [i64; 3] {
+        c.map(|c| (c + self.half).clamp(0, self.dim - 1))
     }
 
     /// Every side binned within `r` (per component) of normal `n`, once a bin.
     fn near(&self, n: DVec3, r: f64, mut f: impl FnMut(u32)) {
-        let lo = cell_of(n - r, self.cell);
-        let hi = cell_of(n + r, self.cell);
+        let lo = self.index(n - r);
+        let hi = self.index(n + r);
+        let (z0, z1) = (lo[2] as u64, hi[2] as u64);
         for x in lo[0]..=hi[0] {
             for y in lo[1]..=hi[1] {
-                // The cells of one (x, y) column are contiguous in the order.
-                let (k0, k1) = (pack([x, y, lo[2]]), pack([x, y, hi[2]]));
-                let at = self.bins.partition_point(|b| b.0 < k0);
-                for b in self.bins[at..].iter().take_while(|b| b.0 <= k1) {
-                    f(b.1);
+                let col = (x * self.dim + y) as usize;
+                let column = &self.entries[self.start[col] as usize..self.start[col + 1] as usize];
+                let at = column.partition_point(|e| e >> 32 < z0);
+                for e in column[at..].iter().take_while(|e| *e >> 32 <= z1) {
+                    f(*e as u32);
                 }
             }
         }
@@ -542,15 +630,20 @@ impl NormalGrid {
 }
 
 fn cell_of(n: DVec3, cell: f64) -> [i64; 3] {
-    let k = (n / cell).floor();
-    [k.x as i64, k.y as i64, k.z as i64]
+    let k = n / cell;
+    [floor(k.x), floor(k.y), floor(k.z)]
 }
 
-/// A cell of normals (components within +-2^20 cells) as one ordered key.
-fn pack(k: [i64; 3]) -> u64 {
-    let f = |v: i64| (v + (1 << 20)) as u64 & ((1 << 21) - 1);
-    f(k[0]) << 42 | f(k[1]) << 21 | f(k[2])
+/// `x.floor() as i64` without the call to libm's `floor`.
+#[inline]
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t.saturating_sub(1) } else { t }
 }
+
+/// Components of the normals [`NormalGrid`] bins and is asked about stay within this
+/// (unit normals, and queries within [`MERGE_NORMAL`] of one).
+const NORMAL_SPAN: f64 = 1.2;
 
 /// Normals closer than map2dif's 0.99 dot product differ by at most this.
 const MERGE_NORMAL: f64 = 0.1415;
@@ -570,9 +663,7 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     let mut pairs = Vec::new();
     for &x in &sides {
         let xs = x as usize;
-        let face = m.face(xs);
-        let w = width(face.clone());
-        let (sum, count) = face.clone().fold((DVec3::ZERO, 0.0), |(a, c), p| (a + p, c + 1.0));
+        let (sum, count, w) = sum_count_width(m.face(xs));
         if count == 0.0 {
             continue;
         }
@@ -660,18 +751,21 @@ const SHIFTS: [[f64; 3]; 2] = [[23.0, -17.0, 7.0], [-31.0, 13.0, -11.0]];
 pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, texture: &str) -> GroupOut {
     let n = group.len();
     let mut origin = origin;
-    let mut model = Model::new(brushes, group, origin, q);
-    let mut placed = place(&mut model);
+    let scaled = Scaled::new(brushes, group, q);
+    let mut model = Model::at(&scaled, origin);
+    let mut placed = place(&mut model, usize::MAX).unwrap_or(Placed { pairs: Vec::new(), chance: 0 });
     // Distant planes merged by chance depend on the origin: a small shift of it
-    // (which moves no face) may leave none.
+    // (which moves no face) may leave none. A shift is kept only with fewer pairs, so
+    // its placing stops once it has as many.
     for s in SHIFTS {
         if placed.chance == 0 {
             break;
         }
         let shift = (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
-        let mut m = Model::new(brushes, group, origin + shift, q);
-        let p = place(&mut m);
-        if p.pairs.len() < placed.pairs.len() {
+        let mut m = Model::at(&scaled, origin + shift);
+        if let Some(p) = place(&mut m, placed.pairs.len())
+            && p.pairs.len() < placed.pairs.len()
+        {
             (model, placed, origin) = (m, p, origin + shift);
         }
     }
@@ -847,7 +941,7 @@ mod tests {
         let off = m.off(0, &b);
         assert!(off > 9.5e-5 && off < 9.7e-5, "{off}");
         assert_eq!(on_plane_pairs(&m), vec![(0, 1)]);
-        assert_eq!(place(&mut m).pairs, vec![(0, 1)]);
+        assert_eq!(place(&mut m, usize::MAX).map(|p| p.pairs), Some(vec![(0, 1)]));
         let out = build(&brushes, &[0, 1], DVec3::ZERO, q, "rock");
         assert_eq!((out.pieces.len(), out.skipped.len()), (2, 0));
     }
