@@ -831,15 +831,18 @@ impl SliceGraph {
                 let mut typical = r.clone();
                 typical.sort_by(f64::total_cmp);
                 let target = 0.95 * typical[typical.len() / 2];
-                let mut at = path[path.len() - 1];
-                for (k, &p) in path.iter().enumerate() {
-                    if r[k] >= target {
-                        at = p;
-                        break;
-                    }
-                }
-                if let Some((q, d)) = lines[i] {
-                    at = q + d * d.dot(at - q);
+                let on_line = |p: DVec3| match lines[i] {
+                    Some((q, d)) => q + d * d.dot(p - q),
+                    None => p,
+                };
+                let mut at = on_line(path[path.len() - 1]);
+                if let Some(k) = r.iter().position(|&x| x >= target) {
+                    // Slice centroids are a slice apart (several sample spacings, as
+                    // much as a radius): the end lies between the last one short of
+                    // the radius (or the end's own piece) and the first that reaches
+                    // it, found on the run's line by bisection on the depth.
+                    let before = if k > 0 { path[k - 1] } else { nodes[end as usize].position };
+                    at = end_between(inside, on_line(before), on_line(path[k]), target);
                 }
                 placed[end as usize] = at;
             }
@@ -998,6 +1001,25 @@ fn compact(r: &mut Rmat) {
         s.to = map[s.to as usize];
     }
     r.nodes = kept;
+}
+
+/// Where the depth first reaches `target` going from `short` (under it) to `deep`
+/// (reaching it), by bisection; `short` when it reaches it already.
+fn end_between(inside: &Interior, short: DVec3, deep: DVec3, target: f64) -> DVec3 {
+    let (mut lo, mut hi) = (short, deep);
+    if inside.depth(lo) >= target {
+        return lo;
+    }
+    // 2^-24 of a slice: well under a sample spacing, a fixed count for determinism.
+    for _ in 0..24 {
+        let mid = (lo + hi) * 0.5;
+        if inside.depth(mid) >= target {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
 }
 
 /// Douglas-Peucker: indices of the points where the polyline strays more than `tol`.

@@ -106,6 +106,19 @@ fn to_centre_lines(layout: &TunnelLayout, p: DVec3) -> (f64, f64) {
     best
 }
 
+/// The generator segment whose centre line is nearest `p`, and the distance.
+fn nearest_segment(layout: &TunnelLayout, p: DVec3) -> (usize, f64) {
+    let mut best = (0, f64::INFINITY);
+    for (s, g) in layout.segments.iter().enumerate() {
+        let (a, b) = (layout.nodes[g.from].position, layout.nodes[g.to].position);
+        let d = crate::geom::distance::closest_point_on_segment(p, a, b).distance(p);
+        if d < best.1 {
+            best = (s, d);
+        }
+    }
+    best
+}
+
 /// How a skeleton compares with the generator's graph: (nodes, segments, junctions,
 /// corners, ends), the farthest node from the centre lines, the farthest generator
 /// node from the skeleton's nodes of its kind, and the worst radius error of a
@@ -145,7 +158,6 @@ pub(crate) fn compare(layout: &TunnelLayout, r: &Rmat) -> ([usize; 5], f64, f64,
 /// 1.74 m of a centre line, every generator node within 3.65 m of a skeleton node of its
 /// kind; all but three radii within 15% of the tunnel's half-width.
 #[test]
-#[ignore = "known broken (2026-12-16 18:20): on the tetrahedra of the merged tss2tets refinement the skeleton is 19 nodes, 20 segments, 7 junctions but 5 ends: one end of the generator is 19.9 m from the skeleton (21 nodes and every end found on the tetrahedra before); run with --ignored"]
 fn the_mine_has_its_skeleton() {
     let f = fixture();
     let r = &f.rmat;
@@ -193,6 +205,30 @@ fn the_mine_has_its_skeleton() {
         .filter(|&e| e > 0.15)
         .collect();
     assert!(bad.len() <= 3, "radii off by {bad:?}");
+    // Cross-sections (thesis 3.2): every segment running along a generator segment
+    // (within 20 degrees of its centre line, the nearest to its midpoint) has its
+    // smallest cross-section within 5% of that segment's true area (16 m2 drifts,
+    // 36 m2 shaft, 15.58 m2 across the ramps' incline). A short segment cutting a
+    // corner's diagonal runs along none and is left out.
+    let mut checked = 0;
+    for g in &f.thresholds.regions {
+        let RegionKind::Segment(i) = g.kind else { continue };
+        let s = r.segments[i as usize];
+        let (a, b) = (r.nodes[s.from as usize].position, r.nodes[s.to as usize].position);
+        let (s_true, _) = nearest_segment(layout, (a + b) * 0.5);
+        let t = &layout.segments[s_true];
+        let axis = layout.nodes[t.to].position - layout.nodes[t.from].position;
+        let angle = (b - a).angle_between(axis);
+        if angle.min(std::f64::consts::PI - angle) > 20f64.to_radians() {
+            continue;
+        }
+        let want = layout.cross_section(s_true);
+        let got = g.smallest.as_ref().map_or(0.0, |x| x.area);
+        eprintln!("segment {i} along {s_true}: smallest {got:.2} m2, true {want:.2} m2");
+        assert!((got - want).abs() <= 0.05 * want, "segment {i}: smallest {got:.2} m2, true {want:.2} m2");
+        checked += 1;
+    }
+    assert!(checked >= 18, "{checked} segments along the generator's");
     assert!(f.poles.len() > 1000 && !f.tets.tets.is_empty());
     let _ = RegionKind::Segment(0);
 }
