@@ -10,7 +10,7 @@ use quarry_core::analyse::tets::{TetMesh, tetrahedralize};
 use quarry_core::analyse::thresholds::{RegionKind, ThresholdOptions, Thresholds, thresholds};
 use quarry_core::pipeline::{self, ClosedStats, ConvertOptions, MeshSource, Surfaced};
 use quarry_core::reconstruct::Method;
-use quarry_core::write::rmat::read_rmat;
+use quarry_core::write::rmat::{as_written, read_rmat};
 use quarry_core::{DVec3, Stage};
 use std::path::Path;
 
@@ -70,7 +70,8 @@ pub fn load_solid(status: &mut Status, input: Option<&Path>, read: &ReadArgs) ->
     Ok(Solid { name, surfaced, tets })
 }
 
-/// The skeleton: read from `rmat` (file coordinates) or computed.
+/// The skeleton: read from `rmat` (file coordinates) or computed (its nodes then as
+/// its `.rmat` file would give them back, so both paths give the same thresholds).
 ///
 /// # Errors
 /// The `.rmat` file cannot be read or does not parse.
@@ -90,7 +91,7 @@ pub fn skeleton(status: &Status, solid: &Solid, rmat: Option<&Path>) -> Result<R
         None => {
             let (r, _) = reduce(&solid.tets, &RmatOptions::default())
                 .with_context(|| format!("no medial axis of {}", solid.name))?;
-            Ok(r)
+            Ok(as_written(&r, solid.origin()))
         }
     }
 }

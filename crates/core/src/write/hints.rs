@@ -22,6 +22,10 @@ pub struct HintOptions {
     pub margin: f64,
     /// Thickness of a hint brush (map units).
     pub depth: f64,
+    /// A corner of the outline within this distance of the line through its two
+    /// neighbours is dropped (map units): a near-degenerate cross-section keeps the
+    /// same sides whatever its last bits, and no side is shorter than this.
+    pub straight: f64,
     /// Shader of the portal side.
     pub hint: String,
     /// Shader of the other sides.
@@ -33,6 +37,9 @@ impl HintOptions {
     pub const DEFAULT_MARGIN: f64 = 8.0;
     /// Default [`HintOptions::depth`].
     pub const DEFAULT_DEPTH: f64 = 8.0;
+    /// Default [`HintOptions::straight`]: well over q3map2's 0.1-unit weld, under
+    /// the margin.
+    pub const DEFAULT_STRAIGHT: f64 = 1.0;
 }
 
 impl Default for HintOptions {
@@ -40,6 +47,7 @@ impl Default for HintOptions {
         HintOptions {
             margin: Self::DEFAULT_MARGIN,
             depth: Self::DEFAULT_DEPTH,
+            straight: Self::DEFAULT_STRAIGHT,
             hint: "common/hint".into(),
             skip: "common/skip".into(),
         }
@@ -101,7 +109,7 @@ pub fn hint_brushes(portals: &[Portal], offset: DVec3, units: &MapUnits, opts: &
                 [m.dot(u), m.dot(v)]
             })
             .collect();
-        let hull = convex_hull(&flat);
+        let hull = drop_straight(convex_hull(&flat), opts.straight);
         if hull.len() < 3 {
             continue;
         }
@@ -197,6 +205,28 @@ pub fn add_brushes(map: &str, brushes: &[String]) -> Result<String, HintError> {
     Ok(out)
 }
 
+/// Drop the corners of a convex outline that lie within `tol` of the line through
+/// their neighbours, the nearest first (ties: the first), until none does.
+fn drop_straight(mut p: Vec<[f64; 2]>, tol: f64) -> Vec<[f64; 2]> {
+    while p.len() > 3 {
+        let n = p.len();
+        let height = |i: usize| {
+            let (a, b, c) = (p[(i + n - 1) % n], p[i], p[(i + 1) % n]);
+            let base = (c[0] - a[0]).hypot(c[1] - a[1]);
+            let twice = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+            if base > 0.0 { twice / base } else { 0.0 }
+        };
+        let (i, h) = (0..n)
+            .map(|i| (i, height(i)))
+            .fold((0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
+        if h >= tol {
+            break;
+        }
+        p.remove(i);
+    }
+    p
+}
+
 /// Convex hull (Andrew's monotone chain), counter-clockwise.
 fn convex_hull(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut pts = p.to_vec();
@@ -277,5 +307,39 @@ mod tests {
             let p = s.plane().unwrap();
             assert!(p.normal.dot(centre) < p.dist, "{s:?}");
         }
+    }
+
+    #[test]
+    fn a_near_straight_corner_gives_the_same_brush() {
+        // The square portal with a fifth corner on its top side, a hair out, exactly
+        // on it, or a hair in: one brush, the same six sides every time.
+        let brush = |bulge: f64| {
+            let polygon = vec![
+                DVec3::new(10.0, -2.0, -2.0),
+                DVec3::new(10.0, 2.0, -2.0),
+                DVec3::new(10.0, 2.0, 2.0),
+                DVec3::new(10.0, 0.3, 2.0 + bulge),
+                DVec3::new(10.0, -2.0, 2.0),
+            ];
+            let portal = Portal {
+                junction: 1,
+                segment: 0,
+                section: Section {
+                    center: DVec3::new(10.0, 0.0, 0.0),
+                    normal: DVec3::X,
+                    polygon,
+                    area: 16.0,
+                },
+            };
+            let units = MapUnits { origin: [0.0; 3], scale: 32.0 };
+            hint_brushes(&[portal], DVec3::ZERO, &units, &HintOptions::default())
+        };
+        let exact = brush(0.0);
+        assert_eq!(exact.len(), 1);
+        assert_eq!(exact[0].lines().count(), 2 + 6, "{}", exact[0]);
+        assert_eq!(brush(1e-9), exact);
+        assert_eq!(brush(-1e-9), exact);
+        // A real corner (a sixteenth of a metre, 2 map units) stays.
+        assert_eq!(brush(1.0 / 16.0)[0].lines().count(), 2 + 7);
     }
 }

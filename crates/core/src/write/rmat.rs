@@ -40,6 +40,17 @@ pub fn write_rmat(rmat: &Rmat, offset: DVec3, comment: &str) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// `rmat` as [`read_rmat`] gives it back from [`write_rmat`]'s text: node positions
+/// moved into the file's frame and back, so a skeleton computed and one read from its
+/// file are the same numbers to the last bit (and give the same thresholds and hints).
+pub fn as_written(rmat: &Rmat, offset: DVec3) -> Rmat {
+    let mut r = rmat.clone();
+    for n in &mut r.nodes {
+        n.position = (n.position + offset) - offset;
+    }
+    r
+}
+
 /// Read `.rmat` text; node positions have `offset` subtracted.
 ///
 /// # Errors
@@ -256,6 +267,16 @@ mod tests {
             segments: vec![RmatSegment { from: 0, to: 1 }, RmatSegment { from: 1, to: 2 }],
             ..Rmat::default()
         }
+    }
+
+    #[test]
+    fn a_skeleton_as_written_is_the_one_read() {
+        // An origin far from the nodes: moving into the file's frame and back loses
+        // the last bits, the same way on both paths.
+        let r = sample();
+        let origin = DVec3::new(512_345.678_9, 6_789_012.345_6, 123.456_7);
+        let read = read_rmat(std::str::from_utf8(&write_rmat(&r, origin, "")).unwrap(), origin).unwrap();
+        assert_eq!(as_written(&r, origin), read);
     }
 
     #[test]
