@@ -12,9 +12,13 @@
 //! (the [`LEAN`] levels: seconds of CPU each, bsp, vis and light), and
 //! [`every_level_compiles_in_q3map2_and_loads_with_the_bot_spawned`], behind `#[ignore]`,
 //! every corpus level and case folder (minutes; `scripts/q3map2-engine.sh` runs it in a
-//! release build). Vis and light run only where affordable (see [`FULL_COMPILE_BRUSHES`]);
-//! the figures go to stderr (run with `--nocapture`), and the full-compile timings
-//! (`scripts/compare/q3budget.sh`) are in docs/benchmarks.md.
+//! release build, one level at a time). Every level gets bsp, vis and light. Each stage
+//! runs under a CPU-time limit ([`STAGE_CPU_LIMIT`], [`BSPC_CPU_LIMIT`], `ulimit -t`), not
+//! a wall-clock one, so a loaded machine gives the verdict of a quiet one, and a level
+//! whose bsp + vis + light take more than [`BUDGET_CPU_S`] of CPU fails. The figures
+//! (CPU seconds of every stage) go to stderr (run with `--nocapture`) and, one line a
+//! level as it finishes, to `levels.log` in the test's scratch folder; docs/benchmarks.md
+//! has them.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failure should stop the test
 
@@ -29,13 +33,6 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 const TOOLS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/tools");
-
-/// Levels of at most this many brushes also get `-vis -fast` and `-light -fast`
-/// (all of them with `QUARRY_Q3_FULL=1`, for the figures in docs/benchmarks.md).
-const FULL_COMPILE_BRUSHES: usize = 1_000;
-
-/// Levels of more brushes are not compiled (a known defect: q3map2's bsp takes minutes).
-const MAX_BRUSHES: usize = 5_000;
 
 /// Corpus files that make a level with the default settings (a `.dtm` brings its
 /// `.str`). The pit scan (155,300 brushes) and the bunny (56,178) are compiled by
@@ -151,8 +148,10 @@ struct Outcome {
     brushes: usize,
     compile: BTreeMap<String, String>,
     compile_rc: i32,
-    /// CPU seconds of the whole compile (every stage, every thread).
+    /// CPU seconds of the whole compile (bsp, vis and light, every thread).
     compile_cpu: Option<f64>,
+    /// CPU seconds of each stage (bsp, vis, light, bspc).
+    cpu: BTreeMap<String, f64>,
     load: BTreeMap<String, String>,
     load_rc: i32,
     /// Why it fails, if it does.
@@ -179,8 +178,44 @@ fn figures(line: &str) -> BTreeMap<String, String> {
     out
 }
 
-/// A copy of compile.sh's folder (the script and the game folder; q3map2 linked) whose
-/// sky shaders include [`SKY_SHADER`].
+/// CPU seconds (user + system, every thread) a q3map2 stage or bspc may take before the
+/// kernel stops it (`ulimit -t`, RLIMIT_CPU): the limit that gives the same verdict on a
+/// quiet and on a loaded machine. Generous: the budget is judged on the measured figures.
+const STAGE_CPU_LIMIT: u32 = 150;
+
+/// The same for bspc building the bot navigation (the pit shell's takes about 145 s).
+const BSPC_CPU_LIMIT: u32 = 400;
+
+/// Wall seconds a stage may take at all, only so that a hung tool ends: this many times its
+/// CPU limit (a machine at load 20 stretches wall time about tenfold).
+const WALL_PER_CPU: u32 = 20;
+
+/// The compile budget of issue 6: bsp, vis and light of a corpus level in CPU seconds.
+const BUDGET_CPU_S: f64 = 30.0;
+
+/// A tool run under [`STAGE_CPU_LIMIT`]-style limits: `ulimit -t`, then one line
+/// `STAGE user sys rc` (bash's `times` of the child) appended to `$QUARRY_CPU_LOG`.
+/// `stage` is a shell expression for the stage's name from the tool's arguments.
+fn cpu_shim(real: &Path, stage: &str, limit: u32, after: &str) -> String {
+    format!(
+        "#!/usr/bin/env bash\n# {real} under a CPU-time limit; its CPU seconds appended to $QUARRY_CPU_LOG\n\
+         {stage}\n( ulimit -S -t \"${{QUARRY_CPU_LIMIT:-{limit}}}\"; exec \"{real}\" \"$@\" ); rc=$?\n\
+         tf=$(mktemp); times >\"$tf\"; t=$(tail -1 \"$tf\"); rm -f \"$tf\"\n{after}\n\
+         [ -n \"${{QUARRY_CPU_LOG:-}}\" ] && echo \"$stage $t $rc\" >>\"$QUARRY_CPU_LOG\"\nexit $rc\n",
+        real = real.display()
+    )
+}
+
+fn write_script(path: &Path, text: &str) {
+    use std::os::unix::fs::PermissionsExt;
+    let _ = std::fs::remove_file(path);
+    std::fs::write(path, text).unwrap();
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+/// A copy of compile.sh's folder (the script and the game folder) whose sky shaders
+/// include [`SKY_SHADER`] and whose `q3map2` is the real one under a CPU limit
+/// ([`cpu_shim`]).
 fn compile_tools(scratch: &Path) -> Option<PathBuf> {
     let src = Path::new(TOOLS).join("q3map2");
     if !src.join("compile.sh").is_file() {
@@ -191,8 +226,9 @@ fn compile_tools(scratch: &Path) -> Option<PathBuf> {
     let scripts = dir.join("baseq3/scripts");
     std::fs::create_dir_all(&scripts).unwrap();
     std::fs::copy(src.join("compile.sh"), dir.join("compile.sh")).unwrap();
-    let _ = std::fs::remove_file(dir.join("q3map2"));
-    std::os::unix::fs::symlink(src.join("q3map2"), dir.join("q3map2")).unwrap();
+    let stage =
+        "stage=bsp; for a in \"$@\"; do case $a in -vis) stage=vis;; -light) stage=light;; esac; done";
+    write_script(&dir.join("q3map2"), &cpu_shim(&src.join("q3map2"), stage, STAGE_CPU_LIMIT, ""));
     for f in std::fs::read_dir(src.join("baseq3/scripts")).unwrap() {
         let f = f.unwrap().path();
         std::fs::copy(&f, scripts.join(f.file_name().unwrap())).unwrap();
@@ -203,6 +239,41 @@ fn compile_tools(scratch: &Path) -> Option<PathBuf> {
     Some(dir)
 }
 
+/// bspc under [`BSPC_CPU_LIMIT`] ([`cpu_shim`]), for load.sh's `BSPC`; it also copies the
+/// .aas it built to `$QUARRY_AAS_OUT`, so a second load can be given it.
+fn bspc_tool(scratch: &Path) -> Option<PathBuf> {
+    let real = Path::new(TOOLS).join("engine/bspc");
+    if !real.is_file() {
+        return None;
+    }
+    let shim = scratch.join("bspc");
+    let after = "for a in \"$@\"; do case $a in *.bsp) [ -n \"${QUARRY_AAS_OUT:-}\" ] && [ -s \"${a%.*}.aas\" ] && cp \"${a%.*}.aas\" \"$QUARRY_AAS_OUT\";; esac; done";
+    write_script(&shim, &cpu_shim(&real, "stage=bspc", BSPC_CPU_LIMIT, after));
+    Some(shim)
+}
+
+/// The CPU seconds of each stage in a [`cpu_shim`] log, and the stages the limit stopped
+/// (exit status 152, SIGXCPU at the soft limit, or 137, SIGKILL at the hard one).
+fn stage_cpu(log: &Path) -> (BTreeMap<String, f64>, Vec<String>) {
+    let mut cpu = BTreeMap::new();
+    let mut cut = Vec::new();
+    let secs = |t: &str| {
+        let (m, s) = t.strip_suffix('s')?.split_once('m')?;
+        Some(m.parse::<f64>().ok()? * 60.0 + s.parse::<f64>().ok()?)
+    };
+    for l in std::fs::read_to_string(log).unwrap_or_default().lines() {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if let [stage, user, sys, rc] = w[..] {
+            let t = secs(user).unwrap_or(0.0) + secs(sys).unwrap_or(0.0);
+            *cpu.entry(stage.to_string()).or_insert(0.0) += t;
+            if rc == "152" || rc == "137" {
+                cut.push(stage.to_string());
+            }
+        }
+    }
+    (cpu, cut)
+}
+
 fn run_tool(cmd: &mut Command) -> (i32, String) {
     let out = cmd.output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -210,31 +281,17 @@ fn run_tool(cmd: &mut Command) -> (i32, String) {
     (out.status.code().unwrap_or(-1), line)
 }
 
-/// Like [`run_tool`] for a script, with the CPU seconds (user + system) of everything it
-/// ran, from bash's `times`: the figure that holds on a shared machine.
-fn run_script(script: &Path, args: &[&std::ffi::OsStr], env: &[(&str, &str)]) -> (i32, String, Option<f64>) {
-    let mut c = Command::new("bash");
-    c.arg("-c").arg(r#""$0" "$@"; rc=$?; times >&2; exit $rc"#).arg(script).args(args);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    let out = c.output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    let line = text.lines().last().unwrap_or("").to_string();
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    // `times`: the shell's user and system time, then its children's ("0m1.250s 0m0.031s").
-    let secs = |t: &str| {
-        let (m, s) = t.strip_suffix('s')?.split_once('m')?;
-        Some(m.parse::<f64>().ok()? * 60.0 + s.parse::<f64>().ok()?)
-    };
-    let cpu = err.lines().last().and_then(|l| {
-        let mut it = l.split_whitespace();
-        Some(secs(it.next()?)? + secs(it.next()?)?)
-    });
-    (out.status.code().unwrap_or(-1), line, cpu)
+/// The tools a level is compiled and loaded with.
+struct Tools {
+    /// compile.sh's folder ([`compile_tools`]).
+    q3map2: PathBuf,
+    /// load.sh's folder, if the engine is here.
+    engine: Option<PathBuf>,
+    /// bspc under its CPU limit ([`bspc_tool`]).
+    bspc: Option<PathBuf>,
 }
 
-fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) -> Outcome {
+fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
     let mut o = Outcome::default();
     let products = match convert(&job.inputs, &job.opts, &mut quarry_core::NoProgress) {
         Ok(p) => p,
@@ -247,22 +304,27 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
     o.brushes = quarry_core::write::quake3::parse_map(text).unwrap().brush_count();
     let map = dir.join(format!("{}.map", job.name));
     std::fs::write(&map, &products.map).unwrap();
-    if o.brushes > MAX_BRUSHES && std::env::var_os("QUARRY_Q3_FULL").is_none() {
-        o.failure =
-            Some(format!("{} brushes: not compiled, over the test's budget of {MAX_BRUSHES}", o.brushes));
-        return o;
-    }
-    let mut args = vec![map.as_os_str()];
-    if o.brushes <= FULL_COMPILE_BRUSHES || std::env::var_os("QUARRY_Q3_FULL").is_some() {
-        args.extend([std::ffi::OsStr::new("--vis"), std::ffi::OsStr::new("--light")]);
-    }
-    // A stage's limit in wall seconds (compile.sh's Q3_TIMEOUT; scripts/q3map2-engine.sh
-    // raises it, since a loaded machine stretches wall time many-fold).
-    let limit = std::env::var("Q3_TIMEOUT").unwrap_or_else(|_| "120".into());
-    let (rc, line, cpu) = run_script(&tools.join("compile.sh"), &args, &[("Q3_TIMEOUT", &limit)]);
-    o.compile_cpu = cpu;
+    let cpu_log = map.with_extension("cpu");
+    let _ = std::fs::remove_file(&cpu_log);
+    let cpu_log_s = cpu_log.to_str().unwrap();
+    // Every stage under its CPU limit (the shim's `ulimit -t`); the wall limits only end a
+    // hung tool.
+    let wall = (STAGE_CPU_LIMIT * WALL_PER_CPU).to_string();
+    let (rc, line) = run_tool(
+        Command::new(tools.q3map2.join("compile.sh"))
+            .args([map.as_os_str(), "--vis".as_ref(), "--light".as_ref()])
+            .env("Q3_TIMEOUT", &wall)
+            .env("QUARRY_CPU_LOG", cpu_log_s),
+    );
     o.compile_rc = rc;
     o.compile = figures(&line);
+    let (cpu, cut) = stage_cpu(&cpu_log);
+    o.compile_cpu = Some(["bsp", "vis", "light"].iter().filter_map(|s| cpu.get(*s)).sum());
+    o.cpu = cpu;
+    if let Some(stage) = cut.first() {
+        o.failure = Some(format!("q3map2's {stage} over its limit of {STAGE_CPU_LIMIT} s of CPU: {line}"));
+        return o;
+    }
     if rc != 0 {
         o.failure = Some(format!("q3map2 (exit {rc}): {line}"));
         return o;
@@ -272,21 +334,63 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Path, engine: Option<&Path>) 
         o.failure = Some(format!("q3map2 counts {world} world brushes, {} were written", o.brushes));
         return o;
     }
-    let Some(engine) = engine else { return o };
-    let (rc, line) = run_tool(Command::new(engine.join("load.sh")).arg(map.with_extension("bsp")).arg("10"));
-    o.load_rc = rc;
+    let total = o.compile_cpu.unwrap_or(0.0);
+    let Some(engine) = &tools.engine else {
+        if total > BUDGET_CPU_S {
+            o.failure =
+                Some(format!("bsp+vis+light took {total:.1} s of CPU, over the budget of {BUDGET_CPU_S} s"));
+        }
+        return o;
+    };
+    let bsp = map.with_extension("bsp");
+    let aas = map.with_extension("aas");
+    let _ = std::fs::remove_file(&aas);
+    let load = |secs: &str| {
+        let mut c = Command::new(engine.join("load.sh"));
+        c.arg(&bsp).arg(secs).env("QUARRY_CPU_LOG", cpu_log_s).env("QUARRY_AAS_OUT", &aas);
+        c.env("Q3_BSPC_TIMEOUT", (BSPC_CPU_LIMIT * WALL_PER_CPU).to_string());
+        if let Some(b) = &tools.bspc {
+            c.env("BSPC", b);
+        }
+        run_tool(&mut c)
+    };
+    let (mut rc, mut line) = load("10");
     o.load = figures(&line);
+    // The engine runs for wall seconds: on a loaded machine it may not have finished
+    // loading in them. Once more for longer, given the .aas bspc built (no second bspc run).
+    let slow = |l: &BTreeMap<String, String>| {
+        l.get("first_error").is_some_and(|e| e.contains("map not loaded after") || e.contains("no 'map:"))
+    };
+    if rc == 1 && slow(&o.load) && aas.is_file() {
+        let first = o.load.clone();
+        (rc, line) = load("40");
+        o.load = figures(&line);
+        for k in ["aas", "aas_areas", "aas_reach", "aas_warnings"] {
+            if let Some(v) = first.get(k) {
+                o.load.insert(k.to_string(), v.clone());
+            }
+        }
+    }
+    o.load_rc = rc;
+    let _ = std::fs::remove_file(&aas);
+    let (cpu, cut) = stage_cpu(&cpu_log);
+    o.cpu = cpu;
     if rc == 3 {
         return o;
     }
-    if rc != 0 {
+    if cut.iter().any(|s| s == "bspc") {
+        o.failure = Some(format!("bspc over its limit of {BSPC_CPU_LIMIT} s of CPU, no .aas: {line}"));
+    } else if rc != 0 {
         o.failure = Some(format!("engine (exit {rc}): {line}"));
-    } else if o.load.get("aas").map(String::as_str) != Some("built") {
+    } else if !matches!(o.load.get("aas").map(String::as_str), Some("built" | "given")) {
         o.failure = Some(format!("bspc built no bot navigation (.aas): {line}"));
     } else if o.load.get("bot").map(String::as_str) != Some("spawned") {
         o.failure = Some(format!("the bot did not spawn: {line}"));
     } else if o.load.get("oa_missing_shaders").map(String::as_str) != Some("0") {
         o.failure = Some(format!("OpenArena lacks a shader the level uses: {line}"));
+    } else if total > BUDGET_CPU_S {
+        o.failure =
+            Some(format!("bsp+vis+light took {total:.1} s of CPU, over the budget of {BUDGET_CPU_S} s"));
     } else {
         let want = BSPC_WARNINGS.iter().find(|(n, _)| *n == job.name).map_or(0, |(_, w)| *w);
         let got: usize = o.load.get("aas_warnings").and_then(|v| v.parse().ok()).unwrap_or(0);
@@ -372,10 +476,11 @@ fn compile_levels(only: Option<&[&str]>) {
         return;
     }
     let engine_dir = Path::new(TOOLS).join("engine");
-    let mut engine = engine_dir.join("load.sh").is_file().then_some(engine_dir.as_path());
+    let engine = engine_dir.join("load.sh").is_file().then(|| engine_dir.clone());
     if engine.is_none() {
         eprintln!("the engine is absent ({}): levels are compiled, not loaded", engine_dir.display());
     }
+    let mut tools = Tools { q3map2: tools, engine, bspc: bspc_tool(&scratch) };
     let mut jobs = if only.is_some() { Vec::new() } else { case_jobs() };
     match corpus_jobs() {
         Some(j) => jobs.extend(j),
@@ -385,6 +490,10 @@ fn compile_levels(only: Option<&[&str]>) {
         }
         None => eprintln!("../shared/data is absent: only the case folders are compiled"),
     }
+    // QUARRY_Q3_ONLY=a,b: only the levels named (to re-run a few of the whole corpus).
+    if let (None, Ok(names)) = (only, std::env::var("QUARRY_Q3_ONLY")) {
+        jobs.retain(|j| names.split(',').any(|n| n == j.name));
+    }
     if let Some(names) = only {
         jobs.retain(|j| names.contains(&j.name.as_str()));
         assert_eq!(jobs.len(), names.len(), "a LEAN level is not in CORPUS");
@@ -392,16 +501,24 @@ fn compile_levels(only: Option<&[&str]>) {
     let levels = scratch.join("levels");
     std::fs::create_dir_all(&levels).unwrap();
 
-    // q3map2's bsp is one thread and the engine mostly waits: three at a time.
+    // One level at a time by default (the CPU figures are cleaner, the machine is shared);
+    // QUARRY_Q3_JOBS sets how many.
+    let workers: usize =
+        std::env::var("QUARRY_Q3_JOBS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    let log = Mutex::new(std::fs::File::create(scratch.join("levels.log")).unwrap());
     let next = AtomicUsize::new(0);
     let outcomes: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
-        for _ in 0..3 {
+        for _ in 0..workers {
             s.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     let Some(job) = jobs.get(i) else { break };
-                    let o = compile_and_load(job, &levels, &tools, engine);
+                    let o = compile_and_load(job, &levels, &tools);
+                    let line = row(&job.name, &o);
+                    eprintln!("{line}");
+                    use std::io::Write;
+                    let _ = writeln!(log.lock().unwrap(), "{line}");
                     outcomes.lock().unwrap().push((i, o));
                 }
             });
@@ -410,34 +527,17 @@ fn compile_levels(only: Option<&[&str]>) {
     let mut outcomes = outcomes.into_inner().unwrap();
     outcomes.sort_by_key(|(i, _)| *i);
 
-    if outcomes.iter().any(|(_, o)| o.load_rc == 3) {
-        let why = outcomes.iter().find(|(_, o)| o.load_rc == 3).unwrap().1.load.get("reason").cloned();
-        eprintln!("skipped the engine: it cannot run here ({})", why.unwrap_or_default());
-        engine = None;
+    if let Some((_, o)) = outcomes.iter().find(|(_, o)| o.load_rc == 3) {
+        let why = o.load.get("reason").cloned().unwrap_or_default();
+        eprintln!("skipped the engine: it cannot run here ({why})");
+        tools.engine = None;
     }
-    let get = |m: &BTreeMap<String, String>, k: &str| m.get(k).cloned().unwrap_or_else(|| "-".into());
-    eprintln!(
-        "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
-        "level", "brushes", "clusters", "bsp_s", "vis_s", "light_s", "cpu_s", "leaked", "bot", "bspc_w"
-    );
+    eprintln!("{}", header());
     let mut failed = Vec::new();
     for (i, o) in &outcomes {
         let name = &jobs[*i].name;
-        eprintln!(
-            "{:<36} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>6} {:>8} {:>6}",
-            name,
-            o.brushes,
-            get(&o.compile, "clusters"),
-            get(&o.compile, "bsp_s"),
-            get(&o.compile, "vis_s"),
-            get(&o.compile, "light_s"),
-            o.compile_cpu.map_or("-".into(), |c| format!("{c:.2}")),
-            get(&o.compile, "leaked"),
-            get(&o.load, "bot"),
-            get(&o.load, "aas_warnings"),
-        );
-        if let Some(f) = &o.failure {
-            eprintln!("  {name}: {f}");
+        eprintln!("{}", row(name, o));
+        if o.failure.is_some() {
             failed.push(name.as_str());
         }
     }
@@ -450,10 +550,58 @@ fn compile_levels(only: Option<&[&str]>) {
     known.sort_unstable();
     assert_eq!(failed, known, "levels that fail to compile or to load (see above)");
     assert!(outcomes.len() >= 2, "no level was compiled");
-    if engine.is_some() {
+    if tools.engine.is_some() {
         // Every level that passes was loaded and its bot spawned (checked above).
         let loaded =
             outcomes.iter().filter(|(_, o)| o.load.get("result").map(String::as_str) == Some("loaded"));
         assert_eq!(loaded.count(), outcomes.len() - known.len());
     }
+}
+
+/// The columns of [`row`].
+fn header() -> String {
+    format!(
+        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6}",
+        "level", "brushes", "q3_world", "clusters", "bsp", "vis", "light", "bspc", "leaked", "bot", "bspc_w"
+    )
+}
+
+/// One level's figures (CPU seconds a stage) and, on the next line, why it fails.
+fn row(name: &str, o: &Outcome) -> String {
+    let get = |m: &BTreeMap<String, String>, k: &str| m.get(k).cloned().unwrap_or_else(|| "-".into());
+    let cpu = |k: &str| o.cpu.get(k).map_or("-".into(), |c| format!("{c:.2}"));
+    let mut line = format!(
+        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6}",
+        name,
+        o.brushes,
+        get(&o.compile, "world_brushes"),
+        get(&o.compile, "clusters"),
+        cpu("bsp"),
+        cpu("vis"),
+        cpu("light"),
+        cpu("bspc"),
+        get(&o.compile, "leaked"),
+        get(&o.load, "bot"),
+        get(&o.load, "aas_warnings"),
+    );
+    if let Some(f) = &o.failure {
+        line.push_str(&format!("\n  {name}: {f}"));
+    }
+    line
+}
+
+#[test]
+fn the_cpu_log_gives_each_stage_its_seconds_and_the_cut_ones() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("q3map2_cpu_log");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("level.cpu");
+    // What the shim appends: bash's `times` line of the children, then the exit status.
+    std::fs::write(&log, "bsp 0m1.250s 0m0.050s 0\nvis 0m0.010s 0m0.000s 0\nlight 2m30.000s 0m0.500s 152\nbspc 1m0.5s 0m0.0s 0\n")
+        .unwrap();
+    let (cpu, cut) = stage_cpu(&log);
+    assert_eq!(cpu.len(), 4);
+    assert!((cpu["bsp"] - 1.3).abs() < 1e-9);
+    assert!((cpu["light"] - 150.5).abs() < 1e-9);
+    assert!((cpu["bspc"] - 60.5).abs() < 1e-9);
+    assert_eq!(cut, ["light"]);
 }
