@@ -61,6 +61,10 @@ pub enum Outside {
     /// On the domain's floor under a brush: the space under an open surface's prisms
     /// (intruded levels), where a cell looking up sees solid before the hull's top.
     BelowSurface,
+    /// On the domain's ceiling over a brush: the space over an open surface's prisms
+    /// when it is extruded (the player under it), where a cell looking down sees solid
+    /// before the hull's floor.
+    AboveSurface,
 }
 
 /// What to search.
@@ -78,7 +82,7 @@ pub struct LeakQuery<'a> {
     /// Brushes that block the flood but are not part of the level (the limits of the
     /// intended playable space, e.g. a curtain under an open surface's border).
     pub blockers: Option<&'a BrushTree>,
-    /// For [`Outside::BelowSurface`]: plan-view loops (x, y) the outside lies within
+    /// For [`Outside::BelowSurface`] and [`Outside::AboveSurface`]: plan-view loops (x, y) the outside lies within
     /// (even-odd; none: anywhere). Prisms leaning out past an open surface's rim
     /// overhang the space between its curtain and the hull, which is not under it.
     pub within: &'a [Vec<[f64; 2]>],
@@ -315,6 +319,11 @@ impl Octree<'_> {
         self.nodes[id as usize].coord[2] == 0
     }
 
+    fn touches_ceiling(&self, id: u32) -> bool {
+        let n = self.nodes[id as usize];
+        ((n.coord[2] as u64 + 1) << n.level) == self.grid.extent(2)
+    }
+
     fn touches_boundary(&self, id: u32) -> bool {
         let n = self.nodes[id as usize];
         (0..3).any(|a| n.coord[a] == 0 || ((n.coord[a] as u64 + 1) << n.level) == self.grid.extent(a))
@@ -458,6 +467,16 @@ fn flood(oct: &Octree, tree: &BrushTree, q: &LeakQuery) -> Result<LeakSearch, Le
             let from = DVec3::new((b.min.x + b.max.x) * 0.5, (b.min.y + b.max.y) * 0.5, b.min.z);
             let up = q.domain.max.z - from.z - 1e-6 * (1.0 + q.domain.max.z.abs());
             tree.ray(from, DVec3::Z, up.max(0.0)).is_some()
+                && (q.within.is_empty() || inside_loops(q.within, from))
+        }
+        Outside::AboveSurface => {
+            if !oct.touches_ceiling(id) {
+                return false;
+            }
+            let b = oct.bounds(id);
+            let from = DVec3::new((b.min.x + b.max.x) * 0.5, (b.min.y + b.max.y) * 0.5, b.max.z);
+            let down = from.z - q.domain.min.z - 1e-6 * (1.0 + q.domain.min.z.abs());
+            tree.ray(from, -DVec3::Z, down.max(0.0)).is_some()
                 && (q.within.is_empty() || inside_loops(q.within, from))
         }
     };

@@ -13,8 +13,9 @@ pub fn player_start(level: &Level) -> Option<DVec3> {
 }
 
 /// Flood `built`'s level from its player start (thesis 2.7) inside its hull: an
-/// extruded level leaks when the flood reaches the space next to the hull, an intruded
-/// one when it gets under the surface (round the rim's curtain or through a hole).
+/// extruded closed surface leaks when the flood reaches the space next to the hull, an
+/// intruded one when it gets under the surface (round the rim's curtain or through a
+/// hole), an extruded open one (the player under it) when it gets over its prisms.
 /// Near the surface's openings, where gaps open, cells go down to a quarter of the
 /// opening's width (at least `opts.fine`).
 ///
@@ -40,7 +41,11 @@ pub fn search_level(built: &Built, opts: &LeakOptions) -> Result<LeakSearch, Lea
     let query = LeakQuery {
         start,
         domain: level.bounds.expanded(-solid::HULL_THICKNESS),
-        outside: if built.intruded { Outside::BelowSurface } else { Outside::Boundary },
+        outside: match (built.intruded, built.limits.rim.is_empty()) {
+            (true, _) => Outside::BelowSurface,
+            (false, false) => Outside::AboveSurface,
+            (false, true) => Outside::Boundary,
+        },
         refine: &refine,
         blockers: curtain.as_ref(),
         within: &built.limits.rim,

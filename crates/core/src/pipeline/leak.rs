@@ -162,12 +162,30 @@ mod tests {
 
     #[test]
     fn a_pit_with_a_missing_face_leaks_under_its_surface() {
-        let demo = crate::demo::pit(&crate::demo::PitOptions { grid: 24, ..Default::default() });
+        let (bytes, hole, origin0) = holed_pit(24);
+        let out = run("pit.ply", bytes, SideChoice::Intrude);
+        assert_eq!(out.stats.openings, 1);
+        let leak =
+            out.leak.unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
+        // The path leaves the surface through the hole: its surface-coordinate points
+        // pass within a few metres of the missing face's centre.
+        let origin = DVec3::from_array(out.stats.origin) - origin0;
+        let near = leak
+            .surface_path
+            .iter()
+            .map(|p| (DVec3::from_array(*p) + origin - hole).length())
+            .fold(f64::MAX, f64::min);
+        assert!(near < 10.0, "the path passes {near} m from the hole");
+    }
+
+    /// The demo pit's surface without its middle face (surface coordinates), and the
+    /// missing face's centre.
+    fn holed_pit(grid: usize) -> (Vec<u8>, DVec3, DVec3) {
+        let demo = crate::demo::pit(&crate::demo::PitOptions { grid, ..Default::default() });
         let opts = ConvertOptions { torque: false, ..ConvertOptions::default() };
         let surveys = read_all(&[Input::new("pit.xyz", demo)], &mut NoProgress).unwrap();
         let Surfaced { cloud, mut mesh, .. } =
             surface(&surveys, &opts, &mut NoProgress, &mut Vec::new()).unwrap();
-        // Take out the face nearest the middle of the pit.
         let mid = mesh.bounds().center();
         let centre = |t: &[u32; 3]| t.iter().map(|&v| mesh.vertices[v as usize]).sum::<DVec3>() / 3.0;
         let dist = |t: &[u32; 3]| (centre(t) - mid).truncate().length();
@@ -177,14 +195,44 @@ mod tests {
         let hole = centre(&mesh.triangles[k]);
         mesh.triangles.remove(k);
         let points: Vec<DVec3> = mesh.vertices.iter().map(|&v| v + cloud.origin).collect();
-        let bytes = write::ply::write_mesh(&points, &mesh.triangles, "holed pit");
-        let out = run("pit.ply", bytes, SideChoice::Intrude);
+        (write::ply::write_mesh(&points, &mesh.triangles, "holed pit"), hole, cloud.origin)
+    }
+
+    #[test]
+    fn an_extruded_pit_is_sealed_as_q3map2_says_and_leaks_over_its_prisms_through_a_hole() {
+        // `--extrude` on an open pit (the case demo-pit-40-extrude-scaled): the prisms
+        // stand on the surface, the player is under it and falls to the hull's floor;
+        // the surface's outer rim is no hole (q3map2 finds the level sealed, and the
+        // player cannot climb the slot round the rim), the space over the prisms is
+        // the outside.
+        for grid in [24, 40] {
+            let demo = crate::demo::pit(&crate::demo::PitOptions { grid, ..Default::default() });
+            let opts = ConvertOptions {
+                side: SideChoice::Extrude,
+                torque: false,
+                offset: crate::solid::Offset::Absolute(1.5),
+                scale: Some(10.0),
+                max_edge: crate::reconstruct::MaxEdge::None,
+                ..ConvertOptions::default()
+            };
+            let pit = convert(&[Input::new("pit.xyz", demo)], &opts, &mut NoProgress).unwrap();
+            assert!(!pit.stats.intruded);
+            assert_eq!(
+                (pit.leak.as_ref().map(|l| l.path.len()), pit.stats.leaked, pit.stats.openings),
+                (None, false, 0),
+                "grid {grid}"
+            );
+            let [cells, flooded] = pit.stats.leak_cells.unwrap();
+            assert!(flooded > 0 && cells > flooded);
+        }
+        // Without its middle face it leaks, through the hole.
+        let (bytes, hole, origin0) = holed_pit(24);
+        let out = run("pit.ply", bytes, SideChoice::Extrude);
+        assert!(!out.stats.intruded);
         assert_eq!(out.stats.openings, 1);
         let leak =
             out.leak.unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
-        // The path leaves the surface through the hole: its surface-coordinate points
-        // pass within a few metres of the missing face's centre.
-        let origin = DVec3::from_array(out.stats.origin) - cloud.origin;
+        let origin = DVec3::from_array(out.stats.origin) - origin0;
         let near = leak
             .surface_path
             .iter()

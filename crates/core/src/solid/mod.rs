@@ -456,7 +456,8 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
     worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), intrude));
-    let limits = border::limits(&mesh, &adj, intrude, level_bounds.min.z, depth + HULL_THICKNESS);
+    let limits =
+        border::limits(&mesh, &adj, intrude, level_bounds.min.z, level_bounds.max.z, depth + HULL_THICKNESS);
     let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
     if !problems.is_empty() {
         return Err(insane(&level, &problems));
