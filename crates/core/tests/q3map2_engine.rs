@@ -240,14 +240,16 @@ fn compile_tools(scratch: &Path) -> Option<PathBuf> {
 }
 
 /// bspc under [`BSPC_CPU_LIMIT`] ([`cpu_shim`]), for load.sh's `BSPC`; it also copies the
-/// .aas it built to `$QUARRY_AAS_OUT`, so a second load can be given it.
+/// .aas it built to `$QUARRY_AAS_OUT`, so a second load can be given it, and bspc's log
+/// (load.sh's `bspc.log` in the folder it runs bspc in) beside it, for its warnings.
 fn bspc_tool(scratch: &Path) -> Option<PathBuf> {
     let real = Path::new(TOOLS).join("engine/bspc");
     if !real.is_file() {
         return None;
     }
     let shim = scratch.join("bspc");
-    let after = "for a in \"$@\"; do case $a in *.bsp) [ -n \"${QUARRY_AAS_OUT:-}\" ] && [ -s \"${a%.*}.aas\" ] && cp \"${a%.*}.aas\" \"$QUARRY_AAS_OUT\";; esac; done";
+    let after = "for a in \"$@\"; do case $a in *.bsp) [ -n \"${QUARRY_AAS_OUT:-}\" ] && [ -s \"${a%.*}.aas\" ] && cp \"${a%.*}.aas\" \"$QUARRY_AAS_OUT\";; esac; done\n\
+        [ -n \"${QUARRY_AAS_OUT:-}\" ] && [ -f bspc.log ] && cp bspc.log \"${QUARRY_AAS_OUT%.aas}.bspc.log\"";
     write_script(&shim, &cpu_shim(&real, "stage=bspc", BSPC_CPU_LIMIT, after));
     Some(shim)
 }
