@@ -74,49 +74,46 @@ const LEAN: &[&str] = &[
 ];
 
 /// Levels that cannot pass today, with the reason. When one is fixed, take it off this
-/// list: the test fails until the list is exact. From the full run of 2026-12-16
-/// 15:58-16:27 UTC (1,705 s at load average 15-20 on 2 cores, so the wall-clock limits
-/// decided several: bspc's 300 s, a q3map2 stage's 120 s, the engine's seconds; see
-/// docs/benchmarks.md). The small levels that failed then only by the engine's 5 s are in
-/// [`LEAN`] now (10 s) and pass; the list below is what that run gave for the rest and
-/// is not proven exact on a quiet machine.
+/// list: the test fails until the list is exact. Verdicts are by CPU time now (see
+/// [`STAGE_CPU_LIMIT`]), so a loaded machine no longer decides them. "CPU run" marks the
+/// entries the run of 2026-12-16 19:19-20:40 UTC confirmed (docs/benchmarks.md); that run
+/// did not finish before the deadline (bspc got under a tenth of a core at load 17), so
+/// the others keep the reason the wall-clock run of 15:58 UTC gave, and may pass now.
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
-    ("case-demo-pit-40", "bspc builds no .aas within its limit (the pit shell's takes 145 s of CPU)"),
-    ("case-demo-pit-40-extrude-scaled", "bspc builds no .aas within its limit"),
+    (
+        "case-demo-pit-40",
+        "bspc: over 216 s of CPU on the pit's .aas (CPU run, unfinished); warnings as on the pit shell",
+    ),
+    (
+        "case-demo-pit-40-extrude-scaled",
+        "bspc: over 214 s of CPU on the .aas (CPU run, unfinished); warnings as on the pit shell",
+    ),
     (
         "kirra_pitshell_3dface_r2000",
-        "bspc builds no .aas within its limit: 145 s of CPU, 17,174 areas when let run",
+        "bspc printed 50 warnings (156 s of CPU, 7,697 areas); loads, bot spawned, bsp+vis+light 1.8 s of CPU (CPU run)",
     ),
-    ("kirra_pitshell_cloudcompare", "bspc builds no .aas within its limit"),
-    ("kirra_pitshell_contours_r12", "bspc builds no .aas within its limit"),
-    (
-        "jscad_pyramid-base_polygonmesh_r2000",
-        "the engine did not finish loading in 5 s at load 20 (not re-run at 10 s)",
-    ),
-    ("kirra_holes_3dpolyline_r12_duphandles", "bspc builds no .aas within its limit"),
-    ("trimesh_busted", "bspc builds no .aas within its limit"),
+    ("kirra_pitshell_cloudcompare", "bspc: as kirra_pitshell_3dface_r2000, the same pit shell"),
+    ("kirra_pitshell_contours_r12", "bspc: as kirra_pitshell_3dface_r2000, the same pit shell"),
+    ("kirra_holes_3dpolyline_r12_duphandles", "bspc built no .aas within its wall limit (15:58 run)"),
+    ("trimesh_busted", "bspc built no .aas within its wall limit (15:58 run)"),
     (
         "pdal_1.2-with-color",
-        "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them)",
+        "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them; 15:58 run)",
     ),
-    ("pdal_4_6_crop", "31,062 brushes: over the test's budget of 5,000 (q3map2's bsp over 120 s)"),
-    ("pdal_autzen_bmx_2010_pf7", "bspc builds no .aas within its limit"),
+    ("pdal_4_6_crop", "31,062 brushes: q3map2's bsp over 120 s (15:58 run); over the 30 s budget of CPU"),
+    ("pdal_autzen_bmx_2010_pf7", "bspc built no .aas within its wall limit (15:58 run)"),
     (
         "pdal_gdal_grid_terrain",
-        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them)",
+        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run)",
     ),
     (
         "pdal_simple",
-        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them)",
+        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run)",
     ),
-    ("pdal_test1_4_pf6", "bspc builds no .aas within its limit"),
-    (
-        "mka_pd_stg4_202406_v1",
-        "light over the stage limit (15,236 sky area lights before solid/compile.rs counted them)",
-    ),
+    ("pdal_test1_4_pf6", "bspc built no .aas within its wall limit (15:58 run)"),
     (
         "test310binary",
-        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it",
+        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it (15:58 run)",
     ),
 ];
 
