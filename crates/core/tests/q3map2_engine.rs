@@ -92,7 +92,10 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
         "kirra_pitshell_3dface_r2000",
         "bspc printed 50 warnings (156 s of CPU, 7,697 areas); loads, bot spawned, bsp+vis+light 1.8 s of CPU (CPU run)",
     ),
-    ("kirra_pitshell_cloudcompare", "bspc: as kirra_pitshell_3dface_r2000, the same pit shell"),
+    (
+        "kirra_pitshell_cloudcompare",
+        "bspc printed 62 warnings (132 s of CPU); loads, bot spawned, bsp+vis+light 2.0 s of CPU (CPU run)",
+    ),
     ("kirra_pitshell_contours_r12", "bspc: as kirra_pitshell_3dface_r2000, the same pit shell"),
     ("kirra_holes_3dpolyline_r12_duphandles", "bspc built no .aas within its wall limit (15:58 run)"),
     ("trimesh_busted", "bspc built no .aas within its wall limit (15:58 run)"),
