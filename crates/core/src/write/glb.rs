@@ -134,8 +134,11 @@ mod tests {
         assert_eq!(doc["asset"]["extras"]["comment"], "pit \"A\"\\\n");
         let pos = &doc["accessors"][0];
         assert_eq!((pos["count"].as_u64(), pos["type"].as_str()), (Some(3), Some("VEC3")));
-        assert_eq!(pos["min"], serde_json::json!([0.0, -3.0, 0.0]));
-        assert_eq!(pos["max"], serde_json::json!([2.5, 0.0, 1.0]));
+        let floats = |v: &serde_json::Value| -> Vec<f64> {
+            v.as_array().map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect()).unwrap_or_default()
+        };
+        assert_eq!(floats(&pos["min"]), [0.0, -3.0, 0.0]);
+        assert_eq!(floats(&pos["max"]), [2.5, 0.0, 1.0]);
         assert_eq!(doc["accessors"][1]["count"].as_u64(), Some(3));
         let bin = 20 + json_len;
         assert_eq!(u32_at(&glb, bin + 4), BIN);
