@@ -133,6 +133,8 @@ test('surface, points, report and a zip of everything download; the table and a 
       'demo-pit.map',
       'demo-pit-torque.zip',
       'demo-pit-surface.ply',
+      'demo-pit-surface.obj',
+      'demo-pit-surface.glb',
       'demo-pit-points.ply',
       'demo-pit-report.txt',
       'demo-pit-report.json',
@@ -141,6 +143,7 @@ test('surface, points, report and a zip of everything download; the table and a 
     assert.ok(entries['demo-pit.map'].equals(map.bytes), 'the zip holds the same .map');
     assert.ok(entries['demo-pit-torque.zip'].equals((await download(page, '#download-torque')).bytes), 'and the same package');
     assert.ok(entries['demo-pit-surface.ply'].equals(surface.bytes));
+    assert.ok(entries['demo-pit-surface.obj'].equals(obj.bytes) && entries['demo-pit-surface.glb'].equals(glb));
 
     // The thesis's table: the figures beside each tool's run time.
     const table = await page.evaluate(() =>
