@@ -8,7 +8,6 @@ mod common;
 use common::*;
 
 #[test]
-#[ignore = "known broken (2026-12-16 20:20): the .rmat and computed skeletons now give the same hints (checked), but the hinted level leaks in q3map2 (the bare level does not): 15 of the 23 portals are sections far wider than a drift (planes across a drift that cut the shaft or a crossing drift too, up to 2,860 map units across, some reaching the caulk hull); run with --ignored"]
 fn the_tunnels_skeleton_and_hints_compile() {
     let dir = scratch("skeleton");
     let (xyz, tss, map) = (dir.join("t.xyz"), dir.join("t.tss"), dir.join("t.map"));
@@ -74,7 +73,8 @@ fn the_tunnels_skeleton_and_hints_compile() {
     // segment) pairs of the 19-node skeleton; the other 11 get no closed section
     // (`thresholds::section`), a known gap (30 and more on the older tetrahedra).
     assert!(log.contains(&format!("Added {hints} hint brushes at {hints} portals")), "{log}");
-    assert!(hints >= 23, "{hints} hint brushes");
+    // The generator's 34 junction-segment pairs: a portal at nearly each (30 here).
+    assert!((28..=34).contains(&hints), "{hints} hint brushes");
     if let Some((code, text)) = q3map2_run(&h1) {
         assert_eq!(code, Some(0), "q3map2 rejected the hinted level:\n{text}");
     }

@@ -14,7 +14,8 @@
 //!    based on their centroid is negligible"). Surface triangles are assigned the same
 //!    way, for each region's area.
 //! 4. A portal where a segment leaves a junction: the plane across the segment at the
-//!    junction's extent, and the surface's section in it around the segment (a
+//!    junction's extent (pushed along the segment past where the plane still cuts
+//!    other workings too), and the surface's section in it around the segment (a
 //!    polygon). The smallest cross-section of a segment is the least section area on
 //!    planes across it every [`ThresholdOptions::sections`] radii between its portals.
 
@@ -45,6 +46,9 @@ impl ThresholdOptions {
     pub const DEFAULT_MAX_SECTIONS: usize = 64;
     /// A junction reaches at most this fraction of a segment's length along it.
     pub const MAX_EXTENT: f64 = 0.45;
+    /// A portal's outline keeps within this many of its segment's radii of the skeleton
+    /// (a 4 x 4 m drift's corners are 1.4 of its 2 m radius away, more off centre).
+    pub const CLEAN_REACH: f64 = 2.5;
 }
 
 impl Default for ThresholdOptions {
@@ -202,7 +206,7 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
             if e == 0.0 {
                 e = nodes[v as usize].radius.min(ThresholdOptions::MAX_EXTENT * len);
             }
-            extent.insert((v, s), e);
+            extent.insert((v, s), clean_extent(inside, rmat, v, s, e));
         }
     }
     // Regions: segments, then junctions.
@@ -313,6 +317,38 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
         }
     }
     Thresholds { regions, portals, volume, area, spheres }
+}
+
+/// Push a junction's extent `e` along segment `s` (from node `v`) until the section
+/// across it there is the segment's own: every corner of the outline within
+/// [`ThresholdOptions::CLEAN_REACH`] radii of the skeleton. Near a junction a plane
+/// across one drift can also cut the shaft or a crossing drift, and its outline then
+/// takes both in (a portal far wider than the drift, reaching other workings): the
+/// junction region takes that stretch instead. Steps of half a radius, at most to
+/// [`ThresholdOptions::MAX_EXTENT`] of the segment; where no clean section is met,
+/// `e` as it was.
+fn clean_extent(inside: &Interior, rmat: &Rmat, v: u32, s: usize, e: f64) -> f64 {
+    let g = rmat.segments[s];
+    let (a, b) = (rmat.nodes[g.from as usize].position, rmat.nodes[g.to as usize].position);
+    let len = a.distance(b);
+    if len <= 0.0 {
+        return e;
+    }
+    let dir = if g.from == v { (b - a) / len } else { (a - b) / len };
+    let j = rmat.nodes[v as usize].position;
+    let r = 0.5 * (rmat.nodes[g.from as usize].radius + rmat.nodes[g.to as usize].radius);
+    let mut at = e;
+    while at <= ThresholdOptions::MAX_EXTENT * len {
+        let p = j + dir * at;
+        let clean = section(inside, p, dir).is_some_and(|sec| {
+            sec.polygon.iter().all(|q| q.distance(p) <= ThresholdOptions::CLEAN_REACH * r)
+        });
+        if clean {
+            return at;
+        }
+        at += 0.5 * r.max(1e-9);
+    }
+    e
 }
 
 /// The section of the surface by the plane through `p` with normal `n`: the smallest
