@@ -75,48 +75,51 @@ const LEAN: &[&str] = &[
 
 /// Levels that cannot pass today, with the reason. When one is fixed, take it off this
 /// list: the test fails until the list is exact. Verdicts are by CPU time now (see
-/// [`STAGE_CPU_LIMIT`]), so a loaded machine no longer decides them. "CPU run" marks the
-/// entries the run of 2026-12-16 19:19-20:40 UTC confirmed (docs/benchmarks.md); that run
-/// did not finish before the deadline (bspc got under a tenth of a core at load 17), so
-/// the others keep the reason the wall-clock run of 15:58 UTC gave, and may pass now.
+/// [`STAGE_CPU_LIMIT`]), so a loaded machine no longer decides them. "21:09 run" marks the
+/// entries the CPU-judged run of 2026-12-16 21:09-21:50 UTC measured (18 of the 24 levels;
+/// docs/benchmarks.md); the rest keep the reason of the wall-clock run of 15:58 UTC.
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
     (
         "case-demo-pit-40",
-        "bspc: over 216 s of CPU on the pit's .aas (CPU run, unfinished); warnings as on the pit shell",
+        "bspc over its 400 s of CPU, no .aas (21:09 run); bsp+vis+light 4.6 s of CPU, no leak",
     ),
-    (
-        "case-demo-pit-40-extrude-scaled",
-        "bspc: over 214 s of CPU on the .aas (CPU run, unfinished); warnings as on the pit shell",
-    ),
+    ("case-demo-pit-40-extrude-scaled", "bspc over its 400 s of CPU, no .aas (21:09 run); no leak"),
     (
         "kirra_pitshell_3dface_r2000",
-        "bspc printed 50 warnings (156 s of CPU, 7,697 areas); loads, bot spawned, bsp+vis+light 1.8 s of CPU (CPU run)",
+        "bspc printed 50 warnings (104 s of CPU); loads, bot spawned (21:09 run)",
     ),
     (
         "kirra_pitshell_cloudcompare",
-        "bspc printed 62 warnings (132 s of CPU); loads, bot spawned, bsp+vis+light 2.0 s of CPU (CPU run)",
+        "bspc printed 62 warnings (101 s of CPU); loads, bot spawned (21:09 run)",
     ),
-    ("kirra_pitshell_contours_r12", "bspc: as kirra_pitshell_3dface_r2000, the same pit shell"),
-    ("kirra_holes_3dpolyline_r12_duphandles", "bspc built no .aas within its wall limit (15:58 run)"),
-    ("trimesh_busted", "bspc built no .aas within its wall limit (15:58 run)"),
     (
-        "pdal_1.2-with-color",
-        "light over the stage limit (68,000 sky area lights before solid/compile.rs counted them; 15:58 run)",
+        "kirra_pitshell_contours_r12",
+        "bspc printed 32 warnings (103 s of CPU); loads, bot spawned (21:09 run)",
     ),
-    ("pdal_4_6_crop", "31,062 brushes: q3map2's bsp over 120 s (15:58 run); over the 30 s budget of CPU"),
-    ("pdal_autzen_bmx_2010_pf7", "bspc built no .aas within its wall limit (15:58 run)"),
+    (
+        "kirra_holes_3dpolyline_r12_duphandles",
+        "bspc printed 12 warnings (279 s of CPU); bot spawned (21:09 run)",
+    ),
+    ("ezdxf_3dface_r2018", "bspc built no .aas (0.09 s of CPU: it gave up on the level; 21:09 run)"),
+    ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
+    ("pdal_1.2-with-color", "bspc over its 400 s of CPU, 335 warnings, no .aas (21:09 run)"),
+    (
+        "pdal_4_6_crop",
+        "13,191 brushes: bsp 15.0 + light 23.3 s of CPU, over the 30 s budget; bspc built no .aas (21:09 run)",
+    ),
+    ("pdal_autzen_bmx_2010_pf7", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
     (
         "pdal_gdal_grid_terrain",
-        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run)",
+        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
     ),
     (
         "pdal_simple",
-        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run)",
+        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
     ),
-    ("pdal_test1_4_pf6", "bspc built no .aas within its wall limit (15:58 run)"),
+    ("pdal_test1_4_pf6", "bspc built no .aas within its wall limit (15:58 run, not re-run)"),
     (
         "test310binary",
-        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it (15:58 run)",
+        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it (15:58 run, not re-run)",
     ),
 ];
 
