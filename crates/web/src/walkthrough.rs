@@ -124,6 +124,11 @@ impl Walkthrough {
         self.held & k.bit() != 0
     }
 
+    /// +1, -1 or 0 as `plus`, `minus`, or both or neither are held.
+    fn axis(&self, plus: Key, minus: Key) -> f64 {
+        f64::from(u8::from(self.holds(plus))) - f64::from(u8::from(self.holds(minus)))
+    }
+
     /// Turn the view by a drag of `dx, dy` CSS pixels (right turns right, down looks down).
     pub fn look(&mut self, dx: f64, dy: f64) {
         self.yaw -= dx * LOOK_SPEED;
@@ -132,12 +137,9 @@ impl Walkthrough {
 
     /// What the held keys ask of the player.
     pub fn intent(&self) -> Intent {
-        let axis = |plus: Key, minus: Key| {
-            f64::from(u8::from(self.holds(plus))) - f64::from(u8::from(self.holds(minus)))
-        };
         Intent {
-            forward: axis(Key::Forward, Key::Back),
-            right: axis(Key::Right, Key::Left),
+            forward: self.axis(Key::Forward, Key::Back),
+            right: self.axis(Key::Right, Key::Left),
             jump: self.holds(Key::Jump),
             yaw: self.yaw,
         }
@@ -147,11 +149,8 @@ impl Walkthrough {
     /// ticks, count the frame. Returns the ticks run.
     pub fn frame(&mut self, seconds: f64) -> u32 {
         let dt = seconds.clamp(0.0, 1.0);
-        let turn =
-            f64::from(u8::from(self.holds(Key::TurnLeft))) - f64::from(u8::from(self.holds(Key::TurnRight)));
-        self.yaw += turn * TURN_SPEED * dt;
-        let look =
-            f64::from(u8::from(self.holds(Key::LookUp))) - f64::from(u8::from(self.holds(Key::LookDown)));
+        self.yaw += self.axis(Key::TurnLeft, Key::TurnRight) * TURN_SPEED * dt;
+        let look = self.axis(Key::LookUp, Key::LookDown);
         self.pitch = (self.pitch + look * TURN_SPEED * dt).clamp(-MAX_PITCH, MAX_PITCH);
         let intent = self.intent();
         let ticks = self.walker.advance(&self.tree, &intent, dt);

@@ -175,6 +175,8 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
         at_node.entry(g.to).or_default().push(s);
     }
     let mut extent: BTreeMap<(u32, usize), f64> = BTreeMap::new();
+    // The portal's section where `clean_extent` already cut it.
+    let mut portal_at: BTreeMap<(u32, usize), Section> = BTreeMap::new();
     for (&v, list) in &at_node {
         if degree[v as usize] < 2 {
             continue;
@@ -206,7 +208,11 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
             if e == 0.0 {
                 e = nodes[v as usize].radius.min(ThresholdOptions::MAX_EXTENT * len);
             }
-            extent.insert((v, s), clean_extent(inside, rmat, v, s, e));
+            let (e, clean) = clean_extent(inside, rmat, v, s, e);
+            extent.insert((v, s), e);
+            if let Some(section) = clean {
+                portal_at.insert((v, s), section);
+            }
         }
     }
     // Regions: segments, then junctions.
@@ -275,8 +281,8 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
         let (a, b) = ends(s);
         let dir = if g.from == v { (b - a).normalize_or_zero() } else { (a - b).normalize_or_zero() };
         let j = nodes[v as usize].position;
-        let p = j + dir * e;
-        if let Some(section) = section(inside, p, dir) {
+        let cut = portal_at.remove(&(v, s)).or_else(|| section(inside, j + dir * e, dir));
+        if let Some(section) = cut {
             portals.push(Portal { junction: junction_region[&v], segment: s as u32, section });
         }
     }
@@ -325,30 +331,30 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
 /// across one drift can also cut the shaft or a crossing drift, and its outline then
 /// takes both in (a portal far wider than the drift, reaching other workings): the
 /// junction region takes that stretch instead. Steps of half a radius, at most to
-/// [`ThresholdOptions::MAX_EXTENT`] of the segment; where no clean section is met,
-/// `e` as it was.
-fn clean_extent(inside: &Interior, rmat: &Rmat, v: u32, s: usize, e: f64) -> f64 {
+/// [`ThresholdOptions::MAX_EXTENT`] of the segment. Returns the extent and its clean
+/// section; where none is met, `e` as it was and no section.
+fn clean_extent(inside: &Interior, rmat: &Rmat, v: u32, s: usize, e: f64) -> (f64, Option<Section>) {
     let g = rmat.segments[s];
     let (a, b) = (rmat.nodes[g.from as usize].position, rmat.nodes[g.to as usize].position);
     let len = a.distance(b);
     if len <= 0.0 {
-        return e;
+        return (e, None);
     }
-    let dir = if g.from == v { (b - a) / len } else { (a - b) / len };
+    // As the portals are cut (step 4), so the section found here is the portal's.
+    let dir = if g.from == v { (b - a).normalize_or_zero() } else { (a - b).normalize_or_zero() };
     let j = rmat.nodes[v as usize].position;
     let r = 0.5 * (rmat.nodes[g.from as usize].radius + rmat.nodes[g.to as usize].radius);
     let mut at = e;
     while at <= ThresholdOptions::MAX_EXTENT * len {
         let p = j + dir * at;
-        let clean = section(inside, p, dir).is_some_and(|sec| {
-            sec.polygon.iter().all(|q| q.distance(p) <= ThresholdOptions::CLEAN_REACH * r)
-        });
-        if clean {
-            return at;
+        let clean = section(inside, p, dir)
+            .filter(|sec| sec.polygon.iter().all(|q| q.distance(p) <= ThresholdOptions::CLEAN_REACH * r));
+        if clean.is_some() {
+            return (at, clean);
         }
         at += 0.5 * r.max(1e-9);
     }
-    e
+    (e, None)
 }
 
 /// The section of the surface by the plane through `p` with normal `n`: the smallest

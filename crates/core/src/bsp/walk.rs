@@ -137,17 +137,11 @@ impl Player {
             self.stuck = false;
             return;
         }
-        let mut tries = Vec::with_capacity(64);
-        for k in 1..=(STEP * 1.5) as i32 {
-            tries.push(DVec3::new(0.0, 0.0, f64::from(k)));
-        }
-        for z in [0.0, 1.0, -1.0] {
-            for y in [-1.0, 0.0, 1.0] {
-                for x in [-1.0, 0.0, 1.0] {
-                    tries.push(DVec3::new(x, y, z));
-                }
-            }
-        }
+        let up = (1..=(STEP * 1.5) as i32).map(|k| DVec3::new(0.0, 0.0, f64::from(k)));
+        let sides = (0..27).map(|i| {
+            DVec3::new([-1.0, 0.0, 1.0][i % 3], [-1.0, 0.0, 1.0][i / 3 % 3], [0.0, 1.0, -1.0][i / 9])
+        });
+        let tries = up.chain(sides);
         let here = self.origin;
         for d in tries {
             self.origin = here + d;

@@ -165,10 +165,16 @@ mod tests {
         let (bytes, hole, origin0) = holed_pit(24);
         let out = run("pit.ply", bytes, SideChoice::Intrude);
         assert_eq!(out.stats.openings, 1);
-        let leak =
-            out.leak.unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
-        // The path leaves the surface through the hole: its surface-coordinate points
-        // pass within a few metres of the missing face's centre.
+        assert_leaks_through(&out, hole, origin0);
+    }
+
+    /// The level leaks and its path leaves the surface through the hole: its
+    /// surface-coordinate points pass within a few metres of the missing face's centre.
+    fn assert_leaks_through(out: &Products, hole: DVec3, origin0: DVec3) {
+        let leak = out
+            .leak
+            .as_ref()
+            .unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
         let origin = DVec3::from_array(out.stats.origin) - origin0;
         let near = leak
             .surface_path
@@ -230,15 +236,7 @@ mod tests {
         let out = run("pit.ply", bytes, SideChoice::Extrude);
         assert!(!out.stats.intruded);
         assert_eq!(out.stats.openings, 1);
-        let leak =
-            out.leak.unwrap_or_else(|| panic!("no leak: {:?} {:?}", out.warnings, out.stats.leak_cells));
-        let origin = DVec3::from_array(out.stats.origin) - origin0;
-        let near = leak
-            .surface_path
-            .iter()
-            .map(|p| (DVec3::from_array(*p) + origin - hole).length())
-            .fold(f64::MAX, f64::min);
-        assert!(near < 10.0, "the path passes {near} m from the hole");
+        assert_leaks_through(&out, hole, origin0);
     }
 
     #[test]
