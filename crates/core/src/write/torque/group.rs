@@ -550,15 +550,27 @@ fn place(m: &mut Model, bound: usize) -> Option<Placed> {
 /// Planes of a group binned by their normal (and its negation) in cubes of a fixed
 /// size: per column of cubes (x, y), its sides by z cell (a counting sort, then each
 /// column by z), so a query finds a column at once. The same bins at any thread count.
+///
+/// The column table is dense (`dim * dim`, 59,536 columns for the fine cells) but only
+/// the columns a group touches are written, and they are cleared again when the grid
+/// is given back ([`NormalGrid::release`]): the table is kept per thread, so building a
+/// grid costs its sides, not its columns.
 struct NormalGrid {
     cell: f64,
     /// Cells per axis; cell `c` of an axis is stored at `c + half`.
     dim: i64,
     half: i64,
-    /// Per column `x * dim + y`: where its entries start (and, one further, end).
-    start: Vec<u32>,
+    /// Per column `x * dim + y`: `begin << 32 | end` of its entries (0: none).
+    spans: Vec<u64>,
+    /// The columns with entries, in the order first met.
+    touched: Vec<u32>,
     /// `z << 32 | side`, column by column, each by z (then side).
     entries: Vec<u64>,
+}
+
+thread_local! {
+    /// Column tables of [`NormalGrid`]s given back, all zero, by cell count.
+    static SPANS: std::cell::RefCell<Vec<Vec<u64>>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl NormalGrid {
@@ -566,13 +578,16 @@ impl NormalGrid {
         // Unit normals, and queries within MERGE_NORMAL of one, stay within +-1.2.
         let half = (NORMAL_SPAN / cell).ceil() as i64 + 2;
         let dim = 2 * half;
-        let mut g = NormalGrid {
-            cell,
-            dim,
-            half,
-            start: vec![0; (dim * dim) as usize + 1],
-            entries: vec![0; sides.len() * 2],
-        };
+        let cols = (dim * dim) as usize;
+        let spans = SPANS
+            .with(|t| {
+                let mut t = t.borrow_mut();
+                let i = t.iter().position(|v| v.len() == cols)?;
+                Some(t.swap_remove(i))
+            })
+            .unwrap_or_else(|| vec![0; cols]);
+        let mut g =
+            NormalGrid { cell, dim, half, spans, touched: Vec::new(), entries: vec![0; sides.len() * 2] };
         let mut keys = Vec::with_capacity(sides.len() * 2);
         for &s in sides {
             // n / cell once: (-n) / cell is its negation.
@@ -581,24 +596,41 @@ impl NormalGrid {
                 let [x, y, z] = g.stored([floor(k.x), floor(k.y), floor(k.z)]);
                 let col = (x * dim + y) as usize;
                 keys.push((col as u32, (z as u64) << 32 | u64::from(s)));
-                g.start[col + 1] += 1;
+                if g.spans[col] == 0 {
+                    g.touched.push(col as u32);
+                }
+                g.spans[col] += 1;
             }
         }
-        for c in 1..g.start.len() {
-            g.start[c] += g.start[c - 1];
+        // Counts to spans: `begin << 32 | begin`, the end filled in below.
+        let mut at = 0u64;
+        for &c in &g.touched {
+            let count = g.spans[c as usize];
+            g.spans[c as usize] = at << 32 | at;
+            at += count;
         }
-        let mut at = g.start.clone();
         for (col, e) in keys {
-            g.entries[at[col as usize] as usize] = e;
-            at[col as usize] += 1;
+            let span = &mut g.spans[col as usize];
+            g.entries[(*span & 0xffff_ffff) as usize] = e;
+            *span += 1;
         }
-        for c in 0..g.start.len() - 1 {
-            let r = g.start[c] as usize..g.start[c + 1] as usize;
+        for &c in &g.touched {
+            let span = g.spans[c as usize];
+            let r = (span >> 32) as usize..(span & 0xffff_ffff) as usize;
             if r.len() > 1 {
                 g.entries[r].sort_unstable();
             }
         }
         g
+    }
+
+    /// Clear the columns this grid wrote and keep its table for the thread's next grid.
+    fn release(mut self) {
+        for &c in &self.touched {
+            self.spans[c as usize] = 0;
+        }
+        let spans = std::mem::take(&mut self.spans);
+        SPANS.with(|t| t.borrow_mut().push(spans));
     }
 
     /// The stored cell of `n` along each axis, clamped to the grid.
@@ -618,8 +650,8 @@ impl NormalGrid {
         let (z0, z1) = (lo[2] as u64, hi[2] as u64);
         for x in lo[0]..=hi[0] {
             for y in lo[1]..=hi[1] {
-                let col = (x * self.dim + y) as usize;
-                let column = &self.entries[self.start[col] as usize..self.start[col + 1] as usize];
+                let span = self.spans[(x * self.dim + y) as usize];
+                let column = &self.entries[(span >> 32) as usize..(span & 0xffff_ffff) as usize];
                 let at = column.partition_point(|e| e >> 32 < z0);
                 for e in column[at..].iter().take_while(|e| *e >> 32 <= z1) {
                     f(*e as u32);
@@ -693,6 +725,8 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
             pairs.push((bx.min(by), bx.max(by)));
         });
     }
+    fine.release();
+    coarse.release();
     pairs
 }
 
