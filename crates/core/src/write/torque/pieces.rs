@@ -377,7 +377,7 @@ pub struct Budget {
 /// keeps the budget and spans at most `2 * HALF_EXTENT` file units. Groups come out
 /// depth first (lower half first), each in brush order: deterministic.
 pub fn groups(brushes: &[TBrush<'_>], budget: Budget) -> Vec<Vec<u32>> {
-    let centres: Vec<DVec3> = brushes.iter().map(|b| b.bounds.center()).collect();
+    let centres: Vec<DVec3> = brushes.par_iter().map(|b| b.bounds.center()).collect();
     let mut idx: Vec<u32> = (0..brushes.len() as u32).collect();
     let mut out = Vec::new();
     if !idx.is_empty() {
@@ -430,8 +430,24 @@ fn split(
     };
     idx.select_nth_unstable_by(mid, order);
     let (lo, hi) = idx.split_at_mut(mid);
-    split(lo, brushes, centres, budget, out);
-    split(hi, brushes, centres, budget, out);
+    if idx_len_parallel(lo.len() + hi.len()) {
+        // The halves on two threads, the upper half's groups appended after the lower's.
+        let mut upper = Vec::new();
+        rayon::join(
+            || split(lo, brushes, centres, budget, out),
+            || split(hi, brushes, centres, budget, &mut upper),
+        );
+        out.append(&mut upper);
+    } else {
+        split(lo, brushes, centres, budget, out);
+        split(hi, brushes, centres, budget, out);
+    }
+}
+
+/// Whether a split of this many brushes is worth running its halves in parallel.
+#[inline]
+fn idx_len_parallel(len: usize) -> bool {
+    len >= 8192
 }
 
 /// A group's origin in file units: off the centre of its brushes' box by
