@@ -430,7 +430,7 @@ fn split(
     };
     idx.select_nth_unstable_by(mid, order);
     let (lo, hi) = idx.split_at_mut(mid);
-    if idx_len_parallel(lo.len() + hi.len()) {
+    if halves_in_parallel(lo.len() + hi.len()) {
         // The halves on two threads, the upper half's groups appended after the lower's.
         let mut upper = Vec::new();
         rayon::join(
@@ -446,7 +446,7 @@ fn split(
 
 /// Whether a split of this many brushes is worth running its halves in parallel.
 #[inline]
-fn idx_len_parallel(len: usize) -> bool {
+fn halves_in_parallel(len: usize) -> bool {
     len >= 8192
 }
 
