@@ -49,6 +49,8 @@ const state = {
   viewer: null,
   urls: [],
   settings: null, // the form (www/settings.js), once the wasm module is in
+  pick: null, // {i, which, name, id, waiting, exact?, shown?}: a reference pair's point to pick
+  pickId: 0,
 };
 
 // ---------- settings <-> URL ----------
@@ -304,6 +306,8 @@ function clearResults() {
   $('walk').disabled = true;
   $('legend').hidden = true;
   $('empty').hidden = false;
+  stopPick();
+  state.files?.setLevel(false);
 }
 
 function showResult(msg, opts) {
@@ -390,6 +394,7 @@ function showResult(msg, opts) {
   state.viewer?.stop_walk();
   showWalk(false);
   $('walk').disabled = false;
+  state.files.setLevel(true);
   showScene();
 }
 
@@ -575,6 +580,10 @@ function onWorkerMessage(msg) {
   }
   if (msg.type === 'extras' || msg.type === 'extras-error') {
     if (msg.id === state.shownId) showExtras(msg);
+    return;
+  }
+  if (msg.type === 'file-points' || msg.type === 'file-points-error' || msg.type === 'level-point') {
+    onPickMessage(msg);
     return;
   }
   if (msg.type === 'walk' || msg.type === 'walk-error') {
@@ -831,6 +840,7 @@ function toggleWalk() {
     showWalk(false);
     return;
   }
+  stopPick();
   showWalk(false, 'Loading the level\u2019s brushes\u2026');
   state.worker.postMessage({ type: 'walk', id: state.shownId });
 }
@@ -848,6 +858,146 @@ function startWalk(msg) {
   } catch (e) {
     showWalk(false, e?.message ?? String(e));
   }
+}
+
+// ---------- picking reference pairs in the view ----------
+// A pair's local point is picked among the file's own points (read by the worker, shown
+// alone), its global point among the level's points (the last conversion's, the global
+// frame). The worker gives the exact coordinates of the point picked by its index.
+
+/** Say what picking waits for (`note`), or hide the line. */
+function showPick(note) {
+  $('pick-status').hidden = !note;
+  $('pick-status').textContent = note ?? '';
+  document.body.dataset.pick = state.pick ? state.pick.which : '';
+}
+
+/** Leave picking: the level's view as it was (`note`: what to say after). */
+function stopPick(note) {
+  const was = state.pick;
+  state.pick = null;
+  if (was?.shown) {
+    // The file's own points were shown alone: the level comes back.
+    state.viewer?.clear();
+    showScene();
+    $('empty').hidden = !!state.scene;
+  }
+  if (was) state.viewer?.set_show_points($('show-points').checked);
+  showPick(note);
+}
+
+/** Pick file i's point (`which` 'local') or the level's (`which` 'global') with the next click. */
+function startPick(i, which) {
+  const f = state.files.files[i];
+  if (!f) return;
+  stopPick();
+  if (state.viewer?.walking()) {
+    state.viewer.stop_walk();
+    showWalk(false);
+  }
+  if (!state.viewer) {
+    showPick('Picking needs the 3D view, which is unavailable: type the pairs instead.');
+    return;
+  }
+  if (which === 'global') {
+    if (!state.scene) {
+      showPick('Convert first: the level\u2019s points are the global frame to pick in.');
+      return;
+    }
+    state.pick = { i, which, name: f.name };
+    state.viewer.set_show_points(true);
+    showPick(`Click the spot in the level that matches the point picked in ${f.name} (Esc stops).`);
+    return;
+  }
+  let opts;
+  try {
+    opts = options({ files: state.files.files });
+  } catch (e) {
+    if (!(e instanceof SettingsError)) throw e;
+    showPick(`Check the settings first: ${e.message}`);
+    return;
+  }
+  const id = ++state.pickId;
+  state.pick = { i, which, name: f.name, id, waiting: true };
+  showPick(`Reading the points of ${f.name}\u2026`);
+  const files = state.files.files.map(({ name, bytes }) => ({ name, bytes }));
+  state.worker.postMessage({ type: 'file-points', id, files, index: i, options: opts });
+}
+
+function onPickMessage(msg) {
+  const pick = state.pick;
+  if (!pick || msg.id !== pick.id) return;
+  if (msg.type === 'file-points-error') {
+    stopPick(msg.message);
+    return;
+  }
+  if (msg.type === 'level-point') {
+    pickDone(msg.xyz);
+    return;
+  }
+  pick.waiting = false;
+  pick.exact = msg.exact;
+  pick.shift = msg.shift;
+  pick.shown = true;
+  const v = state.viewer;
+  v.clear();
+  v.set_points(msg.positions);
+  v.set_show_points(true);
+  $('empty').hidden = true;
+  showPick(`Click a point of ${pick.name} (${fmtInt(msg.exact.length / 3)} points; Esc stops).`);
+}
+
+/** A click on the view while picking: the point under it, if any. */
+function pickAt(x, y) {
+  const pick = state.pick;
+  if (!pick || pick.waiting || !state.viewer) return;
+  const index = state.viewer.pick_point(x, y, 10);
+  if (index < 0) {
+    showPick(`No point there: click on a point of ${pick.which === 'local' ? pick.name : 'the level'} (Esc stops).`);
+    return;
+  }
+  if (pick.which === 'local') {
+    pickDone(pick.exact.slice(index * 3, index * 3 + 3));
+  } else {
+    pick.id = ++state.pickId;
+    pick.waiting = true;
+    state.worker.postMessage({ type: 'level-point', id: pick.id, index });
+  }
+}
+
+function pickDone(xyz) {
+  const pick = state.pick;
+  if (!xyz) {
+    stopPick('That point is no longer in the level: convert again, then pick.');
+    return;
+  }
+  const { ok, message } = state.files.addPick(pick.i, pick.which, xyz);
+  if (ok && pick.which === 'local' && state.scene) {
+    // Straight on to the same spot in the level.
+    stopPick();
+    startPick(pick.i, 'global');
+    showPick(`${message} (Esc stops.)`);
+    return;
+  }
+  stopPick(message);
+}
+
+/** Clicks on the view (not drags) while picking; Esc leaves picking. */
+function wirePick() {
+  const view = $('canvas').parentElement;
+  let down = null;
+  view.addEventListener('pointerdown', (e) => {
+    down = e.target instanceof HTMLCanvasElement ? [e.clientX, e.clientY] : null;
+  });
+  view.addEventListener('click', (e) => {
+    if (!state.pick || !(e.target instanceof HTMLCanvasElement) || !down) return;
+    if (Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 4) return; // a drag turned the view
+    const r = e.target.getBoundingClientRect();
+    pickAt(e.clientX - r.left, e.clientY - r.top);
+  });
+  document.addEventListener('keydown', (e) => {
+    if (e.key === 'Escape' && state.pick) stopPick();
+  });
 }
 
 async function startViewer() {
@@ -926,6 +1076,7 @@ function wire() {
   if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());
   $('walk').addEventListener('click', toggleWalk);
+  wirePick();
 }
 
 // A read-only handle for the browser tests and the timing script.
@@ -946,7 +1097,7 @@ window.quarry = Object.freeze({
   },
 });
 
-state.files = new FileList($('file-list'), { onChange: runList });
+state.files = new FileList($('file-list'), { onChange: runList, onPick: startPick });
 resetStages();
 wire();
 startWorker();

@@ -26,6 +26,17 @@ function numberLines(text) {
     .map((l) => l.split(/[\s,;]+/).map(Number));
 }
 
+/**
+ * A picked coordinate as typed: 12 significant digits of its magnitude (at least of 1),
+ * so the rounding of a round trip through the level's origin (-0.05000000000000071)
+ * reads as the file's -0.05, and a survey coordinate keeps its micrometres.
+ */
+export function coordinate(x) {
+  const decimals = Math.min(15, Math.max(0, 11 - Math.floor(Math.log10(Math.max(Math.abs(x), 1)))));
+  const r = Number(x.toFixed(decimals));
+  return String(Object.is(r, -0) ? 0 : r);
+}
+
 /** The registration the core takes (see quarry_core::register::Registration), or null. */
 export function placement(name, mode, text) {
   if (mode === 'none') return null;
@@ -46,11 +57,55 @@ export function placement(name, mode, text) {
 }
 
 export class FileList {
-  /** `list`: the <ul>; `onChange()` when a file is removed or placed differently. */
-  constructor(list, { onChange } = {}) {
+  /**
+   * `list`: the <ul>; `onChange()` when a file is removed or placed differently;
+   * `onPick(i, which)` when a reference pair's point is to be picked in the view
+   * (`which`: 'local', in file i's own points, or 'global', in the level's).
+   */
+  constructor(list, { onChange, onPick } = {}) {
     this.list = list;
     this.onChange = onChange ?? (() => {});
+    this.onPick = onPick ?? (() => {});
     this.files = []; // {name, bytes, mode, text}
+    this.level = false; // a level is shown: its points are the global frame to pick in
+  }
+
+  /** Whether a level is shown (the "Pick in the level" buttons need one). */
+  setLevel(shown) {
+    this.level = shown;
+    for (const b of this.list.querySelectorAll('.pick-global')) {
+      b.disabled = !shown;
+      b.title = shown ? '' : 'Convert first: the level’s points are the global frame';
+    }
+  }
+
+  /**
+   * A picked point into file i's reference pairs: 'local' starts a new pair with it,
+   * 'global' completes the last pair. Returns what to say: {ok, message}.
+   */
+  addPick(i, which, xyz) {
+    const f = this.files[i];
+    if (!f) return { ok: false, message: 'That file is no longer in the list.' };
+    const coords = [...xyz].map(coordinate).join(' ');
+    const lines = f.text.split('\n').filter((l) => l.trim());
+    const last = lines.length ? numberLines(lines[lines.length - 1])[0] : null;
+    const open = last && last.length === 3;
+    if (which === 'local') {
+      if (open) lines.pop();
+      lines.push(coords);
+    } else {
+      if (!open) return { ok: false, message: `Pick a point in ${f.name} first, then the same spot in the level.` };
+      lines[lines.length - 1] = `${lines[lines.length - 1]}  ${coords}`;
+    }
+    f.text = `${lines.join('\n')}\n`;
+    const text = document.getElementById(`file-${i}-place`);
+    if (text) text.value = f.text;
+    const done = lines.filter((l) => numberLines(l)[0].length === 6).length;
+    const message =
+      which === 'local'
+        ? `Pair ${lines.length}: ${coords} in ${f.name}. Now pick the same spot in the level.`
+        : `Pair ${lines.length} complete (${done} of at least 3).${done >= 3 ? ' Convert to place the file.' : ''}`;
+    return { ok: true, message };
   }
 
   set(files) {
@@ -98,8 +153,16 @@ export class FileList {
     const text = el('textarea', { id: `${id}-place`, rows: '4', spellcheck: 'false', 'aria-label': `Placement points of ${f.name}` });
     text.value = f.text;
     const help = el('span', { class: 'hint', id: `${id}-help` });
+    const pickLocal = el('button', { type: 'button', class: 'button small pick-local', id: `${id}-pick-local` }, 'Pick in this file');
+    const pickGlobal = el('button', { type: 'button', class: 'button small pick-global', id: `${id}-pick-global` }, 'Pick in the level');
+    pickGlobal.disabled = !this.level;
+    if (!this.level) pickGlobal.title = 'Convert first: the level’s points are the global frame';
+    pickLocal.addEventListener('click', () => this.onPick(i, 'local'));
+    pickGlobal.addEventListener('click', () => this.onPick(i, 'global'));
+    const picks = el('div', { class: 'row pick-row', id: `${id}-picks` }, pickLocal, pickGlobal);
     const showMode = () => {
       text.hidden = mode.value === 'none';
+      picks.hidden = mode.value !== 'pairs';
       help.textContent = mode.value === 'frame' ? FRAME_HELP : mode.value === 'pairs' ? PAIRS_HELP : 'in the global frame already';
       text.placeholder = mode.value === 'frame' ? '0 0 0\n1 0 0\n0 1 0\n0 0 1' : '0 0 0  1000 2000 300\n…';
     };
@@ -125,7 +188,7 @@ export class FileList {
       el('p', { class: 'file-read note', id: `${id}-read` }, ''),
       el('details', { class: 'file-place', ...(f.mode !== 'none' ? { open: '' } : {}) },
         summary,
-        el('div', { class: 'file-place-body' }, el('label', { for: `${id}-mode`, class: 'small' }, 'Placed '), mode, help, text)));
+        el('div', { class: 'file-place-body' }, el('label', { for: `${id}-mode`, class: 'small' }, 'Placed '), mode, help, text, picks)));
   }
 
   /** What the converter read from each file (stats.inputs of a conversion). */

@@ -12,6 +12,10 @@
 //                 {type: 'extras', id}  (after the package: the other downloads)
 //                 {type: 'brushes', id}  (the level's brushes for the view)
 //                 {type: 'walk', id}  (the level's brush sides for the walkthrough)
+//                 {type: 'file-points', id, files, index, options}  (file `index`'s own points, to pick in)
+//                 {type: 'level-point', id, index}  (the last level's point `index`, exactly)
+// worker -> page  {type: 'file-points', id, index, positions, exact, shift} | {type: 'file-points-error', id, index, message}
+// worker -> page  {type: 'level-point', id, index, xyz: Float64Array | null}
 // worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
 // worker -> page  {type: 'walk', id, sides, counts, start, scale, shift} | {type: 'walk-error', id, message}
 // worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
@@ -138,6 +142,19 @@ function walk({ id }) {
   }
 }
 
+function filePoints({ id, files, index, options }) {
+  try {
+    const p = wasm.file_points(files, index, options);
+    postMessage({ type: 'file-points', id, index, ...p }, [p.positions.buffer, p.exact.buffer]);
+  } catch (e) {
+    postMessage({ type: 'file-points-error', id, index, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
+function levelPoint({ id, index }) {
+  postMessage({ type: 'level-point', id, index, xyz: wasm.level_point(index) });
+}
+
 function packTorque({ id }) {
   if (!pending || pending.id !== id) return;
   const { name } = pending;
@@ -162,4 +179,6 @@ self.onmessage = async (event) => {
   else if (msg?.type === 'extras') extras(msg);
   else if (msg?.type === 'brushes') brushes(msg);
   else if (msg?.type === 'walk') walk(msg);
+  else if (msg?.type === 'file-points') filePoints(msg);
+  else if (msg?.type === 'level-point') levelPoint(msg);
 };

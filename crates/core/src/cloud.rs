@@ -48,8 +48,11 @@ pub fn origin_of(surveys: &[Survey]) -> DVec3 {
 }
 
 /// Repeated points (the default tolerance: float noise): points in the same cell of a
-/// grid of `tol` are one. Returns (point -> slot, the slots' points). A sort of
-/// (cell, index) keys, unique, so the parallel sort is deterministic.
+/// grid of `tol` are one, and so are points closer than [`NOISE`] cells on every axis
+/// that float noise put on the two sides of a cell's border (two registered scans of one
+/// point, 7-decimal coordinates on a half-cell). Returns (point -> slot, the slots'
+/// points); a slot's point is the smallest index of its group. A sort of (cell, index)
+/// keys, unique, so the parallel sort is deterministic; the border pass is serial.
 fn merge_repeated(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
     let cell = if tol > 0.0 { tol } else { f64::MIN_POSITIVE };
     let key = |p: DVec3| -> [i64; 3] {
@@ -58,21 +61,77 @@ fn merge_repeated(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
     let mut by_key: Vec<([i64; 3], u32)> =
         pts.par_iter().enumerate().map(|(i, p)| (key(*p), i as u32)).collect();
     by_key.par_sort_unstable();
-    let mut remap = vec![0u32; pts.len()];
-    let mut reps: Vec<u32> = Vec::with_capacity(pts.len());
-    let mut i = 0;
-    while i < by_key.len() {
-        let (k, rep) = by_key[i];
-        let mut j = i;
-        while j < by_key.len() && by_key[j].0 == k {
-            remap[by_key[j].1 as usize] = reps.len() as u32;
-            j += 1;
+    // Runs of one key: each a group, its first entry the smallest index.
+    let mut group_of = vec![0u32; pts.len()];
+    let mut groups: Vec<([i64; 3], u32)> = Vec::new();
+    for &(k, i) in &by_key {
+        if groups.last().is_none_or(|g| g.0 != k) {
+            groups.push((k, i));
         }
-        reps.push(rep);
-        i = j;
+        group_of[i as usize] = (groups.len() - 1) as u32;
     }
+    // Points within noise of a border: join the group across it (union by smallest index).
+    let mut parent: Vec<u32> = (0..groups.len() as u32).collect();
+    fn root(parent: &mut [u32], mut g: u32) -> u32 {
+        while parent[g as usize] != g {
+            parent[g as usize] = parent[parent[g as usize] as usize];
+            g = parent[g as usize];
+        }
+        g
+    }
+    for (i, &p) in pts.iter().enumerate() {
+        let k = key(p);
+        let mut across = [0i64; 3];
+        for a in 0..3 {
+            let s = p[a] / cell;
+            let off = s - k[a] as f64;
+            if (off.abs() - 0.5).abs() < NOISE {
+                across[a] = if off > 0.0 { 1 } else { -1 };
+            }
+        }
+        if across == [0; 3] {
+            continue;
+        }
+        // Every combination of the border sides the point is near.
+        for mask in 1..8u8 {
+            if (0..3).any(|a| mask & (1 << a) != 0 && across[a] == 0) {
+                continue;
+            }
+            let mut kk = k;
+            for a in 0..3 {
+                if mask & (1 << a) != 0 {
+                    kk[a] += across[a];
+                }
+            }
+            let Ok(g) = groups.binary_search_by(|e| e.0.cmp(&kk)) else { continue };
+            let q = pts[groups[g].1 as usize];
+            if (q - p).abs().max_element() > 2.0 * NOISE * cell {
+                continue;
+            }
+            let (a, b) = (root(&mut parent, group_of[i]), root(&mut parent, g as u32));
+            if a != b {
+                // The group whose point comes first stays the root.
+                let (keep, join) = if groups[a as usize].1 < groups[b as usize].1 { (a, b) } else { (b, a) };
+                parent[join as usize] = keep;
+            }
+        }
+    }
+    let mut slot_of_group = vec![u32::MAX; groups.len()];
+    let mut reps: Vec<u32> = Vec::with_capacity(groups.len());
+    for g in 0..groups.len() as u32 {
+        let r = root(&mut parent, g);
+        if r == g {
+            slot_of_group[g as usize] = reps.len() as u32;
+            reps.push(groups[g as usize].1);
+        }
+    }
+    let remap = group_of.iter().map(|&g| slot_of_group[root(&mut parent, g) as usize]).collect();
     (remap, reps)
 }
+
+/// Float noise for [`merge_repeated`], in cells: points this close to a cell's border
+/// are checked against the cell across it.
+const NOISE: f64 = 1e-3;
 
 /// Points within `tol` of an earlier kept point on every axis are that point (a
 /// coarser tolerance than float noise, e.g. two registered scans of one wall): each
@@ -306,6 +365,31 @@ mod tests {
             5,
             "0, 0.012, 0.024, 0.036, 0.048 are kept; each other point joins the one before"
         );
+    }
+
+    #[test]
+    fn float_noise_across_a_cell_border_is_one_point() {
+        // 7-decimal coordinates on a half-cell of the default 1e-6 grid, and their twins
+        // after a round trip through a registration (a few ulps off): one point each.
+        let v: Vec<[f64; 3]> =
+            (0..40).map(|i| [15.011_797_5 + i as f64, 2.000_000_5 * i as f64, -4.482_164_5]).collect();
+        let mut all = v.clone();
+        for (i, p) in v.iter().enumerate() {
+            let e = if i % 2 == 0 { 4e-15 } else { -4e-15 };
+            all.push([p[0] + e, p[1] - e, p[2] + e]);
+        }
+        let c = combine(&[survey(&all, &[])], &CombineOptions::default());
+        assert_eq!(c.points.len(), 40);
+        assert_eq!(c.duplicates_removed, 40);
+        // The first survey's point is kept.
+        let mut kept: Vec<[f64; 3]> = c.points.iter().map(|p| (*p + c.origin).to_array()).collect();
+        kept.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        for (k, p) in kept.iter().zip(&v) {
+            assert!((DVec3::from_array(*k) - DVec3::from_array(*p)).abs().max_element() < 1e-9);
+        }
+        // Points a whole cell apart stay two.
+        let apart = [[0.5e-6, 0.0, 0.0], [1.5e-6, 0.0, 0.0]];
+        assert_eq!(combine(&[survey(&apart, &[])], &CombineOptions::default()).points.len(), 2);
     }
 
     #[test]

@@ -434,6 +434,55 @@ pub fn walk_level() -> Result<JsValue, JsError> {
     })
 }
 
+/// The points of input `index` of `files` (as [`convert`] takes them) in that file's own
+/// frame, as read with `options` and placed by no registration: what the page shows to
+/// pick a reference pair's local point. A Surpac DTM is read with its string file.
+/// Returns `{positions: Float32Array (relative to shift, for the view), exact:
+/// Float64Array (the file's coordinates), shift: Float64Array}`.
+///
+/// # Errors
+/// The file cannot be read (the core's message, naming the file and line), or `index`
+/// is not one of `files`.
+#[wasm_bindgen]
+pub fn file_points(files: &Array, index: usize, options_value: JsValue) -> Result<JsValue, JsValue> {
+    let mut inputs = inputs(files)?;
+    let opts = options(options_value)?;
+    for input in &mut inputs {
+        input.registration = None;
+    }
+    let (parts, ropts) = pipeline::plan(&inputs, &opts).map_err(|e| convert_error(&e))?;
+    let Some(part) = parts.into_iter().find(|p| p.inputs().contains(&index)) else {
+        return Err(JsError::new(&format!(
+            "there is no file {} to show: {} were given",
+            index + 1,
+            inputs.len()
+        ))
+        .into());
+    };
+    let (survey, _) = pipeline::read_part(&inputs, part, &ropts, &mut quarry_core::NoProgress)
+        .map_err(|e| convert_error(&e))?;
+    let shift = survey.vertices.first().copied().unwrap_or(DVec3::ZERO);
+    let view: Vec<DVec3> = survey.vertices.iter().map(|&p| p - shift).collect();
+    let exact: Vec<f64> = survey.vertices.iter().flat_map(|p| p.to_array()).collect();
+    let out = Object::new();
+    set(&out, "positions", &Float32Array::from(positions_f32(&view).as_slice()).into())?;
+    set(&out, "exact", &js_sys::Float64Array::from(exact.as_slice()).into())?;
+    set(&out, "shift", &js_sys::Float64Array::from(shift.to_array().as_slice()).into())?;
+    Ok(out.into())
+}
+
+/// Point `index` of the last [`convert`]'s points (the view's, in the same order) in the
+/// global frame, exactly: `[x, y, z]`, or `null` when there is no such point.
+#[wasm_bindgen]
+pub fn level_point(index: usize) -> JsValue {
+    LAST.with(|last| {
+        let last = last.borrow();
+        last.as_ref()
+            .and_then(|l| l.points.get(index).map(|&p| p + DVec3::from_array(l.stats.origin)))
+            .map_or(JsValue::NULL, |p| js_sys::Float64Array::from(p.to_array().as_slice()).into())
+    })
+}
+
 /// The built-in demo: a benched open pit, `grid` x `grid` points, as an ASCII point file
 /// (name it `demo-pit.xyz`).
 #[wasm_bindgen]

@@ -689,6 +689,28 @@ impl Viewer {
         ]
     }
 
+    /// The index of the shown point drawn nearest `(x, y)` (CSS pixels from the canvas's
+    /// top left, as a mouse event's `offsetX`/`offsetY`) within `radius` CSS pixels, or
+    /// -1 when none is (see [`crate::pick::nearest_on_screen`]). The page takes the
+    /// point's exact coordinates by this index: picking reference pairs.
+    pub fn pick_point(&self, x: f32, y: f32, radius: f32) -> i32 {
+        let s = self.state.borrow();
+        let size = (s.canvas.client_width() as f32, s.canvas.client_height() as f32);
+        crate::pick::nearest_on_screen(s.camera.view_proj(), &s.scene.points, size, (x, y), radius)
+            .and_then(|i| i32::try_from(i).ok())
+            .unwrap_or(-1)
+    }
+
+    /// Where the scene point `(x, y, z)` is drawn: `[x, y]` in CSS pixels from the
+    /// canvas's top left, or empty when it is not in view (the tests click there).
+    pub fn screen_of(&self, x: f32, y: f32, z: f32) -> Vec<f32> {
+        let s = self.state.borrow();
+        let (w, h) = (s.canvas.client_width() as f32, s.canvas.client_height() as f32);
+        crate::pick::screen_of(s.camera.view_proj(), Vec3::new(x, y, z), w, h)
+            .map(|(sx, sy, _)| vec![sx, sy])
+            .unwrap_or_default()
+    }
+
     /// Width of the render target in pixels.
     pub fn width(&self) -> u32 {
         self.state.borrow().canvas.width()
