@@ -5,7 +5,8 @@
 # (./sw.js, committed, is the page's service worker: offline use and COOP/COEP on plain
 # static hosts.)
 # Idempotent and quick on repeat: cargo caches, wasm-bindgen runs only on a newer .wasm.
-# Env: QUARRY_SKIP_SETUP=1 skips scripts/setup.sh; QUARRY_WEB_ST_ONLY=1 skips the threaded build.
+# Env: QUARRY_SKIP_SETUP=1 skips scripts/setup.sh; QUARRY_WEB_ST_ONLY=1 skips the threaded build;
+# QUARRY_WASM_OPT=0 skips wasm-opt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,18 +31,17 @@ bindgen() { # wasm out-dir
   optimize "$out/quarry_web_bg.wasm" "${3:-}"
 }
 
-# QUARRY_WASM_OPT=1: shrink each build with binaryen's wasm-opt -O2 (version 116 or
-# later: Debian's 108 cannot parse today's Rust output; `npm install binaryen` gives
-# one). Off by default: on a loaded 2-core machine it takes minutes per build.
-# Measured 2026-12-16 on the single-threaded build: 6,075,956 -> 4,210,134 bytes (-31%),
-# the same .map bytes (e2e golden), 71 s of CPU.
+# Each build is shrunk with binaryen's wasm-opt -O2 (version 116 or later: Debian's 108
+# cannot parse today's Rust output; the e2e folder's npm packages bring binaryen 132).
+# QUARRY_WASM_OPT=0 skips it (it takes a minute or two of CPU a build). Figures in
+# docs/benchmarks.md ("The page's download").
 optimize() { # wasm [extra flags]
-  [ "${QUARRY_WASM_OPT:-0}" = 1 ] || return 0
+  [ "${QUARRY_WASM_OPT:-1}" = 1 ] || return 0
   local opt
   opt=$(command -v wasm-opt || true)
   [ -n "$opt" ] || opt=tests/e2e/node_modules/.bin/wasm-opt
   if [ ! -x "$opt" ]; then
-    say "QUARRY_WASM_OPT=1 but no wasm-opt on PATH (npm install binaryen): left as it is"
+    say "no wasm-opt on PATH or in tests/e2e/node_modules (scripts/setup.sh --browser installs it): $1 left unshrunk"
     return 0
   fi
   local before
