@@ -24,8 +24,8 @@ after(() => site?.stop());
 async function walkState(page) {
   const v = await page.evaluate(() => Array.from(window.quarry.viewer.walk_state()));
   if (!v.length) return null;
-  const [x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch] = v;
-  return { x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch };
+  const [x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale] = v;
+  return { x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale };
 }
 
 /** Hold `key` on the focused canvas for `ms`. */
@@ -113,7 +113,9 @@ test("the walkthrough's frame time on the pit scan's level", TIMEOUT, async (t) 
     await page.waitForFunction(() => document.body.dataset.walk === '1', null, { timeout: 60_000 });
     await page.waitForTimeout(1000);
     await hold(page, 'w', 3000);
-    await page.waitForTimeout(2500); // the last 120 frames: standing still after the run
+    // Standing still after the run: the dynamic resolution has settled, and the last 120
+    // frames are the settled ones.
+    await page.waitForTimeout(6000);
     const s = await walkState(page);
     assert.equal(s.stuck, 0);
     assert.equal(s.respawns, 0, 'never fell out of the level');
@@ -124,7 +126,11 @@ test("the walkthrough's frame time on the pit scan's level", TIMEOUT, async (t) 
       frames_per_second: Number((1000 / s.frameMs).toFixed(1)),
       mean_work_ms: Number(s.workMs.toFixed(2)),
       ticks: s.ticks,
+      // The dynamic resolution's share of each side of the canvas drawn at the end.
+      render_scale: Number(s.scale.toFixed(3)),
+      canvas: await page.evaluate(() => [document.getElementById('canvas').width, document.getElementById('canvas').height]),
     };
+    assert.ok(s.scale >= 0.35 && s.scale <= 1, `render scale ${s.scale}`);
     fs.writeFileSync(path.join(OUTPUT, 'walk-scan.json'), `${JSON.stringify(figures, null, 2)}\n`);
     t.diagnostic(`pit scan walkthrough: ${JSON.stringify(figures)}`);
   } finally {

@@ -194,6 +194,63 @@ impl Walkthrough {
     }
 }
 
+/// Dynamic resolution for the walkthrough: the share of the canvas's device pixels it
+/// draws, lowered while frames take longer than a 60 Hz frame and raised again once
+/// they are quick (what game engines do on slow hardware: the view is drawn smaller
+/// and stretched, the player moves the same). A software rasteriser spends its time
+/// filling pixels: on the pit scan's level in headless Chromium a 640 x 400 view drew
+/// a frame in 25 ms where 1280 x 800 took 204 ms (load 14).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Resolution {
+    /// The share of each side drawn (`MIN_SCALE..=1`).
+    pub scale: f64,
+    /// The frame interval, smoothed (ms).
+    ema_ms: f64,
+    /// Frames since the scale last changed.
+    since: u32,
+}
+
+impl Resolution {
+    /// The smallest share of each side drawn.
+    pub const MIN_SCALE: f64 = 0.35;
+    /// Slower than this (ms, smoothed) lowers the scale: a 60 Hz frame and a little.
+    pub const SLOW_MS: f64 = 18.0;
+    /// Quicker than this raises it again.
+    pub const QUICK_MS: f64 = 11.0;
+    /// Frames between changes, so the smoothed time shows the last change's effect.
+    pub const SETTLE: u32 = 20;
+    const STEP: f64 = 0.8;
+
+    /// A frame `interval_ms` after the last: returns `true` when the scale changed.
+    pub fn frame(&mut self, interval_ms: f64) -> bool {
+        if !(interval_ms > 0.0 && interval_ms.is_finite()) {
+            return false;
+        }
+        self.ema_ms = if self.ema_ms == 0.0 { interval_ms } else { 0.85 * self.ema_ms + 0.15 * interval_ms };
+        self.since = self.since.saturating_add(1);
+        if self.since < Self::SETTLE {
+            return false;
+        }
+        let was = self.scale;
+        if self.ema_ms > Self::SLOW_MS {
+            self.scale = (self.scale * Self::STEP).max(Self::MIN_SCALE);
+        } else if self.ema_ms < Self::QUICK_MS {
+            self.scale = (self.scale / Self::STEP).min(1.0);
+        }
+        if self.scale == was {
+            return false;
+        }
+        self.since = 0;
+        true
+    }
+}
+
+impl Default for Resolution {
+    fn default() -> Self {
+        Resolution { scale: 1.0, ema_ms: 0.0, since: 0 }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,5 +307,31 @@ mod tests {
         w.look(100.0, 1e6);
         assert!((w.yaw + 0.4).abs() < 1e-9 && w.pitch == -MAX_PITCH);
         assert!((w.near() - 0.125).abs() < 1e-6);
+    }
+
+    #[test]
+    fn slow_frames_lower_the_resolution_and_quick_ones_raise_it_back() {
+        let mut r = Resolution::default();
+        // 60 Hz: nothing changes.
+        assert!((0..200).all(|_| !r.frame(1000.0 / 60.0)));
+        assert_eq!(r.scale, 1.0);
+        // 200 ms frames: down a step per settle period, to the floor and no further.
+        let mut changes = 0;
+        for _ in 0..400 {
+            changes += usize::from(r.frame(200.0));
+        }
+        assert_eq!(r.scale, Resolution::MIN_SCALE);
+        assert_eq!(changes, 5, "1 -> 0.8 -> 0.64 -> 0.512 -> 0.41 -> 0.35");
+        // A frame between the thresholds holds the scale; quick frames raise it to 1.
+        for _ in 0..200 {
+            r.frame(15.0);
+        }
+        assert_eq!(r.scale, Resolution::MIN_SCALE);
+        for _ in 0..400 {
+            r.frame(5.0);
+        }
+        assert_eq!(r.scale, 1.0);
+        // A hidden tab's zero or broken intervals count for nothing.
+        assert!(!r.frame(0.0) && !r.frame(f64::NAN));
     }
 }

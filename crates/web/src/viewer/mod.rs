@@ -20,7 +20,7 @@ mod input;
 use crate::buffers::{bounds_f32, indices_valid, walk_tree};
 use crate::camera::Camera;
 use crate::controls::{self, Action};
-use crate::walkthrough::{Key, Walkthrough};
+use crate::walkthrough::{Key, Resolution, Walkthrough};
 use glam::Vec3;
 use gloo_events::EventListener;
 use gloo_render::AnimationFrame;
@@ -66,6 +66,8 @@ pub(crate) struct State {
     on_walk: Option<js_sys::Function>,
     /// The last walkthrough frame's time stamp (ms) and our work per frame (sum ms, frames).
     walk_clock: (Option<f64>, f64, u64),
+    /// The share of the canvas's pixels drawn: below 1 only while walking on a slow device.
+    resolution: Resolution,
 }
 
 impl State {
@@ -87,11 +89,14 @@ impl State {
         let dt = self.walk_clock.0.map_or(0.0, |last| (stamp - last).max(0.0) / 1000.0);
         self.walk_clock.0 = Some(stamp);
         w.frame(dt);
+        // A changed scale takes effect at the next draw's `fit`.
+        self.resolution.frame(dt * 1000.0);
         self.camera.look_from(w.eye(), w.yaw as f32, w.pitch as f32, w.near());
     }
 
     /// End the walkthrough: the orbit camera as it was.
     fn end_walk(&mut self) -> bool {
+        self.resolution = Resolution::default();
         match self.walk.take() {
             Some((_, camera)) => {
                 self.camera = camera;
@@ -101,12 +106,13 @@ impl State {
         }
     }
 
-    /// Size the canvas to its CSS box (device pixels, at most 2 per CSS pixel) and the
-    /// GPU and camera to the canvas.
+    /// Size the canvas to its CSS box (device pixels, at most 2 per CSS pixel, times the
+    /// walkthrough's [`Resolution`]) and the GPU and camera to the canvas.
     fn fit(&mut self) {
         let (cw, ch) = (self.canvas.client_width(), self.canvas.client_height());
         if cw > 0 && ch > 0 {
-            let dpr = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio()).clamp(1.0, 2.0);
+            let dpr = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio()).clamp(1.0, 2.0)
+                * self.resolution.scale;
             let (w, h) = ((f64::from(cw) * dpr).round() as u32, (f64::from(ch) * dpr).round() as u32);
             if self.canvas.width() != w {
                 self.canvas.set_width(w);
@@ -385,6 +391,7 @@ impl Viewer {
             walk: None,
             on_walk: None,
             walk_clock: (None, 0.0, 0),
+            resolution: Resolution::default(),
         }));
         let view = Rc::downgrade(&state);
         {
@@ -665,7 +672,8 @@ impl Viewer {
 
     /// The walkthrough's figures: `[x, y, z (the player's origin, map units), standing
     /// (1/0), ticks, respawns, mean frame interval ms (last 120), frames, mean work ms
-    /// a frame (moving and drawing), stuck (1/0), yaw, pitch (radians)]`; empty when
+    /// a frame (moving and drawing), stuck (1/0), yaw, pitch (radians), the share of
+    /// each side of the canvas drawn (dynamic resolution)]`; empty when
     /// not walking.
     pub fn walk_state(&self) -> Vec<f64> {
         let s = self.state.borrow();
@@ -686,6 +694,7 @@ impl Viewer {
             f64::from(u8::from(p.stuck)),
             w.yaw,
             w.pitch,
+            s.resolution.scale,
         ]
     }
 
