@@ -292,6 +292,13 @@ function clearResults() {
   $('timings').hidden = true;
   $('geometry').hidden = true;
   $('geometry-body').replaceChildren();
+  $('regions').hidden = true;
+  $('regions-body').replaceChildren();
+  $('analysis-row').hidden = true;
+  $('analysis-progress').hidden = true;
+  $('analysis-status').textContent = '';
+  $('layer-legend').hidden = true;
+  delete document.body.dataset.analysis;
   $('figures').replaceChildren();
   showWarnings([]);
   $('results').hidden = true;
@@ -386,7 +393,22 @@ function showResult(msg, opts) {
   }
 
   $('empty').hidden = true;
-  state.scene = { positions: result.surface.positions, indices: result.surface.indices, points: result.points, path: leak?.path };
+  state.scene = {
+    positions: result.surface.positions,
+    indices: result.surface.indices,
+    points: result.points,
+    path: leak?.path,
+    closed: !!result.closed,
+    overlap: result.overlap ?? new Float32Array(0),
+    analysis: null, // {closed, why?, report, tables, skeleton, regions, portals} from the worker
+  };
+  state.geometry = result.geometry ?? [];
+  $('analysis-row').hidden = false;
+  $('analyse').disabled = false;
+  $('analysis-status').textContent = result.closed
+    ? 'The skeleton, regions and portals are computed when asked for (here or under show).'
+    : 'Open surface: the report has its area and dimensions; the skeleton needs a closed surface.';
+  showLayerChoices();
   state.viewer?.stop_walk();
   showWalk(false);
   $('walk').disabled = false;
@@ -442,6 +464,7 @@ function showExtras(msg) {
   download('download-report', text(msg.report), `${name}-report.txt`, 'text/plain', 'Report');
   download('download-report-json', text(msg.report_json), `${name}-report.json`, 'application/json', 'Report');
   document.body.dataset.extras = String(msg.id);
+  if (state.scene?.analysis?.closed) document.body.dataset.reportSkeleton = String(msg.id);
 }
 
 /** The thesis's Tables 5.1/5.2: the level's statistics beside the run time of each tool. */
@@ -579,6 +602,10 @@ function onWorkerMessage(msg) {
   }
   if (msg.type === 'walk' || msg.type === 'walk-error') {
     if (msg.id === state.shownId && state.scene) startWalk(msg);
+    return;
+  }
+  if (msg.type === 'analyse-progress' || msg.type === 'analysis' || msg.type === 'analysis-error') {
+    if (msg.id === state.shownId && state.scene) onAnalysis(msg);
     return;
   }
   if (msg.type === 'brushes' || msg.type === 'brushes-error') {
@@ -753,7 +780,8 @@ function showLegend() {
     $('legend-low').textContent = Number.isFinite(lo) ? fmtLength(lo + z0) : '';
     $('legend-high').textContent = Number.isFinite(hi) ? fmtLength(hi + z0) : '';
   }
-  legend.hidden = false;
+  // A layer in its own colours (regions, overlap faces) has no ramp.
+  legend.hidden = ['regions', 'overlap'].includes($('canvas').dataset.layer);
   legend.dataset.color = $('color').value;
 }
 
@@ -783,28 +811,208 @@ function showScene() {
   showLayer();
 }
 
-/** The view's layer: the surface, or the level's brushes exploded (asked of the worker once a run). */
+// ---------- skeleton, regions, portals, overlap ----------
+
+/** Views that need the skeleton and regions (computed on demand in the worker). */
+const ANALYSED = ['skeleton', 'regions', 'portals'];
+const LAYER_NAMES = {
+  surface: 'surface',
+  brushes: 'brushes (exploded)',
+  skeleton: 'skeleton (over the surface)',
+  regions: 'regions (coloured)',
+  portals: 'hint portals',
+  overlap: 'overlap faces',
+};
+
+/** The layer choices say what a conversion cannot show, and why. */
+function showLayerChoices() {
+  const scene = state.scene;
+  for (const option of $('layer').options) {
+    let why = '';
+    if (scene && ANALYSED.includes(option.value) && !scene.closed) why = ' (needs a closed surface)';
+    if (scene && option.value === 'overlap' && !scene.overlap.length) why = ' (none found)';
+    option.textContent = LAYER_NAMES[option.value] + why;
+    option.dataset.unavailable = why ? 'true' : '';
+  }
+}
+
+/** Ask the worker for the skeleton and regions (once a run). */
+function askAnalysis() {
+  const scene = state.scene;
+  if (!scene || scene.analysis || scene.askedAnalysis) return;
+  scene.askedAnalysis = true;
+  $('analyse').disabled = true;
+  $('analysis-progress').hidden = !scene.closed;
+  $('analysis-progress').value = 0;
+  $('analysis-status').textContent = scene.closed ? 'Computing the skeleton and regions in the background…' : '';
+  document.body.dataset.analysis = 'running';
+  state.worker.postMessage({ type: 'analyse', id: state.shownId });
+}
+
+const STEP_WORDS = { tetrahedra: 'filling the solid with tetrahedra', skeleton: 'the reduced medial axis', thresholds: 'regions, cross-sections and portals' };
+const STEPS = Object.keys(STEP_WORDS);
+
+function onAnalysis(msg) {
+  const scene = state.scene;
+  if (msg.type === 'analyse-progress') {
+    const i = STEPS.indexOf(msg.step);
+    $('analysis-progress').value = msg.fraction >= 1 ? STEPS.length : Math.max(0, i);
+    $('analysis-status').textContent = `Computing the skeleton and regions: ${STEP_WORDS[msg.step] ?? msg.step}…`;
+    return;
+  }
+  $('analysis-progress').hidden = true;
+  if (msg.type === 'analysis-error') {
+    scene.askedAnalysis = false;
+    $('analyse').disabled = false;
+    $('analysis-status').textContent = `No skeleton: ${msg.message}`;
+    document.body.dataset.analysis = 'error';
+    showLayer();
+    return;
+  }
+  scene.analysis = msg;
+  if (!msg.closed) {
+    $('analysis-status').textContent = msg.why;
+    document.body.dataset.analysis = 'open';
+    showLayer();
+    return;
+  }
+  const r = msg.report;
+  $('analysis-status').textContent =
+    `Skeleton: ${fmtInt(r.junctions)} junctions, ${fmtInt(r.segments)} segments, ${fmtInt(r.regions.length)} regions, ${fmtInt(r.portals)} portals (${fmtMs(msg.ms)}).`;
+  showGeometry([...state.geometry, ...msg.tables.filter((t) => t.title !== 'Regions')]);
+  showRegions(r);
+  document.body.dataset.analysis = 'done';
+  showLayer();
+  // The report downloads now hold the skeleton and regions too.
+  askExtras(state.shownId);
+}
+
+/** Every region's figures, one row each (the JSON's `skeleton.regions`). */
+function showRegions(report) {
+  const body = $('regions-body');
+  body.replaceChildren();
+  const num = (x, d = 1) => (x == null ? '–' : x.toFixed(d));
+  for (const g of report.regions) {
+    const name = g.kind === 'segment' ? `Segment ${g.index}` : `Junction at node ${g.index}`;
+    body.append(
+      el('tr', { dataset: { kind: g.kind, index: String(g.index), volume: String(g.volume), area: String(g.area), smallest: String(g.smallest_section ?? '') } },
+        el('th', { scope: 'row' }, name),
+        el('td', { class: 'num' }, `${num(g.volume)} m³`),
+        el('td', { class: 'num' }, `${num(g.area)} m²`),
+        el('td', { class: 'num' }, g.smallest_section == null ? '–' : `${num(g.smallest_section, 2)} m²`),
+        el('td', { class: 'num' }, g.kind === 'segment' ? `${num(g.length)} m` : '')),
+    );
+  }
+  $('regions').hidden = false;
+}
+
+/** Surface triangles in grey and the overlap faces in red, each corner its own vertex. */
+function overlapMesh(scene) {
+  const { positions: p, indices: ix, overlap } = scene;
+  const n = ix.length + overlap.length / 3;
+  const positions = new Float32Array(n * 3);
+  const colors = new Uint8Array(n * 4);
+  for (let i = 0; i < ix.length; i++) {
+    positions.set(p.subarray(ix[i] * 3, ix[i] * 3 + 3), i * 3);
+    colors.set([150, 150, 150, 255], i * 4);
+  }
+  positions.set(overlap, ix.length * 3);
+  for (let i = ix.length; i < n; i++) colors.set([255, 0, 0, 255], i * 4);
+  return { positions, colors };
+}
+
+const sequence = (n) => Uint32Array.from({ length: n }, (_, i) => i);
+
+function concat(a, b, Type) {
+  const out = new Type(a.length + b.length);
+  out.set(a);
+  out.set(b, a.length);
+  return out;
+}
+
+/** The legend of the layer shown: a swatch and a word for each colour. */
+function showLayerLegend(layer, items) {
+  const legend = $('layer-legend');
+  legend.replaceChildren();
+  for (const [rgb, text, line] of items) {
+    const swatch = el('span', { class: line ? 'swatch line' : 'swatch', 'aria-hidden': 'true' });
+    swatch.style.background = `rgb(${rgb.join(',')})`;
+    legend.append(swatch, el('span', {}, text));
+  }
+  legend.hidden = items.length === 0;
+  legend.dataset.layer = layer;
+  // The height/slope ramp means nothing on a layer with its own colours.
+  if (['regions', 'overlap'].includes(layer)) $('legend').hidden = true;
+  else showLegend();
+}
+
+/** The view's layer: the surface, the brushes exploded, or the engineer's geometry over it. */
 function showLayer() {
   const v = state.viewer;
   const scene = state.scene;
   const layer = $('layer').value;
   const canvas = $('canvas');
+  const note = $('layer-status');
   if (!v || !scene) return;
   if (layer === 'brushes' && !scene.brushes) {
     if (!scene.askedBrushes) {
       scene.askedBrushes = true;
-      $('layer-status').hidden = false;
-      $('layer-status').textContent = 'Building the brush view…';
+      note.hidden = false;
+      note.textContent = 'Building the brush view…';
       state.worker.postMessage({ type: 'brushes', id: state.shownId });
     }
     return;
   }
-  $('layer-status').hidden = true;
+  let shown = layer;
+  let message = '';
+  const a = scene.analysis;
+  if (ANALYSED.includes(layer)) {
+    if (!scene.closed) {
+      shown = 'surface';
+      message = a?.why ?? 'The skeleton, regions and portals need a closed surface: this survey\u2019s surface is open.';
+      if (!a) askAnalysis(); // the worker's own words follow
+    } else if (!a) {
+      shown = 'surface';
+      message = 'Computing the skeleton and regions…';
+      askAnalysis();
+    } else if (!a.closed) {
+      shown = 'surface';
+      message = a.why;
+    }
+  } else if (layer === 'overlap' && !scene.overlap.length) {
+    shown = 'surface';
+    message = 'No overlap faces: the offset brushes of this surface reach through no other face.';
+  }
+  note.hidden = !message;
+  note.textContent = message;
   try {
-    if (layer === 'brushes') v.swap_mesh(scene.brushes.positions, scene.brushes.indices);
-    else v.swap_mesh(scene.positions, scene.indices);
-    canvas.dataset.layer = layer;
-    canvas.dataset.brushes = layer === 'brushes' ? String(scene.brushes.brushes) : '';
+    let lines = null;
+    let legend = [];
+    if (shown === 'brushes') v.swap_mesh(scene.brushes.positions, scene.brushes.indices);
+    else if (shown === 'regions') {
+      v.swap_mesh(a.regions.positions, sequence(a.regions.positions.length / 3));
+      v.set_colors(a.regions.colors);
+      legend = [[[40, 150, 220], 'segments (a shade each)'], [[240, 150, 40], 'junctions']];
+    } else if (shown === 'overlap') {
+      const m = overlapMesh(scene);
+      v.swap_mesh(m.positions, sequence(m.positions.length / 3));
+      v.set_colors(m.colors);
+      legend = [[[255, 0, 0], `overlap faces (${fmtInt(scene.overlap.length / 9)}, as found)`], [[150, 150, 150], 'the rest of the surface']];
+    } else v.swap_mesh(scene.positions, scene.indices);
+    if (shown === 'skeleton') {
+      lines = a.skeleton;
+      legend = [[[255, 232, 0], `skeleton (${fmtInt(a.report.segments)} segments, ${fmtInt(a.report.junctions)} junctions)`, true]];
+    } else if (shown === 'portals') {
+      lines = {
+        positions: concat(a.skeleton.positions, a.portals.positions, Float32Array),
+        colors: concat(a.skeleton.colors, a.portals.colors, Uint8Array),
+      };
+      legend = [[[255, 0, 255], `hint portals (${fmtInt(a.report.portals)})`, true], [[255, 232, 0], 'skeleton', true]];
+    }
+    v.set_lines(lines?.positions ?? new Float32Array(0), lines?.colors ?? new Uint8Array(0));
+    showLayerLegend(shown, legend);
+    canvas.dataset.layer = shown;
+    canvas.dataset.brushes = shown === 'brushes' ? String(scene.brushes.brushes) : '';
   } catch (e) {
     console.error('viewer', e);
   }
@@ -921,7 +1129,8 @@ function wire() {
     showLayer();
     updateUrl();
   });
-  if (['surface', 'brushes'].includes(params.get('layer'))) $('layer').value = params.get('layer');
+  if (Object.keys(LAYER_NAMES).includes(params.get('layer'))) $('layer').value = params.get('layer');
+  $('analyse').addEventListener('click', askAnalysis);
   $('color').addEventListener('change', setColor);
   if (['height', 'slope'].includes(params.get('color'))) $('color').value = params.get('color');
   $('reset-view').addEventListener('click', () => state.viewer?.reset_view());

@@ -12,6 +12,10 @@
 //                 {type: 'extras', id}  (after the package: the other downloads)
 //                 {type: 'brushes', id}  (the level's brushes for the view)
 //                 {type: 'walk', id}  (the level's brush sides for the walkthrough)
+//                 {type: 'analyse', id}  (the survey surface's skeleton and regions, on demand)
+// worker -> page  {type: 'analyse-progress', id, step, fraction}
+//                 {type: 'analysis', id, closed, why?, report, tables, skeleton, regions, portals, ms}
+//                 | {type: 'analysis-error', id, message}
 // worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
 // worker -> page  {type: 'walk', id, sides, counts, start, scale, shift} | {type: 'walk-error', id, message}
 // worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
@@ -62,7 +66,7 @@ const ready = load().catch((e) => {
 });
 
 function buffersOf(result) {
-  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points, result.leak?.path, result.leak?.lin];
+  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points, result.overlap, result.leak?.path, result.leak?.lin];
   return list.filter((a) => a && a.buffer instanceof ArrayBuffer).map((a) => a.buffer);
 }
 
@@ -138,6 +142,17 @@ function walk({ id }) {
   }
 }
 
+function analyse({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const a = wasm.analyse((step, fraction) => postMessage({ type: 'analyse-progress', id, step, fraction }));
+    const buffers = a.closed ? [a.skeleton, a.regions, a.portals].flatMap((x) => [x.positions.buffer, x.colors.buffer]) : [];
+    postMessage({ type: 'analysis', id, ...a }, buffers);
+  } catch (e) {
+    postMessage({ type: 'analysis-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
 function packTorque({ id }) {
   if (!pending || pending.id !== id) return;
   const { name } = pending;
@@ -162,4 +177,5 @@ self.onmessage = async (event) => {
   else if (msg?.type === 'extras') extras(msg);
   else if (msg?.type === 'brushes') brushes(msg);
   else if (msg?.type === 'walk') walk(msg);
+  else if (msg?.type === 'analyse') analyse(msg);
 };

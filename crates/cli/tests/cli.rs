@@ -728,9 +728,10 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     let room = dir.join("room.obj");
     ok(&["demo", "--shape", "room", "-o", s(&room)]);
     // The closed room: 40 x 32 x 16 m, 2 (40 x 32 + 40 x 16 + 32 x 16) square metres.
-    let out = run(&["geometryinfo", s(&room)]);
+    let out = run(&["geometryinfo", "--no-skeleton", s(&room)]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("Skeleton and regions"), "{text}");
     for row in [
         format!("Statistics of {}\n", s(&room)),
         "Points        1218\n".into(),
@@ -752,6 +753,14 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
     assert_eq!(json["closed"], true);
     assert!(json.get("repair").is_none());
+    // A closed surface's skeleton and regions (the page's report says the same).
+    let k = &json["skeleton"];
+    assert!(k["segments"].as_u64().unwrap_or(0) >= 1, "{k}");
+    let regions = k["regions"].as_array().expect("regions");
+    let sum: f64 = regions.iter().map(|g| g["volume"].as_f64().unwrap_or(0.0)).sum();
+    assert!((sum - 20480.0).abs() < 1e-6 * 20480.0, "the regions fill the room: {sum}");
+    assert!((k["volume"].as_f64().unwrap_or(0.0) - 20480.0).abs() < 1e-6 * 20480.0, "{k}");
+    assert!(regions.iter().all(|g| g["area"].is_number() && g.get("smallest_section").is_some()), "{k}");
 
     // The thesis's form, on the holed room: open, no volume.
     let holed = dir.join("holed.obj");
@@ -762,7 +771,7 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     let text = std::fs::read_to_string(&report).unwrap();
     assert!(text.contains("Volume        N/A\n") && text.contains("Border edges        4\n"), "{text}");
     // Repaired as a closed surface: the hole is filled, the room's volume is back.
-    let out = run(&["geometryinfo", "--repair", "--closed", "--json", s(&holed)]);
+    let out = run(&["geometryinfo", "--repair", "--closed", "--no-skeleton", "--json", s(&holed)]);
     let log = stderr(&out);
     assert!(out.status.success(), "{log}");
     assert!(log.contains("filled 1 holes with 2 triangles"), "{log}");
@@ -770,7 +779,7 @@ fn geometryinfo_reports_the_statistics_block_as_text_and_json() {
     assert_eq!(json["repair"]["holes"]["filled"], 1, "{json}");
     assert_eq!(json["repair"]["holes"]["triangles"], 2, "{json}");
     assert!((json["volume"].as_f64().unwrap() - 20480.0).abs() < 1e-9, "{json}");
-    let out = run(&["geometryinfo", "--repair", "--closed", s(&holed)]);
+    let out = run(&["geometryinfo", "--repair", "--closed", "--no-skeleton", s(&holed)]);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
         text.contains("\nRepair\n") && text.contains("  1 found (0 outer rims left as they are)"),

@@ -429,6 +429,15 @@ pub struct Products {
     pub surface: Mesh,
     /// The combined point cloud, relative to `stats.origin`.
     pub points: Vec<DVec3>,
+    /// The survey surface as repaired, before simplification (what `stats.geometry`
+    /// measures), when it is closed: what the skeleton and regions are computed on
+    /// ([`analyse::skeleton`]; the simplified surface's large flat faces would need
+    /// many more tetrahedra). `None` for an open surface.
+    pub closed_surface: Option<Mesh>,
+    /// The overlap faces found before convergence propagation and handling (each
+    /// triangle's corners, relative to `stats.origin`, on the surface as it was
+    /// extruded); empty when there was no offset overlap.
+    pub overlap_faces: Vec<[DVec3; 3]>,
     /// The level that was written.
     pub level: Level,
     /// Its leak, when the flood from the player start reached the outside of the
@@ -904,6 +913,7 @@ pub fn convert(
     // lengthens the edges: the brush depth does not depend on the tolerance.
     let offset = Offset::Absolute(opts.offset.resolve(surface.mean_edge_length()));
     let geometry = survey_measures(&surface, cloud.origin);
+    let closed_surface = geometry.closed.then(|| surface.clone());
     // The two reductions share the tolerance, half each, so the visible surface stays
     // within the whole of it: simplification keeps every survey point within half of
     // it of the simplified triangles, and merging keeps their corners within the other
@@ -1009,7 +1019,18 @@ pub fn convert(
         repair,
         geometry,
     };
-    Ok(Products { map, torque_zip, surface, points: cloud.points, level: built.level, leak, stats, warnings })
+    Ok(Products {
+        map,
+        torque_zip,
+        surface,
+        points: cloud.points,
+        closed_surface,
+        overlap_faces: std::mem::take(&mut built.overlap_faces),
+        level: built.level,
+        leak,
+        stats,
+        warnings,
+    })
 }
 
 #[cfg(test)]

@@ -50,6 +50,83 @@ pub fn brush_mesh(level: &Level, origin: DVec3, shrink: f64) -> (Vec<DVec3>, Vec
     (corners, triangles, brushes)
 }
 
+/// The skeleton's colour in the view (bright yellow, over any surface colour).
+pub const SKELETON_COLOR: [u8; 4] = [255, 232, 0, 255];
+/// The portals' outlines (magenta).
+pub const PORTAL_COLOR: [u8; 4] = [255, 0, 255, 255];
+/// Overlap faces (pure red) and the rest of the surface beside them (grey).
+pub const OVERLAP_COLOR: [u8; 4] = [255, 0, 0, 255];
+/// The surface around the overlap faces.
+pub const PLAIN_COLOR: [u8; 4] = [150, 150, 150, 255];
+
+/// The colour of a region: segments in cool shades (cyan to violet), junctions in warm
+/// ones (orange to yellow), neighbouring indices far apart in hue (golden-ratio steps).
+pub fn region_color(junction: bool, index: u32) -> [u8; 4] {
+    let t = (f64::from(index) * 0.618_034).fract();
+    let (lo, hi) = if junction { (15.0, 55.0) } else { (170.0, 290.0) };
+    let hue = lo + (hi - lo) * t;
+    let value = if junction { 0.95 } else { 0.75 + 0.2 * (f64::from(index) * 0.381_966).fract() };
+    hsv(hue, 0.8, value)
+}
+
+fn hsv(hue: f64, s: f64, v: f64) -> [u8; 4] {
+    let c = v * s;
+    let h = (hue / 60.0).rem_euclid(6.0);
+    let x = c * (1.0 - (h % 2.0 - 1.0).abs());
+    let (r, g, b) = match h as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    let u = |f: f64| ((f + m) * 255.0).round().clamp(0.0, 255.0) as u8;
+    [u(r), u(g), u(b), 255]
+}
+
+/// Triangles unshared, each corner its own vertex, coloured per triangle:
+/// (xyz f32 per corner, RGBA per corner). `color(t)` gives triangle `t`'s colour.
+pub fn colored_triangles(
+    points: &[DVec3],
+    triangles: &[[u32; 3]],
+    color: impl Fn(usize) -> [u8; 4],
+) -> (Vec<f32>, Vec<u8>) {
+    let mut positions = Vec::with_capacity(triangles.len() * 9);
+    let mut colors = Vec::with_capacity(triangles.len() * 12);
+    for (t, tri) in triangles.iter().enumerate() {
+        let c = color(t);
+        for &v in tri {
+            let p = points[v as usize];
+            positions.extend_from_slice(&[p.x as f32, p.y as f32, p.z as f32]);
+            colors.extend_from_slice(&c);
+        }
+    }
+    (positions, colors)
+}
+
+/// Line segments as a line list (two xyz f32 corners a segment) and their colour.
+pub fn line_list(segments: impl IntoIterator<Item = (DVec3, DVec3)>, color: [u8; 4]) -> (Vec<f32>, Vec<u8>) {
+    let (mut positions, mut colors) = (Vec::new(), Vec::new());
+    for (a, b) in segments {
+        for p in [a, b] {
+            positions.extend_from_slice(&[p.x as f32, p.y as f32, p.z as f32]);
+            colors.extend_from_slice(&color);
+        }
+    }
+    (positions, colors)
+}
+
+/// Each closed polygon's edges (the last corner back to the first).
+pub fn outline_edges(polygons: &[Vec<DVec3>]) -> Vec<(DVec3, DVec3)> {
+    polygons
+        .iter()
+        .filter(|p| p.len() >= 2)
+        .flat_map(|p| (0..p.len()).map(move |i| (p[i], p[(i + 1) % p.len()])))
+        .collect()
+}
+
 /// Lower and upper corner of `xyz` f32 triples; `None` for no points or non-finite values.
 pub fn bounds_f32(positions: &[f32]) -> Option<([f32; 3], [f32; 3])> {
     let mut lo = [f32::INFINITY; 3];

@@ -20,6 +20,7 @@
 //! Everything that touches JavaScript is compiled for `wasm32` only; the pure parts
 //! ([`buffers`], [`camera`], [`controls`], [`walkthrough`]) build and test natively too.
 
+pub mod analysis;
 pub mod buffers;
 pub mod camera;
 pub mod controls;
@@ -45,7 +46,9 @@ pub use panic::{install_panic_hook, take_panic};
 #[cfg(all(target_arch = "wasm32", feature = "viewer"))]
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
-pub use worker::{convert, default_options, demo, extras, thread_count, torque_package, version, walk_level};
+pub use worker::{
+    analyse, convert, default_options, demo, extras, thread_count, torque_package, version, walk_level,
+};
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
 #[cfg(all(target_arch = "wasm32", feature = "threads"))]

@@ -28,6 +28,9 @@ pub struct Report<'a> {
     pub threads: usize,
     /// Recoverable problems.
     pub warnings: &'a [Warning],
+    /// The survey surface's geometry report, as `quarry geometryinfo --json` gives it
+    /// (with the skeleton and regions once the page computed them).
+    pub geometry: GeometryReport,
 }
 
 impl Report<'_> {
@@ -135,6 +138,7 @@ pub fn geometry(files: &[String], stats: &Stats) -> GeometryReport {
         reconstructed: stats.method.as_ref().map(|m| m.method.to_string()),
         measures: stats.geometry.clone(),
         repair: stats.repair.changed().then(|| stats.repair.clone()),
+        skeleton: None,
     }
 }
 
@@ -233,6 +237,7 @@ mod tests {
             total_ms: 12.5,
             threads: 2,
             warnings: &warnings,
+            geometry: geometry(&files, &s),
         };
         let text = r.text();
         for line in [
@@ -257,6 +262,7 @@ mod tests {
         assert_eq!(json["times"][1], serde_json::json!(["solid", 10.0]));
         assert_eq!(json["warnings"][0]["line"], 7);
         assert_eq!(json["options"]["offset"], "@0.1");
+        assert_eq!(json["geometry"]["input"], "pit.xyz", "geometryinfo's report in it");
     }
 
     fn row<'a>(tables: &'a [Table], name: &str) -> &'a str {

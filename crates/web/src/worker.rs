@@ -4,6 +4,7 @@ use crate::buffers::{indices_u32, positions_f32};
 use crate::{report, settings};
 use js_sys::{Array, Float32Array, Function, Object, Reflect, Uint8Array, Uint32Array};
 use quarry_core::DVec3;
+use quarry_core::analyse::{GeometryReport, SkeletonReport};
 use quarry_core::demo::{self, PitOptions};
 use quarry_core::mesh::Mesh;
 use quarry_core::pipeline::Stats;
@@ -29,6 +30,10 @@ struct Last {
     leak: Option<(Vec<u8>, String)>,
     surface: Mesh,
     points: Vec<DVec3>,
+    /// The survey surface before simplification, when closed (what the skeleton is of).
+    closed_surface: Option<Mesh>,
+    /// Its skeleton's report, once [`analyse`] computed it (for the report downloads).
+    skeleton: Option<SkeletonReport>,
     stats: Stats,
     warnings: Vec<Warning>,
     files: Vec<String>,
@@ -247,6 +252,9 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
     set(&out, "surface", &surface.into())?;
     let points = positions_f32(&products.points);
     set(&out, "points", &Float32Array::from(points.as_slice()).into())?;
+    let overlap: Vec<DVec3> = products.overlap_faces.iter().flatten().copied().collect();
+    set(&out, "overlap", &Float32Array::from(positions_f32(&overlap).as_slice()).into())?;
+    set(&out, "closed", &JsValue::from_bool(products.closed_surface.is_some()))?;
 
     let times = Object::new();
     let mut stage_times = Vec::new();
@@ -265,6 +273,8 @@ pub fn convert(files: &Array, options_value: JsValue, on_progress: &Function) ->
         leak: leak.map(|(lin, message, _)| (lin, message)),
         surface: products.surface,
         points: products.points,
+        closed_surface: products.closed_surface,
+        skeleton: None,
         stats: products.stats,
         warnings: products.warnings,
         files,
@@ -349,10 +359,11 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
             total_ms: l.total_ms,
             threads: thread_count(),
             warnings: &l.warnings,
+            geometry: GeometryReport { skeleton: l.skeleton.clone(), ..report::geometry(&l.files, &l.stats) },
         };
         let (mut text, json) = (r.text(), r.json());
         text.push('\n');
-        text.push_str(&report::geometry(&l.files, &l.stats).text());
+        text.push_str(&r.geometry.text());
         if let Some((_, message)) = &l.leak {
             text.push_str(&format!("\n{message}\n"));
         }
@@ -380,6 +391,65 @@ pub fn extras(name: &str) -> Result<JsValue, JsError> {
         set(&out, "zip", &Uint8Array::from(zip.as_slice()).into())?;
         Ok(out.into())
     })
+}
+
+/// The skeleton and regions of the last [`convert`]'s survey surface (before
+/// simplification, as `quarry geometryinfo` computes them), on demand: the page asks
+/// when the user picks a view or the report that needs them. `on_progress(step,
+/// fraction)` is called as each step (`tetrahedra`, `skeleton`, `thresholds`) starts
+/// and when all is done.
+///
+/// Returns `{closed: false, why}` for an open surface, else `{closed: true, report
+/// (geometryinfo's `skeleton` section: `junctions`, `segments`, `regions` with each
+/// one's `volume`, `area`, `smallest_section`, ...), tables: [{title, rows}], skeleton:
+/// {positions, colors} (a line list), regions: {positions, colors} (triangles, each
+/// coloured by its region), portals: {positions, colors} (outlines, a line list), ms}`,
+/// positions xyz f32 in the surface's frame, colours RGBA bytes a vertex.
+///
+/// # Errors
+/// When nothing was converted yet, or the core's message (no tetrahedra).
+#[wasm_bindgen]
+pub fn analyse(on_progress: &Function) -> Result<JsValue, JsError> {
+    let start = now_ms();
+    let views = LAST.with(|last| {
+        let last = last.borrow();
+        let Some(l) = last.as_ref() else {
+            return Err(JsError::new("there is no surface to analyse: convert a file first"));
+        };
+        let Some(closed) = &l.closed_surface else { return Ok(None) };
+        let mut step = |s: quarry_core::analyse::skeleton::Step| {
+            let _ = on_progress.call2(&JsValue::NULL, &JsValue::from_str(s.name()), &JsValue::from_f64(0.0));
+        };
+        crate::analysis::views(closed, DVec3::from_array(l.stats.origin), &mut step)
+            .map(Some)
+            .map_err(|e| JsError::new(&e))
+    })?;
+    let out = Object::new();
+    let Some(v) = views else {
+        set(&out, "closed", &JsValue::FALSE)?;
+        set(&out, "why", &JsValue::from_str(crate::analysis::NEEDS_CLOSED))?;
+        return Ok(out.into());
+    };
+    let _ = on_progress.call2(&JsValue::NULL, &JsValue::from_str("thresholds"), &JsValue::from_f64(1.0));
+    LAST.with(|last| {
+        if let Some(l) = last.borrow_mut().as_mut() {
+            l.skeleton = Some(v.report.clone());
+        }
+    });
+    let pair = |(p, c): &(Vec<f32>, Vec<u8>)| -> Result<JsValue, JsError> {
+        let o = Object::new();
+        set(&o, "positions", &Float32Array::from(p.as_slice()).into())?;
+        set(&o, "colors", &Uint8Array::from(c.as_slice()).into())?;
+        Ok(o.into())
+    };
+    set(&out, "closed", &JsValue::TRUE)?;
+    set(&out, "report", &to_js(&v.report)?)?;
+    set(&out, "tables", &to_js(&v.tables)?)?;
+    set(&out, "skeleton", &pair(&v.skeleton)?)?;
+    set(&out, "regions", &pair(&v.regions)?)?;
+    set(&out, "portals", &pair(&v.portals)?)?;
+    set(&out, "ms", &JsValue::from_f64(now_ms() - start))?;
+    Ok(out.into())
 }
 
 /// The last [`convert`]'s surface brushes for the view, exploded (each shrunk by

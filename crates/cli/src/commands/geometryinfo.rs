@@ -10,6 +10,7 @@ use crate::status::Status;
 use anyhow::{Context, Result};
 use clap::Args;
 use quarry_core::analyse::GeometryReport;
+use quarry_core::analyse::skeleton::skeleton;
 use quarry_core::cloud::{self, CombineOptions};
 use quarry_core::pipeline::{self, ConvertOptions, MeshSource, Surfaced};
 use quarry_core::solid::SideChoice;
@@ -28,9 +29,14 @@ pub struct GeometryInfo {
     #[arg(long)]
     pub closed: bool,
     /// Write JSON (keys `points`, `faces`, `dimensions`, `area`, `volume`, `closed`,
-    /// `repair`, ...) instead of text.
+    /// `repair`, `skeleton`: `junctions`, `segments`, `regions` with each region's
+    /// `volume`, `area` and `smallest_section`, ...) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Leave out the skeleton and regions of a closed surface (tetrahedra, reduced
+    /// medial axis, volumetric thresholds: the slow part on a large surface).
+    #[arg(long)]
+    pub no_skeleton: bool,
     #[command(flatten)]
     pub repair_args: RepairArgs,
     #[command(flatten)]
@@ -106,6 +112,22 @@ impl GeometryInfo {
             status.warn(format_args!(
                 "{name} is closed but its normals point inward (its volume is given as a size); --repair orients it"
             ));
+        }
+        if report.measures.closed && !self.no_skeleton {
+            match skeleton(&surface, origin, &mut |step| status.verbose(1, format_args!("Computing the {}", step.name()))) {
+                Ok(k) => {
+                    let r = k.report();
+                    status.line(format_args!(
+                        "Skeleton: {} junctions, {} segments, {} regions, {} portals",
+                        r.junctions,
+                        r.segments,
+                        r.regions.len(),
+                        r.portals
+                    ));
+                    report.skeleton = Some(r);
+                }
+                Err(e) => status.warn(format_args!("{name}: no skeleton and regions: {e}")),
+            }
         }
         let bytes = if self.json {
             let mut text =

@@ -3,8 +3,9 @@
 pub mod measures;
 pub mod report;
 pub mod rmat;
+pub mod skeleton;
 pub mod tets;
 pub mod thresholds;
 
 pub use measures::{Measures, measure};
-pub use report::{GeometryReport, Section};
+pub use report::{GeometryReport, RegionReport, Section, SkeletonReport};

@@ -22,6 +22,66 @@ pub struct GeometryReport {
     /// What repair changed before measuring, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub repair: Option<RepairReport>,
+    /// The skeleton and regions of a closed surface (thesis 3.1, 3.2), when computed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skeleton: Option<SkeletonReport>,
+}
+
+/// The skeleton and volumetric thresholds of a closed surface (surface units).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SkeletonReport {
+    /// Tetrahedra filling the surface.
+    pub tetrahedra: usize,
+    /// Skeleton nodes (junctions, corners and ends).
+    pub nodes: usize,
+    /// Nodes where three or more segments meet.
+    pub junctions: usize,
+    /// Nodes where two segments meet at an angle.
+    pub corners: usize,
+    /// Nodes where one segment ends.
+    pub ends: usize,
+    /// Straight segments between nodes.
+    pub segments: usize,
+    /// Portals between junction and segment regions (a hint brush each).
+    pub portals: usize,
+    /// Volume of the tetrahedra (the regions' sum).
+    pub volume: f64,
+    /// Area of the surface (the regions' sum).
+    pub area: f64,
+    /// Segments first (in segment order), then a junction region per node where two
+    /// or more segments meet (junctions and corners), in node order.
+    pub regions: Vec<RegionReport>,
+}
+
+/// One region of the solid: a segment's run between its portals, or a junction.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RegionReport {
+    /// `segment` or `junction`.
+    pub kind: &'static str,
+    /// The segment's index, or the junction's node.
+    pub index: u32,
+    /// Its volume.
+    pub volume: f64,
+    /// Its part of the surface's area.
+    pub area: f64,
+    /// Length along the skeleton between its portals (0 for a junction).
+    pub length: f64,
+    /// Tetrahedra assigned to it.
+    pub tetrahedra: usize,
+    /// The smallest cross-section's area (a segment: across it between its portals; a
+    /// junction: its smallest portal); `None` when no closed section was found.
+    pub smallest_section: Option<f64>,
+}
+
+impl RegionReport {
+    /// `Segment 3`, `Junction at node 5`.
+    pub fn name(&self) -> String {
+        if self.kind == "segment" {
+            format!("Segment {}", self.index)
+        } else {
+            format!("Junction at node {}", self.index)
+        }
+    }
 }
 
 /// A titled block of the text report: rows of (name, value).
@@ -86,6 +146,45 @@ impl GeometryReport {
                 .collect();
             out.push(Section { title: "Repair".into(), rows });
         }
+        if let Some(k) = &self.skeleton {
+            let segments = k.regions.iter().filter(|g| g.kind == "segment").count();
+            out.push(Section {
+                title: "Skeleton and regions".into(),
+                rows: vec![
+                    row("Tetrahedra", k.tetrahedra.to_string()),
+                    row(
+                        "Nodes",
+                        format!("{} ({} junctions, {} corners, {} ends)", k.nodes, k.junctions, k.corners, k.ends),
+                    ),
+                    row("Junctions", k.junctions.to_string()),
+                    row("Segments", k.segments.to_string()),
+                    row(
+                        "Regions",
+                        format!("{} ({segments} segments, {} junctions)", k.regions.len(), k.regions.len() - segments),
+                    ),
+                    row("Portals", k.portals.to_string()),
+                    row("Volume (tetrahedra)", fixed(k.volume, 1)),
+                    row("Area (regions)", fixed(k.area, 1)),
+                ],
+            });
+            let rows = k
+                .regions
+                .iter()
+                .map(|g| {
+                    let smallest = g.smallest_section.map_or_else(|| "-".to_string(), |a| fixed(a, 2));
+                    let length = if g.kind == "segment" { format!(", length {}", fixed(g.length, 1)) } else { String::new() };
+                    (
+                        g.name(),
+                        format!(
+                            "volume {}, area {}, smallest cross-section {smallest}{length}",
+                            fixed(g.volume, 1),
+                            fixed(g.area, 1)
+                        ),
+                    )
+                })
+                .collect();
+            out.push(Section { title: "Regions".into(), rows });
+        }
         out
     }
 
@@ -126,6 +225,7 @@ mod tests {
                 ..Measures::default()
             },
             repair: None,
+            skeleton: None,
         };
         let text = r.text();
         assert!(

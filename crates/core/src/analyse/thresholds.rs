@@ -145,6 +145,10 @@ pub struct Thresholds {
     pub area: f64,
     /// Interior spheres of each segment.
     pub spheres: Vec<Vec<Sphere>>,
+    /// The region of each of the tetrahedra's surface triangles ([`TetMesh::surface`](
+    /// super::tets::TetMesh::surface), in order), as their areas were summed: what a
+    /// view colours by region.
+    pub surface_regions: Vec<u32>,
 }
 
 /// Cut the solid into regions along its skeleton.
@@ -266,12 +270,15 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
         }
     }
     let mut area = 0.0;
+    let mut surface_regions = Vec::with_capacity(if regions.is_empty() { 0 } else { mesh.surface.len() });
     for f in &mesh.surface {
         let [a, b, c] = f.map(|i| mesh.points[i as usize]);
         let x = (b - a).cross(c - a).length() * 0.5;
         area += x;
         if !regions.is_empty() {
-            regions[assign((a + b + c) / 3.0) as usize].area += x;
+            let r = assign((a + b + c) / 3.0);
+            regions[r as usize].area += x;
+            surface_regions.push(r);
         }
     }
     // 4. Portals and smallest sections.
@@ -322,7 +329,7 @@ pub fn thresholds(inside: &Interior, rmat: &Rmat, opts: &ThresholdOptions) -> Th
             }
         }
     }
-    Thresholds { regions, portals, volume, area, spheres }
+    Thresholds { regions, portals, volume, area, spheres, surface_regions }
 }
 
 /// Push a junction's extent `e` along segment `s` (from node `v`) until the section

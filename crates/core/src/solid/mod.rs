@@ -295,6 +295,9 @@ pub struct Built {
     /// The surface as extruded, when overlap handling changed it (file units relative
     /// to the origin given, oriented like the input surface).
     pub altered_surface: Option<Mesh>,
+    /// The overlap faces detection found (before propagation and handling): each
+    /// triangle's corners in file units relative to the origin given.
+    pub overlap_faces: Vec<[DVec3; 3]>,
     /// The limits of the playable space for the leak search (map units): the
     /// surface's openings and the curtain under an open surface's rim.
     pub limits: Limits,
@@ -426,6 +429,8 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let (mesh, adj, ex) = (resolved.work.mesh, resolved.work.adj, resolved.extrusion);
     let overlap = resolved.report.in_units(1.0 / units.scale);
     warnings.extend(overlap.warnings());
+    let overlap_faces: Vec<[DVec3; 3]> =
+        resolved.found.iter().map(|t| t.map(|p| p / units.scale + center)).collect();
     let altered_surface = overlap.altered_surface().then(|| {
         let mut m = Mesh::new(
             mesh.vertices.iter().map(|p| *p / units.scale + center).collect(),
@@ -472,6 +477,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         overlap,
         precalc,
         altered_surface,
+        overlap_faces,
         limits,
         warnings,
     })

@@ -32,6 +32,14 @@ pub(super) struct Scene {
     pub points: Vec<f32>,
     /// A path drawn as a line over everything (the leak), xyz f32.
     pub path: Vec<f32>,
+    /// RGBA per surface vertex: the surface in these colours instead of the ramp
+    /// (empty: the ramp).
+    pub colors: Vec<u8>,
+    /// Line segments drawn over everything (the skeleton, portal outlines): a line
+    /// list, xyz f32, two vertices a segment.
+    pub lines: Vec<f32>,
+    /// RGBA per line vertex.
+    pub line_colors: Vec<u8>,
     /// Draw the points over the surface (they are always drawn when there is none).
     pub show_points: bool,
     /// Lowest and highest z, for the colour ramp.
@@ -61,6 +69,14 @@ const LIGHT: [f32; 3] = [0.45, -0.35, 0.82];
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 struct Vertex {
     position: [f32; 3],
+}
+
+/// A vertex with its own colour (RGBA bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct ColoredVertex {
+    position: [f32; 3],
+    color: [u8; 4],
 }
 
 /// The shader's uniform block (see `shader.wgsl`).
@@ -140,6 +156,7 @@ fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureVi
         .create_view(&wgpu::TextureViewDescriptor::default())
 }
 
+#[expect(clippy::too_many_arguments, reason = "one pipeline's every choice, named at each call")]
 fn pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
@@ -148,19 +165,29 @@ fn pipeline(
     fragment: &str,
     topology: wgpu::PrimitiveTopology,
     on_top: bool,
+    colored: bool,
 ) -> wgpu::RenderPipeline {
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3];
-    let buffers = [Some(wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<Vertex>() as wgpu::BufferAddress,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &attributes,
+    let plain = wgpu::vertex_attr_array![0 => Float32x3];
+    let with_color = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
+    let buffers = [Some(if colored {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<ColoredVertex>() as wgpu::BufferAddress,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &with_color,
+        }
+    } else {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as wgpu::BufferAddress,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &plain,
+        }
     })];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(fragment),
         layout: Some(layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(if colored { "vs_colored" } else { "vs_main" }),
             compilation_options: Default::default(),
             buffers: &buffers,
         },
@@ -205,11 +232,16 @@ pub(super) struct Gpu {
     surface_pipeline: wgpu::RenderPipeline,
     points_pipeline: wgpu::RenderPipeline,
     path_pipeline: wgpu::RenderPipeline,
+    colored_pipeline: wgpu::RenderPipeline,
+    lines_pipeline: wgpu::RenderPipeline,
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     mesh: Option<Drawable>,
     points: Option<Drawable>,
     path: Option<Drawable>,
+    /// The surface with its own colours (instead of `mesh`).
+    colored: Option<Drawable>,
+    lines: Option<Drawable>,
     /// `"webgpu"` or `"webgl2"`.
     pub backend: &'static str,
     /// Set when the browser takes the device away (a driver reset, `device.destroy()`,
@@ -306,6 +338,7 @@ impl Gpu {
             "fs_surface",
             wgpu::PrimitiveTopology::TriangleList,
             false,
+            false,
         );
         let points_pipeline = pipeline(
             &device,
@@ -315,6 +348,7 @@ impl Gpu {
             "fs_points",
             wgpu::PrimitiveTopology::PointList,
             false,
+            false,
         );
         let path_pipeline = pipeline(
             &device,
@@ -323,6 +357,27 @@ impl Gpu {
             config.format,
             "fs_path",
             wgpu::PrimitiveTopology::LineStrip,
+            true,
+            false,
+        );
+        let colored_pipeline = pipeline(
+            &device,
+            &layout,
+            &module,
+            config.format,
+            "fs_colored",
+            wgpu::PrimitiveTopology::TriangleList,
+            false,
+            true,
+        );
+        let lines_pipeline = pipeline(
+            &device,
+            &layout,
+            &module,
+            config.format,
+            "fs_line",
+            wgpu::PrimitiveTopology::LineList,
+            true,
             true,
         );
         let depth = depth_view(&device, width, height);
@@ -337,11 +392,15 @@ impl Gpu {
             surface_pipeline,
             points_pipeline,
             path_pipeline,
+            colored_pipeline,
+            lines_pipeline,
             uniforms,
             bind_group,
             mesh: None,
             points: None,
             path: None,
+            colored: None,
+            lines: None,
             backend,
             lost,
         })
@@ -386,9 +445,17 @@ impl Gpu {
 
     /// Upload what `scene` shows.
     pub fn show(&mut self, scene: &Scene) {
-        self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
+        let colored = !scene.colors.is_empty() && scene.colors.len() / 4 == scene.positions.len() / 3;
+        if colored {
+            self.mesh = None;
+            self.colored = self.upload_colored(&scene.positions, &scene.colors, Some(&scene.indices), "colored");
+        } else {
+            self.colored = None;
+            self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
+        }
         self.points = self.upload(&scene.points, None, "points");
         self.path = self.upload(&scene.path, None, "path");
+        self.lines = self.upload_colored(&scene.lines, &scene.line_colors, None, "lines");
     }
 
     /// Follow a new canvas size in device pixels.
@@ -472,6 +539,34 @@ impl Gpu {
         Some(Drawable { vertices: vbuf, indices: ibuf, count })
     }
 
+    fn upload_colored(
+        &self,
+        positions: &[f32],
+        colors: &[u8],
+        indices: Option<&[u32]>,
+        label: &str,
+    ) -> Option<Drawable> {
+        if positions.is_empty() || colors.len() / 4 != positions.len() / 3 {
+            return None;
+        }
+        let vertices: Vec<ColoredVertex> = positions
+            .as_chunks::<3>()
+            .0
+            .iter()
+            .zip(colors.as_chunks::<4>().0)
+            .map(|(&position, &color)| ColoredVertex { position, color })
+            .collect();
+        let vbuf = self.buffer(label, bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
+        let (ibuf, count) = match indices {
+            Some(i) if !i.is_empty() => {
+                (Some(self.buffer(label, bytemuck::cast_slice(i), wgpu::BufferUsages::INDEX)), i.len() as u32)
+            }
+            Some(_) => return None,
+            None => (None, vertices.len() as u32),
+        };
+        Some(Drawable { vertices: vbuf, indices: ibuf, count })
+    }
+
     fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -522,12 +617,25 @@ impl Gpu {
             pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..m.count, 0, 0..1);
         }
+        if let Some(m) = &self.colored
+            && let Some(ibuf) = &m.indices
+        {
+            pass.set_pipeline(&self.colored_pipeline);
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..m.count, 0, 0..1);
+        }
         if let Some(p) = &self.points
-            && (scene.show_points || self.mesh.is_none())
+            && (scene.show_points || (self.mesh.is_none() && self.colored.is_none()))
         {
             pass.set_pipeline(&self.points_pipeline);
             pass.set_vertex_buffer(0, p.vertices.slice(..));
             pass.draw(0..p.count, 0..1);
+        }
+        if let Some(l) = &self.lines {
+            pass.set_pipeline(&self.lines_pipeline);
+            pass.set_vertex_buffer(0, l.vertices.slice(..));
+            pass.draw(0..l.count, 0..1);
         }
         if let Some(p) = &self.path {
             pass.set_pipeline(&self.path_pipeline);

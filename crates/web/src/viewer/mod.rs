@@ -470,6 +470,7 @@ impl Viewer {
         self.change(|s| {
             s.scene.positions = p;
             s.scene.indices = i;
+            s.scene.colors.clear();
             s.frame_scene();
         });
         Ok(())
@@ -491,6 +492,46 @@ impl Viewer {
         self.change(|s| {
             s.scene.positions = p;
             s.scene.indices = i;
+            s.scene.colors.clear();
+        });
+        Ok(())
+    }
+
+    /// Colour the mesh shown (after [`Viewer::set_mesh`] or [`Viewer::swap_mesh`]) with
+    /// its own colours: RGBA bytes a vertex (the regions, the overlap faces), shaded
+    /// like the surface. Empty: the colour ramp again.
+    ///
+    /// # Errors
+    /// When there are not four bytes for each vertex.
+    pub fn set_colors(&mut self, colors: &Uint8Array) -> Result<(), JsError> {
+        let c = colors.to_vec();
+        let vertices = self.state.borrow().scene.positions.len() / 3;
+        if !c.is_empty() && c.len() != vertices * 4 {
+            return Err(JsError::new(&format!(
+                "set_colors: {} bytes for {vertices} vertices (4 bytes, RGBA, a vertex)",
+                c.len()
+            )));
+        }
+        self.change(|s| s.scene.colors = c);
+        Ok(())
+    }
+
+    /// Show line segments over everything (the skeleton, the portals' outlines):
+    /// `positions` a line list (xyz f32, two vertices a segment, the surface's frame),
+    /// `colors` RGBA bytes a vertex. Empty: none.
+    ///
+    /// # Errors
+    /// When the arrays are not whole segments with a colour a vertex.
+    pub fn set_lines(&mut self, positions: &Float32Array, colors: &Uint8Array) -> Result<(), JsError> {
+        let (p, c) = (positions.to_vec(), colors.to_vec());
+        if !p.len().is_multiple_of(6) || c.len() / 4 != p.len() / 3 || !c.len().is_multiple_of(4) {
+            return Err(JsError::new(
+                "set_lines: positions must be pairs of xyz triples and colors 4 bytes for each of them",
+            ));
+        }
+        self.change(|s| {
+            s.scene.lines = p;
+            s.scene.line_colors = c;
         });
         Ok(())
     }
@@ -527,13 +568,16 @@ impl Viewer {
         Ok(())
     }
 
-    /// Remove the surface, points and path.
+    /// Remove the surface, points, path and lines.
     pub fn clear(&mut self) {
         self.change(|s| {
             s.scene.positions.clear();
             s.scene.indices.clear();
             s.scene.points.clear();
             s.scene.path.clear();
+            s.scene.colors.clear();
+            s.scene.lines.clear();
+            s.scene.line_colors.clear();
             s.bounds = None;
         });
     }

@@ -74,3 +74,35 @@ fn fs_points(in: VsOut) -> @location(0) vec4<f32> {
 fn fs_path(in: VsOut) -> @location(0) vec4<f32> {
     return vec4<f32>(1.0, 0.0, 0.0, 1.0);
 }
+
+// A surface or lines with their own colours (regions, overlap faces; the skeleton and
+// portal outlines).
+struct ColoredOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) color: vec4<f32>,
+};
+
+@vertex
+fn vs_colored(@location(0) position: vec3<f32>, @location(1) color: vec4<f32>) -> ColoredOut {
+    var out: ColoredOut;
+    out.clip = u.view_proj * vec4<f32>(position, 1.0);
+    out.world = position;
+    out.color = color;
+    return out;
+}
+
+@fragment
+fn fs_colored(in: ColoredOut) -> @location(0) vec4<f32> {
+    let n0 = normalize(cross(dpdx(in.world), dpdy(in.world)));
+    let to_eye = normalize(u.eye.xyz - in.world);
+    let n = select(-n0, n0, dot(n0, to_eye) >= 0.0);
+    let diffuse = max(dot(n, u.light.xyz), 0.0);
+    return vec4<f32>(in.color.rgb * (0.35 + 0.65 * diffuse), 1.0);
+}
+
+// Lines in their own colour, unshaded, over everything.
+@fragment
+fn fs_line(in: ColoredOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.color.rgb, 1.0);
+}

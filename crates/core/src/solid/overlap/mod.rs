@@ -528,6 +528,8 @@ pub(crate) struct Resolved {
     pub work: Work,
     pub extrusion: Extrusion,
     pub report: OverlapReport,
+    /// The overlap faces found (before propagation): their corners, map units.
+    pub found: Vec<[DVec3; 3]>,
 }
 
 /// Detect offset overlap on the extrusion of `work` and resolve it as `opts` says.
@@ -537,13 +539,15 @@ pub(crate) struct Resolved {
 pub(crate) fn resolve(mut work: Work, opts: &OverlapOptions) -> Result<Resolved, Unresolved> {
     let mut ex = work.extrude();
     let mut pairs = work.detect(&ex);
-    let mut report = OverlapReport { found_faces: overlap_faces(&pairs).len(), ..OverlapReport::default() };
+    let found_ids = overlap_faces(&pairs);
+    let found: Vec<[DVec3; 3]> = found_ids.iter().map(|&f| work.mesh.corners(f as usize)).collect();
+    let mut report = OverlapReport { found_faces: found_ids.len(), ..OverlapReport::default() };
     if !pairs.is_empty() && opts.propagate {
         report.propagated = propagate(&mut work, &mut ex, &mut pairs);
         report.shortened = report.propagated;
     }
     if pairs.is_empty() {
-        return Ok(Resolved { work, extrusion: ex, report });
+        return Ok(Resolved { work, extrusion: ex, report, found });
     }
     let faces = overlap_faces(&pairs);
     report.faces = faces.len();
@@ -607,7 +611,7 @@ pub(crate) fn resolve(mut work: Work, opts: &OverlapOptions) -> Result<Resolved,
     report.shortened += done.shortened;
     report.removed_faces = done.removed_faces;
     report.added_faces = done.added_faces;
-    Ok(Resolved { work: outcome.work, extrusion: outcome.extrusion, report })
+    Ok(Resolved { work: outcome.work, extrusion: outcome.extrusion, report, found })
 }
 
 /// Area-weighted vertex normals (zero for unused vertices).
