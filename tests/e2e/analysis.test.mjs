@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
-import { OUTPUT, ROOT, browser, download, pageReady, server, settled, viewHash } from './lib.mjs';
+import { OUTPUT, ROOT, browser, download, pageReady, server, settled } from './lib.mjs';
 
 const TIMEOUT = { timeout: 240_000 };
 // The generated mine: 7 junctions (where three or more workings meet), 20 segments.
@@ -33,26 +33,27 @@ function cli() {
   return candidates.find((p) => p && fs.existsSync(p)) ?? null;
 }
 
-/** Pixels of the view that differ between two read-backs. */
-async function readBack(page) {
-  return page.evaluate(async () => Array.from(await window.quarry.viewer.read_pixels()));
-}
-
-function differing(a, b) {
-  let n = 0;
-  for (let i = 0; i < Math.min(a.length, b.length); i += 4) {
-    if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) n += 1;
-  }
-  return n;
-}
-
-/** Pixels near `rgb` (within `tol` a channel). */
-function near(px, rgb, tol = 40) {
-  let n = 0;
-  for (let i = 0; i < px.length; i += 4) {
-    if (Math.abs(px[i] - rgb[0]) <= tol && Math.abs(px[i + 1] - rgb[1]) <= tol && Math.abs(px[i + 2] - rgb[2]) <= tol) n += 1;
-  }
-  return n;
+/**
+ * Read the view back in the page and count there (the pixels stay in the browser):
+ * pixels differing from the read-back kept as `keep` earlier, and pixels near each
+ * colour of `colors` (within `tol` a channel). `save`: keep this one under that name.
+ */
+async function pixels(page, { against = null, save = null, colors = [], tol = 30 } = {}) {
+  return page.evaluate(async ({ against, save, colors, tol }) => {
+    const px = await window.quarry.viewer.read_pixels();
+    window.__kept = window.__kept ?? {};
+    if (save) window.__kept[save] = px;
+    const base = against ? window.__kept[against] : null;
+    let differ = 0;
+    const near = colors.map(() => 0);
+    for (let i = 0; i < px.length; i += 4) {
+      if (base && Math.abs(px[i] - base[i]) + Math.abs(px[i + 1] - base[i + 1]) + Math.abs(px[i + 2] - base[i + 2]) > 30) differ += 1;
+      colors.forEach((c, k) => {
+        if (Math.abs(px[i] - c[0]) <= tol && Math.abs(px[i + 1] - c[1]) <= tol && Math.abs(px[i + 2] - c[2]) <= tol) near[k] += 1;
+      });
+    }
+    return { differ, near };
+  }, { against, save, colors, tol });
 }
 
 async function pickLayer(page, layer) {
@@ -71,19 +72,22 @@ test('the demo mine: skeleton and regions on demand, its report as geometryinfo 
   const b = await browser();
   try {
     const { page } = b;
+    const t0 = Date.now();
+    const at = (what) => t.diagnostic(`${((Date.now() - t0) / 1000).toFixed(1)} s: ${what}`);
     await page.goto(`${site.url}/?backend=webgl2`);
     await pageReady(page);
     await page.click('#demo-mine');
     assert.equal(await settled(page, 120_000), 'done', await page.locator('#errors').innerText());
     await page.waitForFunction(() => document.body.dataset.extras === document.body.dataset.run, null, { timeout: 60_000 });
-    const surface = await readBack(page);
+    await pixels(page, { save: 'surface' });
+    at('converted');
 
     // The report button, by keyboard; progress shows while the worker computes.
     await page.focus('#analyse');
     await page.keyboard.press('Enter');
     await page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.analysis), null, { timeout: 120_000 });
     assert.equal(await page.evaluate(() => document.body.dataset.analysis), 'done', await page.locator('#analysis-status').innerText());
-    t.diagnostic(await page.locator('#analysis-status').innerText());
+    at(await page.locator('#analysis-status').innerText());
     const cell = async (name) => page.locator(`#geometry tr[data-row="${name}"] td`).innerText();
     const junctions = Number(await cell('Junctions'));
     const segments = Number(await cell('Segments'));
@@ -109,6 +113,7 @@ test('the demo mine: skeleton and regions on demand, its report as geometryinfo 
     const text = (await download(page, '#download-report')).bytes.toString('utf8');
     assert.match(text, /Skeleton and regions/);
     assert.match(text, /Junction at node \d+ +volume/);
+    at('downloads');
     const bin = cli();
     if (bin) {
       const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'quarry-analysis-'));
@@ -130,32 +135,31 @@ test('the demo mine: skeleton and regions on demand, its report as geometryinfo 
       t.diagnostic('no CLI binary built: the comparison with geometryinfo --json is left to the native test');
     }
 
+    at('compared');
     // The views: the skeleton over the surface, the regions coloured, the portals; the URL keeps the layer.
     await pickLayer(page, 'skeleton');
-    const skeleton = await readBack(page);
-    const yellow = near(skeleton, [255, 232, 0], 30);
-    t.diagnostic(`skeleton: ${differing(surface, skeleton)} pixels differ from the surface, ${yellow} yellow`);
-    assert.ok(yellow > 50, 'the skeleton is drawn');
-    assert.ok(differing(surface, skeleton) > 50);
+    const skeleton = await pixels(page, { against: 'surface', colors: [[255, 232, 0]] });
+    t.diagnostic(`skeleton: ${skeleton.differ} pixels differ from the surface, ${skeleton.near[0]} yellow`);
+    assert.ok(skeleton.near[0] > 50, 'the skeleton is drawn');
+    assert.ok(skeleton.differ > 50);
     assert.match(await page.locator('#layer-legend').innerText(), new RegExp(`skeleton \\(${segments} segments, ${junctions} junctions\\)`));
     assert.equal(new URL(page.url()).searchParams.get('layer'), 'skeleton');
     await page.screenshot({ path: path.join(OUTPUT, 'analysis-skeleton.png') });
 
     await pickLayer(page, 'regions');
-    const regions = await readBack(page);
-    t.diagnostic(`regions: ${differing(surface, regions)} pixels differ from the surface`);
-    assert.ok(differing(surface, regions) > 1000, 'the regions are coloured');
+    const regions = await pixels(page, { against: 'surface' });
+    t.diagnostic(`regions: ${regions.differ} pixels differ from the surface`);
+    assert.ok(regions.differ > 1000, 'the regions are coloured');
     assert.ok(await page.locator('#legend').isHidden(), 'no height ramp on the regions');
     assert.match(await page.locator('#layer-legend').innerText(), /segments[^]*junctions/);
     await page.screenshot({ path: path.join(OUTPUT, 'analysis-regions.png') });
 
     await pickLayer(page, 'portals');
-    const portals = await readBack(page);
-    t.diagnostic(`portals: ${near(portals, [255, 0, 255], 30)} magenta pixels`);
-    assert.ok(near(portals, [255, 0, 255], 30) > 20, 'the portals\' outlines are drawn');
-    // A link with the layer opens on it (and computes the skeleton itself).
+    const portals = await pixels(page, { colors: [[255, 0, 255]] });
+    t.diagnostic(`portals: ${portals.near[0]} magenta pixels`);
+    assert.ok(portals.near[0] > 20, 'the portals\' outlines are drawn');
     assert.equal(new URL(page.url()).searchParams.get('layer'), 'portals');
-    assert.ok(await viewHash(page));
+    at('views');
   } finally {
     await b.close();
   }

@@ -86,8 +86,9 @@ mod tests {
         // A small generated mine: three levels, a shaft, ramps.
         let xyz = quarry_core::demo::tunnels(&quarry_core::demo::TunnelOptions::with_points(3_000));
         let input = Input::new("mine.xyz", xyz);
-        let out = pipeline::convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut NoProgress)
-            .expect("converts");
+        let out =
+            pipeline::convert(std::slice::from_ref(&input), &ConvertOptions::default(), &mut NoProgress)
+                .expect("converts");
         assert!(out.stats.simplified.is_some(), "the level's surface was simplified");
         let closed = out.closed_surface.as_ref().expect("the survey surface is closed and kept");
         assert_eq!(closed.triangles.len(), out.stats.geometry.faces, "before simplification");
@@ -126,7 +127,12 @@ mod tests {
         assert_eq!(v.regions.0.len() / 9, v.regions.1.len() / 12);
         let colours: std::collections::BTreeSet<[u8; 4]> =
             v.regions.1.as_chunks::<4>().0.iter().copied().collect();
-        assert!(colours.len() > r.regions.len() / 2, "{} colours for {} regions", colours.len(), r.regions.len());
+        assert!(
+            colours.len() > r.regions.len() / 2,
+            "{} colours for {} regions",
+            colours.len(),
+            r.regions.len()
+        );
         assert!(v.portals.0.len() >= r.portals * 18, "at least three edges a portal");
         assert_eq!(v.tables[0].title, "Skeleton and regions");
         assert!(v.tables[0].rows.iter().any(|(k, x)| k == "Junctions" && *x == r.junctions.to_string()));

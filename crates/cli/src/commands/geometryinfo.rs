@@ -114,7 +114,9 @@ impl GeometryInfo {
             ));
         }
         if report.measures.closed && !self.no_skeleton {
-            match skeleton(&surface, origin, &mut |step| status.verbose(1, format_args!("Computing the {}", step.name()))) {
+            match skeleton(&surface, origin, &mut |step| {
+                status.verbose(1, format_args!("Computing the {}", step.name()))
+            }) {
                 Ok(k) => {
                     let r = k.report();
                     status.line(format_args!(

@@ -154,13 +154,20 @@ impl GeometryReport {
                     row("Tetrahedra", k.tetrahedra.to_string()),
                     row(
                         "Nodes",
-                        format!("{} ({} junctions, {} corners, {} ends)", k.nodes, k.junctions, k.corners, k.ends),
+                        format!(
+                            "{} ({} junctions, {} corners, {} ends)",
+                            k.nodes, k.junctions, k.corners, k.ends
+                        ),
                     ),
                     row("Junctions", k.junctions.to_string()),
                     row("Segments", k.segments.to_string()),
                     row(
                         "Regions",
-                        format!("{} ({segments} segments, {} junctions)", k.regions.len(), k.regions.len() - segments),
+                        format!(
+                            "{} ({segments} segments, {} junctions)",
+                            k.regions.len(),
+                            k.regions.len() - segments
+                        ),
                     ),
                     row("Portals", k.portals.to_string()),
                     row("Volume (tetrahedra)", fixed(k.volume, 1)),
@@ -172,7 +179,11 @@ impl GeometryReport {
                 .iter()
                 .map(|g| {
                     let smallest = g.smallest_section.map_or_else(|| "-".to_string(), |a| fixed(a, 2));
-                    let length = if g.kind == "segment" { format!(", length {}", fixed(g.length, 1)) } else { String::new() };
+                    let length = if g.kind == "segment" {
+                        format!(", length {}", fixed(g.length, 1))
+                    } else {
+                        String::new()
+                    };
                     (
                         g.name(),
                         format!(

@@ -448,7 +448,8 @@ impl Gpu {
         let colored = !scene.colors.is_empty() && scene.colors.len() / 4 == scene.positions.len() / 3;
         if colored {
             self.mesh = None;
-            self.colored = self.upload_colored(&scene.positions, &scene.colors, Some(&scene.indices), "colored");
+            self.colored =
+                self.upload_colored(&scene.positions, &scene.colors, Some(&scene.indices), "colored");
         } else {
             self.colored = None;
             self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
