@@ -116,6 +116,15 @@ fn resolved(handler: OverlapHandler) -> Built {
     assert_eq!(built.overlap.found_faces, 60);
     assert_eq!(built.overlap.faces, 60);
     assert!((built.overlap.min_separation - 0.4).abs() < 1e-9);
+    // The faces found, as the page draws them in red: on the channel's two walls, in
+    // the surface's own frame (file units), half on each side.
+    assert_eq!(built.overlap_faces.len(), 60);
+    let on_surface = |p: DVec3| m.vertices.iter().any(|v| v.distance(p) < 1e-9);
+    assert!(
+        built.overlap_faces.iter().flatten().all(|&p| on_surface(p)),
+        "corners are the surface's vertices"
+    );
+    assert_eq!(built.overlap_faces.iter().filter(|t| t[0].x < 0.0).count(), 30);
     built
 }
 
