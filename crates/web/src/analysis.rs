@@ -81,7 +81,6 @@ mod tests {
     /// The page's skeleton of a conversion is `geometryinfo`'s: the same surface (the
     /// survey surface before simplification), the same figures to the last bit.
     #[test]
-    #[expect(clippy::field_reassign_with_default, reason = "ConvertOptions is non_exhaustive")]
     fn the_page_s_skeleton_is_geometryinfo_s() {
         // A small generated mine: three levels, a shaft, ramps.
         let xyz = quarry_core::demo::tunnels(&quarry_core::demo::TunnelOptions::with_points(3_000));
