@@ -16,6 +16,10 @@
 // worker -> page  {type: 'analyse-progress', id, step, fraction}
 //                 {type: 'analysis', id, closed, why?, report, tables, skeleton, regions, portals, ms}
 //                 | {type: 'analysis-error', id, message}
+//                 {type: 'file-points', id, files, index, options}  (file `index`'s own points, to pick in)
+//                 {type: 'level-point', id, index}  (the last level's point `index`, exactly)
+// worker -> page  {type: 'file-points', id, index, positions, exact, shift} | {type: 'file-points-error', id, index, message}
+// worker -> page  {type: 'level-point', id, index, xyz: Float64Array | null}
 // worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
 // worker -> page  {type: 'walk', id, sides, counts, start, scale, shift} | {type: 'walk-error', id, message}
 // worker -> page  {type: 'extras', id, surface, points, report, report_json, zip} | {type: 'extras-error', id, message}
@@ -153,6 +157,19 @@ function analyse({ id }) {
   }
 }
 
+function filePoints({ id, files, index, options }) {
+  try {
+    const p = wasm.file_points(files, index, options);
+    postMessage({ type: 'file-points', id, index, ...p }, [p.positions.buffer, p.exact.buffer]);
+  } catch (e) {
+    postMessage({ type: 'file-points-error', id, index, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
+function levelPoint({ id, index }) {
+  postMessage({ type: 'level-point', id, index, xyz: wasm.level_point(index) });
+}
+
 function packTorque({ id }) {
   if (!pending || pending.id !== id) return;
   const { name } = pending;
@@ -178,4 +195,6 @@ self.onmessage = async (event) => {
   else if (msg?.type === 'brushes') brushes(msg);
   else if (msg?.type === 'walk') walk(msg);
   else if (msg?.type === 'analyse') analyse(msg);
+  else if (msg?.type === 'file-points') filePoints(msg);
+  else if (msg?.type === 'level-point') levelPoint(msg);
 };
