@@ -927,7 +927,19 @@ function overlapMesh(scene) {
   }
   positions.set(overlap, ix.length * 3);
   for (let i = ix.length; i < n; i++) colors.set([255, 0, 0, 255], i * 4);
-  return { positions, colors };
+  // Their outlines over everything too: a handler that moved the surface (deform) may
+  // have put the faces as found behind it.
+  const m = overlap.length / 9;
+  const lines = new Float32Array(m * 18);
+  for (let f = 0; f < m; f++) {
+    for (let e = 0; e < 3; e++) {
+      lines.set(overlap.subarray(f * 9 + e * 3, f * 9 + e * 3 + 3), f * 18 + e * 6);
+      lines.set(overlap.subarray(f * 9 + ((e + 1) % 3) * 3, f * 9 + ((e + 1) % 3) * 3 + 3), f * 18 + e * 6 + 3);
+    }
+  }
+  const lineColors = new Uint8Array(m * 6 * 4);
+  for (let i = 0; i < m * 6; i++) lineColors.set([255, 0, 0, 255], i * 4);
+  return { positions, colors, lines: { positions: lines, colors: lineColors } };
 }
 
 const sequence = (n) => Uint32Array.from({ length: n }, (_, i) => i);
@@ -1006,6 +1018,7 @@ function showLayer() {
       const m = overlapMesh(scene);
       v.swap_mesh(m.positions, sequence(m.positions.length / 3));
       v.set_colors(m.colors);
+      lines = m.lines;
       legend = [[[255, 0, 0], `overlap faces (${fmtInt(scene.overlap.length / 9)}, as found)`], [[150, 150, 150], 'the rest of the surface']];
     } else v.swap_mesh(scene.positions, scene.indices);
     if (shown === 'skeleton') {

@@ -5,7 +5,7 @@
 import { $, el } from './format.js';
 
 /** The page's own URL keys: not settings, and not unknown either. */
-export const PAGE_KEYS = ['demo', 'grid', 'backend', 'preset', 'view', 'color', 'layers', 'notify_ms'];
+export const PAGE_KEYS = ['demo', 'grid', 'backend', 'preset', 'view', 'color', 'layer', 'layers', 'notify_ms'];
 
 const fieldId = (key) => `set-${key.replace(/\./g, '-')}`;
 const errorId = (key) => `err-${key.replace(/\./g, '-')}`;

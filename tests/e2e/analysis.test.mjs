@@ -40,6 +40,7 @@ function cli() {
  */
 async function pixels(page, { against = null, save = null, colors = [], tol = 30 } = {}) {
   return page.evaluate(async ({ against, save, colors, tol }) => {
+    let red = 0; // shaded pure red: red well above green and blue
     const px = await window.quarry.viewer.read_pixels();
     window.__kept = window.__kept ?? {};
     if (save) window.__kept[save] = px;
@@ -48,11 +49,12 @@ async function pixels(page, { against = null, save = null, colors = [], tol = 30
     const near = colors.map(() => 0);
     for (let i = 0; i < px.length; i += 4) {
       if (base && Math.abs(px[i] - base[i]) + Math.abs(px[i + 1] - base[i + 1]) + Math.abs(px[i + 2] - base[i + 2]) > 30) differ += 1;
+      if (px[i] > 60 && px[i + 1] * 3 < px[i] && px[i + 2] * 3 < px[i]) red += 1;
       colors.forEach((c, k) => {
         if (Math.abs(px[i] - c[0]) <= tol && Math.abs(px[i + 1] - c[1]) <= tol && Math.abs(px[i + 2] - c[2]) <= tol) near[k] += 1;
       });
     }
-    return { differ, near };
+    return { differ, near, red };
   }, { against, save, colors, tol });
 }
 
@@ -183,6 +185,42 @@ test('the demo pit is open: area and dimensions only, and the skeleton choice sa
     assert.equal(await cell('Volume'), 'N/A');
     assert.ok(Number(await cell('Surface Area')) > 0);
     assert.ok(await page.locator('#regions').isHidden());
+  } finally {
+    await b.close();
+  }
+});
+
+test('offset overlap: the faces found are drawn in red (the channel demo of the CLI)', TIMEOUT, async (t) => {
+  const bin = cli();
+  if (!bin) {
+    t.skip('no CLI binary built to write the channel demo');
+    return;
+  }
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'quarry-channel-'));
+  const obj = path.join(dir, 'channel.obj');
+  const made = spawnSync(bin, ['demo', '--shape', 'channel', '-o', obj], { encoding: 'utf8' });
+  assert.equal(made.status, 0, made.stderr);
+  const buffer = fs.readFileSync(obj);
+  fs.rmSync(dir, { recursive: true, force: true });
+  const b = await browser();
+  try {
+    const { page } = b;
+    // A 1 m offset: the wall thins to 0.4 m, so its prisms reach through the other side.
+    await page.goto(`${site.url}/?backend=webgl2&offset=1&layer=overlap`);
+    await pageReady(page);
+    await page.setInputFiles('#files', { name: 'channel.obj', mimeType: 'text/plain', buffer });
+    assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
+    assert.doesNotMatch(await page.locator('#notices').innerText(), /layer/, 'the layer is the page\'s own key');
+    const found = await page.evaluate(() => window.quarry.last.stats.overlap.found_faces);
+    t.diagnostic(`${found} overlap faces found`);
+    assert.ok(found > 0);
+    await page.waitForFunction(() => document.getElementById('canvas').dataset.layer === 'overlap', null, { timeout: 30_000 });
+    assert.match(await page.locator('#layer-legend').innerText(), new RegExp(`overlap faces \\(${found}, as found\\)`));
+    assert.match(await page.locator('#layer option[value=skeleton]').innerText(), /needs a closed surface/);
+    const { red } = await pixels(page);
+    t.diagnostic(`${red} red pixels`);
+    await page.screenshot({ path: path.join(OUTPUT, 'analysis-overlap.png') });
+    assert.ok(red > 100, 'the overlap faces are red');
   } finally {
     await b.close();
   }
