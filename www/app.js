@@ -827,10 +827,10 @@ const ANALYSED = ['skeleton', 'regions', 'portals'];
 const LAYER_NAMES = {
   surface: 'surface',
   brushes: 'brushes (exploded)',
-  skeleton: 'skeleton (over the surface)',
-  regions: 'regions (coloured)',
-  portals: 'hint portals',
-  overlap: 'overlap faces',
+  skeleton: 'skeleton',
+  regions: 'regions',
+  portals: 'portals',
+  overlap: 'overlap',
 };
 
 /** The layer choices say what a conversion cannot show, and why. */
