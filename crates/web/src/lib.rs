@@ -20,6 +20,7 @@
 //! Everything that touches JavaScript is compiled for `wasm32` only; the pure parts
 //! ([`buffers`], [`camera`], [`controls`], [`pick`], [`walkthrough`]) build and test natively too.
 
+pub mod analysis;
 pub mod buffers;
 pub mod camera;
 pub mod controls;
@@ -47,8 +48,8 @@ pub use panic::{install_panic_hook, take_panic};
 pub use viewer::Viewer;
 #[cfg(target_arch = "wasm32")]
 pub use worker::{
-    convert, default_options, demo, extras, file_points, level_point, thread_count, torque_package, version,
-    walk_level,
+    analyse, convert, default_options, demo, extras, file_points, level_point, thread_count, torque_package,
+    version, walk_level,
 };
 
 /// Start the rayon pool on Web Workers (threaded build only): `await initThreadPool(n)`.
