@@ -12,6 +12,10 @@
 //                 {type: 'extras', id}  (after the package: the other downloads)
 //                 {type: 'brushes', id}  (the level's brushes for the view)
 //                 {type: 'walk', id}  (the level's brush sides for the walkthrough)
+//                 {type: 'analyse', id}  (the survey surface's skeleton and regions, on demand)
+// worker -> page  {type: 'analyse-progress', id, step, fraction}
+//                 {type: 'analysis', id, closed, why?, report, tables, skeleton, regions, portals, ms}
+//                 | {type: 'analysis-error', id, message}
 //                 {type: 'file-points', id, files, index, options}  (file `index`'s own points, to pick in)
 //                 {type: 'level-point', id, index}  (the last level's point `index`, exactly)
 // worker -> page  {type: 'file-points', id, index, positions, exact, shift} | {type: 'file-points-error', id, index, message}
@@ -66,7 +70,7 @@ const ready = load().catch((e) => {
 });
 
 function buffersOf(result) {
-  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points, result.leak?.path, result.leak?.lin];
+  const list = [result.map, result.torque, result.surface.positions, result.surface.indices, result.points, result.overlap, result.leak?.path, result.leak?.lin];
   return list.filter((a) => a && a.buffer instanceof ArrayBuffer).map((a) => a.buffer);
 }
 
@@ -142,6 +146,17 @@ function walk({ id }) {
   }
 }
 
+function analyse({ id }) {
+  if (!lastRun || lastRun.id !== id) return;
+  try {
+    const a = wasm.analyse((step, fraction) => postMessage({ type: 'analyse-progress', id, step, fraction }));
+    const buffers = a.closed ? [a.skeleton, a.regions, a.portals].flatMap((x) => [x.positions.buffer, x.colors.buffer]) : [];
+    postMessage({ type: 'analysis', id, ...a }, buffers);
+  } catch (e) {
+    postMessage({ type: 'analysis-error', id, message: wasm.take_panic() ?? e?.message ?? String(e) });
+  }
+}
+
 function filePoints({ id, files, index, options }) {
   try {
     const p = wasm.file_points(files, index, options);
@@ -179,6 +194,7 @@ self.onmessage = async (event) => {
   else if (msg?.type === 'extras') extras(msg);
   else if (msg?.type === 'brushes') brushes(msg);
   else if (msg?.type === 'walk') walk(msg);
+  else if (msg?.type === 'analyse') analyse(msg);
   else if (msg?.type === 'file-points') filePoints(msg);
   else if (msg?.type === 'level-point') levelPoint(msg);
 };
