@@ -118,6 +118,13 @@ pub struct ConvertOptions {
     /// How the `.map`'s sides are written: `quake3` or `valve220` (TrenchBroom,
     /// ericw-tools).
     pub format: MapFormat,
+    /// Whether the bots get their own floor (`solid::botclip`): `off` (the default),
+    /// `auto` (levels of more than 128 surface brushes) or `on`. With it the surface's brushes go in a
+    /// `func_pendulum` that never moves (players collide with it, bspc does not read
+    /// it) and worldspawn gets the surface simplified (16 map units, coarser until at most
+    /// 128 triangles) in `common/botclip` brushes, which bspc reads instead (kirra's pit
+    /// shell: 38 s of CPU and 4 warnings instead of over 100 s and 50, docs/benchmarks.md).
+    pub bot_clip: solid::BotClip,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
     /// `None` (written `none`) refuses to build a level with any (thesis 4.4).
     #[serde(with = "crate::solid::overlap::serde_choice")]
@@ -173,6 +180,7 @@ impl Default for ConvertOptions {
             map: MapOptions::default(),
             engine: Engine::default(),
             format: MapFormat::default(),
+            bot_clip: solid::BotClip::default(),
             overlap: solid::OverlapOptions::DEFAULT_HANDLER,
             propagate: true,
             precalc: false,
@@ -919,6 +927,7 @@ pub fn convert(
         side: opts.side,
         scale: opts.scale,
         tolerance: merge_tolerance,
+        bot_clip: opts.bot_clip,
         ..SolidOptions::default()
     };
     solid_opts.overlap.handler = opts.overlap;

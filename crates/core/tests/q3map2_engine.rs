@@ -100,12 +100,18 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
         "kirra_holes_3dpolyline_r12_duphandles",
         "bspc printed 12 warnings (279 s of CPU); bot spawned (21:09 run)",
     ),
-    ("ezdxf_3dface_r2018", "bspc built no .aas (0.09 s of CPU: it gave up on the level; 21:09 run)"),
+    (
+        "ezdxf_3dface_r2018",
+        "bspc built no .aas: \"ERROR: AAS_MAX_PLANES = 350\" after 0.09 s of CPU (21:09 run); bspc's AAS_GetPlane never \
+         hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
+         overflows (gdb, 23:00)",
+    ),
     ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
     ("pdal_1.2-with-color", "bspc over its 400 s of CPU, 335 warnings, no .aas (21:09 run)"),
     (
         "pdal_4_6_crop",
-        "13,191 brushes: bsp 15.0 + light 23.3 s of CPU, over the 30 s budget; bspc built no .aas (21:09 run)",
+        "13,191 brushes: bsp 15.0 + light 23.3 s of CPU, over the 30 s budget; bspc built no .aas (21:09 run): it \
+         crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, 23:00)",
     ),
     ("pdal_autzen_bmx_2010_pf7", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
     (
@@ -137,6 +143,13 @@ const BSPC_WARNINGS: &[(&str, usize)] =
 const SKY_SHADER: &str = "// skies/xtoxicsky_dm9 as OpenArena 0.8.8 defines it (pak0.pk3 scripts/oasky.shader)\n\
 textures/skies/xtoxicsky_dm9\n{\n\tsurfaceparm noimpact\n\tsurfaceparm nolightmap\n\tsurfaceparm nomarks\n\
 \tsurfaceparm sky\n\tq3map_surfacelight 100\n\tq3map_globaltexture\n\tq3map_sun 1 1 1 32 45 45\n\tskyParms full 512 -\n}\n";
+
+/// The bots' floor's shader (solid::botclip), as Quake III and OpenArena 0.8.8 define it
+/// (pak0.pk3 scripts/common.shader); compile.sh's minimal game folder lacks it, and
+/// without it q3map2 would make the floor solid.
+const BOTCLIP_SHADER: &str = "// common/botclip as OpenArena 0.8.8 defines it (pak0.pk3 scripts/common.shader)\n\
+textures/common/botclip\n{\n\tsurfaceparm nodraw\n\tsurfaceparm nolightmap\n\tsurfaceparm nonsolid\n\
+\tsurfaceparm trans\n\tsurfaceparm nomarks\n\tsurfaceparm noimpact\n\tsurfaceparm botclip\n}\n";
 
 /// One level to compile.
 struct Job {
@@ -237,8 +250,13 @@ fn compile_tools(scratch: &Path) -> Option<PathBuf> {
         std::fs::copy(&f, scripts.join(f.file_name().unwrap())).unwrap();
     }
     std::fs::write(scripts.join("quarry_sky.shader"), SKY_SHADER).unwrap();
+    std::fs::write(scripts.join("quarry_botclip.shader"), BOTCLIP_SHADER).unwrap();
     let list = std::fs::read_to_string(scripts.join("shaderlist.txt")).unwrap();
-    std::fs::write(scripts.join("shaderlist.txt"), format!("{}\nquarry_sky\n", list.trim_end())).unwrap();
+    std::fs::write(
+        scripts.join("shaderlist.txt"),
+        format!("{}\nquarry_sky\nquarry_botclip\n", list.trim_end()),
+    )
+    .unwrap();
     Some(dir)
 }
 
@@ -306,7 +324,10 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
         }
     };
     let text = std::str::from_utf8(&products.map).unwrap();
-    o.brushes = quarry_core::write::quake3::parse_map(text).unwrap().brush_count();
+    // q3map2 counts worldspawn's brushes: the level's hull and, with a bots' floor
+    // (solid::botclip), the floor; the surface's brushes are then in a func_pendulum.
+    let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
+    o.brushes = parsed.worldspawn().map_or(0, |w| w.brushes.len());
     let map = dir.join(format!("{}.map", job.name));
     std::fs::write(&map, &products.map).unwrap();
     let cpu_log = map.with_extension("cpu");

@@ -243,6 +243,15 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
+        choices: &[("auto", "auto (over 128 brushes)")],
+        ..words(
+            "bot_clip",
+            "Bots' floor",
+            "Downloads",
+            "Give the bots their own coarse floor (botclip brushes behind the surface) and put the surface's brushes in a func_pendulum that never moves, so bspc builds the bot navigation faster and with fewer warnings: off, auto (levels of over 128 brushes) or on",
+        )
+    },
+    Words {
         choices: &[("quake3", "Quake III"), ("valve220", "Valve 220 (TrenchBroom, ericw-tools)")],
         ..words(
             "format",

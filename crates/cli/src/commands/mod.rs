@@ -148,6 +148,28 @@ impl Engine {
     }
 }
 
+/// When the bots get their own floor (`--bot-clip`).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BotClipChoice {
+    /// Levels of more than 128 surface brushes.
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    #[default]
+    Off,
+}
+
+impl From<BotClipChoice> for quarry_core::solid::BotClip {
+    fn from(c: BotClipChoice) -> Self {
+        match c {
+            BotClipChoice::Auto => quarry_core::solid::BotClip::Auto,
+            BotClipChoice::On => quarry_core::solid::BotClip::On,
+            BotClipChoice::Off => quarry_core::solid::BotClip::Off,
+        }
+    }
+}
+
 /// How the `.map`'s brush sides are written (`--format`).
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum FormatChoice {
@@ -249,6 +271,13 @@ pub struct SolidArgs {
     /// How the `.map`'s sides are written: quake3, or valve220 (TrenchBroom, ericw-tools).
     #[arg(long, value_enum, value_name = "F", default_value_t = FormatChoice::Quake3)]
     pub format: FormatChoice,
+    /// The bots' own floor: off, auto (levels of over 128 surface brushes) or on. With
+    /// it the surface's brushes go in a func_pendulum that never moves (solid to players,
+    /// unread by bspc) and worldspawn gets the surface simplified (16 map units, coarser
+    /// until at most 128 triangles) in common/botclip brushes, which bspc -bsp2aas reads
+    /// instead of the prisms (faster and with fewer warnings on big sloped levels).
+    #[arg(long, value_enum, value_name = "WHEN", default_value_t = BotClipChoice::Off)]
+    pub bot_clip: BotClipChoice,
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).
     #[arg(long, value_name = "T")]
     pub texture: Option<String>,
@@ -299,6 +328,7 @@ impl SolidArgs {
         };
         opts.scale = self.scale;
         opts.format = self.format.into();
+        opts.bot_clip = self.bot_clip.into();
         if let Some(t) = &self.texture {
             opts.map.texture.clone_from(t);
         }

@@ -12,6 +12,8 @@ pub enum Surface {
     Hidden,
     /// The inside of the hull's ceiling over an open pit.
     Sky,
+    /// The bots' floor (`solid::botclip`): `common/botclip`, seen by bspc only.
+    BotClip,
 }
 
 /// One brush side: the plane through three points, listed clockwise seen from
@@ -94,4 +96,8 @@ pub struct Level {
     pub units: MapUnits,
     /// Box around every brush, in map units.
     pub bounds: Aabb,
+    /// The bots' own floor (`solid::botclip`, every side [`Surface::BotClip`]); when
+    /// there is one, the Quake III writer puts the surface's brushes in a
+    /// `func_pendulum` that bspc does not read and these in worldspawn.
+    pub bot_clip: Vec<Brush>,
 }

@@ -4,6 +4,7 @@
 //! entities are placed where a player can stand.
 
 mod border;
+pub mod botclip;
 mod compile;
 mod extrude;
 mod hull;
@@ -15,6 +16,7 @@ mod sanity;
 mod units;
 
 pub use border::{Limits, Opening};
+pub use botclip::{BotClip, BotFloor};
 pub use extrude::{Extrusion, extrude};
 pub use hull::{HULL_THICKNESS, Sealed, box_brush, seal};
 pub use level::{Brush, BrushSource, Entity, Level, MapUnits, Side, Surface};
@@ -74,6 +76,8 @@ pub struct SolidOptions {
     /// Coplanar triangles within this distance of one plane become one brush
     /// (file units; `auto` from the median edge of the surface given).
     pub tolerance: Tolerance,
+    /// Whether the bots get their own floor ([`botclip`]).
+    pub bot_clip: BotClip,
 }
 
 impl SolidOptions {
@@ -97,6 +101,7 @@ impl Default for SolidOptions {
             min_thickness: Self::DEFAULT_MIN_THICKNESS,
             overlap: OverlapOptions::default(),
             tolerance: Tolerance::Auto,
+            bot_clip: BotClip::default(),
         }
     }
 }
@@ -277,6 +282,8 @@ impl std::fmt::Display for Sig3 {
 pub struct Built {
     /// The level.
     pub level: Level,
+    /// How the bots' floor was made (its brushes are `level.bot_clip`), if there is one.
+    pub bot_floor: Option<BotFloor>,
     /// Brushes of the surface: one prism per surviving triangle, or after the merge
     /// the polygons and the prisms left.
     pub prisms: usize,
@@ -458,12 +465,22 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), intrude));
     let limits =
         border::limits(&mesh, &adj, intrude, level_bounds.min.z, level_bounds.max.z, depth + HULL_THICKNESS);
-    let level = Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds };
+    let floor = opts
+        .bot_clip
+        .wanted(prisms)
+        .then(|| botclip::bot_floor(&mesh, depth, opts.min_edge, opts.min_thickness));
+    let bot_clip = floor.as_ref().map(|f| f.brushes.clone()).unwrap_or_default();
+    let level =
+        Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds, bot_clip };
     if !problems.is_empty() {
         return Err(insane(&level, &problems));
     }
     Ok(Built {
         level,
+        bot_floor: floor.map(|mut f| {
+            f.brushes.clear();
+            f
+        }),
         prisms,
         merge: merged,
         converged: ex.converged,
@@ -535,6 +552,7 @@ mod tests {
             entities: Vec::new(),
             units: MapUnits { origin: [0.0; 3], scale: 32.0 },
             bounds: Aabb::EMPTY,
+            bot_clip: Vec::new(),
         };
         let problems = sanity_check(&level);
         let e = insane(&level, &problems);

@@ -18,7 +18,7 @@ use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64}
 use super::torque::text::texture_axes;
 use super::{MapFormat, MapOptions};
 use crate::geom::{DVec3, Plane};
-use crate::solid::{Brush, Level, Side, Surface};
+use crate::solid::{Brush, Level, Side, Surface, botclip};
 use rayon::prelude::*;
 
 /// The q3map2 content flag of detail brushes (`CONTENTS_DETAIL`).
@@ -26,6 +26,8 @@ pub const CONTENTS_DETAIL: u32 = 134_217_728;
 
 /// Shader of never-seen sides.
 pub const CAULK: &str = "common/caulk";
+/// The bots' floor's texture (`solid::botclip`): only bspc sees it.
+pub const BOTCLIP: &str = "common/botclip";
 
 /// Brushes formatted per parallel task (about 300 kB of text: stays in cache).
 /// Chunks are concatenated in order, so the output never depends on the thread count.
@@ -64,7 +66,15 @@ pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<
     }
     head.extend_from_slice(b", ");
     push_usize(&mut head, hull);
-    head.extend_from_slice(b" hull structural), units: 1 file unit = ");
+    head.extend_from_slice(b" hull structural");
+    if !level.bot_clip.is_empty() {
+        head.extend_from_slice(b"; the prisms in a ");
+        head.extend_from_slice(botclip::SURFACE_ENTITY.as_bytes());
+        head.extend_from_slice(b", bspc reads the bots' floor of ");
+        push_usize(&mut head, level.bot_clip.len());
+        head.extend_from_slice(b" botclip brushes");
+    }
+    head.extend_from_slice(b"), units: 1 file unit = ");
     push_f64(&mut head, level.units.scale);
     head.extend_from_slice(b" map units, origin ");
     push_xyz(&mut head, DVec3::from_array(level.units.origin));
@@ -83,6 +93,19 @@ pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<
 
     let mut tail = Vec::with_capacity(256 * (level.entities.len() + 1));
     tail.extend_from_slice(b"}\n");
+    // With a bots' floor the surface's brushes go in an entity bspc does not read
+    // (solid::botclip) and the floor in worldspawn.
+    let split = level.brushes.iter().position(|b| !b.source.is_surface()).unwrap_or(level.brushes.len());
+    let (surface, rest) = level.brushes.split_at(split);
+    let pendulum = !level.bot_clip.is_empty();
+    let mut entity_head = Vec::new();
+    if pendulum {
+        entity_head.extend_from_slice(b"{\n");
+        push_key(&mut entity_head, "classname", botclip::SURFACE_ENTITY);
+        for (k, v) in botclip::SURFACE_ENTITY_KEYS {
+            push_key(&mut entity_head, k, v);
+        }
+    }
     for e in &level.entities {
         tail.extend_from_slice(b"{\n");
         push_key(&mut tail, "classname", &e.classname);
@@ -96,10 +119,20 @@ pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<
 
     // Reserve an upper bound of the size once: untouched capacity costs nothing,
     // while growing a 100 MB buffer would copy it. The excess is returned at the end.
-    let mut out = Vec::with_capacity(head.len() + brushes_bound(&level.brushes, &tails) + tail.len());
+    let bound = brushes_bound(&level.brushes, &tails) + brushes_bound(&level.bot_clip, &tails);
+    let mut out = Vec::with_capacity(head.len() + bound + entity_head.len() + tail.len() + 2);
     out.extend_from_slice(&head);
-    push_brushes(&mut out, &level.brushes, &tails);
-    out.extend_from_slice(&tail);
+    if pendulum {
+        push_brushes(&mut out, rest, &tails);
+        push_brushes(&mut out, &level.bot_clip, &tails);
+        out.extend_from_slice(b"}\n");
+        out.extend_from_slice(&entity_head);
+        push_brushes(&mut out, surface, &tails);
+        out.extend_from_slice(&tail);
+    } else {
+        push_brushes(&mut out, &level.brushes, &tails);
+        out.extend_from_slice(&tail);
+    }
     out.shrink_to_fit();
     out
 }
@@ -179,13 +212,13 @@ fn brushes_bound(brushes: &[Brush], tails: &SideTails) -> usize {
 /// and the flags, with the axes written between them for each side.
 struct SideTails {
     /// Indexed by `[detail as usize][surface index]`.
-    tails: [[Vec<u8>; 3]; 2],
+    tails: [[Vec<u8>; 4]; 2],
     /// Valve 220: ` TEXTURE` by surface, and ` 0 0.5 0.5 CONTENTS 0 0\n` by detail.
     valve: Option<ValveTails>,
 }
 
 /// Valve 220's side tails: ` TEXTURE` by surface, the rest by detail.
-type ValveTails = ([Vec<u8>; 3], [Vec<u8>; 2]);
+type ValveTails = ([Vec<u8>; 4], [Vec<u8>; 2]);
 
 /// The longest `[ ux uy uz 0 ] [ vx vy vz 0 ]` (unit axes: `-0.1234` at most each).
 const VALVE_AXES_LEN: usize = 2 * (4 + 3 * 8 + 2 + 1);
@@ -212,7 +245,7 @@ impl SideTails {
                 t.extend_from_slice(b" 0 0\n");
                 t
             };
-            ([tex(&opts.texture), tex(CAULK), tex(&opts.sky)], [end(0), end(CONTENTS_DETAIL)])
+            ([tex(&opts.texture), tex(CAULK), tex(&opts.sky), tex(BOTCLIP)], [end(0), end(CONTENTS_DETAIL)])
         });
         if let Some((tex, end)) = &valve {
             // Only the lengths of the Quake tails are used from here on.
@@ -236,8 +269,14 @@ impl SideTails {
             t.extend_from_slice(b" 0 0\n");
             t
         };
-        let row =
-            |contents: u32| [make(&opts.texture, contents), make(CAULK, contents), make(&opts.sky, contents)];
+        let row = |contents: u32| {
+            [
+                make(&opts.texture, contents),
+                make(CAULK, contents),
+                make(&opts.sky, contents),
+                make(BOTCLIP, contents),
+            ]
+        };
         SideTails { tails: [row(0), row(CONTENTS_DETAIL)], valve: None }
     }
 
@@ -280,6 +319,7 @@ fn surface_index(surface: Surface) -> usize {
         Surface::Visible => 0,
         Surface::Hidden => 1,
         Surface::Sky => 2,
+        Surface::BotClip => 3,
     }
 }
 
@@ -739,6 +779,7 @@ pub(crate) mod tests {
             ],
             units: MapUnits { origin: [500000.25, 4200000.5, 120.0], scale: 32.0 },
             bounds,
+            bot_clip: Vec::new(),
         }
     }
 
@@ -755,6 +796,35 @@ pub(crate) mod tests {
     fn parse(bytes: &[u8]) -> ParsedMap {
         let text = std::str::from_utf8(bytes).expect("utf-8");
         parse_map(text).expect("parses")
+    }
+
+    /// With a bots' floor the surface's brush goes in the func_pendulum and worldspawn
+    /// holds the hull and the floor, all of the floor's sides in common/botclip.
+    #[test]
+    fn a_bots_floor_puts_the_surface_in_a_pendulum() {
+        let mut lvl = unit_cube_level();
+        lvl.bot_clip = vec![cube(
+            v(0.0, 0.0, -4.0),
+            v(1.0, 1.0, -3.0),
+            true,
+            BrushSource::Triangle(0),
+            Surface::BotClip,
+        )];
+        let text = write_map(&lvl, &MapOptions::default());
+        let map = parse(&text);
+        let world = map.worldspawn().expect("worldspawn");
+        assert_eq!(world.brushes.len(), 2);
+        let pendulum = &map.entities[1];
+        assert_eq!(pendulum.classname(), Some("func_pendulum"));
+        assert_eq!(
+            (pendulum.get("speed"), pendulum.get("dmg"), pendulum.get("_cs")),
+            (Some("0"), Some("0"), Some("1"))
+        );
+        assert_eq!(pendulum.brushes.len(), 1);
+        assert_eq!(map.entities[2].classname(), Some("info_player_start"));
+        let text = std::str::from_utf8(&text).expect("utf-8");
+        assert_eq!(text.matches("common/botclip").count(), 6);
+        assert!(text.starts_with("// Quarry level: 2 brushes (1 prisms detail, 1 hull structural; the prisms in a func_pendulum, bspc reads the bots' floor of 1 botclip brushes)"), "{}", &text[..200]);
     }
 
     #[test]

@@ -360,6 +360,7 @@ mod tests {
             ],
             units: MapUnits { origin: [0.0; 3], scale: 32.0 },
             bounds: Aabb { min: v(980.0, -320.0, -64.0), max: v(1820.0, 120.0, 48.0) },
+            bot_clip: Vec::new(),
         }
     }
 
