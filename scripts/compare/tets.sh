@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # tss2tets against TetGen (Debian's `tetgen`, `-pq2.0`), side by side in one run on the
 # same closed surfaces: the demo tunnel network (6,813 points, meshed by points2tss
-# --method closed), the watertight bunny and the closed sphere of ../shared/data.
+# --method closed), the same mine as the page keeps it (simplified to the default
+# tolerance: 970 triangles, long thin ones on flat walls; written by examples/tets.rs),
+# the watertight bunny and the closed sphere of ../shared/data.
 #
 #   scripts/compare/tets.sh                 RUNS=5 Q=2.0 scripts/compare/tets.sh
 #
@@ -18,13 +20,14 @@ OUT=target/compare/tets
 mkdir -p "$OUT"
 command -v tetgen >/dev/null || { echo "tetgen is not installed: apt-get install -y tetgen" >&2; exit 1; }
 echo "# $(date -u +%FT%TZ)  $(nproc) cores  load: $(cut -d' ' -f1-3 /proc/loadavg)  -q $Q"
-cargo build -q --release -p quarry
+cargo build -q --release -p quarry -p quarry-core --example tets
 QUARRY=target/release/quarry
+[ -s "$OUT/mine.obj" ] || target/release/examples/tets mine --write "$OUT/mine.obj" >/dev/null
 [ -s "$OUT/tunnels.obj" ] || {
   $QUARRY demo --shape tunnels --points 6813 -o "$OUT/tunnels.xyz" 2>/dev/null
   $QUARRY points2tss --method closed -o "$OUT/tunnels.obj" "$OUT/tunnels.xyz" 2>/dev/null
 }
-declare -A SRC=([tunnels]="$OUT/tunnels.obj" [bunny]="$DATA/mesh/pymeshlab_bunny_watertight.obj"
+declare -A SRC=([tunnels]="$OUT/tunnels.obj" [mine]="$OUT/mine.obj" [bunny]="$DATA/mesh/pymeshlab_bunny_watertight.obj"
   [sphere]="$DATA/dxf/jscad_sphere_r12_3dface.dxf")
 timed() { # label, command...: prints "wall cpu"
   local t; t=$( { TIMEFORMAT='%R %U'; time "$@" >/dev/null 2>&1; } 2>&1 ) || { echo "$1 failed" >&2; return 1; }
@@ -32,7 +35,7 @@ timed() { # label, command...: prints "wall cpu"
 }
 median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 printf '%-8s %-7s %9s %9s %8s %9s %9s %9s %7s %s\n' surface tool wall_s cpu_s tets min_dih max_dih max_re under5 volume
-for s in tunnels bunny sphere; do
+for s in tunnels mine bunny sphere; do
   src=${SRC[$s]}
   [ -s "$src" ] || { echo "$s: $src is absent, skipped"; continue; }
   python3 scripts/compare/peers/surface2off.py "$src" "$OUT/$s.off"

@@ -27,6 +27,7 @@
 //! to rounding. [`Quality`] says how good they are (dihedral angles, radius-edge
 //! ratios); radius-edge refinement removes needles and caps, not every sliver.
 
+mod presplit;
 mod refine;
 mod surface;
 
@@ -264,6 +265,14 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         u.iter().filter(|&&x| x).count()
     };
     let Mesh { vertices: points, triangles: surface } = welded;
+    // With a quality bound, thin triangles are cut first (see [`presplit`]).
+    let (points, surface, cut_origin) = if opts.quality.is_some() {
+        presplit::presplit(&points, &surface)
+    } else {
+        let origin = (0..surface.len() as u32).collect();
+        (points, surface, origin)
+    };
+    let cut = points.len() - mesh.vertices.len();
     let dt = delaunay3(&points, &opts.delaunay)?;
     let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
     let mut r = refine::refine(dt.clone(), surface.clone(), opts.quality, budget);
@@ -287,9 +296,9 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         points: r.dt.points().to_vec(),
         tets,
         surface: r.surface,
-        origin: r.origin,
+        origin: r.origin.into_iter().map(|o| cut_origin[o as usize]).collect(),
         unrefined: r.unrefined,
-        steiner: r.on_surface,
+        steiner: r.on_surface + cut,
         inside: r.inside,
         rejected: r.rejected,
         bound_reached: r.bound_reached,

@@ -232,3 +232,32 @@ fn the_mine_has_its_skeleton() {
     assert!(f.poles.len() > 1000 && !f.tets.tets.is_empty());
     let _ = RegionKind::Segment(0);
 }
+
+/// The demo mine as the page keeps it (6,813 points, the closed reconstruction
+/// simplified to the default tolerance: 970 triangles, long thin ones on the drifts'
+/// flat walls) still has the generator's junctions and ends, and its tetrahedra fill
+/// the surface's volume (issue 8: 68 s before thin triangles were cut first, 3 s
+/// since, in release).
+#[test]
+fn the_simplified_mine_keeps_its_junctions() {
+    use crate::pipeline::{ConvertOptions, Input, read_inputs, simplify_surface, split_tolerance, surface};
+    let opts = ConvertOptions::default();
+    let points = TunnelOptions::with_points(6_813);
+    let input = Input::new("demo-mine.xyz", crate::demo::tunnels(&points));
+    let (surveys, _) = read_inputs(&[input], &opts, &mut crate::NoProgress).unwrap();
+    let s = surface(&surveys, &opts, &mut crate::NoProgress, &mut Vec::new()).unwrap();
+    let (tol, _, most) = split_tolerance(opts.tolerance, s.mesh.median_edge_length(), s.mesh.triangles.len());
+    let mesh = simplify_surface(s.mesh, tol, most, &mut crate::NoProgress).0;
+    assert_eq!(mesh.triangles.len(), 970);
+    let tets = tetrahedralize(&mesh, &TetOptions::default()).unwrap();
+    let exact = crate::analyse::measures::signed_volume(&mesh).abs();
+    assert!((tets.volume() - exact).abs() <= 1e-9 * exact, "{} vs {exact}", tets.volume());
+    let q = tets.quality();
+    eprintln!("{} tetrahedra, {} points, {q:?}", tets.tets.len(), tets.points.len());
+    let (r, _) = reduce(&tets, &RmatOptions::default()).unwrap();
+    let layout = &tunnel_points(&points).layout;
+    let (counts, off, missed, _) = compare(layout, &r);
+    eprintln!("counts {counts:?} off {off:.2} missed {missed:.2}");
+    let [_, _, junctions, _, ends] = counts;
+    assert_eq!((junctions, ends), (7, 6), "{counts:?}");
+}

@@ -284,9 +284,10 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
     // Every tetrahedron over the bound is one the surface's floor left.
     assert_eq!(over, m.unrefined);
-    // Fewer over the bound than the conforming tetrahedra (249), as measured.
+    // Fewer over the bound than the conforming tetrahedra (249), as measured (161 before
+    // thin triangles were cut first, 170 since).
     let before = coarse.over_ratio(2.0);
-    assert!(over < before && over <= 161, "{over} over 2.0, {before} before refinement");
+    assert!(over < before && over <= 170, "{over} over 2.0, {before} before refinement");
     let (v, s) = (m.volume(), m.surface_volume());
     assert!((v - s).abs() < 1e-9 * s, "tetrahedra {v} vs surface {s}");
     let exact = tunnels.volume;
