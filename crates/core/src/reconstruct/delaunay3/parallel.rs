@@ -216,7 +216,8 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
     pools[0] = std::mem::take(&mut vstore.free);
     let mut next_fresh = vstore.tets.len();
     let mut sh = Shared::from_vec(vstore, next_fresh);
-    let mut scratches: Vec<Scratch> = (0..threads).map(|k| Scratch::new(0x9E37_79B9 ^ (k as u64 + 1))).collect();
+    let mut scratches: Vec<Scratch> =
+        (0..threads).map(|k| Scratch::new(0x9E37_79B9 ^ (k as u64 + 1))).collect();
     scratches[0] = s0;
     for (r, w) in rounds[first_par..].windows(2).enumerate() {
         let mut pending: Vec<u32> = (w[0] as u32..w[1] as u32).filter(|v| !quad.contains(v)).collect();
@@ -315,7 +316,8 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
         // The rest on one thread (thread 0's pool; nobody else is running).
         pending.sort_unstable();
         give(&mut sh, &mut next_fresh, &mut pools[0], pending.len() * PER_POINT + 1024);
-        let mut ts = ThreadStore { sh: &sh, pts: g.pts, slab: Slab::ALL, pool: std::mem::take(&mut pools[0]) };
+        let mut ts =
+            ThreadStore { sh: &sh, pts: g.pts, slab: Slab::ALL, pool: std::mem::take(&mut pools[0]) };
         let mut stuck = Vec::new();
         hint = insert_all(&mut ts, &mut scratches[0], g, &pending, hint, &mut dups, &mut stuck);
         debug_assert!(stuck.is_empty(), "a lone thread was refused");
