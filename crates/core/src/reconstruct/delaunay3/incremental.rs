@@ -132,7 +132,7 @@ impl Incremental {
                 self.ids.pop();
                 match o {
                     insert::Outcome::Duplicate(w) => Err(Refused::Repeats(w)),
-                    // The serial store touches anything and always has room.
+                    // The serial store never locks and always has room.
                     _ => Err(Refused::NotFinite),
                 }
             }
@@ -174,6 +174,7 @@ impl Incremental {
         if std::mem::take(&mut self.pending) {
             self.pts.pop();
             self.ids.pop();
+            self.store.release();
         }
     }
 

@@ -1,8 +1,7 @@
 //! Incremental insertion (Bowyer-Watson): walk to the point, grow its conflict zone
 //! (the tetrahedra whose circumsphere holds it), replace the zone by the star of the
 //! point on the zone's boundary. Written once over a [`Store`], so the same code runs
-//! serially on plain vectors and in parallel on shared atomics, each thread in its
-//! own slab of space.
+//! serially on plain vectors and in parallel on shared atomics with per-tet locks.
 
 use super::predicates::{P, in_circle_coplanar_sos, insphere, insphere_sos, orient};
 
@@ -26,12 +25,15 @@ pub trait Store {
     fn write(&mut self, t: u32, v: [u32; 4], n: [u32; 4]);
     /// Set one neighbour.
     fn set_nbr(&mut self, t: u32, f: usize, n: u32);
-    /// Whether this insertion may touch the tetrahedron with corners `tv` (false:
-    /// another thread's).
-    fn may_touch(&self, tv: &[u32; 4]) -> bool;
+    /// Lock `t` for this insertion; false when another thread holds it.
+    fn acquire(&mut self, t: u32) -> bool;
+    /// Unlock what this insertion locked (freed tetrahedra stay with their thread).
+    fn release(&mut self);
+    /// Unlock everything this insertion locked but the most recent (a walk's step).
+    fn release_all_but_last(&mut self);
     /// Make sure `count` slots can be taken; false when there is no room.
     fn reserve(&mut self, count: usize) -> bool;
-    /// A slot for a new tetrahedron (after `reserve`).
+    /// A slot for a new tetrahedron (after `reserve`), locked by this insertion.
     fn take(&mut self) -> u32;
     /// Give back the slot of a deleted tetrahedron.
     fn free(&mut self, t: u32);
@@ -74,9 +76,13 @@ impl Store for VecStore {
         self.tets[t as usize][4 + f] = n;
     }
     #[inline]
-    fn may_touch(&self, _tv: &[u32; 4]) -> bool {
+    fn acquire(&mut self, _t: u32) -> bool {
         true
     }
+    #[inline]
+    fn release(&mut self) {}
+    #[inline]
+    fn release_all_but_last(&mut self) {}
     #[inline]
     fn reserve(&mut self, _count: usize) -> bool {
         true
@@ -110,8 +116,8 @@ pub enum Outcome {
     Inserted(u32),
     /// The point repeats this vertex (not inserted).
     Duplicate(u32),
-    /// The insertion needs a tetrahedron of another thread's (nothing changed).
-    Foreign,
+    /// Another thread holds a tetrahedron the insertion needs (nothing changed).
+    Locked,
     /// The store has no room (nothing changed).
     NoRoom,
 }
@@ -251,8 +257,9 @@ impl Geometry<'_> {
 }
 
 /// Walk from `start` to a tetrahedron in conflict with point `v`: one that holds it,
-/// or a hull tetrahedron whose facet it sees. `Err(Outcome)` for a repeated point or
-/// a step onto another thread's tetrahedron.
+/// or a hull tetrahedron whose facet it sees. Locks the tetrahedra it passes, hand
+/// over hand (locking the next before letting go of the last keeps the next alive).
+/// `Err(Outcome)` for a repeated point or a lock held elsewhere.
 fn locate<S: Store>(
     store: &mut S,
     s: &mut Scratch,
@@ -261,13 +268,14 @@ fn locate<S: Store>(
     start: u32,
 ) -> Result<u32, Outcome> {
     let mut t = start;
+    if !store.acquire(t) {
+        store.release();
+        return Err(Outcome::Locked);
+    }
     let mut prev = NONE;
     loop {
         s.steps += 1;
         let tv = store.verts(t);
-        if !store.may_touch(&tv) {
-            return Err(Outcome::Foreign);
-        }
         let next = if let Some(i) = tv.iter().position(|&x| x == INF) {
             // Outside the hull: done if the point sees this facet, else step inside.
             if g.conflict(tv, v) {
@@ -289,12 +297,18 @@ fn locate<S: Store>(
                 // In t (or on its border): a repeated point sits on a corner.
                 let p = g.pts[v as usize];
                 if let Some(&w) = tv.iter().find(|&&w| g.pts[w as usize] == p) {
+                    store.release();
                     return Err(Outcome::Duplicate(w));
                 }
                 return Ok(t);
             }
             next
         };
+        if !store.acquire(next) {
+            store.release();
+            return Err(Outcome::Locked);
+        }
+        store.release_all_but_last();
         prev = t;
         t = next;
     }
@@ -316,8 +330,9 @@ pub fn insert<S: Store>(
 }
 
 /// The conflict zone of point `v` (not yet a vertex), found from `start`: the
-/// tetrahedra it would delete go to [`Scratch::cavity`]. Nothing changes; follow with [`fill`] to insert, or leave the
-/// point out. `Err` for a repeated point or a tetrahedron another thread's.
+/// tetrahedra it would delete go to [`Scratch::cavity`]. Nothing changes; follow with [`fill`] to insert, or with
+/// `store.release()` to leave the point out. `Err` for a repeated point or a lock
+/// held elsewhere (nothing held then).
 pub fn conflict_zone<S: Store>(
     store: &mut S,
     s: &mut Scratch,
@@ -348,12 +363,12 @@ pub fn conflict_zone<S: Store>(
                 continue;
             }
             if m != outside {
-                let tv = store.verts(n);
-                if !store.may_touch(&tv) {
-                    return Err(Outcome::Foreign);
+                if !store.acquire(n) {
+                    store.release();
+                    return Err(Outcome::Locked);
                 }
                 s.tests += 1;
-                if g.conflict(tv, v) {
+                if g.conflict(store.verts(n), v) {
                     s.mark[n as usize] = inside;
                     s.stack.push(n);
                     s.cavity.push(n);
@@ -371,6 +386,7 @@ pub fn conflict_zone<S: Store>(
 /// on its boundary; `next` (the next point, if known) chooses the hint returned.
 pub fn fill<S: Store>(store: &mut S, s: &mut Scratch, g: &Geometry, v: u32, next: Option<&P>) -> Outcome {
     if !store.reserve(s.boundary.len()) {
+        store.release();
         return Outcome::NoRoom;
     }
     // The new star: one tetrahedron per boundary facet, the conflict tet's corners
@@ -453,6 +469,7 @@ pub fn fill<S: Store>(store: &mut S, s: &mut Scratch, g: &Geometry, v: u32, next
             }
         }
     }
+    store.release();
     Outcome::Inserted(hint)
 }
 
@@ -466,7 +483,7 @@ const OTHER: [[(usize, usize, usize); 3]; 4] = [
 ];
 
 /// Insert `vs` in order on one thread, from `hint`: repeats go to `dups`, points
-/// refused (another thread's tetrahedra, no room) to `deferred`. Returns the last good hint.
+/// refused (locked elsewhere, no room) to `deferred`. Returns the last good hint.
 pub fn insert_all<S: Store>(
     store: &mut S,
     s: &mut Scratch,
@@ -481,7 +498,7 @@ pub fn insert_all<S: Store>(
         match insert(store, s, g, v, hint, next) {
             Outcome::Inserted(t) => hint = t,
             Outcome::Duplicate(w) => dups.push((v, w)),
-            Outcome::Foreign | Outcome::NoRoom => deferred.push(v),
+            Outcome::Locked | Outcome::NoRoom => deferred.push(v),
         }
     }
     hint

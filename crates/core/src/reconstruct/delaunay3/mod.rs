@@ -9,9 +9,9 @@
 //! - Insertion in BRIO order with Hilbert-sorted rounds, walking point location from
 //!   the last new tetrahedron, Bowyer-Watson cavities, an infinite vertex joined to
 //!   every hull facet.
-//! - On several threads: each pass of a round cuts its points into one slab of
-//!   space per thread; a thread touches only tetrahedra whose corners lie in its
-//!   slab, and an insertion that needs another changes nothing and is retried (see
+//! - On several threads: threads insert spatially separate runs of each round at
+//!   once, each tetrahedron locked by the thread that works on it; an insertion that
+//!   meets another thread's lock changes nothing and is retried later (see
 //!   [`parallel`]). With the perturbation the result is the serial one.
 //! - Output in a canonical order (see [`Tetrahedralization`]): identical bytes for
 //!   any thread count, on any target.

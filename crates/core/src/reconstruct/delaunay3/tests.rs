@@ -195,31 +195,3 @@ fn threads_give_the_serial_tetrahedralization() {
     assert!(tet_set(&one) == tet_set(&three), "different tetrahedra");
     assert!(one == three, "same tetrahedra, different listing");
 }
-
-#[test]
-#[ignore = "about 15 s in a debug build; threads_give_the_serial_tetrahedralization covers the parallel path"]
-fn two_threads_on_a_cubic_grid_give_the_serial_tetrahedralization() {
-    // 28^3 points (past the parallel minimum): every slab plane of the parallel passes falls on a grid plane, so
-    // points sit exactly on the cuts, and the perturbation decides everywhere.
-    let mut pts = Vec::new();
-    for k in 0..28 {
-        for j in 0..28 {
-            for i in 0..28 {
-                pts.push(DVec3::new(i as f64, j as f64, k as f64));
-            }
-        }
-    }
-    let one = delaunay3(&pts, &serial()).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let two = pool.install(|| delaunay3(&pts, &Delaunay3Options { threads: 2, ..serial() })).unwrap();
-    // The tetrahedra fill the 27 x 27 x 27 box.
-    let volume: f64 = two
-        .finite_tets()
-        .map(|t| {
-            let [a, b, c, d] = two.tets()[t].map(|i| pts[i as usize]);
-            (b - a).cross(c - a).dot(d - a) / 6.0
-        })
-        .sum();
-    assert!((volume - 19_683.0).abs() < 1e-6, "volume {volume}");
-    assert!(one == two, "two threads differ from one");
-}
