@@ -11,7 +11,10 @@
 //! - `_lightmapscale` (map.cpp, surface.cpp `ClassifySurfaces`): multiplies the lightmap
 //!   sample size (16 units by default): the luxel count falls with its square, and with
 //!   it `-light`'s time. Here it is the smallest power of two that keeps the lit surface
-//!   under [`LUXELS`] luxels (a 600 m pit at 32 units/m had about 1.1 million).
+//!   under [`LUXELS`] luxels (a 600 m pit at 32 units/m had about 1.1 million). Every drawn
+//!   face also gets a lightmap of its own, about [`FACE_LUXELS`] luxels however small:
+//!   pdal_4_6_crop's 13,191 prisms had 662,226 luxels at scale 2, 269,480 at 4 and
+//!   139,120 at 8, so its faces alone hold about 130,000, and the scale counts them.
 //! - `gridsize` (light.cpp `SetupGrid`): the light grid (64 64 128 by default, capped at
 //!   1,048,576 points) that lights players and items; every point is traced to every
 //!   light. Here the default is doubled until the level holds at most [`GRID_POINTS`].
@@ -33,6 +36,9 @@ pub const BLOCKS_ALONG: f64 = 2.0;
 pub const DEFAULT_BLOCK: f64 = 1024.0;
 /// Lightmap texels (luxels) over the lit surface, at most.
 pub const LUXELS: f64 = 262_144.0;
+/// Luxels a drawn face takes whatever its size (its own lightmap's smallest size;
+/// measured 10-11 a prism on pdal_4_6_crop).
+pub const FACE_LUXELS: f64 = 10.0;
 /// q3map2's default lightmap sample size (map units a luxel).
 pub const SAMPLE_SIZE: f64 = 16.0;
 /// Light grid points over the level, at most.
@@ -56,15 +62,15 @@ pub fn sky_lights(size: crate::geom::DVec3) -> f64 {
 }
 
 /// The keys for a level of `bounds` (map units) whose lit (drawn) surface has `area`
-/// square map units, in the order written; `sky`: the hull's inside is sky (an open level).
-pub fn compile_keys(bounds: &Aabb, area: f64, sky: bool) -> Vec<(String, String)> {
+/// square map units in `faces` drawn faces, in the order written; `sky`: the hull's
+/// inside is sky (an open level).
+pub fn compile_keys(bounds: &Aabb, area: f64, faces: usize, sky: bool) -> Vec<(String, String)> {
     let size = bounds.size();
     let longest = size.max_element().max(1.0);
     let block = pow2_at_least((longest / BLOCKS_ALONG).max(DEFAULT_BLOCK));
     let lights = if sky { sky_lights(size).max(1.0) } else { 1.0 };
-    let luxels = area / (SAMPLE_SIZE * SAMPLE_SIZE);
     let max_luxels = LUXELS.min(LUXEL_TRACES / lights);
-    let scale = pow2_at_least((luxels / max_luxels).sqrt().max(1.0));
+    let scale = lightmap_scale(area, faces as f64 * FACE_LUXELS, max_luxels);
     let points = |k: f64| (0..3).map(|i| (size[i] / (DEFAULT_GRID[i] * k)).floor() + 1.0).product::<f64>();
     let max_points = GRID_POINTS.min(GRID_TRACES / lights);
     let mut k = 1.0;
@@ -77,6 +83,18 @@ pub fn compile_keys(bounds: &Aabb, area: f64, sky: bool) -> Vec<(String, String)
         ("_lightmapscale".into(), format!("{scale}")),
         ("gridsize".into(), grid.join(" ")),
     ]
+}
+
+/// The smallest power of two scale whose luxels, `area / (16 scale)^2` plus the faces'
+/// own `floor`, are at most `max`; where the floor alone is over it, the scale past
+/// which the area's luxels are under a tenth of the floor (coarser buys nothing).
+fn lightmap_scale(area: f64, floor: f64, max: f64) -> f64 {
+    let of_area = |s: f64| area / (SAMPLE_SIZE * s).powi(2);
+    let mut s = 1.0;
+    while s < 65_536.0 && of_area(s) + floor > max && of_area(s) > 0.1 * floor {
+        s *= 2.0;
+    }
+    s
 }
 
 /// The smallest power of two at least `x` (x >= 1).
@@ -95,7 +113,7 @@ mod tests {
 
     fn keys(size: [f64; 3], area: f64) -> Vec<(String, String)> {
         let b = Aabb { min: DVec3::ZERO, max: DVec3::from_array(size) };
-        compile_keys(&b, area, false)
+        compile_keys(&b, area, 0, false)
     }
 
     fn key<'a>(k: &'a [(String, String)], name: &str) -> &'a str {
@@ -129,14 +147,14 @@ mod tests {
         assert_eq!(sky_lights(size), 68_418.0);
         let b = Aabb { min: DVec3::ZERO, max: size };
         let area = 2.0e9;
-        let k = compile_keys(&b, area, true);
+        let k = compile_keys(&b, area, 0, true);
         // Grid: at most 5e7 / 68,418 = 730 points: 1,792 at 64x the default cell,
         // 224 at 128x.
         assert_eq!(key(&k, "gridsize"), "8192 8192 16384");
         // Luxels: 2e9 / 256 = 7.8 M; at most 2e8 / 68,418 = 2,923: scale >= 51.7 -> 64.
         assert_eq!(key(&k, "_lightmapscale"), "64");
         // Without a sky (caulk hull) only the plain budgets apply.
-        let k = compile_keys(&b, area, false);
+        let k = compile_keys(&b, area, 0, false);
         assert_eq!(key(&k, "_lightmapscale"), "8");
     }
 
@@ -146,10 +164,32 @@ mod tests {
         let size = DVec3::new(15_636.0, 19_197.0, 4_068.0);
         assert_eq!(sky_lights(size), 1_755.0);
         let b = Aabb { min: DVec3::ZERO, max: size };
-        let k = compile_keys(&b, 1.2e8, true);
+        let k = compile_keys(&b, 1.2e8, 273, true);
         // 468,750 luxels at the default; at most 2e8 / 1,755 = 113,960: scale 2.03 -> 4.
         assert_eq!(key(&k, "_lightmapscale"), "4");
         // At most 5e7 / 1,755 = 28,490 points: 37,200 at 256 256 512, 4,712 at 512.
         assert_eq!(key(&k, "gridsize"), "512 512 1024");
+    }
+
+    #[test]
+    fn many_small_faces_coarsen_the_lightmaps_by_their_own_luxels() {
+        // pdal_4_6_crop: 13,191 prisms under sky; q3map2 counted 662,226 luxels at scale
+        // 2 (light 23.3 s of CPU), 269,480 at 4 and 139,120 at 8 (10.4 s).
+        let size = DVec3::new(24_000.0, 24_000.0, 2_000.0);
+        let b = Aabb { min: DVec3::ZERO, max: size };
+        let area = 5.6e8;
+        // The area alone: 5.6e8 / 256 = 2,187,500 luxels at scale 1, 136,719 at 4 and
+        // 34,180 at 8. Under sky (2,309 lights: at most 2e8 / 2,309 = 86,618): 8.
+        assert_eq!(sky_lights(size), 2_309.0);
+        let plain = compile_keys(&b, area, 0, true);
+        assert_eq!(key(&plain, "_lightmapscale"), "8");
+        // Without a sky (at most 262,144) the area alone asks for 4 ...
+        assert_eq!(key(&compile_keys(&b, area, 0, false), "_lightmapscale"), "4");
+        // ... but 13,191 faces hold 131,910 luxels of their own: 136,719 + 131,910 is
+        // over 262,144, so 8 (34,180 + 131,910).
+        assert_eq!(key(&compile_keys(&b, area, 13_191, false), "_lightmapscale"), "8");
+        // Faces whose own 265,000 luxels are over the budget alone: no coarser than where
+        // the area's are under a tenth of them (34,180 at 8 is not; 8,545 at 16 is).
+        assert_eq!(key(&compile_keys(&b, area, 26_500, false), "_lightmapscale"), "16");
     }
 }

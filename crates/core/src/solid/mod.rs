@@ -467,7 +467,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     let (problems, level_bounds) = sanity::inspect(&brushes);
     let mut worldspawn = vec![("message".to_string(), "Quarry level".to_string())];
     worldspawn.extend(sealed.worldspawn);
-    worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), intrude));
+    worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), prisms, intrude));
     let limits =
         border::limits(&mesh, &adj, intrude, level_bounds.min.z, level_bounds.max.z, depth + HULL_THICKNESS);
     let floor = opts
