@@ -110,8 +110,9 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
     ("pdal_1.2-with-color", "bspc over its 400 s of CPU, 335 warnings, no .aas (21:09 run)"),
     (
         "pdal_4_6_crop",
-        "13,191 brushes: bsp 15.0 + light 23.3 s of CPU, over the 30 s budget; bspc built no .aas (21:09 run): it \
-         crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, 23:00)",
+        "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
+         23:00); the compile is in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
+         vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
     ),
     ("pdal_autzen_bmx_2010_pf7", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
     (
