@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
-import { OUTPUT, ROOT, browser, download, pageReady, server, settled } from './lib.mjs';
+import { OUTPUT, ROOT, browser, cliBinary, download, pageReady, server, settled } from './lib.mjs';
 
 const TIMEOUT = { timeout: 240_000 };
 // The generated mine: 7 junctions (where three or more workings meet), 20 segments.
@@ -26,12 +26,8 @@ before(async () => {
 
 after(() => site?.stop());
 
-/** The CLI binary, when one is built (QUARRY_BIN, else target/release, else target/debug; QUARRY_BIN=none: no comparison). */
-function cli() {
-  if (process.env.QUARRY_BIN === 'none') return null;
-  const candidates = [process.env.QUARRY_BIN, path.join(ROOT, 'target/release/quarry'), path.join(ROOT, 'target/debug/quarry')];
-  return candidates.find((p) => p && fs.existsSync(p)) ?? null;
-}
+/** The CLI binary, when one is built: lib.mjs `cliBinary` (the newer of debug and release). */
+const cli = cliBinary;
 
 /**
  * Read the view back in the page and count there (the pixels stay in the browser):

@@ -2,7 +2,7 @@
 // CLI writes from the same file (DXF, text points, OBJ, STL, PLY, LAS, LAZ, a Surpac
 // STR/DTM pair dropped together). Real files from ../shared/data; the PLY is the
 // page's own surface download. The native run is the CLI the Rust tests build
-// (target/debug/quarry, else target/release/quarry); without one, only the page's side.
+// (lib.mjs cliBinary: the newer of target/debug and target/release); without one, only the page's side.
 
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
@@ -10,11 +10,11 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
-import { ROOT, browser, download, fnv1a64, server, settled } from './lib.mjs';
+import { ROOT, browser, cliBinary, download, fnv1a64, server, settled } from './lib.mjs';
 
 const TIMEOUT = { timeout: 600_000 };
 const DATA = path.join(ROOT, '../shared/data');
-const CLI = ['target/debug/quarry', 'target/release/quarry'].map((p) => path.join(ROOT, p)).find((p) => fs.existsSync(p));
+const CLI = cliBinary();
 let site;
 
 before(async () => {

@@ -12,6 +12,22 @@ export const ROOT = path.resolve(HERE, '../..');
 export const CASE = path.join(ROOT, 'tests/cases/demo-pit-40');
 export const OUTPUT = path.join(HERE, 'output');
 
+/**
+ * The CLI binary to compare the page with: QUARRY_BIN (`none`: no comparison), else the
+ * newer of target/debug/quarry and target/release/quarry (a stale one of the two gives
+ * an older program's output), else null.
+ */
+export function cliBinary() {
+  if (process.env.QUARRY_BIN === 'none') return null;
+  if (process.env.QUARRY_BIN) return process.env.QUARRY_BIN;
+  const built = ['target/debug/quarry', 'target/release/quarry']
+    .map((p) => path.join(ROOT, p))
+    .filter((p) => fs.existsSync(p))
+    .map((p) => [fs.statSync(p).mtimeMs, p]);
+  built.sort((a, b) => b[0] - a[0]);
+  return built[0]?.[1] ?? null;
+}
+
 export const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const ARGS = [
   '--no-sandbox',
