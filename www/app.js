@@ -1158,7 +1158,6 @@ function onPickMessage(msg) {
   }
   pick.waiting = false;
   pick.exact = msg.exact;
-  pick.shift = msg.shift;
   pick.shown = true;
   const v = state.viewer;
   v.clear();

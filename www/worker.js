@@ -18,7 +18,7 @@
 //                 | {type: 'analysis-error', id, message}
 //                 {type: 'file-points', id, files, index, options}  (file `index`'s own points, to pick in)
 //                 {type: 'level-point', id, index}  (the last level's point `index`, exactly)
-// worker -> page  {type: 'file-points', id, index, positions, exact, shift} | {type: 'file-points-error', id, index, message}
+// worker -> page  {type: 'file-points', id, index, positions, exact} | {type: 'file-points-error', id, index, message}
 // worker -> page  {type: 'level-point', id, index, xyz: Float64Array | null}
 // worker -> page  {type: 'brushes', id, positions, indices, brushes} | {type: 'brushes-error', id, message}
 // worker -> page  {type: 'walk', id, sides, counts, start, scale, shift} | {type: 'walk-error', id, message}

@@ -52,19 +52,33 @@ pub fn origin_of(surveys: &[Survey]) -> DVec3 {
 /// that float noise put on the two sides of a cell's border (two registered scans of one
 /// point, 7-decimal coordinates on a half-cell). Returns (point -> slot, the slots'
 /// points); a slot's point is the smallest index of its group. A sort of (cell, index)
-/// keys, unique, so the parallel sort is deterministic; the border pass is serial.
+/// keys, unique, so the parallel sort is deterministic; the points near a border are
+/// marked in the same parallel pass and joined serially.
 fn merge_repeated(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
     let cell = if tol > 0.0 { tol } else { f64::MIN_POSITIVE };
-    let key = |p: DVec3| -> [i64; 3] {
-        [(p.x / cell).round() as i64, (p.y / cell).round() as i64, (p.z / cell).round() as i64]
-    };
-    let mut by_key: Vec<([i64; 3], u32)> =
-        pts.par_iter().enumerate().map(|(i, p)| (key(*p), i as u32)).collect();
+    // Each point's cell and, in the tuple's padding, the sides of the cell's borders it
+    // lies within noise of (2 bits an axis: 1 above, 2 below).
+    let mut by_key: Vec<([i64; 3], u32, u8)> = pts
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let s = *p / cell;
+            let k = [s.x.round() as i64, s.y.round() as i64, s.z.round() as i64];
+            let mut near = 0u8;
+            for a in 0..3 {
+                let off = s[a] - k[a] as f64;
+                if (off.abs() - 0.5).abs() < NOISE {
+                    near |= (if off > 0.0 { 1 } else { 2 }) << (2 * a);
+                }
+            }
+            (k, i as u32, near)
+        })
+        .collect();
     by_key.par_sort_unstable();
     // Runs of one key: each a group, its first entry the smallest index.
     let mut group_of = vec![0u32; pts.len()];
     let mut groups: Vec<([i64; 3], u32)> = Vec::new();
-    for &(k, i) in &by_key {
+    for &(k, i, _) in &by_key {
         if groups.last().is_none_or(|g| g.0 != k) {
             groups.push((k, i));
         }
@@ -79,19 +93,14 @@ fn merge_repeated(pts: &[DVec3], tol: f64) -> (Vec<u32>, Vec<u32>) {
         }
         g
     }
-    for (i, &p) in pts.iter().enumerate() {
-        let k = key(p);
-        let mut across = [0i64; 3];
-        for a in 0..3 {
-            let s = p[a] / cell;
-            let off = s - k[a] as f64;
-            if (off.abs() - 0.5).abs() < NOISE {
-                across[a] = if off > 0.0 { 1 } else { -1 };
-            }
-        }
-        if across == [0; 3] {
-            continue;
-        }
+    // (The union's roots do not depend on the order the points are joined in.)
+    for &(k, i, near) in by_key.iter().filter(|e| e.2 != 0) {
+        let across: [i64; 3] = std::array::from_fn(|a| match (near >> (2 * a)) & 3 {
+            1 => 1,
+            2 => -1,
+            _ => 0,
+        });
+        let (i, p) = (i as usize, pts[i as usize]);
         // Every combination of the border sides the point is near.
         for mask in 1..8u8 {
             if (0..3).any(|a| mask & (1 << a) != 0 && across[a] == 0) {

@@ -54,10 +54,6 @@ pub fn brush_mesh(level: &Level, origin: DVec3, shrink: f64) -> (Vec<DVec3>, Vec
 pub const SKELETON_COLOR: [u8; 4] = [255, 232, 0, 255];
 /// The portals' outlines (magenta).
 pub const PORTAL_COLOR: [u8; 4] = [255, 0, 255, 255];
-/// Overlap faces (pure red) and the rest of the surface beside them (grey).
-pub const OVERLAP_COLOR: [u8; 4] = [255, 0, 0, 255];
-/// The surface around the overlap faces.
-pub const PLAIN_COLOR: [u8; 4] = [150, 150, 150, 255];
 
 /// The colour of a region: segments in cool shades (cyan to violet), junctions in warm
 /// ones (orange to yellow), neighbouring indices far apart in hue (golden-ratio steps).

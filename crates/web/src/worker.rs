@@ -507,8 +507,9 @@ pub fn walk_level() -> Result<JsValue, JsError> {
 /// The points of input `index` of `files` (as [`convert`] takes them) in that file's own
 /// frame, as read with `options` and placed by no registration: what the page shows to
 /// pick a reference pair's local point. A Surpac DTM is read with its string file.
-/// Returns `{positions: Float32Array (relative to shift, for the view), exact:
-/// Float64Array (the file's coordinates), shift: Float64Array}`.
+/// Returns `{positions: Float32Array (for the view: relative to the file's first point),
+/// exact: Float64Array (the file's coordinates)}`; the page takes a picked point's
+/// coordinates from `exact` by its index.
 ///
 /// # Errors
 /// The file cannot be read (the core's message, naming the file and line), or `index`
@@ -537,7 +538,6 @@ pub fn file_points(files: &Array, index: usize, options_value: JsValue) -> Resul
     let out = Object::new();
     set(&out, "positions", &Float32Array::from(positions_f32(&view).as_slice()).into())?;
     set(&out, "exact", &js_sys::Float64Array::from(exact.as_slice()).into())?;
-    set(&out, "shift", &js_sys::Float64Array::from(shift.to_array().as_slice()).into())?;
     Ok(out.into())
 }
 

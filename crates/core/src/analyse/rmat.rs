@@ -154,6 +154,15 @@ pub struct Rmat {
 }
 
 impl Rmat {
+    /// Node positions moved into the frame of `offset` and back, as a `.rmat` file holds
+    /// them (`write::rmat` writes `position + offset`, reads `value - offset`): a skeleton
+    /// computed and one read from its file are then the same numbers to the last bit.
+    pub fn through_frame(&mut self, offset: DVec3) {
+        for n in &mut self.nodes {
+            n.position = (n.position + offset) - offset;
+        }
+    }
+
     /// Length of segment `s`.
     pub fn length(&self, s: usize) -> f64 {
         let g = self.segments[s];

@@ -72,11 +72,8 @@ pub fn skeleton(mesh: &Mesh, origin: DVec3, step: &mut dyn FnMut(Step)) -> Resul
     let tets = tetrahedralize(mesh, &opts.tets)?;
     step(Step::Axis);
     let (mut rmat, _) = reduce(&tets, &opts)?;
-    // As `write::rmat::as_written`: through the survey's frame and back, as the
-    // `.rmat` file holds them (analyse does not call write).
-    for n in &mut rmat.nodes {
-        n.position = (n.position + origin) - origin;
-    }
+    // As `tss2rmat`'s file holds them (`write::rmat::as_written`).
+    rmat.through_frame(origin);
     step(Step::Thresholds);
     let th = thresholds(&Interior::new(&tets), &rmat, &ThresholdOptions::default());
     Ok(Skeleton { tets, rmat, thresholds: th })

@@ -39,9 +39,9 @@
 //! `l_bsp_q3.c` `Q3_FindVisibleBrushSides`: it crashed on pdal_4_6_crop's 13,191
 //! brushes), whatever entity holds them: that limit is the engine profile's, not this.
 
+use super::overlap::vertex_normals;
 use super::units::{collapse_short_edges, drop_slivers};
 use super::{Brush, Surface, check_brush, extrude};
-use crate::geom::DVec3;
 use crate::mesh::{self, Adjacency, Mesh, SimplifyOptions};
 use serde::{Deserialize, Serialize};
 
@@ -149,20 +149,10 @@ pub fn bot_floor(mesh: &Mesh, depth: f64, min_edge: f64, min_thickness: f64) -> 
     BotFloor { brushes, triangles: back.triangles.len(), tolerance, deviation, dropped }
 }
 
-/// Area-weighted unit normals at the vertices (zero where no triangle uses one).
-fn vertex_normals(m: &Mesh) -> Vec<DVec3> {
-    let mut n = vec![DVec3::ZERO; m.vertices.len()];
-    for t in &m.triangles {
-        let [a, b, c] = t.map(|i| m.vertices[i as usize]);
-        let w = (b - a).cross(c - a);
-        t.iter().for_each(|&i| n[i as usize] += w);
-    }
-    n.iter().map(|v| v.normalize_or_zero()).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::DVec3;
     use crate::solid::brush_vertices;
 
     /// A 2,048-unit square of 32 x 32 cells, a gentle ridge along x (about 300 units high):

@@ -45,9 +45,7 @@ pub fn write_rmat(rmat: &Rmat, offset: DVec3, comment: &str) -> Vec<u8> {
 /// file are the same numbers to the last bit (and give the same thresholds and hints).
 pub fn as_written(rmat: &Rmat, offset: DVec3) -> Rmat {
     let mut r = rmat.clone();
-    for n in &mut r.nodes {
-        n.position = (n.position + offset) - offset;
-    }
+    r.through_frame(offset);
     r
 }
 

@@ -64,13 +64,6 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
 /// Towards the light: high in the south-east sky.
 const LIGHT: [f32; 3] = [0.45, -0.35, 0.82];
 
-/// One vertex: an origin-shifted position in f32.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Vertex {
-    position: [f32; 3],
-}
-
 /// A vertex with its own colour (RGBA bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -169,18 +162,16 @@ fn pipeline(
 ) -> wgpu::RenderPipeline {
     let plain = wgpu::vertex_attr_array![0 => Float32x3];
     let with_color = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
-    let buffers = [Some(if colored {
-        wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<ColoredVertex>() as wgpu::BufferAddress,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &with_color,
-        }
+    let (stride, attributes): (usize, &[wgpu::VertexAttribute]) = if colored {
+        (std::mem::size_of::<ColoredVertex>(), &with_color)
     } else {
-        wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Vertex>() as wgpu::BufferAddress,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &plain,
-        }
+        // A plain vertex: an origin-shifted position in f32.
+        (std::mem::size_of::<[f32; 3]>(), &plain)
+    };
+    let buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: stride as wgpu::BufferAddress,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes,
     })];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(fragment),
@@ -524,20 +515,8 @@ impl Gpu {
     }
 
     fn upload(&self, positions: &[f32], indices: Option<&[u32]>, label: &str) -> Option<Drawable> {
-        if positions.is_empty() {
-            return None;
-        }
-        let vertices: Vec<Vertex> =
-            positions.as_chunks::<3>().0.iter().map(|&position| Vertex { position }).collect();
-        let vbuf = self.buffer(label, bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
-        let (ibuf, count) = match indices {
-            Some(i) if !i.is_empty() => {
-                (Some(self.buffer(label, bytemuck::cast_slice(i), wgpu::BufferUsages::INDEX)), i.len() as u32)
-            }
-            Some(_) => return None,
-            None => (None, vertices.len() as u32),
-        };
-        Some(Drawable { vertices: vbuf, indices: ibuf, count })
+        // A plain vertex is its three floats: the positions are the vertex buffer as they are.
+        self.drawable(bytemuck::cast_slice(positions), positions.len() / 3, indices, label)
     }
 
     fn upload_colored(
@@ -547,7 +526,7 @@ impl Gpu {
         indices: Option<&[u32]>,
         label: &str,
     ) -> Option<Drawable> {
-        if positions.is_empty() || colors.len() / 4 != positions.len() / 3 {
+        if colors.len() / 4 != positions.len() / 3 {
             return None;
         }
         let vertices: Vec<ColoredVertex> = positions
@@ -557,13 +536,22 @@ impl Gpu {
             .zip(colors.as_chunks::<4>().0)
             .map(|(&position, &color)| ColoredVertex { position, color })
             .collect();
-        let vbuf = self.buffer(label, bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
+        self.drawable(bytemuck::cast_slice(&vertices), vertices.len(), indices, label)
+    }
+
+    /// `count` vertices (`bytes`) and their `indices` as GPU buffers; `None` when there is
+    /// nothing to draw (no vertices, or an empty index list).
+    fn drawable(&self, bytes: &[u8], count: usize, indices: Option<&[u32]>, label: &str) -> Option<Drawable> {
+        if count == 0 {
+            return None;
+        }
+        let vbuf = self.buffer(label, bytes, wgpu::BufferUsages::VERTEX);
         let (ibuf, count) = match indices {
             Some(i) if !i.is_empty() => {
                 (Some(self.buffer(label, bytemuck::cast_slice(i), wgpu::BufferUsages::INDEX)), i.len() as u32)
             }
             Some(_) => return None,
-            None => (None, vertices.len() as u32),
+            None => (None, count as u32),
         };
         Some(Drawable { vertices: vbuf, indices: ibuf, count })
     }
