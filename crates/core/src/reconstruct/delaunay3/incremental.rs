@@ -196,7 +196,7 @@ impl Incremental {
     pub fn finish(mut self) -> Tetrahedralization {
         self.discard();
         let points: Vec<DVec3> = self.pts.iter().map(|p| DVec3::from_array(*p)).collect();
-        finish(&points, &self.ids, self.store, self.duplicates)
+        finish(&points, &self.ids, self.store.tets.as_slice(), self.duplicates)
     }
 }
 

@@ -10,9 +10,10 @@
 //!   the last new tetrahedron, Bowyer-Watson cavities, an infinite vertex joined to
 //!   every hull facet.
 //! - On several threads: threads insert spatially separate runs of each round at
-//!   once, each tetrahedron locked by the thread that works on it; an insertion that
-//!   meets another thread's lock changes nothing and is retried later (see
-//!   [`parallel`]). With the perturbation the result is the serial one.
+//!   once, each tetrahedron locked by the thread that works on it (for the whole
+//!   pass); an insertion that meets another thread's lock changes nothing and is
+//!   retried later (see [`parallel`]). With the perturbation the result is the
+//!   serial one.
 //! - Output in a canonical order (see [`Tetrahedralization`]): identical bytes for
 //!   any thread count, on any target.
 //!
@@ -276,15 +277,19 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     let g = Geometry { pts: &pts, ids: &ids };
     let quad = first_quad(&pts, points)?;
     let threads = if opts.threads == 0 { rayon::current_num_threads() } else { opts.threads };
-    let (store, dups) = if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
-        parallel::build(&g, quad, threads, &rounds)
-    } else {
-        build_serial(&g, quad)
+    let global = |dups: Vec<(u32, u32)>| {
+        dups.into_iter().map(|(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] })
     };
     // Exact repeats were removed first; the walk's own check is a safety net.
-    duplicates
-        .extend(dups.into_iter().map(|(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] }));
-    Ok(finish(points, &ids, store, duplicates))
+    Ok(if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
+        let (store, dups) = parallel::build(&g, quad, threads, &rounds);
+        duplicates.extend(global(dups));
+        finish(points, &ids, &store, duplicates)
+    } else {
+        let (store, dups) = build_serial(&g, quad);
+        duplicates.extend(global(dups));
+        finish(points, &ids, store.tets.as_slice(), duplicates)
+    })
 }
 
 /// The tetrahedralization of `points` rebuilt from its finite tetrahedra (input
@@ -355,7 +360,7 @@ pub fn from_tets(
     if let Some(r) = slots.iter().find(|r| r[4..].contains(&NONE)) {
         return Err(bad(format!("a face of tetrahedron {:?} has no twin after closing the hull", &r[..4])));
     }
-    Ok(finish(points, &ids, VecStore { tets: slots, free: Vec::new() }, duplicates))
+    Ok(finish(points, &ids, slots.as_slice(), duplicates))
 }
 
 /// Fill every slot's neighbours (`r[4 + f]`, across the face opposite corner `f`) by
@@ -485,6 +490,25 @@ fn build_serial(g: &Geometry, quad: [u32; 4]) -> (VecStore, Vec<(u32, u32)>) {
     (store, dups)
 }
 
+/// The records of a built store, read by [`finish`]: plain ones or the parallel
+/// build's shared ones (read where they are, not copied out first).
+trait Records: Sync {
+    /// Slots, free ones included.
+    fn count(&self) -> usize;
+    /// Corners then neighbours of slot `t`.
+    fn record(&self, t: usize) -> [u32; 8];
+}
+
+impl Records for [[u32; 8]] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline]
+    fn record(&self, t: usize) -> [u32; 8] {
+        self[t]
+    }
+}
+
 /// Even permutations taking position `m` to the front (index `m`).
 const FRONT: [[u8; 4]; 4] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]];
 
@@ -539,17 +563,17 @@ fn sort_key(r: &[u32; 8]) -> u128 {
 /// Linear time, mostly sequential memory (a tetrahedron's neighbours were made at
 /// about the same time), and the keys are unique, so the order is the same for any
 /// thread count and any build.
-fn finish(
+fn finish<R: Records + ?Sized>(
     points: &[DVec3],
     ids: &[u32],
-    store: VecStore,
+    slots: &R,
     mut duplicates: Vec<Duplicate>,
 ) -> Tetrahedralization {
-    let VecStore { tets: slots, .. } = store;
     const CHUNK: usize = 1 << 15;
     const BLOCK: usize = 1 << 12;
     let n = ids.len();
-    let keys: Vec<u128> = slots.par_iter().with_min_len(CHUNK).map(sort_key).collect();
+    let keys: Vec<u128> =
+        (0..slots.count()).into_par_iter().with_min_len(CHUNK).map(|t| sort_key(&slots.record(t))).collect();
     let last = |k: u128| (k >> 96) as u32;
     let mut start = vec![0u32; n + 1];
     for &k in &keys {
@@ -590,7 +614,7 @@ fn finish(
         }
     });
     drop(blocks);
-    let mut remap = vec![NONE; slots.len()];
+    let mut remap = vec![NONE; slots.count()];
     for (new, &t) in order.iter().enumerate() {
         remap[t as usize] = new as u32;
     }
@@ -604,7 +628,7 @@ fn finish(
         .map(|((tc, nc), oc)| {
             let mut finite = 0;
             for ((tv, nv), &t) in tc.iter_mut().zip(nc.iter_mut()).zip(oc) {
-                let r = &slots[t as usize];
+                let r = slots.record(t as usize);
                 let gid = |x: u32| if x == INF { INF } else { ids[x as usize] };
                 let g = [gid(r[0]), gid(r[1]), gid(r[2]), gid(r[3])];
                 let p = canonical(g).map(usize::from);

@@ -1,14 +1,23 @@
 //! Parallel insertion, after Geogram's parallel Delaunay (Lévy): the tetrahedra live
 //! in shared atomic arrays with an owner word each; a thread inserting a point locks
-//! every tetrahedron it reads (the walk hand over hand, then the conflict zone and
-//! its neighbours) with a compare-and-swap, and an insertion that meets a lock held
-//! by another thread unlocks what it took and is deferred: nothing was changed yet.
+//! every tetrahedron it reads (the walk, then the conflict zone and its neighbours)
+//! with a compare-and-swap, and an insertion that meets a lock held by another
+//! thread is deferred: nothing was changed yet.
+//!
+//! Unlike Geogram, a thread keeps its locks on finite tetrahedra until the pass ends
+//! (see [`ThreadStore`]): the points of a run come in Hilbert order, so nearly every
+//! tetrahedron an insertion reads was made or read by the same thread just before,
+//! and holding it again costs a load instead of an atomic exchange and an unlock.
+//! Only hull tetrahedra (which a point outside the hull may see far along it) are
+//! unlocked after each insertion.
 //!
 //! The early BRIO rounds are inserted serially. Each later round is cut into one run
-//! per thread along its Hilbert order, so the threads work in separate regions and
-//! meet only where their runs touch; the points they had to defer are inserted
-//! afterwards on one thread. Because the perturbed Delaunay tetrahedralization is
-//! unique, the result is the serial one, whatever the interleaving.
+//! per thread along its Hilbert order, every other run backwards so that two threads
+//! start at the curve's two ends and meet where their runs join; the points deferred
+//! (those near the other run, about 5 % of a 1M-point round on two threads) go round
+//! again in a second parallel pass and the last few on one thread. Because the
+//! perturbed Delaunay tetrahedralization is unique, the result is the serial one,
+//! whatever the interleaving.
 
 use super::insert::{self, Geometry, INF, NONE, Outcome, Scratch, Store, VecStore, insert_all};
 use rayon::prelude::*;
@@ -21,21 +30,27 @@ const MIN_RUN: usize = 4096;
 const PER_POINT: usize = 8;
 
 /// Tetrahedra in shared atomic arrays: 8 words per slot (corners, neighbours) and
-/// an owner (0: unlocked, else the id of the thread holding it).
+/// an owner tag (see [`ThreadStore::acquire`]).
 struct Shared {
     words: Vec<AtomicU32>,
     owner: Vec<AtomicU32>,
 }
 
+/// Slots filled per task when the arrays are made or read back.
+const INIT_CHUNK: usize = 1 << 14;
+
 impl Shared {
     fn from_vec(store: &VecStore, capacity: usize) -> Shared {
         let cap = capacity.max(store.tets.len());
-        let mut words = Vec::with_capacity(cap * 8);
-        for r in &store.tets {
-            words.extend(r.iter().map(|&x| AtomicU32::new(x)));
-        }
-        words.resize_with(cap * 8, || AtomicU32::new(NONE));
-        let owner = (0..cap).map(|_| AtomicU32::new(0)).collect();
+        let live = store.tets.len();
+        // Filled on every thread: the arrays are large (36 bytes a slot) and their
+        // pages are first touched here.
+        let words = (0..cap * 8)
+            .into_par_iter()
+            .with_min_len(INIT_CHUNK * 8)
+            .map(|i| AtomicU32::new(if i < live * 8 { store.tets[i / 8][i % 8] } else { NONE }))
+            .collect();
+        let owner = (0..cap).into_par_iter().with_min_len(INIT_CHUNK).map(|_| AtomicU32::new(0)).collect();
         Shared { words, owner }
     }
 
@@ -49,22 +64,46 @@ impl Shared {
             self.owner.resize_with(capacity, || AtomicU32::new(0));
         }
     }
+}
 
-    fn into_vec(self) -> VecStore {
-        let words: Vec<u32> = self.words.into_iter().map(AtomicU32::into_inner).collect();
-        let tets: Vec<[u32; 8]> = words.as_chunks::<8>().0.to_vec();
-        VecStore { tets, free: Vec::new() }
+/// The built tetrahedra, left in the shared arrays: the first `len` slots.
+pub struct Built {
+    sh: Shared,
+    len: usize,
+}
+
+impl super::Records for Built {
+    fn count(&self) -> usize {
+        self.len
+    }
+    #[inline]
+    fn record(&self, t: usize) -> [u32; 8] {
+        let w = &self.sh.words[t * 8..t * 8 + 8];
+        std::array::from_fn(|k| w[k].load(Ordering::Relaxed))
     }
 }
 
-/// One thread's view of the shared store.
+/// One thread's view of the shared store in one pass.
+///
+/// Locks are sticky: a tetrahedron this thread locks stays its own until the pass
+/// ends (no unlocking after each insertion, so a tetrahedron met again, as most
+/// are, costs a load, not a compare-and-swap). Each pass has its own tags
+/// (`floor + 1 ..= floor + threads`); a tag at or below `floor` is a lock from an
+/// earlier pass, free to take. Every write is to a tetrahedron the writer holds,
+/// and a live tetrahedron's neighbours are live, so a thread only reaches the
+/// other's tetrahedra through its own, and is refused there.
 struct ThreadStore<'a> {
     sh: &'a Shared,
+    /// This thread's tag in this pass.
     me: u32,
-    /// Locked by the current insertion, in order.
-    held: Vec<u32>,
-    /// Free slots this thread owns (locked by it, reachable by nobody).
+    /// Tags above this are this pass's.
+    floor: u32,
+    /// Free slots this thread owns (reachable by nobody).
     pool: Vec<u32>,
+    /// Hull tetrahedra locked by the current insertion: these locks are not sticky
+    /// (a point outside the hull may see facets far along it, and both threads'
+    /// runs begin and end on the hull), they go back when the insertion ends.
+    hull: Vec<u32>,
 }
 
 impl ThreadStore<'_> {
@@ -73,27 +112,14 @@ impl ThreadStore<'_> {
         &self.sh.words[t as usize * 8 + k]
     }
 
-    #[inline]
-    fn unlock(&self, t: u32) {
-        // Slots freed by this insertion stay locked: they belong to the pool now.
-        if self.word(t, 0).load(Ordering::Relaxed) != NONE || self.word(t, 1).load(Ordering::Relaxed) != NONE
-        {
-            self.sh.owner[t as usize].store(0, Ordering::Release);
-        }
-    }
-
-    /// Lock a live tetrahedron to start a walk from (false: locked elsewhere or free).
+    /// Lock a live tetrahedron to start a walk from (false: another thread's or free).
     fn start(&mut self, t: u32) -> bool {
-        if t as usize >= self.sh.capacity() || !self.acquire(t) {
-            return false;
-        }
-        if self.word(t, 0).load(Ordering::Relaxed) == NONE && self.word(t, 1).load(Ordering::Relaxed) == NONE
-        {
-            self.release();
-            return false;
-        }
+        let ok = (t as usize) < self.sh.capacity()
+            && self.acquire(t)
+            && (self.word(t, 0).load(Ordering::Relaxed) != NONE
+                || self.word(t, 1).load(Ordering::Relaxed) != NONE);
         self.release();
-        true
+        ok
     }
 }
 
@@ -121,6 +147,9 @@ impl Store for ThreadStore<'_> {
             w[k].store(v[k], Ordering::Relaxed);
             w[4 + k].store(n[k], Ordering::Relaxed);
         }
+        if v.contains(&INF) {
+            self.hull.push(t);
+        }
     }
     #[inline]
     fn set_nbr(&mut self, t: u32, f: usize, n: u32) {
@@ -128,44 +157,51 @@ impl Store for ThreadStore<'_> {
     }
     #[inline]
     fn acquire(&mut self, t: u32) -> bool {
-        // Our own id in the owner word means a pooled (free) slot: not usable.
-        if self.sh.owner[t as usize]
-            .compare_exchange(0, self.me, Ordering::Acquire, Ordering::Relaxed)
-            .is_ok()
-        {
-            self.held.push(t);
-            true
-        } else {
-            false
+        let o = &self.sh.owner[t as usize];
+        let tag = o.load(Ordering::Relaxed);
+        if tag == self.me {
+            return true;
         }
+        // Another thread's this pass; or an old tag, which only a thread of this
+        // pass can replace (with its own): a failed exchange is a refusal too.
+        if tag > self.floor || o.compare_exchange(tag, self.me, Ordering::Acquire, Ordering::Relaxed).is_err()
+        {
+            return false;
+        }
+        if self.verts(t).contains(&INF) {
+            self.hull.push(t);
+        }
+        true
     }
     #[inline]
     fn release(&mut self) {
-        for i in 0..self.held.len() {
-            self.unlock(self.held[i]);
+        // Hull tetrahedra go back (Release: the next holder sees what was written),
+        // unless this insertion deleted them: freed slots stay in the pool.
+        for &t in &self.hull {
+            let b = t as usize * 8;
+            let w = &self.sh.words[b..b + 2];
+            if w[0].load(Ordering::Relaxed) != NONE || w[1].load(Ordering::Relaxed) != NONE {
+                self.sh.owner[t as usize].store(self.floor, Ordering::Release);
+            }
         }
-        self.held.clear();
+        self.hull.clear();
     }
     #[inline]
-    fn release_all_but_last(&mut self) {
-        if let Some(last) = self.held.pop() {
-            self.release();
-            self.held.push(last);
-        }
-    }
+    fn release_all_but_last(&mut self) {}
     #[inline]
     fn reserve(&mut self, count: usize) -> bool {
         self.pool.len() >= count
     }
     #[inline]
     fn take(&mut self) -> u32 {
-        // After `reserve`: the pool is not empty.
+        // After `reserve`: the pool is not empty. Nobody else can reach the slot.
         let t = self.pool.pop().unwrap_or(NONE);
-        self.held.push(t);
+        self.sh.owner[t as usize].store(self.me, Ordering::Relaxed);
         t
     }
     #[inline]
     fn free(&mut self, t: u32) {
+        // Still tagged ours: a stale pointer from the other thread is refused.
         self.word(t, 0).store(NONE, Ordering::Relaxed);
         self.word(t, 1).store(NONE, Ordering::Relaxed);
         self.pool.push(t);
@@ -184,7 +220,7 @@ struct RunResult {
 }
 
 /// Build on `threads` threads. `rounds` are the BRIO rounds' boundaries.
-pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> (VecStore, Vec<(u32, u32)>) {
+pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> (Built, Vec<(u32, u32)>) {
     let n = g.pts.len();
     let mut dups = Vec::new();
     let mut deferred = Vec::new();
@@ -199,22 +235,26 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
     let early: Vec<u32> = (0..serial_end as u32).filter(|v| !quad.contains(v)).collect();
     hint = insert_all(&mut vstore, &mut s0, g, &early, hint, &mut dups, &mut deferred);
     if serial_end == n {
-        return (vstore, dups);
+        let len = vstore.tets.len();
+        return (Built { sh: Shared::from_vec(&vstore, len), len }, dups);
     }
     let live = vstore.tets.len();
-    let mut sh = Shared::from_vec(&vstore, live + (n - serial_end) * PER_POINT + 1024);
+    // Room for every pass's pools (8 slots a point, less what is freed and reused):
+    // growing later would copy the arrays on one thread.
+    let mut sh = Shared::from_vec(
+        &vstore,
+        live + (n - serial_end) * PER_POINT + (n - serial_end) / 8 + 4096 * threads,
+    );
     // Per-thread pools: thread k gets ids k + 1; free slots locked by their owner.
     let mut pools: Vec<Vec<u32>> = vec![Vec::new(); threads];
     pools[0] = std::mem::take(&mut vstore.free);
     let mut next_fresh = live;
     let mut scratches: Vec<Scratch> =
         (0..threads).map(|k| Scratch::new(0x9E37_79B9 ^ (k as u64 + 1))).collect();
-    for (k, pool) in pools.iter().enumerate() {
-        for &t in pool {
-            sh.owner[t as usize].store(k as u32 + 1, Ordering::Relaxed);
-        }
-    }
     drop(vstore);
+    // Lock tags of the current pass are above `floor` (see `ThreadStore`).
+    let mut floor = 0u32;
+    let span = threads as u32 + 1;
     for w in rounds[first_par..].windows(2) {
         let mut pending: Vec<u32> = (w[0] as u32..w[1] as u32).filter(|v| !quad.contains(v)).collect();
         // Parallel passes while they make progress; the remainder serially.
@@ -228,16 +268,20 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                 sh.grow(next_fresh + need + need / 4);
             }
             // Hand out fresh slots and a starting tetrahedron near each run's first point.
+            // Odd runs go backwards: with two threads both start far apart (the two
+            // ends of the curve) and meet only at the end, where their runs join, so a
+            // thread that starts late is not shut out by the other's locks.
             let chunk = len.div_ceil(threads);
-            let runs: Vec<&[u32]> = pending.chunks(chunk).collect();
+            let mut owned: Vec<Vec<u32>> = pending.chunks(chunk).map(<[u32]>::to_vec).collect();
+            for run in owned.iter_mut().skip(1).step_by(2) {
+                run.reverse();
+            }
+            let runs: Vec<&[u32]> = owned.iter().map(Vec::as_slice).collect();
             for (k, run) in runs.iter().enumerate() {
                 let want = run.len() * PER_POINT + 1024;
                 let have = pools[k].len();
                 if have < want {
-                    for t in next_fresh..next_fresh + (want - have) {
-                        sh.owner[t].store(k as u32 + 1, Ordering::Relaxed);
-                        pools[k].push(t as u32);
-                    }
+                    pools[k].extend(next_fresh as u32..(next_fresh + want - have) as u32);
                     next_fresh += want - have;
                 }
             }
@@ -245,10 +289,18 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                 .iter()
                 .map(|run| {
                     let mut ts =
-                        ThreadStore { sh: &sh, me: threads as u32 + 1, held: Vec::new(), pool: Vec::new() };
+                        ThreadStore { sh: &sh, me: floor + span, floor, pool: Vec::new(), hull: Vec::new() };
                     walk_to(&mut ts, &mut scratches[0], g, run[0], hint)
                 })
                 .collect();
+            // Each start is its thread's before the pass: a thread that starts late
+            // still has somewhere to begin.
+            for (k, &t) in starts.iter().enumerate() {
+                let b = t as usize * 8;
+                if !(0..4).any(|c| sh.words[b + c].load(Ordering::Relaxed) == INF) {
+                    sh.owner[t as usize].store(floor + k as u32 + 1, Ordering::Relaxed);
+                }
+            }
             let mut taken: Vec<(Vec<u32>, Scratch)> = pools
                 .iter_mut()
                 .zip(scratches.iter_mut())
@@ -263,7 +315,7 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                         return RunResult { pool, deferred: Vec::new(), dups: Vec::new(), scratch };
                     };
                     let mut ts =
-                        ThreadStore { sh: shared, me: k as u32 + 1, held: Vec::with_capacity(64), pool };
+                        ThreadStore { sh: shared, me: floor + k as u32 + 1, floor, pool, hull: Vec::new() };
                     let mut deferred = Vec::new();
                     let mut dups = Vec::new();
                     let mut hint = starts[k];
@@ -299,6 +351,9 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                 left.extend(r.deferred);
                 dups.extend(r.dups);
             }
+            floor += span;
+            // Back in the round's Hilbert order (internal numbers follow it).
+            left.sort_unstable();
             hint = live_tet(&sh, hint);
             if left.len() * 2 > len {
                 pending = left;
@@ -312,22 +367,24 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             if sh.capacity() < next_fresh + need {
                 sh.grow(next_fresh + need + need / 4);
             }
-            for t in next_fresh..next_fresh + need {
-                sh.owner[t].store(1, Ordering::Relaxed);
-                pools[0].push(t as u32);
-            }
+            pools[0].extend(next_fresh as u32..(next_fresh + need) as u32);
             next_fresh += need;
         }
-        let mut ts = ThreadStore { sh: &sh, me: 1, held: Vec::new(), pool: std::mem::take(&mut pools[0]) };
+        let mut ts = ThreadStore {
+            sh: &sh,
+            me: floor + 1,
+            floor,
+            pool: std::mem::take(&mut pools[0]),
+            hull: Vec::new(),
+        };
         let mut stuck = Vec::new();
         hint = insert_all(&mut ts, &mut scratches[0], g, &pending, hint, &mut dups, &mut stuck);
         debug_assert!(stuck.is_empty(), "a lone thread was refused");
         pools[0] = ts.pool;
+        floor += span;
         hint = live_tet(&sh, hint);
     }
-    let mut out = sh.into_vec();
-    out.tets.truncate(next_fresh);
-    (out, dups)
+    (Built { sh, len: next_fresh }, dups)
 }
 
 /// Walk (read-only, nothing else running) from `from` to a tetrahedron near point `v`.
@@ -335,8 +392,16 @@ fn walk_to(ts: &mut ThreadStore, s: &mut Scratch, g: &Geometry, v: u32, from: u3
     let mut t = from;
     for _ in 0..1_000_000 {
         let tv = ts.verts(t);
-        if tv.contains(&INF) {
-            return t;
+        if let Some(i) = tv.iter().position(|&x| x == INF) {
+            // Outside the hull: done if the point sees this facet, else step inside
+            // (stopping at the first hull tetrahedron would give every run the same
+            // start when the walk begins at one).
+            if g.conflict(tv, v) {
+                return t;
+            }
+            t = ts.nbr(t, i);
+            s.steps += 1;
+            continue;
         }
         let mut next = NONE;
         for f in 0..4 {
