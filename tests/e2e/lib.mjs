@@ -212,3 +212,11 @@ export function viewHash(page) {
     return h;
   });
 }
+
+/** A 40 x 30 x 20 m box of its own faces with its -x wall left out: one hole of 4 edges. */
+export function holedBox() {
+  const v = [[0, 0, 0], [40, 0, 0], [40, 30, 0], [0, 30, 0], [0, 0, 20], [40, 0, 20], [40, 30, 20], [0, 30, 20]];
+  const f = ['1 3 2', '1 4 3', '5 6 7', '5 7 8', '1 2 6', '1 6 5', '2 3 7', '2 7 6', '3 4 8', '3 8 7'];
+  const text = v.map((p) => `v ${p.join(' ')}\n`).join('') + f.map((x) => `f ${x}\n`).join('');
+  return { name: 'holed-box.obj', mimeType: 'text/plain', buffer: Buffer.from(text) };
+}

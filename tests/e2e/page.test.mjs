@@ -397,14 +397,18 @@ test('after a forced GPU device loss the view runs on WebGL2 and still turns wit
   const b = await browser();
   try {
     const { page } = b;
-    // No backend asked for: WebGPU when Chromium gives an adapter (--enable-unsafe-webgpu).
-    await page.goto(`${site.url}/?demo=pit&grid=40`);
+    // WebGPU first: headless Chromium destroys a WebGPU device at its first frame on a
+    // canvas (views.test.mjs), so the first device is WebGPU off screen, taken away by
+    // `device.destroy()`; the view recovers on WebGL2, and a second loss (a lost WebGL
+    // context) once more.
+    await page.goto(`${site.url}/?backend=webgpu-offscreen&demo=pit&grid=40`);
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
     await pageReady(page);
     const view = () => viewHash(page);
     for (let loss = 1; loss <= 2; loss++) {
       const before = await page.evaluate(() => [window.quarry.viewer.backend(), window.quarry.viewer.recoveries()]);
       t.diagnostic(`loss ${loss}: the view runs on ${before[0]} after ${before[1]} recoveries`);
+      assert.equal(before[0], loss === 1 ? 'webgpu' : 'webgl2', 'WebGPU, then WebGL2 after the first loss');
       await page.evaluate(() => window.quarry.viewer.lose_device());
       await page.waitForFunction((n) => window.quarry.viewer.recoveries() > n && !window.quarry.viewer.is_lost(), before[1], { timeout: 15_000 });
       assert.equal(await page.evaluate(() => window.quarry.viewer.backend()), 'webgl2');

@@ -4,7 +4,12 @@
 //! shading, the points on top. Knows nothing of input or of the page; the [`super::Viewer`]
 //! opens a new one (on a new canvas) when the device is lost. A WebGPU canvas comes out
 //! blank in headless screenshots, so [`Gpu::read_pixels`] renders the same frame into a
-//! texture and reads it back (used by the tests).
+//! texture and reads it back (used by the tests). Headless Chromium on SwiftShader cannot
+//! present a WebGPU canvas at all (its GPU process has no shared-image backing for the
+//! swap chain and destroys the device at the first frame), so `"webgpu-offscreen"` opens
+//! WebGPU with no canvas context: every frame is drawn as usual, into nothing, and the
+//! read-back renders the same draw into a texture. It is for the tests of the WebGPU
+//! path only; the page never chooses it by itself.
 
 use crate::camera::Camera;
 use bytemuck::{Pod, Zeroable};
@@ -90,7 +95,8 @@ struct Drawable {
 
 struct Opened {
     instance: wgpu::Instance,
-    surface: wgpu::Surface<'static>,
+    /// None for `"webgpu-offscreen"`.
+    surface: Option<wgpu::Surface<'static>>,
     adapter: wgpu::Adapter,
     backend: &'static str,
 }
@@ -98,6 +104,19 @@ struct Opened {
 /// WebGPU first (without touching the canvas, so WebGL2 can still take it), then WebGL2.
 async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String> {
     let mut why = String::new();
+    if prefer == "webgpu-offscreen" {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::BROWSER_WEBGPU,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        return match instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await {
+            Ok(adapter) if adapter.get_info().backend == wgpu::Backend::BrowserWebGpu => {
+                Ok(Opened { instance, surface: None, adapter, backend: "webgpu" })
+            }
+            Ok(_) => Err("no WebGPU adapter".into()),
+            Err(e) => Err(format!("no WebGPU adapter: {e}")),
+        };
+    }
     if prefer != "webgl2" {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::BROWSER_WEBGPU,
@@ -108,7 +127,7 @@ async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String
                 let surface = instance
                     .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
                     .map_err(|e| format!("WebGPU canvas: {e}"))?;
-                return Ok(Opened { instance, surface, adapter, backend: "webgpu" });
+                return Ok(Opened { instance, surface: Some(surface), adapter, backend: "webgpu" });
             }
             Ok(_) => why = "no WebGPU adapter".into(),
             Err(e) => why = format!("no WebGPU adapter: {e}"),
@@ -131,7 +150,7 @@ async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String
         })
         .await
         .map_err(|e| format!("neither WebGPU nor WebGL2 is available: {e} ({why})"))?;
-    Ok(Opened { instance, surface, adapter, backend: "webgl2" })
+    Ok(Opened { instance, surface: Some(surface), adapter, backend: "webgl2" })
 }
 
 fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
@@ -215,7 +234,8 @@ pub(super) struct Gpu {
     /// Kept alive for the surface's and the device's sake.
     _instance: wgpu::Instance,
     _adapter: wgpu::Adapter,
-    surface: wgpu::Surface<'static>,
+    /// None when drawing off screen (`"webgpu-offscreen"`).
+    surface: Option<wgpu::Surface<'static>>,
     device: wgpu::Device,
     queue: wgpu::Queue,
     config: wgpu::SurfaceConfiguration,
@@ -280,16 +300,33 @@ impl Gpu {
 
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
-        let mut config = surface
-            .get_default_config(&adapter, width, height)
-            .ok_or_else(|| "the canvas cannot be rendered to by this adapter".to_string())?;
-        // A linear (non-sRGB) format, so both backends give the same pixel values.
-        let caps = surface.get_capabilities(&adapter);
-        if let Some(&f) = caps.formats.iter().find(|f| !f.is_srgb()) {
-            config.format = f;
-        }
-        config.view_formats.clear();
-        surface.configure(&device, &config);
+        let config = match &surface {
+            Some(surface) => {
+                let mut config = surface
+                    .get_default_config(&adapter, width, height)
+                    .ok_or_else(|| "the canvas cannot be rendered to by this adapter".to_string())?;
+                // A linear (non-sRGB) format, so both backends give the same pixel values.
+                let caps = surface.get_capabilities(&adapter);
+                if let Some(&f) = caps.formats.iter().find(|f| !f.is_srgb()) {
+                    config.format = f;
+                }
+                config.view_formats.clear();
+                surface.configure(&device, &config);
+                config
+            }
+            // The format a WebGPU canvas prefers in Chromium.
+            None => wgpu::SurfaceConfiguration {
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                format: wgpu::TextureFormat::Bgra8Unorm,
+                color_space: wgpu::SurfaceColorSpace::Auto,
+                width,
+                height,
+                present_mode: wgpu::PresentMode::Fifo,
+                desired_maximum_frame_latency: 2,
+                alpha_mode: wgpu::CompositeAlphaMode::Opaque,
+                view_formats: Vec::new(),
+            },
+        };
 
         let module = device.create_shader_module(wgpu::include_wgsl!("shader.wgsl"));
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -458,7 +495,9 @@ impl Gpu {
         }
         self.config.width = width;
         self.config.height = height;
-        self.surface.configure(&self.device, &self.config);
+        if let Some(surface) = &self.surface {
+            surface.configure(&self.device, &self.config);
+        }
         self.depth = depth_view(&self.device, width, height);
     }
 
@@ -475,10 +514,12 @@ impl Gpu {
         if self.is_lost() {
             return Err("the GPU device was lost".into());
         }
-        let frame = match self.surface.get_current_texture() {
+        // Off screen: nothing to present (the read-back draws the frame itself).
+        let Some(surface) = &self.surface else { return Ok(()) };
+        let frame = match surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.device, &self.config);
+                surface.configure(&self.device, &self.config);
                 return Ok(());
             }
             _ => return Ok(()),

@@ -364,13 +364,17 @@ pub struct Viewer {
 #[wasm_bindgen]
 impl Viewer {
     /// Open the viewer on `canvas`. `prefer`: `"webgpu"` (WebGPU only), `"webgl2"`
-    /// (WebGL2 only) or anything else / `undefined` (WebGPU, else WebGL2).
+    /// (WebGL2 only), `"webgpu-offscreen"` (WebGPU drawing to no canvas, for read-back
+    /// tests where the browser cannot present a WebGPU canvas) or anything else /
+    /// `undefined` (WebGPU, else WebGL2).
     ///
     /// # Errors
     /// When the browser offers neither WebGPU nor WebGL2.
     #[wasm_bindgen(js_name = create)]
     pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
-        let gpu = Gpu::open(&canvas, &prefer.unwrap_or_default()).await.map_err(|e| JsError::new(&e))?;
+        let prefer = prefer.unwrap_or_default();
+        let gpu = Gpu::open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+        let note = if prefer == "webgpu-offscreen" { "off screen, for read-back only" } else { "" };
         let (w, h) = gpu.size();
         let state = Rc::new(RefCell::new(State {
             canvas: canvas.clone(),
@@ -386,7 +390,7 @@ impl Viewer {
             frame_queued: false,
             recovering: false,
             recoveries: 0,
-            note: String::new(),
+            note: note.to_string(),
             on_change: None,
             walk: None,
             on_walk: None,
