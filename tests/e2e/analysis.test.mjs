@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
-import { OUTPUT, ROOT, browser, cliBinary, download, pageReady, server, settled } from './lib.mjs';
+import { OUTPUT, ROOT, browser, channelDemo, cliBinary, download, pageReady, server, settled } from './lib.mjs';
 
 const TIMEOUT = { timeout: 240_000 };
 // The generated mine: 7 junctions (where three or more workings meet), 20 segments.
@@ -187,17 +187,11 @@ test('the demo pit is open: area and dimensions only, and the skeleton choice sa
 });
 
 test('offset overlap: the faces found are drawn in red (the channel demo of the CLI)', TIMEOUT, async (t) => {
-  const bin = cli();
-  if (!bin) {
+  const buffer = channelDemo();
+  if (!buffer) {
     t.skip('no CLI binary built to write the channel demo');
     return;
   }
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'quarry-channel-'));
-  const obj = path.join(dir, 'channel.obj');
-  const made = spawnSync(bin, ['demo', '--shape', 'channel', '-o', obj], { encoding: 'utf8' });
-  assert.equal(made.status, 0, made.stderr);
-  const buffer = fs.readFileSync(obj);
-  fs.rmSync(dir, { recursive: true, force: true });
   const b = await browser();
   try {
     const { page } = b;

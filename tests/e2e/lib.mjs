@@ -1,6 +1,6 @@
 // Shared by the e2e test and the timing script: servers, browser, small readers.
 
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -219,4 +219,19 @@ export function holedBox() {
   const f = ['1 3 2', '1 4 3', '5 6 7', '5 7 8', '1 2 6', '1 6 5', '2 3 7', '2 7 6', '3 4 8', '3 8 7'];
   const text = v.map((p) => `v ${p.join(' ')}\n`).join('') + f.map((x) => `f ${x}\n`).join('');
   return { name: 'holed-box.obj', mimeType: 'text/plain', buffer: Buffer.from(text) };
+}
+
+/** The CLI's channel demo (`quarry demo --shape channel`, two walls 0.4 m apart) as an OBJ buffer, or null without a CLI binary. */
+export function channelDemo() {
+  const bin = cliBinary();
+  if (!bin) return null;
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'quarry-channel-'));
+  const obj = path.join(dir, 'channel.obj');
+  const made = spawnSync(bin, ['demo', '--shape', 'channel', '-o', obj], { encoding: 'utf8' });
+  try {
+    if (made.status !== 0) throw new Error(`quarry demo --shape channel: ${made.stderr}`);
+    return fs.readFileSync(obj);
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
 }

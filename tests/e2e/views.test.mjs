@@ -12,12 +12,10 @@
 //   blocks the mean colours agree (a rasteriser may differ on edge pixels only).
 
 import assert from 'node:assert/strict';
-import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
-import { OUTPUT, browser, cliBinary, holedBox, pageReady, server, settled } from './lib.mjs';
+import { OUTPUT, browser, channelDemo, holedBox, pageReady, server, settled } from './lib.mjs';
 
 const TIMEOUT = { timeout: 300_000 };
 const BACKENDS = ['webgpu', 'webgl2'];
@@ -222,17 +220,11 @@ test('the leak path and the overlap faces read back alike on WebGPU and WebGL2',
     assert.ok(v.leak.near[0] > 20, `${backend}: the leak path is drawn in red`);
   }
 
-  const bin = cliBinary();
-  if (!bin) {
-    t.diagnostic('no CLI binary built to write the channel demo: the overlap view is read back by analysis.test.mjs when one is');
+  const buffer = channelDemo();
+  if (!buffer) {
+    t.diagnostic('no CLI binary built to write the channel demo: the overlap view is not read back');
     return;
   }
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'quarry-views-'));
-  const obj = path.join(dir, 'channel.obj');
-  const made = spawnSync(bin, ['demo', '--shape', 'channel', '-o', obj], { encoding: 'utf8' });
-  assert.equal(made.status, 0, made.stderr);
-  const buffer = fs.readFileSync(obj);
-  fs.rmSync(dir, { recursive: true, force: true });
   const overlap = await onBothBackends(t, 'offset=1&layer=overlap', async (page) => {
     await page.setInputFiles('#files', { name: 'channel.obj', mimeType: 'text/plain', buffer });
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
