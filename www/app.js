@@ -915,33 +915,6 @@ function showRegions(report) {
   $('regions').hidden = false;
 }
 
-/** Surface triangles in grey and the overlap faces in red, each corner its own vertex. */
-function overlapMesh(scene) {
-  const { positions: p, indices: ix, overlap } = scene;
-  const n = ix.length + overlap.length / 3;
-  const positions = new Float32Array(n * 3);
-  const colors = new Uint8Array(n * 4);
-  for (let i = 0; i < ix.length; i++) {
-    positions.set(p.subarray(ix[i] * 3, ix[i] * 3 + 3), i * 3);
-    colors.set([150, 150, 150, 255], i * 4);
-  }
-  positions.set(overlap, ix.length * 3);
-  for (let i = ix.length; i < n; i++) colors.set([255, 0, 0, 255], i * 4);
-  // Their outlines over everything too: a handler that moved the surface (deform) may
-  // have put the faces as found behind it.
-  const m = overlap.length / 9;
-  const lines = new Float32Array(m * 18);
-  for (let f = 0; f < m; f++) {
-    for (let e = 0; e < 3; e++) {
-      lines.set(overlap.subarray(f * 9 + e * 3, f * 9 + e * 3 + 3), f * 18 + e * 6);
-      lines.set(overlap.subarray(f * 9 + ((e + 1) % 3) * 3, f * 9 + ((e + 1) % 3) * 3 + 3), f * 18 + e * 6 + 3);
-    }
-  }
-  const lineColors = new Uint8Array(m * 6 * 4);
-  for (let i = 0; i < m * 6; i++) lineColors.set([255, 0, 0, 255], i * 4);
-  return { positions, colors, lines: { positions: lines, colors: lineColors } };
-}
-
 const sequence = (n) => Uint32Array.from({ length: n }, (_, i) => i);
 
 function concat(a, b, Type) {
@@ -1015,10 +988,10 @@ function showLayer() {
       v.set_colors(a.regions.colors);
       legend = [[[40, 150, 220], 'segments (a shade each)'], [[240, 150, 40], 'junctions']];
     } else if (shown === 'overlap') {
-      const m = overlapMesh(scene);
+      const m = wasm.overlapView(scene.positions, scene.indices, scene.overlap);
       v.swap_mesh(m.positions, sequence(m.positions.length / 3));
       v.set_colors(m.colors);
-      lines = m.lines;
+      lines = { positions: m.lines, colors: m.lineColors };
       legend = [[[255, 0, 0], `overlap faces (${fmtInt(scene.overlap.length / 9)}, as found)`], [[150, 150, 150], 'the rest of the surface']];
     } else v.swap_mesh(scene.positions, scene.indices);
     if (shown === 'skeleton') {

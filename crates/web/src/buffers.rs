@@ -88,7 +88,7 @@ pub fn colored_triangles(
     points: &[DVec3],
     triangles: &[[u32; 3]],
     color: impl Fn(usize) -> [u8; 4],
-) -> (Vec<f32>, Vec<u8>) {
+) -> Colored {
     let mut positions = Vec::with_capacity(triangles.len() * 9);
     let mut colors = Vec::with_capacity(triangles.len() * 12);
     for (t, tri) in triangles.iter().enumerate() {
@@ -102,8 +102,43 @@ pub fn colored_triangles(
     (positions, colors)
 }
 
+/// Corners (xyz f32) and their colours (RGBA), for a coloured mesh or a line list.
+pub type Colored = (Vec<f32>, Vec<u8>);
+
+/// The overlap faces' colour (red) and the rest of the surface's (grey) in their view.
+pub const OVERLAP_COLOR: [u8; 4] = [255, 0, 0, 255];
+pub const PLAIN_COLOR: [u8; 4] = [150, 150, 150, 255];
+
+/// The overlap view: the surface (`positions` xyz f32, `indices` triangles) in grey and
+/// the overlap faces as found (`faces`: three xyz f32 corners a face) in red, each
+/// corner its own vertex (xyz f32, RGBA); and the faces' outlines as a red line list, to
+/// be drawn over everything (a handler that moved the surface, as deform does, may
+/// have put the faces as found behind it). Indices past the positions are skipped.
+pub fn overlap_view(positions: &[f32], indices: &[u32], faces: &[f32]) -> (Colored, Colored) {
+    let corners = positions.as_chunks::<3>().0;
+    let faces = faces.as_chunks::<9>().0;
+    let mut mesh = (Vec::with_capacity((indices.len() + faces.len() * 3) * 3), Vec::new());
+    let triangles =
+        indices.as_chunks::<3>().0.iter().filter(|t| t.iter().all(|&v| (v as usize) < corners.len()));
+    for t in triangles {
+        for &v in t {
+            mesh.0.extend_from_slice(&corners[v as usize]);
+            mesh.1.extend_from_slice(&PLAIN_COLOR);
+        }
+    }
+    for f in faces {
+        mesh.0.extend_from_slice(f);
+        mesh.1.extend(std::iter::repeat_n(OVERLAP_COLOR, 3).flatten());
+    }
+    let corner = |f: &[f32; 9], k: usize| {
+        DVec3::new(f64::from(f[3 * k]), f64::from(f[3 * k + 1]), f64::from(f[3 * k + 2]))
+    };
+    let edges = faces.iter().flat_map(|f| (0..3).map(move |e| (corner(f, e), corner(f, (e + 1) % 3))));
+    (mesh, line_list(edges, OVERLAP_COLOR))
+}
+
 /// Line segments as a line list (two xyz f32 corners a segment) and their colour.
-pub fn line_list(segments: impl IntoIterator<Item = (DVec3, DVec3)>, color: [u8; 4]) -> (Vec<f32>, Vec<u8>) {
+pub fn line_list(segments: impl IntoIterator<Item = (DVec3, DVec3)>, color: [u8; 4]) -> Colored {
     let (mut positions, mut colors) = (Vec::new(), Vec::new());
     for (a, b) in segments {
         for p in [a, b] {
@@ -189,6 +224,25 @@ pub fn indices_valid(indices: &[u32], vertex_count: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_overlap_view_is_the_surface_in_grey_and_the_faces_in_red_with_outlines() {
+        // A unit square in two triangles, one overlap face over the first.
+        let positions = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
+        let indices = [0, 1, 2, 0, 2, 3, 0, 2, 9]; // the last triangle names a missing corner
+        let faces = [0.0, 0.0, 0.5, 1.0, 0.0, 0.5, 1.0, 1.0, 0.5];
+        let ((p, c), (lines, line_colors)) = overlap_view(&positions, &indices, &faces);
+        assert_eq!(p.len(), 9 * 3, "two surface triangles and the face, each corner its own");
+        assert_eq!(&p[..9], &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+        assert_eq!(&p[18..], &faces);
+        assert_eq!(c.len(), 9 * 4);
+        assert!(c[..24].chunks(4).all(|x| x == PLAIN_COLOR));
+        assert!(c[24..].chunks(4).all(|x| x == OVERLAP_COLOR));
+        assert_eq!(lines.len(), 3 * 2 * 3, "three edges of two corners");
+        assert_eq!(&lines[..6], &[0.0, 0.0, 0.5, 1.0, 0.0, 0.5]);
+        assert_eq!(&lines[12..], &[1.0, 1.0, 0.5, 0.0, 0.0, 0.5], "the last edge closes the face");
+        assert!(line_colors.chunks(4).all(|x| x == OVERLAP_COLOR));
+    }
+
     use super::*;
 
     #[test]

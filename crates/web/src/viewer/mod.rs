@@ -352,6 +352,33 @@ fn recover(rc: &Rc<RefCell<State>>) {
     });
 }
 
+/// The overlap view's arrays (see [`crate::buffers::overlap_view`]): `{positions,
+/// colors, lines, lineColors}` for `swap_mesh` with a sequence, `set_colors` and
+/// `set_lines`.
+///
+/// # Errors
+/// Never in practice (plain arrays).
+#[wasm_bindgen(js_name = overlapView)]
+pub fn overlap_view(
+    positions: &Float32Array,
+    indices: &Uint32Array,
+    faces: &Float32Array,
+) -> Result<JsValue, JsError> {
+    let ((p, c), (l, lc)) =
+        crate::buffers::overlap_view(&positions.to_vec(), &indices.to_vec(), &faces.to_vec());
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: JsValue| {
+        js_sys::Reflect::set(&out, &JsValue::from_str(key), &value)
+            .map(|_| ())
+            .map_err(|_| JsError::new("overlapView: could not build its result"))
+    };
+    set("positions", Float32Array::from(p.as_slice()).into())?;
+    set("colors", Uint8Array::from(c.as_slice()).into())?;
+    set("lines", Float32Array::from(l.as_slice()).into())?;
+    set("lineColors", Uint8Array::from(lc.as_slice()).into())?;
+    Ok(out.into())
+}
+
 /// The 3D view. Create with `await Viewer.create(canvas)`; it listens to the canvas
 /// itself (drag: rotate, right/middle/Shift-drag: pan, wheel: zoom, double click:
 /// reset; keys when focused: arrows rotate, Shift+arrows pan, `+`/`-` zoom, Home resets)
