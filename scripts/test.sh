@@ -8,14 +8,16 @@ step() { printf '\n== %s\n' "$*" >&2; }
 step "format"
 cargo fmt --all -- --check
 
-step "clippy (native: core, cli)"
-cargo clippy -p quarry-core -p quarry --all-targets --locked -- -D warnings
+step "clippy (native: core, cli, web)"
+cargo clippy -p quarry-core -p quarry -p quarry-web --all-targets --locked -- -D warnings
 
 step "clippy (wasm32: core, web)"
 cargo clippy -p quarry-core -p quarry-web --target wasm32-unknown-unknown --locked -- -D warnings
 
 step "unit, corpus, case and CLI tests, doctests"
 cargo test -p quarry-core -p quarry --locked
+step "the web crate's own logic, natively (settings, picking, view buffers, the page's analysis)"
+cargo test -p quarry-web --lib --locked
 
 step "web build (threaded + single-threaded)"
 bash scripts/build-web.sh
