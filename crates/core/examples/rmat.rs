@@ -9,7 +9,8 @@
 //! prints wall and CPU seconds, their ratio and the skeleton's counts.
 
 use quarry_core::DVec3;
-use quarry_core::analyse::rmat::{RmatKind, RmatOptions, rmat};
+use quarry_core::analyse::rmat::{RmatKind, RmatOptions, reduce};
+use quarry_core::analyse::tets::{QualityBound, tetrahedralize};
 use quarry_core::demo::{TunnelOptions, tunnel_points};
 use quarry_core::mesh::Mesh;
 use quarry_core::read::{ReadOptions, read};
@@ -23,18 +24,24 @@ use common::cpu_seconds;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let spec = args.next().ok_or("usage: rmat INPUT [--threads T] [--runs R]")?;
-    let (mut threads, mut runs) = (1usize, 1usize);
+    let (mut threads, mut runs, mut quality, mut surface, mut corners) = (1usize, 1usize, None, false, false);
     while let Some(a) = args.next() {
         match a.as_str() {
+            "--quality" => quality = Some(true),
+            "--conforming" => quality = Some(false),
+            "--surface" => surface = true,
+            "--corners" => corners = true,
             "--threads" => threads = args.next().ok_or("--threads needs a number")?.parse()?,
             "--runs" => runs = args.next().ok_or("--runs needs a number")?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let mut layout = None;
     let mesh = if let Some(n) = spec.strip_prefix("tunnels:") {
         let t = tunnel_points(&TunnelOptions::with_points(n.parse()?));
         let o = t.origin;
+        layout = Some(t.layout.clone());
         let pts: Vec<DVec3> = t.points.iter().map(|p| *p - o).collect();
         pool.install(|| closed(&pts, &ClosedOptions::default()))?.0
     } else {
@@ -51,13 +58,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     dopts.threads = threads;
     let mut ropts = RmatOptions::default();
     ropts.tets.delaunay.threads = threads;
+    ropts.surface_slices = surface;
+    ropts.corner_distance = corners;
+    match quality {
+        Some(true) => ropts.tets.quality = Some(QualityBound::default()),
+        Some(false) => ropts.tets.quality = None,
+        None => {}
+    }
     for _ in 0..runs {
         let (start, cpu0) = (Instant::now(), cpu_seconds());
         let dt = pool.install(|| delaunay3(&mesh.vertices, &dopts))?;
         let (d_wall, d_cpu) = (start.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
         let (start, cpu0) = (Instant::now(), cpu_seconds());
-        let r = pool.install(|| rmat(&mesh, &ropts))?;
+        let tets = pool.install(|| tetrahedralize(&mesh, &ropts.tets))?;
+        let (t_wall, t_cpu) = (start.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+        let r = pool.install(|| reduce(&tets, &ropts))?.0;
         let (r_wall, r_cpu) = (start.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+        println!(
+            "  tetrahedra {t_wall:.4} s cpu {t_cpu:.4} s ({} inside, {} added on the surface, {} inside)  reduction {:.4} s cpu {:.4} s",
+            tets.tets.len(),
+            tets.steiner,
+            tets.inside,
+            r_wall - t_wall,
+            r_cpu - t_cpu
+        );
         println!(
             "points {}  delaunay3 {d_wall:.4} s cpu {d_cpu:.4} s ({} tets)  rmat {r_wall:.4} s cpu {r_cpu:.4} s  ratio wall {:.2} cpu {:.2}  nodes {} (junctions {}, corners {}, ends {}) segments {} poles {} spikes {}",
             mesh.vertices.len(),
@@ -72,6 +96,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.poles,
             r.spikes
         );
+        println!("  scale {:.3} slices {}", r.scale, r.slices);
+        for (i, g) in r.segments.iter().enumerate() {
+            println!("  segment {i}: {} - {} length {:.2}", g.from, g.to, r.length(i));
+        }
+        if let Some(l) = &layout {
+            let deg = l.degrees();
+            for (i, g) in l.nodes.iter().enumerate() {
+                let (k, d) = r
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, n)| (k, n.position.distance(g.position)))
+                    .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+                println!(
+                    "  generator node {i} degree {} -> node {k} {:?} at {d:.2}",
+                    deg[i], r.nodes[k].kind
+                );
+            }
+            for (k, n) in r.nodes.iter().enumerate() {
+                let d = l.nodes.iter().map(|g| n.position.distance(g.position)).fold(f64::INFINITY, f64::min);
+                println!(
+                    "  node {k} {:?} {:.1} {:.1} {:.1} r {:.2}: nearest generator node {d:.2}",
+                    n.kind, n.position.x, n.position.y, n.position.z, n.radius
+                );
+            }
+        }
     }
     Ok(())
 }

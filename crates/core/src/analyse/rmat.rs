@@ -54,6 +54,9 @@ pub struct RmatOptions {
     /// Slice the surface's vertices (joined along its edges) instead of the inside
     /// tetrahedra (joined across their faces).
     pub surface_slices: bool,
+    /// Order the tetrahedra by their corners' graph distance along the tetrahedra's
+    /// edges instead of their centroids' across shared faces.
+    pub corner_distance: bool,
     /// The tetrahedra's options.
     pub tets: TetOptions,
 }
@@ -77,6 +80,7 @@ impl Default for RmatOptions {
             bend: Self::DEFAULT_BEND,
             spur: Self::DEFAULT_SPUR,
             surface_slices: false,
+            corner_distance: false,
             tets: TetOptions::default(),
         }
     }
@@ -341,7 +345,13 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     // first runs on the 0.8 m tunnels, at 0.4 scale = 0.64 m, gave 24,319 pieces).
     let spacing = mean_edge(tets);
     let step = (opts.step * scale).max(3.0 * spacing).max(f64::MIN_POSITIVE);
-    let carrier = if opts.surface_slices { Carrier::surface(&inside) } else { Carrier::tets(&inside) };
+    let carrier = if opts.surface_slices {
+        Carrier::surface(&inside)
+    } else if opts.corner_distance {
+        Carrier::tets_by_corners(&inside)
+    } else {
+        Carrier::tets(&inside)
+    };
     let slices = slice(&carrier, step);
     let mut graph = SliceGraph::new(&inside, &carrier, &slices);
     let slice_count = graph.pos.len();
@@ -392,6 +402,9 @@ struct Carrier {
     pos: Vec<DVec3>,
     weight: Vec<f64>,
     pairs: Vec<(u32, u32)>,
+    /// Each item's distance from its piece's root, when not the graph distance
+    /// along `pairs`.
+    dist: Option<Vec<f64>>,
 }
 
 impl Carrier {
@@ -401,7 +414,30 @@ impl Carrier {
             pos: inside.centroid.clone(),
             weight: inside.volume.iter().map(|v| v.abs()).collect(),
             pairs: inside.adjacent.clone(),
+            dist: None,
         }
+    }
+
+    /// The inside tetrahedra, each at the mean of its corners' graph distances along
+    /// the tetrahedra's edges (straight chords through the solid, so close to the
+    /// distance inside it even where the tetrahedra are long and flat).
+    fn tets_by_corners(inside: &Interior) -> Carrier {
+        let m = inside.mesh;
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.tets.len() * 6);
+        for t in &m.tets {
+            for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+                let (a, b) = (t[i], t[j]);
+                pairs.push((a.min(b), a.max(b)));
+            }
+        }
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        let (offsets, nbr) = csr(m.points.len(), &pairs);
+        let d = graph_distance(&m.points, |v| {
+            &nbr[offsets[v as usize] as usize..offsets[v as usize + 1] as usize]
+        });
+        let dist = m.tets.iter().map(|t| t.iter().map(|&v| d[v as usize]).sum::<f64>() * 0.25).collect();
+        Carrier { dist: Some(dist), ..Carrier::tets(inside) }
     }
 
     /// The surface's vertices (a third of the area of their triangles each) joined
@@ -421,15 +457,14 @@ impl Carrier {
         }
         pairs.par_sort_unstable();
         pairs.dedup();
-        Carrier { pos: m.points.clone(), weight, pairs }
+        Carrier { pos: m.points.clone(), weight, pairs, dist: None }
     }
 }
 
-fn slice(c: &Carrier, step: f64) -> Slices {
-    let n = c.pos.len();
-    // Neighbour lists (CSR) from the sorted pairs.
+/// Neighbour lists (CSR offsets and neighbours) of `n` items from pairs.
+fn csr(n: usize, pairs: &[(u32, u32)]) -> (Vec<u32>, Vec<u32>) {
     let mut offsets = vec![0u32; n + 1];
-    for &(a, b) in &c.pairs {
+    for &(a, b) in pairs {
         offsets[a as usize + 1] += 1;
         offsets[b as usize + 1] += 1;
     }
@@ -438,17 +473,23 @@ fn slice(c: &Carrier, step: f64) -> Slices {
     }
     let mut fill = offsets.clone();
     let mut nbr = vec![0u32; offsets[n] as usize];
-    for &(a, b) in &c.pairs {
+    for &(a, b) in pairs {
         nbr[fill[a as usize] as usize] = b;
         fill[a as usize] += 1;
         nbr[fill[b as usize] as usize] = a;
         fill[b as usize] += 1;
     }
-    // Graph distance from a root per connected piece: the tetrahedron with the
-    // smallest centroid x (then index) of each piece not yet reached.
+    (offsets, nbr)
+}
+
+/// Graph distance from a root per connected piece (the item with the smallest x,
+/// then index, of each piece not yet reached), along `neighbours(item)` with
+/// Euclidean edge lengths between `pos`.
+fn graph_distance<'n>(pos: &[DVec3], neighbours: impl Fn(u32) -> &'n [u32]) -> Vec<f64> {
+    let n = pos.len();
     let mut dist = vec![f64::INFINITY; n];
     let mut order: Vec<u32> = (0..n as u32).collect();
-    order.sort_by(|&a, &b| c.pos[a as usize].x.total_cmp(&c.pos[b as usize].x).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x).then(a.cmp(&b)));
     let mut heap = BinaryHeap::new();
     for &root in &order {
         if dist[root as usize].is_finite() {
@@ -460,9 +501,9 @@ fn slice(c: &Carrier, step: f64) -> Slices {
             if d > dist[t as usize] {
                 continue;
             }
-            let here = c.pos[t as usize];
-            for &u in &nbr[offsets[t as usize] as usize..offsets[t as usize + 1] as usize] {
-                let e = d + here.distance(c.pos[u as usize]);
+            let here = pos[t as usize];
+            for &u in neighbours(t) {
+                let e = d + here.distance(pos[u as usize]);
                 if e < dist[u as usize] {
                     dist[u as usize] = e;
                     heap.push(Item(e, u));
@@ -470,6 +511,18 @@ fn slice(c: &Carrier, step: f64) -> Slices {
             }
         }
     }
+    dist
+}
+
+fn slice(c: &Carrier, step: f64) -> Slices {
+    let n = c.pos.len();
+    let dist = match &c.dist {
+        Some(d) => d.clone(),
+        None => {
+            let (offsets, nbr) = csr(n, &c.pairs);
+            graph_distance(&c.pos, |t| &nbr[offsets[t as usize] as usize..offsets[t as usize + 1] as usize])
+        }
+    };
     let bin: Vec<i64> = dist.iter().map(|d| (d / step).floor() as i64).collect();
     let mut uf = UnionFind::new(n);
     for &(a, b) in &c.pairs {

@@ -270,3 +270,20 @@ fn the_simplified_mine_keeps_its_junctions() {
     assert!(nodes.abs_diff(19) <= 2, "{counts:?}");
     assert!(junctions >= 6 && ends >= 5, "{counts:?}");
 }
+
+/// The slices ordered by the tetrahedra's corners (graph distance along their edges,
+/// [`RmatOptions::corner_distance`]) on the fixture's tetrahedra. Measured: 19 nodes
+/// (6 junctions, 8 corners, 5 ends), 20 segments, where the default ordering finds the
+/// generator's 7 and 6 (a shortfall, not a goal: the option is for conforming
+/// tetrahedra, where centroid distances fall apart; docs/benchmarks.md, 200k points).
+#[test]
+fn corner_distance_finds_most_of_the_mines_skeleton() {
+    let f = fixture();
+    let o = RmatOptions { corner_distance: true, ..RmatOptions::default() };
+    let (r, _) = reduce(&f.tets, &o).unwrap();
+    let (counts, off, missed, _) = compare(&f.tunnels.layout, &r);
+    eprintln!("corner distance: counts {counts:?} off {off:.2} missed {missed:.2}");
+    let [nodes, segments, junctions, _, ends] = counts;
+    assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{counts:?}");
+    assert!(junctions >= 6 && ends >= 5, "{counts:?}");
+}
