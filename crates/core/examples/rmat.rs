@@ -1,12 +1,17 @@
 //! Time `tss2rmat`'s core against the 3D Delaunay that feeds it, in one run on one
 //! surface (`scripts/compare/rmat.sh` runs it; figures in docs/benchmarks.md):
 //!
-//! `cargo run --release -p quarry-core --example rmat -- INPUT [--threads T] [--runs R]`
+//! `cargo run --release -p quarry-core --example rmat -- INPUT [--threads T] [--runs R]
+//! [--quality | --conforming] [--surface | --corners]`
 //!
 //! INPUT is `tunnels:N` (the demo network at about N points, reconstructed closed
 //! first, untimed) or a closed mesh file. Each run times, on the surface's vertices:
 //! `delaunay3` alone, then the whole of `rmat` (tetrahedra, poles, reduction), and
-//! prints wall and CPU seconds, their ratio and the skeleton's counts.
+//! prints wall and CPU seconds (tetrahedra and reduction apart), their ratio and the
+//! skeleton's counts; for `tunnels:N` also each generator node's nearest skeleton node.
+//! `--conforming` skips the tetrahedra's quality refinement, `--surface` slices the
+//! surface ([`RmatOptions::surface_slices`]), `--corners` orders the tetrahedra by their
+//! corners ([`RmatOptions::corner_distance`]).
 
 use quarry_core::DVec3;
 use quarry_core::analyse::rmat::{RmatKind, RmatOptions, reduce};
