@@ -10,7 +10,6 @@ use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
 use crate::geom::DVec3;
 use crate::solid::Surface;
 use crate::write::num::written;
-use std::collections::HashSet;
 
 /// How coordinates are written.
 #[derive(Clone, Copy, Debug)]
@@ -95,6 +94,13 @@ impl Scaled {
         w.start.push(w.points.len());
         w
     }
+
+    /// The sides' points as written around `origin` (file units), to the bits the text
+    /// gives back.
+    fn written(&self, origin: DVec3) -> Vec<[DVec3; 3]> {
+        let q = self.q;
+        self.points.iter().map(|p| [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)]).collect()
+    }
 }
 
 impl Model {
@@ -106,13 +112,18 @@ impl Model {
     }
 
     /// [`Model::new`] of the group's [`Scaled`] sides.
+    #[cfg(test)]
     fn at(w: &Scaled, origin: DVec3) -> Model {
+        Model::of(w, w.written(origin))
+    }
+
+    /// [`Model::at`] of the group's sides as [`Scaled::written`] gives them.
+    fn of(w: &Scaled, points: Vec<[DVec3; 3]>) -> Model {
         let q = w.q;
         let n = w.start.len() - 1;
-        let sides = w.points.len();
         let mut m = Model {
-            points: Vec::with_capacity(sides),
-            eqs: Vec::with_capacity(sides),
+            points,
+            eqs: Vec::with_capacity(w.points.len()),
             level_eqs: Vec::new(),
             brush_of: w.brush_of.clone(),
             start: w.start.clone(),
@@ -125,12 +136,10 @@ impl Model {
             q,
             radius: 1.0,
         };
-        for p in &w.points {
-            let p = [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)];
-            for x in &p {
+        for p in &m.points {
+            for x in p {
                 m.radius = m.radius.max(x.abs().max_element());
             }
-            m.points.push(p);
         }
         // map2dif's error on a plane, judged out to the group's largest coordinate (a
         // piece's is at most that).
@@ -338,8 +347,6 @@ struct Verdict {
     merge_owner: Option<u32>,
     /// Sides it may not share a piece with.
     conflicts: Vec<u32>,
-    /// Of those, the ones that are distant planes merged by chance.
-    chance: usize,
 }
 
 /// The sides map2dif merges into each plane of the table as the same plane (they are
@@ -425,7 +432,6 @@ fn judge(
                     v.merge_owner = Some(o as u32);
                 } else {
                     v.conflicts.push(o as u32);
-                    v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
                 }
             } else if same {
                 if merged.is_none() && off_s > rules::IDENTICAL {
@@ -436,7 +442,6 @@ fn judge(
                 let may_merge = mergeable && (eb == rules::bucket(&q) || !qb_sure);
                 if may_merge || off_s <= rules::ON_PLANE || off_o <= rules::ON_PLANE {
                     v.conflicts.push(o as u32);
-                    v.chance += usize::from(off_s > 1e-3 && off_o > 1e-3);
                 }
             }
             // The sides merged into this plane: where one writes it (its owner in
@@ -459,27 +464,16 @@ fn judge(
     v
 }
 
-/// The placing of a group's sides in file order.
-struct Placed {
-    /// Brush pairs `(a, b)`, `a < b`, that may not share a piece.
-    pairs: Vec<(u32, u32)>,
-    /// How many of the conflicts are distant planes merged by chance.
-    chance: usize,
-}
-
 /// Place every side in file order: a side map2dif merges into a slightly different
 /// plane, or the same plane map2dif keeps apart, is written with the earlier side's
-/// points; a hidden side in conflict turns or moves; the rest are conflicts.
-///
-/// `None` as soon as the distinct pairs reach `bound` (a placing that could only be
-/// kept with fewer pairs than an earlier one; `usize::MAX`: place it all).
-fn place(m: &mut Model, bound: usize) -> Option<Placed> {
+/// points; a hidden side in conflict turns or moves; the rest are conflicts, returned
+/// as brush pairs `(a, b)`, `a < b`, that may not share a piece.
+fn place(m: &mut Model) -> Vec<(u32, u32)> {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
     let mut merges = Merges::new(m.points.len());
     let mut buckets = Vec::new();
-    let mut out = Placed { pairs: Vec::new(), chance: 0 };
-    let mut distinct: HashSet<(u32, u32)> = HashSet::new();
+    let mut pairs = Vec::new();
     for k in 0..m.flaws.len() {
         if m.flaws[k].is_some() {
             continue;
@@ -525,14 +519,9 @@ fn place(m: &mut Model, bound: usize) -> Option<Placed> {
                     if other as usize == k {
                         m.flaws[k].get_or_insert(Flaw::SelfConflict);
                     } else {
-                        let pair = (other.min(k as u32), other.max(k as u32));
-                        out.pairs.push(pair);
-                        if bound != usize::MAX && distinct.insert(pair) && distinct.len() >= bound {
-                            return None;
-                        }
+                        pairs.push((other.min(k as u32), other.max(k as u32)));
                     }
                 }
-                out.chance += v.chance;
                 match v.merged {
                     Some(j) => merges.add(j, s as u32),
                     None => table.insert(m.eqs[s], s as u32),
@@ -541,10 +530,10 @@ fn place(m: &mut Model, bound: usize) -> Option<Placed> {
             }
         }
     }
-    out.pairs.extend(on_plane_pairs(m));
-    out.pairs.sort_unstable();
-    out.pairs.dedup();
-    Some(out)
+    pairs.extend(on_plane_pairs(m));
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }
 
 /// Planes of a group binned by their normal (and its negation) in cubes of a fixed
@@ -778,33 +767,97 @@ pub struct GroupOut {
 }
 
 /// Shifts of the origin (file units, times the resolution) tried when the first one
-/// makes map2dif merge distant planes by chance.
-const SHIFTS: [[f64; 3]; 2] = [[23.0, -17.0, 7.0], [-31.0, 13.0, -11.0]];
+/// makes map2dif merge distant planes by chance ([`chance_merges`]).
+const SHIFTS: [[f64; 3]; 7] = [
+    [23.0, -17.0, 7.0],
+    [-31.0, 13.0, -11.0],
+    [11.0, 29.0, -19.0],
+    [-7.0, -23.0, 31.0],
+    [37.0, 5.0, -29.0],
+    [-19.0, 41.0, 3.0],
+    [29.0, -37.0, -13.0],
+];
+
+/// The planes of a group's sides through their points (file units, before any origin
+/// is taken off or any rounding), for [`chance_merges`]: `None` for collinear points.
+fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
+    w.points
+        .iter()
+        .map(|[a, b, c]| {
+            let n = (*c - *a).cross(*b - *a).try_normalize()?;
+            Some(Eq { n, d: -n.dot(*a) })
+        })
+        .collect()
+}
+
+/// How many pairs of sides of different brushes map2dif would merge by chance around
+/// `origin` (file units): planes of one hash bucket within dot 0.99 and 0.01 units
+/// whose points lie more than 1e-3 off each other's plane. A quick count on the
+/// sides' own planes (`eqs`, [`level_planes`]: no rounding, no corners, no table), to
+/// choose the origin before the group is placed; the placing still judges every side.
+/// `keys`: scratch.
+fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, keys: &mut Vec<(u32, u64, u32)>) -> usize {
+    // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
+    let local = |e: &Eq| Eq { n: e.n, d: e.d + e.n.dot(origin) };
+    // By bucket, then |d|: a merge needs the same bucket and |d| within 0.01.
+    keys.clear();
+    keys.extend(eqs.iter().enumerate().filter_map(|(s, e)| {
+        let e = local(e.as_ref()?);
+        Some((rules::bucket(&e), e.d.abs().to_bits(), s as u32))
+    }));
+    keys.sort_unstable();
+    let far = |s: usize, e: &Eq| w.points[s].iter().any(|p| e.distance(*p).abs() > 1e-3);
+    let mut count = 0;
+    for (i, &(b, d, s)) in keys.iter().enumerate() {
+        let s = s as usize;
+        let (ds, Some(es)) = (f64::from_bits(d), eqs[s]) else { continue };
+        let ls = local(&es);
+        for &(b2, d2, t) in &keys[i + 1..] {
+            if b2 != b || f64::from_bits(d2) - ds >= rules::PLANE_DIST {
+                break;
+            }
+            let t = t as usize;
+            let Some(et) = eqs[t] else { continue };
+            if w.brush_of[s] == w.brush_of[t] {
+                continue;
+            }
+            let lt = local(&et);
+            let dot = ls.n.dot(lt.n);
+            let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
+                || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
+            if merges && far(s, &et) && far(t, &es) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
 
 /// Model the group, keep apart what map2dif would merge or clip, and write its pieces.
 pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, texture: &str) -> GroupOut {
     let n = group.len();
-    let mut origin = origin;
     let scaled = Scaled::new(brushes, group, q);
-    let mut model = Model::at(&scaled, origin);
-    let mut placed = place(&mut model, usize::MAX).unwrap_or(Placed { pairs: Vec::new(), chance: 0 });
     // Distant planes merged by chance depend on the origin: a small shift of it
-    // (which moves no face) may leave none. A shift is kept only with fewer pairs, so
-    // its placing stops once it has as many.
-    for s in SHIFTS {
-        if placed.chance == 0 {
+    // (which moves no face) may leave none. The first origin without such merges is
+    // taken, else the one with fewest; the group is placed once, around it.
+    let eqs = level_planes(&scaled);
+    let mut keys = Vec::with_capacity(eqs.len());
+    let mut best = (usize::MAX, origin);
+    for s in std::iter::once([0.0; 3]).chain(SHIFTS) {
+        let at = origin + (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
+        let chance = chance_merges(&scaled, &eqs, at, &mut keys);
+        if chance < best.0 {
+            best = (chance, at);
+        }
+        if chance == 0 {
             break;
         }
-        let shift = (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
-        let mut m = Model::at(&scaled, origin + shift);
-        if let Some(p) = place(&mut m, placed.pairs.len())
-            && p.pairs.len() < placed.pairs.len()
-        {
-            (model, placed, origin) = (m, p, origin + shift);
-        }
     }
+    let origin = best.1;
+    let mut model = Model::of(&scaled, scaled.written(origin));
+    let pairs = place(&mut model);
     let skip: Vec<bool> = model.flaws.iter().map(Option::is_some).collect();
-    let layer = rules::layers(n, &placed.pairs, &skip);
+    let layer = rules::layers(n, &pairs, &skip);
     let layers = layer.iter().filter(|&&l| l != u32::MAX).max().map_or(0, |&l| l as usize + 1);
 
     let mut out = GroupOut { origin, ..GroupOut::default() };
@@ -975,7 +1028,7 @@ mod tests {
         let off = m.off(0, &b);
         assert!(off > 9.5e-5 && off < 9.7e-5, "{off}");
         assert_eq!(on_plane_pairs(&m), vec![(0, 1)]);
-        assert_eq!(place(&mut m, usize::MAX).map(|p| p.pairs), Some(vec![(0, 1)]));
+        assert_eq!(place(&mut m), vec![(0, 1)]);
         let out = build(&brushes, &[0, 1], DVec3::ZERO, q, "rock");
         assert_eq!((out.pieces.len(), out.skipped.len()), (2, 0));
     }
