@@ -99,7 +99,10 @@ impl Scaled {
     /// gives back.
     fn written(&self, origin: DVec3) -> Vec<[DVec3; 3]> {
         let q = self.q;
-        self.points.iter().map(|p| [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)]).collect()
+        self.points
+            .iter()
+            .map(|p| [q.round(p[0] - origin), q.round(p[1] - origin), q.round(p[2] - origin)])
+            .collect()
     }
 }
 
@@ -680,7 +683,8 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     // Fine bins for wide faces (which lie only on planes within a small angle), coarse
     // ones for narrow faces.
     let fine = NormalGrid::new(m, &sides, FINE_CELL);
-    let coarse = NormalGrid::new(m, &sides, COARSE_CELL);
+    // Only faces narrower than about 0.04 units look in the coarse bins: few groups have one.
+    let mut coarse: Option<NormalGrid> = None;
     let mut pairs = Vec::new();
     for &x in &sides {
         let xs = x as usize;
@@ -693,7 +697,11 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
         let bx = m.brush_of[xs];
         // All corners within ON_PLANE of a plane: its normal within 2 ON_PLANE / width.
         let r = (2.0 * rules::ON_PLANE / w.max(1e-9) * 1.05 + 1e-9).min(MERGE_NORMAL);
-        let grid = if r <= FINE_CELL { &fine } else { &coarse };
+        let grid = if r <= FINE_CELL {
+            &fine
+        } else {
+            &*coarse.get_or_insert_with(|| NormalGrid::new(m, &sides, COARSE_CELL))
+        };
         grid.near(e.n, r, |y| {
             let ys = y as usize;
             let by = m.brush_of[ys];
@@ -715,7 +723,9 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
         });
     }
     fine.release();
-    coarse.release();
+    if let Some(c) = coarse {
+        c.release();
+    }
     pairs
 }
 
@@ -791,46 +801,58 @@ fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
 }
 
 /// How many pairs of sides of different brushes map2dif would merge by chance around
-/// `origin` (file units): planes of one hash bucket within dot 0.99 and 0.01 units
-/// whose points lie more than 1e-3 off each other's plane. A quick count on the
-/// sides' own planes (`eqs`, [`level_planes`]: no rounding, no corners, no table), to
-/// choose the origin before the group is placed; the placing still judges every side.
-/// `keys`: scratch.
-fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, keys: &mut Vec<(u32, u64, u32)>) -> usize {
-    // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
-    let local = |e: &Eq| Eq { n: e.n, d: e.d + e.n.dot(origin) };
-    // By bucket, then |d|: a merge needs the same bucket and |d| within 0.01.
-    keys.clear();
-    keys.extend(eqs.iter().enumerate().filter_map(|(s, e)| {
-        let e = local(e.as_ref()?);
-        Some((rules::bucket(&e), e.d.abs().to_bits(), s as u32))
-    }));
-    keys.sort_unstable();
+/// `origin` (file units), counted up to `bound`: planes of one hash bucket within dot
+/// 0.99 and 0.01 units whose points lie more than 1e-3 off each other's plane. A quick
+/// count on the sides' own planes (`eqs`, [`level_planes`]: no rounding, no corners),
+/// to choose the origin before the group is placed; the placing still judges every
+/// side. `chain`: scratch.
+fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, chain: &mut Chains) -> usize {
+    chain.heads.clear();
+    chain.heads.resize(1 << 12, u32::MAX);
+    chain.next.clear();
+    chain.next.resize(eqs.len(), u32::MAX);
+    chain.local.clear();
     let far = |s: usize, e: &Eq| w.points[s].iter().any(|p| e.distance(*p).abs() > 1e-3);
     let mut count = 0;
-    for (i, &(b, d, s)) in keys.iter().enumerate() {
-        let s = s as usize;
-        let (ds, Some(es)) = (f64::from_bits(d), eqs[s]) else { continue };
-        let ls = local(&es);
-        for &(b2, d2, t) in &keys[i + 1..] {
-            if b2 != b || f64::from_bits(d2) - ds >= rules::PLANE_DIST {
-                break;
-            }
-            let t = t as usize;
-            let Some(et) = eqs[t] else { continue };
-            if w.brush_of[s] == w.brush_of[t] {
+    for (s, e) in eqs.iter().enumerate() {
+        // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
+        let Some(e) = e else {
+            chain.local.push(Eq { n: DVec3::ZERO, d: f64::INFINITY });
+            continue;
+        };
+        let ls = Eq { n: e.n, d: e.d + e.n.dot(origin) };
+        chain.local.push(ls);
+        let b = rules::bucket(&ls) as usize;
+        let mut t = chain.heads[b];
+        while t != u32::MAX {
+            let tu = t as usize;
+            let lt = chain.local[tu];
+            t = chain.next[tu];
+            if w.brush_of[s] == w.brush_of[tu] {
                 continue;
             }
-            let lt = local(&et);
             let dot = ls.n.dot(lt.n);
             let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
                 || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
-            if merges && far(s, &et) && far(t, &es) {
+            if merges && eqs[tu].is_some_and(|et| far(s, &et) && far(tu, e)) {
                 count += 1;
+                if count >= bound {
+                    return count;
+                }
             }
         }
+        chain.next[s] = chain.heads[b];
+        chain.heads[b] = s as u32;
     }
     count
+}
+
+/// Scratch of [`chance_merges`]: its sides by bucket, and their planes around the origin.
+#[derive(Default)]
+struct Chains {
+    heads: Vec<u32>,
+    next: Vec<u32>,
+    local: Vec<Eq>,
 }
 
 /// Model the group, keep apart what map2dif would merge or clip, and write its pieces.
@@ -841,11 +863,11 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
     // (which moves no face) may leave none. The first origin without such merges is
     // taken, else the one with fewest; the group is placed once, around it.
     let eqs = level_planes(&scaled);
-    let mut keys = Vec::with_capacity(eqs.len());
+    let mut chains = Chains::default();
     let mut best = (usize::MAX, origin);
     for s in std::iter::once([0.0; 3]).chain(SHIFTS) {
         let at = origin + (DVec3::from_array(s) * q.resolution.min_element().max(1.0)).round();
-        let chance = chance_merges(&scaled, &eqs, at, &mut keys);
+        let chance = chance_merges(&scaled, &eqs, at, best.0, &mut chains);
         if chance < best.0 {
             best = (chance, at);
         }
