@@ -1078,4 +1078,39 @@ mod tests {
         let out = build(&brushes, &[0], DVec3::ZERO, q, "rock");
         assert_eq!((out.pieces.len(), out.skipped), (0, vec![(0, Flaw::Precision)]));
     }
+
+    #[test]
+    fn distant_planes_merged_by_chance_are_counted_and_a_shift_leaves_none() {
+        // A level top at z = 100 near the origin, and a face tilted 5 degrees 1,000
+        // units away whose plane has d = -100.005: one map2dif bucket (100), dot 0.996,
+        // 0.005 apart, yet 0.39 units off each other at their points.
+        let (sin, cos) = 5f64.to_radians().sin_cos();
+        let b0 = DVec3::new(1000.0, 0.0, (100.005 - sin * 1000.0) / cos);
+        let t = DVec3::new(cos, 0.0, -sin);
+        let a0 = DVec3::new(0.0, 0.0, 100.0);
+        let w = Scaled {
+            points: vec![
+                [a0, a0 + DVec3::Y * 32.0, a0 + DVec3::X * 32.0],
+                [b0, b0 + DVec3::Y * 32.0, b0 + t * 32.0],
+            ],
+            brush_of: vec![0, 1],
+            start: vec![0, 1, 2],
+            free: vec![0, 0],
+            hidden: vec![false, false],
+            q: Quantum { resolution: DVec3::ONE, integer: false },
+        };
+        let eqs = level_planes(&w);
+        let (ea, eb) = (eqs[0].unwrap(), eqs[1].unwrap());
+        assert_eq!((ea.n, ea.d), (DVec3::Z, -100.0));
+        assert!((eb.d + 100.005).abs() < 1e-9 && (eb.n.dot(ea.n) - cos).abs() < 1e-12);
+        assert_eq!((rules::bucket(&ea), rules::bucket(&eb)), (100, 100));
+        let mut chains = Chains::default();
+        assert_eq!(chance_merges(&w, &eqs, DVec3::ZERO, usize::MAX, &mut chains), 1);
+        // The first shift moves the planes 7 and 8.98 units: no merge.
+        let shift = DVec3::from_array(SHIFTS[0]);
+        assert_eq!(chance_merges(&w, &eqs, shift, usize::MAX, &mut chains), 0);
+        // Sides of one brush are not counted (map2dif's disambiguate keeps them apart).
+        let one = Scaled { brush_of: vec![0, 0], start: vec![0, 2], ..w };
+        assert_eq!(chance_merges(&one, &eqs, DVec3::ZERO, usize::MAX, &mut chains), 0);
+    }
 }
