@@ -37,7 +37,7 @@
 use super::surface::{NONE, Surface, edge_key};
 use super::{QualityBound, dihedral_range, radius_edge};
 use crate::geom::DVec3;
-use crate::reconstruct::delaunay3::{Incremental, Tetrahedralization, circumcenter};
+use crate::reconstruct::delaunay3::{Incremental, Refused, Tetrahedralization, circumcenter};
 use std::collections::{BTreeSet, VecDeque};
 
 const OUTSIDE: u8 = 0;
@@ -89,9 +89,40 @@ pub struct Refined {
     pub unrefined: usize,
 }
 
-#[derive(Clone)]
+/// A change of the tetrahedralization, as [`Journal`] replays it.
+enum Op {
+    Search(DVec3, u32),
+    Commit,
+    Discard,
+}
+
+/// Undo of a trial split without a copy of the tetrahedralization per trial: a copy
+/// (`base`) lags behind it, and the operations since are logged. A trial first brings
+/// the copy up to date by replaying the log (the insertion is deterministic, so it
+/// ends in the very same state); a failed trial takes the copy back. A copy is made
+/// only after a failed trial (the first time, and once the copy was taken back).
+#[derive(Default)]
+struct Journal {
+    base: Option<Incremental>,
+    log: Vec<Op>,
+}
+
+/// The Refiner's own state a trial split changes, to put it back.
+struct Trial {
+    on_surface: usize,
+    added_surface: usize,
+    label_len: usize,
+    /// Labels overwritten (slot, old label), oldest first.
+    labels: Vec<(u32, u8)>,
+    unlabelled: usize,
+    subq: usize,
+    flipped: usize,
+}
+
 struct Refiner {
     dt: Incremental,
+    journal: Journal,
+    trial: Option<Trial>,
     surf: Surface,
     label: Vec<u8>,
     on_surface: Vec<bool>,
@@ -156,6 +187,8 @@ pub fn refine(
         .collect();
     let mut r = Refiner {
         dt,
+        journal: Journal::default(),
+        trial: None,
         surf,
         label,
         on_surface,
@@ -217,6 +250,87 @@ impl Refiner {
             let Some((t, v)) = self.tetq.pop_front() else { break };
             self.refine_tet(t, v);
         }
+    }
+
+    /// Search for point `p` from `start` ([`Incremental::search`]), logged.
+    fn search(&mut self, p: DVec3, start: u32) -> Result<(), Refused> {
+        if self.journal.base.is_some() {
+            self.journal.log.push(Op::Search(p, start));
+        }
+        self.dt.search(p, start)
+    }
+
+    /// Add the point searched for, logged.
+    fn commit(&mut self) -> u32 {
+        if self.journal.base.is_some() {
+            self.journal.log.push(Op::Commit);
+        }
+        self.dt.commit()
+    }
+
+    /// Forget the point searched for, logged.
+    fn discard(&mut self) {
+        if self.journal.base.is_some() {
+            self.journal.log.push(Op::Discard);
+        }
+        self.dt.discard();
+    }
+
+    /// Start a trial split: bring the copy of the tetrahedralization up to date and
+    /// record what the trial changes.
+    fn begin_trial(&mut self) {
+        let j = &mut self.journal;
+        match &mut j.base {
+            None => j.base = Some(self.dt.clone()),
+            Some(base) => {
+                for op in j.log.drain(..) {
+                    match op {
+                        Op::Search(p, start) => {
+                            let _ = base.search(p, start);
+                        }
+                        Op::Commit => {
+                            base.commit();
+                        }
+                        Op::Discard => base.discard(),
+                    }
+                }
+            }
+        }
+        self.surf.begin();
+        self.trial = Some(Trial {
+            on_surface: self.on_surface.len(),
+            added_surface: self.added_surface,
+            label_len: self.label.len(),
+            labels: Vec::new(),
+            unlabelled: self.unlabelled.len(),
+            subq: self.subq.len(),
+            flipped: self.flipped.len(),
+        });
+    }
+
+    /// The trial split stays.
+    fn keep(&mut self) {
+        self.trial = None;
+        self.surf.keep();
+    }
+
+    /// Undo the trial split: everything as before [`Self::begin_trial`].
+    fn rollback(&mut self) {
+        let Some(t) = self.trial.take() else { return };
+        if let Some(base) = self.journal.base.take() {
+            self.dt = base;
+        }
+        self.journal.log.clear();
+        self.surf.rollback();
+        for (slot, l) in t.labels.into_iter().rev() {
+            self.label[slot as usize] = l;
+        }
+        self.label.truncate(t.label_len);
+        self.on_surface.truncate(t.on_surface);
+        self.added_surface = t.added_surface;
+        self.unlabelled.truncate(t.unlabelled);
+        self.subq.truncate(t.subq);
+        self.flipped.truncate(t.flipped);
     }
 
     /// The inside tetrahedra over the bound.
@@ -355,18 +469,18 @@ impl Refiner {
                 // The split loses subfaces (most often a flat stretch of the surface
                 // whose triangulation must change around the new point): make it,
                 // then get them back by flips and a few more splits, or undo it all.
-                let before = self.clone();
-                if !matches!(self.split_longest(f, false), Split::Made) {
-                    *self = before;
+                self.begin_trial();
+                let repaired = match self.split_longest(f, false) {
+                    Split::Made => self.repair(),
+                    _ => None,
+                };
+                let Some(flipped) = repaired else {
+                    self.rollback();
                     return false;
-                }
-                match self.repair() {
-                    None => {
-                        *self = before;
-                        return false;
-                    }
-                    Some(true) => self.relabel_flipped(),
-                    Some(false) => {}
+                };
+                self.keep();
+                if flipped {
+                    self.relabel_flipped();
                 }
             }
         }
@@ -555,11 +669,11 @@ impl Refiner {
         let (a, b) = (f[k], f[(k + 1) % 3]);
         let m = (p[k] + p[(k + 1) % 3]) * 0.5;
         let Some(start) = self.dt.vertex_tet(a) else { return Split::Repeats };
-        if self.dt.search(m, start).is_err() {
+        if self.search(m, start).is_err() {
             return Split::Repeats;
         }
         if protect && !self.keeps_surface(a, b) {
-            self.dt.discard();
+            self.discard();
             return Split::Loses;
         }
         let mut recheck = Vec::new();
@@ -571,7 +685,7 @@ impl Refiner {
                 }
             }
         }
-        let w = self.dt.commit();
+        let w = self.commit();
         self.on_surface.push(true);
         self.added_surface += 1;
         self.adopt_new(UNKNOWN);
@@ -590,6 +704,9 @@ impl Refiner {
         }
         for i in 0..self.dt.new_tets().len() {
             let t = self.dt.new_tets()[i];
+            if let Some(trial) = &mut self.trial {
+                trial.labels.push((t, self.label[t as usize]));
+            }
             self.label[t as usize] = label;
             if label == UNKNOWN {
                 self.unlabelled.push(t);
@@ -669,7 +786,7 @@ impl Refiner {
         }
         let [a, b, c, d] = v.map(|i| self.point(i));
         let centre = circumcenter(a, b, c, d);
-        if self.dt.search(centre, t).is_err() {
+        if self.search(centre, t).is_err() {
             return;
         }
         let mut reject = Vec::new();
@@ -685,7 +802,7 @@ impl Refiner {
             }
         }
         if !reject.is_empty() {
-            self.dt.discard();
+            self.discard();
             self.rejected += 1;
             reject.sort_unstable();
             reject.dedup();
@@ -702,7 +819,7 @@ impl Refiner {
             return;
         }
         debug_assert!(self.dt.cavity().iter().all(|&c| self.label[c as usize] == INSIDE));
-        self.dt.commit();
+        self.commit();
         self.on_surface.push(false);
         self.added_inside += 1;
         self.budget -= 1;

@@ -58,6 +58,19 @@ pub struct Surface {
     pub origin: Vec<u32>,
     faces: Map<u128, u32>,
     edges: Map<u64, [u32; 2]>,
+    /// The changes since [`Surface::begin`], while a trial is open.
+    undo: Option<Undo>,
+}
+
+/// What a trial changed, oldest first: the lengths before it and each value it
+/// overwrote (`None`: the key was absent).
+#[derive(Clone, Default)]
+struct Undo {
+    len: usize,
+    tris: Vec<(u32, [u32; 3])>,
+    floor: Vec<(u32, f64)>,
+    faces: Vec<(u128, Option<u32>)>,
+    edges: Vec<(u64, Option<[u32; 2]>)>,
 }
 
 impl Surface {
@@ -69,6 +82,7 @@ impl Surface {
             origin: (0..tris.len() as u32).collect(),
             faces: Map::default(),
             edges: Map::default(),
+            undo: None,
         };
         s.faces.reserve(tris.len() * 2);
         s.edges.reserve(tris.len() * 3);
@@ -87,22 +101,95 @@ impl Surface {
         self.faces.get(&face_key(f)).copied()
     }
 
+    /// Start recording changes so that [`Surface::rollback`] can undo them.
+    pub fn begin(&mut self) {
+        self.undo = Some(Undo { len: self.tris.len(), ..Undo::default() });
+    }
+
+    /// Keep the changes since [`Surface::begin`].
+    pub fn keep(&mut self) {
+        self.undo = None;
+    }
+
+    /// Undo every change since [`Surface::begin`].
+    pub fn rollback(&mut self) {
+        let Some(u) = self.undo.take() else { return };
+        for (k, v) in u.edges.into_iter().rev() {
+            match v {
+                Some(v) => self.edges.insert(k, v),
+                None => self.edges.remove(&k),
+            };
+        }
+        for (k, v) in u.faces.into_iter().rev() {
+            match v {
+                Some(v) => self.faces.insert(k, v),
+                None => self.faces.remove(&k),
+            };
+        }
+        for (t, f) in u.tris.into_iter().rev() {
+            self.tris[t as usize] = f;
+        }
+        for (t, d) in u.floor.into_iter().rev() {
+            self.floor[t as usize] = d;
+        }
+        self.tris.truncate(u.len);
+        self.floor.truncate(u.len);
+        self.origin.truncate(u.len);
+    }
+
+    fn set_tri(&mut self, t: u32, f: [u32; 3]) {
+        if let Some(u) = &mut self.undo {
+            u.tris.push((t, self.tris[t as usize]));
+        }
+        self.tris[t as usize] = f;
+    }
+
+    fn set_floor(&mut self, t: u32, d: f64) {
+        if let Some(u) = &mut self.undo {
+            u.floor.push((t, self.floor[t as usize]));
+        }
+        self.floor[t as usize] = d;
+    }
+
+    fn set_face(&mut self, k: u128, t: Option<u32>) {
+        let old = match t {
+            Some(t) => self.faces.insert(k, t),
+            None => self.faces.remove(&k),
+        };
+        if let Some(u) = &mut self.undo {
+            u.faces.push((k, old));
+        }
+    }
+
+    fn set_edge(&mut self, e: u64, pair: Option<[u32; 2]>) -> Option<[u32; 2]> {
+        let old = match pair {
+            Some(p) => self.edges.insert(e, p),
+            None => self.edges.remove(&e),
+        };
+        if let Some(u) = &mut self.undo {
+            u.edges.push((e, old));
+        }
+        old
+    }
+
     fn edge_add(&mut self, e: u64, t: u32) {
-        let pair = self.edges.entry(e).or_insert([NONE; 2]);
+        let mut pair = self.edges.get(&e).copied().unwrap_or([NONE; 2]);
         if pair[0] == NONE {
             pair[0] = t;
         } else {
             pair[1] = t;
         }
+        self.set_edge(e, Some(pair));
     }
 
     fn edge_replace(&mut self, e: u64, old: u32, new: u32) {
-        if let Some(pair) = self.edges.get_mut(&e) {
-            for x in pair {
+        if let Some(mut pair) = self.edges.get(&e).copied() {
+            for x in &mut pair {
                 if *x == old {
                     *x = new;
                 }
             }
+            self.set_edge(e, Some(pair));
         }
     }
 
@@ -125,26 +212,26 @@ impl Surface {
     /// the triangle across it with far corner `w`: they become `[x, w, z]` (in `t`)
     /// and `[w, y, z]` (in `u`). Only for coplanar pairs forming a convex quadrilateral.
     pub fn flip(&mut self, t: u32, u: u32, [x, y, z]: [u32; 3], w: u32) {
-        self.faces.remove(&face_key(self.tris[t as usize]));
-        self.faces.remove(&face_key(self.tris[u as usize]));
-        self.tris[t as usize] = [x, w, z];
-        self.tris[u as usize] = [w, y, z];
+        self.set_face(face_key(self.tris[t as usize]), None);
+        self.set_face(face_key(self.tris[u as usize]), None);
+        self.set_tri(t, [x, w, z]);
+        self.set_tri(u, [w, y, z]);
         let d = self.floor[t as usize].min(self.floor[u as usize]);
-        self.floor[t as usize] = d;
-        self.floor[u as usize] = d;
-        self.faces.insert(face_key([x, w, z]), t);
-        self.faces.insert(face_key([w, y, z]), u);
-        self.edges.remove(&edge_key(x, y));
+        self.set_floor(t, d);
+        self.set_floor(u, d);
+        self.set_face(face_key([x, w, z]), Some(t));
+        self.set_face(face_key([w, y, z]), Some(u));
+        self.set_edge(edge_key(x, y), None);
         self.edge_replace(edge_key(x, w), u, t);
         self.edge_replace(edge_key(y, z), t, u);
-        self.edges.insert(edge_key(w, z), [t, u]);
+        self.set_edge(edge_key(w, z), Some([t, u]));
     }
 
     /// Split edge `a`-`b` at vertex `m` (its midpoint) and the two triangles on it;
     /// returns the four triangles around `m`.
     pub fn split(&mut self, a: u32, b: u32, m: u32) -> [u32; 4] {
         let e = edge_key(a, b);
-        let pair = self.edges.remove(&e).unwrap_or([NONE; 2]);
+        let pair = self.set_edge(e, None).unwrap_or([NONE; 2]);
         let mut out = [NONE; 4];
         for (k, &t) in pair.iter().enumerate() {
             if t == NONE {
@@ -154,13 +241,13 @@ impl Surface {
             let i = (0..3).find(|&i| edge_key(f[i], f[(i + 1) % 3]) == e).unwrap_or(0);
             let (x, y, z) = (f[i], f[(i + 1) % 3], f[(i + 2) % 3]);
             let n = self.tris.len() as u32;
-            self.faces.remove(&face_key(f));
-            self.tris[t as usize] = [x, m, z];
+            self.set_face(face_key(f), None);
+            self.set_tri(t, [x, m, z]);
             self.tris.push([m, y, z]);
             self.floor.push(self.floor[t as usize]);
             self.origin.push(self.origin[t as usize]);
-            self.faces.insert(face_key([x, m, z]), t);
-            self.faces.insert(face_key([m, y, z]), n);
+            self.set_face(face_key([x, m, z]), Some(t));
+            self.set_face(face_key([m, y, z]), Some(n));
             self.edge_replace(edge_key(y, z), t, n);
             self.edge_add(edge_key(m, z), t);
             self.edge_add(edge_key(m, z), n);
