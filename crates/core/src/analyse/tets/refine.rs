@@ -491,13 +491,25 @@ impl Refiner {
     /// Make every queued subface a face again after a split that lost some, by
     /// coplanar flips and at most [`REPAIR_SPLITS`] midpoint splits. False when that
     /// is not enough (the caller undoes the split); else whether it flipped.
+    ///
+    /// Every subface was a face before the trial, and the trial queues each one it
+    /// destroys or changes, so only those queued since are looked up (in queue order).
     fn repair(&mut self) -> Option<bool> {
         let mut splits = REPAIR_SPLITS;
         let mut flipped = false;
+        let from = self.trial.as_ref().map_or(0, |t| t.subq);
+        let mut changed: Vec<u32> = Vec::new();
         for _ in 0..REPAIR_STEPS {
+            changed.clear();
+            changed.extend(self.subq.range(from..).map(|e| e.0));
+            changed.sort_unstable();
+            changed.dedup();
             let mut missing = None;
             for i in 0..self.subq.len() {
                 let s = self.subq[i].0;
+                if changed.binary_search(&s).is_err() {
+                    continue;
+                }
                 let f = self.surf.tris[s as usize];
                 if self.find_face(f).is_none() {
                     missing = Some((s, f));
