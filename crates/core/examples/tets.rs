@@ -1,7 +1,7 @@
 //! Time `tss2tets`' core on one closed surface, and say how good its tetrahedra are
 //! (issue 8; `scripts/compare/tets.sh` runs TetGen beside it):
 //!
-//! `cargo run --release -p quarry-core --example tets -- INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO]`
+//! `cargo run --release -p quarry-core --example tets -- INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO] [-d DEGREES]`
 //!
 //! INPUT is `mine` (the demo mine of 6,813 points as the page keeps it: the closed
 //! reconstruction, simplified to the default tolerance), `tunnels:N` (the demo network
@@ -23,14 +23,15 @@ use common::cpu_seconds;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let spec = args.next().ok_or("usage: tets INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO]")?;
-    let (mut runs, mut with_rmat, mut write, mut ratio) = (1usize, false, None, 2.0);
+    let spec = args.next().ok_or("usage: tets INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO] [-d DEGREES]")?;
+    let (mut runs, mut with_rmat, mut write, mut ratio, mut dihedral) = (1usize, false, None, 2.0, 0.0);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--runs" => runs = args.next().ok_or("--runs needs a number")?.parse()?,
             "--rmat" => with_rmat = true,
             "--write" => write = Some(args.next().ok_or("--write needs a file")?),
             "-q" => ratio = args.next().ok_or("-q needs a ratio")?.parse()?,
+            "-d" => dihedral = args.next().ok_or("-d needs an angle")?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -61,14 +62,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
     }
     let mut topts = TetOptions::default();
-    topts.quality = Some(QualityBound { radius_edge: ratio, ..QualityBound::default() });
+    topts.quality = Some(QualityBound { radius_edge: ratio, min_dihedral: dihedral });
     for _ in 0..runs {
         let (start, cpu0) = (Instant::now(), cpu_seconds());
         let t = tetrahedralize(&mesh, &topts)?;
         let (wall, cpu) = (start.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
         let exact = quarry_core::analyse::measures::signed_volume(&mesh).abs();
         println!(
-            "{} triangles: tets {wall:.3} s cpu {cpu:.3} s, {} tetrahedra, {} points (+{} surface, +{} inside), volume {:.6e} vs {:.6e} ({:.2e} rel), {} unrefined, {:?}",
+            "{} triangles: tets {wall:.3} s cpu {cpu:.3} s, {} tetrahedra, {} points (+{} surface, +{} inside), volume {:.6e} vs {:.6e} ({:.2e} rel), {} unrefined, {:?}, {:?}",
             mesh.triangles.len(),
             t.tets.len(),
             t.points.len(),
@@ -78,6 +79,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             exact,
             (t.volume() - exact).abs() / exact,
             t.unrefined,
+            t.flips,
             t.quality()
         );
         if with_rmat {

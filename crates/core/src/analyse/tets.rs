@@ -27,9 +27,12 @@
 //! to rounding. [`Quality`] says how good they are (dihedral angles, radius-edge
 //! ratios); radius-edge refinement removes needles and caps, not every sliver.
 
+mod improve;
 mod presplit;
 mod refine;
 mod surface;
+
+pub use improve::Flips;
 
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
@@ -186,6 +189,8 @@ pub struct TetMesh {
     /// it cannot: this is a safety net), so these are the unrefined conforming
     /// tetrahedra.
     pub abandoned: bool,
+    /// The sliver flips made after the refinement (with a quality bound).
+    pub flips: Flips,
 }
 
 impl TetMesh {
@@ -291,7 +296,11 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         });
     }
     let inside = label(&r.dt, &r.surface)?;
-    let tets = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
+    let mut tets: Vec<[u32; 4]> = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
+    let mut flips = Flips::default();
+    if opts.quality.is_some() && !abandoned {
+        (tets, flips) = improve::improve(r.dt.points(), tets, &mut r.surface);
+    }
     Ok(TetMesh {
         points: r.dt.points().to_vec(),
         tets,
@@ -303,6 +312,7 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         rejected: r.rejected,
         bound_reached: r.bound_reached,
         abandoned,
+        flips,
     })
 }
 

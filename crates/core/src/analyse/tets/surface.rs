@@ -30,7 +30,7 @@ impl Hasher for IntHasher {
     }
 }
 
-type Map<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
+pub type Map<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// Key of an undirected edge.
 pub fn edge_key(a: u32, b: u32) -> u64 {
