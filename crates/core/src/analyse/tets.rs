@@ -298,15 +298,26 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     let inside = label(&r.dt, &r.surface)?;
     let mut tets: Vec<[u32; 4]> = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
     let mut flips = Flips::default();
-    if opts.quality.is_some() && !abandoned {
-        (tets, flips) = improve::improve(r.dt.points(), tets, &mut r.surface);
+    let mut unrefined = r.unrefined;
+    if let Some(b) = opts.quality
+        && !abandoned
+    {
+        (tets, flips) = improve::improve(r.dt.points(), tets, &mut r.surface, b.radius_edge);
+        // Those over the bound after the flips (the same test as the refinement's).
+        unrefined = tets
+            .iter()
+            .filter(|t| {
+                let p = t.map(|i| r.dt.points()[i as usize]);
+                radius_edge(p) > b.radius_edge || (b.min_dihedral > 0.0 && dihedral_range(p).0 < b.min_dihedral)
+            })
+            .count();
     }
     Ok(TetMesh {
         points: r.dt.points().to_vec(),
         tets,
         surface: r.surface,
         origin: r.origin.into_iter().map(|o| cut_origin[o as usize]).collect(),
-        unrefined: r.unrefined,
+        unrefined,
         steiner: r.on_surface + cut,
         inside: r.inside,
         rejected: r.rejected,

@@ -14,7 +14,7 @@
 //! region (the volume is the same to rounding; a flat tetrahedron removed had none, to
 //! [`FLAT`]), and run serially in a fixed order: the result depends only on the input.
 
-use super::dihedral_range;
+use super::{dihedral_range, radius_edge};
 use super::surface::{Map, face_key};
 use crate::geom::DVec3;
 
@@ -47,6 +47,8 @@ struct Mesh<'a> {
     faces: Map<u128, [u32; 2]>,
     /// Subfaces: face key -> index in the surface list.
     sub: Map<u128, usize>,
+    /// The refinement's radius-edge bound (a flip makes no more tetrahedra over it).
+    ratio: f64,
 }
 
 const NONE: u32 = u32::MAX;
@@ -66,6 +68,20 @@ impl Mesh<'_> {
 
     fn min_angle(&self, v: [u32; 4]) -> f64 {
         dihedral_range(v.map(|i| self.p(i))).0
+    }
+
+    /// Whether tetrahedra `new` may replace `old`: a larger smallest dihedral angle,
+    /// and no more of them over the radius-edge bound nor a worse ratio over it.
+    fn better(&self, old: &[[u32; 4]], new: &[[u32; 4]]) -> bool {
+        let lo = |s: &[[u32; 4]]| s.iter().map(|&v| self.min_angle(v)).fold(f64::INFINITY, f64::min);
+        if lo(new) <= lo(old) {
+            return false;
+        }
+        let re = |s: &[[u32; 4]]| s.iter().map(|&v| radius_edge(v.map(|i| self.p(i)))).collect::<Vec<f64>>();
+        let (ro, rn) = (re(old), re(new));
+        let over = |r: &[f64]| r.iter().filter(|&&x| x > self.ratio).count();
+        let worst = |r: &[f64]| r.iter().copied().fold(0.0, f64::max);
+        over(&rn) <= over(&ro) && worst(&rn) <= worst(&ro).max(self.ratio)
     }
 
     fn add(&mut self, mut v: [u32; 4]) -> u32 {
@@ -126,8 +142,7 @@ impl Mesh<'_> {
             return None;
         }
         let new = [[f[0], f[1], d, e], [f[1], f[2], d, e], [f[2], f[0], d, e]];
-        let old = self.min_angle(v).min(self.min_angle(w));
-        if new.iter().map(|&n| self.min_angle(n)).fold(f64::INFINITY, f64::min) <= old {
+        if !self.better(&[v, w], &new) {
             return None;
         }
         self.remove(t);
@@ -183,8 +198,8 @@ impl Mesh<'_> {
             return None;
         }
         let new = [[p, q, r, a], [p, q, r, b]];
-        let old = ring.iter().map(|&x| self.min_angle(self.tets[x as usize])).fold(f64::INFINITY, f64::min);
-        if new.iter().map(|&n| self.min_angle(n)).fold(f64::INFINITY, f64::min) <= old {
+        let old: Vec<[u32; 4]> = ring.iter().map(|&x| self.tets[x as usize]).collect();
+        if !self.better(&old, &new) {
             return None;
         }
         for &x in &ring {
@@ -238,8 +253,14 @@ impl Mesh<'_> {
 }
 
 /// Flip the slivers among `tets` (inside, positively oriented) of the solid bounded
-/// by `surface` (its subfaces, changed only by flat removals).
-pub fn improve(points: &[DVec3], tets: Vec<[u32; 4]>, surface: &mut [[u32; 3]]) -> (Vec<[u32; 4]>, Flips) {
+/// by `surface` (its subfaces, changed only by flat removals), refined to radius-edge
+/// bound `ratio`.
+pub fn improve(
+    points: &[DVec3],
+    tets: Vec<[u32; 4]>,
+    surface: &mut [[u32; 3]],
+    ratio: f64,
+) -> (Vec<[u32; 4]>, Flips) {
     let n = tets.len();
     let mut m = Mesh {
         points,
@@ -247,6 +268,7 @@ pub fn improve(points: &[DVec3], tets: Vec<[u32; 4]>, surface: &mut [[u32; 3]]) 
         alive: Vec::with_capacity(n + n / 8),
         faces: Map::with_capacity_and_hasher(2 * n + surface.len(), Default::default()),
         sub: surface.iter().enumerate().map(|(i, &f)| (face_key(f), i)).collect(),
+        ratio,
     };
     for t in tets {
         m.add(t);
