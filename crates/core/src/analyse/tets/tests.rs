@@ -296,3 +296,69 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     one.delaunay.threads = 1;
     assert_eq!(tetrahedralize(&mesh, &one).unwrap(), m);
 }
+
+/// A triangular bipyramid (triangle p q r of side 1 in z = 0, apexes `a` above and
+/// `b` below): its six faces, outward.
+fn bipyramid(a: DVec3, b: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let s3 = 3f64.sqrt();
+    let pts = vec![DVec3::ZERO, DVec3::X, DVec3::new(0.5, s3 / 2.0, 0.0), a, b];
+    (pts, vec![[0, 1, 3], [1, 2, 3], [2, 0, 3], [1, 0, 4], [2, 1, 4], [0, 2, 4]])
+}
+
+fn min_dihedral(points: &[DVec3], tets: &[[u32; 4]]) -> f64 {
+    tets.iter().map(|t| dihedral_range(t.map(|i| points[i as usize])).0).fold(180.0, f64::min)
+}
+
+fn tets_volume(points: &[DVec3], tets: &[[u32; 4]]) -> f64 {
+    tets.iter().map(|t| t.map(|i| points[i as usize])).map(|[a, b, c, d]| signed_volume(a, b, c, d)).sum()
+}
+
+/// Three slivers around the bipyramid's axis (it passes 0.05 from edge p q) become
+/// the two tetrahedra on p q r: the smallest dihedral angle goes from 7.43 to 55.78
+/// degrees, the volume (area of p q r times 2 h / 3) is the same and so is the surface.
+#[test]
+fn a_three_two_flip_removes_slivers_around_an_edge() {
+    let h = 0.6;
+    let (pts, mut surface) = bipyramid(DVec3::new(0.5, 0.05, h), DVec3::new(0.5, 0.05, -h));
+    let before = surface.clone();
+    let three = vec![[3, 4, 0, 1], [3, 4, 1, 2], [3, 4, 2, 0]];
+    let three: Vec<[u32; 4]> = three
+        .into_iter()
+        .map(|mut t: [u32; 4]| {
+            let [a, b, c, d] = t.map(|i| pts[i as usize]);
+            if signed_volume(a, b, c, d) < 0.0 {
+                t.swap(0, 1);
+            }
+            t
+        })
+        .collect();
+    let lo = min_dihedral(&pts, &three);
+    assert!((lo - 7.43).abs() < 0.01, "{lo}");
+    let (out, flips) = improve::improve(&pts, three, &mut surface, 2.0);
+    assert_eq!(flips, Flips { two_three: 0, three_two: 1, flat: 0 });
+    assert_eq!(out.len(), 2);
+    let hi = min_dihedral(&pts, &out);
+    assert!((hi - 55.78).abs() < 0.01, "{hi}");
+    let exact = 3f64.sqrt() / 4.0 * 2.0 * h / 3.0;
+    assert!((tets_volume(&pts, &out) - exact).abs() < 1e-15, "{}", tets_volume(&pts, &out));
+    assert_eq!(surface, before);
+}
+
+/// A flat bipyramid (apexes 0.04 off the plane): its two tetrahedra on p q r (7.89
+/// degrees) become three around the axis (15.78 degrees), the volume the same.
+#[test]
+fn a_two_three_flip_raises_the_smallest_angle_of_a_flat_pair() {
+    let s3 = 3f64.sqrt();
+    let (c, h) = (DVec3::new(0.5, s3 / 6.0, 0.0), 0.04);
+    let (pts, mut surface) = bipyramid(c + DVec3::Z * h, c - DVec3::Z * h);
+    let two = vec![[0, 1, 2, 3], [1, 0, 2, 4]];
+    assert!(two.iter().all(|t| tets_volume(&pts, &[*t]) > 0.0));
+    assert!((min_dihedral(&pts, &two) - 7.89).abs() < 0.01);
+    let (out, flips) = improve::improve(&pts, two, &mut surface, f64::INFINITY);
+    assert_eq!(flips, Flips { two_three: 1, three_two: 0, flat: 0 });
+    assert_eq!(out.len(), 3);
+    assert!((min_dihedral(&pts, &out) - 15.78).abs() < 0.01, "{}", min_dihedral(&pts, &out));
+    let exact = s3 / 4.0 * 2.0 * h / 3.0;
+    assert!((tets_volume(&pts, &out) - exact).abs() < 1e-15);
+    assert!(out.iter().all(|t| tets_volume(&pts, &[*t]) > 0.0));
+}
