@@ -23,7 +23,8 @@ use common::cpu_seconds;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let spec = args.next().ok_or("usage: tets INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO] [-d DEGREES]")?;
+    let spec =
+        args.next().ok_or("usage: tets INPUT [--rmat] [--write F.obj] [--runs R] [-q RATIO] [-d DEGREES]")?;
     let (mut runs, mut with_rmat, mut write, mut ratio, mut dihedral) = (1usize, false, None, 2.0, 0.0);
     while let Some(a) = args.next() {
         match a.as_str() {

@@ -308,7 +308,8 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
             .iter()
             .filter(|t| {
                 let p = t.map(|i| r.dt.points()[i as usize]);
-                radius_edge(p) > b.radius_edge || (b.min_dihedral > 0.0 && dihedral_range(p).0 < b.min_dihedral)
+                radius_edge(p) > b.radius_edge
+                    || (b.min_dihedral > 0.0 && dihedral_range(p).0 < b.min_dihedral)
             })
             .count();
     }

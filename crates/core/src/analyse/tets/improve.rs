@@ -14,8 +14,8 @@
 //! region (the volume is the same to rounding; a flat tetrahedron removed had none, to
 //! [`FLAT`]), and run serially in a fixed order: the result depends only on the input.
 
-use super::{dihedral_range, radius_edge};
 use super::surface::{Map, face_key};
+use super::{dihedral_range, radius_edge};
 use crate::geom::DVec3;
 
 /// Tetrahedra whose smallest dihedral angle is under this (degrees) are worked on.

@@ -282,6 +282,10 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     assert_keeps(&mesh, &m);
     let q = m.quality();
     assert!(q.min_dihedral > 0.0 && q.max_dihedral < 180.0, "{q:?}");
+    // With the sliver flips, as measured (0.388 degrees, 25 under 5 degrees): a
+    // regression guard.
+    assert!(q.min_dihedral > 0.38 && q.under_5_degrees <= 25, "{q:?}");
+    assert!(m.flips.three_two > 0, "{:?}", m.flips);
     // Every tetrahedron over the bound is one the surface's floor left.
     assert_eq!(over, m.unrefined);
     // Fewer over the bound than the conforming tetrahedra (249), as measured (161 before
