@@ -352,6 +352,33 @@ fn recover(rc: &Rc<RefCell<State>>) {
     });
 }
 
+/// The overlap view's arrays (see [`crate::buffers::overlap_view`]): `{positions,
+/// colors, lines, lineColors}` for `swap_mesh` with a sequence, `set_colors` and
+/// `set_lines`.
+///
+/// # Errors
+/// Never in practice (plain arrays).
+#[wasm_bindgen(js_name = overlapView)]
+pub fn overlap_view(
+    positions: &Float32Array,
+    indices: &Uint32Array,
+    faces: &Float32Array,
+) -> Result<JsValue, JsError> {
+    let ((p, c), (l, lc)) =
+        crate::buffers::overlap_view(&positions.to_vec(), &indices.to_vec(), &faces.to_vec());
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: JsValue| {
+        js_sys::Reflect::set(&out, &JsValue::from_str(key), &value)
+            .map(|_| ())
+            .map_err(|_| JsError::new("overlapView: could not build its result"))
+    };
+    set("positions", Float32Array::from(p.as_slice()).into())?;
+    set("colors", Uint8Array::from(c.as_slice()).into())?;
+    set("lines", Float32Array::from(l.as_slice()).into())?;
+    set("lineColors", Uint8Array::from(lc.as_slice()).into())?;
+    Ok(out.into())
+}
+
 /// The 3D view. Create with `await Viewer.create(canvas)`; it listens to the canvas
 /// itself (drag: rotate, right/middle/Shift-drag: pan, wheel: zoom, double click:
 /// reset; keys when focused: arrows rotate, Shift+arrows pan, `+`/`-` zoom, Home resets)
@@ -364,13 +391,17 @@ pub struct Viewer {
 #[wasm_bindgen]
 impl Viewer {
     /// Open the viewer on `canvas`. `prefer`: `"webgpu"` (WebGPU only), `"webgl2"`
-    /// (WebGL2 only) or anything else / `undefined` (WebGPU, else WebGL2).
+    /// (WebGL2 only), `"webgpu-offscreen"` (WebGPU drawing to no canvas, for read-back
+    /// tests where the browser cannot present a WebGPU canvas) or anything else /
+    /// `undefined` (WebGPU, else WebGL2).
     ///
     /// # Errors
     /// When the browser offers neither WebGPU nor WebGL2.
     #[wasm_bindgen(js_name = create)]
     pub async fn new(canvas: HtmlCanvasElement, prefer: Option<String>) -> Result<Viewer, JsError> {
-        let gpu = Gpu::open(&canvas, &prefer.unwrap_or_default()).await.map_err(|e| JsError::new(&e))?;
+        let prefer = prefer.unwrap_or_default();
+        let gpu = Gpu::open(&canvas, &prefer).await.map_err(|e| JsError::new(&e))?;
+        let note = if prefer == "webgpu-offscreen" { "off screen, for read-back only" } else { "" };
         let (w, h) = gpu.size();
         let state = Rc::new(RefCell::new(State {
             canvas: canvas.clone(),
@@ -386,7 +417,7 @@ impl Viewer {
             frame_queued: false,
             recovering: false,
             recoveries: 0,
-            note: String::new(),
+            note: note.to_string(),
             on_change: None,
             walk: None,
             on_walk: None,
