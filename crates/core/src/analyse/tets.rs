@@ -27,9 +27,12 @@
 //! to rounding. [`Quality`] says how good they are (dihedral angles, radius-edge
 //! ratios); radius-edge refinement removes needles and caps, not every sliver.
 
+mod improve;
 mod presplit;
 mod refine;
 mod surface;
+
+pub use improve::Flips;
 
 use crate::geom::DVec3;
 use crate::mesh::{Adjacency, Mesh};
@@ -186,6 +189,8 @@ pub struct TetMesh {
     /// it cannot: this is a safety net), so these are the unrefined conforming
     /// tetrahedra.
     pub abandoned: bool,
+    /// The sliver flips made after the refinement (with a quality bound).
+    pub flips: Flips,
 }
 
 impl TetMesh {
@@ -291,18 +296,35 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         });
     }
     let inside = label(&r.dt, &r.surface)?;
-    let tets = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
+    let mut tets: Vec<[u32; 4]> = inside.into_iter().map(|t| r.dt.tets()[t]).collect();
+    let mut flips = Flips::default();
+    let mut unrefined = r.unrefined;
+    if let Some(b) = opts.quality
+        && !abandoned
+    {
+        (tets, flips) = improve::improve(r.dt.points(), tets, &mut r.surface, b.radius_edge);
+        // Those over the bound after the flips (the same test as the refinement's).
+        unrefined = tets
+            .iter()
+            .filter(|t| {
+                let p = t.map(|i| r.dt.points()[i as usize]);
+                radius_edge(p) > b.radius_edge
+                    || (b.min_dihedral > 0.0 && dihedral_range(p).0 < b.min_dihedral)
+            })
+            .count();
+    }
     Ok(TetMesh {
         points: r.dt.points().to_vec(),
         tets,
         surface: r.surface,
         origin: r.origin.into_iter().map(|o| cut_origin[o as usize]).collect(),
-        unrefined: r.unrefined,
+        unrefined,
         steiner: r.on_surface + cut,
         inside: r.inside,
         rejected: r.rejected,
         bound_reached: r.bound_reached,
         abandoned,
+        flips,
     })
 }
 
