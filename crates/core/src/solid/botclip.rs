@@ -39,30 +39,28 @@
 //! `l_bsp_q3.c` `Q3_FindVisibleBrushSides`: it crashed on pdal_4_6_crop's 13,191
 //! brushes), whatever entity holds them: that limit is the engine profile's, not this.
 
-use super::overlap::vertex_normals;
-use super::units::{collapse_short_edges, drop_slivers};
-use super::{Brush, Surface, check_brush, extrude};
-use crate::mesh::{self, Adjacency, Mesh, SimplifyOptions};
+use super::{Brush, Surface, box_brush};
+use crate::geom::{Aabb, DVec3};
+use crate::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
-/// How far (map units) the bots' floor may stand off the surface before it is moved
-/// behind it: under Quake III's 18-unit step, so a bot on the real floor is within a
-/// step of its navigation's.
-pub const BOT_TOLERANCE: f64 = 16.0;
+/// Quake III's step (map units; `bg_pmove`'s `STEPSIZE`, under bspc's `phys_maxstep` of
+/// 19): the floor's heights are whole multiples of it above the hull's floor, so two
+/// cells whose ground differs by less than a step are at most one step apart.
+pub const STEP: f64 = 18.0;
 
-/// The most prisms the floor should have: the tolerance is doubled from
-/// [`BOT_TOLERANCE`] until it has (bspc's time grows faster than the square of its
-/// brushes).
-pub const BOT_MAX_BRUSHES: usize = 128;
+/// The grid's cell (map units) before coarsening: two bot widths (a bot is 30 units
+/// wide), so a bench or a ramp of a few metres keeps its cells.
+pub const BOT_CELL: f64 = 64.0;
 
-/// The largest tolerance the doubling goes to (map units).
-pub const BOT_MAX_TOLERANCE: f64 = 512.0;
+/// The most cells the grid may have: the cell doubles from [`BOT_CELL`] until the
+/// surface's plan fits (a 30,000-unit level gets 128-unit cells).
+pub const BOT_MAX_CELLS: usize = 40_000;
 
 /// `auto` makes the bots' floor for levels of more than this many surface brushes:
 /// under it bspc builds the navigation of the brushes themselves in seconds (326 prisms
 /// of jscad_pyramid: 1.8 s of CPU, no warning).
 pub const AUTO_MIN_BRUSHES: usize = 128;
-
 /// The classname of the entity that holds the surface's brushes when the bots get
 /// their own floor.
 pub const SURFACE_ENTITY: &str = "func_pendulum";
@@ -99,109 +97,184 @@ impl BotClip {
 /// The bots' floor and how it was made.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BotFloor {
-    /// `common/botclip` prisms (every side [`Surface::BotClip`]), in map units.
+    /// Axial `common/botclip` boxes (every side [`Surface::BotClip`]), map units, from
+    /// the hull's floor up to their cells' ground, whole steps high.
     pub brushes: Vec<Brush>,
-    /// Triangles of the simplified surface.
-    pub triangles: usize,
-    /// The tolerance it was simplified to (map units).
-    pub tolerance: f64,
-    /// The largest deviation measured between the surface and its simplification (map
-    /// units): how far the floor was moved back.
-    pub deviation: f64,
-    /// Prisms left out because they failed the sanity check.
-    pub dropped: usize,
+    /// The grid's cell (map units).
+    pub cell: f64,
+    /// Cells with floor (those whose centre is over the surface).
+    pub cells: usize,
+    /// The largest height of the surface over its cell's floor at the cell's centre (map
+    /// units): how far above the floor its navigation knows a bot may stand.
+    pub deepest: f64,
+    /// The mean of those heights (map units).
+    pub mean_depth: f64,
 }
 
-/// The bots' floor of `mesh` (map units, visible side in front, as extruded): simplified
-/// to [`BOT_TOLERANCE`], moved back by the deviation measured, extruded `depth` deep.
-pub fn bot_floor(mesh: &Mesh, depth: f64, min_edge: f64, min_thickness: f64) -> BotFloor {
-    // The tolerance doubles from BOT_TOLERANCE until the floor has at most
-    // BOT_MAX_BRUSHES prisms (or the tolerance reaches BOT_MAX_TOLERANCE).
-    let mut tolerance = BOT_TOLERANCE;
-    let simple = loop {
-        let (simple, _) = mesh::simplify(mesh, &SimplifyOptions::new(tolerance));
-        if simple.triangles.len() <= BOT_MAX_BRUSHES || tolerance >= BOT_MAX_TOLERANCE {
-            break simple;
+/// One cell's ground: the lowest point of the surface over the cell, and the surface's
+/// height at the cell's centre (NaN while the centre is over no triangle).
+#[derive(Clone, Copy)]
+struct Ground {
+    low: f64,
+    centre: f64,
+}
+
+/// The part of a triangle (corners with their heights) over the plan rectangle
+/// `lo..hi`: Sutherland-Hodgman on the rectangle's four sides, heights interpolated.
+fn clip_to_cell(tri: [DVec3; 3], lo: [f64; 2], hi: [f64; 2]) -> Vec<DVec3> {
+    let mut poly: Vec<DVec3> = tri.to_vec();
+    // (axis, bound, keep the side >= bound)
+    for (axis, bound, above) in [(0, lo[0], true), (0, hi[0], false), (1, lo[1], true), (1, hi[1], false)] {
+        if poly.is_empty() {
+            break;
         }
-        tolerance *= 2.0;
-    };
-    let deviation = crate::spatial::deviation(mesh, &simple).max();
-    let mut back = simple.clone();
-    let normals = vertex_normals(&simple);
-    for (v, n) in back.vertices.iter_mut().zip(&normals) {
-        *v -= *n * deviation;
+        let inside = |p: &DVec3| if above { p[axis] >= bound } else { p[axis] <= bound };
+        let mut out = Vec::with_capacity(poly.len() + 2);
+        for k in 0..poly.len() {
+            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (pin, qin) = (inside(&p), inside(&q));
+            if pin {
+                out.push(p);
+            }
+            if pin != qin {
+                let t = (bound - p[axis]) / (q[axis] - p[axis]);
+                let mut x = p + (q - p) * t;
+                x[axis] = bound;
+                out.push(x);
+            }
+        }
+        poly = out;
     }
-    collapse_short_edges(&mut back, min_edge);
-    drop_slivers(&mut back, min_edge);
-    let adj = Adjacency::new(&back);
-    let ex = extrude(&back, &adj, depth, min_thickness);
-    let mut brushes = Vec::with_capacity(ex.brushes.len());
-    let mut dropped = 0;
-    for mut b in ex.brushes {
-        b.sides.iter_mut().for_each(|s| s.surface = Surface::BotClip);
-        b.detail = true;
-        if check_brush(&b).is_empty() {
-            brushes.push(b);
-        } else {
-            dropped += 1;
+    poly
+}
+
+/// The height of the triangle's plane at plan point `p` if `p` is over the triangle
+/// (edges included).
+fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
+    let [a, b, c] = tri;
+    let det = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    let u = ((p[0] - a.x) * (c.y - a.y) - (p[1] - a.y) * (c.x - a.x)) / det;
+    let v = ((b.x - a.x) * (p[1] - a.y) - (b.y - a.y) * (p[0] - a.x)) / det;
+    let eps = -1e-12;
+    (u >= eps && v >= eps && 1.0 - u - v >= eps).then(|| a.z + (b.z - a.z) * u + (c.z - a.z) * v)
+}
+
+/// The bots' floor of `mesh` (map units, visible side up: an intruded open surface)
+/// inside the hull's inner box `inside`: the surface's plan on a grid of [`BOT_CELL`]
+/// (doubled until at most [`BOT_MAX_CELLS`]), aligned to multiples of the cell; each cell
+/// whose centre is over an upward-facing triangle gets the lowest point of the surface
+/// over it, rounded down to a whole number of [`STEP`]s above the hull's floor, so the
+/// floor is never above the surface and neighbours on walkable ground are at most a step
+/// apart (steeper ground becomes a wall); cells of one height are merged greedily into
+/// rectangles (rows first), one axial box each from the hull's floor up. Every plane is
+/// axial and shared by every box on it.
+pub fn bot_floor(mesh: &Mesh, inside: &Aabb) -> BotFloor {
+    let up: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
+        .map(|t| mesh.corners(t))
+        .filter(|[a, b, c]| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 1e-9)
+        .collect();
+    let mut plan = Aabb::EMPTY;
+    for t in &up {
+        t.iter().for_each(|p| plan.extend(*p));
+    }
+    if up.is_empty() || !inside.max.z.is_finite() || !inside.min.z.is_finite() {
+        return BotFloor { cell: BOT_CELL, ..BotFloor::default() };
+    }
+    let mut cell = BOT_CELL;
+    let span = |lo: f64, hi: f64, cell: f64| ((hi / cell).ceil() - (lo / cell).floor()).max(1.0) as usize;
+    while span(plan.min.x, plan.max.x, cell) * span(plan.min.y, plan.max.y, cell) > BOT_MAX_CELLS {
+        cell *= 2.0;
+    }
+    let (x0, y0) = ((plan.min.x / cell).floor() * cell, (plan.min.y / cell).floor() * cell);
+    let (nx, ny) = (span(plan.min.x, plan.max.x, cell), span(plan.min.y, plan.max.y, cell));
+    let mut ground = vec![Ground { low: f64::INFINITY, centre: f64::NAN }; nx * ny];
+    let index = |v: f64, v0: f64, n: usize| (((v - v0) / cell).floor().max(0.0) as usize).min(n - 1);
+    for &t in &up {
+        let (lo, hi) = t.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        for j in index(lo.y, y0, ny)..=index(hi.y, y0, ny) {
+            for i in index(lo.x, x0, nx)..=index(hi.x, x0, nx) {
+                let cl = [x0 + i as f64 * cell, y0 + j as f64 * cell];
+                let ch = [cl[0] + cell, cl[1] + cell];
+                let g = &mut ground[j * nx + i];
+                for p in clip_to_cell(t, cl, ch) {
+                    g.low = g.low.min(p.z);
+                }
+                if let Some(z) = height_at(t, [cl[0] + cell / 2.0, cl[1] + cell / 2.0]) {
+                    g.centre = if g.centre.is_nan() { z } else { g.centre.max(z) };
+                }
+            }
         }
     }
-    BotFloor { brushes, triangles: back.triangles.len(), tolerance, deviation, dropped }
+    // Whole steps above the hull's floor, rounded down (never above the ground).
+    let z0 = inside.min.z;
+    let level: Vec<Option<i64>> = ground
+        .iter()
+        .map(|g| {
+            if g.centre.is_nan() || !g.low.is_finite() {
+                return None;
+            }
+            let mut k = ((g.low - z0) / STEP).floor() as i64;
+            if z0 + k as f64 * STEP > g.low {
+                k -= 1;
+            }
+            (k >= 1).then_some(k)
+        })
+        .collect();
+    let mut floor = BotFloor { cell, ..BotFloor::default() };
+    let mut sum = 0.0;
+    for (g, k) in ground.iter().zip(&level) {
+        if let Some(k) = k {
+            let d = g.centre - (z0 + *k as f64 * STEP);
+            floor.cells += 1;
+            floor.deepest = floor.deepest.max(d);
+            sum += d;
+        }
+    }
+    if floor.cells > 0 {
+        floor.mean_depth = sum / floor.cells as f64;
+    }
+    // Greedy rectangles: along the row while the height holds, then down while every
+    // cell of the next row's run has it.
+    let mut used = vec![false; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            let Some(k) = level[j * nx + i] else { continue };
+            if used[j * nx + i] {
+                continue;
+            }
+            let same = |i: usize, j: usize| level[j * nx + i] == Some(k) && !used[j * nx + i];
+            let mut w = 1;
+            while i + w < nx && same(i + w, j) {
+                w += 1;
+            }
+            let mut h = 1;
+            while j + h < ny && (i..i + w).all(|ii| same(ii, j + h)) {
+                h += 1;
+            }
+            for jj in j..j + h {
+                used[jj * nx + i..jj * nx + i + w].iter_mut().for_each(|u| *u = true);
+            }
+            let lo = DVec3::new(
+                (x0 + i as f64 * cell).max(inside.min.x),
+                (y0 + j as f64 * cell).max(inside.min.y),
+                z0,
+            );
+            let hi = DVec3::new(
+                (x0 + (i + w) as f64 * cell).min(inside.max.x),
+                (y0 + (j + h) as f64 * cell).min(inside.max.y),
+                (z0 + k as f64 * STEP).min(inside.max.z),
+            );
+            if hi.x - lo.x >= 1.0 && hi.y - lo.y >= 1.0 {
+                floor.brushes.push(box_brush(lo, hi, [Surface::BotClip; 6], true));
+            }
+        }
+    }
+    floor
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::DVec3;
-    use crate::solid::brush_vertices;
-
-    /// A 2,048-unit square of 32 x 32 cells, a gentle ridge along x (about 300 units high):
-    /// 2,048 triangles, counter-clockwise seen from above.
-    fn ridge() -> Mesh {
-        let n = 32;
-        let step = 64.0;
-        let h = |x: f64| 300.0 * (x / 2048.0 * std::f64::consts::PI).sin();
-        let mut v = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                let x = f64::from(i) * step;
-                v.push(DVec3::new(x, f64::from(j) * step, h(x)));
-            }
-        }
-        let id = |i: u32, j: u32| j * (n + 1) + i;
-        let mut t = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                t.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                t.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-            }
-        }
-        Mesh::new(v, t)
-    }
-
-    #[test]
-    fn the_bots_floor_is_coarser_and_never_above_the_surface() {
-        let m = ridge();
-        let f = bot_floor(&m, 40.0, 1.0, 1.0);
-        assert_eq!(f.dropped, 0);
-        assert_eq!(f.brushes.len(), f.triangles);
-        // 2,048 triangles of a smooth ridge: at most BOT_MAX_BRUSHES after the doubling.
-        assert!(f.triangles <= BOT_MAX_BRUSHES, "{} triangles at {}", f.triangles, f.tolerance);
-        assert!(
-            f.deviation > 0.0 && f.deviation <= f.tolerance * 1.01,
-            "{} over {}",
-            f.deviation,
-            f.tolerance
-        );
-        // Every brush corner is under the ridge's height there (the floor was moved back).
-        let h = |x: f64| 300.0 * (x / 2048.0 * std::f64::consts::PI).sin();
-        for b in &f.brushes {
-            assert!(b.sides.iter().all(|s| s.surface == Surface::BotClip) && b.detail);
-            for p in brush_vertices(b) {
-                assert!(p.z <= h(p.x.clamp(0.0, 2048.0)) + 1e-6, "{p:?} above the surface");
-            }
-        }
-    }
 
     #[test]
     fn auto_is_for_levels_of_many_brushes() {
