@@ -118,12 +118,14 @@ pub struct ConvertOptions {
     /// How the `.map`'s sides are written: `quake3` or `valve220` (TrenchBroom,
     /// ericw-tools).
     pub format: MapFormat,
-    /// Whether the bots get their own floor (`solid::botclip`): `off` (the default),
-    /// `auto` (levels of more than 128 surface brushes) or `on`. With it the surface's brushes go in a
-    /// `func_pendulum` that never moves (players collide with it, bspc does not read
-    /// it) and worldspawn gets the surface simplified (16 map units, coarser until at most
-    /// 128 triangles) in `common/botclip` brushes, which bspc reads instead (kirra's pit
-    /// shell: 38 s of CPU and 4 warnings instead of over 100 s and 50, docs/benchmarks.md).
+    /// Whether the bots get their own floor (`solid::botclip`): `auto` (the default:
+    /// levels of more than 128 surface brushes seen from above), `on` (every level seen
+    /// from above) or `off`. With it the surface's brushes go in a `func_pendulum` that
+    /// never moves (players collide with it, bspc does not read it) and worldspawn gets
+    /// a stepped floor of axial `common/botclip` boxes, the surface's plan on a 64-unit
+    /// grid in whole 18-unit steps under the ground, which bspc reads instead (kirra's pit
+    /// shell: 3 s of CPU and no warning instead of 104 s and 50; the demo pit: 3 s
+    /// instead of over 400; docs/benchmarks.md).
     pub bot_clip: solid::BotClip,
     /// How offset-overlap faces are resolved (`--overlap`, by default `any`);
     /// `None` (written `none`) refuses to build a level with any (thesis 4.4).

@@ -243,12 +243,12 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
-        choices: &[("auto", "auto (over 128 brushes)")],
+        choices: &[("auto", "auto (over 128 brushes, seen from above)")],
         ..words(
             "bot_clip",
             "Bots' floor",
             "Downloads",
-            "Give the bots their own coarse floor (botclip brushes behind the surface) and put the surface's brushes in a func_pendulum that never moves, so bspc builds the bot navigation faster and with fewer warnings: off, auto (levels of over 128 brushes) or on",
+            "Give the bots their own stepped floor (axial botclip boxes just under the ground) and put the surface's brushes in a func_pendulum that never moves, so bspc builds the bot navigation in seconds and without warnings: auto (levels of over 128 brushes seen from above), on or off",
         )
     },
     Words {

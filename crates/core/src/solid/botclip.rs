@@ -23,17 +23,19 @@
 //!   `func_bobbing`, `func_plat`, `func_door` and `func_static` have one,
 //!   `BotSetBrushModelTypes`; on a `func_bobbing` without a reachability a bot is
 //!   "blocked").
-//! - So the surface's brushes go in such an entity, and worldspawn gets this floor:
-//!   the surface simplified to [`BOT_TOLERANCE`] (quadric edge collapse, `mesh::simplify`;
-//!   the tolerance doubles until at most [`BOT_MAX_BRUSHES`] triangles are left), moved
-//!   back behind the surface by the largest deviation measured, so the bots' floor is
-//!   never in front of the one the player stands on (a bot stands at most twice the
-//!   deviation above the floor its navigation knows), and extruded into prisms of
-//!   `common/botclip`, which only bspc sees (players and shots pass through).
-//! - Measured (docs/benchmarks.md, 2026-12-16 22:30-23:15): kirra's pit shell, 267
-//!   prisms, took bspc 100-156 s of CPU with 50 warnings; in a pendulum with no floor
-//!   0.05 s (3 areas: the bots stand in the hull's air), with a floor of 127 prisms
-//!   38 s and 4 warnings (6,121 areas). Still over the 30 s budget: off by default.
+//! - So the surface's brushes go in such an entity, and worldspawn gets this floor
+//!   ([`bot_floor`]): the surface's plan on a grid ([`BOT_CELL`]), each cell the lowest
+//!   ground over it rounded down to whole Quake III steps ([`STEP`]), cells of one height
+//!   merged into rectangles, one axial box of `common/botclip` each (only bspc sees it:
+//!   players and shots pass through). Every plane is axial and shared by all the boxes
+//!   on it, so bspc's split tests are cheap and no sloped sliver is left for its face
+//!   merging; the floor is never above the ground the player walks on, neighbours on
+//!   walkable ground are a step apart at most, and steep faces become walls.
+//! - Measured (docs/benchmarks.md, 2026-12-17 02:00-02:40): the simplified sloped floor
+//!   of before took bspc 38 s and 4 warnings on kirra's pit shell; this one 3 s and none
+//!   (1,870 boxes, 3,414 areas), the demo pit 3 s (over 400 s with its prisms), the bot
+//!   spawned on both. Underground workings (extruded) keep their prisms for bspc: a
+//!   height field has one floor a cell.
 //!
 //! bspc also gives up on any .bsp with more than 65,536 brush sides (a fixed array in
 //! `l_bsp_q3.c` `Q3_FindVisibleBrushSides`: it crashed on pdal_4_6_crop's 13,191
@@ -57,6 +59,11 @@ pub const BOT_CELL: f64 = 64.0;
 /// surface's plan fits (a 30,000-unit level gets 128-unit cells).
 pub const BOT_MAX_CELLS: usize = 40_000;
 
+/// The most boxes the floor may have: the cell doubles until it has no more. bspc
+/// crashes past 65,536 brush sides in the .bsp (q3map2 gives a prism about 23 with its
+/// bevels, a box 6), and a noisy terrain on coarse cells gets a box a cell.
+pub const BOT_MAX_BOXES: usize = 4_096;
+
 /// `auto` makes the bots' floor for levels of more than this many surface brushes:
 /// under it bspc builds the navigation of the brushes themselves in seconds (326 prisms
 /// of jscad_pyramid: 1.8 s of CPU, no warning).
@@ -73,13 +80,13 @@ pub const SURFACE_ENTITY_KEYS: [(&str, &str); 3] = [("speed", "0"), ("dmg", "0")
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BotClip {
-    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes.
-    Auto,
-    /// Always.
-    On,
-    /// Never (the default until the floor's bot navigation is proven in the engine run):
-    /// bspc reads the surface's brushes (slow on big sloped levels).
+    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes seen from above
+    /// (intruded): the default.
     #[default]
+    Auto,
+    /// For every level seen from above.
+    On,
+    /// Never: bspc reads the surface's brushes (over 400 s of CPU on the demo pit's 535).
     Off,
 }
 
@@ -161,7 +168,8 @@ fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
 
 /// The bots' floor of `mesh` (map units, visible side up: an intruded open surface)
 /// inside the hull's inner box `inside`: the surface's plan on a grid of [`BOT_CELL`]
-/// (doubled until at most [`BOT_MAX_CELLS`]), aligned to multiples of the cell; each cell
+/// (doubled until the plan has at most [`BOT_MAX_CELLS`] and the floor at most
+/// [`BOT_MAX_BOXES`] boxes), aligned to multiples of the cell; each cell
 /// whose centre is over an upward-facing triangle gets the lowest point of the surface
 /// over it, rounded down to a whole number of [`STEP`]s above the hull's floor, so the
 /// floor is never above the surface and neighbours on walkable ground are at most a step
@@ -181,16 +189,32 @@ pub fn bot_floor(mesh: &Mesh, inside: &Aabb) -> BotFloor {
         return BotFloor { cell: BOT_CELL, ..BotFloor::default() };
     }
     let mut cell = BOT_CELL;
-    let span = |lo: f64, hi: f64, cell: f64| ((hi / cell).ceil() - (lo / cell).floor()).max(1.0) as usize;
     while span(plan.min.x, plan.max.x, cell) * span(plan.min.y, plan.max.y, cell) > BOT_MAX_CELLS {
         cell *= 2.0;
     }
+    loop {
+        let floor = floor_on_grid(&up, &plan, inside, cell);
+        if floor.brushes.len() <= BOT_MAX_BOXES {
+            return floor;
+        }
+        cell *= 2.0;
+    }
+}
+
+/// Cells of `cell` from `lo` to `hi` (at least one).
+fn span(lo: f64, hi: f64, cell: f64) -> usize {
+    ((hi / cell).ceil() - (lo / cell).floor()).max(1.0) as usize
+}
+
+/// [`bot_floor`] on one grid: the upward-facing triangles `up`, their plan `plan`.
+fn floor_on_grid(up: &[[DVec3; 3]], plan: &Aabb, inside: &Aabb, cell: f64) -> BotFloor {
     let (x0, y0) = ((plan.min.x / cell).floor() * cell, (plan.min.y / cell).floor() * cell);
     let (nx, ny) = (span(plan.min.x, plan.max.x, cell), span(plan.min.y, plan.max.y, cell));
     let mut ground = vec![Ground { low: f64::INFINITY, centre: f64::NAN }; nx * ny];
     let index = |v: f64, v0: f64, n: usize| (((v - v0) / cell).floor().max(0.0) as usize).min(n - 1);
-    for &t in &up {
-        let (lo, hi) = t.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    for &t in up {
+        let (lo, hi) =
+            t.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
         for j in index(lo.y, y0, ny)..=index(hi.y, y0, ny) {
             for i in index(lo.x, x0, nx)..=index(hi.x, x0, nx) {
                 let cl = [x0 + i as f64 * cell, y0 + j as f64 * cell];
@@ -275,6 +299,129 @@ pub fn bot_floor(mesh: &Mesh, inside: &Aabb) -> BotFloor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solid::brush_vertices;
+
+    /// A 1,024 x 512 unit grid of 64-unit squares (two triangles each, counter-clockwise
+    /// seen from above) at height `h(x)`.
+    fn grid(h: impl Fn(f64) -> f64) -> Mesh {
+        let (nx, ny) = (16u32, 8u32);
+        let mut v = Vec::new();
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let x = f64::from(i) * 64.0;
+                v.push(DVec3::new(x, f64::from(j) * 64.0, h(x)));
+            }
+        }
+        let id = |i: u32, j: u32| j * (nx + 1) + i;
+        let mut t = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                t.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                t.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        Mesh::new(v, t)
+    }
+
+    /// The hull's inside around the grid, its floor at z = 0.
+    fn hull() -> Aabb {
+        Aabb { min: DVec3::new(-256.0, -256.0, 0.0), max: DVec3::new(1280.0, 768.0, 2048.0) }
+    }
+
+    /// (x from, x to, top) of each box, and checks every box is axial (six sides, each on
+    /// a plane x, y or z = a whole number), botclip, detail, standing on the hull's floor,
+    /// and never above the surface `h` anywhere over it.
+    fn boxes(f: &BotFloor, h: impl Fn(f64) -> f64) -> Vec<(f64, f64, f64)> {
+        f.brushes
+            .iter()
+            .map(|b| {
+                assert_eq!(b.sides.len(), 6);
+                assert!(b.detail && b.sides.iter().all(|s| s.surface == Surface::BotClip));
+                let v = brush_vertices(b);
+                let lo = v.iter().fold(DVec3::INFINITY, |a, p| a.min(*p));
+                let hi = v.iter().fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
+                assert!(v.iter().all(|p| p.cmpeq(lo).any() || p.cmpeq(hi).any()));
+                assert!(v.iter().all(|p| p.to_array().iter().all(|c| c.fract() == 0.0)), "{v:?}");
+                assert_eq!(lo.z, 0.0);
+                let mut x = lo.x;
+                while x <= hi.x {
+                    assert!(hi.z <= h(x), "box top {} above the surface {} at x {x}", hi.z, h(x));
+                    x += 1.0;
+                }
+                (lo.x, hi.x, hi.z)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn flat_ground_is_one_box_a_whole_step_under_it() {
+        let f = bot_floor(&grid(|_| 100.0), &hull());
+        assert_eq!((f.cell, f.cells), (64.0, 16 * 8));
+        assert_eq!(boxes(&f, |_| 100.0), [(0.0, 1024.0, 90.0)]);
+        assert_eq!((f.deepest, f.mean_depth), (10.0, 10.0));
+    }
+
+    /// A 1-in-8 ramp: 8 units a cell, so the floor climbs in whole steps of 18, one box a
+    /// step across the whole width, and neighbours are never more than a step apart.
+    #[test]
+    fn a_ramp_becomes_stairs_of_one_step() {
+        let h = |x: f64| 100.0 + x / 8.0;
+        let f = bot_floor(&grid(h), &hull());
+        let b = boxes(&f, h);
+        // Cell i's lowest point is 100 + 8 i: whole steps 5, 6, 6, 6, 7, 7, 8, 8, 9, 9,
+        // 10, 10, 10, 11, 11, 12.
+        let want = [
+            (0.0, 64.0, 90.0),
+            (64.0, 256.0, 108.0),
+            (256.0, 384.0, 126.0),
+            (384.0, 512.0, 144.0),
+            (512.0, 640.0, 162.0),
+            (640.0, 832.0, 180.0),
+            (832.0, 960.0, 198.0),
+            (960.0, 1024.0, 216.0),
+        ];
+        assert_eq!(b, want);
+        for w in b.windows(2) {
+            assert_eq!(w[0].1, w[1].0);
+            assert_eq!(w[1].2 - w[0].2, STEP);
+        }
+        // At a cell's centre the ramp is at most a step and half a cell's rise (4) over it.
+        assert!(f.deepest <= STEP + 4.0 + 1e-9 && f.deepest > 0.0, "{}", f.deepest);
+    }
+
+    /// A bench face of 200 units over one cell (72 degrees): a wall of 198 between two
+    /// floors; the cell the face crosses takes the lower bench.
+    #[test]
+    fn steep_ground_becomes_a_wall() {
+        let h = |x: f64| 100.0 + (x - 512.0).clamp(0.0, 64.0) / 64.0 * 200.0;
+        let f = bot_floor(&grid(h), &hull());
+        assert_eq!(boxes(&f, h), [(0.0, 576.0, 90.0), (576.0, 1024.0, 288.0)]);
+        assert!(288.0 - 90.0 > STEP);
+    }
+
+    /// The hull's inside narrower than the surface: boxes end at its walls.
+    #[test]
+    fn the_floor_stays_inside_the_hull() {
+        let inside = Aabb { min: DVec3::new(100.0, 0.0, 0.0), max: DVec3::new(900.0, 512.0, 2048.0) };
+        let f = bot_floor(&grid(|_| 100.0), &inside);
+        assert_eq!(boxes(&f, |_| 100.0), [(100.0, 900.0, 90.0)]);
+    }
+
+    /// A surface too wide for [`BOT_MAX_CELLS`] cells of 64 gets coarser cells.
+    #[test]
+    fn wide_levels_get_coarser_cells() {
+        let mut m = grid(|_| 100.0);
+        m.vertices.iter_mut().for_each(|v| *v *= DVec3::new(16.0, 16.0, 1.0));
+        let inside = Aabb { min: DVec3::new(0.0, 0.0, 0.0), max: DVec3::new(16_384.0, 8_192.0, 2048.0) };
+        let f = bot_floor(&m, &inside);
+        // 16,384 x 8,192: 32,768 cells of 64 would fit, but not at 64 (256 x 128 = 32,768
+        // is under 40,000); so 64 it is. Four times wider in y needs 128.
+        assert_eq!(f.cell, 64.0);
+        m.vertices.iter_mut().for_each(|v| v.y *= 4.0);
+        let inside = Aabb { max: DVec3::new(16_384.0, 32_768.0, 2048.0), ..inside };
+        let f = bot_floor(&m, &inside);
+        assert_eq!((f.cell, f.cells, f.brushes.len()), (128.0, 128 * 256, 1));
+    }
 
     #[test]
     fn auto_is_for_levels_of_many_brushes() {
