@@ -49,15 +49,22 @@ fn expected_text(products: &Products) -> String {
 }
 
 /// What q3map2 reads is the text, with its rounded coordinates: parse the written
-/// map back and check every brush as it will be compiled.
+/// map back and check every brush as it will be compiled. With a bots' floor
+/// (`solid::botclip`) worldspawn holds the hull and the floor's boxes (every side
+/// `common/botclip`), and the prisms are in the `func_pendulum` after it.
 fn written_brushes_are_sane(dir: &Path, out: &Products) {
     use quarry_core::solid::{Brush, BrushSource, Side, Surface, check_brush};
     let text = std::str::from_utf8(&out.map).unwrap();
     let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
     assert_eq!(parsed.entities[0].classname(), Some("worldspawn"));
-    assert_eq!(parsed.brush_count(), out.stats.brushes, "{}", dir.display());
+    let is_floor = |b: &quarry_core::write::quake3::ParsedBrush| {
+        b.sides.iter().all(|s| s.texture == "common/botclip")
+    };
+    let floor = parsed.entities[0].brushes.iter().filter(|b| is_floor(b)).count();
+    assert_eq!(parsed.brush_count(), out.stats.brushes + floor, "{}", dir.display());
     let mut detail = 0;
-    for (i, b) in parsed.entities[0].brushes.iter().enumerate() {
+    let brushes = parsed.entities.iter().flat_map(|e| e.brushes.iter()).filter(|b| !is_floor(b));
+    for (i, b) in brushes.enumerate() {
         let brush = Brush {
             sides: b.sides.iter().map(|s| Side { points: s.points, surface: Surface::Hidden }).collect(),
             detail: false,
