@@ -57,9 +57,8 @@ fn written_brushes_are_sane(dir: &Path, out: &Products) {
     let text = std::str::from_utf8(&out.map).unwrap();
     let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
     assert_eq!(parsed.entities[0].classname(), Some("worldspawn"));
-    let is_floor = |b: &quarry_core::write::quake3::ParsedBrush| {
-        b.sides.iter().all(|s| s.texture == "common/botclip")
-    };
+    let is_floor =
+        |b: &quarry_core::write::quake3::ParsedBrush| b.sides.iter().all(|s| s.texture == "common/botclip");
     let floor = parsed.entities[0].brushes.iter().filter(|b| is_floor(b)).count();
     assert_eq!(parsed.brush_count(), out.stats.brushes + floor, "{}", dir.display());
     let mut detail = 0;

@@ -80,25 +80,12 @@ const LEAN: &[&str] = &[
 /// docs/benchmarks.md); the rest keep the reason of the wall-clock run of 15:58 UTC.
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
     (
-        "case-demo-pit-40",
-        "bspc over its 400 s of CPU, no .aas (21:09 run); bsp+vis+light 4.6 s of CPU, no leak",
-    ),
-    ("case-demo-pit-40-extrude-scaled", "bspc over its 400 s of CPU, no .aas (21:09 run); no leak"),
-    (
-        "kirra_pitshell_3dface_r2000",
-        "bspc printed 50 warnings (104 s of CPU); loads, bot spawned (21:09 run)",
-    ),
-    (
-        "kirra_pitshell_cloudcompare",
-        "bspc printed 62 warnings (101 s of CPU); loads, bot spawned (21:09 run)",
-    ),
-    (
-        "kirra_pitshell_contours_r12",
-        "bspc printed 32 warnings (103 s of CPU); loads, bot spawned (21:09 run)",
+        "case-demo-pit-40-extrude-scaled",
+        "bspc over its 400 s of CPU, no .aas (21:09 run); no leak; extruded, so no bots' floor (a height field has one floor a cell)",
     ),
     (
         "kirra_holes_3dpolyline_r12_duphandles",
-        "bspc printed 12 warnings (279 s of CPU); bot spawned (21:09 run)",
+        "bspc printed 12 warnings (279 s of CPU); bot spawned (21:09 run); a closed surface, extruded: no bots' floor",
     ),
     (
         "ezdxf_3dface_r2018",
@@ -106,15 +93,13 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
          overflows (gdb, 23:00)",
     ),
-    ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
-    ("pdal_1.2-with-color", "bspc over its 400 s of CPU, 335 warnings, no .aas (21:09 run)"),
+    ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run); extruded: no bots' floor"),
     (
         "pdal_4_6_crop",
         "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
-         23:00); the compile is in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
+         23:00), whatever entity holds them, so the bots' floor does not help; the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
          vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
     ),
-    ("pdal_autzen_bmx_2010_pf7", "bspc over its 400 s of CPU, no .aas (21:09 run)"),
     (
         "pdal_gdal_grid_terrain",
         "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",

@@ -105,6 +105,11 @@ pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<
         for (k, v) in botclip::SURFACE_ENTITY_KEYS {
             push_key(&mut entity_head, k, v);
         }
+        // q3map2 reads `_lightmapscale` per entity: without worldspawn's the prisms'
+        // lightmaps would be at scale 1 (pdal_1.2's 256: light 170 s instead of 7).
+        for (k, v) in level.worldspawn.iter().filter(|(k, _)| k == "_lightmapscale") {
+            push_key(&mut entity_head, k, v);
+        }
     }
     for e in &level.entities {
         tail.extend_from_slice(b"{\n");
@@ -803,6 +808,7 @@ pub(crate) mod tests {
     #[test]
     fn a_bots_floor_puts_the_surface_in_a_pendulum() {
         let mut lvl = unit_cube_level();
+        lvl.worldspawn.push(("_lightmapscale".into(), "4".into()));
         lvl.bot_clip = vec![cube(
             v(0.0, 0.0, -4.0),
             v(1.0, 1.0, -3.0),
@@ -820,6 +826,8 @@ pub(crate) mod tests {
             (pendulum.get("speed"), pendulum.get("dmg"), pendulum.get("_cs")),
             (Some("0"), Some("0"), Some("1"))
         );
+        // q3map2 reads the lightmap scale per entity: the pendulum carries worldspawn's.
+        assert_eq!(pendulum.get("_lightmapscale"), Some("4"));
         assert_eq!(pendulum.brushes.len(), 1);
         assert_eq!(map.entities[2].classname(), Some("info_player_start"));
         let text = std::str::from_utf8(&text).expect("utf-8");
