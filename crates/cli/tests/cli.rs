@@ -214,8 +214,8 @@ fn corpus_pit_shell_faces_become_upward_prisms() {
     };
     let dir = scratch("shell-map");
     let map = dir.join("shell.map");
-    // The thesis's one prism a face.
-    let log = ok(&["tss2map", "--tolerance", "none", "--output", s(&map), s(&dxf)]);
+    // The thesis's one prism a face, all in worldspawn (no bots' floor).
+    let log = ok(&["tss2map", "--tolerance", "none", "--bot-clip", "off", "--output", s(&map), s(&dxf)]);
     assert!(log.contains(&format!("tss2map - {} contains 489 faces", s(&dxf))), "{log}");
 
     // "P prisms (C converged), H hull brushes" and maybe "N of 489 faces made no prism".

@@ -59,11 +59,18 @@ fn the_benched_pit_needs_fewer_brushes_than_triangles() {
 /// sides were mirrored.
 fn unmatched_inner_sides(p: &Products) -> (Vec<[[u64; 3]; 2]>, usize) {
     let parsed = parse_map(std::str::from_utf8(&p.map).unwrap()).unwrap();
-    let world = &parsed.entities[0];
-    let surface: Vec<_> = world
-        .brushes
+    // Worldspawn, or with the bots' floor (solid::botclip) the func_pendulum after it.
+    let surface: Vec<_> = parsed
+        .entities
         .iter()
-        .filter(|b| b.sides.iter().any(|s| s.texture != "common/caulk" && !s.texture.starts_with("skies/")))
+        .flat_map(|e| e.brushes.iter())
+        .filter(|b| {
+            b.sides.iter().any(|s| {
+                s.texture != "common/caulk"
+                    && s.texture != "common/botclip"
+                    && !s.texture.starts_with("skies/")
+            })
+        })
         .collect();
     assert_eq!(surface.len(), p.stats.prisms);
     // Border sides: not the visible face, not parallel to it (the containing plane).

@@ -51,11 +51,15 @@ fn kirra_pit_shell_keeps_its_489_faces_and_area() {
     let normals = visible_normals(&p);
     assert_eq!(normals.len(), 267);
     assert!(normals.iter().all(|n| n.z > 0.0), "a visible face points down");
-    // The written map has exactly those brushes.
+    // The written map has exactly those brushes, and the bots' floor (solid::botclip:
+    // every side common/botclip) in worldspawn.
     let text = String::from_utf8(p.map.clone()).unwrap();
     let parsed = parse_map(&text).unwrap();
-    let brushes: usize = parsed.entities.iter().map(|e| e.brushes.len()).sum();
-    assert_eq!(brushes, 273);
+    let all = parsed.entities.iter().flat_map(|e| e.brushes.iter());
+    let floor =
+        |b: &&quarry_core::write::quake3::ParsedBrush| b.sides.iter().all(|s| s.texture == "common/botclip");
+    assert_eq!(all.clone().filter(|b| !floor(b)).count(), 273);
+    assert_eq!(all.filter(floor).count(), 1870);
     // UTM coordinates were shifted: the map sits well inside the world.
     assert!(p.level.bounds.min.abs().max_element() < 65536.0);
     assert!(p.level.bounds.max.abs().max_element() < 65536.0);
