@@ -61,8 +61,9 @@ pub const BOT_MAX_CELLS: usize = 40_000;
 
 /// The most boxes the floor may have: the cell doubles until it has no more. bspc
 /// crashes past 65,536 brush sides in the .bsp (q3map2 gives a prism about 23 with its
-/// bevels, a box 6), and a noisy terrain on coarse cells gets a box a cell.
-pub const BOT_MAX_BOXES: usize = 4_096;
+/// bevels, a box 6), a noisy terrain on coarse cells gets a box a cell, and bspc's time
+/// grows faster than the boxes (1,870: 3 s of CPU; 2,171: 6 s; 4,019: 20 s).
+pub const BOT_MAX_BOXES: usize = 2_500;
 
 /// `auto` makes the bots' floor for levels of more than this many surface brushes:
 /// under it bspc builds the navigation of the brushes themselves in seconds (326 prisms
