@@ -77,7 +77,11 @@ const LEAN: &[&str] = &[
 /// list: the test fails until the list is exact. Verdicts are by CPU time now (see
 /// [`STAGE_CPU_LIMIT`]), so a loaded machine no longer decides them. "21:09 run" marks the
 /// entries the CPU-judged run of 2026-12-16 21:09-21:50 UTC measured (18 of the 24 levels;
-/// docs/benchmarks.md); the rest keep the reason of the wall-clock run of 15:58 UTC.
+/// docs/benchmarks.md); the rest keep the reason of the wall-clock run of 15:58 UTC. The
+/// pits and terrains the bots' floor (solid::botclip, `auto` by default) fixed left the
+/// list on 2026-12-17 (bspc in 0.1-6 s of CPU, no warnings, the bot spawned:
+/// scripts/compare/botfloor.sh, docs/benchmarks.md), measured one level at a time, not in
+/// a run of this test.
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
     (
         "case-demo-pit-40-extrude-scaled",
@@ -108,18 +112,15 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
         "pdal_simple",
         "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
     ),
-    ("pdal_test1_4_pf6", "bspc built no .aas within its wall limit (15:58 run, not re-run)"),
-    (
-        "test310binary",
-        "bot not added although the .aas was built (143 areas); test310text, the same level, spawned it (15:58 run, not re-run)",
-    ),
 ];
 
 /// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's
 /// `aas_warnings`); every other level must build it with none.
 /// jscad_sphere: "AAS_SplitFace: tiny back face" and similar from the sphere's slivers.
+/// test310text and test310binary: 8 each (27 brushes, no bots' floor; 2026-12-17 02:45,
+/// scripts/compare/botfloor.sh, both with the bot spawned).
 const BSPC_WARNINGS: &[(&str, usize)] =
-    &[("jscad_sphere_r12_3dface", 8), ("test310text", 16), ("test310binary", 16)];
+    &[("jscad_sphere_r12_3dface", 8), ("test310text", 8), ("test310binary", 8)];
 
 /// The sky shader the levels name, as OpenArena's `scripts/oasky.shader` defines it
 /// (the lines q3map2 reads). compile.sh's minimal game folder has only
