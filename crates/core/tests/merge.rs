@@ -186,7 +186,10 @@ fn the_merged_pit_compiles_with_q3map2() {
     match out.status.code() {
         Some(3) => eprintln!("skipped: q3map2 cannot run here: {text}"),
         Some(0) => {
-            let world = p.stats.brushes;
+            // Worldspawn's brushes: the hull and, by default on a pit, the bots' floor
+            // (solid::botclip; the prisms are then in a func_pendulum).
+            let parsed = parse_map(std::str::from_utf8(&p.map).unwrap()).unwrap();
+            let world = parsed.worldspawn().unwrap().brushes.len();
             assert!(
                 text.contains(&format!("world_brushes={world} ")),
                 "q3map2 counts {world} world brushes: {text}"
