@@ -164,7 +164,7 @@ fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
     let u = ((p[0] - a.x) * (c.y - a.y) - (p[1] - a.y) * (c.x - a.x)) / det;
     let v = ((b.x - a.x) * (p[1] - a.y) - (b.y - a.y) * (p[0] - a.x)) / det;
     let eps = -1e-12;
-    (u >= eps && v >= eps && 1.0 - u - v >= eps).then(|| a.z + (b.z - a.z) * u + (c.z - a.z) * v)
+    (u >= eps && v >= eps && 1.0 - u - v >= eps).then_some(a.z + (b.z - a.z) * u + (c.z - a.z) * v)
 }
 
 /// The bots' floor of `mesh` (map units, visible side up: an intruded open surface)
@@ -396,8 +396,9 @@ mod tests {
     fn steep_ground_becomes_a_wall() {
         let h = |x: f64| 100.0 + (x - 512.0).clamp(0.0, 64.0) / 64.0 * 200.0;
         let f = bot_floor(&grid(h), &hull());
-        assert_eq!(boxes(&f, h), [(0.0, 576.0, 90.0), (576.0, 1024.0, 288.0)]);
-        assert!(288.0 - 90.0 > STEP);
+        let b = boxes(&f, h);
+        assert_eq!(b, [(0.0, 576.0, 90.0), (576.0, 1024.0, 288.0)]);
+        assert!(b[1].2 - b[0].2 > STEP);
     }
 
     /// The hull's inside narrower than the surface: boxes end at its walls.
