@@ -361,6 +361,7 @@ function showResult(msg, opts) {
   }
   figure(dl, 'brushes', 'Brushes', fmtInt(s.brushes), s.brushes);
   figure(dl, 'prisms', 'Prisms', `${fmtInt(s.prisms)}${s.converged ? ` (${fmtInt(s.converged)} converged)` : ''}`, s.prisms);
+  if (s.bot_floor) figure(dl, 'bot-floor', "Bots' floor", `${fmtInt(s.bot_floor)} boxes`, s.bot_floor);
   figure(dl, 'dimensions', 'Dimensions', fmtDims(s.dimensions), s.dimensions.join(' '));
   figure(dl, 'area', 'Area', fmtArea(s.area), s.area);
   figure(dl, 'offset', 'Offset', `${fmtLength(s.offset)}, ${s.intruded ? 'intruded' : 'extruded'}`, s.offset);

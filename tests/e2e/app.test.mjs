@@ -13,6 +13,7 @@ import {
   fixture,
   fnv1a64,
   golden,
+  holedBox,
   nonBackgroundShare,
   pageReady,
   server,
@@ -48,10 +49,13 @@ test('a file from the file input converts; the .map matches the page figures and
     assert.equal(await settled(page), 'done', await page.locator('#errors').innerText());
 
     const pageBrushes = Number(await page.locator('#fig-brushes').getAttribute('data-value'));
+    // The demo pit (535 brushes) is over 128: the bots get their own floor (bot_clip auto).
+    const floor = Number(await page.locator('#fig-bot-floor').getAttribute('data-value'));
+    assert.ok(floor > 0, "the bots' floor is on the page");
     const map = await download(page, '#download-map');
     assert.equal(map.name, 'quarry.map');
     const brushes = countBrushes(map.bytes.toString('utf8'));
-    assert.equal(brushes, pageBrushes, 'brushes in the .map = the figure on the page');
+    assert.equal(brushes, pageBrushes + floor, "brushes in the .map = the page's brushes and floor boxes");
 
     const zip = await download(page, '#download-torque');
     assert.equal(zip.name, 'quarry-torque.zip');
@@ -59,7 +63,7 @@ test('a file from the file input converts; the .map matches the page figures and
 
     const g = golden();
     if (g) {
-      assert.equal(String(brushes), g.brushes, 'brushes = the native run');
+      assert.equal(String(pageBrushes), g.brushes, 'brushes = the native run');
       assert.equal(String(map.bytes.length), g.map_bytes, 'map size = the native run');
       assert.equal(fnv1a64(map.bytes), g.map_fnv1a64, '.map bytes = the native run');
       assert.equal(fnv1a64(zip.bytes), g.zip_fnv1a64, '.zip bytes = the native run');

@@ -256,6 +256,9 @@ pub struct Stats {
     pub brushes: usize,
     /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// Axial `common/botclip` boxes of the bots' own floor (`bot_clip`), written in
+    /// worldspawn besides `brushes` (0: no floor).
+    pub bot_floor: usize,
     /// What merging coplanar triangles into polygon brushes did (`tolerance`; `None`:
     /// no tolerance), lengths in file units.
     pub merge: Option<solid::MergeReport>,
@@ -1008,6 +1011,7 @@ pub fn convert(
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        bot_floor: built.level.bot_clip.len(),
         merge: built.merge,
         converged: built.converged,
         dimensions: bounds.size().to_array(),

@@ -803,6 +803,12 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
         stats.converged,
         stats.brushes - stats.prisms
     ));
+    if stats.bot_floor > 0 {
+        status.line(format_args!(
+            "{} boxes of the bots' own floor (common/botclip in worldspawn; the surface's brushes are in a func_pendulum, which bspc does not read)",
+            stats.bot_floor
+        ));
+    }
     match &stats.merge {
         Some(m) => {
             status.line(format_args!("{m}"));
