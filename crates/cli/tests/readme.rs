@@ -57,7 +57,7 @@ fn readme_setup_block_serves_last() {
         .expect("test.sh");
     assert!(!test.contains("scripts/run.sh") && !test.contains("scripts/serve.py"), "test.sh must return");
     assert!(README.contains("until you press Ctrl-C"), "the README says serving blocks");
-    for figure in ["about 26 minutes", "about 14 minutes", "4-5 GB"] {
+    for figure in ["about 32 minutes", "about 14 minutes", "4-5 GB"] {
         assert!(README.contains(figure), "the README states {figure}");
     }
 }
