@@ -4,7 +4,9 @@ pub use glam::DVec3;
 
 pub mod distance;
 mod plane;
+mod polygon;
 pub use plane::Plane;
+pub use polygon::Polygon;
 
 /// Shortest edge and thinnest brush q3map2 keeps: windings closer than this weld.
 pub const Q3_WELD: f64 = 0.1;

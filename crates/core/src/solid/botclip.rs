@@ -42,7 +42,7 @@
 //! brushes), whatever entity holds them: that limit is the engine profile's, not this.
 
 use super::{Brush, Surface, box_brush};
-use crate::geom::{Aabb, DVec3};
+use crate::geom::{Aabb, DVec3, Plane, Polygon};
 use crate::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
@@ -127,33 +127,16 @@ struct Ground {
     centre: f64,
 }
 
-/// The part of a triangle (corners with their heights) over the plan rectangle
-/// `lo..hi`: Sutherland-Hodgman on the rectangle's four sides, heights interpolated.
-fn clip_to_cell(tri: [DVec3; 3], lo: [f64; 2], hi: [f64; 2]) -> Vec<DVec3> {
-    let mut poly: Vec<DVec3> = tri.to_vec();
-    // (axis, bound, keep the side >= bound)
-    for (axis, bound, above) in [(0, lo[0], true), (0, hi[0], false), (1, lo[1], true), (1, hi[1], false)] {
-        if poly.is_empty() {
-            break;
-        }
-        let inside = |p: &DVec3| if above { p[axis] >= bound } else { p[axis] <= bound };
-        let mut out = Vec::with_capacity(poly.len() + 2);
-        for k in 0..poly.len() {
-            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
-            let (pin, qin) = (inside(&p), inside(&q));
-            if pin {
-                out.push(p);
-            }
-            if pin != qin {
-                let t = (bound - p[axis]) / (q[axis] - p[axis]);
-                let mut x = p + (q - p) * t;
-                x[axis] = bound;
-                out.push(x);
-            }
-        }
-        poly = out;
+/// The lowest height of the part of triangle `tri` over the plan rectangle `lo..hi`
+/// (infinite when none of it is).
+fn lowest_over_cell(tri: [DVec3; 3], lo: [f64; 2], hi: [f64; 2]) -> f64 {
+    let mut poly = Polygon::triangle(tri);
+    for (normal, dist) in
+        [(DVec3::NEG_X, -lo[0]), (DVec3::X, hi[0]), (DVec3::NEG_Y, -lo[1]), (DVec3::Y, hi[1])]
+    {
+        poly.clip(&Plane { normal, dist }, 0.0);
     }
-    poly
+    poly.points().iter().fold(f64::INFINITY, |low, p| low.min(p.z))
 }
 
 /// The height of the triangle's plane at plan point `p` if `p` is over the triangle
@@ -221,9 +204,7 @@ fn floor_on_grid(up: &[[DVec3; 3]], plan: &Aabb, inside: &Aabb, cell: f64) -> Bo
                 let cl = [x0 + i as f64 * cell, y0 + j as f64 * cell];
                 let ch = [cl[0] + cell, cl[1] + cell];
                 let g = &mut ground[j * nx + i];
-                for p in clip_to_cell(t, cl, ch) {
-                    g.low = g.low.min(p.z);
-                }
+                g.low = g.low.min(lowest_over_cell(t, cl, ch));
                 if let Some(z) = height_at(t, [cl[0] + cell / 2.0, cl[1] + cell / 2.0]) {
                     g.centre = if g.centre.is_nan() { z } else { g.centre.max(z) };
                 }

@@ -3,7 +3,7 @@
 //! that share a corner with its own (their prisms meet it by construction).
 
 use crate::geom::distance::triangle_distance;
-use crate::geom::{Aabb, DVec3, Plane};
+use crate::geom::{Aabb, DVec3, Plane, Polygon};
 use crate::mesh::Mesh;
 use crate::solid::{Brush, BrushSource, Extrusion};
 use crate::spatial::TriangleBvh;
@@ -26,50 +26,6 @@ pub struct Pair {
 
 /// Brushes per parallel task (fixed, so the result never depends on the pool).
 const CHUNK: usize = 2048;
-
-/// A convex polygon of at most [`MAX_CORNERS`] corners, on the stack.
-const MAX_CORNERS: usize = 16;
-
-#[derive(Clone, Copy)]
-struct Polygon {
-    corners: [DVec3; MAX_CORNERS],
-    len: usize,
-}
-
-impl Polygon {
-    fn triangle(t: [DVec3; 3]) -> Polygon {
-        let mut corners = [DVec3::ZERO; MAX_CORNERS];
-        corners[..3].copy_from_slice(&t);
-        Polygon { corners, len: 3 }
-    }
-
-    fn points(&self) -> &[DVec3] {
-        &self.corners[..self.len]
-    }
-
-    /// Keep the part with `plane.distance(x) <= slack` (Sutherland-Hodgman).
-    fn clip(&mut self, plane: &Plane, slack: f64) {
-        if self.len == 0 {
-            return;
-        }
-        let mut out = [DVec3::ZERO; MAX_CORNERS];
-        let mut n = 0;
-        for i in 0..self.len {
-            let (p, q) = (self.corners[i], self.corners[(i + 1) % self.len]);
-            let (dp, dq) = (plane.distance(p) - slack, plane.distance(q) - slack);
-            if dp <= 0.0 && n < MAX_CORNERS {
-                out[n] = p;
-                n += 1;
-            }
-            if ((dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0)) && n < MAX_CORNERS {
-                out[n] = p + (q - p) * (dp / (dp - dq));
-                n += 1;
-            }
-        }
-        self.corners = out;
-        self.len = n;
-    }
-}
 
 /// The planes of a brush into `out` (front first, as the extrusion writes them);
 /// false when a side is degenerate.
@@ -188,14 +144,14 @@ fn crossing(planes: &[Plane], has_back: bool, tri: [DVec3; 3], touch: f64) -> Op
     for p in &planes[..sides] {
         poly.clip(p, -touch);
     }
-    if poly.len == 0 {
+    if poly.points().is_empty() {
         return None;
     }
     let front = &planes[0];
     let first = poly.points().iter().map(|&x| -front.distance(x)).fold(f64::INFINITY, f64::min);
     if has_back {
         poly.clip(&planes[sides], -touch);
-        if poly.len == 0 {
+        if poly.points().is_empty() {
             return None;
         }
     }
