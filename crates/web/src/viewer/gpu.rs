@@ -101,36 +101,35 @@ struct Opened {
     backend: &'static str,
 }
 
+/// A WebGPU instance and adapter, or why there is none.
+async fn webgpu() -> Result<(wgpu::Instance, wgpu::Adapter), String> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::BROWSER_WEBGPU,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    match instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await {
+        Ok(adapter) if adapter.get_info().backend == wgpu::Backend::BrowserWebGpu => Ok((instance, adapter)),
+        Ok(_) => Err("no WebGPU adapter".into()),
+        Err(e) => Err(format!("no WebGPU adapter: {e}")),
+    }
+}
+
 /// WebGPU first (without touching the canvas, so WebGL2 can still take it), then WebGL2.
 async fn open(canvas: &HtmlCanvasElement, prefer: &str) -> Result<Opened, String> {
     let mut why = String::new();
     if prefer == "webgpu-offscreen" {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::BROWSER_WEBGPU,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        return match instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await {
-            Ok(adapter) if adapter.get_info().backend == wgpu::Backend::BrowserWebGpu => {
-                Ok(Opened { instance, surface: None, adapter, backend: "webgpu" })
-            }
-            Ok(_) => Err("no WebGPU adapter".into()),
-            Err(e) => Err(format!("no WebGPU adapter: {e}")),
-        };
+        let (instance, adapter) = webgpu().await?;
+        return Ok(Opened { instance, surface: None, adapter, backend: "webgpu" });
     }
     if prefer != "webgl2" {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::BROWSER_WEBGPU,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        match instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await {
-            Ok(adapter) if adapter.get_info().backend == wgpu::Backend::BrowserWebGpu => {
+        match webgpu().await {
+            Ok((instance, adapter)) => {
                 let surface = instance
                     .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
                     .map_err(|e| format!("WebGPU canvas: {e}"))?;
                 return Ok(Opened { instance, surface: Some(surface), adapter, backend: "webgpu" });
             }
-            Ok(_) => why = "no WebGPU adapter".into(),
-            Err(e) => why = format!("no WebGPU adapter: {e}"),
+            Err(e) => why = e,
         }
         if prefer == "webgpu" {
             return Err(why);
