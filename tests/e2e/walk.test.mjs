@@ -24,8 +24,8 @@ after(() => site?.stop());
 async function walkState(page) {
   const v = await page.evaluate(() => Array.from(window.quarry.viewer.walk_state()));
   if (!v.length) return null;
-  const [x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale] = v;
-  return { x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale };
+  const [x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale, drawn, triangles] = v;
+  return { x, y, z, standing, ticks, respawns, frameMs, frames, workMs, stuck, yaw, pitch, scale, drawn, triangles };
 }
 
 /** Hold `key` on the focused canvas for `ms`. */
@@ -58,6 +58,7 @@ test('the walkthrough runs and turns on the demo pit, by keyboard alone, and Esc
     assert.equal(start.standing, 1, 'stands on the pit');
     assert.equal(start.stuck, 0);
     assert.ok(start.frames > 10, `${start.frames} frames drawn`);
+    assert.ok(start.drawn > 0 && start.drawn <= start.triangles, `drew ${start.drawn} of ${start.triangles}`);
 
     // W runs forward (Quake III's 320 units a second, less the bench edges it meets).
     await hold(page, 'w', 1500);
@@ -128,9 +129,13 @@ test("the walkthrough's frame time on the pit scan's level", TIMEOUT, async (t) 
       ticks: s.ticks,
       // The dynamic resolution's share of each side of the canvas drawn at the end.
       render_scale: Number(s.scale.toFixed(3)),
+      // Surface triangles the last frame drew, of all: the rest lay outside the view.
+      drawn_triangles: s.drawn,
+      surface_triangles: s.triangles,
       canvas: await page.evaluate(() => [document.getElementById('canvas').width, document.getElementById('canvas').height]),
     };
     assert.ok(s.scale >= 0.35 && s.scale <= 1, `render scale ${s.scale}`);
+    assert.ok(s.drawn > 0 && s.drawn < s.triangles, `drew ${s.drawn} of ${s.triangles} surface triangles`);
     fs.writeFileSync(path.join(OUTPUT, 'walk-scan.json'), `${JSON.stringify(figures, null, 2)}\n`);
     t.diagnostic(`pit scan walkthrough: ${JSON.stringify(figures)}`);
   } finally {

@@ -50,6 +50,85 @@ pub fn brush_mesh(level: &Level, origin: DVec3, shrink: f64) -> (Vec<DVec3>, Vec
     (corners, triangles, brushes)
 }
 
+/// A run of neighbouring surface triangles and the box around them: what the view
+/// leaves out when the box is outside the camera's frustum (the walkthrough sees a
+/// fraction of a large level, and a software rasteriser pays for every vertex).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chunk {
+    /// First index of the run in the re-ordered index list.
+    pub first: u32,
+    /// Indices in the run (three a triangle).
+    pub count: u32,
+    /// Lowest corner of the triangles' box.
+    pub lo: [f32; 3],
+    /// Highest corner.
+    pub hi: [f32; 3],
+}
+
+/// The triangles of `indices` (over `positions`, xyz f32) re-ordered into chunks of at
+/// most `per` triangles that lie close together: the triangles' centroids split at the
+/// median of the box's longest side, again and again (a k-d tree's leaves, left to
+/// right). Every triangle is kept once and as it was; ties go by the triangle's place,
+/// so the order is the same on every run. Triangles naming a missing corner are left
+/// out (as the GPU would draw nothing of them).
+pub fn chunked(positions: &[f32], indices: &[u32], per: usize) -> (Vec<u32>, Vec<Chunk>) {
+    let corner = |i: u32| -> Option<[f32; 3]> {
+        let i = i as usize * 3;
+        positions.get(i..i + 3).map(|c| [c[0], c[1], c[2]])
+    };
+    // (centroid, triangle)
+    let mut tris: Vec<([f32; 3], usize)> = indices
+        .as_chunks::<3>()
+        .0
+        .iter()
+        .enumerate()
+        .filter_map(|(t, tri)| {
+            let (a, b, c) = (corner(tri[0])?, corner(tri[1])?, corner(tri[2])?);
+            Some(([0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0), t))
+        })
+        .collect();
+    let per = per.max(1);
+    let (mut out, mut chunks) = (Vec::with_capacity(tris.len() * 3), Vec::new());
+    let mut stack = vec![(0, tris.len())];
+    while let Some((from, to)) = stack.pop() {
+        let run = &mut tris[from..to];
+        if run.len() > per {
+            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+            for (c, _) in run.iter() {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+            let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+            let mid = run.len() / 2;
+            run.select_nth_unstable_by(mid, |x, y| x.0[axis].total_cmp(&y.0[axis]).then(x.1.cmp(&y.1)));
+            // Right half pushed first: the left one is taken (and written) first.
+            stack.push((from + mid, to));
+            stack.push((from, from + mid));
+            continue;
+        }
+        if run.is_empty() {
+            continue;
+        }
+        run.sort_unstable_by_key(|&(_, t)| t);
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        let first = out.len() as u32;
+        for &(_, t) in run.iter() {
+            for &i in &indices[t * 3..t * 3 + 3] {
+                out.push(i);
+                let p = corner(i).unwrap_or_default();
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+        chunks.push(Chunk { first, count: out.len() as u32 - first, lo, hi });
+    }
+    (out, chunks)
+}
+
 /// The skeleton's colour in the view (bright yellow, over any surface colour).
 pub const SKELETON_COLOR: [u8; 4] = [255, 232, 0, 255];
 /// The portals' outlines (magenta).
@@ -244,6 +323,48 @@ mod tests {
     }
 
     use super::*;
+
+    #[test]
+    fn chunks_keep_every_triangle_once_in_boxes_that_hold_them() {
+        // A 40 x 25 grid of squares, two triangles each, plus one naming a missing corner.
+        let (nx, ny) = (41u32, 26u32);
+        let mut positions = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                positions.extend_from_slice(&[i as f32, j as f32, ((i * j) % 7) as f32 * 0.1]);
+            }
+        }
+        let mut indices = Vec::new();
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let v = j * nx + i;
+                indices.extend_from_slice(&[v, v + 1, v + nx + 1, v, v + nx + 1, v + nx]);
+            }
+        }
+        indices.extend_from_slice(&[0, 1, nx * ny]);
+        let (out, chunks) = chunked(&positions, &indices, 64);
+        assert_eq!(out.len(), 2000 * 3, "2,000 triangles kept, the broken one left out");
+        let mut seen: Vec<[u32; 3]> = out.as_chunks::<3>().0.to_vec();
+        let mut want: Vec<[u32; 3]> = indices.as_chunks::<3>().0[..2000].to_vec();
+        seen.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(seen, want, "each triangle once, its corners in their order");
+        // 2,000 split in halves until at most 64: 32 chunks of 62 or 63.
+        assert_eq!(chunks.len(), 32);
+        assert!(chunks.iter().all(|c| (62 * 3..=63 * 3).contains(&c.count)));
+        let mut next = 0;
+        for c in &chunks {
+            assert_eq!(c.first, next, "the chunks tile the index list in order");
+            next += c.count;
+            for &i in &out[c.first as usize..(c.first + c.count) as usize] {
+                let p = &positions[i as usize * 3..i as usize * 3 + 3];
+                assert!((0..3).all(|k| c.lo[k] <= p[k] && p[k] <= c.hi[k]));
+            }
+            // Neighbours: a chunk covers a compact patch, not a strip across the grid.
+            assert!(c.hi[0] - c.lo[0] <= 11.0 && c.hi[1] - c.lo[1] <= 11.0, "{c:?}");
+        }
+        assert_eq!(chunked(&positions, &indices, 64), (out, chunks), "the same on every run");
+    }
 
     #[test]
     #[cfg(not(target_arch = "wasm32"))]

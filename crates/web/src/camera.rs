@@ -121,6 +121,24 @@ impl Camera {
     }
 }
 
+/// Whether any of the box `lo..hi` may be inside the clip volume of `view_proj`
+/// (depth 0..1): false only when the whole box is behind one of the frustum's six
+/// planes (Gribb and Hartmann's planes from the matrix's rows), so a box it keeps may
+/// still be unseen, but one it drops never shows a pixel.
+pub fn frustum_keeps(view_proj: &Mat4, lo: [f32; 3], hi: [f32; 3]) -> bool {
+    let (r0, r1, r2, r3) = (view_proj.row(0), view_proj.row(1), view_proj.row(2), view_proj.row(3));
+    // w + x, w - x, w + y, w - y, z (near: depth 0), w - z (far).
+    [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2].iter().all(|plane| {
+        // The box's corner farthest along the plane's normal.
+        let p = Vec3::new(
+            if plane.x >= 0.0 { hi[0] } else { lo[0] },
+            if plane.y >= 0.0 { hi[1] } else { lo[1] },
+            if plane.z >= 0.0 { hi[2] } else { lo[2] },
+        );
+        plane.truncate().dot(p) + plane.w >= 0.0
+    })
+}
+
 /// Right-handed view matrix (camera looks down -z).
 fn look_at_rh(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
     let f = (target - eye).normalize();
@@ -204,6 +222,37 @@ mod tests {
         // A point just past the near plane is in the depth range.
         let close = c.view_proj() * (eye + Vec3::new(0.0, 0.2, 0.0)).extend(1.0);
         assert!((0.0..=1.0).contains(&(close.z / close.w)));
+    }
+
+    #[cfg_attr(not(target_arch = "wasm32"), test)]
+    #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
+    fn the_frustum_drops_boxes_behind_beside_and_past_the_far_plane_only() {
+        let mut c = Camera::framing(Vec3::splat(-1000.0), Vec3::splat(1000.0), 1.6);
+        // At the origin facing +x, a 45 degree vertical field of view.
+        c.look_from(Vec3::ZERO, 0.0, 0.0, 0.5);
+        let m = c.view_proj();
+        let keeps = |lo: [f32; 3], hi: [f32; 3]| frustum_keeps(&m, lo, hi);
+        assert!(keeps([90.0, -5.0, -5.0], [110.0, 5.0, 5.0]), "ahead");
+        assert!(!keeps([-110.0, -5.0, -5.0], [-90.0, 5.0, 5.0]), "behind");
+        // Beside: 100 ahead, the half-width seen is 100 * tan(22.5 deg) * 1.6 = 66.3.
+        assert!(!keeps([95.0, 70.0, -5.0], [105.0, 80.0, 5.0]), "left of the view");
+        assert!(keeps([95.0, 60.0, -5.0], [105.0, 70.0, 5.0]), "over the left edge");
+        assert!(!keeps([95.0, -5.0, 45.0], [105.0, 5.0, 55.0]), "above: half-height 41.4");
+        assert!(keeps([95.0, -5.0, 35.0], [105.0, 5.0, 45.0]), "over the top edge");
+        // A box around the eye is kept though none of its corners is in view.
+        assert!(keeps([-10.0, -10.0, -10.0], [10.0, 10.0, 10.0]), "around the eye");
+        // Far plane: distance + 2 radii (the radius of the framed box is 1732).
+        assert!(!keeps([4000.0, -5.0, -5.0], [4010.0, 5.0, 5.0]), "past the far plane");
+        // Every corner the frustum projects inside the clip volume is in a kept box.
+        for k in 0..200 {
+            let t = k as f32 * 0.37;
+            let p = Vec3::new(20.0 + 30.0 * t.cos().abs() * 10.0, 40.0 * t.sin(), 25.0 * (t * 1.7).cos());
+            let q = m * p.extend(1.0);
+            let n = q / q.w;
+            if q.w > 0.0 && n.x.abs() <= 1.0 && n.y.abs() <= 1.0 && (0.0..=1.0).contains(&n.z) {
+                assert!(keeps((p - 0.01).to_array(), (p + 0.01).to_array()), "{p} is seen");
+            }
+        }
     }
 
     #[cfg_attr(not(target_arch = "wasm32"), test)]

@@ -11,7 +11,8 @@
 //! read-back renders the same draw into a texture. It is for the tests of the WebGPU
 //! path only; the page never chooses it by itself.
 
-use crate::camera::Camera;
+use crate::buffers::{Chunk, chunked};
+use crate::camera::{Camera, frustum_keeps};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use js_sys::Reflect;
@@ -62,6 +63,10 @@ pub enum Color {
     /// Its slope, flat (0 degrees) to vertical (90).
     Slope,
 }
+
+/// Surface triangles a chunk holds at most: the scan's 155,000 triangles make 128
+/// chunks, few enough draws a frame, small enough that a player in the pit skips most.
+const CHUNK_TRIANGLES: usize = 2048;
 
 /// Clear colour (a dark slate), also what the tests call background.
 const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.07, g: 0.08, b: 0.10, a: 1.0 };
@@ -252,6 +257,11 @@ pub(super) struct Gpu {
     /// The surface with its own colours (instead of `mesh`).
     colored: Option<Drawable>,
     lines: Option<Drawable>,
+    /// The surface's triangles (of `mesh` or `colored`) in runs of neighbours, each
+    /// drawn only when its box is in the camera's frustum.
+    chunks: Vec<Chunk>,
+    /// Surface triangles the last frame drew (after the frustum's cut).
+    drawn: Cell<u32>,
     /// `"webgpu"` or `"webgl2"`.
     pub backend: &'static str,
     /// Set when the browser takes the device away (a driver reset, `device.destroy()`,
@@ -428,6 +438,8 @@ impl Gpu {
             path: None,
             colored: None,
             lines: None,
+            chunks: Vec::new(),
+            drawn: Cell::new(0),
             backend,
             lost,
         })
@@ -473,13 +485,14 @@ impl Gpu {
     /// Upload what `scene` shows.
     pub fn show(&mut self, scene: &Scene) {
         let colored = !scene.colors.is_empty() && scene.colors.len() / 4 == scene.positions.len() / 3;
+        let (indices, chunks) = chunked(&scene.positions, &scene.indices, CHUNK_TRIANGLES);
+        self.chunks = chunks;
         if colored {
             self.mesh = None;
-            self.colored =
-                self.upload_colored(&scene.positions, &scene.colors, Some(&scene.indices), "colored");
+            self.colored = self.upload_colored(&scene.positions, &scene.colors, Some(&indices), "colored");
         } else {
             self.colored = None;
-            self.mesh = self.upload(&scene.positions, Some(&scene.indices), "surface");
+            self.mesh = self.upload(&scene.positions, Some(&indices), "surface");
         }
         self.points = self.upload(&scene.points, None, "points");
         self.path = self.upload(&scene.path, None, "path");
@@ -596,6 +609,24 @@ impl Gpu {
         Some(Drawable { vertices: vbuf, indices: ibuf, count })
     }
 
+    /// Surface triangles the last frame drew (after the frustum's cut).
+    pub fn drawn(&self) -> u32 {
+        self.drawn.get()
+    }
+
+    /// The runs of `chunks` whose boxes are in the frustum of `view_proj`, neighbouring
+    /// ones joined into one draw: index ranges.
+    fn visible(&self, view_proj: &glam::Mat4) -> Vec<std::ops::Range<u32>> {
+        let mut runs: Vec<std::ops::Range<u32>> = Vec::new();
+        for c in self.chunks.iter().filter(|c| frustum_keeps(view_proj, c.lo, c.hi)) {
+            match runs.last_mut() {
+                Some(r) if r.end == c.first => r.end += c.count,
+                _ => runs.push(c.first..c.first + c.count),
+            }
+        }
+        runs
+    }
+
     fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -605,8 +636,11 @@ impl Gpu {
     ) {
         let eye = camera.eye();
         let light = Vec3::from(LIGHT).normalize();
+        let view_proj = camera.view_proj();
+        let runs = self.visible(&view_proj);
+        self.drawn.set(runs.iter().map(|r| (r.end - r.start) / 3).sum());
         let u = Uniforms {
-            view_proj: camera.view_proj().to_cols_array_2d(),
+            view_proj: view_proj.to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light: [light.x, light.y, light.z, 0.0],
             height: [
@@ -644,7 +678,9 @@ impl Gpu {
             pass.set_pipeline(&self.surface_pipeline);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..m.count, 0, 0..1);
+            for r in &runs {
+                pass.draw_indexed(r.clone(), 0, 0..1);
+            }
         }
         if let Some(m) = &self.colored
             && let Some(ibuf) = &m.indices
@@ -652,7 +688,9 @@ impl Gpu {
             pass.set_pipeline(&self.colored_pipeline);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..m.count, 0, 0..1);
+            for r in &runs {
+                pass.draw_indexed(r.clone(), 0, 0..1);
+            }
         }
         if let Some(p) = &self.points
             && (scene.show_points || (self.mesh.is_none() && self.colored.is_none()))

@@ -748,8 +748,9 @@ impl Viewer {
     /// The walkthrough's figures: `[x, y, z (the player's origin, map units), standing
     /// (1/0), ticks, respawns, mean frame interval ms (last 120), frames, mean work ms
     /// a frame (moving and drawing), stuck (1/0), yaw, pitch (radians), the share of
-    /// each side of the canvas drawn (dynamic resolution)]`; empty when
-    /// not walking.
+    /// each side of the canvas drawn (dynamic resolution), surface triangles the last
+    /// frame drew (the rest were outside the view's frustum), surface triangles in all]`;
+    /// empty when not walking.
     pub fn walk_state(&self) -> Vec<f64> {
         let s = self.state.borrow();
         let Some((w, _)) = &s.walk else { return Vec::new() };
@@ -770,6 +771,8 @@ impl Viewer {
             w.yaw,
             w.pitch,
             s.resolution.scale,
+            f64::from(s.gpu.as_ref().map_or(0, Gpu::drawn)),
+            (s.scene.indices.len() / 3) as f64,
         ]
     }
 
