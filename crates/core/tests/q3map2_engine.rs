@@ -104,14 +104,6 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          23:00), whatever entity holds them, so the bots' floor does not help; the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
          vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
     ),
-    (
-        "pdal_gdal_grid_terrain",
-        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
-    ),
-    (
-        "pdal_simple",
-        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
-    ),
 ];
 
 /// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's
