@@ -97,6 +97,12 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
          overflows (gdb, 23:00)",
     ),
+    (
+        "mka_pd_stg4_202406_v1",
+        "bspc segfaulted after 0.34 s of CPU, no .aas (05:38 run): 7,801 prisms and a floor of 2,262 boxes, past the \
+         65,536 brush sides of Q3_FindVisibleBrushSides as pdal_4_6_crop; compiled clean (bsp 3.8 + vis 0.02 + \
+         light 8.9 s of CPU), loaded",
+    ),
     ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run); extruded: no bots' floor"),
     (
         "pdal_4_6_crop",
