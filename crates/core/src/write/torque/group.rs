@@ -68,6 +68,7 @@ struct Scaled {
 }
 
 impl Scaled {
+    #[inline(never)]
     fn new(brushes: &[TBrush<'_>], group: &[u32], q: Quantum) -> Scaled {
         let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
         let mut w = Scaled {
@@ -97,6 +98,7 @@ impl Scaled {
 
     /// The sides' points as written around `origin` (file units), to the bits the text
     /// gives back.
+    #[inline(never)]
     fn written(&self, origin: DVec3) -> Vec<[DVec3; 3]> {
         let q = self.q;
         self.points
@@ -121,6 +123,7 @@ impl Model {
     }
 
     /// [`Model::at`] of the group's sides as [`Scaled::written`] gives them.
+    #[inline(never)]
     fn of(w: &Scaled, points: Vec<[DVec3; 3]>) -> Model {
         let q = w.q;
         let n = w.start.len() - 1;
@@ -392,6 +395,7 @@ impl Merges {
 }
 
 /// Judge side `s` against the table (`buckets`: scratch).
+#[inline(never)]
 fn judge(
     m: &Model,
     table: &Table,
@@ -471,6 +475,7 @@ fn judge(
 /// plane, or the same plane map2dif keeps apart, is written with the earlier side's
 /// points; a hidden side in conflict turns or moves; the rest are conflicts, returned
 /// as brush pairs `(a, b)`, `a < b`, that may not share a piece.
+#[inline(never)]
 fn place(m: &mut Model) -> Vec<(u32, u32)> {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
@@ -636,6 +641,7 @@ impl NormalGrid {
     }
 
     /// Every side binned within `r` (per component) of normal `n`, once a bin.
+    #[inline(never)]
     fn near(&self, n: DVec3, r: f64, mut f: impl FnMut(u32)) {
         let lo = self.index(n - r);
         let hi = self.index(n + r);
@@ -677,6 +683,7 @@ const MERGE_NORMAL: f64 = 0.1415;
 /// bucket, so that a face narrower than its neighbour, or a plane whose normal rounds
 /// to another hundredth in `calcHash`, is met too. Sides on the same plane (within
 /// [`rules::SAME_PLANE`] over both faces, as the placing leaves them) are not pairs.
+#[inline(never)]
 fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     let sides: Vec<u32> =
         (0..m.points.len() as u32).filter(|&s| m.flaws[m.brush_of[s as usize] as usize].is_none()).collect();
@@ -730,8 +737,8 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
 }
 
 /// Cell sizes of [`on_plane_pairs`]' normal bins.
-const FINE_CELL: f64 = 0.01;
-const COARSE_CELL: f64 = 0.08;
+const FINE_CELL: f64 = 0.02;
+const COARSE_CELL: f64 = 0.16;
 
 /// map2dif's plane of written points; a flaw when it has none or computes it badly
 /// (out to `radius`).
@@ -790,6 +797,7 @@ const SHIFTS: [[f64; 3]; 7] = [
 
 /// The planes of a group's sides through their points (file units, before any origin
 /// is taken off or any rounding), for [`chance_merges`]: `None` for collinear points.
+#[inline(never)]
 fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
     w.points
         .iter()
@@ -806,53 +814,88 @@ fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
 /// count on the sides' own planes (`eqs`, [`level_planes`]: no rounding, no corners),
 /// to choose the origin before the group is placed; the placing still judges every
 /// side. `chain`: scratch.
+#[inline(never)]
 fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, chain: &mut Chains) -> usize {
-    chain.heads.clear();
-    chain.heads.resize(1 << 12, u32::MAX);
+    // Sides chained by their bucket and their offset in hundredths: planes within 0.01
+    // units have offsets (in magnitude) within one hundredth, so a side meets only the
+    // chains of its bucket at its own hundredth and the two beside it, not its whole
+    // bucket. The same pairs as a walk of the bucket, so the same count.
+    let slots = (2 * eqs.len()).next_power_of_two().max(64);
+    let shift = 64 - slots.trailing_zeros();
+    let slot = |b: u32, k: u64| {
+        ((u64::from(b).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ k.wrapping_mul(0xc2b2_ae3d_27d4_eb4f))
+            .wrapping_mul(0x1656_67b1_9e37_79f9)
+            >> shift) as usize
+    };
+    if chain.heads.len() != slots {
+        chain.heads.clear();
+        chain.heads.resize(slots, u32::MAX);
+    }
     chain.next.clear();
     chain.next.resize(eqs.len(), u32::MAX);
     chain.local.clear();
     let far = |s: usize, e: &Eq| w.points[s].iter().any(|p| e.distance(*p).abs() > 1e-3);
     let mut count = 0;
-    for (s, e) in eqs.iter().enumerate() {
+    let mut inserted = Vec::with_capacity(eqs.len());
+    'sides: for (s, e) in eqs.iter().enumerate() {
         // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
         let Some(e) = e else {
-            chain.local.push(Eq { n: DVec3::ZERO, d: f64::INFINITY });
+            chain.local.push(Local { eq: Eq { n: DVec3::ZERO, d: f64::INFINITY }, bucket: u32::MAX, key: 0 });
             continue;
         };
         let ls = Eq { n: e.n, d: e.d + e.n.dot(origin) };
-        chain.local.push(ls);
-        let b = rules::bucket(&ls) as usize;
-        let mut t = chain.heads[b];
-        while t != u32::MAX {
-            let tu = t as usize;
-            let lt = chain.local[tu];
-            t = chain.next[tu];
-            if w.brush_of[s] == w.brush_of[tu] {
-                continue;
-            }
-            let dot = ls.n.dot(lt.n);
-            let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
-                || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
-            if merges && eqs[tu].is_some_and(|et| far(s, &et) && far(tu, e)) {
-                count += 1;
-                if count >= bound {
-                    return count;
+        let b = rules::bucket(&ls);
+        let key = (ls.d.abs() * 100.0) as u64;
+        chain.local.push(Local { eq: ls, bucket: b, key });
+        for k in key.saturating_sub(1)..=key.saturating_add(1) {
+            let mut t = chain.heads[slot(b, k)];
+            while t != u32::MAX {
+                let tu = t as usize;
+                let lt = chain.local[tu];
+                t = chain.next[tu];
+                if lt.bucket != b || lt.key != k || w.brush_of[s] == w.brush_of[tu] {
+                    continue;
+                }
+                let lt = lt.eq;
+                let dot = ls.n.dot(lt.n);
+                let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
+                    || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
+                if merges && eqs[tu].is_some_and(|et| far(s, &et) && far(tu, e)) {
+                    count += 1;
+                    if count >= bound {
+                        break 'sides;
+                    }
                 }
             }
         }
-        chain.next[s] = chain.heads[b];
-        chain.heads[b] = s as u32;
+        let h = slot(b, key);
+        chain.next[s] = chain.heads[h];
+        chain.heads[h] = s as u32;
+        inserted.push(h as u32);
+    }
+    // Leave the heads empty for the next origin.
+    for h in inserted {
+        chain.heads[h as usize] = u32::MAX;
     }
     count
 }
 
-/// Scratch of [`chance_merges`]: its sides by bucket, and their planes around the origin.
+/// Scratch of [`chance_merges`]: its sides by bucket and hundredth, and their planes
+/// around the origin.
 #[derive(Default)]
 struct Chains {
     heads: Vec<u32>,
     next: Vec<u32>,
-    local: Vec<Eq>,
+    local: Vec<Local>,
+}
+
+/// A side's plane around the origin in [`chance_merges`], with its bucket and its
+/// offset's magnitude in whole hundredths.
+#[derive(Clone, Copy)]
+struct Local {
+    eq: Eq,
+    bucket: u32,
+    key: u64,
 }
 
 /// Model the group, keep apart what map2dif would merge or clip, and write its pieces.

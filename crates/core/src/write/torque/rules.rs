@@ -258,6 +258,7 @@ fn corners_at(eqs: &[Eq], base: usize, pts: &mut Vec<DVec3>, on: &mut Vec<u64>) 
 }
 
 /// `fillInLightmapInfo`: the lumels of a face along the two axes it is projected on.
+#[inline(never)]
 pub fn lightmap_size(points: impl Iterator<Item = DVec3> + Clone, normal: DVec3, lumel: f64) -> [u32; 2] {
     let a = normal.abs();
     let axes = if a.x >= a.y && a.x >= a.z {
