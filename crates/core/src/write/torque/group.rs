@@ -68,7 +68,6 @@ struct Scaled {
 }
 
 impl Scaled {
-    #[inline(never)]
     fn new(brushes: &[TBrush<'_>], group: &[u32], q: Quantum) -> Scaled {
         let sides: usize = group.iter().map(|&i| brushes[i as usize].sides.len()).sum();
         let mut w = Scaled {
@@ -98,7 +97,6 @@ impl Scaled {
 
     /// The sides' points as written around `origin` (file units), to the bits the text
     /// gives back.
-    #[inline(never)]
     fn written(&self, origin: DVec3) -> Vec<[DVec3; 3]> {
         let q = self.q;
         self.points
@@ -123,7 +121,6 @@ impl Model {
     }
 
     /// [`Model::at`] of the group's sides as [`Scaled::written`] gives them.
-    #[inline(never)]
     fn of(w: &Scaled, points: Vec<[DVec3; 3]>) -> Model {
         let q = w.q;
         let n = w.start.len() - 1;
@@ -395,7 +392,6 @@ impl Merges {
 }
 
 /// Judge side `s` against the table (`buckets`: scratch).
-#[inline(never)]
 fn judge(
     m: &Model,
     table: &Table,
@@ -475,7 +471,6 @@ fn judge(
 /// plane, or the same plane map2dif keeps apart, is written with the earlier side's
 /// points; a hidden side in conflict turns or moves; the rest are conflicts, returned
 /// as brush pairs `(a, b)`, `a < b`, that may not share a piece.
-#[inline(never)]
 fn place(m: &mut Model) -> Vec<(u32, u32)> {
     let snap_max = rules::SNAP * m.q.resolution.min_element();
     let mut table = Table::default();
@@ -641,7 +636,6 @@ impl NormalGrid {
     }
 
     /// Every side binned within `r` (per component) of normal `n`, once a bin.
-    #[inline(never)]
     fn near(&self, n: DVec3, r: f64, mut f: impl FnMut(u32)) {
         let lo = self.index(n - r);
         let hi = self.index(n + r);
@@ -683,7 +677,6 @@ const MERGE_NORMAL: f64 = 0.1415;
 /// bucket, so that a face narrower than its neighbour, or a plane whose normal rounds
 /// to another hundredth in `calcHash`, is met too. Sides on the same plane (within
 /// [`rules::SAME_PLANE`] over both faces, as the placing leaves them) are not pairs.
-#[inline(never)]
 fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     let sides: Vec<u32> =
         (0..m.points.len() as u32).filter(|&s| m.flaws[m.brush_of[s as usize] as usize].is_none()).collect();
@@ -797,7 +790,6 @@ const SHIFTS: [[f64; 3]; 7] = [
 
 /// The planes of a group's sides through their points (file units, before any origin
 /// is taken off or any rounding), for [`chance_merges`]: `None` for collinear points.
-#[inline(never)]
 fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
     w.points
         .iter()
@@ -814,7 +806,6 @@ fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
 /// count on the sides' own planes (`eqs`, [`level_planes`]: no rounding, no corners),
 /// to choose the origin before the group is placed; the placing still judges every
 /// side. `chain`: scratch.
-#[inline(never)]
 fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, chain: &mut Chains) -> usize {
     // Sides chained by their bucket and their offset in hundredths: planes within 0.01
     // units have offsets (in magnitude) within one hundredth, so a side meets only the
@@ -834,6 +825,10 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
     chain.next.clear();
     chain.next.resize(eqs.len(), u32::MAX);
     chain.local.clear();
+    if chain.muls.len() != eqs.len() {
+        chain.muls.clear();
+        chain.muls.extend(eqs.iter().map(|e| e.map_or(0.0, |e| rules::hash_mul(e.n))));
+    }
     let far = |s: usize, e: &Eq| w.points[s].iter().any(|p| e.distance(*p).abs() > 1e-3);
     let mut count = 0;
     let mut inserted = Vec::with_capacity(eqs.len());
@@ -844,8 +839,9 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
             continue;
         };
         let ls = Eq { n: e.n, d: e.d + e.n.dot(origin) };
-        let b = rules::bucket(&ls);
-        let key = (ls.d.abs() * 100.0) as u64;
+        let d100 = ls.d.abs() * 100.0;
+        let b = rules::bucket_of(chain.muls[s], d100);
+        let key = d100 as u64;
         chain.local.push(Local { eq: ls, bucket: b, key });
         for k in key.saturating_sub(1)..=key.saturating_add(1) {
             let mut t = chain.heads[slot(b, k)];
@@ -887,6 +883,9 @@ struct Chains {
     heads: Vec<u32>,
     next: Vec<u32>,
     local: Vec<Local>,
+    /// Per side, the first factor of its bucket ([`rules::hash_mul`]), which no origin
+    /// changes: computed at the first call for a group's `eqs`.
+    muls: Vec<f64>,
 }
 
 /// A side's plane around the origin in [`chance_merges`], with its bucket and its

@@ -116,10 +116,24 @@ pub fn bucket(e: &Eq) -> u32 {
 /// so the floor is a truncation).
 #[inline]
 fn hash_parts(e: &Eq) -> (f64, f64) {
-    let m = e.n.x.abs().max(e.n.y.abs()).max(e.n.z.abs());
-    let mul = (m * 100.0 + 0.5) as u64 as f64 / 100.0;
+    let mul = hash_mul(e.n);
     let r = (e.d.abs() * 100.0 + 0.5) as u64 as f64 / 100.0;
     (mul, r)
+}
+
+/// `calcHash`'s first factor: the largest component of normal `n`, rounded to hundredths.
+#[inline]
+pub fn hash_mul(n: DVec3) -> f64 {
+    let m = n.x.abs().max(n.y.abs()).max(n.z.abs());
+    (m * 100.0 + 0.5) as u64 as f64 / 100.0
+}
+
+/// [`bucket`] of a plane whose normal gives `mul` ([`hash_mul`]) and whose offset's
+/// magnitude times 100 is `d100` (`|d| * 100`).
+#[inline]
+pub fn bucket_of(mul: f64, d100: f64) -> u32 {
+    let r = (d100 + 0.5) as u64 as f64 / 100.0;
+    ((mul * r) as u64 % (1 << 12)) as u32
 }
 
 /// Whether [`bucket`] of `e` is near a rounding boundary of map2dif's hash, where its
@@ -258,7 +272,6 @@ fn corners_at(eqs: &[Eq], base: usize, pts: &mut Vec<DVec3>, on: &mut Vec<u64>) 
 }
 
 /// `fillInLightmapInfo`: the lumels of a face along the two axes it is projected on.
-#[inline(never)]
 pub fn lightmap_size(points: impl Iterator<Item = DVec3> + Clone, normal: DVec3, lumel: f64) -> [u32; 2] {
     let a = normal.abs();
     let axes = if a.x >= a.y && a.x >= a.z {
