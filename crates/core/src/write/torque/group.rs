@@ -730,8 +730,8 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
 }
 
 /// Cell sizes of [`on_plane_pairs`]' normal bins.
-const FINE_CELL: f64 = 0.01;
-const COARSE_CELL: f64 = 0.08;
+const FINE_CELL: f64 = 0.02;
+const COARSE_CELL: f64 = 0.16;
 
 /// map2dif's plane of written points; a flaw when it has none or computes it badly
 /// (out to `radius`).
@@ -807,52 +807,94 @@ fn level_planes(w: &Scaled) -> Vec<Option<Eq>> {
 /// to choose the origin before the group is placed; the placing still judges every
 /// side. `chain`: scratch.
 fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, chain: &mut Chains) -> usize {
-    chain.heads.clear();
-    chain.heads.resize(1 << 12, u32::MAX);
+    // Sides chained by their bucket and their offset in hundredths: planes within 0.01
+    // units have offsets (in magnitude) within one hundredth, so a side meets only the
+    // chains of its bucket at its own hundredth and the two beside it, not its whole
+    // bucket. The same pairs as a walk of the bucket, so the same count.
+    let slots = (2 * eqs.len()).next_power_of_two().max(64);
+    let shift = 64 - slots.trailing_zeros();
+    let slot = |b: u32, k: u64| {
+        ((u64::from(b).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ k.wrapping_mul(0xc2b2_ae3d_27d4_eb4f))
+            .wrapping_mul(0x1656_67b1_9e37_79f9)
+            >> shift) as usize
+    };
+    if chain.heads.len() != slots {
+        chain.heads.clear();
+        chain.heads.resize(slots, u32::MAX);
+    }
     chain.next.clear();
     chain.next.resize(eqs.len(), u32::MAX);
     chain.local.clear();
+    if chain.muls.len() != eqs.len() {
+        chain.muls.clear();
+        chain.muls.extend(eqs.iter().map(|e| e.map_or(0.0, |e| rules::hash_mul(e.n))));
+    }
     let far = |s: usize, e: &Eq| w.points[s].iter().any(|p| e.distance(*p).abs() > 1e-3);
     let mut count = 0;
-    for (s, e) in eqs.iter().enumerate() {
+    let mut inserted = Vec::with_capacity(eqs.len());
+    'sides: for (s, e) in eqs.iter().enumerate() {
         // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
         let Some(e) = e else {
-            chain.local.push(Eq { n: DVec3::ZERO, d: f64::INFINITY });
+            chain.local.push(Local { eq: Eq { n: DVec3::ZERO, d: f64::INFINITY }, bucket: u32::MAX, key: 0 });
             continue;
         };
         let ls = Eq { n: e.n, d: e.d + e.n.dot(origin) };
-        chain.local.push(ls);
-        let b = rules::bucket(&ls) as usize;
-        let mut t = chain.heads[b];
-        while t != u32::MAX {
-            let tu = t as usize;
-            let lt = chain.local[tu];
-            t = chain.next[tu];
-            if w.brush_of[s] == w.brush_of[tu] {
-                continue;
-            }
-            let dot = ls.n.dot(lt.n);
-            let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
-                || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
-            if merges && eqs[tu].is_some_and(|et| far(s, &et) && far(tu, e)) {
-                count += 1;
-                if count >= bound {
-                    return count;
+        let d100 = ls.d.abs() * 100.0;
+        let b = rules::bucket_of(chain.muls[s], d100);
+        let key = d100 as u64;
+        chain.local.push(Local { eq: ls, bucket: b, key });
+        for k in key.saturating_sub(1)..=key.saturating_add(1) {
+            let mut t = chain.heads[slot(b, k)];
+            while t != u32::MAX {
+                let tu = t as usize;
+                let lt = chain.local[tu];
+                t = chain.next[tu];
+                if lt.bucket != b || lt.key != k || w.brush_of[s] == w.brush_of[tu] {
+                    continue;
+                }
+                let lt = lt.eq;
+                let dot = ls.n.dot(lt.n);
+                let merges = (dot > rules::PLANE_DOT && (ls.d - lt.d).abs() < rules::PLANE_DIST)
+                    || (dot < -rules::PLANE_DOT && (ls.d + lt.d).abs() < rules::PLANE_DIST);
+                if merges && eqs[tu].is_some_and(|et| far(s, &et) && far(tu, e)) {
+                    count += 1;
+                    if count >= bound {
+                        break 'sides;
+                    }
                 }
             }
         }
-        chain.next[s] = chain.heads[b];
-        chain.heads[b] = s as u32;
+        let h = slot(b, key);
+        chain.next[s] = chain.heads[h];
+        chain.heads[h] = s as u32;
+        inserted.push(h as u32);
+    }
+    // Leave the heads empty for the next origin.
+    for h in inserted {
+        chain.heads[h as usize] = u32::MAX;
     }
     count
 }
 
-/// Scratch of [`chance_merges`]: its sides by bucket, and their planes around the origin.
+/// Scratch of [`chance_merges`]: its sides by bucket and hundredth, and their planes
+/// around the origin.
 #[derive(Default)]
 struct Chains {
     heads: Vec<u32>,
     next: Vec<u32>,
-    local: Vec<Eq>,
+    local: Vec<Local>,
+    /// Per side, the first factor of its bucket ([`rules::hash_mul`]), which no origin
+    /// changes: computed at the first call for a group's `eqs`.
+    muls: Vec<f64>,
+}
+
+/// A side's plane around the origin in [`chance_merges`], with its bucket and its
+/// offset's magnitude in whole hundredths.
+#[derive(Clone, Copy)]
+struct Local {
+    eq: Eq,
+    bucket: u32,
+    key: u64,
 }
 
 /// Model the group, keep apart what map2dif would merge or clip, and write its pieces.
