@@ -33,6 +33,7 @@ pub use incremental::{Incremental, Refused};
 use insert::{FACES, Geometry, INF, NONE, Scratch, VecStore};
 use predicates::P;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Options of [`delaunay3`].
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -269,11 +270,15 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     if let Some(index) = points.iter().position(|p| !p.is_finite()) {
         return Err(Delaunay3Error::NotFinite { index, point: points[index] });
     }
+    let t0 = std::time::Instant::now();
     let (kept, mut duplicates) = unique(points);
-    let raw: Vec<P> = kept.iter().map(|&i| points[i as usize].to_array()).collect();
+    let raw: Vec<P> = kept.par_iter().with_min_len(1 << 14).map(|&i| points[i as usize].to_array()).collect();
+    prof("unique", t0);
+    let t0 = std::time::Instant::now();
     let (order, rounds) = sort::brio(&raw, opts.seed);
-    let pts: Vec<P> = order.iter().map(|&i| raw[i as usize]).collect();
-    let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
+    let pts: Vec<P> = order.par_iter().with_min_len(1 << 14).map(|&i| raw[i as usize]).collect();
+    let ids: Vec<u32> = order.par_iter().with_min_len(1 << 14).map(|&i| kept[i as usize]).collect();
+    prof("brio", t0);
     let g = Geometry { pts: &pts, ids: &ids };
     let quad = first_quad(&pts, points)?;
     let threads = if opts.threads == 0 { rayon::current_num_threads() } else { opts.threads };
@@ -282,14 +287,30 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     };
     // Exact repeats were removed first; the walk's own check is a safety net.
     Ok(if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
+        let t0 = std::time::Instant::now();
         let (store, dups) = parallel::build(&g, quad, threads, &rounds);
+        prof("build", t0);
         duplicates.extend(global(dups));
-        finish(points, &ids, &store, duplicates)
+        let t0 = std::time::Instant::now();
+        let r = finish(points, &ids, &store, duplicates);
+        prof("finish", t0);
+        r
     } else {
+        let t0 = std::time::Instant::now();
         let (store, dups) = build_serial(&g, quad);
+        prof("build", t0);
         duplicates.extend(global(dups));
-        finish(points, &ids, store.tets.as_slice(), duplicates)
+        let t0 = std::time::Instant::now();
+        let r = finish(points, &ids, store.tets.as_slice(), duplicates);
+        prof("finish", t0);
+        r
     })
+}
+
+pub(crate) fn prof(what: &str, t0: std::time::Instant) {
+    if std::env::var_os("D3PROF").is_some() {
+        eprintln!("  {what} {:.4}", t0.elapsed().as_secs_f64());
+    }
 }
 
 /// The tetrahedralization of `points` rebuilt from its finite tetrahedra (input
@@ -313,9 +334,9 @@ pub fn from_tets(
         return Err(Delaunay3Error::NotFinite { index, point: points[index] });
     }
     let (kept, duplicates) = unique(points);
-    let raw: Vec<P> = kept.iter().map(|&i| points[i as usize].to_array()).collect();
+    let raw: Vec<P> = kept.par_iter().with_min_len(1 << 14).map(|&i| points[i as usize].to_array()).collect();
     let (order, _) = sort::brio(&raw, seed);
-    let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
+    let ids: Vec<u32> = order.par_iter().with_min_len(1 << 14).map(|&i| kept[i as usize]).collect();
     let mut internal = vec![NONE; points.len()];
     for (k, &g) in ids.iter().enumerate() {
         internal[g as usize] = k as u32;
@@ -426,33 +447,68 @@ fn link(slots: &mut [[u32; 8]], n: usize) -> Result<(), Delaunay3Error> {
 
 /// The first occurrence of every point (ascending input indices) and the repeats.
 /// Points are equal when their coordinates are (`-0.0 == 0.0`).
+///
+/// In parallel: an open-addressing table of input indices where each point lands in
+/// the slot of its coordinates and leaves there the smallest index seen (compare and
+/// swap); then each point is its slot's first occurrence or a repeat of it. The same
+/// result on any number of threads.
 fn unique(points: &[DVec3]) -> (Vec<u32>, Vec<Duplicate>) {
+    const CHUNK: usize = 1 << 14;
     let bits = |p: &DVec3| p.to_array().map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
     let cap = (points.len() * 2).next_power_of_two().max(16);
     let mask = cap - 1;
-    let mut table = vec![NONE; cap];
-    let mut kept = Vec::with_capacity(points.len());
-    let mut duplicates = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        let b = bits(p);
-        let mut h = (b[0].wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            ^ b[1].wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-            ^ b[2].wrapping_mul(0x1656_67B1_9E37_79F9)) as usize;
-        h = (h ^ (h >> 29)) & mask;
-        loop {
-            let e = table[h];
-            if e == NONE {
-                table[h] = i as u32;
-                kept.push(i as u32);
-                break;
+    let table: Vec<AtomicU32> =
+        (0..cap).into_par_iter().with_min_len(CHUNK).map(|_| AtomicU32::new(NONE)).collect();
+    let home: Vec<u32> = points
+        .par_iter()
+        .enumerate()
+        .with_min_len(CHUNK)
+        .map(|(i, p)| {
+            let i = i as u32;
+            let b = bits(p);
+            let mut h = (b[0].wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                ^ b[1].wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+                ^ b[2].wrapping_mul(0x1656_67B1_9E37_79F9)) as usize;
+            h = (h ^ (h >> 29)) & mask;
+            loop {
+                let slot = &table[h];
+                let e = slot.load(Ordering::Relaxed);
+                if e == NONE {
+                    if slot.compare_exchange(NONE, i, Ordering::Relaxed, Ordering::Relaxed).is_ok() {
+                        return h as u32;
+                    }
+                    // Taken meanwhile: look at it again.
+                    continue;
+                }
+                if bits(&points[e as usize]) == b {
+                    // The same point: keep the smaller index (slots only ever fall).
+                    let mut e = e;
+                    while i < e {
+                        match slot.compare_exchange(e, i, Ordering::Relaxed, Ordering::Relaxed) {
+                            Ok(_) => break,
+                            Err(now) => e = now,
+                        }
+                    }
+                    return h as u32;
+                }
+                h = (h + 1) & mask;
             }
-            if bits(&points[e as usize]) == b {
-                duplicates.push(Duplicate { point: i as u32, vertex: e });
-                break;
-            }
-            h = (h + 1) & mask;
-        }
-    }
+        })
+        .collect();
+    let first = |i: usize| table[home[i] as usize].load(Ordering::Relaxed);
+    let kept = (0..points.len() as u32)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter(|&i| first(i as usize) == i)
+        .collect();
+    let duplicates = (0..points.len())
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .filter_map(|i| {
+            let vertex = first(i);
+            (vertex != i as u32).then_some(Duplicate { point: i as u32, vertex })
+        })
+        .collect();
     (kept, duplicates)
 }
 
@@ -572,30 +628,64 @@ fn finish<R: Records + ?Sized>(
     const CHUNK: usize = 1 << 15;
     const BLOCK: usize = 1 << 12;
     let n = ids.len();
-    let keys: Vec<u128> =
-        (0..slots.count()).into_par_iter().with_min_len(CHUNK).map(|t| sort_key(&slots.record(t))).collect();
+    let count = slots.count();
+    let t0 = std::time::Instant::now();
     let last = |k: u128| (k >> 96) as u32;
+    // The slots in a few contiguous parts (more than the threads, so a thread held up
+    // on a busy machine leaves less undone): each part's keys and its histogram of
+    // last corners, in parallel.
+    let threads = rayon::current_num_threads();
+    let parts = if threads > 1 && count >= 4 * CHUNK { 2 * threads } else { 1 };
+    let per = count.div_ceil(parts).max(1);
+    let mut keys = vec![0u128; count];
+    let mut hists: Vec<Vec<u32>> = keys
+        .par_chunks_mut(per)
+        .enumerate()
+        .map(|(c, kc)| {
+            let mut h = vec![0u32; n];
+            for (i, k) in kc.iter_mut().enumerate() {
+                *k = sort_key(&slots.record(c * per + i));
+                if last(*k) != NONE {
+                    h[last(*k) as usize] += 1;
+                }
+            }
+            h
+        })
+        .collect();
+    prof(" f.keys", t0);
+    let t0 = std::time::Instant::now();
+    // Vertex v's run starts at `start[v]`; in it, part c's tetrahedra after the
+    // earlier parts' (each histogram becomes its part's next free place per vertex).
     let mut start = vec![0u32; n + 1];
-    for &k in &keys {
-        if last(k) != NONE {
-            start[last(k) as usize + 1] += 1;
+    let mut acc = 0u32;
+    for v in 0..n {
+        for h in &mut hists {
+            let c = h[v];
+            h[v] = acc;
+            acc += c;
         }
+        start[v + 1] = acc;
     }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut order = vec![0u32; start[n] as usize];
-    let mut fill = start.clone();
-    for (t, &k) in keys.iter().enumerate() {
-        if last(k) != NONE {
-            let f = &mut fill[last(k) as usize];
-            order[*f as usize] = t as u32;
-            *f += 1;
+    let m = acc as usize;
+    let placed: Vec<AtomicU32> =
+        (0..m).into_par_iter().with_min_len(CHUNK).map(|_| AtomicU32::new(0)).collect();
+    hists.par_iter_mut().zip(keys.par_chunks(per)).enumerate().for_each(|(c, (fill, kc))| {
+        for (i, &k) in kc.iter().enumerate() {
+            if last(k) != NONE {
+                let f = &mut fill[last(k) as usize];
+                placed[*f as usize].store((c * per + i) as u32, Ordering::Relaxed);
+                *f += 1;
+            }
         }
-    }
-    drop(fill);
-    // Sort within each last corner's run (a handful of tetrahedra), blocks of
-    // vertices in parallel.
+    });
+    drop(hists);
+    prof(" f.count+scatter", t0);
+    let t0 = std::time::Instant::now();
+    // Sort within each last corner's run (a handful of tetrahedra) and number the
+    // tetrahedra (`remap`: slot to place), blocks of vertices in parallel.
+    let mut order = vec![0u32; m];
+    let remap: Vec<AtomicU32> =
+        (0..count).into_par_iter().with_min_len(CHUNK).map(|_| AtomicU32::new(NONE)).collect();
     let mut blocks: Vec<(usize, &mut [u32])> = Vec::with_capacity(n / BLOCK + 1);
     let mut rest: &mut [u32] = &mut order;
     for b in (0..n).step_by(BLOCK) {
@@ -606,19 +696,23 @@ fn finish<R: Records + ?Sized>(
     }
     blocks.par_iter_mut().for_each(|(b, blk)| {
         let base = start[*b];
+        for (i, o) in blk.iter_mut().enumerate() {
+            *o = placed[base as usize + i].load(Ordering::Relaxed);
+        }
         for v in *b..(*b + BLOCK).min(n) {
             let run = &mut blk[(start[v] - base) as usize..(start[v + 1] - base) as usize];
             if run.len() > 1 {
                 run.sort_unstable_by_key(|&t| keys[t as usize]);
             }
         }
+        for (i, &t) in blk.iter().enumerate() {
+            remap[t as usize].store(base + i as u32, Ordering::Relaxed);
+        }
     });
     drop(blocks);
-    let mut remap = vec![NONE; slots.count()];
-    for (new, &t) in order.iter().enumerate() {
-        remap[t as usize] = new as u32;
-    }
-    let m = order.len();
+    drop(placed);
+    prof(" f.blocks+remap", t0);
+    let t0 = std::time::Instant::now();
     let mut tets = vec![[0u32; 4]; m];
     let mut neighbours = vec![[0u32; 4]; m];
     let finite: usize = tets
@@ -633,19 +727,16 @@ fn finish<R: Records + ?Sized>(
                 let g = [gid(r[0]), gid(r[1]), gid(r[2]), gid(r[3])];
                 let p = canonical(g).map(usize::from);
                 *tv = [g[p[0]], g[p[1]], g[p[2]], g[p[3]]];
-                *nv = [
-                    remap[r[4 + p[0]] as usize],
-                    remap[r[4 + p[1]] as usize],
-                    remap[r[4 + p[2]] as usize],
-                    remap[r[4 + p[3]] as usize],
-                ];
+                *nv = p.map(|k| remap[r[4 + k] as usize].load(Ordering::Relaxed));
                 finite += usize::from(g[3] != INF && g[0] != INF && g[1] != INF && g[2] != INF);
             }
             finite
         })
         .sum();
     duplicates.sort_unstable_by_key(|d| d.point);
-    Tetrahedralization { points: points.to_vec(), tets, neighbours, duplicates, finite }
+    let points = points.par_iter().with_min_len(CHUNK).copied().collect();
+    prof(" f.out", t0);
+    Tetrahedralization { points, tets, neighbours, duplicates, finite }
 }
 
 #[cfg(test)]

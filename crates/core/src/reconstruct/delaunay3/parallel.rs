@@ -29,6 +29,14 @@ const MIN_RUN: usize = 4096;
 /// Tetrahedra reserved per point to insert (a uniform cloud makes about 6.5).
 const PER_POINT: usize = 8;
 
+/// Locks a thread keeps (its most recent ones, about a thousand insertions' worth):
+/// older ones go back, so the other thread can reach where this one was long ago.
+const KEEP: usize = 1 << 15;
+
+/// Owner tag of a freed slot: its thread's tag with this bit, above every pass's
+/// tags, so nobody acquires it (the thread that freed it takes it again).
+const FREED: u32 = 1 << 31;
+
 /// Tetrahedra in shared atomic arrays: 8 words per slot (corners, neighbours) and
 /// an owner tag (see [`ThreadStore::acquire`]).
 struct Shared {
@@ -85,9 +93,11 @@ impl super::Records for Built {
 
 /// One thread's view of the shared store in one pass.
 ///
-/// Locks are sticky: a tetrahedron this thread locks stays its own until the pass
-/// ends (no unlocking after each insertion, so a tetrahedron met again, as most
-/// are, costs a load, not a compare-and-swap). Each pass has its own tags
+/// Locks are sticky: a tetrahedron this thread locks stays its own for its next
+/// [`KEEP`] locks (no unlocking after each insertion, so a tetrahedron met again, as
+/// most are, costs a load, not a compare-and-swap); older ones go back after an
+/// insertion, so only where both threads are at the same time is one refused.
+/// Each pass has its own tags
 /// (`floor + 1 ..= floor + threads`); a tag at or below `floor` is a lock from an
 /// earlier pass, free to take. Every write is to a tetrahedron the writer holds,
 /// and a live tetrahedron's neighbours are live, so a thread only reaches the
@@ -104,6 +114,8 @@ struct ThreadStore<'a> {
     /// (a point outside the hull may see facets far along it, and both threads'
     /// runs begin and end on the hull), they go back when the insertion ends.
     hull: Vec<u32>,
+    /// Tetrahedra this thread locked, oldest first (some since freed or let go).
+    kept: std::collections::VecDeque<u32>,
 }
 
 impl ThreadStore<'_> {
@@ -171,6 +183,7 @@ impl Store for ThreadStore<'_> {
         if self.verts(t).contains(&INF) {
             self.hull.push(t);
         }
+        self.kept.push_back(t);
         true
     }
     #[inline]
@@ -185,6 +198,14 @@ impl Store for ThreadStore<'_> {
             }
         }
         self.hull.clear();
+        // The oldest locks go back, unless freed (tagged `FREED`) or let go already.
+        while self.kept.len() > KEEP {
+            let t = self.kept.pop_front().unwrap_or(0) as usize;
+            let o = &self.sh.owner[t];
+            if o.load(Ordering::Relaxed) == self.me {
+                o.store(self.floor, Ordering::Release);
+            }
+        }
     }
     #[inline]
     fn release_all_but_last(&mut self) {}
@@ -197,13 +218,16 @@ impl Store for ThreadStore<'_> {
         // After `reserve`: the pool is not empty. Nobody else can reach the slot.
         let t = self.pool.pop().unwrap_or(NONE);
         self.sh.owner[t as usize].store(self.me, Ordering::Relaxed);
+        self.kept.push_back(t);
         t
     }
     #[inline]
     fn free(&mut self, t: u32) {
-        // Still tagged ours: a stale pointer from the other thread is refused.
+        // Tagged freed: a stale pointer from either thread is refused, and the lock
+        // is not let go with the old ones.
         self.word(t, 0).store(NONE, Ordering::Relaxed);
         self.word(t, 1).store(NONE, Ordering::Relaxed);
+        self.sh.owner[t as usize].store(self.me | FREED, Ordering::Relaxed);
         self.pool.push(t);
     }
     fn slots(&self) -> usize {
@@ -222,6 +246,7 @@ struct RunResult {
 /// Build on `threads` threads. `rounds` are the BRIO rounds' boundaries.
 pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> (Built, Vec<(u32, u32)>) {
     let n = g.pts.len();
+    let tb = std::time::Instant::now();
     let mut dups = Vec::new();
     let mut deferred = Vec::new();
     // Serial start: every round too small to share out.
@@ -238,6 +263,8 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
         let len = vstore.tets.len();
         return (Built { sh: Shared::from_vec(&vstore, len), len }, dups);
     }
+    super::prof(" b.serialstart", tb);
+    let tb = std::time::Instant::now();
     let live = vstore.tets.len();
     // Room for every pass's pools (8 slots a point, less what is freed and reused):
     // growing later would copy the arrays on one thread.
@@ -252,6 +279,11 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
     let mut scratches: Vec<Scratch> =
         (0..threads).map(|k| Scratch::new(0x9E37_79B9 ^ (k as u64 + 1))).collect();
     drop(vstore);
+    super::prof(" b.shared", tb);
+    let mut t_par = 0.0;
+    let mut t_ser = 0.0;
+    let mut ndef = 0usize;
+    let mut nser = 0usize;
     // Lock tags of the current pass are above `floor` (see `ThreadStore`).
     let mut floor = 0u32;
     let span = threads as u32 + 1;
@@ -263,6 +295,7 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             if len < MIN_RUN * threads {
                 break;
             }
+            let tp = std::time::Instant::now();
             let need = len * PER_POINT + 1024 * threads;
             if sh.capacity() < next_fresh + need {
                 sh.grow(next_fresh + need + need / 4);
@@ -288,8 +321,14 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             let starts: Vec<u32> = runs
                 .iter()
                 .map(|run| {
-                    let mut ts =
-                        ThreadStore { sh: &sh, me: floor + span, floor, pool: Vec::new(), hull: Vec::new() };
+                    let mut ts = ThreadStore {
+                        sh: &sh,
+                        me: floor + span,
+                        floor,
+                        pool: Vec::new(),
+                        hull: Vec::new(),
+                        kept: Default::default(),
+                    };
                     walk_to(&mut ts, &mut scratches[0], g, run[0], hint)
                 })
                 .collect();
@@ -314,8 +353,14 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                     let Some(run) = runs.get(k) else {
                         return RunResult { pool, deferred: Vec::new(), dups: Vec::new(), scratch };
                     };
-                    let mut ts =
-                        ThreadStore { sh: shared, me: floor + k as u32 + 1, floor, pool, hull: Vec::new() };
+                    let mut ts = ThreadStore {
+                        sh: shared,
+                        me: floor + k as u32 + 1,
+                        floor,
+                        pool,
+                        hull: Vec::new(),
+                        kept: Default::default(),
+                    };
                     let mut deferred = Vec::new();
                     let mut dups = Vec::new();
                     let mut hint = starts[k];
@@ -355,6 +400,8 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             // Back in the round's Hilbert order (internal numbers follow it).
             left.sort_unstable();
             hint = live_tet(&sh, hint);
+            t_par += tp.elapsed().as_secs_f64();
+            ndef += left.len();
             if left.len() * 2 > len {
                 pending = left;
                 break;
@@ -362,6 +409,8 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             pending = left;
         }
         // The rest on one thread (thread 1's pool; nobody else is running).
+        let ts0 = std::time::Instant::now();
+        nser += pending.len();
         let need = pending.len() * PER_POINT + 1024;
         if pools[0].len() < need {
             if sh.capacity() < next_fresh + need {
@@ -376,6 +425,7 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             floor,
             pool: std::mem::take(&mut pools[0]),
             hull: Vec::new(),
+            kept: Default::default(),
         };
         let mut stuck = Vec::new();
         hint = insert_all(&mut ts, &mut scratches[0], g, &pending, hint, &mut dups, &mut stuck);
@@ -383,6 +433,10 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
         pools[0] = ts.pool;
         floor += span;
         hint = live_tet(&sh, hint);
+        t_ser += ts0.elapsed().as_secs_f64();
+    }
+    if std::env::var_os("D3PROF").is_some() {
+        eprintln!("  b.par {t_par:.4} b.serialtail {t_ser:.4} deferred {ndef} serialpts {nser}");
     }
     (Built { sh, len: next_fresh }, dups)
 }

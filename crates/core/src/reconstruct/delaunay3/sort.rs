@@ -174,15 +174,18 @@ pub fn brio(points: &[[f64; 3]], seed: u64) -> (Vec<u32>, Vec<usize>) {
     let mut packed: Vec<u128> = Vec::with_capacity(n);
     for w in ends.windows(2) {
         let round = &mut order[w[0]..w[1]];
+        let pack = |i: u32| (u128::from(keys[i as usize]) << 32) | u128::from(i);
         packed.clear();
-        packed.extend(round.iter().map(|&i| (u128::from(keys[i as usize]) << 32) | u128::from(i)));
         if parallel && round.len() >= PAR_SORT {
+            packed.par_extend(round.par_iter().with_min_len(4096).map(|&i| pack(i)));
             packed.par_sort_unstable();
+            round.par_iter_mut().zip(packed.par_iter()).with_min_len(4096).for_each(|(o, &k)| *o = k as u32);
         } else {
+            packed.extend(round.iter().map(|&i| pack(i)));
             packed.sort_unstable();
-        }
-        for (o, &k) in round.iter_mut().zip(&packed) {
-            *o = k as u32;
+            for (o, &k) in round.iter_mut().zip(&packed) {
+                *o = k as u32;
+            }
         }
     }
     (order, ends)
