@@ -270,15 +270,11 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     if let Some(index) = points.iter().position(|p| !p.is_finite()) {
         return Err(Delaunay3Error::NotFinite { index, point: points[index] });
     }
-    let t0 = std::time::Instant::now();
     let (kept, mut duplicates) = unique(points);
     let raw: Vec<P> = kept.par_iter().with_min_len(1 << 14).map(|&i| points[i as usize].to_array()).collect();
-    prof("unique", t0);
-    let t0 = std::time::Instant::now();
     let (order, rounds) = sort::brio(&raw, opts.seed);
     let pts: Vec<P> = order.par_iter().with_min_len(1 << 14).map(|&i| raw[i as usize]).collect();
     let ids: Vec<u32> = order.par_iter().with_min_len(1 << 14).map(|&i| kept[i as usize]).collect();
-    prof("brio", t0);
     let g = Geometry { pts: &pts, ids: &ids };
     let quad = first_quad(&pts, points)?;
     let threads = if opts.threads == 0 { rayon::current_num_threads() } else { opts.threads };
@@ -287,30 +283,14 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     };
     // Exact repeats were removed first; the walk's own check is a safety net.
     Ok(if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
-        let t0 = std::time::Instant::now();
         let (store, dups) = parallel::build(&g, quad, threads, &rounds);
-        prof("build", t0);
         duplicates.extend(global(dups));
-        let t0 = std::time::Instant::now();
-        let r = finish(points, &ids, &store, duplicates);
-        prof("finish", t0);
-        r
+        finish(points, &ids, &store, duplicates)
     } else {
-        let t0 = std::time::Instant::now();
         let (store, dups) = build_serial(&g, quad);
-        prof("build", t0);
         duplicates.extend(global(dups));
-        let t0 = std::time::Instant::now();
-        let r = finish(points, &ids, store.tets.as_slice(), duplicates);
-        prof("finish", t0);
-        r
+        finish(points, &ids, store.tets.as_slice(), duplicates)
     })
-}
-
-pub(crate) fn prof(what: &str, t0: std::time::Instant) {
-    if std::env::var_os("D3PROF").is_some() {
-        eprintln!("  {what} {:.4}", t0.elapsed().as_secs_f64());
-    }
 }
 
 /// The tetrahedralization of `points` rebuilt from its finite tetrahedra (input
@@ -629,7 +609,6 @@ fn finish<R: Records + ?Sized>(
     const BLOCK: usize = 1 << 12;
     let n = ids.len();
     let count = slots.count();
-    let t0 = std::time::Instant::now();
     let last = |k: u128| (k >> 96) as u32;
     // The slots in a few contiguous parts (more than the threads, so a thread held up
     // on a busy machine leaves less undone): each part's keys and its histogram of
@@ -652,8 +631,6 @@ fn finish<R: Records + ?Sized>(
             h
         })
         .collect();
-    prof(" f.keys", t0);
-    let t0 = std::time::Instant::now();
     // Vertex v's run starts at `start[v]`; in it, part c's tetrahedra after the
     // earlier parts' (each histogram becomes its part's next free place per vertex).
     let mut start = vec![0u32; n + 1];
@@ -679,8 +656,6 @@ fn finish<R: Records + ?Sized>(
         }
     });
     drop(hists);
-    prof(" f.count+scatter", t0);
-    let t0 = std::time::Instant::now();
     // Sort within each last corner's run (a handful of tetrahedra) and number the
     // tetrahedra (`remap`: slot to place), blocks of vertices in parallel.
     let mut order = vec![0u32; m];
@@ -711,8 +686,6 @@ fn finish<R: Records + ?Sized>(
     });
     drop(blocks);
     drop(placed);
-    prof(" f.blocks+remap", t0);
-    let t0 = std::time::Instant::now();
     let mut tets = vec![[0u32; 4]; m];
     let mut neighbours = vec![[0u32; 4]; m];
     let finite: usize = tets
@@ -735,7 +708,6 @@ fn finish<R: Records + ?Sized>(
         .sum();
     duplicates.sort_unstable_by_key(|d| d.point);
     let points = points.par_iter().with_min_len(CHUNK).copied().collect();
-    prof(" f.out", t0);
     Tetrahedralization { points, tets, neighbours, duplicates, finite }
 }
 

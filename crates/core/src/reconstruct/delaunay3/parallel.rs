@@ -29,9 +29,9 @@ const MIN_RUN: usize = 4096;
 /// Tetrahedra reserved per point to insert (a uniform cloud makes about 6.5).
 const PER_POINT: usize = 8;
 
-/// Locks a thread keeps (its most recent ones, about a thousand insertions' worth):
+/// Locks a thread keeps (its most recent ones, a few hundred insertions' worth):
 /// older ones go back, so the other thread can reach where this one was long ago.
-const KEEP: usize = 1 << 15;
+const KEEP: usize = 1 << 13;
 
 /// Owner tag of a freed slot: its thread's tag with this bit, above every pass's
 /// tags, so nobody acquires it (the thread that freed it takes it again).
@@ -246,7 +246,6 @@ struct RunResult {
 /// Build on `threads` threads. `rounds` are the BRIO rounds' boundaries.
 pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> (Built, Vec<(u32, u32)>) {
     let n = g.pts.len();
-    let tb = std::time::Instant::now();
     let mut dups = Vec::new();
     let mut deferred = Vec::new();
     // Serial start: every round too small to share out.
@@ -263,8 +262,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
         let len = vstore.tets.len();
         return (Built { sh: Shared::from_vec(&vstore, len), len }, dups);
     }
-    super::prof(" b.serialstart", tb);
-    let tb = std::time::Instant::now();
     let live = vstore.tets.len();
     // Room for every pass's pools (8 slots a point, less what is freed and reused):
     // growing later would copy the arrays on one thread.
@@ -279,11 +276,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
     let mut scratches: Vec<Scratch> =
         (0..threads).map(|k| Scratch::new(0x9E37_79B9 ^ (k as u64 + 1))).collect();
     drop(vstore);
-    super::prof(" b.shared", tb);
-    let mut t_par = 0.0;
-    let mut t_ser = 0.0;
-    let mut ndef = 0usize;
-    let mut nser = 0usize;
     // Lock tags of the current pass are above `floor` (see `ThreadStore`).
     let mut floor = 0u32;
     let span = threads as u32 + 1;
@@ -295,7 +287,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             if len < MIN_RUN * threads {
                 break;
             }
-            let tp = std::time::Instant::now();
             let need = len * PER_POINT + 1024 * threads;
             if sh.capacity() < next_fresh + need {
                 sh.grow(next_fresh + need + need / 4);
@@ -400,8 +391,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             // Back in the round's Hilbert order (internal numbers follow it).
             left.sort_unstable();
             hint = live_tet(&sh, hint);
-            t_par += tp.elapsed().as_secs_f64();
-            ndef += left.len();
             if left.len() * 2 > len {
                 pending = left;
                 break;
@@ -409,8 +398,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             pending = left;
         }
         // The rest on one thread (thread 1's pool; nobody else is running).
-        let ts0 = std::time::Instant::now();
-        nser += pending.len();
         let need = pending.len() * PER_POINT + 1024;
         if pools[0].len() < need {
             if sh.capacity() < next_fresh + need {
@@ -433,10 +420,6 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
         pools[0] = ts.pool;
         floor += span;
         hint = live_tet(&sh, hint);
-        t_ser += ts0.elapsed().as_secs_f64();
-    }
-    if std::env::var_os("D3PROF").is_some() {
-        eprintln!("  b.par {t_par:.4} b.serialtail {t_ser:.4} deferred {ndef} serialpts {nser}");
     }
     (Built { sh, len: next_fresh }, dups)
 }
