@@ -10,8 +10,8 @@
 //!   the last new tetrahedron, Bowyer-Watson cavities, an infinite vertex joined to
 //!   every hull facet.
 //! - On several threads: threads insert spatially separate runs of each round at
-//!   once, each tetrahedron locked by the thread that works on it (for the whole
-//!   pass); an insertion that meets another thread's lock changes nothing and is
+//!   once, each tetrahedron locked by the thread that works on it (for its next
+//!   few thousand locks); an insertion that meets another thread's lock changes nothing and is
 //!   retried later (see [`parallel`]). With the perturbation the result is the
 //!   serial one.
 //! - Output in a canonical order (see [`Tetrahedralization`]): identical bytes for
@@ -595,7 +595,8 @@ fn sort_key(r: &[u32; 8]) -> u128 {
 /// Each tetrahedron's corners are rotated by input index (see [`canonical`]). The
 /// tetrahedra are ordered by their corners' internal numbers (the insertion order,
 /// which depends only on the points and the seed): a counting sort on the last
-/// inserted corner, then a sort of each vertex's few tetrahedra by the other corners.
+/// inserted corner (histograms and scatter per part of the slots, in parallel), then
+/// a sort of each vertex's few tetrahedra by the other corners.
 /// Linear time, mostly sequential memory (a tetrahedron's neighbours were made at
 /// about the same time), and the keys are unique, so the order is the same for any
 /// thread count and any build.

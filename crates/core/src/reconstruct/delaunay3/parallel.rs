@@ -4,18 +4,21 @@
 //! with a compare-and-swap, and an insertion that meets a lock held by another
 //! thread is deferred: nothing was changed yet.
 //!
-//! Unlike Geogram, a thread keeps its locks on finite tetrahedra until the pass ends
-//! (see [`ThreadStore`]): the points of a run come in Hilbert order, so nearly every
-//! tetrahedron an insertion reads was made or read by the same thread just before,
-//! and holding it again costs a load instead of an atomic exchange and an unlock.
-//! Only hull tetrahedra (which a point outside the hull may see far along it) are
-//! unlocked after each insertion.
+//! Unlike Geogram, a thread keeps its locks on finite tetrahedra for its next [`KEEP`]
+//! locks (see [`ThreadStore`]): the points of a run come in Hilbert order, so nearly
+//! every tetrahedron an insertion reads was made or read by the same thread just
+//! before, and holding it again costs a load instead of an atomic exchange and an
+//! unlock. Older locks go back after an insertion, so the other thread, coming later
+//! to where this one was, is not refused there (keeping every lock for the whole pass
+//! refused about 9 % of a 1M-point round, along the whole border between the runs;
+//! this keeps it to where the runs meet, about 2 %). Hull tetrahedra (which a point
+//! outside the hull may see far along it) are unlocked after each insertion.
 //!
 //! The early BRIO rounds are inserted serially. Each later round is cut into one run
 //! per thread along its Hilbert order, every other run backwards so that two threads
 //! start at the curve's two ends and meet where their runs join; the points deferred
-//! (those near the other run, about 5 % of a 1M-point round on two threads) go round
-//! again in a second parallel pass and the last few on one thread. Because the
+//! (those near the other run where they meet) go round again in a second parallel
+//! pass when there are enough, else on one thread. Because the
 //! perturbed Delaunay tetrahedralization is unique, the result is the serial one,
 //! whatever the interleaving.
 
