@@ -4,18 +4,21 @@
 //! with a compare-and-swap, and an insertion that meets a lock held by another
 //! thread is deferred: nothing was changed yet.
 //!
-//! Unlike Geogram, a thread keeps its locks on finite tetrahedra until the pass ends
-//! (see [`ThreadStore`]): the points of a run come in Hilbert order, so nearly every
-//! tetrahedron an insertion reads was made or read by the same thread just before,
-//! and holding it again costs a load instead of an atomic exchange and an unlock.
-//! Only hull tetrahedra (which a point outside the hull may see far along it) are
-//! unlocked after each insertion.
+//! Unlike Geogram, a thread keeps its locks on finite tetrahedra for its next [`KEEP`]
+//! locks (see [`ThreadStore`]): the points of a run come in Hilbert order, so nearly
+//! every tetrahedron an insertion reads was made or read by the same thread just
+//! before, and holding it again costs a load instead of an atomic exchange and an
+//! unlock. Older locks go back after an insertion, so the other thread, coming later
+//! to where this one was, is not refused there (keeping every lock for the whole pass
+//! refused about 9 % of a 1M-point round, along the whole border between the runs;
+//! this keeps it to where the runs meet, about 2 %). Hull tetrahedra (which a point
+//! outside the hull may see far along it) are unlocked after each insertion.
 //!
 //! The early BRIO rounds are inserted serially. Each later round is cut into one run
 //! per thread along its Hilbert order, every other run backwards so that two threads
 //! start at the curve's two ends and meet where their runs join; the points deferred
-//! (those near the other run, about 5 % of a 1M-point round on two threads) go round
-//! again in a second parallel pass and the last few on one thread. Because the
+//! (those near the other run where they meet) go round again in a second parallel
+//! pass when there are enough, else on one thread. Because the
 //! perturbed Delaunay tetrahedralization is unique, the result is the serial one,
 //! whatever the interleaving.
 
@@ -28,6 +31,14 @@ const MIN_RUN: usize = 4096;
 
 /// Tetrahedra reserved per point to insert (a uniform cloud makes about 6.5).
 const PER_POINT: usize = 8;
+
+/// Locks a thread keeps (its most recent ones, a few hundred insertions' worth):
+/// older ones go back, so the other thread can reach where this one was long ago.
+const KEEP: usize = 1 << 13;
+
+/// Owner tag of a freed slot: its thread's tag with this bit, above every pass's
+/// tags, so nobody acquires it (the thread that freed it takes it again).
+const FREED: u32 = 1 << 31;
 
 /// Tetrahedra in shared atomic arrays: 8 words per slot (corners, neighbours) and
 /// an owner tag (see [`ThreadStore::acquire`]).
@@ -85,9 +96,11 @@ impl super::Records for Built {
 
 /// One thread's view of the shared store in one pass.
 ///
-/// Locks are sticky: a tetrahedron this thread locks stays its own until the pass
-/// ends (no unlocking after each insertion, so a tetrahedron met again, as most
-/// are, costs a load, not a compare-and-swap). Each pass has its own tags
+/// Locks are sticky: a tetrahedron this thread locks stays its own for its next
+/// [`KEEP`] locks (no unlocking after each insertion, so a tetrahedron met again, as
+/// most are, costs a load, not a compare-and-swap); older ones go back after an
+/// insertion, so only where both threads are at the same time is one refused.
+/// Each pass has its own tags
 /// (`floor + 1 ..= floor + threads`); a tag at or below `floor` is a lock from an
 /// earlier pass, free to take. Every write is to a tetrahedron the writer holds,
 /// and a live tetrahedron's neighbours are live, so a thread only reaches the
@@ -104,6 +117,8 @@ struct ThreadStore<'a> {
     /// (a point outside the hull may see facets far along it, and both threads'
     /// runs begin and end on the hull), they go back when the insertion ends.
     hull: Vec<u32>,
+    /// Tetrahedra this thread locked, oldest first (some since freed or let go).
+    kept: std::collections::VecDeque<u32>,
 }
 
 impl ThreadStore<'_> {
@@ -171,6 +186,7 @@ impl Store for ThreadStore<'_> {
         if self.verts(t).contains(&INF) {
             self.hull.push(t);
         }
+        self.kept.push_back(t);
         true
     }
     #[inline]
@@ -185,6 +201,14 @@ impl Store for ThreadStore<'_> {
             }
         }
         self.hull.clear();
+        // The oldest locks go back, unless freed (tagged `FREED`) or let go already.
+        while self.kept.len() > KEEP {
+            let t = self.kept.pop_front().unwrap_or(0) as usize;
+            let o = &self.sh.owner[t];
+            if o.load(Ordering::Relaxed) == self.me {
+                o.store(self.floor, Ordering::Release);
+            }
+        }
     }
     #[inline]
     fn release_all_but_last(&mut self) {}
@@ -197,13 +221,16 @@ impl Store for ThreadStore<'_> {
         // After `reserve`: the pool is not empty. Nobody else can reach the slot.
         let t = self.pool.pop().unwrap_or(NONE);
         self.sh.owner[t as usize].store(self.me, Ordering::Relaxed);
+        self.kept.push_back(t);
         t
     }
     #[inline]
     fn free(&mut self, t: u32) {
-        // Still tagged ours: a stale pointer from the other thread is refused.
+        // Tagged freed: a stale pointer from either thread is refused, and the lock
+        // is not let go with the old ones.
         self.word(t, 0).store(NONE, Ordering::Relaxed);
         self.word(t, 1).store(NONE, Ordering::Relaxed);
+        self.sh.owner[t as usize].store(self.me | FREED, Ordering::Relaxed);
         self.pool.push(t);
     }
     fn slots(&self) -> usize {
@@ -288,8 +315,14 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             let starts: Vec<u32> = runs
                 .iter()
                 .map(|run| {
-                    let mut ts =
-                        ThreadStore { sh: &sh, me: floor + span, floor, pool: Vec::new(), hull: Vec::new() };
+                    let mut ts = ThreadStore {
+                        sh: &sh,
+                        me: floor + span,
+                        floor,
+                        pool: Vec::new(),
+                        hull: Vec::new(),
+                        kept: Default::default(),
+                    };
                     walk_to(&mut ts, &mut scratches[0], g, run[0], hint)
                 })
                 .collect();
@@ -314,8 +347,14 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
                     let Some(run) = runs.get(k) else {
                         return RunResult { pool, deferred: Vec::new(), dups: Vec::new(), scratch };
                     };
-                    let mut ts =
-                        ThreadStore { sh: shared, me: floor + k as u32 + 1, floor, pool, hull: Vec::new() };
+                    let mut ts = ThreadStore {
+                        sh: shared,
+                        me: floor + k as u32 + 1,
+                        floor,
+                        pool,
+                        hull: Vec::new(),
+                        kept: Default::default(),
+                    };
                     let mut deferred = Vec::new();
                     let mut dups = Vec::new();
                     let mut hint = starts[k];
@@ -376,6 +415,7 @@ pub fn build(g: &Geometry, quad: [u32; 4], threads: usize, rounds: &[usize]) -> 
             floor,
             pool: std::mem::take(&mut pools[0]),
             hull: Vec::new(),
+            kept: Default::default(),
         };
         let mut stuck = Vec::new();
         hint = insert_all(&mut ts, &mut scratches[0], g, &pending, hint, &mut dups, &mut stuck);
