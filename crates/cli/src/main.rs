@@ -11,6 +11,7 @@ mod files;
 mod status;
 
 use clap::{Parser, Subcommand};
+use commands::aasinfo::AasInfo;
 use commands::convert::Convert;
 use commands::demo::Demo;
 use commands::geometryinfo::GeometryInfo;
@@ -65,6 +66,9 @@ enum Command {
     /// The whole path: survey files to a level, with figures and timings.
     #[command(name = "convert")]
     Convert(Convert),
+    /// What a bot reaches in a compiled level's navigation (bspc's .aas) from the player start.
+    #[command(name = "aasinfo")]
+    Aasinfo(AasInfo),
     /// Write a built-in demo (the benched pit, or the tunnel network) as an ASCII point file.
     #[command(name = "demo")]
     Demo(Demo),
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
         Command::Maphints(_) => "maphints",
         Command::Convert(_) => "convert",
         Command::Demo(_) => "demo",
+        Command::Aasinfo(_) => "aasinfo",
     };
     let mut status = Status::new(tool).with_verbosity(cli.verbose.min(3));
     let result = match &cli.command {
@@ -95,6 +100,7 @@ fn main() -> ExitCode {
         Command::Maphints(c) => c.run(&mut status),
         Command::Convert(c) => c.run(&mut status),
         Command::Demo(c) => c.run(&mut status),
+        Command::Aasinfo(c) => c.run(&mut status),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One plain struct per subcommand (lyon's CLI), each with a `run`.
 
+pub mod aasinfo;
 pub mod convert;
 pub mod demo;
 pub mod geometryinfo;

@@ -10,6 +10,7 @@
 //! adaptive octree of the empty space, an axis-aligned BSP whose cells are classified
 //! exactly against those planes, refined near the places a gap can open.
 
+pub mod aas;
 mod leak;
 mod level;
 pub mod walk;
