@@ -826,3 +826,33 @@ fn points2tss_writes_obj_and_glb_by_the_output_s_name() {
     ok(&["tss2map", "-o", s(&map), s(&obj)]);
     assert!(std::fs::read_to_string(&map).unwrap().contains("info_player_start"));
 }
+
+#[test]
+fn aasinfo_reports_what_a_bot_reaches_in_bspcs_file() {
+    // bspc's .aas of the ezdxf_minimal level (crates/core/tests/aas), start from the flag
+    let aas = Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/tests/aas/ezdxf_minimal_r10_3dface.aas");
+    let aas = aas.to_str().unwrap();
+    let out = run(&["aasinfo", "--start", "75,-75,-192", "--goal", "-75 -75 -100", aas]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("Player start (75 -75 -192): bot area 10\n"), "{text}");
+    assert!(
+        text.contains(
+            "Reached 4 of 5 grounded areas (80.0%), 639248 of 641651 square units of floor (99.6%)"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("Unreached: 1 islands"), "{text}");
+    assert!(text.contains("Goal (-75 -75 -100): area "), "{text}");
+    assert!(stderr(&out).contains("21 areas, 9 reachabilities, 46 nodes, 1 clusters"), "{}", stderr(&out));
+    // from stdin the start must be given; a file that is not an .aas is named
+    let bytes = std::fs::read(aas).unwrap();
+    let piped = run_with(&["aasinfo"], Some(&bytes));
+    assert!(!piped.status.success() && stderr(&piped).contains("give the player start with --start X,Y,Z"));
+    let log = fails(&["aasinfo", "--start", "0,0,0", env!("CARGO_MANIFEST_DIR")]);
+    assert!(log.contains("cannot read"), "{log}");
+    let bad = run_with(&["aasinfo", "--start", "0,0,0", "-"], Some(b"IBSP...."));
+    assert!(stderr(&bad).contains("not an .aas file"), "{}", stderr(&bad));
+    let log = fails(&["aasinfo", "--start", "1,2", aas]);
+    assert!(log.contains("--start \"1,2\": give three numbers"), "{log}");
+}

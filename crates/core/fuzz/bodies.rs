@@ -21,6 +21,7 @@ pub const TARGETS: &[(&str, Body)] = &[
     ("read_las", read_las),
     ("read_str", read_str),
     ("read_dtm", read_dtm),
+    ("read_aas", read_aas),
 ];
 
 /// What a reader returns is well formed.
@@ -106,4 +107,23 @@ pub fn dtm_input(dtm: &[u8], strings: &[u8]) -> Vec<u8> {
     out.extend_from_slice(&dtm[..usize::from(at)]);
     out.extend_from_slice(strings);
     out
+}
+
+/// bspc's bot navigation (.aas): read, then the bots' reach from two points (the second
+/// from the data, so the analysis runs from inside areas too).
+pub fn read_aas(data: &[u8]) {
+    use quarry_core::DVec3;
+    use quarry_core::bsp::aas::{Aas, analyse};
+    if let Ok(aas) = Aas::read(data) {
+        let inside = aas.areas.get(1).map_or(DVec3::ZERO, |a| a.center);
+        for start in [DVec3::ZERO, inside] {
+            if let Ok(r) = analyse(&aas, start) {
+                assert!(
+                    r.grounded_reached <= r.grounded
+                        && r.floor_reached <= r.floor + 1e-6 * r.floor.abs().max(1.0)
+                );
+                let _ = r.lines(5);
+            }
+        }
+    }
 }

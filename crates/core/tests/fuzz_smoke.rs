@@ -112,6 +112,18 @@ fn seeds(target: &str) -> Vec<Vec<u8>> {
             vec![bodies::dtm_input(&dtm_text, &str_text), bodies::dtm_input(&dtm_bin, &str_bin)],
             &["dtm"],
         ),
+        // bspc's .aas of a small level (the reader's own fixture, bsp/aas/tests.rs)
+        "read_aas" => {
+            let aas = include_bytes!("aas/ezdxf_minimal_r10_3dface.aas").to_vec();
+            // the same as version 4 (its header not XORed), and cut short by a byte
+            let mut v4 = aas.clone();
+            v4[4] = 4;
+            for (i, b) in v4[8..124].iter_mut().enumerate() {
+                *b ^= (i as u8).wrapping_mul(119);
+            }
+            let short = aas[..aas.len() - 1].to_vec();
+            (vec![aas, v4, short], &["aas"])
+        }
         other => panic!("no seeds for {other}"),
     };
     for c in common::broken::cases() {

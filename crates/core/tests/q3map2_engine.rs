@@ -25,6 +25,7 @@
 mod common;
 
 use common::data;
+use quarry_core::bsp::aas::{Aas, Reached, analyse};
 use quarry_core::pipeline::{ConvertOptions, Input, convert};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -157,6 +158,8 @@ struct Outcome {
     cpu: BTreeMap<String, f64>,
     load: BTreeMap<String, String>,
     load_rc: i32,
+    /// What a bot reaches from the player start in the .aas bspc built (bsp::aas).
+    reach: Option<Result<Reached, String>>,
     /// Why it fails, if it does.
     failure: Option<String>,
 }
@@ -315,6 +318,10 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
     // (solid::botclip), the floor; the surface's brushes are then in a func_pendulum.
     let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
     o.brushes = parsed.worldspawn().map_or(0, |w| w.brushes.len());
+    let start = parsed.entities.iter().find(|e| e.classname() == Some("info_player_start")).and_then(|e| {
+        let v: Vec<f64> = e.get("origin")?.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+        (v.len() == 3).then(|| quarry_core::DVec3::new(v[0], v[1], v[2]))
+    });
     let map = dir.join(format!("{}.map", job.name));
     std::fs::write(&map, &products.map).unwrap();
     let cpu_log = map.with_extension("cpu");
@@ -385,6 +392,14 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
         }
     }
     o.load_rc = rc;
+    // The bots' reach in the .aas bspc built, from the player start.
+    if let (Ok(bytes), Some(start)) = (std::fs::read(&aas), start) {
+        o.reach = Some(
+            Aas::read(&bytes)
+                .map_err(|e| e.to_string())
+                .and_then(|a| analyse(&a, start).map_err(|e| e.to_string())),
+        );
+    }
     let _ = std::fs::remove_file(&aas);
     let (cpu, cut) = stage_cpu(&cpu_log);
     o.cpu = cpu;
@@ -410,9 +425,62 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
         if got != want {
             o.failure =
                 Some(format!("bspc printed {got} warnings building the .aas, {want} expected: {line}"));
+        } else {
+            o.failure = reach_failure(&job.name, o.reach.as_ref());
         }
     }
     o
+}
+
+/// The least share of a level's floor (plan area of its grounded bot areas' ground
+/// faces) a bot must reach from the player start with the travel bots use by default
+/// (`bsp::aas::analyse`): every level measured (docs/benchmarks.md, "Where the bots
+/// can go") reaches 95 % or more but those of [`LOW_REACH`].
+const REACH_MIN: f64 = 0.95;
+
+/// Levels whose bots reach less than [`REACH_MIN`] of the floor today, the share they
+/// reach at least, and why.
+/// Measured 2026-12-17 05:30 UTC (scripts/compare/botfloor.sh, `quarry aasinfo`), not in a
+/// run of this test. In each the frontier is a rise of two or more 18-unit steps between
+/// neighbouring cells of the bots' floor (solid::botclip): 36 units is past bspc's
+/// `phys_maxbarrier` (33; `phys_maxstep` is 19), so a bot walks down everywhere but up only
+/// where the floor rises one step a cell (about 16 degrees at 64-unit cells).
+const LOW_REACH: &[(&str, f64, &str)] = &[
+    (
+        "case-demo-pit-40",
+        0.02,
+        "2.1 % of the floor (32 of 2,034 grounded areas): the start is at the pit's bottom and every bench face \
+         and the ramp rise 36-126 units a cell",
+    ),
+    (
+        "kirra_pitshell_contours_r12",
+        0.88,
+        "88.6 % of the floor, 54 % of the grounded areas: steps of 36-380 units",
+    ),
+    (
+        "pdal_1.2-with-color",
+        0.52,
+        "52.9 % of the floor (2,048-unit cells on a 93,000 x 128,000-unit plan: the terrain rises 36-2,000 units a cell)",
+    ),
+];
+
+/// Why a level's bot navigation fails the reach check, if it does.
+fn reach_failure(name: &str, reach: Option<&Result<Reached, String>>) -> Option<String> {
+    let r = match reach {
+        None => return Some("no .aas or no player start to analyse".into()),
+        Some(Err(e)) => return Some(format!("the .aas: {e}")),
+        Some(Ok(r)) => r,
+    };
+    let min = LOW_REACH.iter().find(|(n, ..)| *n == name).map_or(REACH_MIN, |(_, m, _)| *m);
+    let got = r.floor_fraction();
+    (got < min).then(|| {
+        format!(
+            "a bot reaches {:.1} % of the floor from the start, under {:.0} %: {}",
+            100.0 * got,
+            100.0 * min,
+            r.lines(3).join("; ")
+        )
+    })
 }
 
 /// The case folders' inputs and options, as tests/cases.rs reads them.
@@ -574,8 +642,19 @@ fn compile_levels(only: Option<&[&str]>) {
 /// The columns of [`row`].
 fn header() -> String {
     format!(
-        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6}",
-        "level", "brushes", "q3_world", "clusters", "bsp", "vis", "light", "bspc", "leaked", "bot", "bspc_w"
+        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>13}",
+        "level",
+        "brushes",
+        "q3_world",
+        "clusters",
+        "bsp",
+        "vis",
+        "light",
+        "bspc",
+        "leaked",
+        "bot",
+        "bspc_w",
+        "reach"
     )
 }
 
@@ -583,8 +662,13 @@ fn header() -> String {
 fn row(name: &str, o: &Outcome) -> String {
     let get = |m: &BTreeMap<String, String>, k: &str| m.get(k).cloned().unwrap_or_else(|| "-".into());
     let cpu = |k: &str| o.cpu.get(k).map_or("-".into(), |c| format!("{c:.2}"));
+    let reach = match &o.reach {
+        Some(Ok(r)) => format!("{:.1}%/{:.1}%", 100.0 * r.count_fraction(), 100.0 * r.floor_fraction()),
+        Some(Err(_)) => "error".into(),
+        None => "-".into(),
+    };
     let mut line = format!(
-        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6}",
+        "{:<36} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7} {:>7} {:>6} {:>8} {:>6} {:>13}",
         name,
         o.brushes,
         get(&o.compile, "world_brushes"),
@@ -596,7 +680,13 @@ fn row(name: &str, o: &Outcome) -> String {
         get(&o.compile, "leaked"),
         get(&o.load, "bot"),
         get(&o.load, "aas_warnings"),
+        reach,
     );
+    if let Some(Ok(r)) = &o.reach {
+        for l in r.lines(3) {
+            line.push_str(&format!("\n    {l}"));
+        }
+    }
     if let Some(f) = &o.failure {
         line.push_str(&format!("\n  {name}: {f}"));
     }

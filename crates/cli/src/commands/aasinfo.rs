@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 pub struct AasInfo {
     /// The player start "X Y Z" (or X,Y,Z) in map units (default: the
     /// `info_player_start` of LEVEL.bsp, else LEVEL.map, beside the .aas).
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub start: Option<String>,
     /// A goal point "X,Y,Z": also say whether a bot reaches it, and by what route.
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub goal: Option<String>,
     /// How many unreached islands to list, largest floor first.
     #[arg(long, value_name = "N", default_value_t = 5)]
