@@ -440,12 +440,26 @@ const REACH_MIN: f64 = 0.95;
 
 /// Levels whose bots reach less than [`REACH_MIN`] of the floor today, the share they
 /// reach at least, and why.
-/// Measured 2026-12-17 05:30 UTC (scripts/compare/botfloor.sh, `quarry aasinfo`), not in a
+/// The lean levels (under 128 brushes, so no bots' floor: bspc works on the prisms) were
+/// measured by this test at 05:44 UTC; the unreached floor there is the surface's tops and
+/// ledges over rises of 54 units or more (diamond: its top, 2,976 units up).
+/// The others measured 2026-12-17 05:30 UTC (scripts/compare/botfloor.sh, `quarry aasinfo`), not in a
 /// run of this test. In each the frontier is a rise of two or more 18-unit steps between
 /// neighbouring cells of the bots' floor (solid::botclip): 36 units is past bspc's
 /// `phys_maxbarrier` (33; `phys_maxstep` is 19), so a bot walks down everywhere but up only
 /// where the floor rises one step a cell (about 16 degrees at 64-unit cells).
 const LOW_REACH: &[(&str, f64, &str)] = &[
+    (
+        "ezdxf_uncommon_mesh_polyface_r2018",
+        0.34,
+        "34.1 % of the floor, 31 of 49 grounded areas: rises of 54-84 units",
+    ),
+    (
+        "dxfrs_diamond-bin",
+        0.81,
+        "81.9 % of the floor: its top, 2,976 units above the floor round it, is out of reach",
+    ),
+    ("ezdxf_leica_disto_s910_r12_points", 0.94, "94.2 % of the floor: ledges 138-330 units up"),
     (
         "case-demo-pit-40",
         0.02,
