@@ -98,20 +98,18 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
          overflows (gdb, 23:00)",
     ),
+    (
+        "mka_pd_stg4_202406_v1",
+        "bspc segfaulted after 0.34 s of CPU, no .aas (05:38 run): 7,801 prisms and a floor of 2,262 boxes, past the \
+         65,536 brush sides of Q3_FindVisibleBrushSides as pdal_4_6_crop; compiled clean (bsp 3.8 + vis 0.02 + \
+         light 8.9 s of CPU), loaded",
+    ),
     ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run); extruded: no bots' floor"),
     (
         "pdal_4_6_crop",
         "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
          23:00), whatever entity holds them, so the bots' floor does not help; the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
          vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
-    ),
-    (
-        "pdal_gdal_grid_terrain",
-        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
-    ),
-    (
-        "pdal_simple",
-        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
     ),
 ];
 
