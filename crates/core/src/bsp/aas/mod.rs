@@ -306,7 +306,7 @@ impl Aas {
             if offset + len > bytes.len() as i64 {
                 return Err(bad("past the end of the file"));
             }
-            if len as usize % size != 0 {
+            if !(len as usize).is_multiple_of(size) {
                 return Err(bad("not a whole number of records"));
             }
             lumps[n] = &bytes[offset as usize..(offset + len) as usize];

@@ -241,7 +241,7 @@ pub fn bsp_player_start(bsp: &[u8]) -> Option<DVec3> {
     let text = String::from_utf8_lossy(text);
     text.split('{').find_map(|block| {
         let quoted: Vec<&str> = block.split('"').skip(1).step_by(2).collect();
-        let value = |key: &str| quoted.chunks_exact(2).find(|kv| kv[0] == key).map(|kv| kv[1]);
+        let value = |key: &str| quoted.as_chunks::<2>().0.iter().find(|[k, _]| *k == key).map(|[_, v]| *v);
         let class = value("classname")?;
         if class != "info_player_start" && class != "info_player_deathmatch" {
             return None;
