@@ -279,6 +279,26 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     };
     let cut = points.len() - mesh.vertices.len();
     let dt = delaunay3(&points, &opts.delaunay)?;
+    if opts.quality.is_none()
+        && let Some(walls) = delaunay_walls(&dt, &surface)
+    {
+        // Every surface triangle is a Delaunay face already (a closed reconstruction's
+        // surface always is): the solid's tetrahedra are the Delaunay tetrahedra inside.
+        let inside = label_walls(&dt, &walls)?;
+        return Ok(TetMesh {
+            points,
+            tets: inside.into_iter().map(|t| dt.tets()[t]).collect(),
+            origin: cut_origin,
+            surface,
+            unrefined: 0,
+            steiner: cut,
+            inside: 0,
+            rejected: 0,
+            bound_reached: false,
+            abandoned: false,
+            flips: Flips::default(),
+        });
+    }
     let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
     let mut r = refine::refine(dt.clone(), surface.clone(), opts.quality, budget);
     let abandoned = opts.quality.is_some() && !r.missing.is_empty();
@@ -396,6 +416,77 @@ fn label(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Result<Vec<usize>, Te
                     c.iter().map(|&i| dt.points()[i as usize]).sum::<DVec3>() / 4.0
                 } else {
                     dt.points()[face[0] as usize]
+                };
+                return Err(TetError::Inconsistent { near });
+            }
+        }
+    }
+    Ok((0..n).filter(|&t| side[t] == 1).collect())
+}
+
+/// Per tetrahedron of `dt`, a bit per face (`1 << f`) that is a triangle of `surface`,
+/// when every one of them is a face of `dt`; `None` when some are not (they need
+/// recovery).
+fn delaunay_walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Option<Vec<u8>> {
+    // The surface's triangles by their smallest corner (CSR), the other two ascending.
+    let n = dt.points().len();
+    let mut offsets = vec![0u32; n + 1];
+    for f in surface {
+        offsets[key3(*f)[0] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut rest = vec![[0u32; 2]; surface.len()];
+    for f in surface {
+        let [a, b, c] = key3(*f);
+        rest[fill[a as usize] as usize] = [b, c];
+        fill[a as usize] += 1;
+    }
+    let mut found = vec![false; surface.len()];
+    let mut walls = vec![0u8; dt.tets().len()];
+    for (t, w) in walls.iter_mut().enumerate() {
+        // A hull tetrahedron's finite face may be a surface triangle too.
+        for f in 0..4 {
+            let [a, b, c] = key3(dt.face(t, f));
+            let (lo, hi) = (offsets[a as usize] as usize, offsets[a as usize + 1] as usize);
+            if let Some(k) = rest[lo..hi].iter().position(|&r| r == [b, c]) {
+                *w |= 1 << f;
+                found[lo + k] = true;
+            }
+        }
+    }
+    found.iter().all(|&x| x).then_some(walls)
+}
+
+/// [`label`] with the surface's faces given per tetrahedron ([`delaunay_walls`]).
+fn label_walls(dt: &Tetrahedralization, walls: &[u8]) -> Result<Vec<usize>, TetError> {
+    const UNSEEN: u8 = 2;
+    let n = dt.tets().len();
+    let mut side = vec![UNSEEN; n]; // 0 outside, 1 inside
+    let mut queue: Vec<u32> = Vec::with_capacity(n);
+    for (t, s) in side.iter_mut().enumerate() {
+        if !dt.is_finite(t) {
+            *s = 0;
+            queue.push(t as u32);
+        }
+    }
+    let mut head = 0;
+    while head < queue.len() {
+        let t = queue[head] as usize;
+        head += 1;
+        for f in 0..4 {
+            let u = dt.neighbours()[t][f] as usize;
+            let s = if walls[t] & (1 << f) != 0 { 1 - side[t] } else { side[t] };
+            if side[u] == UNSEEN {
+                side[u] = s;
+                queue.push(u as u32);
+            } else if side[u] != s {
+                let near = if dt.is_finite(u) {
+                    dt.tets()[u].iter().map(|&i| dt.points()[i as usize]).sum::<DVec3>() / 4.0
+                } else {
+                    dt.points()[dt.face(t, f)[0] as usize]
                 };
                 return Err(TetError::Inconsistent { near });
             }
