@@ -239,36 +239,20 @@ impl<'a> Interior<'a> {
             centroid.push((a + b + c + d) * 0.25);
             volume.push((b - a).cross(c - a).dot(d - a) / 6.0);
         }
-        let mut faces: Vec<([u32; 3], u32)> = Vec::with_capacity(mesh.tets.len() * 4);
-        for (i, t) in mesh.tets.iter().enumerate() {
-            for skip in 0..4 {
-                let mut f = [0u32; 3];
-                let mut k = 0;
-                for (j, &v) in t.iter().enumerate() {
-                    if j != skip {
-                        f[k] = v;
-                        k += 1;
-                    }
-                }
-                f.sort_unstable();
-                faces.push((f, i as u32));
-            }
-        }
-        faces.par_sort_unstable();
-        let mut adjacent = Vec::with_capacity(faces.len() / 2);
-        for w in faces.windows(2) {
-            if w[0].0 == w[1].0 {
-                adjacent.push((w[0].1.min(w[1].1), w[0].1.max(w[1].1)));
-            }
-        }
-        adjacent.sort_unstable();
+        let adjacent = mesh.adjacent.clone();
         let orientation = if mesh.surface_volume() >= 0.0 { 1.0 } else { -1.0 };
         Interior { mesh, surface, centroid, volume, adjacent, orientation }
     }
 
     /// Distance from `p` to the surface, negative outside the solid.
     pub fn depth(&self, p: DVec3) -> f64 {
-        match self.surface.closest(p, f64::INFINITY, |_| false) {
+        self.depth_within(p, f64::INFINITY)
+    }
+
+    /// [`Interior::depth`] when the surface is known to come within `bound` of `p`
+    /// (negative infinity when it does not).
+    fn depth_within(&self, p: DVec3, bound: f64) -> f64 {
+        match self.surface.closest(p, bound, |_| false) {
             Some(c) => {
                 // `Closest::distance` is the distance itself (the BVH takes the root).
                 let d = c.distance;
@@ -315,7 +299,11 @@ impl<'a> Interior<'a> {
             .par_iter()
             .map(|&t| {
                 let (center, r) = radius[t as usize];
-                let depth = self.depth(center);
+                // A ball through four surface points reaches the surface within its
+                // radius: the search may stop there.
+                let surface_ball = m.tets[t as usize].iter().all(|&v| on_surface[v as usize]);
+                let bound = if surface_ball { r * (1.0 + 1e-9) + f64::MIN_POSITIVE } else { f64::INFINITY };
+                let depth = self.depth_within(center, bound);
                 let kept = r.is_finite() && depth > 0.0 && depth >= (1.0 - spike) * r;
                 Pole { center, radius: r, tet: t, kept }
             })

@@ -166,6 +166,8 @@ pub struct TetMesh {
     /// Tetrahedra inside the surface, positively oriented:
     /// `(b - a) x (c - a) . (d - a) > 0`.
     pub tets: Vec<[u32; 4]>,
+    /// Pairs of tetrahedra (indices into `tets`) sharing a face, ascending.
+    pub adjacent: Vec<(u32, u32)>,
     /// The refined surface: the input's triangles split at the added points.
     pub surface: Vec<[u32; 3]>,
     /// The input triangle each of `surface`'s lies in (index in the input mesh).
@@ -285,9 +287,25 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         // Every surface triangle is a Delaunay face already (a closed reconstruction's
         // surface always is): the solid's tetrahedra are the Delaunay tetrahedra inside.
         let inside = label_walls(&dt, &walls)?;
+        // Inside tetrahedra sharing a face, from the Delaunay neighbours.
+        let mut index = vec![u32::MAX; dt.tets().len()];
+        for (k, &t) in inside.iter().enumerate() {
+            index[t] = k as u32;
+        }
+        let mut adjacent = Vec::with_capacity(inside.len() * 2);
+        for (k, &t) in inside.iter().enumerate() {
+            let mut across: Vec<u32> = dt.neighbours()[t]
+                .iter()
+                .map(|&u| index[u as usize])
+                .filter(|&j| j != u32::MAX && j > k as u32)
+                .collect();
+            across.sort_unstable();
+            adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+        }
         return Ok(TetMesh {
             points,
             tets: inside.into_iter().map(|t| dt.tets()[t]).collect(),
+            adjacent,
             origin: cut_origin,
             surface,
             unrefined: 0,
@@ -335,6 +353,7 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     }
     Ok(TetMesh {
         points: r.dt.points().to_vec(),
+        adjacent: adjacency(&tets),
         tets,
         surface: r.surface,
         origin: r.origin.into_iter().map(|o| cut_origin[o as usize]).collect(),
@@ -346,6 +365,35 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         abandoned,
         flips,
     })
+}
+
+/// Pairs of tetrahedra sharing a face, ascending (by sorting their faces).
+fn adjacency(tets: &[[u32; 4]]) -> Vec<(u32, u32)> {
+    use rayon::prelude::*;
+    let mut faces: Vec<([u32; 3], u32)> = Vec::with_capacity(tets.len() * 4);
+    for (i, t) in tets.iter().enumerate() {
+        for skip in 0..4 {
+            let mut f = [0u32; 3];
+            let mut k = 0;
+            for (j, &v) in t.iter().enumerate() {
+                if j != skip {
+                    f[k] = v;
+                    k += 1;
+                }
+            }
+            f.sort_unstable();
+            faces.push((f, i as u32));
+        }
+    }
+    faces.par_sort_unstable();
+    let mut adjacent = Vec::with_capacity(faces.len() / 2);
+    for w in faces.windows(2) {
+        if w[0].0 == w[1].0 {
+            adjacent.push((w[0].1.min(w[1].1), w[0].1.max(w[1].1)));
+        }
+    }
+    adjacent.par_sort_unstable();
+    adjacent
 }
 
 fn key3(mut f: [u32; 3]) -> [u32; 3] {

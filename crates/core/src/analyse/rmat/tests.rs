@@ -287,3 +287,29 @@ fn corner_distance_finds_most_of_the_mines_skeleton() {
     assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{counts:?}");
     assert!(junctions >= 6 && ends >= 5, "{counts:?}");
 }
+
+/// The closed reconstruction's triangles are all faces of its points' Delaunay
+/// tetrahedralization, so the conforming tetrahedra are those Delaunay tetrahedra
+/// labelled inside (no point added, no recovery: `tets::delaunay_walls`), and their
+/// skeleton is the generator's on a 12,000-point cloud. Measured: 19 nodes (7
+/// junctions, 6 corners, 6 ends), 20 segments, as the generator; every node within
+/// 1.57 m of a centre line, every generator node within 3.15 m of a skeleton node of
+/// its kind.
+#[test]
+fn the_delaunay_labelled_tetrahedra_give_the_generators_skeleton() {
+    let tunnels = tunnel_points(&TunnelOptions::with_points(12_000));
+    let local: Vec<DVec3> = tunnels.points.iter().map(|p| *p - tunnels.origin).collect();
+    let (mesh, _, _) = closed(&local, &ClosedOptions::default()).unwrap();
+    let tets = tetrahedralize(&mesh, &TetOptions::conforming()).unwrap();
+    assert_eq!(tets.steiner, 0);
+    assert_eq!(tets.surface.len(), mesh.triangles.len());
+    // The Delaunay tetrahedra inside fill the solid exactly.
+    let exact = crate::analyse::measures::signed_volume(&mesh).abs();
+    assert!((tets.volume() - exact).abs() <= 1e-9 * exact, "{} vs {exact}", tets.volume());
+    let o = RmatOptions { tets: TetOptions::conforming(), ..RmatOptions::default() };
+    let (r, _) = reduce(&tets, &o).unwrap();
+    let (counts, off, missed, _) = compare(&tunnels.layout, &r);
+    eprintln!("delaunay-labelled: counts {counts:?} off {off:.2} missed {missed:.2}");
+    assert_eq!(counts, [19, 20, 7, 6, 6]);
+    assert!(off < 2.0 && missed < 3.5, "off {off:.2} missed {missed:.2}");
+}
