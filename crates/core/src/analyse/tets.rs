@@ -5,6 +5,9 @@
 //! 1. The 3D Delaunay tetrahedralization of the surface's vertices
 //!    ([`crate::reconstruct::delaunay3`]), then opened to more points
 //!    ([`crate::reconstruct::delaunay3::Incremental`]).
+//!    Without a quality bound, when every surface triangle is a Delaunay face already
+//!    (a closed reconstruction's surface always is), the Delaunay tetrahedra labelled
+//!    inside are the answer: steps 2 and 3 are skipped.
 //! 2. A surface triangle that is not a Delaunay face has its longest edge split at
 //!    the midpoint (the triangle on the other side of the edge with it), until every
 //!    surface triangle is a face: the surface stays closed and keeps its shape exactly.
@@ -436,46 +439,19 @@ const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 
 /// Inside tetrahedra, ascending: a breadth-first walk from the hull tetrahedra
 /// (outside), changing side at each surface triangle.
 fn label(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Result<Vec<usize>, TetError> {
-    let mut walls: Vec<[u32; 3]> = surface.iter().map(|&f| key3(f)).collect();
-    walls.sort_unstable();
-    const UNSEEN: u8 = 2;
-    let n = dt.tets().len();
-    let mut side = vec![UNSEEN; n]; // 0 outside, 1 inside
-    let mut queue = std::collections::VecDeque::new();
-    for (t, s) in side.iter_mut().enumerate() {
-        if !dt.is_finite(t) {
-            *s = 0;
-            queue.push_back(t);
-        }
-    }
-    while let Some(t) = queue.pop_front() {
-        for f in 0..4 {
-            let u = dt.neighbours()[t][f] as usize;
-            let face = dt.face(t, f);
-            let wall =
-                !face.contains(&Tetrahedralization::INFINITE) && walls.binary_search(&key3(face)).is_ok();
-            let s = if wall { 1 - side[t] } else { side[t] };
-            if side[u] == UNSEEN {
-                side[u] = s;
-                queue.push_back(u);
-            } else if side[u] != s {
-                let c = dt.tets()[u];
-                let near = if dt.is_finite(u) {
-                    c.iter().map(|&i| dt.points()[i as usize]).sum::<DVec3>() / 4.0
-                } else {
-                    dt.points()[face[0] as usize]
-                };
-                return Err(TetError::Inconsistent { near });
-            }
-        }
-    }
-    Ok((0..n).filter(|&t| side[t] == 1).collect())
+    label_walls(dt, &walls(dt, surface).0)
+}
+
+/// [`walls`] when every triangle of `surface` is a face of `dt`; `None` when some are
+/// not (they need recovery).
+fn delaunay_walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Option<Vec<u8>> {
+    let (w, all) = walls(dt, surface);
+    all.then_some(w)
 }
 
 /// Per tetrahedron of `dt`, a bit per face (`1 << f`) that is a triangle of `surface`,
-/// when every one of them is a face of `dt`; `None` when some are not (they need
-/// recovery).
-fn delaunay_walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Option<Vec<u8>> {
+/// and whether every triangle was found.
+fn walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> (Vec<u8>, bool) {
     // The surface's triangles by their smallest corner (CSR), the other two ascending.
     let n = dt.points().len();
     let mut offsets = vec![0u32; n + 1];
@@ -505,10 +481,11 @@ fn delaunay_walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Option<Vec<u
             }
         }
     }
-    found.iter().all(|&x| x).then_some(walls)
+    let all = found.iter().all(|&x| x);
+    (walls, all)
 }
 
-/// [`label`] with the surface's faces given per tetrahedron ([`delaunay_walls`]).
+/// [`label`] with the surface's faces given per tetrahedron ([`walls`]).
 fn label_walls(dt: &Tetrahedralization, walls: &[u8]) -> Result<Vec<usize>, TetError> {
     const UNSEEN: u8 = 2;
     let n = dt.tets().len();
