@@ -5,6 +5,9 @@
 //! 1. The 3D Delaunay tetrahedralization of the surface's vertices
 //!    ([`crate::reconstruct::delaunay3`]), then opened to more points
 //!    ([`crate::reconstruct::delaunay3::Incremental`]).
+//!    Without a quality bound, when every surface triangle is a Delaunay face already
+//!    (a closed reconstruction's surface always is), the Delaunay tetrahedra labelled
+//!    inside are the answer: steps 2 and 3 are skipped.
 //! 2. A surface triangle that is not a Delaunay face has its longest edge split at
 //!    the midpoint (the triangle on the other side of the edge with it), until every
 //!    surface triangle is a face: the surface stays closed and keeps its shape exactly.
@@ -166,6 +169,8 @@ pub struct TetMesh {
     /// Tetrahedra inside the surface, positively oriented:
     /// `(b - a) x (c - a) . (d - a) > 0`.
     pub tets: Vec<[u32; 4]>,
+    /// Pairs of tetrahedra (indices into `tets`) sharing a face, ascending.
+    pub adjacent: Vec<(u32, u32)>,
     /// The refined surface: the input's triangles split at the added points.
     pub surface: Vec<[u32; 3]>,
     /// The input triangle each of `surface`'s lies in (index in the input mesh).
@@ -279,6 +284,42 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     };
     let cut = points.len() - mesh.vertices.len();
     let dt = delaunay3(&points, &opts.delaunay)?;
+    if opts.quality.is_none()
+        && let Some(walls) = delaunay_walls(&dt, &surface)
+    {
+        // Every surface triangle is a Delaunay face already (a closed reconstruction's
+        // surface always is): the solid's tetrahedra are the Delaunay tetrahedra inside.
+        let inside = label_walls(&dt, &walls)?;
+        // Inside tetrahedra sharing a face, from the Delaunay neighbours.
+        let mut index = vec![u32::MAX; dt.tets().len()];
+        for (k, &t) in inside.iter().enumerate() {
+            index[t] = k as u32;
+        }
+        let mut adjacent = Vec::with_capacity(inside.len() * 2);
+        for (k, &t) in inside.iter().enumerate() {
+            let mut across: Vec<u32> = dt.neighbours()[t]
+                .iter()
+                .map(|&u| index[u as usize])
+                .filter(|&j| j != u32::MAX && j > k as u32)
+                .collect();
+            across.sort_unstable();
+            adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+        }
+        return Ok(TetMesh {
+            points,
+            tets: inside.into_iter().map(|t| dt.tets()[t]).collect(),
+            adjacent,
+            origin: cut_origin,
+            surface,
+            unrefined: 0,
+            steiner: cut,
+            inside: 0,
+            rejected: 0,
+            bound_reached: false,
+            abandoned: false,
+            flips: Flips::default(),
+        });
+    }
     let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
     let mut r = refine::refine(dt.clone(), surface.clone(), opts.quality, budget);
     let abandoned = opts.quality.is_some() && !r.missing.is_empty();
@@ -315,6 +356,7 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
     }
     Ok(TetMesh {
         points: r.dt.points().to_vec(),
+        adjacent: adjacency(&tets),
         tets,
         surface: r.surface,
         origin: r.origin.into_iter().map(|o| cut_origin[o as usize]).collect(),
@@ -326,6 +368,35 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         abandoned,
         flips,
     })
+}
+
+/// Pairs of tetrahedra sharing a face, ascending (by sorting their faces).
+fn adjacency(tets: &[[u32; 4]]) -> Vec<(u32, u32)> {
+    use rayon::prelude::*;
+    let mut faces: Vec<([u32; 3], u32)> = Vec::with_capacity(tets.len() * 4);
+    for (i, t) in tets.iter().enumerate() {
+        for skip in 0..4 {
+            let mut f = [0u32; 3];
+            let mut k = 0;
+            for (j, &v) in t.iter().enumerate() {
+                if j != skip {
+                    f[k] = v;
+                    k += 1;
+                }
+            }
+            f.sort_unstable();
+            faces.push((f, i as u32));
+        }
+    }
+    faces.par_sort_unstable();
+    let mut adjacent = Vec::with_capacity(faces.len() / 2);
+    for w in faces.windows(2) {
+        if w[0].0 == w[1].0 {
+            adjacent.push((w[0].1.min(w[1].1), w[0].1.max(w[1].1)));
+        }
+    }
+    adjacent.par_sort_unstable();
+    adjacent
 }
 
 fn key3(mut f: [u32; 3]) -> [u32; 3] {
@@ -368,34 +439,79 @@ const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 
 /// Inside tetrahedra, ascending: a breadth-first walk from the hull tetrahedra
 /// (outside), changing side at each surface triangle.
 fn label(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Result<Vec<usize>, TetError> {
-    let mut walls: Vec<[u32; 3]> = surface.iter().map(|&f| key3(f)).collect();
-    walls.sort_unstable();
+    label_walls(dt, &walls(dt, surface).0)
+}
+
+/// [`walls`] when every triangle of `surface` is a face of `dt`; `None` when some are
+/// not (they need recovery).
+fn delaunay_walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> Option<Vec<u8>> {
+    let (w, all) = walls(dt, surface);
+    all.then_some(w)
+}
+
+/// Per tetrahedron of `dt`, a bit per face (`1 << f`) that is a triangle of `surface`,
+/// and whether every triangle was found.
+fn walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> (Vec<u8>, bool) {
+    // The surface's triangles by their smallest corner (CSR), the other two ascending.
+    let n = dt.points().len();
+    let mut offsets = vec![0u32; n + 1];
+    for f in surface {
+        offsets[key3(*f)[0] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut rest = vec![[0u32; 2]; surface.len()];
+    for f in surface {
+        let [a, b, c] = key3(*f);
+        rest[fill[a as usize] as usize] = [b, c];
+        fill[a as usize] += 1;
+    }
+    let mut found = vec![false; surface.len()];
+    let mut walls = vec![0u8; dt.tets().len()];
+    for (t, w) in walls.iter_mut().enumerate() {
+        // A hull tetrahedron's finite face may be a surface triangle too.
+        for f in 0..4 {
+            let [a, b, c] = key3(dt.face(t, f));
+            let (lo, hi) = (offsets[a as usize] as usize, offsets[a as usize + 1] as usize);
+            if let Some(k) = rest[lo..hi].iter().position(|&r| r == [b, c]) {
+                *w |= 1 << f;
+                found[lo + k] = true;
+            }
+        }
+    }
+    let all = found.iter().all(|&x| x);
+    (walls, all)
+}
+
+/// [`label`] with the surface's faces given per tetrahedron ([`walls`]).
+fn label_walls(dt: &Tetrahedralization, walls: &[u8]) -> Result<Vec<usize>, TetError> {
     const UNSEEN: u8 = 2;
     let n = dt.tets().len();
     let mut side = vec![UNSEEN; n]; // 0 outside, 1 inside
-    let mut queue = std::collections::VecDeque::new();
+    let mut queue: Vec<u32> = Vec::with_capacity(n);
     for (t, s) in side.iter_mut().enumerate() {
         if !dt.is_finite(t) {
             *s = 0;
-            queue.push_back(t);
+            queue.push(t as u32);
         }
     }
-    while let Some(t) = queue.pop_front() {
+    let mut head = 0;
+    while head < queue.len() {
+        let t = queue[head] as usize;
+        head += 1;
         for f in 0..4 {
             let u = dt.neighbours()[t][f] as usize;
-            let face = dt.face(t, f);
-            let wall =
-                !face.contains(&Tetrahedralization::INFINITE) && walls.binary_search(&key3(face)).is_ok();
-            let s = if wall { 1 - side[t] } else { side[t] };
+            let s = if walls[t] & (1 << f) != 0 { 1 - side[t] } else { side[t] };
             if side[u] == UNSEEN {
                 side[u] = s;
-                queue.push_back(u);
+                queue.push(u as u32);
             } else if side[u] != s {
-                let c = dt.tets()[u];
                 let near = if dt.is_finite(u) {
-                    c.iter().map(|&i| dt.points()[i as usize]).sum::<DVec3>() / 4.0
+                    dt.tets()[u].iter().map(|&i| dt.points()[i as usize]).sum::<DVec3>() / 4.0
                 } else {
-                    dt.points()[face[0] as usize]
+                    dt.points()[dt.face(t, f)[0] as usize]
                 };
                 return Err(TetError::Inconsistent { near });
             }
