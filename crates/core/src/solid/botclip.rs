@@ -117,6 +117,9 @@ pub struct BotFloor {
     pub deepest: f64,
     /// The mean of those heights (map units).
     pub mean_depth: f64,
+    /// The most floors one cell has (1 for this height field; more for
+    /// [`super::botlayers`] under drifts over drifts).
+    pub layers: usize,
 }
 
 /// One cell's ground: the lowest point of the surface over the cell, and the surface's
@@ -141,7 +144,7 @@ fn lowest_over_cell(tri: [DVec3; 3], lo: [f64; 2], hi: [f64; 2]) -> f64 {
 
 /// The height of the triangle's plane at plan point `p` if `p` is over the triangle
 /// (edges included).
-fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
+pub(super) fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
     let [a, b, c] = tri;
     let det = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
     let u = ((p[0] - a.x) * (c.y - a.y) - (p[1] - a.y) * (c.x - a.x)) / det;
@@ -186,7 +189,7 @@ pub fn bot_floor(mesh: &Mesh, inside: &Aabb) -> BotFloor {
 }
 
 /// Cells of `cell` from `lo` to `hi` (at least one).
-fn span(lo: f64, hi: f64, cell: f64) -> usize {
+pub(super) fn span(lo: f64, hi: f64, cell: f64) -> usize {
     ((hi / cell).ceil() - (lo / cell).floor()).max(1.0) as usize
 }
 
@@ -238,6 +241,7 @@ fn floor_on_grid(up: &[[DVec3; 3]], plan: &Aabb, inside: &Aabb, cell: f64) -> Bo
     }
     if floor.cells > 0 {
         floor.mean_depth = sum / floor.cells as f64;
+        floor.layers = 1;
     }
     // Greedy rectangles: along the row while the height holds, then down while every
     // cell of the next row's run has it.

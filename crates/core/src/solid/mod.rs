@@ -5,6 +5,7 @@
 
 mod border;
 pub mod botclip;
+pub mod botlayers;
 mod compile;
 mod extrude;
 mod hull;
@@ -470,19 +471,24 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     worldspawn.extend(compile::compile_keys(&level_bounds, mesh.area(), prisms, intrude));
     let limits =
         border::limits(&mesh, &adj, intrude, level_bounds.min.z, level_bounds.max.z, depth + HULL_THICKNESS);
-    // The bots' floor is a height field: for a surface seen from above (intruded);
-    // underground workings keep their prisms in worldspawn for bspc.
-    let floor = (intrude && opts.bot_clip.wanted(prisms))
-        .then(|| botclip::bot_floor(&mesh, &level_bounds.expanded(-HULL_THICKNESS)))
+    // The bots' floor: a height field for a surface seen from above (intruded), floors in
+    // layers with the rock between them filled for one seen from inside (extruded).
+    let floor = opts
+        .bot_clip
+        .wanted(prisms)
+        .then(|| {
+            let inside = level_bounds.expanded(-HULL_THICKNESS);
+            if intrude {
+                botclip::bot_floor(&mesh, &inside)
+            } else {
+                botlayers::bot_layers(&mesh, &inside, !open)
+            }
+        })
         .filter(|f| !f.brushes.is_empty());
     if opts.bot_clip == BotClip::On && floor.is_none() {
         warnings.push(Warning::new(
             "solid",
-            if intrude {
-                "no bots' floor: no cell of the surface's plan is over upward-facing ground"
-            } else {
-                "no bots' floor: it is made for surfaces seen from above (intruded); bspc reads the prisms of this one"
-            },
+            "no bots' floor: no cell of the surface's plan is over upward-facing ground or in its air",
         ));
     }
     let bot_clip = floor.as_ref().map(|f| f.brushes.clone()).unwrap_or_default();
