@@ -81,27 +81,23 @@ const LEAN: &[&str] = &[
 /// pits and terrains the bots' floor (solid::botclip, `auto` by default) fixed left the
 /// list on 2026-12-17 (bspc in 0.1-6 s of CPU, no warnings, the bot spawned:
 /// scripts/compare/botfloor.sh, docs/benchmarks.md), measured one level at a time, not in
-/// a run of this test.
+/// a run of this test; the extruded ones the bots' floor in layers (solid::botlayers)
+/// fixed (kirra_holes, trimesh_busted, case-demo-pit-40-extrude-scaled) left it the same
+/// way at 05:30 (bspc 0.5-4.1 s, no warnings, the bot spawned).
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
-    (
-        "case-demo-pit-40-extrude-scaled",
-        "bspc over its 400 s of CPU, no .aas (21:09 run); no leak; extruded, so no bots' floor (a height field has one floor a cell)",
-    ),
-    (
-        "kirra_holes_3dpolyline_r12_duphandles",
-        "bspc printed 12 warnings (279 s of CPU); bot spawned (21:09 run); a closed surface, extruded: no bots' floor",
-    ),
     (
         "ezdxf_3dface_r2018",
         "bspc built no .aas: \"ERROR: AAS_MAX_PLANES = 350\" after 0.09 s of CPU (21:09 run); bspc's AAS_GetPlane never \
          hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
-         overflows (gdb, 23:00)",
+         overflows (gdb, 23:00); with `--bot-clip on` (67 axial boxes) the table is 598 and still overflows \
+         (scripts/compare/botfloor.sh, 2026-12-17 05:30)",
     ),
-    ("trimesh_busted", "bspc over its 400 s of CPU, no .aas (21:09 run); extruded: no bots' floor"),
     (
         "pdal_4_6_crop",
         "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
-         23:00), whatever entity holds them, so the bots' floor does not help; the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
+         23:00), whatever entity holds them, so the bots' floor does not help (the writer now warns with the \
+         figure); `--tolerance 10` (1,691 surface brushes, 43,479 sides in the .bsp) gets bspc 0.83 s, no \
+         warning, the bot spawned, `--tolerance 6` (74,307 sides) still crashes (botfloor.sh, 2026-12-17 05:30); the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
          vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
     ),
     (

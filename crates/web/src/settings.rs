@@ -243,12 +243,12 @@ pub const WORDS: &[Words] = &[
         )
     },
     Words {
-        choices: &[("auto", "auto (over 128 brushes, seen from above)")],
+        choices: &[("auto", "auto (over 128 brushes)")],
         ..words(
             "bot_clip",
             "Bots' floor",
             "Downloads",
-            "Give the bots their own stepped floor (axial botclip boxes just under the ground) and put the surface's brushes in a func_pendulum that never moves, so bspc builds the bot navigation in seconds and without warnings: auto (levels of over 128 brushes seen from above), on or off",
+            "Give the bots their own stepped floor (axial botclip boxes just under the ground; underground, a floor for each level of drifts and the rock between filled) and put the surface's brushes in a func_pendulum that never moves, so bspc builds the bot navigation in seconds and without warnings: auto (levels of over 128 brushes), on or off",
         )
     },
     Words {

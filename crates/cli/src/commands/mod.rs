@@ -151,10 +151,10 @@ impl Engine {
 /// When the bots get their own floor (`--bot-clip`).
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BotClipChoice {
-    /// Levels of more than 128 surface brushes seen from above (pits, terrains).
+    /// Levels of more than 128 surface brushes (pits, terrains, underground workings).
     #[default]
     Auto,
-    /// Every level seen from above.
+    /// Every level.
     On,
     /// Never: bspc reads the surface's brushes (minutes on big sloped levels).
     Off,
@@ -271,12 +271,13 @@ pub struct SolidArgs {
     /// How the `.map`'s sides are written: quake3, or valve220 (TrenchBroom, ericw-tools).
     #[arg(long, value_enum, value_name = "F", default_value_t = FormatChoice::Quake3)]
     pub format: FormatChoice,
-    /// The bots' own floor: auto (levels of over 128 surface brushes seen from above),
-    /// on (every level seen from above) or off. With it the surface's brushes go in a
-    /// func_pendulum that never moves (solid to players, unread by bspc) and worldspawn
-    /// gets a stepped floor of axial common/botclip boxes (a 64-unit grid, whole 18-unit
-    /// steps under the ground), which bspc -bsp2aas reads instead of the prisms (seconds
-    /// instead of minutes, and no warnings, on pits and terrains).
+    /// The bots' own floor: auto (levels of over 128 surface brushes), on (every level)
+    /// or off. With it the surface's brushes go in a func_pendulum that never moves
+    /// (solid to players, unread by bspc) and worldspawn gets a stepped floor of axial
+    /// common/botclip boxes (a 64-unit grid, whole 18-unit steps under the ground; seen
+    /// from inside, a floor for each level of drifts over a cell and the rock between
+    /// them filled), which bspc -bsp2aas reads instead of the prisms (seconds instead of
+    /// minutes, and no warnings, on pits, terrains and underground workings).
     #[arg(long, value_enum, value_name = "WHEN", default_value_t = BotClipChoice::Auto)]
     pub bot_clip: BotClipChoice,
     /// Texture of the surveyed surface (Quake III shader name without `textures/`).

@@ -34,8 +34,8 @@
 //! - Measured (docs/benchmarks.md, 2026-12-17 02:00-02:40): the simplified sloped floor
 //!   of before took bspc 38 s and 4 warnings on kirra's pit shell; this one 3 s and none
 //!   (1,870 boxes, 3,414 areas), the demo pit 3 s (over 400 s with its prisms), the bot
-//!   spawned on both. Underground workings (extruded) keep their prisms for bspc: a
-//!   height field has one floor a cell.
+//!   spawned on both. Underground workings (extruded) get [`super::botlayers`]: a
+//!   floor for each level of drifts over a cell, the rock between filled.
 //!
 //! bspc also gives up on any .bsp with more than 65,536 brush sides (a fixed array in
 //! `l_bsp_q3.c` `Q3_FindVisibleBrushSides`: it crashed on pdal_4_6_crop's 13,191
@@ -81,11 +81,12 @@ pub const SURFACE_ENTITY_KEYS: [(&str, &str); 3] = [("speed", "0"), ("dmg", "0")
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BotClip {
-    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes seen from above
-    /// (intruded): the default.
+    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes: the default. Seen
+    /// from above (intruded) the floor is [`bot_floor`], seen from inside (extruded)
+    /// [`super::botlayers::bot_layers`].
     #[default]
     Auto,
-    /// For every level seen from above.
+    /// For every level.
     On,
     /// Never: bspc reads the surface's brushes (over 400 s of CPU on the demo pit's 535).
     Off,

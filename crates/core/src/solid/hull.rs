@@ -85,7 +85,12 @@ pub fn seal(mesh: &Mesh, depth: f64, intrude: bool) -> Sealed {
     if let Some((_, &(first, _))) = start {
         entities.push(Entity {
             classname: "info_player_start".into(),
-            keys: vec![("origin".into(), fmt(first + DVec3::Z * 32.0)), ("angle".into(), "0".into())],
+            // Never under the hull's floor plus a player's feet (the open spot in front of a
+            // face seen from below can be under it: bspc then finds no entity in its air).
+            keys: vec![
+                ("origin".into(), fmt(DVec3::new(first.x, first.y, (first.z + 32.0).max(lo.z + 32.0)))),
+                ("angle".into(), "0".into()),
+            ],
         });
     }
     for &(p, _) in &spots {

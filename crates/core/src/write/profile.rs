@@ -38,6 +38,13 @@ pub const DRAWN_ENTITY_BRUSHES: usize = 10_000;
 /// The Quake III engine's drawn entities a frame (thesis 4.6).
 pub const DRAWN_ENTITIES: usize = 2_048;
 
+/// The brush sides of a .bsp stock bspc (the bots' navigation, github TTimo/bspc) takes:
+/// `l_bsp_q3.c` `Q3_FindVisibleBrushSides` marks them in a fixed array of
+/// `Q3_MAX_MAP_BRUSHSIDES` and crashes past it, whatever entity holds the brushes
+/// (pdal_4_6_crop's 13,191 brushes; the demo mine's 7,834 brushes, 131,601 sides in the
+/// .bsp: docs/benchmarks.md).
+pub const BSPC_BRUSH_SIDES: usize = 65_536;
+
 /// Which Quake III map compiler the `.map` is written for (`engine`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Engine {
@@ -291,6 +298,25 @@ pub fn check(level: &Level, engine: Engine) -> Result<(Counts, Vec<Warning>), Wr
             ),
         ));
     }
+    // The bots' boxes are axial: six sides each, no bevels.
+    let sides = c.brush_sides + 6 * level.bot_clip.len();
+    if sides > BSPC_BRUSH_SIDES {
+        let per = c.brush_sides as f64 / c.brushes.max(1) as f64;
+        let fit =
+            ((BSPC_BRUSH_SIDES - (6 * level.bot_clip.len()).min(BSPC_BRUSH_SIDES)) as f64 / per) as usize;
+        warnings.push(Warning::new(
+            "engine",
+            format!(
+                "at least {} brush sides (the brushes as written and q3map2's axial bevels; its edge bevels add more): \
+                 bspc, which builds the bots' navigation, crashes past {} (Q3_FindVisibleBrushSides), so the level \
+                 gets no bots; write at most about {} surface brushes (a larger --tolerance simplifies the surface \
+                 further)",
+                thousands(sides),
+                thousands(BSPC_BRUSH_SIDES),
+                thousands(fit)
+            ),
+        ));
+    }
     Ok((c, warnings))
 }
 
@@ -350,6 +376,20 @@ mod tests {
         assert!(c1.planes < c0.planes, "{} vs {}", c1.planes, c0.planes);
     }
 
+    /// 7,300 prisms of 5 sides and 4 axial bevels: 65,700 sides, past bspc's 65,536 by
+    /// the figure, with the brushes that would fit (65,536 / 9).
+    #[test]
+    fn past_bspc_s_brush_sides_the_bots_get_a_warning() {
+        let (c, w) = check(&many_brushes(7_300), Engine::Q3map2).unwrap();
+        assert_eq!(c.brush_sides, 65_700);
+        let bspc: Vec<_> = w.iter().filter(|w| w.message.contains("bspc")).collect();
+        assert_eq!(bspc.len(), 1);
+        assert!(bspc[0].message.starts_with("at least 65,700 brush sides"), "{}", bspc[0].message);
+        assert!(bspc[0].message.contains("at most about 7,281 surface brushes"), "{}", bspc[0].message);
+        let (_, w) = check(&many_brushes(7_200), Engine::Q3map2).unwrap();
+        assert!(w.iter().all(|w| !w.message.contains("bspc")));
+    }
+
     #[test]
     fn over_the_limit_by_the_figure() {
         let level = many_brushes(33_000);
@@ -362,7 +402,8 @@ mod tests {
         );
         let (c, w) = check(&level, Engine::Q3map2).expect("q3map2 takes any number");
         assert_eq!(c.brushes, 33_000);
-        assert_eq!(w.len(), 1);
+        // And bspc's 65,536 brush sides.
+        assert_eq!(w.len(), 2);
         assert!(
             w[0].message.starts_with("33,000 brushes: the Quake III engine draws at most 2,048"),
             "{}",
@@ -375,6 +416,9 @@ mod tests {
             "180,000 brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by 48,928"
         );
         assert!(check(&small, Engine::Q3map2Gtk).is_ok());
-        assert!(check(&many_brushes(9_000), Engine::Q3map2).expect("fits").1.is_empty());
+        // Under the drawn entities' 10,000 brushes; only bspc's brush sides (81,000) warn.
+        let (_, w) = check(&many_brushes(9_000), Engine::Q3map2).expect("fits");
+        assert_eq!(w.len(), 1);
+        assert!(w[0].message.starts_with("at least 81,000 brush sides"), "{}", w[0]);
     }
 }
