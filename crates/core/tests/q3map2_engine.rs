@@ -93,20 +93,18 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          (scripts/compare/botfloor.sh, 2026-12-17 05:30)",
     ),
     (
+        "mka_pd_stg4_202406_v1",
+        "bspc segfaulted after 0.34 s of CPU, no .aas (05:38 run): 7,801 prisms and a floor of 2,262 boxes, past the \
+         65,536 brush sides of Q3_FindVisibleBrushSides as pdal_4_6_crop; compiled clean (bsp 3.8 + vis 0.02 + \
+         light 8.9 s of CPU), loaded",
+    ),
+    (
         "pdal_4_6_crop",
         "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
          23:00), whatever entity holds them, so the bots' floor does not help (the writer now warns with the \
          figure); `--tolerance 10` (1,691 surface brushes, 43,479 sides in the .bsp) gets bspc 0.83 s, no \
          warning, the bot spawned, `--tolerance 6` (74,307 sides) still crashes (botfloor.sh, 2026-12-17 05:30); the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
          vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
-    ),
-    (
-        "pdal_gdal_grid_terrain",
-        "light over the stage limit (11,252 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
-    ),
-    (
-        "pdal_simple",
-        "light over the stage limit (68,324 sky area lights before solid/compile.rs counted them; 15:58 run, not re-run)",
     ),
 ];
 
