@@ -34,8 +34,8 @@
 //! - Measured (docs/benchmarks.md, 2026-12-17 02:00-02:40): the simplified sloped floor
 //!   of before took bspc 38 s and 4 warnings on kirra's pit shell; this one 3 s and none
 //!   (1,870 boxes, 3,414 areas), the demo pit 3 s (over 400 s with its prisms), the bot
-//!   spawned on both. Underground workings (extruded) keep their prisms for bspc: a
-//!   height field has one floor a cell.
+//!   spawned on both. Underground workings (extruded) get [`super::botlayers`]: a
+//!   floor for each level of drifts over a cell, the rock between filled.
 //!
 //! bspc also gives up on any .bsp with more than 65,536 brush sides (a fixed array in
 //! `l_bsp_q3.c` `Q3_FindVisibleBrushSides`: it crashed on pdal_4_6_crop's 13,191
@@ -81,11 +81,12 @@ pub const SURFACE_ENTITY_KEYS: [(&str, &str); 3] = [("speed", "0"), ("dmg", "0")
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BotClip {
-    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes seen from above
-    /// (intruded): the default.
+    /// For levels of more than [`AUTO_MIN_BRUSHES`] surface brushes: the default. Seen
+    /// from above (intruded) the floor is [`bot_floor`], seen from inside (extruded)
+    /// [`super::botlayers::bot_layers`].
     #[default]
     Auto,
-    /// For every level seen from above.
+    /// For every level.
     On,
     /// Never: bspc reads the surface's brushes (over 400 s of CPU on the demo pit's 535).
     Off,
@@ -117,6 +118,9 @@ pub struct BotFloor {
     pub deepest: f64,
     /// The mean of those heights (map units).
     pub mean_depth: f64,
+    /// The most floors one cell has (1 for this height field; more for
+    /// [`super::botlayers`] under drifts over drifts).
+    pub layers: usize,
 }
 
 /// One cell's ground: the lowest point of the surface over the cell, and the surface's
@@ -141,7 +145,7 @@ fn lowest_over_cell(tri: [DVec3; 3], lo: [f64; 2], hi: [f64; 2]) -> f64 {
 
 /// The height of the triangle's plane at plan point `p` if `p` is over the triangle
 /// (edges included).
-fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
+pub(super) fn height_at(tri: [DVec3; 3], p: [f64; 2]) -> Option<f64> {
     let [a, b, c] = tri;
     let det = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
     let u = ((p[0] - a.x) * (c.y - a.y) - (p[1] - a.y) * (c.x - a.x)) / det;
@@ -186,7 +190,7 @@ pub fn bot_floor(mesh: &Mesh, inside: &Aabb) -> BotFloor {
 }
 
 /// Cells of `cell` from `lo` to `hi` (at least one).
-fn span(lo: f64, hi: f64, cell: f64) -> usize {
+pub(super) fn span(lo: f64, hi: f64, cell: f64) -> usize {
     ((hi / cell).ceil() - (lo / cell).floor()).max(1.0) as usize
 }
 
@@ -238,6 +242,7 @@ fn floor_on_grid(up: &[[DVec3; 3]], plan: &Aabb, inside: &Aabb, cell: f64) -> Bo
     }
     if floor.cells > 0 {
         floor.mean_depth = sum / floor.cells as f64;
+        floor.layers = 1;
     }
     // Greedy rectangles: along the row while the height holds, then down while every
     // cell of the next row's run has it.
