@@ -309,7 +309,9 @@ test('Demo mine reconstructs the generated mine as a closed surface and writes i
     const map = await download(page, '#download-map');
     assert.equal(map.name, 'demo-mine.map');
     const text = map.bytes.toString('utf8');
-    assert.equal(countBrushes(text), stats.brushes, 'brushes in the .map = the figure on the page');
+    // An extruded level of over 128 brushes: the bots get a floor in layers (solid::botlayers).
+    assert.ok(stats.bot_floor > 0, "the bots' floor boxes are counted");
+    assert.equal(countBrushes(text), stats.brushes + stats.bot_floor, "brushes in the .map = the page's brushes and floor boxes");
     assert.match(text, /"classname" "info_player_start"/, 'the player starts inside the mine');
   } finally {
     await b.close();
