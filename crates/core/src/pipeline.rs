@@ -17,7 +17,7 @@ use crate::solid::{
 };
 use crate::spatial;
 use crate::survey::{Survey, Warning};
-use crate::write::profile::{self, Engine};
+use crate::write::profile::{self, BSPC_BRUSH_SIDES, Engine};
 use crate::write::torque::{self, TorqueOptions};
 use crate::write::{self, MapFormat, MapOptions, WriteError};
 use serde::{Deserialize, Serialize};
@@ -326,7 +326,33 @@ pub struct SimplifyStats {
     /// The compile budget `auto` simplified a large survey to (the most triangles kept,
     /// [`AUTO_MAX_TRIANGLES`]); 0 when the tolerance alone decided.
     pub max_triangles: usize,
+    /// How `auto` raised the tolerance for bspc's [`BSPC_BRUSH_SIDES`] (`None`: it
+    /// did not need to, or the tolerance was stated).
+    pub bspc: Option<BspcFit>,
 }
+
+/// How `auto` raised its tolerance so the level's brush sides fit bspc's
+/// [`BSPC_BRUSH_SIDES`] ([`profile::bspc_sides`]: the bots' navigation crashes past it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BspcFit {
+    /// The whole tolerance `auto` chose first (simplification's and merging's halves).
+    pub from: f64,
+    /// The whole tolerance used in the end.
+    pub to: f64,
+    /// Brush sides at `from`.
+    pub sides_before: usize,
+    /// Brush sides at `to` (more than [`BSPC_BRUSH_SIDES`] when
+    /// [`BSPC_FIT_TRIES`] doublings were not enough; the warning then stays).
+    pub sides_after: usize,
+    /// Doublings made.
+    pub tries: usize,
+}
+
+/// The most times `auto` doubles its tolerance for bspc's brush sides: each costs a
+/// simplification and a build of the surface brushes again (the pit scan's, about a
+/// second), and sixteen times the tolerance covers the corpus (the demo mine needs
+/// twice `auto`'s, pdal_4_6_crop four times).
+pub const BSPC_FIT_TRIES: usize = 4;
 
 /// A survey surface of more triangles than this is too much for q3map2 at `auto`'s 2%
 /// of the median edge (its BSP stage is quadratic in the brushes: `CullSides` tests
@@ -853,6 +879,7 @@ pub fn simplify_surface(
         deviation: measured.max(),
         border_collapses: report.border_collapses,
         max_triangles,
+        bspc: None,
     };
     (simple, Some(stats))
 }
@@ -931,9 +958,11 @@ pub fn convert(
     // within the whole of it: simplification keeps every survey point within half of
     // it of the simplified triangles, and merging keeps their corners within the other
     // half of their polygon's plane (a triangle lies within what its corners do).
+    let survey_surface = (opts.tolerance == Tolerance::Auto).then(|| surface.clone());
     let (simplify_tolerance, merge_tolerance, max_triangles) =
         split_tolerance(opts.tolerance, surface.median_edge_length(), surface.triangles.len());
-    let (surface, simplified) = simplify_surface(surface, simplify_tolerance, max_triangles, progress);
+    let (mut surface, mut simplified) =
+        simplify_surface(surface, simplify_tolerance, max_triangles, progress);
     check(progress)?;
 
     progress.report(Stage::Solid, 0.0);
@@ -948,11 +977,39 @@ pub fn convert(
     solid_opts.overlap.handler = opts.overlap;
     solid_opts.overlap.propagate = opts.propagate;
     solid_opts.overlap.precalc = opts.precalc;
-    let mut built = solid::build_level(&surface, cloud.origin, &solid_opts).map_err(|e| match e {
-        // Named as the user wrote it.
-        SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
-        e => e,
-    })?;
+    let build = |surface: &Mesh, solid_opts: &SolidOptions| {
+        solid::build_level(surface, cloud.origin, solid_opts).map_err(|e| match e {
+            // Named as the user wrote it.
+            SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
+            e => e,
+        })
+    };
+    let mut built = build(&surface, &solid_opts)?;
+    // `auto` with the bots' floor: raise the tolerance until bspc takes the level.
+    if let (Some(survey), Some(first)) = (&survey_surface, &simplified)
+        && !built.level.bot_clip.is_empty()
+    {
+        let from = 2.0 * first.tolerance;
+        let sides_before = profile::bspc_sides(&built.level);
+        let mut fit = BspcFit { from, to: from, sides_before, sides_after: sides_before, tries: 0 };
+        while fit.sides_after > BSPC_BRUSH_SIDES && fit.tries < BSPC_FIT_TRIES {
+            progress.report(Stage::Solid, (fit.tries + 1) as f64 / (BSPC_FIT_TRIES + 1) as f64);
+            fit.tries += 1;
+            fit.to *= 2.0;
+            let half = Tolerance::Length(reconstruct::Length::Absolute(fit.to / 2.0));
+            let (s, st) = simplify_surface(survey.clone(), half, 0, &mut crate::NoProgress);
+            check(progress)?;
+            solid_opts.tolerance = half;
+            built = build(&s, &solid_opts)?;
+            fit.sides_after = profile::bspc_sides(&built.level);
+            (surface, simplified) = (s, st);
+        }
+        if fit.tries > 0
+            && let Some(st) = &mut simplified
+        {
+            st.bspc = Some(fit);
+        }
+    }
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
     let (_, w) = profile::check(&built.level, opts.engine)?;

@@ -4,6 +4,7 @@
 use quarry_core::analyse::GeometryReport;
 use quarry_core::pipeline::{LeakReport, Stats};
 use quarry_core::survey::Warning;
+use quarry_core::write::profile::{BSPC_BRUSH_SIDES, thousands};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -51,6 +52,20 @@ impl Report<'_> {
                     x.triangles_before,
                     x.max_triangles,
                     2.0 * x.tolerance
+                );
+            }
+            if let Some(b) = &x.bspc {
+                let _ = writeln!(
+                    t,
+                    "Tolerance auto: {} brush sides are more than the {} bspc (the bots' navigation) takes; \
+                     tolerance raised from {:.4} to {:.4} ({} doubling{}), {} brush sides",
+                    thousands(b.sides_before),
+                    thousands(BSPC_BRUSH_SIDES),
+                    b.from,
+                    b.to,
+                    b.tries,
+                    if b.tries == 1 { "" } else { "s" },
+                    thousands(b.sides_after)
                 );
             }
             let _ = writeln!(
@@ -205,6 +220,7 @@ mod tests {
                 deviation: 0.0193,
                 border_collapses: 12,
                 max_triangles: 0,
+                bspc: None,
             }),
             merge: Some(quarry_core::solid::MergeReport {
                 tolerance: 0.02,

@@ -249,6 +249,21 @@ pub fn thousands(n: usize) -> String {
     out
 }
 
+/// The brush sides bspc marks in the level's .bsp, at least ([`BSPC_BRUSH_SIDES`]
+/// takes): the brushes as written with q3map2's axial bevels ([`Counts::brush_sides`],
+/// its edge bevels come on top) and the six of each of the bots' axial boxes.
+pub fn bspc_sides(level: &Level) -> usize {
+    // Planes are not needed: their count costs a sort.
+    let limits = Limits { planes: None, ..Engine::Q3map2.limits() };
+    bspc_sides_counted(level, &count(level, &limits))
+}
+
+/// [`bspc_sides`] of `level` whose counts are `c`.
+fn bspc_sides_counted(level: &Level, c: &Counts) -> usize {
+    // The bots' boxes are axial: six sides each, no bevels.
+    c.brush_sides + 6 * level.bot_clip.len()
+}
+
 /// Whether `level` can be compiled by `engine`'s compiler: its counts, or the first
 /// limit it passes. A level past [`DRAWN_ENTITY_BRUSHES`] gets a warning.
 ///
@@ -298,8 +313,7 @@ pub fn check(level: &Level, engine: Engine) -> Result<(Counts, Vec<Warning>), Wr
             ),
         ));
     }
-    // The bots' boxes are axial: six sides each, no bevels.
-    let sides = c.brush_sides + 6 * level.bot_clip.len();
+    let sides = bspc_sides_counted(level, &c);
     if sides > BSPC_BRUSH_SIDES {
         let per = c.brush_sides as f64 / c.brushes.max(1) as f64;
         let fit =
