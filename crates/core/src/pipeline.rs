@@ -344,9 +344,16 @@ pub struct BspcFit {
     /// Brush sides at `to` (more than [`BSPC_BRUSH_SIDES`] when
     /// [`BSPC_FIT_TRIES`] doublings were not enough; the warning then stays).
     pub sides_after: usize,
-    /// Doublings made.
+    /// Simplifications made again.
     pub tries: usize,
+    /// The most triangles the last simplification kept (cheapest collapses first, as
+    /// many as the sides predicted; within `to / 2`, whichever came first).
+    pub max_triangles: usize,
 }
+
+/// The share of bspc's brush sides `auto` aims at when it simplifies again (the
+/// prediction from triangles to sides is rough).
+const BSPC_FIT_MARGIN: f64 = 0.9;
 
 /// The most times `auto` doubles its tolerance for bspc's brush sides: each costs a
 /// simplification and a build of the surface brushes again (the pit scan's, about a
@@ -918,6 +925,63 @@ pub fn split_tolerance(
     }
 }
 
+/// A simplified surface, its simplification and the level built of it.
+type Reduced = (Mesh, Option<SimplifyStats>, solid::Built);
+
+/// At `tolerance` `auto` with the bots' floor, simplify again, doubling the whole tolerance it chose (`reduced`, a
+/// simplification of `survey` built with `solid_opts`) until the level's brush sides
+/// ([`profile::bspc_sides`]) are at most `limit` (bspc's [`BSPC_BRUSH_SIDES`]), at
+/// most [`BSPC_FIT_TRIES`] times, simplifying `survey` again (cheapest collapses first,
+/// down to the triangles the sides predict or to the tolerance) and building it with
+/// `build`; the simplification's stats
+/// say so ([`SimplifyStats::bspc`]). A stated tolerance, a level without the floor or
+/// within the limit, or no tolerance: the level is returned as it is.
+fn fit_bspc(
+    tolerance: Tolerance,
+    survey: &Mesh,
+    reduced: Reduced,
+    solid_opts: &mut SolidOptions,
+    limit: usize,
+    build: &dyn Fn(&Mesh, &SolidOptions) -> Result<solid::Built, ConvertError>,
+    progress: &mut dyn Progress,
+) -> Result<Reduced, ConvertError> {
+    let (mut surface, mut simplified, mut built) = reduced;
+    let Some(first) = &simplified else { return Ok((surface, simplified, built)) };
+    if tolerance != Tolerance::Auto || built.level.bot_clip.is_empty() {
+        return Ok((surface, simplified, built));
+    }
+    let from = 2.0 * first.tolerance;
+    let sides_before = profile::bspc_sides(&built.level);
+    let mut fit = BspcFit { from, to: from, sides_before, sides_after: sides_before, ..BspcFit::default() };
+    while fit.sides_after > limit && fit.tries < BSPC_FIT_TRIES {
+        progress.report(Stage::Solid, (fit.tries + 1) as f64 / (BSPC_FIT_TRIES + 1) as f64);
+        fit.tries += 1;
+        // The tolerance doubles when it, not the triangle budget, stopped the last
+        // simplification.
+        if simplified.as_ref().is_some_and(|s| s.max_triangles == 0 || s.triangles_after > s.max_triangles) {
+            fit.to *= 2.0;
+        }
+        let half = Tolerance::Length(reconstruct::Length::Absolute(fit.to / 2.0));
+        // Cheapest collapses first down to the triangles the sides predict (sides go
+        // with the brushes, the brushes with the triangles), within twice the tolerance.
+        let triangles = simplified.as_ref().map_or(survey.triangles.len(), |s| s.triangles_after);
+        let budget = (triangles as f64 * BSPC_FIT_MARGIN * limit as f64 / fit.sides_after as f64) as usize;
+        fit.max_triangles = budget.max(1);
+        let (s, st) = simplify_surface(survey.clone(), half, fit.max_triangles, &mut crate::NoProgress);
+        check(progress)?;
+        solid_opts.tolerance = half;
+        built = build(&s, solid_opts)?;
+        fit.sides_after = profile::bspc_sides(&built.level);
+        (surface, simplified) = (s, st);
+    }
+    if fit.tries > 0
+        && let Some(st) = &mut simplified
+    {
+        st.bspc = Some(fit);
+    }
+    Ok((surface, simplified, built))
+}
+
 /// The whole path.
 ///
 /// # Errors
@@ -958,6 +1022,7 @@ pub fn convert(
     // within the whole of it: simplification keeps every survey point within half of
     // it of the simplified triangles, and merging keeps their corners within the other
     // half of their polygon's plane (a triangle lies within what its corners do).
+    // `auto` may simplify the survey surface again (`fit_bspc`).
     let survey_surface = (opts.tolerance == Tolerance::Auto).then(|| surface.clone());
     let (simplify_tolerance, merge_tolerance, max_triangles) =
         split_tolerance(opts.tolerance, surface.median_edge_length(), surface.triangles.len());
@@ -980,35 +1045,18 @@ pub fn convert(
     let build = |surface: &Mesh, solid_opts: &SolidOptions| {
         solid::build_level(surface, cloud.origin, solid_opts).map_err(|e| match e {
             // Named as the user wrote it.
-            SolidError::TooThin { depth, min, .. } => SolidError::TooThin { offset: opts.offset, depth, min },
-            e => e,
+            SolidError::TooThin { depth, min, .. } => {
+                ConvertError::from(SolidError::TooThin { offset: opts.offset, depth, min })
+            }
+            e => ConvertError::from(e),
         })
     };
     let mut built = build(&surface, &solid_opts)?;
     // `auto` with the bots' floor: raise the tolerance until bspc takes the level.
-    if let (Some(survey), Some(first)) = (&survey_surface, &simplified)
-        && !built.level.bot_clip.is_empty()
-    {
-        let from = 2.0 * first.tolerance;
-        let sides_before = profile::bspc_sides(&built.level);
-        let mut fit = BspcFit { from, to: from, sides_before, sides_after: sides_before, tries: 0 };
-        while fit.sides_after > BSPC_BRUSH_SIDES && fit.tries < BSPC_FIT_TRIES {
-            progress.report(Stage::Solid, (fit.tries + 1) as f64 / (BSPC_FIT_TRIES + 1) as f64);
-            fit.tries += 1;
-            fit.to *= 2.0;
-            let half = Tolerance::Length(reconstruct::Length::Absolute(fit.to / 2.0));
-            let (s, st) = simplify_surface(survey.clone(), half, 0, &mut crate::NoProgress);
-            check(progress)?;
-            solid_opts.tolerance = half;
-            built = build(&s, &solid_opts)?;
-            fit.sides_after = profile::bspc_sides(&built.level);
-            (surface, simplified) = (s, st);
-        }
-        if fit.tries > 0
-            && let Some(st) = &mut simplified
-        {
-            st.bspc = Some(fit);
-        }
+    if let Some(survey) = &survey_surface {
+        let reduced = (surface, simplified, built);
+        (surface, simplified, built) =
+            fit_bspc(opts.tolerance, survey, reduced, &mut solid_opts, BSPC_BRUSH_SIDES, &build, progress)?;
     }
     let surface = built.altered_surface.take().unwrap_or(surface);
     warnings.extend(built.warnings.iter().cloned());
@@ -1186,6 +1234,82 @@ mod tests {
         // The option is part of the URL vocabulary.
         let back: ConvertOptions = toml_round_trip(&split);
         assert_eq!(back.regions, Regions::MaxPoints(200));
+    }
+
+    /// A noisy terrain of `n` x `n` cells (1 unit), waves and a hashed roughness.
+    fn noisy_terrain(n: u32) -> Mesh {
+        let mut vertices = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                let hash = (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)) % 1000;
+                let z = 3.0 * (f64::from(i) * 0.3).sin() * (f64::from(j) * 0.2).cos()
+                    + 0.02 * f64::from(hash) / 1000.0;
+                vertices.push(DVec3::new(f64::from(i), f64::from(j), z));
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        Mesh::new(vertices, triangles)
+    }
+
+    /// `tolerance` on `survey` simplified and built with the bots' floor, then fitted
+    /// to `limit` brush sides (0: the level's own sides, a third of them).
+    fn fitted(survey: &Mesh, tolerance: Tolerance, limit: usize) -> (usize, usize, Reduced) {
+        let build =
+            |m: &Mesh, o: &SolidOptions| solid::build_level(m, DVec3::ZERO, o).map_err(ConvertError::from);
+        let (simplify, merge, max) =
+            split_tolerance(tolerance, survey.median_edge_length(), survey.triangles.len());
+        let (s, st) = simplify_surface(survey.clone(), simplify, max, &mut NoProgress);
+        let mut o =
+            SolidOptions { tolerance: merge, bot_clip: solid::BotClip::On, ..SolidOptions::default() };
+        let built = build(&s, &o).unwrap();
+        assert!(!built.level.bot_clip.is_empty());
+        let sides = profile::bspc_sides(&built.level);
+        let limit = if limit == 0 { sides / 3 } else { limit };
+        (
+            sides,
+            limit,
+            fit_bspc(tolerance, survey, (s, st, built), &mut o, limit, &build, &mut NoProgress).unwrap(),
+        )
+    }
+
+    /// With the bots' floor `auto` simplifies again until the brush sides fit (here a
+    /// third of its first level's, standing for bspc's 65,536), within the tolerance it
+    /// reports; a stated tolerance is kept.
+    #[test]
+    fn auto_fits_the_brush_sides_bspc_takes() {
+        let survey = noisy_terrain(40);
+        let (before, limit, (surface, st, built)) = fitted(&survey, Tolerance::Auto, 0);
+        let st = st.unwrap();
+        let fit = st.bspc.unwrap();
+        let after = profile::bspc_sides(&built.level);
+        assert!(after <= limit && after < before, "{before} -> {after} (limit {limit}) {fit:?}");
+        assert_eq!((fit.sides_before, fit.sides_after), (before, after));
+        assert!(fit.tries >= 1 && fit.tries <= BSPC_FIT_TRIES && fit.to >= fit.from, "{fit:?}");
+        assert_eq!(st.tolerance, fit.to / 2.0);
+        assert!(st.deviation > 0.0 && st.deviation <= st.tolerance, "{st:?}");
+        assert_eq!(surface.triangles.len(), st.triangles_after);
+        // Deterministic.
+        let (_, _, (again, st2, built2)) = fitted(&survey, Tolerance::Auto, 0);
+        assert_eq!(
+            (again.triangles, st2.unwrap().bspc, profile::bspc_sides(&built2.level)),
+            (surface.triangles, Some(fit), after)
+        );
+        // Within the limit, nothing changes.
+        let (before, _, (_, st, built)) = fitted(&survey, Tolerance::Auto, usize::MAX);
+        assert_eq!((st.unwrap().bspc, profile::bspc_sides(&built.level)), (None, before));
+        // A stated tolerance is kept, the level as it was.
+        let stated = Tolerance::Length(reconstruct::Length::Absolute(0.05));
+        let (before, limit, (_, st, built)) = fitted(&survey, stated, 0);
+        let st = st.unwrap();
+        assert!(before > limit);
+        assert_eq!((st.bspc, st.tolerance, profile::bspc_sides(&built.level)), (None, 0.025, before));
     }
 
     /// `auto` keeps 2% of the median edge on a survey q3map2 compiles quickly, and goes

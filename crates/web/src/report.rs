@@ -45,7 +45,7 @@ impl Report<'_> {
         let [x, y, z] = s.dimensions;
         let _ = writeln!(t, "Surface of {} faces, {x:.3} x {y:.3} x {z:.3}, area {:.3}", s.faces, s.area);
         if let Some(x) = &s.simplified {
-            if x.max_triangles > 0 {
+            if x.max_triangles > 0 && x.bspc.is_none() {
                 let _ = writeln!(
                     t,
                     "Tolerance auto: {} faces are more than the compile budget of {}; simplified up to {:.4} (the median edge)",
@@ -58,13 +58,14 @@ impl Report<'_> {
                 let _ = writeln!(
                     t,
                     "Tolerance auto: {} brush sides are more than the {} bspc (the bots' navigation) takes; \
-                     tolerance raised from {:.4} to {:.4} ({} doubling{}), {} brush sides",
+                     tolerance raised from {:.4} to {:.4} ({} tr{}), simplified cheapest first to at most {} faces: {} brush sides",
                     thousands(b.sides_before),
                     thousands(BSPC_BRUSH_SIDES),
                     b.from,
                     b.to,
                     b.tries,
-                    if b.tries == 1 { "" } else { "s" },
+                    if b.tries == 1 { "y" } else { "ies" },
+                    b.max_triangles,
                     thousands(b.sides_after)
                 );
             }

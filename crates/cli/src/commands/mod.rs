@@ -48,7 +48,7 @@ pub struct MeshArgs {
     pub method: Method,
     /// Longest border edge kept by the 2.5D triangulation: `@x` = x times the median
     /// edge, a length in file units, or `none` to keep the whole convex hull.
-    #[arg(long, value_name = "X|@X|none", default_value_t = MaxEdge::default())]
+    #[arg(long, value_name = "|@X|none", default_value_t = MaxEdge::default())]
     pub max_edge: MaxEdge,
     /// Mesh in k-d regions in parallel (thesis 2.4): the most points per region, `auto`
     /// (regions for clouds of 262,144 points or more) or `off`. Same faces either way.
@@ -781,7 +781,7 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
     // Simplified, the prisms are made of the simplified faces.
     let faces = stats.simplified.as_ref().map_or(faces, |x| x.triangles_after);
     if let Some(x) = &stats.simplified {
-        if x.max_triangles > 0 {
+        if x.max_triangles > 0 && x.bspc.is_none() {
             status.line(format_args!(
                 "--tolerance auto: {} faces are more than q3map2's compile budget of {}; tolerance {:.4} \
                  (the median edge), simplified cheapest first until {} were left",
@@ -794,13 +794,14 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
         if let Some(b) = &x.bspc {
             status.line(format_args!(
                 "--tolerance auto: {} brush sides are more than the {} bspc (the bots' navigation) takes; \
-                 tolerance raised from {:.4} to {:.4} ({} doubling{}), {} brush sides",
+                 tolerance raised from {:.4} to {:.4} ({} tr{}), simplified cheapest first to at most {} faces: {} brush sides",
                 thousands(b.sides_before),
                 thousands(BSPC_BRUSH_SIDES),
                 b.from,
                 b.to,
                 b.tries,
-                if b.tries == 1 { "" } else { "s" },
+                if b.tries == 1 { "y" } else { "ies" },
+                b.max_triangles,
                 thousands(b.sides_after)
             ));
         }
