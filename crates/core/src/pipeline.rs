@@ -351,14 +351,38 @@ pub struct BspcFit {
     pub max_triangles: usize,
 }
 
+impl std::fmt::Display for BspcFit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} brush sides are more than the {} bspc (the bots' navigation) takes; ",
+            profile::thousands(self.sides_before),
+            profile::thousands(BSPC_BRUSH_SIDES)
+        )?;
+        if self.to > self.from {
+            write!(f, "tolerance raised from {:.4} to {:.4} for them", self.from, self.to)?;
+        } else {
+            write!(f, "tolerance {:.4} kept", self.from)?;
+        }
+        write!(
+            f,
+            ", simplified again cheapest first to at most {} faces ({} tr{}): {} brush sides",
+            self.max_triangles,
+            self.tries,
+            if self.tries == 1 { "y" } else { "ies" },
+            profile::thousands(self.sides_after)
+        )
+    }
+}
+
 /// The share of bspc's brush sides `auto` aims at when it simplifies again (the
 /// prediction from triangles to sides is rough).
 const BSPC_FIT_MARGIN: f64 = 0.9;
 
-/// The most times `auto` doubles its tolerance for bspc's brush sides: each costs a
-/// simplification and a build of the surface brushes again (the pit scan's, about a
-/// second), and sixteen times the tolerance covers the corpus (the demo mine needs
-/// twice `auto`'s, pdal_4_6_crop four times).
+/// The most times `auto` simplifies again for bspc's brush sides: each costs a
+/// simplification and a build of the surface brushes (pdal_4_6_crop 2 tries, 1.9 s
+/// -> 3.8 s; the demo mine 1, 4.6 s -> 7.2 s; the Surpac pit mka_pd_stg4 2:
+/// docs/benchmarks.md), and the tolerance at most doubles each time.
 pub const BSPC_FIT_TRIES: usize = 4;
 
 /// A survey surface of more triangles than this is too much for q3map2 at `auto`'s 2%
@@ -1295,6 +1319,7 @@ mod tests {
         assert_eq!(st.tolerance, fit.to / 2.0);
         assert!(st.deviation > 0.0 && st.deviation <= st.tolerance, "{st:?}");
         assert_eq!(surface.triangles.len(), st.triangles_after);
+        assert!(fit.to_string().ends_with(&format!("{} brush sides", profile::thousands(after))), "{fit}");
         // Deterministic.
         let (_, _, (again, st2, built2)) = fitted(&survey, Tolerance::Auto, 0);
         assert_eq!(

@@ -4,7 +4,6 @@
 use quarry_core::analyse::GeometryReport;
 use quarry_core::pipeline::{LeakReport, Stats};
 use quarry_core::survey::Warning;
-use quarry_core::write::profile::{BSPC_BRUSH_SIDES, thousands};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -55,19 +54,7 @@ impl Report<'_> {
                 );
             }
             if let Some(b) = &x.bspc {
-                let _ = writeln!(
-                    t,
-                    "Tolerance auto: {} brush sides are more than the {} bspc (the bots' navigation) takes; \
-                     tolerance raised from {:.4} to {:.4} ({} tr{}), simplified cheapest first to at most {} faces: {} brush sides",
-                    thousands(b.sides_before),
-                    thousands(BSPC_BRUSH_SIDES),
-                    b.from,
-                    b.to,
-                    b.tries,
-                    if b.tries == 1 { "y" } else { "ies" },
-                    b.max_triangles,
-                    thousands(b.sides_after)
-                );
+                let _ = writeln!(t, "Tolerance auto: {b}");
             }
             let _ = writeln!(
                 t,

@@ -33,7 +33,6 @@ use quarry_core::register::{Frame, Kind, Model, Pair, Registration};
 use quarry_core::solid::{Level, OverlapHandler, SideChoice, SolidError};
 use quarry_core::write::MapFormat;
 use quarry_core::write::profile::Engine as QuakeEngine;
-use quarry_core::write::profile::{BSPC_BRUSH_SIDES, thousands};
 use quarry_core::write::torque::{Compression, TorqueProfile};
 use quarry_core::{DVec3, Stage, Survey};
 use std::path::Path;
@@ -792,18 +791,7 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
             ));
         }
         if let Some(b) = &x.bspc {
-            status.line(format_args!(
-                "--tolerance auto: {} brush sides are more than the {} bspc (the bots' navigation) takes; \
-                 tolerance raised from {:.4} to {:.4} ({} tr{}), simplified cheapest first to at most {} faces: {} brush sides",
-                thousands(b.sides_before),
-                thousands(BSPC_BRUSH_SIDES),
-                b.from,
-                b.to,
-                b.tries,
-                if b.tries == 1 { "y" } else { "ies" },
-                b.max_triangles,
-                thousands(b.sides_after)
-            ));
+            status.line(format_args!("--tolerance auto: {b}"));
         }
         status.line(format_args!(
             "Simplified {} faces to {} within {:.4} units (half of --tolerance; largest deviation measured {:.4})",
