@@ -27,7 +27,7 @@
 
 use super::WriteError;
 use super::torque::TorqueProfile;
-use crate::geom::{Plane, WORLD_HALF};
+use crate::geom::{DVec3, Plane, WORLD_HALF};
 use crate::solid::Level;
 use crate::survey::Warning;
 use serde::{Deserialize, Serialize};
@@ -249,9 +249,9 @@ pub fn thousands(n: usize) -> String {
     out
 }
 
-/// The brush sides bspc marks in the level's .bsp, at least ([`BSPC_BRUSH_SIDES`]
-/// takes): the brushes as written with q3map2's axial bevels ([`Counts::brush_sides`],
-/// its edge bevels come on top) and the six of each of the bots' axial boxes.
+/// The brush sides bspc marks in the level's .bsp ([`BSPC_BRUSH_SIDES`] takes): the
+/// brushes as written with q3map2's axial bevels ([`Counts::brush_sides`]) and its edge
+/// bevels ([`edge_bevels`]), and the six of each of the bots' axial boxes.
 pub fn bspc_sides(level: &Level) -> usize {
     // Planes are not needed: their count costs a sort.
     let limits = Limits { planes: None, ..Engine::Q3map2.limits() };
@@ -261,7 +261,56 @@ pub fn bspc_sides(level: &Level) -> usize {
 /// [`bspc_sides`] of `level` whose counts are `c`.
 fn bspc_sides_counted(level: &Level, c: &Counts) -> usize {
     // The bots' boxes are axial: six sides each, no bevels.
-    c.brush_sides + 6 * level.bot_clip.len()
+    c.brush_sides + level.brushes.iter().map(edge_bevels).sum::<usize>() + 6 * level.bot_clip.len()
+}
+
+/// The edge bevels q3map2 adds to `brush` (`AddBrushBevels`): for every edge of a
+/// face that is not axial, the planes through it whose normal is the edge crossed
+/// with an axis, when every corner of the brush lies behind them (within 0.1) and no
+/// side or earlier bevel has that plane.
+pub fn edge_bevels(brush: &crate::solid::Brush) -> usize {
+    let faces = crate::solid::brush_faces(brush);
+    let corners: Vec<DVec3> = faces.iter().flat_map(|(_, c)| c.iter().copied()).collect();
+    let mut planes: Vec<(DVec3, f64)> = brush
+        .sides
+        .iter()
+        .filter_map(|s| Plane::from_map_points(&s.points))
+        .map(|p| (p.normal, p.dist))
+        .collect();
+    let axial = |v: DVec3| (0..3).any(|k| (v[k].abs() - 1.0).abs() < NORMAL_EPSILON);
+    let same = |(n, d): (DVec3, f64), (m, e): (DVec3, f64)| {
+        (n - m).abs().max_element() < NORMAL_EPSILON && (d - e).abs() < DIST_EPSILON
+    };
+    let mut bevels = 0;
+    for (_, w) in &faces {
+        for j in 0..w.len() {
+            let edge = w[j] - w[(j + 1) % w.len()];
+            if edge.length() < 0.5 || axial(edge.normalize()) {
+                continue;
+            }
+            let edge = edge.normalize();
+            for axis in 0..3 {
+                for dir in [-1.0, 1.0] {
+                    let mut a = DVec3::ZERO;
+                    a[axis] = dir;
+                    let n = edge.cross(a);
+                    if n.length() < 0.5 {
+                        continue;
+                    }
+                    let n = n.normalize();
+                    let plane = (n, w[j].dot(n));
+                    if planes.iter().any(|&p| same(p, plane))
+                        || corners.iter().any(|c| c.dot(n) - plane.1 > 0.1)
+                    {
+                        continue;
+                    }
+                    planes.push(plane);
+                    bevels += 1;
+                }
+            }
+        }
+    }
+    bevels
 }
 
 /// Whether `level` can be compiled by `engine`'s compiler: its counts, or the first
@@ -315,13 +364,13 @@ pub fn check(level: &Level, engine: Engine) -> Result<(Counts, Vec<Warning>), Wr
     }
     let sides = bspc_sides_counted(level, &c);
     if sides > BSPC_BRUSH_SIDES {
-        let per = c.brush_sides as f64 / c.brushes.max(1) as f64;
+        let per = (sides - 6 * level.bot_clip.len()) as f64 / c.brushes.max(1) as f64;
         let fit =
             ((BSPC_BRUSH_SIDES - (6 * level.bot_clip.len()).min(BSPC_BRUSH_SIDES)) as f64 / per) as usize;
         warnings.push(Warning::new(
             "engine",
             format!(
-                "at least {} brush sides (the brushes as written and q3map2's axial bevels; its edge bevels add more): \
+                "about {} brush sides (the brushes as written and q3map2's axial and edge bevels): \
                  bspc, which builds the bots' navigation, crashes past {} (Q3_FindVisibleBrushSides), so the level \
                  gets no bots; write at most about {} surface brushes (a larger --tolerance simplifies the surface \
                  further)",
