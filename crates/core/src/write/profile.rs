@@ -439,17 +439,20 @@ mod tests {
         assert!(c1.planes < c0.planes, "{} vs {}", c1.planes, c0.planes);
     }
 
-    /// 7,300 prisms of 5 sides and 4 axial bevels: 65,700 sides, past bspc's 65,536 by
-    /// the figure, with the brushes that would fit (65,536 / 9).
+    /// Prisms of 5 sides, 4 axial bevels and the 4 edge bevels q3map2 adds to their
+    /// sloping walls: 13 sides each; 5,042 of them are 65,546 sides, past bspc's
+    /// 65,536 by the figure, with the brushes that would fit (65,536 / 13).
     #[test]
     fn past_bspc_s_brush_sides_the_bots_get_a_warning() {
-        let (c, w) = check(&many_brushes(7_300), Engine::Q3map2).unwrap();
-        assert_eq!(c.brush_sides, 65_700);
+        let one = many_brushes(1);
+        assert_eq!((edge_bevels(&one.brushes[0]), bspc_sides(&one)), (4, 13));
+        let (c, w) = check(&many_brushes(5_042), Engine::Q3map2).unwrap();
+        assert_eq!(c.brush_sides, 5_042 * 9);
         let bspc: Vec<_> = w.iter().filter(|w| w.message.contains("bspc")).collect();
         assert_eq!(bspc.len(), 1);
-        assert!(bspc[0].message.starts_with("at least 65,700 brush sides"), "{}", bspc[0].message);
-        assert!(bspc[0].message.contains("at most about 7,281 surface brushes"), "{}", bspc[0].message);
-        let (_, w) = check(&many_brushes(7_200), Engine::Q3map2).unwrap();
+        assert!(bspc[0].message.starts_with("about 65,546 brush sides"), "{}", bspc[0].message);
+        assert!(bspc[0].message.contains("at most about 5,041 surface brushes"), "{}", bspc[0].message);
+        let (_, w) = check(&many_brushes(5_041), Engine::Q3map2).unwrap();
         assert!(w.iter().all(|w| !w.message.contains("bspc")));
     }
 
@@ -479,9 +482,9 @@ mod tests {
             "180,000 brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by 48,928"
         );
         assert!(check(&small, Engine::Q3map2Gtk).is_ok());
-        // Under the drawn entities' 10,000 brushes; only bspc's brush sides (81,000) warn.
+        // Under the drawn entities' 10,000 brushes; only bspc's brush sides (117,000) warn.
         let (_, w) = check(&many_brushes(9_000), Engine::Q3map2).expect("fits");
         assert_eq!(w.len(), 1);
-        assert!(w[0].message.starts_with("at least 81,000 brush sides"), "{}", w[0]);
+        assert!(w[0].message.starts_with("about 117,000 brush sides"), "{}", w[0]);
     }
 }
