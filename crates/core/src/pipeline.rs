@@ -380,8 +380,8 @@ impl std::fmt::Display for BspcFit {
 const BSPC_FIT_MARGIN: f64 = 0.9;
 
 /// The most times `auto` simplifies again for bspc's brush sides: each costs a
-/// simplification and a build of the surface brushes (pdal_4_6_crop 2 tries, 1.9 s
-/// -> 3.8 s; the demo mine 1, 4.6 s -> 7.2 s; the Surpac pit mka_pd_stg4 2:
+/// simplification and a build of the surface brushes (CPU: pdal_4_6_crop 3 tries,
+/// 1.8 s -> 4.2 s; the demo mine 1, 6.7 s; the Surpac pit mka_pd_stg4 2, 3.3 s:
 /// docs/benchmarks.md), and the tolerance at most doubles each time.
 pub const BSPC_FIT_TRIES: usize = 4;
 
