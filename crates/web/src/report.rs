@@ -44,7 +44,7 @@ impl Report<'_> {
         let [x, y, z] = s.dimensions;
         let _ = writeln!(t, "Surface of {} faces, {x:.3} x {y:.3} x {z:.3}, area {:.3}", s.faces, s.area);
         if let Some(x) = &s.simplified {
-            if x.max_triangles > 0 {
+            if x.max_triangles > 0 && x.bspc.is_none() {
                 let _ = writeln!(
                     t,
                     "Tolerance auto: {} faces are more than the compile budget of {}; simplified up to {:.4} (the median edge)",
@@ -52,6 +52,9 @@ impl Report<'_> {
                     x.max_triangles,
                     2.0 * x.tolerance
                 );
+            }
+            if let Some(b) = &x.bspc {
+                let _ = writeln!(t, "Tolerance auto: {b}");
             }
             let _ = writeln!(
                 t,
@@ -205,6 +208,7 @@ mod tests {
                 deviation: 0.0193,
                 border_collapses: 12,
                 max_triangles: 0,
+                bspc: None,
             }),
             merge: Some(quarry_core::solid::MergeReport {
                 tolerance: 0.02,

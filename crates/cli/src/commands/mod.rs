@@ -47,7 +47,7 @@ pub struct MeshArgs {
     pub method: Method,
     /// Longest border edge kept by the 2.5D triangulation: `@x` = x times the median
     /// edge, a length in file units, or `none` to keep the whole convex hull.
-    #[arg(long, value_name = "X|@X|none", default_value_t = MaxEdge::default())]
+    #[arg(long, value_name = "|@X|none", default_value_t = MaxEdge::default())]
     pub max_edge: MaxEdge,
     /// Mesh in k-d regions in parallel (thesis 2.4): the most points per region, `auto`
     /// (regions for clouds of 262,144 points or more) or `off`. Same faces either way.
@@ -780,7 +780,7 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
     // Simplified, the prisms are made of the simplified faces.
     let faces = stats.simplified.as_ref().map_or(faces, |x| x.triangles_after);
     if let Some(x) = &stats.simplified {
-        if x.max_triangles > 0 {
+        if x.max_triangles > 0 && x.bspc.is_none() {
             status.line(format_args!(
                 "--tolerance auto: {} faces are more than q3map2's compile budget of {}; tolerance {:.4} \
                  (the median edge), simplified cheapest first until {} were left",
@@ -789,6 +789,9 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
                 2.0 * x.tolerance,
                 x.max_triangles
             ));
+        }
+        if let Some(b) = &x.bspc {
+            status.line(format_args!("--tolerance auto: {b}"));
         }
         status.line(format_args!(
             "Simplified {} faces to {} within {:.4} units (half of --tolerance; largest deviation measured {:.4})",

@@ -27,7 +27,7 @@
 
 use super::WriteError;
 use super::torque::TorqueProfile;
-use crate::geom::{Plane, WORLD_HALF};
+use crate::geom::{DVec3, Plane, WORLD_HALF};
 use crate::solid::Level;
 use crate::survey::Warning;
 use serde::{Deserialize, Serialize};
@@ -249,6 +249,70 @@ pub fn thousands(n: usize) -> String {
     out
 }
 
+/// The brush sides bspc marks in the level's .bsp ([`BSPC_BRUSH_SIDES`] takes): the
+/// brushes as written with q3map2's axial bevels ([`Counts::brush_sides`]) and its edge
+/// bevels ([`edge_bevels`]), and the six of each of the bots' axial boxes.
+pub fn bspc_sides(level: &Level) -> usize {
+    // Planes are not needed: their count costs a sort.
+    let limits = Limits { planes: None, ..Engine::Q3map2.limits() };
+    bspc_sides_counted(level, &count(level, &limits))
+}
+
+/// [`bspc_sides`] of `level` whose counts are `c`.
+fn bspc_sides_counted(level: &Level, c: &Counts) -> usize {
+    // The bots' boxes are axial: six sides each, no bevels.
+    c.brush_sides + level.brushes.iter().map(edge_bevels).sum::<usize>() + 6 * level.bot_clip.len()
+}
+
+/// The edge bevels q3map2 adds to `brush` (`AddBrushBevels`): for every edge of a
+/// face that is not axial, the planes through it whose normal is the edge crossed
+/// with an axis, when every corner of the brush lies behind them (within 0.1) and no
+/// side or earlier bevel has that plane.
+pub fn edge_bevels(brush: &crate::solid::Brush) -> usize {
+    let faces = crate::solid::brush_faces(brush);
+    let corners: Vec<DVec3> = faces.iter().flat_map(|(_, c)| c.iter().copied()).collect();
+    let mut planes: Vec<(DVec3, f64)> = brush
+        .sides
+        .iter()
+        .filter_map(|s| Plane::from_map_points(&s.points))
+        .map(|p| (p.normal, p.dist))
+        .collect();
+    let axial = |v: DVec3| (0..3).any(|k| (v[k].abs() - 1.0).abs() < NORMAL_EPSILON);
+    let same = |(n, d): (DVec3, f64), (m, e): (DVec3, f64)| {
+        (n - m).abs().max_element() < NORMAL_EPSILON && (d - e).abs() < DIST_EPSILON
+    };
+    let mut bevels = 0;
+    for (_, w) in &faces {
+        for j in 0..w.len() {
+            let edge = w[j] - w[(j + 1) % w.len()];
+            if edge.length() < 0.5 || axial(edge.normalize()) {
+                continue;
+            }
+            let edge = edge.normalize();
+            for axis in 0..3 {
+                for dir in [-1.0, 1.0] {
+                    let mut a = DVec3::ZERO;
+                    a[axis] = dir;
+                    let n = edge.cross(a);
+                    if n.length() < 0.5 {
+                        continue;
+                    }
+                    let n = n.normalize();
+                    let plane = (n, w[j].dot(n));
+                    if planes.iter().any(|&p| same(p, plane))
+                        || corners.iter().any(|c| c.dot(n) - plane.1 > 0.1)
+                    {
+                        continue;
+                    }
+                    planes.push(plane);
+                    bevels += 1;
+                }
+            }
+        }
+    }
+    bevels
+}
+
 /// Whether `level` can be compiled by `engine`'s compiler: its counts, or the first
 /// limit it passes. A level past [`DRAWN_ENTITY_BRUSHES`] gets a warning.
 ///
@@ -298,16 +362,15 @@ pub fn check(level: &Level, engine: Engine) -> Result<(Counts, Vec<Warning>), Wr
             ),
         ));
     }
-    // The bots' boxes are axial: six sides each, no bevels.
-    let sides = c.brush_sides + 6 * level.bot_clip.len();
+    let sides = bspc_sides_counted(level, &c);
     if sides > BSPC_BRUSH_SIDES {
-        let per = c.brush_sides as f64 / c.brushes.max(1) as f64;
+        let per = (sides - 6 * level.bot_clip.len()) as f64 / c.brushes.max(1) as f64;
         let fit =
             ((BSPC_BRUSH_SIDES - (6 * level.bot_clip.len()).min(BSPC_BRUSH_SIDES)) as f64 / per) as usize;
         warnings.push(Warning::new(
             "engine",
             format!(
-                "at least {} brush sides (the brushes as written and q3map2's axial bevels; its edge bevels add more): \
+                "about {} brush sides (the brushes as written and q3map2's axial and edge bevels): \
                  bspc, which builds the bots' navigation, crashes past {} (Q3_FindVisibleBrushSides), so the level \
                  gets no bots; write at most about {} surface brushes (a larger --tolerance simplifies the surface \
                  further)",
@@ -376,17 +439,20 @@ mod tests {
         assert!(c1.planes < c0.planes, "{} vs {}", c1.planes, c0.planes);
     }
 
-    /// 7,300 prisms of 5 sides and 4 axial bevels: 65,700 sides, past bspc's 65,536 by
-    /// the figure, with the brushes that would fit (65,536 / 9).
+    /// Prisms of 5 sides, 4 axial bevels and the 4 edge bevels q3map2 adds to their
+    /// sloping walls: 13 sides each; 5,042 of them are 65,546 sides, past bspc's
+    /// 65,536 by the figure, with the brushes that would fit (65,536 / 13).
     #[test]
     fn past_bspc_s_brush_sides_the_bots_get_a_warning() {
-        let (c, w) = check(&many_brushes(7_300), Engine::Q3map2).unwrap();
-        assert_eq!(c.brush_sides, 65_700);
+        let one = many_brushes(1);
+        assert_eq!((edge_bevels(&one.brushes[0]), bspc_sides(&one)), (4, 13));
+        let (c, w) = check(&many_brushes(5_042), Engine::Q3map2).unwrap();
+        assert_eq!(c.brush_sides, 5_042 * 9);
         let bspc: Vec<_> = w.iter().filter(|w| w.message.contains("bspc")).collect();
         assert_eq!(bspc.len(), 1);
-        assert!(bspc[0].message.starts_with("at least 65,700 brush sides"), "{}", bspc[0].message);
-        assert!(bspc[0].message.contains("at most about 7,281 surface brushes"), "{}", bspc[0].message);
-        let (_, w) = check(&many_brushes(7_200), Engine::Q3map2).unwrap();
+        assert!(bspc[0].message.starts_with("about 65,546 brush sides"), "{}", bspc[0].message);
+        assert!(bspc[0].message.contains("at most about 5,041 surface brushes"), "{}", bspc[0].message);
+        let (_, w) = check(&many_brushes(5_041), Engine::Q3map2).unwrap();
         assert!(w.iter().all(|w| !w.message.contains("bspc")));
     }
 
@@ -416,9 +482,9 @@ mod tests {
             "180,000 brush sides, over the limit of 131,072 of id's q3map (Quake III Arena 1.32) by 48,928"
         );
         assert!(check(&small, Engine::Q3map2Gtk).is_ok());
-        // Under the drawn entities' 10,000 brushes; only bspc's brush sides (81,000) warn.
+        // Under the drawn entities' 10,000 brushes; only bspc's brush sides (117,000) warn.
         let (_, w) = check(&many_brushes(9_000), Engine::Q3map2).expect("fits");
         assert_eq!(w.len(), 1);
-        assert!(w[0].message.starts_with("at least 81,000 brush sides"), "{}", w[0]);
+        assert!(w[0].message.starts_with("about 117,000 brush sides"), "{}", w[0]);
     }
 }
