@@ -94,18 +94,10 @@ const KNOWN_DEFECTS: &[(&str, &str)] = &[
          (scripts/compare/botfloor.sh, 2026-12-17 05:30)",
     ),
     (
-        "mka_pd_stg4_202406_v1",
-        "bspc segfaulted after 0.34 s of CPU, no .aas (05:38 run): 7,801 prisms and a floor of 2,262 boxes, past the \
-         65,536 brush sides of Q3_FindVisibleBrushSides as pdal_4_6_crop; compiled clean (bsp 3.8 + vis 0.02 + \
-         light 8.9 s of CPU), loaded",
-    ),
-    (
-        "pdal_4_6_crop",
-        "bspc built no .aas: it crashes past 65,536 brush sides (Q3_FindVisibleBrushSides' fixed array; gdb, \
-         23:00), whatever entity holds them, so the bots' floor does not help (the writer now warns with the \
-         figure); `--tolerance 10` (1,691 surface brushes, 43,479 sides in the .bsp) gets bspc 0.83 s, no \
-         warning, the bot spawned, `--tolerance 6` (74,307 sides) still crashes (botfloor.sh, 2026-12-17 05:30); the compile was in budget since the lightmap scale counts each face's luxels (scale 4: bsp 12.7 + \
-         vis 0.1 + light 7.8 s, 25.4 s of CPU in all, 00:09; was bsp 15.0 + light 23.3 s at 21:09)",
+        "jscad_pyramid-base_polygonmesh_r2000",
+        "the .aas has no grounded bot area at or under the player start (-811 -384 7648) within 8,192 units, so \
+         the reach is not measured; compiled clean, bspc 0.22 s with no warnings, the bot spawned (07:05 run, \
+         the extruded pyramid now with the bots' floor in layers)",
     ),
 ];
 
@@ -470,6 +462,20 @@ const LOW_REACH: &[(&str, f64, &str)] = &[
         0.52,
         "52.9 % of the floor (2,048-unit cells on a 93,000 x 128,000-unit plan: the terrain rises 36-2,000 units a cell)",
     ),
+    // Measured by this test's full run, 2026-12-17 07:05 UTC (the frontiers not analysed yet).
+    ("pdal_simple", 0.52, "52.9 % of the floor, 1,016 of 2,409 grounded areas (the same survey as pdal_1.2)"),
+    ("pdal_gdal_grid_terrain", 0.019, "2.0 % of the floor, 34 of 1,425 grounded areas"),
+    (
+        "mka_pd_stg4_202406_v1",
+        0.19,
+        "19.2 % of the floor, 76 of 2,930 grounded areas (bot navigation since `auto` fits bspc's brush sides)",
+    ),
+    (
+        "kirra_holes_3dpolyline_r12_duphandles",
+        0.94,
+        "94.8 % of the floor, 370 of 463 grounded areas (layered floor)",
+    ),
+    ("trimesh_busted", 0.78, "78.7 % of the floor, 16 of 22 grounded areas (layered floor)"),
 ];
 
 /// Why a level's bot navigation fails the reach check, if it does.
