@@ -987,9 +987,12 @@ fn fit_bspc(
         }
         let half = Tolerance::Length(reconstruct::Length::Absolute(fit.to / 2.0));
         // Cheapest collapses first down to the triangles the sides predict (sides go
-        // with the brushes, the brushes with the triangles), within twice the tolerance.
+        // with the brushes, the brushes with the triangles; the bots' boxes, six sides
+        // each, stay about as many whatever the triangles), within twice the tolerance.
         let triangles = simplified.as_ref().map_or(survey.triangles.len(), |s| s.triangles_after);
-        let budget = (triangles as f64 * BSPC_FIT_MARGIN * limit as f64 / fit.sides_after as f64) as usize;
+        let fixed = (6 * built.level.bot_clip.len()).min(limit / 2);
+        let room = (BSPC_FIT_MARGIN * limit as f64 - fixed as f64).max(0.0);
+        let budget = (triangles as f64 * room / fit.sides_after.saturating_sub(fixed).max(1) as f64) as usize;
         fit.max_triangles = budget.max(1);
         let (s, st) = simplify_surface(survey.clone(), half, fit.max_triangles, &mut crate::NoProgress);
         check(progress)?;
