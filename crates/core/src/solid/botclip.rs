@@ -244,43 +244,63 @@ fn floor_on_grid(up: &[[DVec3; 3]], plan: &Aabb, inside: &Aabb, cell: f64) -> Bo
         floor.mean_depth = sum / floor.cells as f64;
         floor.layers = 1;
     }
-    // Greedy rectangles: along the row while the height holds, then down while every
-    // cell of the next row's run has it.
-    let mut used = vec![false; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            let Some(k) = level[j * nx + i] else { continue };
-            if used[j * nx + i] {
-                continue;
-            }
-            let same = |i: usize, j: usize| level[j * nx + i] == Some(k) && !used[j * nx + i];
-            let mut w = 1;
-            while i + w < nx && same(i + w, j) {
-                w += 1;
-            }
-            let mut h = 1;
-            while j + h < ny && (i..i + w).all(|ii| same(ii, j + h)) {
-                h += 1;
-            }
-            for jj in j..j + h {
-                used[jj * nx + i..jj * nx + i + w].iter_mut().for_each(|u| *u = true);
-            }
-            let lo = DVec3::new(
-                (x0 + i as f64 * cell).max(inside.min.x),
-                (y0 + j as f64 * cell).max(inside.min.y),
-                z0,
-            );
-            let hi = DVec3::new(
-                (x0 + (i + w) as f64 * cell).min(inside.max.x),
-                (y0 + (j + h) as f64 * cell).min(inside.max.y),
-                (z0 + k as f64 * STEP).min(inside.max.z),
-            );
-            if hi.x - lo.x >= 1.0 && hi.y - lo.y >= 1.0 {
-                floor.brushes.push(box_brush(lo, hi, [Surface::BotClip; 6], true));
-            }
+    // Greedy rectangles of one height each.
+    let mut used = vec![0; nx * ny];
+    let starts = (0..nx * ny).filter(|&c| level[c].is_some());
+    for [i, j, w, h] in rectangles(nx, starts, &mut used, 1, |s, c| level[c] == level[s]) {
+        let Some(k) = level[j * nx + i] else { continue };
+        let lo = DVec3::new(
+            (x0 + i as f64 * cell).max(inside.min.x),
+            (y0 + j as f64 * cell).max(inside.min.y),
+            z0,
+        );
+        let hi = DVec3::new(
+            (x0 + (i + w) as f64 * cell).min(inside.max.x),
+            (y0 + (j + h) as f64 * cell).min(inside.max.y),
+            (z0 + k as f64 * STEP).min(inside.max.z),
+        );
+        if hi.x - lo.x >= 1.0 && hi.y - lo.y >= 1.0 {
+            floor.brushes.push(box_brush(lo, hi, [Surface::BotClip; 6], true));
         }
     }
     floor
+}
+
+/// Greedy rectangles over a grid `nx` cells wide, `[i, j, w, h]` each: from each cell of
+/// `starts` (in order) not yet `used` (tagged `id`), the run along its row of cells that
+/// `fits(start, cell)` and are not used, then down while every cell of the next row's
+/// run does too; the rectangle's cells are then tagged used. The bots' floor merges its
+/// equal cells with it, one height ([`bot_floor`]) or one box of a column
+/// ([`super::botlayers`]) at a time.
+pub(super) fn rectangles(
+    nx: usize,
+    starts: impl IntoIterator<Item = usize>,
+    used: &mut [usize],
+    id: usize,
+    fits: impl Fn(usize, usize) -> bool,
+) -> Vec<[usize; 4]> {
+    let ny = used.len() / nx.max(1);
+    let mut out = Vec::new();
+    for start in starts {
+        if used[start] == id {
+            continue;
+        }
+        let (i, j) = (start % nx, start / nx);
+        let same = |used: &[usize], i: usize, j: usize| fits(start, j * nx + i) && used[j * nx + i] != id;
+        let mut w = 1;
+        while i + w < nx && same(used, i + w, j) {
+            w += 1;
+        }
+        let mut h = 1;
+        while j + h < ny && (i..i + w).all(|ii| same(used, ii, j + h)) {
+            h += 1;
+        }
+        for jj in j..j + h {
+            used[jj * nx + i..jj * nx + i + w].iter_mut().for_each(|u| *u = id);
+        }
+        out.push([i, j, w, h]);
+    }
+    out
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@
 //!
 //! Measured in docs/benchmarks.md ("The bots' floor in layers").
 
-use super::botclip::{BOT_CELL, BOT_MAX_BOXES, BOT_MAX_CELLS, BotFloor, STEP, height_at, span};
+use super::botclip::{BOT_CELL, BOT_MAX_BOXES, BOT_MAX_CELLS, BotFloor, STEP, height_at, rectangles, span};
 use super::{Surface, box_brush};
 use crate::geom::{Aabb, DVec3, Plane, Polygon};
 use crate::mesh::Mesh;
@@ -258,30 +258,13 @@ fn layers_on_grid(
     if floor.cells > 0 {
         floor.mean_depth = sum / floor.cells as f64;
     }
-    // Greedy rectangles of each slab: along the row, then down while the next row's run
-    // has it too.
+    // Greedy rectangles of each slab.
     let mut mark = vec![0usize; nx * ny];
     let mut used = vec![0usize; nx * ny];
     for (id, ((b, t), cells)) in slabs.iter().enumerate() {
         let id = id + 1;
         cells.iter().for_each(|&c| mark[c] = id);
-        for &c in cells {
-            if used[c] == id {
-                continue;
-            }
-            let (i, j) = (c % nx, c / nx);
-            let same = |i: usize, j: usize| mark[j * nx + i] == id && used[j * nx + i] != id;
-            let mut w = 1;
-            while i + w < nx && same(i + w, j) {
-                w += 1;
-            }
-            let mut h = 1;
-            while j + h < ny && (i..i + w).all(|ii| same(ii, j + h)) {
-                h += 1;
-            }
-            for jj in j..j + h {
-                used[jj * nx + i..jj * nx + i + w].iter_mut().for_each(|u| *u = id);
-            }
+        for [i, j, w, h] in rectangles(nx, cells.iter().copied(), &mut used, id, |_, c| mark[c] == id) {
             let (lo, hi) = (corner(i, j), corner(i + w, j + h));
             let lo = DVec3::new(lo[0].max(inside.min.x), lo[1].max(inside.min.y), z0 + *b as f64 * STEP);
             let top = if *t == TOP { z1 } else { (z0 + *t as f64 * STEP).min(z1) };
