@@ -384,12 +384,15 @@ fn the_integer_profile_keeps_map2dif_rules_open_and_closed() {
 
 /// The pit scan: many pieces written in parallel (with the default options' auto
 /// tolerance, which meets q3map2's triangle budget since 2026-12-16 17:21, 9,038
-/// brushes in 18 pieces; 155,300 brushes in 321 pieces before).
+/// brushes in 18 pieces; 155,300 brushes in 321 pieces before). Since 2026-12-17 07:14
+/// auto also fits the level under bspc's 65,536 brush sides when the bots get a floor
+/// (1,952 brushes in 2 pieces), so the bots' floor is off here to keep the many pieces.
 #[test]
 fn the_pit_scan_keeps_map2dif_rules() {
     // The scan's prisms overlap in 7 places by default (pipeline_corpus): deformed as there.
     let mut opts = default_options();
     opts.overlap = Some(quarry_core::solid::OverlapHandler::Deform);
+    opts.bot_clip = quarry_core::solid::BotClip::Off;
     let Some(c) = check_with("points/kirra_pit_cloud_semicolon.xyz", opts, Some(false)) else { return };
     assert!(c.pieces >= 16 && c.brushes > 9000, "{} pieces, {} brushes", c.pieces, c.brushes);
 }
