@@ -1,6 +1,7 @@
 //! The package's README and its deterministic `.zip`.
 
 use super::{PieceInfo, TorqueProfile, WORLD_UNIT};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use zip::write::{PreparedZipFile, SimpleFileOptions};
@@ -130,4 +131,146 @@ pub fn build_zip(
     zw.start_file("README.txt", options)?;
     zw.write_all(readme.as_bytes())?;
     Ok(zw.finish()?.into_inner())
+}
+
+/// Bytes of a local file header before the name.
+const LOCAL: usize = 30;
+/// Bytes of a central directory header before the name.
+const CENTRAL: usize = 46;
+/// Bytes of the end of central directory record.
+const END: usize = 22;
+
+/// The zip of `entries` (path, bytes), every one stored, in order: the same bytes as
+/// [`build_zip`] with [`Compression::Stored`] (the zip crate's `ZipWriter` and
+/// [`entry_options`]: version 1.0, made by Unix, 1980-01-01 00:00, `rw-r--r--`, no
+/// extra fields), but laid out first and filled in parallel: each entry's CRC, header
+/// and copy are its own task, written into its place in one buffer of the final size
+/// (one copy of the pieces' text, no serial pass over it). The offsets depend only on
+/// the entries' sizes, so the bytes do not depend on the threads. `None` when the
+/// archive would need zip64 (an entry or the archive of 4 GiB or more, 65,535 entries
+/// or more) or a name is not ASCII: [`build_zip`] writes those.
+pub fn stored_zip(entries: &[(&str, &[u8])]) -> Option<Vec<u8>> {
+    let limit = u32::MAX as usize;
+    let ok = entries.len() < usize::from(u16::MAX)
+        && entries.iter().all(|(name, data)| name.is_ascii() && name.len() < 0xffff && data.len() < limit);
+    if !ok {
+        return None;
+    }
+    let body: usize = entries.iter().map(|(name, data)| LOCAL + name.len() + data.len()).sum();
+    let directory: usize = entries.iter().map(|(name, _)| CENTRAL + name.len()).sum();
+    if body + directory + END >= limit {
+        return None;
+    }
+    // Zeroed pages from the system (no pass over them here): each task's first writes
+    // fault its own part in.
+    let mut out = vec![0u8; body + directory + END];
+    let (mut rest, tail) = out.split_at_mut(body);
+    let mut parts = Vec::with_capacity(entries.len());
+    for (name, data) in entries {
+        let (part, after) = rest.split_at_mut(LOCAL + name.len() + data.len());
+        parts.push(part);
+        rest = after;
+    }
+    let crcs: Vec<u32> = parts
+        .into_par_iter()
+        .zip(entries.par_iter())
+        .map(|(part, (name, data))| {
+            let crc = crc32fast::hash(data);
+            let (head, text) = part.split_at_mut(LOCAL + name.len());
+            head[..LOCAL].copy_from_slice(&header(0x0403_4b50, crc, data.len(), name.len(), None)[..LOCAL]);
+            head[LOCAL..].copy_from_slice(name.as_bytes());
+            text.copy_from_slice(data);
+            crc
+        })
+        .collect();
+    let mut at = 0;
+    let mut offset = 0;
+    for ((name, data), crc) in entries.iter().zip(crcs) {
+        tail[at..at + CENTRAL]
+            .copy_from_slice(&header(0x0201_4b50, crc, data.len(), name.len(), Some(offset))[..CENTRAL]);
+        tail[at + CENTRAL..at + CENTRAL + name.len()].copy_from_slice(name.as_bytes());
+        at += CENTRAL + name.len();
+        offset += LOCAL + name.len() + data.len();
+    }
+    let count = entries.len() as u16;
+    let end = &mut tail[at..];
+    end[..4].copy_from_slice(&0x0605_4b50u32.to_le_bytes());
+    // Disk numbers 0, then the entries on this disk and in all, the directory's size and
+    // offset, no comment.
+    end[8..10].copy_from_slice(&count.to_le_bytes());
+    end[10..12].copy_from_slice(&count.to_le_bytes());
+    end[12..16].copy_from_slice(&(directory as u32).to_le_bytes());
+    end[16..20].copy_from_slice(&(body as u32).to_le_bytes());
+    Some(out)
+}
+
+/// A stored entry's local header (`offset: None`, 30 bytes) or central directory header
+/// (`Some(offset of its local header)`, 46 bytes), without the name. Sizes are below
+/// 4 GiB ([`stored_zip`] checks).
+fn header(signature: u32, crc: u32, size: usize, name: usize, offset: Option<usize>) -> [u8; CENTRAL] {
+    let mut h = [0u8; CENTRAL];
+    h[..4].copy_from_slice(&signature.to_le_bytes());
+    let mut at = 4;
+    let mut put = |bytes: &[u8]| {
+        h[at..at + bytes.len()].copy_from_slice(bytes);
+        at += bytes.len();
+    };
+    if offset.is_some() {
+        // Made by: Unix (3), zip 1.0.
+        put(&0x030au16.to_le_bytes());
+    }
+    // Version needed 1.0, no flags, stored, 00:00 on 1980-01-01 (date 0x21), CRC, sizes,
+    // name length, no extra field.
+    put(&10u16.to_le_bytes());
+    put(&0u16.to_le_bytes());
+    put(&0u16.to_le_bytes());
+    put(&0u16.to_le_bytes());
+    put(&0x21u16.to_le_bytes());
+    put(&crc.to_le_bytes());
+    put(&(size as u32).to_le_bytes());
+    put(&(size as u32).to_le_bytes());
+    put(&(name as u16).to_le_bytes());
+    put(&0u16.to_le_bytes());
+    if let Some(offset) = offset {
+        // No comment, disk 0, no internal attributes; external: a regular file,
+        // rw-r--r-- (0o100644), in the upper half; the local header's offset.
+        put(&0u16.to_le_bytes());
+        put(&0u16.to_le_bytes());
+        put(&0u16.to_le_bytes());
+        put(&(0o100_644u32 << 16).to_le_bytes());
+        put(&(offset as u32).to_le_bytes());
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_parallel_stored_zip_is_the_zip_crates_bytes() {
+        let texts: Vec<Vec<u8>> =
+            (0..40).map(|i| (0..i * 997).map(|j| b"( 1.5 -2 0.0625 )\n"[j % 18]).collect()).collect();
+        let names: Vec<String> = (0..texts.len()).map(|i| format!("interiors/pit/pit_{i:02}.map")).collect();
+        let mut entries: Vec<(&str, &[u8])> = vec![("pit.mis", b"new SimGroup(MissionGroup) {\n};\n")];
+        entries.extend(names.iter().zip(&texts).map(|(n, t)| (n.as_str(), t.as_slice())));
+        entries.push(("README.txt", b"Quarry level\r\n"));
+        let ours = stored_zip(&entries).expect("no zip64");
+        let pieces = entries[1..entries.len() - 1].iter().map(|&(n, t)| Entry::Stored(n, t)).collect();
+        let theirs = build_zip(
+            "pit",
+            "new SimGroup(MissionGroup) {\n};\n",
+            "Quarry level\r\n",
+            pieces,
+            Compression::Stored,
+            0,
+        )
+        .expect("zip");
+        assert_eq!(ours.len(), theirs.len());
+        assert!(ours == theirs, "the same bytes as the zip crate's");
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().expect("pool");
+        assert!(pool.install(|| stored_zip(&entries)) == Some(ours), "the same at 3 threads");
+        // A name that is not ASCII goes to the zip crate (its UTF-8 flag).
+        assert_eq!(stored_zip(&[("pièce.map", b"x")]), None);
+    }
 }

@@ -266,20 +266,6 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     skipped.sort_unstable_by_key(|s| s.0);
     skipped.dedup_by_key(|s| s.0);
-    let files: Vec<archive::Entry<'_>> = match opts.compression {
-        Compression::Stored => {
-            infos.iter().zip(&texts).map(|(info, text)| archive::Entry::Stored(&info.file, text)).collect()
-        }
-        Compression::Deflate => infos
-            .par_iter()
-            .zip(texts.par_iter())
-            .map(|(info, text)| {
-                archive::prepare(&info.file, text, opts.compression).map(archive::Entry::Prepared)
-            })
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| WriteError::Archive(e.to_string()))?,
-    };
-    let text_bytes: usize = texts.iter().map(Vec::len).sum();
     let mut bounds = Aabb::EMPTY;
     for b in &brushes {
         bounds.extend(b.bounds.min / resolution);
@@ -287,14 +273,53 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     }
     let mission = mission::mission(level, &name, &opts.interior_path, &infos, bounds);
     let readme = archive::readme(&name, &texture, opts.profile, &infos, skipped.len());
-    let stored = match opts.compression {
+    let mis = format!("{name}.mis");
+    let stored = (opts.compression == Compression::Stored)
+        .then(|| {
+            let mut entries: Vec<(&str, &[u8])> = Vec::with_capacity(texts.len() + 2);
+            entries.push((&mis, mission.as_bytes()));
+            entries
+                .extend(infos.iter().zip(&texts).map(|(info, text)| (info.file.as_str(), text.as_slice())));
+            entries.push(("README.txt", readme.as_bytes()));
+            archive::stored_zip(&entries)
+        })
+        .flatten();
+    let zip = match stored {
+        Some(zip) => zip,
+        None => zip_with_crate(&name, &mission, &readme, &infos, &texts, opts.compression)?,
+    };
+    Ok(TorquePackage { zip, mission, pieces: infos, skipped, hull_left_out })
+}
+
+/// The package's zip through the zip crate: deflated pieces (each compressed on its
+/// own, in parallel), or stored ones [`archive::stored_zip`] does not write (zip64).
+fn zip_with_crate(
+    name: &str,
+    mission: &str,
+    readme: &str,
+    infos: &[PieceInfo],
+    texts: &[Vec<u8>],
+    compression: Compression,
+) -> Result<Vec<u8>, WriteError> {
+    let files: Vec<archive::Entry<'_>> = match compression {
+        Compression::Stored => {
+            infos.iter().zip(texts).map(|(info, text)| archive::Entry::Stored(&info.file, text)).collect()
+        }
+        Compression::Deflate => infos
+            .par_iter()
+            .zip(texts.par_iter())
+            .map(|(info, text)| archive::prepare(&info.file, text, compression).map(archive::Entry::Prepared))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| WriteError::Archive(e.to_string()))?,
+    };
+    let text_bytes: usize = texts.iter().map(Vec::len).sum();
+    let stored = match compression {
         Compression::Stored => text_bytes,
         Compression::Deflate => text_bytes / 4,
     };
     let capacity = stored + mission.len() + readme.len() + (infos.len() + 2) * 256;
-    let zip = archive::build_zip(&name, &mission, &readme, files, opts.compression, capacity)
-        .map_err(|e| WriteError::Archive(e.to_string()))?;
-    Ok(TorquePackage { zip, mission, pieces: infos, skipped, hull_left_out })
+    archive::build_zip(name, mission, readme, files, compression, capacity)
+        .map_err(|e| WriteError::Archive(e.to_string()))
 }
 
 /// `name` restricted to characters safe in file names and TorqueScript.
