@@ -29,7 +29,7 @@ const DIGITS2: &[u8; 200] = b"\
 /// `v` rounded to [`DECIMALS`] decimals as the integer `round(v * 10^DECIMALS)`,
 /// half away from zero. `v` must satisfy `|v| <= FAST_LIMIT`.
 #[inline]
-fn scaled(v: f64) -> i64 {
+pub(crate) fn scaled(v: f64) -> i64 {
     let t = v * SCALE as f64;
     // |t| <= 1e16 fits an i64; `as` truncates toward zero, and for |t| < 2^52 the
     // fraction `t - trunc(t)` is exact; above that every double is an integer.
@@ -166,6 +166,58 @@ pub fn push_usize(out: &mut Vec<u8>, n: usize) {
     out.extend_from_slice(&buf[start..]);
 }
 
+/// Bytes [`put_scaled`] writes for `r`, a value's [`scaled`] integer.
+#[inline]
+pub(crate) fn scaled_len(r: i64) -> usize {
+    let a = r.unsigned_abs();
+    let frac = a % SCALE as u64;
+    let decimals = if frac == 0 {
+        0
+    } else if frac.is_multiple_of(1000) {
+        2
+    } else if frac.is_multiple_of(100) {
+        3
+    } else if frac.is_multiple_of(10) {
+        4
+    } else {
+        5
+    };
+    usize::from(r < 0) + digits(a / SCALE as u64) + decimals
+}
+
+/// Decimal digits of `n` (1 for 0).
+#[inline]
+fn digits(n: u64) -> usize {
+    n.checked_ilog10().map_or(1, |d| d as usize + 1)
+}
+
+/// Write the value whose [`scaled`] integer is `r` at the start of `out`, the same bytes
+/// as [`write_f64`] of it, in exactly [`scaled_len`]`(r)` bytes (`out` has at least
+/// those), and return that length. For text laid out before it is written (the Torque
+/// pieces, written straight into their zip entries).
+#[inline]
+pub(crate) fn put_scaled(out: &mut [u8], r: i64) -> usize {
+    let a = r.unsigned_abs();
+    let int = a / SCALE as u64;
+    let frac = (a % SCALE as u64) as usize;
+    let mut pos = usize::from(r < 0);
+    if r < 0 {
+        out[0] = b'-';
+    }
+    pos += digits(int);
+    let start = write_u64_back(out, pos, int);
+    debug_assert_eq!(start, usize::from(r < 0));
+    if frac != 0 {
+        let hi = frac / 100 * 2;
+        let lo = frac % 100 * 2;
+        let d = [b'.', DIGITS2[hi], DIGITS2[hi + 1], DIGITS2[lo], DIGITS2[lo + 1]];
+        let n = scaled_len(r) - pos;
+        out[pos..pos + n].copy_from_slice(&d[..n]);
+        pos += n;
+    }
+    pos
+}
+
 /// `v` formatted as by [`push_f64`], as a `String` (for the non-hot paths).
 pub fn f64_string(v: f64) -> String {
     let mut out = Vec::with_capacity(24);
@@ -259,6 +311,33 @@ mod tests {
         for v in [0.0, -0.0, 1.23456, -1.23455, 4095.99996, -3.00005, 1e-9, 123.4] {
             let text = s(v);
             assert_eq!(written(v), text.parse::<f64>().unwrap(), "{v} -> {text}");
+        }
+    }
+
+    #[test]
+    fn laid_out_numbers_are_the_formatters_bytes() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut values = vec![0.0, -0.0, 1.0, -1.0, 0.5, -0.0625, 0.0001, -0.0001, 9999.9999, 4096.0, -10.0];
+        values.extend([1e11 + 0.25, -999_999_999_999.5, 0.001, 0.01, 0.1, 123.4, -123.45, 12.345]);
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0e4;
+            // Whole numbers, tenths, hundredths, thousandths and ten-thousandths.
+            values.push((v * 10f64.powi((x % 5) as i32)).round() / 10f64.powi((x % 5) as i32));
+            values.push(v);
+        }
+        for v in values {
+            let mut want = Vec::new();
+            push_f64(&mut want, v);
+            let r = scaled(written(v));
+            assert_eq!(r, scaled(v), "{v}");
+            let mut got = [b'#'; MAX_LEN];
+            let n = put_scaled(&mut got, r);
+            assert_eq!(n, scaled_len(r), "{v}");
+            assert_eq!(&got[..n], want.as_slice(), "{v}");
+            assert!(got[n..].iter().all(|&b| b == b'#'), "{v}: nothing written after");
         }
     }
 

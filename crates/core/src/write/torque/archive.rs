@@ -140,23 +140,23 @@ const CENTRAL: usize = 46;
 /// Bytes of the end of central directory record.
 const END: usize = 22;
 
-/// The zip of `entries` (path, bytes), every one stored, in order: the same bytes as
+/// The zip of `entries` (path, length), every one stored, in order: the same bytes as
 /// [`build_zip`] with [`Compression::Stored`] (the zip crate's `ZipWriter` and
 /// [`entry_options`]: version 1.0, made by Unix, 1980-01-01 00:00, `rw-r--r--`, no
-/// extra fields), but laid out first and filled in parallel: each entry's CRC, header
-/// and copy are its own task, written into its place in one buffer of the final size
-/// (one copy of the pieces' text, no serial pass over it). The offsets depend only on
-/// the entries' sizes, so the bytes do not depend on the threads. `None` when the
-/// archive would need zip64 (an entry or the archive of 4 GiB or more, 65,535 entries
-/// or more) or a name is not ASCII: [`build_zip`] writes those.
-pub fn stored_zip(entries: &[(&str, &[u8])]) -> Option<Vec<u8>> {
+/// extra fields), but laid out first and filled in parallel: `fill(i, out)` writes entry
+/// `i`'s bytes into `out` (its length), straight into the archive, and the same task
+/// computes its CRC and header. The offsets depend only on the entries' lengths, so
+/// the bytes do not depend on the threads. `None` when the archive would need zip64
+/// (an entry or the archive of 4 GiB or more, 65,535 entries or more) or a name is not
+/// ASCII: [`build_zip`] writes those.
+pub fn stored_zip(entries: &[(&str, usize)], fill: impl Fn(usize, &mut [u8]) + Sync) -> Option<Vec<u8>> {
     let limit = u32::MAX as usize;
     let ok = entries.len() < usize::from(u16::MAX)
-        && entries.iter().all(|(name, data)| name.is_ascii() && name.len() < 0xffff && data.len() < limit);
+        && entries.iter().all(|&(name, len)| name.is_ascii() && name.len() < 0xffff && len < limit);
     if !ok {
         return None;
     }
-    let body: usize = entries.iter().map(|(name, data)| LOCAL + name.len() + data.len()).sum();
+    let body: usize = entries.iter().map(|(name, len)| LOCAL + name.len() + len).sum();
     let directory: usize = entries.iter().map(|(name, _)| CENTRAL + name.len()).sum();
     if body + directory + END >= limit {
         return None;
@@ -166,31 +166,31 @@ pub fn stored_zip(entries: &[(&str, &[u8])]) -> Option<Vec<u8>> {
     let mut out = vec![0u8; body + directory + END];
     let (mut rest, tail) = out.split_at_mut(body);
     let mut parts = Vec::with_capacity(entries.len());
-    for (name, data) in entries {
-        let (part, after) = rest.split_at_mut(LOCAL + name.len() + data.len());
+    for (name, len) in entries {
+        let (part, after) = rest.split_at_mut(LOCAL + name.len() + len);
         parts.push(part);
         rest = after;
     }
     let crcs: Vec<u32> = parts
         .into_par_iter()
-        .zip(entries.par_iter())
-        .map(|(part, (name, data))| {
+        .enumerate()
+        .map(|(i, part)| {
+            let (name, len) = entries[i];
+            let (head, data) = part.split_at_mut(LOCAL + name.len());
+            fill(i, data);
             let crc = crc32fast::hash(data);
-            let (head, text) = part.split_at_mut(LOCAL + name.len());
-            head[..LOCAL].copy_from_slice(&header(0x0403_4b50, crc, data.len(), name.len(), None)[..LOCAL]);
+            head[..LOCAL].copy_from_slice(&header(0x0403_4b50, crc, len, name.len(), None)[..LOCAL]);
             head[LOCAL..].copy_from_slice(name.as_bytes());
-            text.copy_from_slice(data);
             crc
         })
         .collect();
     let mut at = 0;
     let mut offset = 0;
-    for ((name, data), crc) in entries.iter().zip(crcs) {
-        tail[at..at + CENTRAL]
-            .copy_from_slice(&header(0x0201_4b50, crc, data.len(), name.len(), Some(offset))[..CENTRAL]);
+    for (&(name, len), crc) in entries.iter().zip(crcs) {
+        tail[at..at + CENTRAL].copy_from_slice(&header(0x0201_4b50, crc, len, name.len(), Some(offset)));
         tail[at + CENTRAL..at + CENTRAL + name.len()].copy_from_slice(name.as_bytes());
         at += CENTRAL + name.len();
-        offset += LOCAL + name.len() + data.len();
+        offset += LOCAL + name.len() + len;
     }
     let count = entries.len() as u16;
     let end = &mut tail[at..];
@@ -255,7 +255,9 @@ mod tests {
         let mut entries: Vec<(&str, &[u8])> = vec![("pit.mis", b"new SimGroup(MissionGroup) {\n};\n")];
         entries.extend(names.iter().zip(&texts).map(|(n, t)| (n.as_str(), t.as_slice())));
         entries.push(("README.txt", b"Quarry level\r\n"));
-        let ours = stored_zip(&entries).expect("no zip64");
+        let lens: Vec<(&str, usize)> = entries.iter().map(|&(n, t)| (n, t.len())).collect();
+        let fill = |i: usize, out: &mut [u8]| out.copy_from_slice(entries[i].1);
+        let ours = stored_zip(&lens, fill).expect("no zip64");
         let pieces = entries[1..entries.len() - 1].iter().map(|&(n, t)| Entry::Stored(n, t)).collect();
         let theirs = build_zip(
             "pit",
@@ -269,8 +271,8 @@ mod tests {
         assert_eq!(ours.len(), theirs.len());
         assert!(ours == theirs, "the same bytes as the zip crate's");
         let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().expect("pool");
-        assert!(pool.install(|| stored_zip(&entries)) == Some(ours), "the same at 3 threads");
+        assert!(pool.install(|| stored_zip(&lens, fill)) == Some(ours), "the same at 3 threads");
         // A name that is not ASCII goes to the zip crate (its UTF-8 flag).
-        assert_eq!(stored_zip(&[("pièce.map", b"x")]), None);
+        assert_eq!(stored_zip(&[("pièce.map", 1)], |_, out| out[0] = b'x'), None);
     }
 }

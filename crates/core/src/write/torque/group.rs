@@ -6,7 +6,7 @@ use super::WORLD_UNIT;
 use super::pieces::TBrush;
 use super::pieces::{REACH, pull_in};
 use super::rules::{self, Eq, Flaw, MAX_LIGHTMAP, Table};
-use super::text::{NULL_TAIL, Tails, base_axis, push_side_points, worldspawn};
+use super::text::{self, Tails, base_axis, worldspawn};
 use crate::geom::DVec3;
 use crate::solid::Surface;
 use crate::write::num::written;
@@ -753,8 +753,8 @@ fn plane(w: &[DVec3; 3], radius: f64, flaw: &mut Option<Flaw>) -> Eq {
 /// A piece made from a group.
 #[derive(Clone, Debug)]
 pub struct PieceText {
-    /// The `.map` text.
-    pub text: Vec<u8>,
+    /// The `.map` text, laid out.
+    pub text: text::PieceText,
     /// Brushes in it.
     pub brushes: usize,
     /// Their sides.
@@ -952,23 +952,20 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
             }
         }
         let sides_count: usize = members.iter().map(|&k| model.start[k + 1] - model.start[k]).sum();
-        let mut text = worldspawn(WORLD_UNIT * q.resolution.min_element(), lumel);
-        text.reserve(sides_count * (9 * MAX_NUMBER + 14 + tails.max_len()) + members.len() * 4 + 8);
+        let head = worldspawn(WORLD_UNIT * q.resolution.min_element(), lumel);
+        let mut text = text::PieceText::new(head, &tails, members.len(), sides_count);
         for &k in &members {
-            text.extend_from_slice(b"{\n");
+            text.brush();
             for s in model.start[k]..model.start[k + 1] {
-                push_side_points(&mut text, &model.points[s]);
-                if model.hidden[s] {
-                    text.extend_from_slice(NULL_TAIL);
+                // The texture axes follow the side's normal in map space.
+                let axis = if model.hidden[s] {
+                    0
                 } else {
-                    // The texture axes follow the side's normal in map space.
-                    let normal = (model.eqs[s].n * q.resolution).normalize_or_zero();
-                    text.extend_from_slice(tails.get(Surface::Visible, base_axis(normal)));
-                }
+                    base_axis((model.eqs[s].n * q.resolution).normalize_or_zero())
+                };
+                text.side(&model.points[s], model.hidden[s], axis);
             }
-            text.extend_from_slice(b"}\n");
         }
-        text.extend_from_slice(b"}\n");
         out.pieces.push(PieceText {
             text,
             brushes: members.len(),
@@ -979,9 +976,6 @@ pub fn build(brushes: &[TBrush<'_>], group: &[u32], origin: DVec3, q: Quantum, t
     }
     out
 }
-
-/// Bytes of the longest coordinate written (sign, 4 digits, point, 4 decimals, and room).
-const MAX_NUMBER: usize = 14;
 
 #[cfg(test)]
 mod tests {

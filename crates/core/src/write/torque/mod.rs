@@ -274,19 +274,27 @@ pub fn write_package(level: &Level, opts: &TorqueOptions) -> Result<TorquePackag
     let mission = mission::mission(level, &name, &opts.interior_path, &infos, bounds);
     let readme = archive::readme(&name, &texture, opts.profile, &infos, skipped.len());
     let mis = format!("{name}.mis");
+    // Stored pieces are written straight into their zip entries, each by its own task;
+    // the zip crate gets deflated ones (and zip64 archives) as texts of their own.
     let stored = (opts.compression == Compression::Stored)
         .then(|| {
-            let mut entries: Vec<(&str, &[u8])> = Vec::with_capacity(texts.len() + 2);
-            entries.push((&mis, mission.as_bytes()));
-            entries
-                .extend(infos.iter().zip(&texts).map(|(info, text)| (info.file.as_str(), text.as_slice())));
-            entries.push(("README.txt", readme.as_bytes()));
-            archive::stored_zip(&entries)
+            let mut entries: Vec<(&str, usize)> = Vec::with_capacity(texts.len() + 2);
+            entries.push((&mis, mission.len()));
+            entries.extend(infos.iter().zip(&texts).map(|(info, text)| (info.file.as_str(), text.len())));
+            entries.push(("README.txt", readme.len()));
+            archive::stored_zip(&entries, |i, out| match i {
+                0 => out.copy_from_slice(mission.as_bytes()),
+                i if i <= texts.len() => texts[i - 1].write(out),
+                _ => out.copy_from_slice(readme.as_bytes()),
+            })
         })
         .flatten();
     let zip = match stored {
         Some(zip) => zip,
-        None => zip_with_crate(&name, &mission, &readme, &infos, &texts, opts.compression)?,
+        None => {
+            let texts: Vec<Vec<u8>> = texts.par_iter().map(text::PieceText::text).collect();
+            zip_with_crate(&name, &mission, &readme, &infos, &texts, opts.compression)?
+        }
     };
     Ok(TorquePackage { zip, mission, pieces: infos, skipped, hull_left_out })
 }

@@ -8,9 +8,8 @@
 use super::NULL_TEXTURE;
 use crate::geom::DVec3;
 use crate::solid::Surface;
-use crate::write::num::push_f64;
+use crate::write::num::{push_f64, put_scaled, scaled, scaled_len};
 use crate::write::quake3::push_key;
-use crate::write::quake3::push_points;
 
 /// Texture scale written on every side (map units a texel, as the Quake III writer's 0.5).
 pub const TEXTURE_SCALE: f64 = 0.5;
@@ -122,18 +121,115 @@ impl Tails {
         let s = usize::from(surface != Surface::Visible);
         &self.tails[s][axis]
     }
-
-    /// The longest tail.
-    pub fn max_len(&self) -> usize {
-        self.tails.iter().flatten().map(Vec::len).max().unwrap_or(0)
-    }
 }
 
-/// `( x y z ) ( x y z ) ( x y z )` of file coordinates already rounded to four
-/// decimals or whole numbers (the Quake III writer's fast formatter).
-#[inline]
-pub fn push_side_points(out: &mut Vec<u8>, points: &[DVec3; 3]) {
-    push_points(out, points, DVec3::ZERO);
+/// A piece's text laid out before it is written: its head (the worldspawn and the
+/// detail entity's key), then per brush its sides, each as its nine coordinates (in
+/// ten-thousandths, [`scaled`]) and its tail. Its length is known before a byte is
+/// written, so the zip can place every piece first and each piece's task writes it
+/// straight into its entry ([`PieceText::write`]): no text buffer of its own.
+#[derive(Clone, Debug, Default)]
+pub struct PieceText {
+    head: Vec<u8>,
+    /// Per side: `( x y z ) ( x y z ) ( x y z )` as [`scaled`] integers.
+    coords: Vec<[i64; 9]>,
+    /// Per side: its tail in `tails`.
+    tail: Vec<u8>,
+    /// Per brush: how many sides.
+    sides: Vec<u8>,
+    /// [`NULL_TAIL`], then the surveyed texture's tail for each base axis.
+    tails: [Vec<u8>; 7],
+    len: usize,
+}
+
+impl PieceText {
+    /// A piece with worldspawn `head` and the tails of `tails` (its group's).
+    pub fn new(head: Vec<u8>, tails: &Tails, brushes: usize, sides: usize) -> PieceText {
+        let len = head.len() + 2;
+        PieceText {
+            head,
+            coords: Vec::with_capacity(sides),
+            tail: Vec::with_capacity(sides),
+            sides: Vec::with_capacity(brushes),
+            tails: std::array::from_fn(|i| match i {
+                0 => NULL_TAIL.to_vec(),
+                a => tails.get(Surface::Visible, a - 1).to_vec(),
+            }),
+            len,
+        }
+    }
+
+    /// Open a brush (`{`).
+    pub fn brush(&mut self) {
+        self.sides.push(0);
+        self.len += 4;
+    }
+
+    /// A side of the brush opened last: its points (file coordinates already rounded
+    /// to four decimals or whole numbers), hidden (`NULL`) or drawn with base axis
+    /// `axis`. Brushes have fewer than 64 sides.
+    pub fn side(&mut self, points: &[DVec3; 3], hidden: bool, axis: usize) {
+        let [a, b, c] = points;
+        let c = [a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z].map(scaled);
+        let t = if hidden { 0 } else { 1 + axis as u8 };
+        // `( x y z ) ( x y z ) ( x y z )`: nine numbers, 20 bytes of brackets and spaces.
+        self.len += c.iter().map(|&r| scaled_len(r)).sum::<usize>() + 20 + self.tails[usize::from(t)].len();
+        self.coords.push(c);
+        self.tail.push(t);
+        if let Some(n) = self.sides.last_mut() {
+            *n += 1;
+        }
+    }
+
+    /// Bytes of the text.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Write the text into `out`, exactly [`PieceText::len`] bytes.
+    pub fn write(&self, out: &mut [u8]) {
+        let out = &mut out[..self.len];
+        let mut pos = self.head.len();
+        out[..pos].copy_from_slice(&self.head);
+        let mut s = 0;
+        for &n in &self.sides {
+            out[pos..pos + 2].copy_from_slice(b"{\n");
+            pos += 2;
+            for _ in 0..n {
+                let c = &self.coords[s];
+                for p in 0..3 {
+                    out[pos..pos + 2].copy_from_slice(b"( ");
+                    pos += 2;
+                    for &r in &c[3 * p..3 * p + 3] {
+                        pos += put_scaled(&mut out[pos..], r);
+                        out[pos] = b' ';
+                        pos += 1;
+                    }
+                    out[pos] = b')';
+                    pos += 1;
+                    if p < 2 {
+                        out[pos] = b' ';
+                        pos += 1;
+                    }
+                }
+                let tail = &self.tails[usize::from(self.tail[s])];
+                out[pos..pos + tail.len()].copy_from_slice(tail);
+                pos += tail.len();
+                s += 1;
+            }
+            out[pos..pos + 2].copy_from_slice(b"}\n");
+            pos += 2;
+        }
+        out[pos..pos + 2].copy_from_slice(b"}\n");
+        debug_assert_eq!(pos + 2, self.len);
+    }
+
+    /// The text in a buffer of its own (pieces the zip crate writes: deflated, zip64).
+    pub fn text(&self) -> Vec<u8> {
+        let mut out = vec![0; self.len];
+        self.write(&mut out);
+        out
+    }
 }
 
 /// What follows the points of a never-drawn side: map2dif ignores its texture axes.
