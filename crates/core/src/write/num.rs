@@ -194,28 +194,69 @@ fn digits(n: u64) -> usize {
 /// Write the value whose [`scaled`] integer is `r` at the start of `out`, the same bytes
 /// as [`write_f64`] of it, in exactly [`scaled_len`]`(r)` bytes (`out` has at least
 /// those), and return that length. For text laid out before it is written (the Torque
-/// pieces, written straight into their zip entries).
+/// pieces, written straight into their zip entries). Whole parts under 10,000 (every
+/// local coordinate of a piece) are written from the digit pairs without a loop, and
+/// every store has a fixed size (no copy of a variable length).
 #[inline]
 pub(crate) fn put_scaled(out: &mut [u8], r: i64) -> usize {
     let a = r.unsigned_abs();
     let int = a / SCALE as u64;
     let frac = (a % SCALE as u64) as usize;
-    let mut pos = usize::from(r < 0);
+    let mut pos = 0;
     if r < 0 {
         out[0] = b'-';
+        pos = 1;
     }
-    pos += digits(int);
-    let start = write_u64_back(out, pos, int);
-    debug_assert_eq!(start, usize::from(r < 0));
+    pos = put_whole(out, pos, int);
     if frac != 0 {
         let hi = frac / 100 * 2;
         let lo = frac % 100 * 2;
         let d = [b'.', DIGITS2[hi], DIGITS2[hi + 1], DIGITS2[lo], DIGITS2[lo + 1]];
-        let n = scaled_len(r) - pos;
-        out[pos..pos + n].copy_from_slice(&d[..n]);
-        pos += n;
+        // The dot and one to four decimals, trailing zeros trimmed.
+        pos += if frac.is_multiple_of(1000) {
+            out[pos..pos + 2].copy_from_slice(&d[..2]);
+            2
+        } else if frac.is_multiple_of(100) {
+            out[pos..pos + 3].copy_from_slice(&d[..3]);
+            3
+        } else if frac.is_multiple_of(10) {
+            out[pos..pos + 4].copy_from_slice(&d[..4]);
+            4
+        } else {
+            out[pos..pos + 5].copy_from_slice(&d);
+            5
+        };
     }
     pos
+}
+
+/// Write the whole number `n` at `out[pos..]` (no leading zeros), returning the position
+/// after it.
+#[inline]
+fn put_whole(out: &mut [u8], pos: usize, n: u64) -> usize {
+    if n < 10 {
+        out[pos] = b'0' + n as u8;
+        pos + 1
+    } else if n < 100 {
+        let d = n as usize * 2;
+        out[pos..pos + 2].copy_from_slice(&DIGITS2[d..d + 2]);
+        pos + 2
+    } else if n < 1000 {
+        let d = (n % 100) as usize * 2;
+        out[pos] = b'0' + (n / 100) as u8;
+        out[pos + 1..pos + 3].copy_from_slice(&DIGITS2[d..d + 2]);
+        pos + 3
+    } else if n < 10_000 {
+        let (h, l) = ((n / 100) as usize * 2, (n % 100) as usize * 2);
+        out[pos..pos + 2].copy_from_slice(&DIGITS2[h..h + 2]);
+        out[pos + 2..pos + 4].copy_from_slice(&DIGITS2[l..l + 2]);
+        pos + 4
+    } else {
+        let end = pos + digits(n);
+        let start = write_u64_back(out, end, n);
+        debug_assert_eq!(start, pos);
+        end
+    }
 }
 
 /// `v` formatted as by [`push_f64`], as a `String` (for the non-hot paths).
@@ -319,6 +360,19 @@ mod tests {
         let mut x: u64 = 0x2545_F491_4F6C_DD1D;
         let mut values = vec![0.0, -0.0, 1.0, -1.0, 0.5, -0.0625, 0.0001, -0.0001, 9999.9999, 4096.0, -10.0];
         values.extend([1e11 + 0.25, -999_999_999_999.5, 0.001, 0.01, 0.1, 123.4, -123.45, 12.345]);
+        // Each width of the whole part, and either side of 10,000 (the digit pairs' end).
+        values.extend([
+            9.5,
+            10.0,
+            -99.25,
+            100.0,
+            999.0001,
+            -1000.5,
+            9999.0,
+            10_000.0,
+            -10_000.000_1,
+            99_999.99,
+        ]);
         for _ in 0..20_000 {
             x ^= x << 13;
             x ^= x >> 7;
