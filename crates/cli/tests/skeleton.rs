@@ -19,7 +19,8 @@ fn the_tunnels_skeleton_and_hints_compile() {
     assert!(log.contains("were reconstructed as `points2tss --method closed` would"), "{log}");
     let log = ok(&["tss2rmat", "--output", s(&rmat), "--network", s(&csv), s(&tss)]);
     eprintln!("{log}");
-    // The generator's graph has 19 nodes and 20 segments; the skeleton within two.
+    // The generator's graph has 19 nodes and 20 segments: so has the skeleton (the
+    // Delaunay tetrahedra cut into slabs; 33 portals).
     let count = |word: &str| -> usize {
         let text = std::fs::read_to_string(&rmat).expect("rmat");
         let line = text.lines().find(|l| l.starts_with(word)).expect("count line");
@@ -27,7 +28,7 @@ fn the_tunnels_skeleton_and_hints_compile() {
     };
     let (nodes, segments) = (count("nodes "), count("segments "));
     assert!(log.contains(&format!("tss2rmat - Reduced medial axis: {nodes} nodes")), "{log}");
-    assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{nodes} nodes, {segments} segments");
+    assert_eq!((nodes, segments), (19, 20));
     ok(&["tss2rmat", "-o", s(&obj), s(&tss)]);
     let o = std::fs::read_to_string(&obj).expect("obj");
     assert_eq!(

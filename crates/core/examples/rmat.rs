@@ -2,19 +2,20 @@
 //! surface (`scripts/compare/rmat.sh` runs it; figures in docs/benchmarks.md):
 //!
 //! `cargo run --release -p quarry-core --example rmat -- INPUT [--threads T] [--runs R]
-//! [--quality | --conforming] [--surface | --corners]`
+//! [--quality | --conforming] [--centroids | --corners | --slabs | --surface]`
 //!
 //! INPUT is `tunnels:N` (the demo network at about N points, reconstructed closed
 //! first, untimed) or a closed mesh file. Each run times, on the surface's vertices:
 //! `delaunay3` alone, then the whole of `rmat` (tetrahedra, poles, reduction), and
 //! prints wall and CPU seconds (tetrahedra and reduction apart), their ratio and the
 //! skeleton's counts; for `tunnels:N` also each generator node's nearest skeleton node.
-//! `--conforming` skips the tetrahedra's quality refinement, `--surface` slices the
-//! surface ([`RmatOptions::surface_slices`]), `--corners` orders the tetrahedra by their
-//! corners ([`RmatOptions::corner_distance`]).
+//! The default is `tss2rmat`'s ([`RmatOptions::default`]: a closed reconstruction's
+//! Delaunay tetrahedra as they are, cut into slabs); `--quality` refines the tetrahedra
+//! first, `--conforming` never does; `--centroids`, `--corners`, `--slabs`, `--surface`
+//! choose the [`SliceOrder`].
 
 use quarry_core::DVec3;
-use quarry_core::analyse::rmat::{RmatKind, RmatOptions, reduce};
+use quarry_core::analyse::rmat::{RmatKind, RmatOptions, SliceOrder, reduce};
 use quarry_core::analyse::tets::{QualityBound, tetrahedralize};
 use quarry_core::demo::{TunnelOptions, tunnel_points};
 use quarry_core::mesh::Mesh;
@@ -29,13 +30,15 @@ use common::cpu_seconds;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let spec = args.next().ok_or("usage: rmat INPUT [--threads T] [--runs R]")?;
-    let (mut threads, mut runs, mut quality, mut surface, mut corners) = (1usize, 1usize, None, false, false);
+    let (mut threads, mut runs, mut quality, mut ordering) = (1usize, 1usize, None, SliceOrder::Auto);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quality" => quality = Some(true),
             "--conforming" => quality = Some(false),
-            "--surface" => surface = true,
-            "--corners" => corners = true,
+            "--surface" => ordering = SliceOrder::Surface,
+            "--corners" => ordering = SliceOrder::Corners,
+            "--centroids" => ordering = SliceOrder::Centroids,
+            "--slabs" => ordering = SliceOrder::Slabs,
             "--threads" => threads = args.next().ok_or("--threads needs a number")?.parse()?,
             "--runs" => runs = args.next().ok_or("--runs needs a number")?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
@@ -63,10 +66,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     dopts.threads = threads;
     let mut ropts = RmatOptions::default();
     ropts.tets.delaunay.threads = threads;
-    ropts.surface_slices = surface;
-    ropts.corner_distance = corners;
+    ropts.ordering = ordering;
     match quality {
-        Some(true) => ropts.tets.quality = Some(QualityBound::default()),
+        Some(true) => {
+            ropts.tets.quality = Some(QualityBound::default());
+            ropts.tets.delaunay_first = false;
+        }
         Some(false) => ropts.tets.quality = None,
         None => {}
     }

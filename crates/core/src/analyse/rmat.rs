@@ -12,7 +12,8 @@
 //! 2. The reduction (3.1: "solids are reduced to points at their centroids and
 //!    segments are formed between neighbours"): the inside tetrahedra joined across
 //!    their shared faces (the inner Voronoi graph) are ordered by their graph distance
-//!    from a root and cut into slices [`RmatOptions::step`] times the scale (the 90th
+//!    from a root (or, on tetrahedra with no point added, cut into slabs by their
+//!    corners' distance: [`SliceOrder`]) and cut into slices [`RmatOptions::step`] times the scale (the 90th
 //!    percentile pole radius) thick; each connected piece of a slice becomes a node at
 //!    its volume centroid, joined to the pieces it touches. A cross-section of a tunnel
 //!    is one piece, so the nodes run down the tunnels' centres and split where they
@@ -51,13 +52,10 @@ pub struct RmatOptions {
     /// A branch from a junction to an end shorter than this many junction radii is a
     /// spur and is dropped.
     pub spur: f64,
-    /// Slice the surface's vertices (joined along its edges) instead of the inside
-    /// tetrahedra (joined across their faces).
-    pub surface_slices: bool,
-    /// Order the tetrahedra by their corners' graph distance along the tetrahedra's
-    /// edges instead of their centroids' across shared faces.
-    pub corner_distance: bool,
-    /// The tetrahedra's options.
+    /// What is cut into slices, and by which distance.
+    pub ordering: SliceOrder,
+    /// The tetrahedra's options ([`TetOptions::delaunay_first`] by default: a closed
+    /// reconstruction's Delaunay tetrahedra as they are).
     pub tets: TetOptions,
 }
 
@@ -79,9 +77,39 @@ impl Default for RmatOptions {
             spike: Self::DEFAULT_SPIKE,
             bend: Self::DEFAULT_BEND,
             spur: Self::DEFAULT_SPUR,
-            surface_slices: false,
-            corner_distance: false,
-            tets: TetOptions::default(),
+            ordering: SliceOrder::Auto,
+            tets: TetOptions { delaunay_first: true, ..TetOptions::default() },
+        }
+    }
+}
+
+/// How the reduction orders and cuts the solid into slices ([`RmatOptions::ordering`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SliceOrder {
+    /// [`SliceOrder::Slabs`] on tetrahedra with no point added (the Delaunay
+    /// tetrahedra of the surface's vertices: long and flat along the walls),
+    /// [`SliceOrder::Centroids`] on refined ones.
+    Auto,
+    /// Each tetrahedron at its centroid, graph distance across shared faces (needs
+    /// well-shaped tetrahedra: quality-refined ones).
+    Centroids,
+    /// Each tetrahedron at the mean of its corners' graph distance along the
+    /// tetrahedra's edges.
+    Corners,
+    /// The corners' distance, linear in each tetrahedron, cut exactly at the slice
+    /// levels: one item per slab of a tetrahedron between two levels.
+    Slabs,
+    /// The surface's vertices joined along its edges.
+    Surface,
+}
+
+impl SliceOrder {
+    /// What [`SliceOrder::Auto`] is on `tets`.
+    pub fn resolve(self, tets: &TetMesh) -> SliceOrder {
+        match self {
+            SliceOrder::Auto if tets.steiner == 0 && tets.inside == 0 => SliceOrder::Slabs,
+            SliceOrder::Auto => SliceOrder::Centroids,
+            other => other,
         }
     }
 }
@@ -333,12 +361,11 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     // first runs on the 0.8 m tunnels, at 0.4 scale = 0.64 m, gave 24,319 pieces).
     let spacing = mean_edge(tets);
     let step = (opts.step * scale).max(3.0 * spacing).max(f64::MIN_POSITIVE);
-    let carrier = if opts.surface_slices {
-        Carrier::surface(&inside)
-    } else if opts.corner_distance {
-        Carrier::tets_by_corners(&inside)
-    } else {
-        Carrier::tets(&inside)
+    let carrier = match opts.ordering.resolve(tets) {
+        SliceOrder::Surface => Carrier::surface(&inside),
+        SliceOrder::Corners => Carrier::tets_by_corners(&inside),
+        SliceOrder::Slabs => Carrier::slabs(&inside, step),
+        SliceOrder::Centroids | SliceOrder::Auto => Carrier::tets(&inside),
     };
     let slices = slice(&carrier, step);
     let mut graph = SliceGraph::new(&inside, &carrier, &slices);
@@ -406,24 +433,91 @@ impl Carrier {
         }
     }
 
+    /// The corners' graph distance along the tetrahedra's edges, linear in each
+    /// tetrahedron, cut exactly at the slice levels: each item is the slab of one
+    /// tetrahedron between two levels (at the centroid of its mid-level section, a
+    /// share of the volume by the range it spans), joined to the same slice's slab
+    /// across a face that reaches that slice, and to its own tetrahedron's slabs of the
+    /// neighbouring slices. A large tetrahedron across a shaft spans several slices:
+    /// one item per tetrahedron would join slices far apart.
+    fn slabs(inside: &Interior, step: f64) -> Carrier {
+        let m = inside.mesh;
+        let d = corner_distances(m);
+        let bin = |x: f64| (x / step).floor() as i64;
+        // Slab items: offsets per tetrahedron, first bin per tetrahedron.
+        let mut first = Vec::with_capacity(m.tets.len());
+        let mut offsets = Vec::with_capacity(m.tets.len() + 1);
+        offsets.push(0u32);
+        for t in &m.tets {
+            let f = t.map(|v| d[v as usize]);
+            let (lo, hi) = (
+                f.iter().copied().fold(f64::INFINITY, f64::min),
+                f.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            let (a, b) = (bin(lo), bin(hi));
+            first.push(a);
+            offsets.push(offsets[offsets.len() - 1] + (b - a + 1) as u32);
+        }
+        let n = offsets[m.tets.len()] as usize;
+        let mut pos = vec![DVec3::ZERO; n];
+        let mut weight = vec![0.0; n];
+        let mut dist = vec![0.0; n];
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(n * 2);
+        const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+        for (ti, t) in m.tets.iter().enumerate() {
+            let p = t.map(|v| m.points[v as usize]);
+            let f = t.map(|v| d[v as usize]);
+            let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let o = offsets[ti] as usize;
+            let count = offsets[ti + 1] as usize - o;
+            let vol = inside.volume[ti].abs();
+            for k in 0..count {
+                let b = first[ti] + k as i64;
+                let (a, z) = ((b as f64 * step).max(lo), ((b + 1) as f64 * step).min(hi));
+                let level = 0.5 * (a + z);
+                let share = if hi > lo { ((z - a) / (hi - lo)).max(0.0) } else { 1.0 };
+                let (mut sum, mut c) = (DVec3::ZERO, 0usize);
+                for (i, j) in EDGES {
+                    let (fi, fj) = (f[i], f[j]);
+                    if fi != fj && (fi.min(fj)..=fi.max(fj)).contains(&level) {
+                        sum += p[i] + (p[j] - p[i]) * ((level - fi) / (fj - fi));
+                        c += 1;
+                    }
+                }
+                pos[o + k] = if c > 0 { sum / c as f64 } else { inside.centroid[ti] };
+                weight[o + k] = vol * share;
+                dist[o + k] = (b as f64 + 0.5) * step;
+                if k > 0 {
+                    pairs.push(((o + k - 1) as u32, (o + k) as u32));
+                }
+            }
+        }
+        for &(x, y) in &inside.adjacent {
+            let (tx, ty) = (&m.tets[x as usize], &m.tets[y as usize]);
+            // The shared face's range of slices.
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for v in tx {
+                if ty.contains(v) {
+                    lo = lo.min(d[*v as usize]);
+                    hi = hi.max(d[*v as usize]);
+                }
+            }
+            for b in bin(lo)..=bin(hi) {
+                let ix = offsets[x as usize] + (b - first[x as usize]) as u32;
+                let iy = offsets[y as usize] + (b - first[y as usize]) as u32;
+                pairs.push((ix.min(iy), ix.max(iy)));
+            }
+        }
+        Carrier { pos, weight, pairs, dist: Some(dist) }
+    }
+
     /// The inside tetrahedra, each at the mean of its corners' graph distances along
     /// the tetrahedra's edges (straight chords through the solid, so close to the
     /// distance inside it even where the tetrahedra are long and flat).
     fn tets_by_corners(inside: &Interior) -> Carrier {
         let m = inside.mesh;
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.tets.len() * 6);
-        for t in &m.tets {
-            for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
-                let (a, b) = (t[i], t[j]);
-                pairs.push((a.min(b), a.max(b)));
-            }
-        }
-        pairs.par_sort_unstable();
-        pairs.dedup();
-        let (offsets, nbr) = csr(m.points.len(), &pairs);
-        let d = graph_distance(&m.points, |v| {
-            &nbr[offsets[v as usize] as usize..offsets[v as usize + 1] as usize]
-        });
+        let d = corner_distances(m);
         let dist = m.tets.iter().map(|t| t.iter().map(|&v| d[v as usize]).sum::<f64>() * 0.25).collect();
         Carrier { dist: Some(dist), ..Carrier::tets(inside) }
     }
@@ -447,6 +541,40 @@ impl Carrier {
         pairs.dedup();
         Carrier { pos: m.points.clone(), weight, pairs, dist: None }
     }
+}
+
+/// Each point's graph distance from its piece's root along the tetrahedra's edges.
+fn corner_distances(m: &TetMesh) -> Vec<f64> {
+    // The six edges of every tetrahedron filed by corner (no sort of all the edges),
+    // then each point's list sorted and deduplicated in place: the same ascending
+    // lists as sorting the edges.
+    let n = m.points.len();
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.tets.len() * 6);
+    for t in &m.tets {
+        for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+            pairs.push((t[i], t[j]));
+        }
+    }
+    let (start, mut nbr) = csr(n, &pairs);
+    drop(pairs);
+    let mut offsets = vec![0u32; n + 1];
+    let mut w = 0usize;
+    for v in 0..n {
+        let (a, b) = (start[v] as usize, start[v + 1] as usize);
+        nbr[a..b].sort_unstable();
+        let mut last = u32::MAX;
+        for k in a..b {
+            let u = nbr[k];
+            if u != last {
+                nbr[w] = u;
+                w += 1;
+                last = u;
+            }
+        }
+        offsets[v + 1] = w as u32;
+    }
+    nbr.truncate(w);
+    graph_distance(&m.points, |v| &nbr[offsets[v as usize] as usize..offsets[v as usize + 1] as usize])
 }
 
 /// Neighbour lists (CSR offsets and neighbours) of `n` items from pairs.
@@ -556,27 +684,47 @@ fn merge_fragments(c: &Carrier, uf: &mut UnionFind) {
             }
         }
         let limit = FRAGMENT * median;
-        let mut contact: BTreeMap<(u32, u32), u32> = BTreeMap::new();
-        for &(a, b) in &c.pairs {
-            let (ra, rb) = (uf.find(a), uf.find(b));
-            if ra != rb {
-                *contact.entry((ra, rb)).or_default() += 1;
-                *contact.entry((rb, ra)).or_default() += 1;
-            }
-        }
         let mut small: Vec<u32> =
             (0..n as u32).filter(|&r| uf.find(r) == r && weight[r as usize] < limit).collect();
         if small.is_empty() {
             break;
         }
+        // The contacts of the small pieces only (piece, neighbour), sorted: each
+        // neighbour's count is its run's length.
+        let mut is_small = vec![false; n];
+        for &r in &small {
+            is_small[r as usize] = true;
+        }
+        let mut contact: Vec<(u32, u32)> = Vec::new();
+        for &(a, b) in &c.pairs {
+            let (ra, rb) = (uf.find(a), uf.find(b));
+            if ra != rb {
+                if is_small[ra as usize] {
+                    contact.push((ra, rb));
+                }
+                if is_small[rb as usize] {
+                    contact.push((rb, ra));
+                }
+            }
+        }
+        contact.sort_unstable();
         small.sort_by(|&a, &b| weight[a as usize].total_cmp(&weight[b as usize]).then(a.cmp(&b)));
         let mut changed = false;
         for r in small {
             let mut best: Option<(u32, u32)> = None;
-            for (&(_, o), &k) in contact.range((r, 0)..=(r, u32::MAX)) {
+            let from = contact.partition_point(|&(x, _)| x < r);
+            let mut i = from;
+            while i < contact.len() && contact[i].0 == r {
+                let o = contact[i].1;
+                let mut j = i;
+                while j < contact.len() && contact[j] == (r, o) {
+                    j += 1;
+                }
+                let k = (j - i) as u32;
                 if best.is_none_or(|(bk, bo)| k > bk || (k == bk && o < bo)) {
                     best = Some((k, o));
                 }
+                i = j;
             }
             if let Some((_, o)) = best {
                 uf.union(r, o);
@@ -787,6 +935,7 @@ impl SliceGraph {
         }
         // Straight pieces of every run, with the slice positions strictly inside each.
         let mut pieces: Vec<(u32, u32, Vec<DVec3>)> = Vec::new();
+        let mut run_of: Vec<usize> = Vec::new();
         for (i, r) in runs.iter().enumerate() {
             if merged[i] {
                 continue;
@@ -820,6 +969,7 @@ impl SliceGraph {
             for k in 0..cuts.len() - 1 {
                 let inner = pts[cuts[k] + 1..cuts[k + 1]].to_vec();
                 pieces.push((ids[k], ids[k + 1], inner));
+                run_of.push(i);
             }
         }
         // Lines fitted to each piece's inner points, away from its ends.
@@ -861,8 +1011,11 @@ impl SliceGraph {
                 }
                 rhs += proj(p);
             }
+            // Within three radii of the cluster (whose mean may lie near a wall: then
+            // the radius where the lines meet counts).
             if let Some(x) = solve3(m, rhs)
-                && x.distance(node.position) < 3.0 * inside.depth(node.position).abs().max(f64::MIN_POSITIVE)
+                && x.distance(node.position)
+                    < 3.0 * inside.depth(node.position).abs().max(inside.depth(x)).max(f64::MIN_POSITIVE)
             {
                 placed[v] = x;
             }
@@ -873,14 +1026,28 @@ impl SliceGraph {
                 if degree[end as usize] != 1 || inner.is_empty() {
                     continue;
                 }
-                let mut path: Vec<DVec3> = inner.clone();
+                // The whole run's slice positions from the end (a corner cut near
+                // the end leaves its piece a point or two: the run's radius counts).
+                let run = &runs[run_of[i]];
+                let mut path: Vec<DVec3> =
+                    run[1..run.len() - 1].iter().map(|&v| self.pos[v as usize]).collect();
                 if !forward {
                     path.reverse();
+                }
+                if path.is_empty() {
+                    path = inner.clone();
                 }
                 let r: Vec<f64> = path.iter().map(|&p| inside.depth(p)).collect();
                 let mut typical = r.clone();
                 typical.sort_by(f64::total_cmp);
-                let target = 0.95 * typical[typical.len() / 2];
+                // A run of a few slices has no typical radius (the sump below a shaft's
+                // station: three): its deepest point gives it.
+                let typical = if typical.len() >= SHORT_RUN {
+                    typical[typical.len() / 2]
+                } else {
+                    typical[typical.len() - 1]
+                };
+                let target = 0.95 * typical;
                 let on_line = |p: DVec3| match lines[i] {
                     Some((q, d)) => q + d * d.dot(p - q),
                     None => p,
@@ -892,7 +1059,11 @@ impl SliceGraph {
                     // the radius (or the end's own piece) and the first that reaches
                     // it, found on the run's line by bisection on the depth.
                     let before = if k > 0 { path[k - 1] } else { nodes[end as usize].position };
-                    at = end_between(inside, on_line(before), on_line(path[k]), target);
+                    at = if k < inner.len() {
+                        end_between(inside, on_line(before), on_line(path[k]), target)
+                    } else {
+                        end_between(inside, before, path[k], target)
+                    };
                 }
                 placed[end as usize] = at;
             }
@@ -935,13 +1106,18 @@ impl SliceGraph {
     }
 }
 
+/// A run of fewer slices than this has its deepest point as its typical radius.
+const SHORT_RUN: usize = 5;
+
 /// A segment shorter than this many radii of its larger end lies inside that end's
 /// ball: its two nodes are one (a corner cut twice, a ring of pieces at a junction, the
 /// pocket of a corner's outer wall).
 const COLLAPSE: f64 = 1.5;
 
 /// A dead end whose tip radius is under this fraction of its base's is a spur.
-const THIN: f64 = 0.6;
+/// (0.6 dropped the 25 m stub off the shaft's top station, a 4 m drift off a 6 m
+/// shaft, at 50k and 200k points.)
+const THIN: f64 = 0.5;
 
 /// A corner bending less than this (radians) is no corner: its two segments are one.
 const STRAIGHT: f64 = 0.35;
@@ -977,18 +1153,13 @@ fn tidy(r: &mut Rmat, inside: &Interior, spur: f64) {
         let g = r.segments[s];
         let (a, b) = (g.from.min(g.to), g.from.max(g.to));
         let (keep, gone) = if degree[b as usize] > degree[a as usize] { (b, a) } else { (a, b) };
-        for t in &mut r.segments {
-            for v in [&mut t.from, &mut t.to] {
-                if *v == gone {
-                    *v = keep;
-                }
-            }
+        if degree[gone as usize] == 1 && degree[keep as usize] == 2 {
+            // A corner next to an end is no corner: the run ends where the end is.
+            r.nodes[keep as usize] = r.nodes[gone as usize];
         }
-        r.segments.retain(|t| t.from != t.to);
-        r.segments.sort_by_key(key);
-        r.segments.dedup_by_key(|t| key(t));
-        compact(r);
+        merge_nodes(r, keep, gone);
     }
+    diagonals(r, inside);
     loop {
         let degree = r.degrees();
         let mut straight = None;
@@ -1030,6 +1201,125 @@ fn tidy(r: &mut Rmat, inside: &Interior, spur: f64) {
             _ => RmatKind::Junction,
         };
     }
+}
+
+/// A segment between two nodes that are not ends, one of them a corner, shorter than
+/// this many radii of its larger end is a bend cut across its diagonal.
+const DIAGONAL: f64 = 3.0;
+
+/// Two corners each bending less than this (radians) share one bend.
+const WIDE: f64 = 1.05;
+
+/// How far the run turns at corner `v` (radians; 0 unless two segments meet there).
+fn bend(r: &Rmat, v: u32) -> f64 {
+    let other: Vec<u32> = r
+        .segments
+        .iter()
+        .filter_map(|g| {
+            if g.from == v {
+                Some(g.to)
+            } else if g.to == v {
+                Some(g.from)
+            } else {
+                None
+            }
+        })
+        .collect();
+    if other.len() != 2 {
+        return 0.0;
+    }
+    let p = r.nodes[v as usize].position;
+    (p - r.nodes[other[0] as usize].position).angle_between(r.nodes[other[1] as usize].position - p)
+}
+
+/// Bends cut across their diagonal (the slices round a right-angled bend of a square
+/// drift along its diagonal medial sheet, and Douglas-Peucker cuts the run at both
+/// ends of it): the two nodes become one, where the lines of their other segments
+/// meet (when they meet inside the solid, within the segment's length of both).
+fn diagonals(r: &mut Rmat, inside: &Interior) {
+    let key = |s: &RmatSegment| (s.from.min(s.to), s.from.max(s.to));
+    let mut tried: BTreeSet<(u32, u32)> = BTreeSet::new();
+    loop {
+        let degree = r.degrees();
+        let cut = (0..r.segments.len())
+            .filter(|&s| {
+                let g = r.segments[s];
+                let (da, db) = (degree[g.from as usize], degree[g.to as usize]);
+                let big = r.nodes[g.from as usize].radius.max(r.nodes[g.to as usize].radius);
+                let reach = if da == 2 && db == 2 && bend(r, g.from) < WIDE && bend(r, g.to) < WIDE {
+                    5.0
+                } else {
+                    DIAGONAL
+                };
+                da >= 2
+                    && db >= 2
+                    && (da == 2 || db == 2)
+                    && r.length(s) < reach * big
+                    && !tried.contains(&key(&g))
+            })
+            .min_by(|&a, &b| r.length(a).total_cmp(&r.length(b)).then(a.cmp(&b)));
+        let Some(s) = cut else { break };
+        let g = r.segments[s];
+        tried.insert(key(&g));
+        let (a, b) = (g.from, g.to);
+        let mut m = [[0.0f64; 3]; 3];
+        let mut rhs = DVec3::ZERO;
+        let mut lines = 0;
+        for (t, h) in r.segments.iter().enumerate() {
+            if t == s {
+                continue;
+            }
+            let (at, other) = if h.from == a || h.from == b {
+                (h.from, h.to)
+            } else if h.to == a || h.to == b {
+                (h.to, h.from)
+            } else {
+                continue;
+            };
+            let (p, q) = (r.nodes[at as usize].position, r.nodes[other as usize].position);
+            if p == q {
+                continue;
+            }
+            let d = (q - p).normalize();
+            let proj = |x: DVec3| x - d * d.dot(x);
+            for (k, row) in m.iter_mut().enumerate() {
+                let e = proj(DVec3::AXES[k]);
+                row[0] += e.x;
+                row[1] += e.y;
+                row[2] += e.z;
+            }
+            rhs += proj(p);
+            lines += 1;
+        }
+        let length = r.length(s);
+        let (pa, pb) = (r.nodes[a as usize].position, r.nodes[b as usize].position);
+        let Some(x) = (if lines >= 2 { solve3(m, rhs) } else { None }) else { continue };
+        if x.distance(pa) > length || x.distance(pb) > length || inside.depth(x) <= 0.0 {
+            continue;
+        }
+        let (keep, gone) = (a.min(b), a.max(b));
+        r.nodes[keep as usize].position = x;
+        r.nodes[keep as usize].radius = inside.depth(x);
+        merge_nodes(r, keep, gone);
+        tried.clear();
+    }
+}
+
+/// Node `gone` becomes `keep`: segments renumbered, loops and repeats dropped, unused
+/// nodes removed.
+fn merge_nodes(r: &mut Rmat, keep: u32, gone: u32) {
+    let key = |s: &RmatSegment| (s.from.min(s.to), s.from.max(s.to));
+    for t in &mut r.segments {
+        for v in [&mut t.from, &mut t.to] {
+            if *v == gone {
+                *v = keep;
+            }
+        }
+    }
+    r.segments.retain(|t| t.from != t.to);
+    r.segments.sort_by_key(key);
+    r.segments.dedup_by_key(|t| key(t));
+    compact(r);
 }
 
 /// Drop nodes no segment uses (when there are segments), renumbering the rest.

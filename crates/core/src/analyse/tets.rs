@@ -74,6 +74,11 @@ pub struct TetOptions {
     pub max_added: Option<usize>,
     /// Options of the 3D Delaunay tetrahedralization (threads, seed).
     pub delaunay: Delaunay3Options,
+    /// When every surface triangle is a Delaunay face of the surface's vertices (a
+    /// closed reconstruction's always are), take the Delaunay tetrahedra inside as
+    /// they are, with no quality refinement even when [`TetOptions::quality`] is set
+    /// (the skeleton's fast path; a surface that is not costs one Delaunay more).
+    pub delaunay_first: bool,
 }
 
 impl TetOptions {
@@ -92,6 +97,7 @@ impl Default for TetOptions {
             quality: Some(QualityBound::default()),
             max_added: None,
             delaunay: Delaunay3Options::default(),
+            delaunay_first: false,
         }
     }
 }
@@ -275,51 +281,76 @@ pub fn tetrahedralize(mesh: &Mesh, opts: &TetOptions) -> Result<TetMesh, TetErro
         u.iter().filter(|&&x| x).count()
     };
     let Mesh { vertices: points, triangles: surface } = welded;
-    // With a quality bound, thin triangles are cut first (see [`presplit`]).
-    let (points, surface, cut_origin) = if opts.quality.is_some() {
-        presplit::presplit(&points, &surface)
-    } else {
-        let origin = (0..surface.len() as u32).collect();
-        (points, surface, origin)
-    };
-    let cut = points.len() - mesh.vertices.len();
-    let dt = delaunay3(&points, &opts.delaunay)?;
-    if opts.quality.is_none()
-        && let Some(walls) = delaunay_walls(&dt, &surface)
-    {
-        // Every surface triangle is a Delaunay face already (a closed reconstruction's
-        // surface always is): the solid's tetrahedra are the Delaunay tetrahedra inside.
-        let inside = label_walls(&dt, &walls)?;
-        // Inside tetrahedra sharing a face, from the Delaunay neighbours.
-        let mut index = vec![u32::MAX; dt.tets().len()];
-        for (k, &t) in inside.iter().enumerate() {
-            index[t] = k as u32;
+    if opts.quality.is_none() || opts.delaunay_first {
+        let dt = delaunay3(&points, &opts.delaunay)?;
+        if let Some(walls) = delaunay_walls(&dt, &surface) {
+            // Every surface triangle is a Delaunay face already (a closed
+            // reconstruction's surface always is): the solid's tetrahedra are the
+            // Delaunay tetrahedra inside.
+            return delaunay_inside(&dt, &walls, points, surface);
         }
-        let mut adjacent = Vec::with_capacity(inside.len() * 2);
-        for (k, &t) in inside.iter().enumerate() {
-            let mut across: Vec<u32> = dt.neighbours()[t]
-                .iter()
-                .map(|&u| index[u as usize])
-                .filter(|&j| j != u32::MAX && j > k as u32)
-                .collect();
-            across.sort_unstable();
-            adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+        if opts.quality.is_none() {
+            let origin = (0..surface.len() as u32).collect();
+            return refined(mesh, opts, dt, points, surface, origin, used);
         }
-        return Ok(TetMesh {
-            points,
-            tets: inside.into_iter().map(|t| dt.tets()[t]).collect(),
-            adjacent,
-            origin: cut_origin,
-            surface,
-            unrefined: 0,
-            steiner: cut,
-            inside: 0,
-            rejected: 0,
-            bound_reached: false,
-            abandoned: false,
-            flips: Flips::default(),
-        });
     }
+    // With a quality bound, thin triangles are cut first (see [`presplit`]).
+    let (points, surface, cut_origin) = presplit::presplit(&points, &surface);
+    let dt = delaunay3(&points, &opts.delaunay)?;
+    refined(mesh, opts, dt, points, surface, cut_origin, used)
+}
+
+/// The Delaunay tetrahedra inside `walls`, with their adjacency from the Delaunay
+/// neighbours.
+fn delaunay_inside(
+    dt: &Tetrahedralization,
+    walls: &[u8],
+    points: Vec<DVec3>,
+    surface: Vec<[u32; 3]>,
+) -> Result<TetMesh, TetError> {
+    let inside = label_walls(dt, walls)?;
+    // Inside tetrahedra sharing a face, from the Delaunay neighbours.
+    let mut index = vec![u32::MAX; dt.tets().len()];
+    for (k, &t) in inside.iter().enumerate() {
+        index[t] = k as u32;
+    }
+    let mut adjacent = Vec::with_capacity(inside.len() * 2);
+    for (k, &t) in inside.iter().enumerate() {
+        let mut across: Vec<u32> = dt.neighbours()[t]
+            .iter()
+            .map(|&u| index[u as usize])
+            .filter(|&j| j != u32::MAX && j > k as u32)
+            .collect();
+        across.sort_unstable();
+        adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+    }
+    Ok(TetMesh {
+        points,
+        tets: inside.into_iter().map(|t| dt.tets()[t]).collect(),
+        adjacent,
+        origin: (0..surface.len() as u32).collect(),
+        surface,
+        unrefined: 0,
+        steiner: 0,
+        inside: 0,
+        rejected: 0,
+        bound_reached: false,
+        abandoned: false,
+        flips: Flips::default(),
+    })
+}
+
+/// Surface recovery and (with a bound) quality refinement of `dt`.
+fn refined(
+    mesh: &Mesh,
+    opts: &TetOptions,
+    dt: Tetrahedralization,
+    points: Vec<DVec3>,
+    surface: Vec<[u32; 3]>,
+    cut_origin: Vec<u32>,
+    used: usize,
+) -> Result<TetMesh, TetError> {
+    let cut = points.len() - mesh.vertices.len();
     let budget = opts.max_added.unwrap_or(TetOptions::DEFAULT_ADDED_PER_VERTEX * used + 10_000);
     let mut r = refine::refine(dt.clone(), surface.clone(), opts.quality, budget);
     let abandoned = opts.quality.is_some() && !r.missing.is_empty();

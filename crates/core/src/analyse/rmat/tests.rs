@@ -35,7 +35,7 @@ pub(crate) fn fixture() -> &'static Fixture {
             rmat.scale,
             rmat.slices
         );
-        let o = RmatOptions { surface_slices: true, ..RmatOptions::default() };
+        let o = RmatOptions { ordering: SliceOrder::Surface, ..RmatOptions::default() };
         let (r2, _) = reduce(&tets, &o).unwrap();
         eprintln!(
             "surface slices: {} nodes ({} junctions, {} corners, {} ends) {} segments, slices {}",
@@ -154,9 +154,11 @@ pub(crate) fn compare(layout: &TunnelLayout, r: &Rmat) -> ([usize; 5], f64, f64,
 }
 
 /// The generator's graph: 19 nodes (7 junctions, 6 corners, 6 ends) and 20 segments.
-/// Measured: 19 nodes (7 junctions, 6 corners, 6 ends), 20 segments; every node within
-/// 1.06 m of a centre line, every generator node within 3.07 m of a skeleton node of its
-/// kind; all but four radii within 15% of the tunnel's half-width.
+/// Measured (quality tetrahedra, centroid slices): exactly that; every node within
+/// 0.67 m of a centre line, every generator node within 0.67 m of a skeleton node of its
+/// kind (1.06 and 3.07 m before bends cut across their diagonal were merged); all but
+/// four radii within 15% of the tunnel's half-width; all 20 segments' smallest
+/// cross-sections within 1.2% of the true areas.
 #[test]
 fn the_mine_has_its_skeleton() {
     let f = fixture();
@@ -184,13 +186,11 @@ fn the_mine_has_its_skeleton() {
     }
     let (counts, off, missed, radius) = compare(&f.tunnels.layout, r);
     eprintln!("counts {counts:?} off {off:.2} missed {missed:.2} radius {radius:.3}");
-    let [nodes, segments, junctions, _corners, ends] = counts;
-    assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{counts:?}");
-    assert_eq!((junctions, ends), (7, 6), "{counts:?}");
-    // Half a drift's width off a centre line at most; the generator's nodes found
-    // within a drift's width.
-    assert!(off < 2.0, "a node {off:.2} m off the centre lines");
-    assert!(missed < 4.0, "a generator node {missed:.2} m from the skeleton's");
+    assert_eq!(counts, [19, 20, 7, 6, 6]);
+    // A quarter of a drift's width off a centre line at most; the generator's nodes
+    // found as near.
+    assert!(off < 1.0, "a node {off:.2} m off the centre lines");
+    assert!(missed < 1.0, "a generator node {missed:.2} m from the skeleton's");
     // Radii: the tunnel's half-width (2 m drifts, 3 m shaft) within 15% at all but
     // four nodes placed near a wall (measured: 29%, 44% and 86% off at three before thin
     // surface triangles were cut first; 52%, 19%, 53% and 20% at four since, when the
@@ -229,7 +229,7 @@ fn the_mine_has_its_skeleton() {
         assert!((got - want).abs() <= 0.05 * want, "segment {i}: smallest {got:.2} m2, true {want:.2} m2");
         checked += 1;
     }
-    assert!(checked >= 18, "{checked} segments along the generator's");
+    assert_eq!(checked, 20, "{checked} segments along the generator's");
     assert!(f.poles.len() > 1000 && !f.tets.tets.is_empty());
     let _ = RegionKind::Segment(0);
 }
@@ -237,9 +237,11 @@ fn the_mine_has_its_skeleton() {
 /// The demo mine as the page keeps it (6,813 points, the closed reconstruction
 /// simplified to the default tolerance: 970 triangles, long thin ones on the drifts'
 /// flat walls): its tetrahedra fill the surface's volume (issue 8: 68 s before thin
-/// triangles were cut first, 3 s since, in release), and its skeleton has most of the
-/// generator's junctions and ends. Measured: 18 nodes (6 junctions, 7 corners, 5 ends),
-/// 19 segments, where the generator has 7 junctions and 6 ends (a shortfall, not a goal).
+/// triangles were cut first, 3 s since, in release), and its skeleton is the
+/// generator's. Measured: 19 nodes (7 junctions, 6 corners, 6 ends), 20 segments, every
+/// node within 0.71 m of a centre line, every generator node within 1.93 m of a node of
+/// its kind (18 nodes, 6 junctions and 5 ends, before the short runs' ends and the
+/// bends' diagonals).
 #[test]
 fn the_simplified_mine_keeps_its_junctions() {
     use crate::pipeline::{ConvertOptions, Input, read_inputs, simplify_surface, split_tolerance, surface};
@@ -266,35 +268,35 @@ fn the_simplified_mine_keeps_its_junctions() {
     }
     let (counts, off, missed, _) = compare(&generated.layout, &moved);
     eprintln!("counts {counts:?} off {off:.2} missed {missed:.2}");
-    let [nodes, _, junctions, _, ends] = counts;
-    assert!(nodes.abs_diff(19) <= 2, "{counts:?}");
-    assert!(junctions >= 6 && ends >= 5, "{counts:?}");
+    assert_eq!(counts, [19, 20, 7, 6, 6]);
+    assert!(off < 1.5 && missed < 2.5, "off {off:.2} missed {missed:.2}");
 }
 
 /// The slices ordered by the tetrahedra's corners (graph distance along their edges,
-/// [`RmatOptions::corner_distance`]) on the fixture's tetrahedra. Measured: 19 nodes
-/// (6 junctions, 8 corners, 5 ends), 20 segments, where the default ordering finds the
-/// generator's 7 and 6 (a shortfall, not a goal: the option is for conforming
-/// tetrahedra, where centroid distances fall apart; docs/benchmarks.md, 200k points).
+/// [`SliceOrder::Corners`]) on the fixture's tetrahedra. Measured: the generator's 19
+/// nodes (7 junctions, 6 corners, 6 ends) and 20 segments, every node within 1.11 m of
+/// a centre line, every generator node within 1.14 m of a node of its kind (6
+/// junctions, 8 corners and 5 ends before the short runs' ends and the bends'
+/// diagonals).
 #[test]
-fn corner_distance_finds_most_of_the_mines_skeleton() {
+fn corner_distance_finds_the_mines_skeleton() {
     let f = fixture();
-    let o = RmatOptions { corner_distance: true, ..RmatOptions::default() };
+    let o = RmatOptions { ordering: SliceOrder::Corners, ..RmatOptions::default() };
     let (r, _) = reduce(&f.tets, &o).unwrap();
     let (counts, off, missed, _) = compare(&f.tunnels.layout, &r);
     eprintln!("corner distance: counts {counts:?} off {off:.2} missed {missed:.2}");
-    let [nodes, segments, junctions, _, ends] = counts;
-    assert!(nodes.abs_diff(19) <= 2 && segments.abs_diff(20) <= 2, "{counts:?}");
-    assert!(junctions >= 6 && ends >= 5, "{counts:?}");
+    assert_eq!(counts, [19, 20, 7, 6, 6]);
+    assert!(off < 1.5 && missed < 1.5, "off {off:.2} missed {missed:.2}");
 }
 
 /// The closed reconstruction's triangles are all faces of its points' Delaunay
 /// tetrahedralization, so the conforming tetrahedra are those Delaunay tetrahedra
 /// labelled inside (no point added, no recovery: `tets::delaunay_walls`), and their
-/// skeleton is the generator's on a 12,000-point cloud. Measured: 19 nodes (7
-/// junctions, 6 corners, 6 ends), 20 segments, as the generator; every node within
-/// 1.57 m of a centre line, every generator node within 3.15 m of a skeleton node of
-/// its kind.
+/// skeleton ([`SliceOrder::Auto`]: slabs, as no point was added) is the generator's on
+/// a 12,000-point cloud. Measured: 19 nodes (7 junctions, 6 corners, 6 ends), 20
+/// segments, as the generator; every node within 1.81 m of a centre line, every
+/// generator node within 2.85 m of a skeleton node of its kind (centroid slices gave
+/// the same counts, 1.57 and 3.15 m).
 #[test]
 fn the_delaunay_labelled_tetrahedra_give_the_generators_skeleton() {
     let tunnels = tunnel_points(&TunnelOptions::with_points(12_000));
@@ -307,6 +309,7 @@ fn the_delaunay_labelled_tetrahedra_give_the_generators_skeleton() {
     let exact = crate::analyse::measures::signed_volume(&mesh).abs();
     assert!((tets.volume() - exact).abs() <= 1e-9 * exact, "{} vs {exact}", tets.volume());
     let o = RmatOptions { tets: TetOptions::conforming(), ..RmatOptions::default() };
+    assert_eq!(o.ordering.resolve(&tets), SliceOrder::Slabs);
     let (r, _) = reduce(&tets, &o).unwrap();
     let (counts, off, missed, _) = compare(&tunnels.layout, &r);
     eprintln!("delaunay-labelled: counts {counts:?} off {off:.2} missed {missed:.2}");

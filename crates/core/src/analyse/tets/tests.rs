@@ -142,6 +142,13 @@ fn schoenhardts_prism_needs_added_points_and_keeps_its_volume() {
     assert_positive(&m);
     assert_conforming(&m);
     assert!(m.steiner > 0, "Schönhardt's prism cannot be done without added points");
+    // Its side triangles are no Delaunay faces: `delaunay_first` refines it as the
+    // quality bound asks.
+    let first = TetOptions { delaunay_first: true, ..TetOptions::default() };
+    assert_eq!(
+        tetrahedralize(&mesh, &first).unwrap(),
+        tetrahedralize(&mesh, &TetOptions::default()).unwrap()
+    );
     let exact = m.surface_volume();
     assert!(exact > 0.5, "{exact}");
     assert!((m.volume() - exact).abs() < 1e-12 * exact, "{} vs {exact}", m.volume());
@@ -271,6 +278,11 @@ fn the_tunnel_network_is_filled_to_its_surface_volume() {
     let (mesh, _, _) = closed(&tunnels.points, &ClosedOptions::default()).unwrap();
     let coarse = tetrahedralize(&mesh, &TetOptions::conforming()).unwrap();
     assert_conforming(&coarse);
+    // A closed reconstruction's triangles are Delaunay faces: `delaunay_first` takes
+    // the Delaunay tetrahedra inside as they are, despite the quality bound.
+    assert_eq!(coarse.steiner, 0);
+    let first = TetOptions { delaunay_first: true, ..TetOptions::default() };
+    assert_eq!(tetrahedralize(&mesh, &first).unwrap(), coarse);
     let mut two = TetOptions::default();
     two.delaunay.threads = 2;
     let m = tetrahedralize(&mesh, &two).unwrap();
