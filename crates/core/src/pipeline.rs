@@ -252,10 +252,13 @@ pub struct Stats {
     pub simplified: Option<SimplifyStats>,
     /// k-d regions the surface was meshed in (0: in one piece).
     pub regions: usize,
-    /// Brushes written (prisms + hull).
+    /// Brushes written (prisms + hull + `reserve`).
     pub brushes: usize,
     /// Brushes of the surface (prisms, and polygons of coplanar triangles merged).
     pub prisms: usize,
+    /// Hidden prisms of bspc's plane reserve (`solid::reserve`) among `brushes`, inside
+    /// the hull's floor (0: the level needs none).
+    pub reserve: usize,
     /// Axial `common/botclip` boxes of the bots' own floor (`bot_clip`), written in
     /// worldspawn besides `brushes` (0: no floor).
     pub bot_floor: usize,
@@ -1143,6 +1146,12 @@ pub fn convert(
         regions: region_stats.leaves,
         brushes: built.level.brushes.len(),
         prisms: built.prisms,
+        reserve: built
+            .level
+            .brushes
+            .iter()
+            .filter(|b| b.source == crate::solid::BrushSource::Reserve)
+            .count(),
         bot_floor: built.level.bot_clip.len(),
         merge: built.merge,
         converged: built.converged,

@@ -136,3 +136,57 @@ fn closed_sphere_keeps_120_faces_and_is_extruded_outward() {
         assert!(pl.normal.dot(centre - s.points[0]) > 0.0);
     }
 }
+
+/// bspc's plane reserve (`solid::reserve`) goes to the corpus level whose axial ledges
+/// outnumber its distinct planes (ezdxf_3dface_r2018: 94 on 68, no `.aas` without it) and
+/// not to ezdxf_uncommon_mesh_polyface_r2018 (36 on 61, which bspc builds as it is): 20
+/// hidden prisms of 18 sides, 16 planes of their own each, inside the hull's floor slab.
+#[test]
+fn the_plane_reserve_goes_to_the_level_whose_ledges_outnumber_its_planes() {
+    use quarry_core::solid::reserve::{axial_ledges, distinct_planes};
+    use quarry_core::solid::{Brush, BrushSource, brush_vertices, check_brush};
+    let mut opts = ConvertOptions::default();
+    opts.leak.search = false;
+    let split = |p: &Products| {
+        let of = |f: fn(BrushSource) -> bool| -> Vec<Brush> {
+            p.level.brushes.iter().filter(|b| f(b.source)).cloned().collect()
+        };
+        (of(|s| s.is_surface()), of(|s| s == BrushSource::Hull), of(|s| s == BrushSource::Reserve))
+    };
+    let Some(p) = run("dxf/ezdxf_3dface_r2018.dxf", &opts) else { return };
+    let (ground, hull, reserve) = split(&p);
+    assert!(p.level.bot_clip.is_empty());
+    fn refs(v: &[Brush]) -> Vec<&Brush> {
+        v.iter().collect()
+    }
+    assert_eq!(axial_ledges(&refs(&ground), &refs(&hull)), 94);
+    assert_eq!(distinct_planes(ground.iter().chain(&hull)), 68);
+    // 4 planes a ledge: 376 - 68 = 308 missing, 20 prisms of 16.
+    assert_eq!((ground.len(), hull.len(), reserve.len(), p.stats.reserve), (28, 6, 20, 20));
+    // And the prisms' top and bottom, two planes they share.
+    assert_eq!(distinct_planes(&p.level.brushes), 68 + 20 * 16 + 2);
+    let text = String::from_utf8(p.map.clone()).unwrap();
+    assert!(text.starts_with(
+        "// Quarry level: 54 brushes (28 prisms detail, 6 hull structural, 20 hidden prisms of bspc's plane reserve)"
+    ));
+    // The hull's floor slab: its lowest brush.
+    let bounds = |b: &Brush| {
+        let v = brush_vertices(b);
+        let lo = v.iter().fold(quarry_core::DVec3::INFINITY, |a, p| a.min(*p));
+        let hi = v.iter().fold(quarry_core::DVec3::NEG_INFINITY, |a, p| a.max(*p));
+        (lo, hi)
+    };
+    let floor = hull.iter().map(bounds).min_by(|a, b| a.1.z.total_cmp(&b.1.z)).unwrap();
+    for b in &reserve {
+        assert!(b.detail && b.sides.len() == 18 && check_brush(b).is_empty());
+        assert!(b.sides.iter().all(|s| s.surface == Surface::Hidden));
+        let (lo, hi) = bounds(b);
+        assert!(lo.cmpgt(floor.0).all() && hi.cmplt(floor.1).all(), "{lo} {hi} not inside {floor:?}");
+    }
+
+    let Some(u) = run("dxf/ezdxf_uncommon_mesh_polyface_r2018.dxf", &opts) else { return };
+    let (ground, hull, reserve) = split(&u);
+    assert_eq!(axial_ledges(&refs(&ground), &refs(&hull)), 36);
+    assert_eq!(distinct_planes(ground.iter().chain(&hull)), 61);
+    assert_eq!((reserve.len(), u.stats.reserve), (0, 0));
+}

@@ -4,7 +4,8 @@
 //! with OpenArena's data, bot navigation built by bspc, a bot added). Their READMEs say
 //! what they judge. Each corpus level (../shared/data, default settings) and each case
 //! folder (tests/cases) must compile with no leak and no degenerate, mirrored or
-//! duplicate plane, q3map2 must count as many world brushes as were written, and the
+//! duplicate plane, q3map2 must count as many world brushes as were written (the header's
+//! counts of prisms, hull, bspc's plane reserve and bots' floor adding up to them), and the
 //! level must load with the bot spawned. Where a tool cannot run here (exit 3) the test
 //! says so on stderr and skips; a level that cannot pass today is a named known defect.
 //!
@@ -86,19 +87,13 @@ const LEAN: &[&str] = &[
 /// fixed (kirra_holes, trimesh_busted, case-demo-pit-40-extrude-scaled) left it the same
 /// way at 05:30 (bspc 0.5-4.1 s, no warnings, the bot spawned).
 const KNOWN_DEFECTS: &[(&str, &str)] = &[
-    (
-        "ezdxf_3dface_r2018",
-        "bspc built no .aas: \"ERROR: AAS_MAX_PLANES = 350\" after 0.09 s of CPU (21:09 run); bspc's AAS_GetPlane never \
-         hashes a negative axial plane, so each face on one takes a new pair and a level of few planes (34 brushes) \
-         overflows (gdb, 23:00); with `--bot-clip on` (67 axial boxes) the table is 598 and still overflows \
-         (scripts/compare/botfloor.sh, 2026-12-17 05:30)",
-    ),
-    (
-        "jscad_pyramid-base_polygonmesh_r2000",
-        "the .aas has no grounded bot area at or under the player start (-811 -384 7648) within 8,192 units, so \
-         the reach is not measured; compiled clean, bspc 0.22 s with no warnings, the bot spawned (07:05 run, \
-         the extruded pyramid now with the bots' floor in layers)",
-    ),
+    // None since 2026-12-17 09:30: ezdxf_3dface_r2018 ("ERROR: AAS_MAX_PLANES = 350": bspc's
+    // AAS_GetPlane never hashes a negative axial plane, so its 94 axial ledges on 68
+    // planes overflowed the table) gets bspc's plane reserve (solid::reserve: 20 hidden
+    // prisms, bspc stores 708 planes, no warning), and jscad_pyramid-base_polygonmesh_r2000
+    // (no grounded bot area within 8,192 units under the start: its stacked plates all
+    // face down, so the bots' floor in layers saw one stretch of air down to the hull's
+    // floor) gets a floor on each plate's prism (solid::botlayers).
 ];
 
 /// Levels whose bot navigation bspc builds with warnings, and how many (load.sh's
@@ -273,6 +268,35 @@ fn stage_cpu(log: &Path) -> (BTreeMap<String, f64>, Vec<String>) {
     (cpu, cut)
 }
 
+/// The brush counts of a .map's first line (write::quake3): `// Quarry level: N brushes
+/// (P prisms detail, H hull structural[, R hidden prisms of bspc's plane reserve][; ...
+/// the bots' floor of B botclip brushes])`.
+#[derive(Debug, Default, PartialEq)]
+struct Header {
+    total: usize,
+    prisms: usize,
+    hull: usize,
+    reserve: usize,
+    botclip: usize,
+}
+
+impl Header {
+    fn read(text: &str) -> Header {
+        let line = text.lines().next().unwrap_or("");
+        let before = |tag: &str| {
+            let at = line.find(tag)?;
+            line[..at].rsplit([' ', '(']).next()?.parse().ok()
+        };
+        Header {
+            total: before(" brushes (").unwrap_or(0),
+            prisms: before(" prisms detail").unwrap_or(0),
+            hull: before(" hull structural").unwrap_or(0),
+            reserve: before(" hidden prisms of bspc's plane reserve").unwrap_or(0),
+            botclip: before(" botclip brushes").unwrap_or(0),
+        }
+    }
+}
+
 fn run_tool(cmd: &mut Command) -> (i32, String) {
     let out = cmd.output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -300,10 +324,26 @@ fn compile_and_load(job: &Job, dir: &Path, tools: &Tools) -> Outcome {
         }
     };
     let text = std::str::from_utf8(&products.map).unwrap();
-    // q3map2 counts worldspawn's brushes: the level's hull and, with a bots' floor
-    // (solid::botclip), the floor; the surface's brushes are then in a func_pendulum.
+    // q3map2 counts worldspawn's brushes: the level's hull, bspc's plane reserve
+    // (solid::reserve, hidden detail prisms) and, with a bots' floor (solid::botclip), the
+    // floor; the surface's brushes are then in a func_pendulum.
     let parsed = quarry_core::write::quake3::parse_map(text).unwrap();
     o.brushes = parsed.worldspawn().map_or(0, |w| w.brushes.len());
+    // The header's counts must add up to what was written, the reserve's prisms apart
+    // from the surface's and the hull's.
+    let head = Header::read(text);
+    let world = head.hull + head.reserve + head.botclip + if head.botclip == 0 { head.prisms } else { 0 };
+    if head.total != head.prisms + head.hull + head.reserve
+        || parsed.brush_count() != head.total + head.botclip
+        || o.brushes != world
+    {
+        o.failure = Some(format!(
+            "the header says {head:?}; the file has {} brushes, {} in worldspawn",
+            parsed.brush_count(),
+            o.brushes
+        ));
+        return o;
+    }
     let start = parsed.entities.iter().find(|e| e.classname() == Some("info_player_start")).and_then(|e| {
         let v: Vec<f64> = e.get("origin")?.split_whitespace().filter_map(|x| x.parse().ok()).collect();
         (v.len() == 3).then(|| quarry_core::DVec3::new(v[0], v[1], v[2]))
@@ -476,6 +516,21 @@ const LOW_REACH: &[(&str, f64, &str)] = &[
         "94.8 % of the floor, 370 of 463 grounded areas (layered floor)",
     ),
     ("trimesh_busted", 0.78, "78.7 % of the floor, 16 of 22 grounded areas (layered floor)"),
+    // Measured 2026-12-17 09:15 UTC (bspc and `quarry aasinfo` on the level of this test's
+    // options): ezdxf_3dface with bspc's plane reserve, the pyramid with the layered floor
+    // on each plate's prism.
+    (
+        "ezdxf_3dface_r2018",
+        0.89,
+        "89.8 % of the floor, 5 of 32 grounded areas: 27 islands of one area each, the 3DFACE plates' tops \
+         (floor at -6,301), which a bot walks off (52 walk-off-ledge reachabilities, 6 walks) but never onto",
+    ),
+    (
+        "jscad_pyramid-base_polygonmesh_r2000",
+        0.88,
+        "88.3 % of the floor, 43 of 61 grounded areas: the start falls 2,284 units onto a plate; the largest \
+         unreached island (15 areas) is on the sloped faces' prisms at 4,521-7,921 units, over the plate it lands on",
+    ),
 ];
 
 /// Why a level's bot navigation fails the reach check, if it does.
@@ -705,6 +760,20 @@ fn row(name: &str, o: &Outcome) -> String {
         line.push_str(&format!("\n  {name}: {f}"));
     }
     line
+}
+
+#[test]
+fn the_header_gives_the_reserve_apart_from_the_hull_and_the_floor() {
+    let h = Header::read(
+        "// Quarry level: 54 brushes (28 prisms detail, 6 hull structural, 20 hidden prisms of bspc's plane \
+         reserve), units: 1 file unit = 30.4071 map units, origin 2768 2051 208\n{",
+    );
+    assert_eq!(h, Header { total: 54, prisms: 28, hull: 6, reserve: 20, botclip: 0 });
+    let h = Header::read(
+        "// Quarry level: 326 brushes (320 prisms detail, 6 hull structural; the prisms in a func_pendulum, bspc \
+         reads the bots' floor of 318 botclip brushes), units: 1 file unit = 32 map units, origin 0 0 480",
+    );
+    assert_eq!(h, Header { total: 326, prisms: 320, hull: 6, reserve: 0, botclip: 318 });
 }
 
 #[test]

@@ -68,11 +68,16 @@ impl Report<'_> {
         let _ = writeln!(t, "Scale is {} map units per unit, origin ({ox}, {oy}, {oz})", s.scale);
         let _ = writeln!(
             t,
-            "{} brushes: {} prisms ({} converged), {} hull brushes",
+            "{} brushes: {} prisms ({} converged), {} hull brushes{}",
             s.brushes,
             s.prisms,
             s.converged,
-            s.brushes.saturating_sub(s.prisms)
+            s.brushes.saturating_sub(s.prisms + s.reserve),
+            if s.reserve > 0 {
+                format!(", {} hidden prisms of bspc's plane reserve", s.reserve)
+            } else {
+                String::new()
+            }
         );
         if let Some(m) = &s.merge {
             let _ = writeln!(t, "{m}");

@@ -802,11 +802,16 @@ pub fn report_level(status: &Status, stats: &Stats, level: &Level, faces: usize)
     let [x, y, z] = level.units.origin;
     status.line(format_args!("Scale is {} map units per unit, origin ({x}, {y}, {z})", stats.scale));
     status.line(format_args!(
-        "{} {} ({} converged), {} hull brushes",
+        "{} {} ({} converged), {} hull brushes{}",
         stats.prisms,
         if stats.merge.is_some_and(|m| m.polygons > 0) { "surface brushes" } else { "prisms" },
         stats.converged,
-        stats.brushes - stats.prisms
+        stats.brushes - stats.prisms - stats.reserve,
+        if stats.reserve > 0 {
+            format!(", {} hidden prisms of bspc's plane reserve in the hull's floor", stats.reserve)
+        } else {
+            String::new()
+        }
     ));
     if stats.bot_floor > 0 {
         status.line(format_args!(

@@ -16,7 +16,12 @@
 //! floor. Everything else in the column (the rock under the
 //! lowest floor down to the hull's floor, between one roof and the next floor, over the
 //! highest roof up to the hull's top; the whole column where its centre is in rock) is
-//! `common/botclip`. So a floor box reaches down only to the roof of the drift under it,
+//! `common/botclip`. A crossing whose rock side is air too (two crossings facing the same
+//! way in a row: a surface of stacked plates, or one whose orientation is not consistent)
+//! still has its prism behind it, solid in the game: that prism (the brush depth along the
+//! crossing's normal, as a vertical thickness, no farther than the next crossing) splits
+//! the air, its top a floor or its bottom a roof, so a plate over air is ground for the bots
+//! as it is for a player. So a floor box reaches down only to the roof of the drift under it,
 //! never into that drift, bspc's air holds all the player's air of the cell (floors
 //! rounded down, roofs up) and the drifts' walls are walls for the bots too. Slabs of the
 //! same bottom and top are merged greedily into rectangles as [`super::botclip`] does;
@@ -37,6 +42,9 @@ pub const PLAYER_HEIGHT: f64 = 56.0;
 /// A slab's top that is the hull's top.
 const TOP: i64 = i64::MAX;
 
+/// A triangle: its corners, whether it faces up, its prism's vertical thickness.
+type Tri = ([DVec3; 3], bool, f64);
+
 /// One stretch of air over a cell's centre: its floor and roof at the centre (None: the
 /// hull's floor or top), and over the whole cell the lowest floor and highest roof.
 #[derive(Clone, Copy)]
@@ -53,12 +61,15 @@ struct Layer {
 /// (left empty). The grid is [`BOT_CELL`], doubled until it has at most
 /// [`BOT_MAX_CELLS`] cells and the floor at most [`BOT_MAX_BOXES`] boxes; a closed
 /// surface's grid covers `inside`, an open one's the surface's plan.
-pub fn bot_layers(mesh: &Mesh, inside: &Aabb, closed: bool) -> BotFloor {
-    let tris: Vec<([DVec3; 3], bool)> = (0..mesh.triangles.len())
+/// `depth`: the brush depth behind the surface (map units), the prisms' thickness.
+pub fn bot_layers(mesh: &Mesh, inside: &Aabb, closed: bool, depth: f64) -> BotFloor {
+    let tris: Vec<Tri> = (0..mesh.triangles.len())
         .map(|t| mesh.corners(t))
         .filter_map(|t @ [a, b, c]| {
             let det = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-            (det.abs() > 1e-9).then_some((t, det > 0.0))
+            // The prism's vertical thickness: the depth over the normal's vertical share.
+            let nz = ((b - a).cross(c - a).normalize_or_zero().z).abs();
+            (det.abs() > 1e-9).then_some((t, det > 0.0, depth / nz.max(1e-9)))
         })
         .collect();
     if tris.is_empty() || !inside.min.is_finite() || !inside.max.is_finite() {
@@ -68,7 +79,7 @@ pub fn bot_layers(mesh: &Mesh, inside: &Aabb, closed: bool) -> BotFloor {
         *inside
     } else {
         let mut plan = Aabb::EMPTY;
-        tris.iter().for_each(|(t, _)| t.iter().for_each(|p| plan.extend(*p)));
+        tris.iter().for_each(|(t, ..)| t.iter().for_each(|p| plan.extend(*p)));
         plan
     };
     let mut cell = BOT_CELL;
@@ -114,8 +125,8 @@ fn between(mut poly: Polygon, lo: f64, hi: f64) -> Polygon {
 }
 
 /// The air over one cell's centre from the surface's crossings there (height, whether
-/// it faces up), in layers lowest first.
-fn air(mut crossings: Vec<(f64, bool)>, closed: bool) -> Vec<Layer> {
+/// it faces up, its prism's vertical thickness), in layers lowest first.
+fn air(mut crossings: Vec<(f64, bool, f64)>, closed: bool) -> Vec<Layer> {
     crossings.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     // A centre on a shared edge meets both triangles: one crossing.
     crossings.dedup_by(|b, a| a.1 == b.1 && (b.0 - a.0).abs() < 1e-6);
@@ -127,36 +138,56 @@ fn air(mut crossings: Vec<(f64, bool)>, closed: bool) -> Vec<Layer> {
             vec![Layer { floor: None, roof: None, lowest: f64::NAN, highest: f64::NAN }]
         };
     }
-    let mut layers: Vec<Layer> = Vec::new();
-    let mut open = false;
+    // The solid stretches: the rock the crossings' facing gives (a gap neither faces), and
+    // each crossing's prism behind it, no farther than the next crossing that way.
+    let mut solid: Vec<(f64, f64)> = Vec::with_capacity(2 * m + 1);
     for g in 0..=m {
-        // The gap over crossing g - 1 and under crossing g is air when either faces it.
         let is_air = (g > 0 && crossings[g - 1].1) || (g < m && !crossings[g].1);
-        if is_air && !open {
-            let floor = (g > 0).then(|| crossings[g - 1].0);
-            layers.push(Layer { floor, roof: None, lowest: floor.unwrap_or(f64::NAN), highest: f64::NAN });
+        if !is_air {
+            let lo = if g > 0 { crossings[g - 1].0 } else { f64::NEG_INFINITY };
+            let hi = if g < m { crossings[g].0 } else { f64::INFINITY };
+            solid.push((lo, hi));
         }
-        if !is_air && open {
-            // Closed by crossing g - 1.
-            if let Some(l) = layers.last_mut() {
-                l.roof = Some(crossings[g - 1].0);
-                l.highest = crossings[g - 1].0;
-            }
+    }
+    for (g, &(z, up, thick)) in crossings.iter().enumerate() {
+        if up {
+            let below = if g > 0 { crossings[g - 1].0 } else { f64::NEG_INFINITY };
+            solid.push(((z - thick).max(below), z));
+        } else {
+            let above = crossings.get(g + 1).map_or(f64::INFINITY, |c| c.0);
+            solid.push((z, (z + thick).min(above)));
         }
-        open = is_air;
+    }
+    solid.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    // Air is what the merged solid stretches leave.
+    let mut layers: Vec<Layer> = Vec::new();
+    let mut top = f64::NEG_INFINITY;
+    let mut push = |lo: f64, hi: f64| {
+        let floor = lo.is_finite().then_some(lo);
+        let roof = hi.is_finite().then_some(hi);
+        layers.push(Layer {
+            floor,
+            roof,
+            lowest: floor.unwrap_or(f64::NAN),
+            highest: roof.unwrap_or(f64::NAN),
+        });
+    };
+    for (lo, hi) in solid {
+        // Air from the top of the solid so far (the hull's floor at first) to this stretch.
+        if lo > top {
+            push(top, lo);
+        }
+        top = top.max(hi);
+    }
+    if top < f64::INFINITY {
+        push(top, f64::INFINITY);
     }
     layers
 }
 
 /// [`bot_layers`] on one grid: the triangles `tris` (corners, whether they face up),
 /// the grid over `plan`.
-fn layers_on_grid(
-    tris: &[([DVec3; 3], bool)],
-    plan: &Aabb,
-    inside: &Aabb,
-    cell: f64,
-    closed: bool,
-) -> BotFloor {
+fn layers_on_grid(tris: &[Tri], plan: &Aabb, inside: &Aabb, cell: f64, closed: bool) -> BotFloor {
     let (x0, y0) = ((plan.min.x / cell).floor() * cell, (plan.min.y / cell).floor() * cell);
     let (nx, ny) = (span(plan.min.x, plan.max.x, cell), span(plan.min.y, plan.max.y, cell));
     let index = |v: f64, v0: f64, n: usize| (((v - v0) / cell).floor().max(0.0) as usize).min(n - 1);
@@ -167,14 +198,14 @@ fn layers_on_grid(
     };
     let corner = |i: usize, j: usize| [x0 + i as f64 * cell, y0 + j as f64 * cell];
     // The crossings of each cell's centre line.
-    let mut crossings: Vec<Vec<(f64, bool)>> = vec![Vec::new(); nx * ny];
-    for (t, up) in tris {
+    let mut crossings: Vec<Vec<(f64, bool, f64)>> = vec![Vec::new(); nx * ny];
+    for (t, up, thick) in tris {
         let (is, js) = cells_of(t);
         for j in js {
             for i in is.clone() {
                 let c = corner(i, j);
                 if let Some(z) = height_at(*t, [c[0] + cell / 2.0, c[1] + cell / 2.0]) {
-                    crossings[j * nx + i].push((z, *up));
+                    crossings[j * nx + i].push((z, *up, *thick));
                 }
             }
         }
@@ -182,7 +213,7 @@ fn layers_on_grid(
     let mut layers: Vec<Vec<Layer>> = crossings.into_iter().map(|c| air(c, closed)).collect();
     // Over the whole cell: each floor's lowest point between the roof under it and its
     // own roof, each roof's highest point between its floor and the next floor.
-    for (t, up) in tris {
+    for (t, up, _) in tris {
         let (is, js) = cells_of(t);
         for j in js {
             for i in is.clone() {
@@ -331,7 +362,7 @@ mod tests {
     #[test]
     fn drifts_over_drifts_get_a_floor_each_and_the_rock_between_is_filled() {
         let (mesh, inside, [a, b]) = two_levels();
-        let f = bot_layers(&mesh, &inside, true);
+        let f = bot_layers(&mesh, &inside, true, 32.0);
         assert_eq!((f.cell, f.layers), (64.0, 2));
         // 8 cells of each drift's floor (two rows of four... of eight), at 100 and 400:
         // whole steps 90 and 396 under them.
@@ -389,10 +420,37 @@ mod tests {
         // Facing down (clockwise seen from above).
         let mesh = Mesh::new(v, vec![[0, 2, 1], [0, 3, 2]]);
         let inside = Aabb { min: DVec3::new(-64.0, -64.0, 0.0), max: DVec3::new(320.0, 320.0, 500.0) };
-        let f = bot_layers(&mesh, &inside, false);
+        let f = bot_layers(&mesh, &inside, false, 32.0);
         assert_eq!((f.cells, f.layers), (0, 0));
         // Roof at 300 rounded up to 306 (17 steps).
         assert_eq!(bounds(&f), [(DVec3::new(0.0, 0.0, 306.0), DVec3::new(256.0, 256.0, 500.0))]);
+    }
+
+    /// Two plates over one another, both facing down (as jscad_pyramid-base's stacked
+    /// plates do): the air under the upper one is over the lower one's prism, so the top
+    /// of that prism (the plate at 100 and the brush depth 50 behind it) is a floor.
+    #[test]
+    fn a_plate_over_air_is_a_floor_at_its_prism_top() {
+        let v: Vec<DVec3> = [100.0, 400.0]
+            .iter()
+            .flat_map(|&z| {
+                [[0.0, 0.0], [256.0, 0.0], [256.0, 256.0], [0.0, 256.0]].map(|[x, y]| DVec3::new(x, y, z))
+            })
+            .collect();
+        let mesh = Mesh::new(v, vec![[0, 2, 1], [0, 3, 2], [4, 6, 5], [4, 7, 6]]);
+        let inside = Aabb { min: DVec3::new(-64.0, -64.0, 0.0), max: DVec3::new(320.0, 320.0, 500.0) };
+        let f = bot_layers(&mesh, &inside, false, 50.0);
+        // One floor a cell, 16 cells: the prism's top at 150, 144 in whole steps.
+        assert_eq!((f.cells, f.layers, f.deepest), (16, 1, 6.0));
+        // The prism's top rounded down (144) up to the lower plate rounded up (108), and
+        // the rock over the upper plate (400 up to 414) to the hull's top.
+        assert_eq!(
+            bounds(&f),
+            [
+                (DVec3::new(0.0, 0.0, 108.0), DVec3::new(256.0, 256.0, 144.0)),
+                (DVec3::new(0.0, 0.0, 414.0), DVec3::new(256.0, 256.0, 500.0)),
+            ]
+        );
     }
 
     #[test]

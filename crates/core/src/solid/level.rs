@@ -36,6 +36,8 @@ pub enum BrushSource {
     Polygon(u32),
     /// A slab of the sealing hull.
     Hull,
+    /// A hidden prism of bspc's plane reserve (`solid::reserve`), inside the hull's floor.
+    Reserve,
 }
 
 impl BrushSource {

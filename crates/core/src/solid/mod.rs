@@ -13,6 +13,7 @@ mod level;
 mod merge;
 pub mod overlap;
 mod polygon;
+pub mod reserve;
 mod sanity;
 mod units;
 
@@ -481,7 +482,7 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
             if intrude {
                 botclip::bot_floor(&mesh, &inside)
             } else {
-                botlayers::bot_layers(&mesh, &inside, !open)
+                botlayers::bot_layers(&mesh, &inside, !open, depth)
             }
         })
         .filter(|f| !f.brushes.is_empty());
@@ -492,6 +493,26 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
         ));
     }
     let bot_clip = floor.as_ref().map(|f| f.brushes.clone()).unwrap_or_default();
+    // bspc's plane reserve (solid::reserve) for the surface's brushes bspc reads, in the
+    // hull's floor slab (the fifth).
+    let hull_floor = brushes.iter().filter(|b| b.source == BrushSource::Hull).nth(4).map(|b| {
+        let v = brush_vertices(b);
+        let lo = v.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+        let hi = v.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+        (lo, hi)
+    });
+    // With a bots' floor the surface's brushes (128 or more, in the func_pendulum) bring
+    // their planes to the .bsp, and every such corpus level builds today: no reserve.
+    let reserve = hull_floor.filter(|_| bot_clip.is_empty()).map(|slab| {
+        let ground: Vec<&Brush> = brushes.iter().filter(|b| b.source.is_surface()).collect();
+        let walls: Vec<&Brush> = brushes.iter().filter(|b| b.source == BrushSource::Hull).collect();
+        reserve::reserve(&brushes, &ground, &walls, slab)
+    });
+    if let Some(r) = &reserve
+        && !r.brushes.is_empty()
+    {
+        brushes.extend(r.brushes.iter().cloned());
+    }
     let level =
         Level { brushes, worldspawn, entities: sealed.entities, units, bounds: level_bounds, bot_clip };
     if !problems.is_empty() {

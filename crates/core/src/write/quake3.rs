@@ -18,7 +18,7 @@ use super::num::{DECIMALS, FAST_LIMIT, MAX_LEN, push_f64, push_usize, write_f64}
 use super::torque::text::texture_axes;
 use super::{MapFormat, MapOptions};
 use crate::geom::{DVec3, Plane};
-use crate::solid::{Brush, Level, Side, Surface, botclip};
+use crate::solid::{Brush, BrushSource, Level, Side, Surface, botclip};
 use rayon::prelude::*;
 
 /// The q3map2 content flag of detail brushes (`CONTENTS_DETAIL`).
@@ -48,8 +48,9 @@ pub fn write_map(level: &Level, opts: &MapOptions) -> Vec<u8> {
 /// Valve 220 adds `"mapversion" "220"` to worldspawn and writes texture axes.
 pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<u8> {
     let prisms = level.brushes.iter().filter(|b| b.source.is_surface()).count();
-    let hull = level.brushes.len() - prisms;
-    let detail = level.brushes.iter().filter(|b| b.detail).count();
+    let reserve = level.brushes.iter().filter(|b| b.source == BrushSource::Reserve).count();
+    let hull = level.brushes.len() - prisms - reserve;
+    let detail = level.brushes.iter().filter(|b| b.detail).count() - reserve;
 
     let mut head = Vec::with_capacity(1024);
     head.extend_from_slice(b"// Quarry level: ");
@@ -67,6 +68,11 @@ pub fn write_map_as(level: &Level, opts: &MapOptions, format: MapFormat) -> Vec<
     head.extend_from_slice(b", ");
     push_usize(&mut head, hull);
     head.extend_from_slice(b" hull structural");
+    if reserve > 0 {
+        head.extend_from_slice(b", ");
+        push_usize(&mut head, reserve);
+        head.extend_from_slice(b" hidden prisms of bspc's plane reserve");
+    }
     if !level.bot_clip.is_empty() {
         head.extend_from_slice(b"; the prisms in a ");
         head.extend_from_slice(botclip::SURFACE_ENTITY.as_bytes());

@@ -154,7 +154,8 @@ pub struct TorquePackage {
     /// Brushes of the level not written because map2dif would not build them as
     /// written (level index, why), in level order.
     pub skipped: Vec<(usize, Flaw)>,
-    /// Brushes of the level's Quake III hull, which Torque does not need.
+    /// Brushes of the level's Quake III hull and of bspc's plane reserve
+    /// (`solid::reserve`), which Torque does not need.
     pub hull_left_out: usize,
 }
 
