@@ -446,6 +446,7 @@ impl Carrier {
         let bin = |x: f64| (x / step).floor() as i64;
         // Slab items: offsets per tetrahedron, first bin per tetrahedron.
         let mut first = Vec::with_capacity(m.tets.len());
+        let mut range = Vec::with_capacity(m.tets.len());
         let mut offsets = Vec::with_capacity(m.tets.len() + 1);
         offsets.push(0u32);
         for t in &m.tets {
@@ -456,6 +457,7 @@ impl Carrier {
             );
             let (a, b) = (bin(lo), bin(hi));
             first.push(a);
+            range.push((lo, hi));
             offsets.push(offsets[offsets.len() - 1] + (b - a + 1) as u32);
         }
         let n = offsets[m.tets.len()] as usize;
@@ -463,12 +465,10 @@ impl Carrier {
         let mut weight = vec![0.0; n];
         let mut dist = vec![0.0; n];
         let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(n * 2);
-        const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
         for (ti, t) in m.tets.iter().enumerate() {
             let p = t.map(|v| m.points[v as usize]);
             let f = t.map(|v| d[v as usize]);
-            let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (lo, hi) = range[ti];
             let o = offsets[ti] as usize;
             let count = offsets[ti + 1] as usize - o;
             let vol = inside.volume[ti].abs();
@@ -478,7 +478,7 @@ impl Carrier {
                 let level = 0.5 * (a + z);
                 let share = if hi > lo { ((z - a) / (hi - lo)).max(0.0) } else { 1.0 };
                 let (mut sum, mut c) = (DVec3::ZERO, 0usize);
-                for (i, j) in EDGES {
+                for (i, j) in super::tets::EDGES {
                     let (fi, fj) = (f[i], f[j]);
                     if fi != fj && (fi.min(fj)..=fi.max(fj)).contains(&level) {
                         sum += p[i] + (p[j] - p[i]) * ((level - fi) / (fj - fi));
@@ -551,7 +551,7 @@ fn corner_distances(m: &TetMesh) -> Vec<f64> {
     let n = m.points.len();
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.tets.len() * 6);
     for t in &m.tets {
-        for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+        for (i, j) in super::tets::EDGES {
             pairs.push((t[i], t[j]));
         }
     }
@@ -1001,15 +1001,7 @@ impl SliceGraph {
                     continue;
                 }
                 let Some((p, d)) = lines[i] else { continue };
-                // (I - d d^T) x = (I - d d^T) p
-                let proj = |x: DVec3| x - d * d.dot(x);
-                for (r, row) in m.iter_mut().enumerate() {
-                    let e = proj(DVec3::AXES[r]);
-                    row[0] += e.x;
-                    row[1] += e.y;
-                    row[2] += e.z;
-                }
-                rhs += proj(p);
+                add_line(&mut m, &mut rhs, p, d);
             }
             // Within three radii of the cluster (whose mean may lie near a wall: then
             // the radius where the lines meet counts).
@@ -1280,15 +1272,7 @@ fn diagonals(r: &mut Rmat, inside: &Interior) {
             if p == q {
                 continue;
             }
-            let d = (q - p).normalize();
-            let proj = |x: DVec3| x - d * d.dot(x);
-            for (k, row) in m.iter_mut().enumerate() {
-                let e = proj(DVec3::AXES[k]);
-                row[0] += e.x;
-                row[1] += e.y;
-                row[2] += e.z;
-            }
-            rhs += proj(p);
+            add_line(&mut m, &mut rhs, p, (q - p).normalize());
             lines += 1;
         }
         let length = r.length(s);
@@ -1303,6 +1287,19 @@ fn diagonals(r: &mut Rmat, inside: &Interior) {
         merge_nodes(r, keep, gone);
         tried.clear();
     }
+}
+
+/// Adds the line through `p` along unit `d` to the least-squares system `m x = rhs` of
+/// the point nearest a set of lines: (I - d d^T) x = (I - d d^T) p.
+fn add_line(m: &mut [[f64; 3]; 3], rhs: &mut DVec3, p: DVec3, d: DVec3) {
+    let proj = |x: DVec3| x - d * d.dot(x);
+    for (k, row) in m.iter_mut().enumerate() {
+        let e = proj(DVec3::AXES[k]);
+        row[0] += e.x;
+        row[1] += e.y;
+        row[2] += e.z;
+    }
+    *rhs += proj(p);
 }
 
 /// Node `gone` becomes `keep`: segments renumbered, loops and repeats dropped, unused

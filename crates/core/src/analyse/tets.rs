@@ -465,7 +465,7 @@ fn weld(points: &[DVec3], surface: &[[u32; 3]]) -> Result<Vec<[u32; 3]>, TetErro
     Ok(out)
 }
 
-const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+pub(super) const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
 /// Inside tetrahedra, ascending: a breadth-first walk from the hull tetrahedra
 /// (outside), changing side at each surface triangle.

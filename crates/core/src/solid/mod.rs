@@ -494,13 +494,13 @@ pub fn build_level(surface: &Mesh, origin: DVec3, opts: &SolidOptions) -> Result
     }
     let bot_clip = floor.as_ref().map(|f| f.brushes.clone()).unwrap_or_default();
     // bspc's plane reserve (solid::reserve) for the surface's brushes bspc reads, in the
-    // hull's floor slab (the fifth).
-    let hull_floor = brushes.iter().filter(|b| b.source == BrushSource::Hull).nth(4).map(|b| {
-        let v = brush_vertices(b);
-        let lo = v.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
-        let hi = v.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
-        (lo, hi)
-    });
+    // hull's floor slab (the slab whose top is lowest).
+    let hull_floor = brushes
+        .iter()
+        .filter(|b| b.source == BrushSource::Hull)
+        .map(|b| crate::geom::Aabb::from_points(&brush_vertices(b)))
+        .min_by(|a, b| a.max.z.total_cmp(&b.max.z))
+        .map(|slab| (slab.min, slab.max));
     // With a bots' floor the surface's brushes (128 or more, in the func_pendulum) bring
     // their planes to the .bsp, and every such corpus level builds today: no reserve.
     let reserve = hull_floor.filter(|_| bot_clip.is_empty()).map(|slab| {
