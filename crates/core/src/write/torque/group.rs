@@ -46,6 +46,9 @@ struct Model {
     cpts: Vec<DVec3>,
     con: Vec<u64>,
     crange: Vec<(u32, u32)>,
+    /// Per side: its face's corner sum, count and width as last judged, with the corner
+    /// range of its brush then ([`Shape`]).
+    shapes: Vec<Shape>,
     /// Per side: which of its points are not corners of the brush (a bit each).
     free: Vec<u8>,
     /// Per side: never drawn (`NULL`), so its plane may change.
@@ -134,6 +137,7 @@ impl Model {
             cpts: Vec::with_capacity(n * 6),
             con: Vec::with_capacity(n * 6),
             crange: vec![(0, 0); n],
+            shapes: vec![Shape::NONE; w.points.len()],
             free: w.free.clone(),
             hidden: w.hidden.clone(),
             q,
@@ -181,6 +185,22 @@ impl Model {
     /// How far the corners of side `s` are from plane `e`, at most.
     fn off(&self, s: usize, e: &Eq) -> f64 {
         self.face(s).map(|p| e.distance(p).abs()).fold(0.0, f64::max)
+    }
+
+    /// The corners of side `s` gathered once, to measure against many planes
+    /// ([`Corners::off`] is [`Model::off`]).
+    fn corners_of(&self, s: usize) -> Corners {
+        let mut c = Corners { pts: [DVec3::ZERO; MAX_FACE], len: 0, side: s };
+        for p in self.face(s) {
+            if c.len == MAX_FACE {
+                // More than a sound brush's face has: measured from the brush instead.
+                c.len = usize::MAX;
+                break;
+            }
+            c.pts[c.len] = p;
+            c.len += 1;
+        }
+        c
     }
 
     /// How far the corners of side `s` that are also corners of a drawn side of its
@@ -296,6 +316,52 @@ struct Within {
     drawn: bool,
 }
 
+/// A face's corner sum and count and its width ([`sum_count_width`]) as its side was
+/// last judged, and the corner range of its brush then: a range is never given to
+/// another computation (each starts at the end of all corners so far), so while the
+/// brush keeps it the corners, and so these figures, are the same.
+#[derive(Clone, Copy)]
+struct Shape {
+    sum: DVec3,
+    count: f64,
+    width: f64,
+    range: (u32, u32),
+}
+
+impl Shape {
+    const NONE: Shape = Shape { sum: DVec3::ZERO, count: 0.0, width: 0.0, range: (u32::MAX, 0) };
+}
+
+/// A side's corners in file order, at most [`MAX_FACE`] (map2dif's winding limit, which
+/// every face of a sound brush keeps); `len` is `usize::MAX` when there were more.
+struct Corners {
+    pts: [DVec3; MAX_FACE],
+    len: usize,
+    side: usize,
+}
+
+/// Corners [`Corners`] holds: map2dif's `MaxWindingPoints`.
+const MAX_FACE: usize = rules::MAX_WINDING;
+
+impl Corners {
+    /// [`Model::off`] of its side: how far its corners are from plane `e`, at most.
+    #[inline]
+    fn off(&self, m: &Model, e: &Eq) -> f64 {
+        match self.pts.get(..self.len) {
+            Some(pts) => pts.iter().map(|p| e.distance(*p).abs()).fold(0.0, f64::max),
+            None => m.off(self.side, e),
+        }
+    }
+
+    /// [`sum_count_width`] of the face.
+    fn sum_count_width(&self, m: &Model) -> (DVec3, f64, f64) {
+        match self.pts.get(..self.len) {
+            Some(pts) => sum_count_width(pts.iter().copied()),
+            None => sum_count_width(m.face(self.side)),
+        }
+    }
+}
+
 /// How far a hidden side through an edge turns to leave a plane it nearly lies on
 /// (radians: 10 degrees, beyond map2dif's 8.1-degree merge).
 const TURN: f64 = 10.0 * std::f64::consts::PI / 180.0;
@@ -339,7 +405,6 @@ fn width_of(pts: &[DVec3]) -> f64 {
 }
 
 /// What a side meets among the planes already placed.
-#[derive(Default)]
 struct Verdict {
     /// The entry map2dif merges it into, when that is the same plane.
     merged: Option<u32>,
@@ -350,6 +415,8 @@ struct Verdict {
     merge_owner: Option<u32>,
     /// Sides it may not share a piece with.
     conflicts: Vec<u32>,
+    /// The side's face as judged.
+    shape: Shape,
 }
 
 /// The sides map2dif merges into each plane of the table as the same plane (they are
@@ -401,8 +468,11 @@ fn judge(
     snap_max: f64,
 ) -> Verdict {
     let e = m.eqs[s];
-    let mut v = Verdict::default();
-    let (sum, count, w) = sum_count_width(m.face(s));
+    let mut v =
+        Verdict { merged: None, snap: None, merge_owner: None, conflicts: Vec::new(), shape: Shape::NONE };
+    let face = m.corners_of(s);
+    let (sum, count, w) = face.sum_count_width(m);
+    v.shape = Shape { sum, count, width: w, range: m.crange[m.brush_of[s] as usize] };
     let centre = sum / count;
     // A face within ON_PLANE of another plane at every corner: normals within
     // 2 ON_PLANE / width, so offsets within ON_PLANE + that * |centre|.
@@ -424,7 +494,7 @@ fn judge(
             if !mergeable && dd > reach + rules::ON_PLANE + (e.n - q.n).length() * m.radius {
                 continue;
             }
-            let off_s = m.off(s, &q);
+            let off_s = face.off(m, &q);
             let off_o = m.off(o, &e);
             let same = off_s <= rules::SAME_PLANE && off_o <= rules::SAME_PLANE;
             if Some(j) == merged {
@@ -451,7 +521,7 @@ fn judge(
             // another piece), `s` meets that side's face and plane instead.
             for t in merges.of(j) {
                 let qt = m.eqs[t as usize];
-                let off_st = m.off(s, &qt);
+                let off_st = face.off(m, &qt);
                 let off_ts = m.off(t as usize, &e);
                 if off_st <= rules::SAME_PLANE && off_ts <= rules::SAME_PLANE {
                     continue;
@@ -488,6 +558,7 @@ fn place(m: &mut Model) -> Vec<(u32, u32)> {
             let first = m.eqs[s];
             loop {
                 let mut v = judge(m, &table, &merges, s, &mut buckets, snap_max);
+                m.shapes[s] = v.shape;
                 // A snap onto another side of the same brush would give it one plane
                 // twice (map2dif's disambiguate keeps one): a conflict instead.
                 if let Some(j) = v.snap
@@ -688,13 +759,20 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
     let mut pairs = Vec::new();
     for &x in &sides {
         let xs = x as usize;
-        let (sum, count, w) = sum_count_width(m.face(xs));
+        let bx = m.brush_of[xs];
+        let face = m.corners_of(xs);
+        // The face as the placing judged it last, if its brush's corners are the same.
+        let shape = m.shapes[xs];
+        let (sum, count, w) = if shape.range == m.crange[bx as usize] {
+            (shape.sum, shape.count, shape.width)
+        } else {
+            face.sum_count_width(m)
+        };
         if count == 0.0 {
             continue;
         }
         let centre = sum / count;
         let e = m.eqs[xs];
-        let bx = m.brush_of[xs];
         // All corners within ON_PLANE of a plane: its normal within 2 ON_PLANE / width.
         let r = (2.0 * rules::ON_PLANE / w.max(1e-9) * 1.05 + 1e-9).min(MERGE_NORMAL);
         let grid = if r <= FINE_CELL {
@@ -713,10 +791,11 @@ fn on_plane_pairs(m: &Model) -> Vec<(u32, u32)> {
             if (q.n * flip - e.n).length() > r * 1.75 || q.distance(centre).abs() > rules::ON_PLANE {
                 return;
             }
-            if (q.n * flip == e.n && q.d * flip == e.d) || m.off(xs, &q) > rules::ON_PLANE {
+            if q.n * flip == e.n && q.d * flip == e.d {
                 return;
             }
-            if m.off(ys, &e) <= rules::SAME_PLANE && m.off(xs, &q) <= rules::SAME_PLANE {
+            let off_x = face.off(m, &q);
+            if off_x > rules::ON_PLANE || (m.off(ys, &e) <= rules::SAME_PLANE && off_x <= rules::SAME_PLANE) {
                 return;
             }
             pairs.push((bx.min(by), bx.max(by)));
