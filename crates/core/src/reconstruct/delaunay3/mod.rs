@@ -9,11 +9,14 @@
 //! - Insertion in BRIO order with Hilbert-sorted rounds, walking point location from
 //!   the last new tetrahedron, Bowyer-Watson cavities, an infinite vertex joined to
 //!   every hull facet.
-//! - On several threads: threads insert spatially separate runs of each round at
-//!   once, each tetrahedron locked by the thread that works on it (for its next
-//!   few thousand locks); an insertion that meets another thread's lock changes nothing and is
-//!   retried later (see [`parallel`]). With the perturbation the result is the
-//!   serial one.
+//! - On two threads: the points split at a plane across the longest axis, each half
+//!   tetrahedralized alone (serially, no locks), the tetrahedra whose balls cross the
+//!   plane redone from their corners (a thin slab) and merged (see [`split`]).
+//! - On more threads, or when the split does not pay: threads insert spatially
+//!   separate runs of each round at once, each tetrahedron locked by the thread that
+//!   works on it (for its next few thousand locks); an insertion that meets another
+//!   thread's lock changes nothing and is retried later (see [`parallel`]).
+//! - With the perturbation the result is the serial one whatever the threads.
 //! - Output in a canonical order (see [`Tetrahedralization`]): identical bytes for
 //!   any thread count, on any target.
 //!
@@ -27,6 +30,7 @@ mod insert;
 mod parallel;
 pub mod predicates;
 mod sort;
+mod split;
 
 use crate::geom::DVec3;
 pub use incremental::{Incremental, Refused};
@@ -282,7 +286,15 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
         dups.into_iter().map(|(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] })
     };
     // Exact repeats were removed first; the walk's own check is a safety net.
-    Ok(if threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS {
+    let parallel = threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS;
+    if parallel
+        && threads == 2
+        && let Some((merged, dups)) = split::build(&g, &rounds, split::MAX_BORDER)
+    {
+        duplicates.extend(global(dups));
+        return Ok(finish(points, &ids, &merged, duplicates));
+    }
+    Ok(if parallel {
         let (store, dups) = parallel::build(&g, quad, threads, &rounds);
         duplicates.extend(global(dups));
         finish(points, &ids, &store, duplicates)

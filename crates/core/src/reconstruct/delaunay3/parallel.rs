@@ -1,4 +1,7 @@
-//! Parallel insertion, after Geogram's parallel Delaunay (Lévy): the tetrahedra live
+//! Parallel insertion on more than two threads, and on two when the split at a plane
+//! ([`super::split`]) does not pay (small or hollow clouds, a flat half).
+//!
+//! After Geogram's parallel Delaunay (Lévy): the tetrahedra live
 //! in shared atomic arrays with an owner word each; a thread inserting a point locks
 //! every tetrahedron it reads (the walk, then the conflict zone and its neighbours)
 //! with a compare-and-swap, and an insertion that meets a lock held by another

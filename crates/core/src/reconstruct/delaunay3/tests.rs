@@ -195,3 +195,87 @@ fn threads_give_the_serial_tetrahedralization() {
     assert!(tet_set(&one) == tet_set(&three), "different tetrahedra");
     assert!(one == three, "same tetrahedra, different listing");
 }
+
+/// The tetrahedralization made by the split at a plane (on two threads, whatever the
+/// border's share of the sample), and the serial one: they must be the same.
+fn split_and_serial(pts: &[DVec3]) -> (Tetrahedralization, Tetrahedralization) {
+    let one = delaunay3(pts, &serial()).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let two = pool.install(|| {
+        let (kept, mut duplicates) = unique(pts);
+        let raw: Vec<P> = kept.iter().map(|&i| pts[i as usize].to_array()).collect();
+        let (order, rounds) = sort::brio(&raw, Delaunay3Options::default().seed);
+        let p: Vec<P> = order.iter().map(|&i| raw[i as usize]).collect();
+        let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
+        let (merged, dups) = split::build(&Geometry { pts: &p, ids: &ids }, &rounds, 1.0).expect("no split");
+        let global = dups.iter().map(|&(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] });
+        duplicates.extend(global);
+        finish(pts, &ids, &merged, duplicates)
+    });
+    (one, two)
+}
+
+/// One and two threads give the same bytes through the split and through
+/// [`delaunay3`], and the result is sound.
+fn two_threads_match(pts: &[DVec3]) {
+    let (one, two) = split_and_serial(pts);
+    let problems = two.sanity_check();
+    assert!(problems.is_empty(), "{problems:?}");
+    assert!(tet_set(&one) == tet_set(&two), "different tetrahedra");
+    assert!(one == two, "same tetrahedra, different listing");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let public = pool.install(|| delaunay3(pts, &Delaunay3Options { threads: 2, ..serial() })).unwrap();
+    assert!(one == public, "two threads differ from one");
+}
+
+#[test]
+fn two_threads_split_a_grid_on_a_grid_plane() {
+    // 40 x 26 x 26: the split is across x at a grid plane's value, so 676 points lie
+    // on it (split between the halves by index), every cell's corners cospherical.
+    let mut pts = Vec::new();
+    for k in 0..26 {
+        for j in 0..26 {
+            for i in 0..40 {
+                pts.push(DVec3::new(i as f64, j as f64, k as f64) * 0.25);
+            }
+        }
+    }
+    two_threads_match(&pts);
+}
+
+#[test]
+fn two_threads_split_a_cloud_with_many_points_on_its_median_plane() {
+    // A quarter of the points on the plane x = 0.5, where the median falls, some
+    // repeated; the rest uniform.
+    let mut pts = random(24_000, 5);
+    let mut s = 77u64;
+    for p in pts.iter_mut().step_by(4) {
+        p.x = 0.5;
+        p.y = (rng(&mut s) * 64.0).floor() / 64.0;
+    }
+    for i in 0..200 {
+        pts.push(pts[i * 4]);
+    }
+    two_threads_match(&pts);
+    assert!(delaunay3(&pts, &serial()).unwrap().duplicates().len() >= 200);
+}
+
+#[test]
+fn two_threads_on_two_far_planes() {
+    // Two parallel 150 x 150 grids far apart across the longest axis: the split's low
+    // half is flat (no volume: the locking scheme builds it) or one plane and a few
+    // points of the other.
+    let mut pts = Vec::new();
+    for x in [0.0, 1000.0] {
+        for j in 0..150 {
+            for i in 0..150 {
+                pts.push(DVec3::new(x, i as f64, j as f64));
+            }
+        }
+    }
+    let one = delaunay3(&pts, &serial()).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let two = pool.install(|| delaunay3(&pts, &Delaunay3Options { threads: 2, ..serial() })).unwrap();
+    assert!(two.sanity_check().is_empty(), "{:?}", two.sanity_check());
+    assert!(one == two, "two threads differ from one");
+}
