@@ -7,6 +7,7 @@ use crate::files::Output;
 use crate::status::Status;
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use quarry_core::analyse::rmat::Interior;
 use quarry_core::write::hints::{HintOptions, add_brushes, hint_brushes, map_units};
 use std::path::PathBuf;
 
@@ -68,9 +69,10 @@ impl MapHints {
         }
         let out = Output::new(self.output.as_deref());
         let solid = load_solid(status, Some(surface), &self.read)?;
-        let r = skeleton(status, &solid, self.rmat.as_deref())?;
+        let inside = Interior::new(&solid.tets);
+        let r = skeleton(status, &solid, &inside, self.rmat.as_deref())?;
         report_rmat(status, &r);
-        let th = cut(&solid, &r);
+        let th = cut(&inside, &r);
         report_thresholds(status, &th);
         let mut opts = HintOptions::default();
         opts.margin = self.margin;

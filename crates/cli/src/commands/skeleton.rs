@@ -5,7 +5,7 @@
 use super::{ReadArgs, explain, load, read_surveys, report_method};
 use crate::status::Status;
 use anyhow::{Context, Result};
-use quarry_core::analyse::rmat::{Interior, Rmat, RmatKind, RmatOptions, reduce};
+use quarry_core::analyse::rmat::{Interior, Rmat, RmatKind, RmatOptions, reduce_inside};
 use quarry_core::analyse::tets::{TetMesh, tetrahedralize};
 use quarry_core::analyse::thresholds::{RegionKind, ThresholdOptions, Thresholds, thresholds};
 use quarry_core::pipeline::{self, ClosedStats, ConvertOptions, MeshSource, Surfaced};
@@ -70,12 +70,13 @@ pub fn load_solid(status: &mut Status, input: Option<&Path>, read: &ReadArgs) ->
     Ok(Solid { name, surfaced, tets })
 }
 
-/// The skeleton: read from `rmat` (file coordinates) or computed (its nodes then as
-/// its `.rmat` file would give them back, so both paths give the same thresholds).
+/// The skeleton: read from `rmat` (file coordinates) or computed in `inside` (the
+/// solid's [`Interior`], which [`cut`] then uses too; the nodes as its `.rmat` file
+/// would give them back, so both paths give the same thresholds).
 ///
 /// # Errors
 /// The `.rmat` file cannot be read or does not parse.
-pub fn skeleton(status: &Status, solid: &Solid, rmat: Option<&Path>) -> Result<Rmat> {
+pub fn skeleton(status: &Status, solid: &Solid, inside: &Interior, rmat: Option<&Path>) -> Result<Rmat> {
     match rmat {
         Some(p) => {
             let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
@@ -89,7 +90,7 @@ pub fn skeleton(status: &Status, solid: &Solid, rmat: Option<&Path>) -> Result<R
             Ok(r)
         }
         None => {
-            let (r, _) = reduce(&solid.tets, &RmatOptions::default())
+            let (r, _) = reduce_inside(inside, &RmatOptions::default())
                 .with_context(|| format!("no medial axis of {}", solid.name))?;
             Ok(as_written(&r, solid.origin()))
         }
@@ -114,10 +115,9 @@ pub fn report_rmat(status: &Status, r: &Rmat) {
     }
 }
 
-/// The thresholds of `solid` along `r`.
-pub fn cut(solid: &Solid, r: &Rmat) -> Thresholds {
-    let inside = Interior::new(&solid.tets);
-    thresholds(&inside, r, &ThresholdOptions::default())
+/// The thresholds along `r` of the solid `inside` fills.
+pub fn cut(inside: &Interior, r: &Rmat) -> Thresholds {
+    thresholds(inside, r, &ThresholdOptions::default())
 }
 
 /// The thresholds' figures on stderr.

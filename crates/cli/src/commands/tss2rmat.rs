@@ -9,6 +9,7 @@ use crate::files::Output;
 use crate::status::Status;
 use anyhow::Result;
 use clap::Args;
+use quarry_core::analyse::rmat::Interior;
 use quarry_core::write::rmat::{write_network_csv, write_obj, write_ply, write_rmat};
 use std::path::PathBuf;
 
@@ -37,7 +38,8 @@ impl Tss2Rmat {
     pub fn run(&self, status: &mut Status) -> Result<()> {
         let out = Output::new(self.output.as_deref());
         let solid = load_solid(status, self.input.as_deref(), &self.read)?;
-        let r = skeleton(status, &solid, None)?;
+        let inside = Interior::new(&solid.tets);
+        let r = skeleton(status, &solid, &inside, None)?;
         report_rmat(status, &r);
         let origin = solid.origin();
         let comment = format!(
@@ -54,7 +56,7 @@ impl Tss2Rmat {
         };
         out.write(&bytes)?;
         if let Some(path) = &self.network {
-            let th = cut(&solid, &r);
+            let th = cut(&inside, &r);
             report_thresholds(status, &th);
             let net = Output::new(Some(path));
             net.write(&write_network_csv(&r, &th, origin))?;

@@ -32,6 +32,7 @@ use crate::analyse::tets::{TetError, TetMesh, TetOptions, tetrahedralize};
 use crate::geom::DVec3;
 use crate::mesh::Mesh;
 use crate::reconstruct::delaunay3::circumcenter;
+use crate::reconstruct::delaunay3::predicates::orient;
 use crate::spatial::TriangleBvh;
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -320,24 +321,109 @@ impl<'a> Interior<'a> {
                 on_surface[v as usize] = true;
             }
         }
-        let chosen: BTreeSet<u32> =
+        let mut chosen: Vec<u32> =
             best.iter().zip(&on_surface).filter(|(b, s)| **s && **b != u32::MAX).map(|(b, _)| *b).collect();
-        let chosen: Vec<u32> = chosen.into_iter().collect();
+        chosen.sort_unstable();
+        chosen.dedup();
+        let across = self.across();
         chosen
             .par_iter()
             .map(|&t| {
                 let (center, r) = radius[t as usize];
-                // A ball through four surface points reaches the surface within its
-                // radius: the search may stop there.
                 let surface_ball = m.tets[t as usize].iter().all(|&v| on_surface[v as usize]);
-                let bound = if surface_ball { r * (1.0 + 1e-9) + f64::MIN_POSITIVE } else { f64::INFINITY };
-                let depth = self.depth_within(center, bound);
-                let kept = r.is_finite() && depth > 0.0 && depth >= (1.0 - spike) * r;
+                let kept = r.is_finite() && self.kept(&across, t, center, r, spike, surface_ball);
                 Pole { center, radius: r, tet: t, kept }
             })
             .collect()
     }
+
+    /// Whether the pole of tetrahedron `t` (centre, radius `r`) is kept: its centre
+    /// inside and the surface no nearer than `(1 - spike) r`. A surface nearer than
+    /// that drops it whichever side the centre is on; when none is, a walk through
+    /// the tetrahedra to the centre shows it inside (the surface's nearest triangle
+    /// faces away from it), without the search for the nearest triangle, whose wall
+    /// at about `r` all round a medial ball is most of the cost.
+    fn kept(
+        &self,
+        across: &[[u32; 4]],
+        t: u32,
+        center: DVec3,
+        r: f64,
+        spike: f64,
+        surface_ball: bool,
+    ) -> bool {
+        let reach = (1.0 - spike) * r;
+        if !(reach > 0.0 && reach.is_finite()) {
+            return self.kept_by_depth(center, r, spike, surface_ball);
+        }
+        if self.surface.within(center, reach) {
+            return false;
+        }
+        match self.walk(across, t, center) {
+            Some(_) => true,
+            None => self.kept_by_depth(center, r, spike, surface_ball),
+        }
+    }
+
+    /// [`Interior::kept`] from the centre's depth (the nearest triangle's distance,
+    /// its side by that triangle's normal).
+    fn kept_by_depth(&self, center: DVec3, r: f64, spike: f64, surface_ball: bool) -> bool {
+        // A ball through four surface points reaches the surface within its radius:
+        // the search may stop there.
+        let bound = if surface_ball { r * (1.0 + 1e-9) + f64::MIN_POSITIVE } else { f64::INFINITY };
+        let depth = self.depth_within(center, bound);
+        depth > 0.0 && depth >= (1.0 - spike) * r
+    }
+
+    /// Per tetrahedron, per face (opposite corner `f`), the tetrahedron across it
+    /// (`u32::MAX` across the surface).
+    fn across(&self) -> Vec<[u32; 4]> {
+        let m = self.mesh;
+        let mut across = vec![[u32::MAX; 4]; m.tets.len()];
+        for &(x, y) in &self.adjacent {
+            let (tx, ty) = (m.tets[x as usize], m.tets[y as usize]);
+            if let Some(f) = (0..4).find(|&f| !ty.contains(&tx[f])) {
+                across[x as usize][f] = y;
+            }
+            if let Some(f) = (0..4).find(|&f| !tx.contains(&ty[f])) {
+                across[y as usize][f] = x;
+            }
+        }
+        across
+    }
+
+    /// The inside tetrahedron holding `p`, by a visibility walk from `t` (exact
+    /// orientations; it ends on Delaunay tetrahedra); `None` when the walk would
+    /// leave the solid, meets a flat tetrahedron or takes over [`WALK_STEPS`].
+    fn walk(&self, across: &[[u32; 4]], mut t: u32, p: DVec3) -> Option<u32> {
+        let m = self.mesh;
+        let q = p.to_array();
+        for _ in 0..WALK_STEPS {
+            let c = m.tets[t as usize].map(|v| m.points[v as usize].to_array());
+            let mut next = None;
+            for f in 0..4 {
+                let [i, j, k] = [(f + 1) % 4, (f + 2) % 4, (f + 3) % 4];
+                let own = orient(&c[i], &c[j], &c[k], &c[f]);
+                if own == 0 {
+                    return None;
+                }
+                if orient(&c[i], &c[j], &c[k], &q) == -own {
+                    next = Some(f);
+                    break;
+                }
+            }
+            match next {
+                None => return Some(t),
+                Some(f) if across[t as usize][f] != u32::MAX => t = across[t as usize][f],
+                Some(_) => return None,
+            }
+        }
+        None
+    }
 }
+
+/// The longest walk [`Interior::walk`] takes before the search decides instead.
+const WALK_STEPS: usize = 4096;
 
 /// [`rmat`] on tetrahedra made already; also hands back the poles.
 ///
@@ -347,7 +433,19 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     if tets.tets.is_empty() {
         return Err(RmatError::Empty);
     }
-    let inside = Interior::new(tets);
+    reduce_inside(&Interior::new(tets), opts)
+}
+
+/// [`reduce`] on an [`Interior`] built already (the thresholds can then use the same
+/// one: its surface BVH is built once).
+///
+/// # Errors
+/// No tetrahedra.
+pub fn reduce_inside(inside: &Interior, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), RmatError> {
+    let tets = inside.mesh;
+    if tets.tets.is_empty() {
+        return Err(RmatError::Empty);
+    }
     let poles = inside.poles(opts.spike);
     let mut radii: Vec<f64> = poles.iter().filter(|p| p.kept).map(|p| p.radius).collect();
     radii.sort_by(f64::total_cmp);
@@ -361,18 +459,18 @@ pub fn reduce(tets: &TetMesh, opts: &RmatOptions) -> Result<(Rmat, Vec<Pole>), R
     // first runs on the 0.8 m tunnels, at 0.4 scale = 0.64 m, gave 24,319 pieces).
     let spacing = mean_edge(tets);
     let step = (opts.step * scale).max(3.0 * spacing).max(f64::MIN_POSITIVE);
-    let carrier = match opts.ordering.resolve(tets) {
-        SliceOrder::Surface => Carrier::surface(&inside),
-        SliceOrder::Corners => Carrier::tets_by_corners(&inside),
-        SliceOrder::Slabs => Carrier::slabs(&inside, step),
-        SliceOrder::Centroids | SliceOrder::Auto => Carrier::tets(&inside),
+    let mut carrier = match opts.ordering.resolve(tets) {
+        SliceOrder::Surface => Carrier::surface(inside),
+        SliceOrder::Corners => Carrier::tets_by_corners(inside),
+        SliceOrder::Slabs => Carrier::slabs(inside, step),
+        SliceOrder::Centroids | SliceOrder::Auto => Carrier::tets(inside),
     };
-    let slices = slice(&carrier, step);
-    let mut graph = SliceGraph::new(&inside, &carrier, &slices);
+    let slices = slice(&mut carrier, step);
+    let mut graph = SliceGraph::new(inside, &carrier, &slices);
     let slice_count = graph.pos.len();
     graph.prune_spurs(opts.spur);
-    let mut out = graph.reduce(&inside, opts.bend);
-    tidy(&mut out, &inside, opts.spur);
+    let mut out = graph.reduce(inside, opts.bend);
+    tidy(&mut out, inside, opts.spur);
     out.poles = poles.len();
     out.spikes = poles.iter().filter(|p| !p.kept).count();
     out.scale = scale;
@@ -630,10 +728,10 @@ fn graph_distance<'n>(pos: &[DVec3], neighbours: impl Fn(u32) -> &'n [u32]) -> V
     dist
 }
 
-fn slice(c: &Carrier, step: f64) -> Slices {
+fn slice(c: &mut Carrier, step: f64) -> Slices {
     let n = c.pos.len();
-    let dist = match &c.dist {
-        Some(d) => d.clone(),
+    let dist = match c.dist.take() {
+        Some(d) => d,
         None => {
             let (offsets, nbr) = csr(n, &c.pairs);
             graph_distance(&c.pos, |t| &nbr[offsets[t as usize] as usize..offsets[t as usize + 1] as usize])
@@ -668,9 +766,11 @@ fn slice(c: &Carrier, step: f64) -> Slices {
 fn merge_fragments(c: &Carrier, uf: &mut UnionFind) {
     let n = c.pos.len();
     for _ in 0..8 {
+        // Each item's piece (the roots do not change until the unions below).
+        let root: Vec<u32> = (0..n as u32).map(|t| uf.find(t)).collect();
         let mut weight = vec![0.0; n];
         for t in 0..n {
-            weight[uf.find(t as u32) as usize] += c.weight[t];
+            weight[root[t] as usize] += c.weight[t];
         }
         let mut sizes: Vec<f64> = weight.iter().copied().filter(|&w| w > 0.0).collect();
         sizes.sort_by(f64::total_cmp);
@@ -685,7 +785,7 @@ fn merge_fragments(c: &Carrier, uf: &mut UnionFind) {
         }
         let limit = FRAGMENT * median;
         let mut small: Vec<u32> =
-            (0..n as u32).filter(|&r| uf.find(r) == r && weight[r as usize] < limit).collect();
+            (0..n as u32).filter(|&r| root[r as usize] == r && weight[r as usize] < limit).collect();
         if small.is_empty() {
             break;
         }
@@ -697,7 +797,7 @@ fn merge_fragments(c: &Carrier, uf: &mut UnionFind) {
         }
         let mut contact: Vec<(u32, u32)> = Vec::new();
         for &(a, b) in &c.pairs {
-            let (ra, rb) = (uf.find(a), uf.find(b));
+            let (ra, rb) = (root[a as usize], root[b as usize]);
             if ra != rb {
                 if is_small[ra as usize] {
                     contact.push((ra, rb));

@@ -70,6 +70,46 @@ impl Incidence {
     }
 }
 
+/// Whether `classify` would call the umbrella of `v` a disk, without its allocations
+/// (most vertices' umbrellas are): the link's edges, one per triangle, meet each
+/// neighbour twice and go once round (connected, as many neighbours as triangles, all
+/// of degree 2). `false` when it is not a disk or is too large to check here.
+fn is_disk(mesh: &Mesh, v: u32, around: &[u32]) -> bool {
+    const MAX: usize = 64;
+    let k = around.len();
+    if k == 0 || k > MAX {
+        return false;
+    }
+    let mut ends = [[0u32; 2]; MAX];
+    for (e, &t) in ends.iter_mut().zip(around) {
+        let tri = mesh.triangles[t as usize];
+        let p = tri.iter().position(|&x| x == v).unwrap_or(0);
+        *e = [tri[(p + 1) % 3], tri[(p + 2) % 3]];
+        if e[0] == v || e[1] == v {
+            return false;
+        }
+    }
+    let ends = &ends[..k];
+    for x in ends.iter().flatten() {
+        if ends.iter().flatten().filter(|&y| y == x).count() != 2 {
+            return false;
+        }
+    }
+    // Every neighbour of degree 2: the link is cycles; one cycle has all k edges.
+    let mut used = [false; MAX];
+    used[0] = true;
+    let (start, mut cur, mut len) = (ends[0][0], ends[0][1], 1);
+    while cur != start {
+        let Some(j) = (0..k).find(|&j| !used[j] && (ends[j][0] == cur || ends[j][1] == cur)) else {
+            return false;
+        };
+        used[j] = true;
+        cur = if ends[j][0] == cur { ends[j][1] } else { ends[j][0] };
+        len += 1;
+    }
+    len == k
+}
+
 /// Classify the umbrella of `v` (its incident triangles `around`); returns the kind and
 /// the offending triangles (empty for a disk and for type 1).
 fn classify(mesh: &Mesh, v: u32, around: &[u32]) -> (Umbrella, Vec<u32>) {
@@ -171,6 +211,9 @@ pub fn umbrellas(mesh: &Mesh) -> (Vec<(u32, Umbrella)>, Vec<u32>) {
     for v in 0..mesh.vertices.len() {
         let around = inc.of(v);
         if around.is_empty() {
+            continue;
+        }
+        if is_disk(mesh, v as u32, around) {
             continue;
         }
         let (kind, bad) = classify(mesh, v as u32, around);

@@ -137,6 +137,29 @@ impl TriangleBvh {
             .map(|(triangle, t)| RayHit { triangle, t })
     }
 
+    /// Whether a triangle is nearer to `p` than `dist`, its distance taken as
+    /// [`TriangleBvh::closest`] gives it (so `closest(p, ..).distance < dist` exactly
+    /// when this is true); the search stops at the first such triangle.
+    pub fn within(&self, p: DVec3, dist: f64) -> bool {
+        let mut hit = false;
+        // The boxes are searched a little wider, so rounding in a box's distance
+        // cannot skip a triangle just nearer than `dist`.
+        self.bvh.nearest(p, dist * (1.0 + 1e-9), |t, _| {
+            if hit {
+                return None;
+            }
+            let [a, b, c] = self.corners[t as usize];
+            if closest_point_on_triangle(p, a, b, c).distance_squared(p).sqrt() < dist {
+                hit = true;
+                // Nothing can be nearer than 0: the rest of the tree is skipped.
+                Some(0.0)
+            } else {
+                None
+            }
+        });
+        hit
+    }
+
     /// The nearest point of the mesh (on triangles not `skip`ped) within `max_dist` of `p`.
     pub fn closest<S>(&self, p: DVec3, max_dist: f64, skip: S) -> Option<Closest>
     where

@@ -316,3 +316,35 @@ fn the_delaunay_labelled_tetrahedra_give_the_generators_skeleton() {
     assert_eq!(counts, [19, 20, 7, 6, 6]);
     assert!(off < 2.0 && missed < 3.5, "off {off:.2} missed {missed:.2}");
 }
+
+/// Every pole's verdict by the walk (surface no nearer than `(1 - spike) r`, centre
+/// reached through the tetrahedra) is the depth search's; the walk decides most of the
+/// kept ones.
+fn poles_as_by_depth(tets: &TetMesh, poles: &[Pole]) {
+    let inside = Interior::new(tets);
+    let across = inside.across();
+    let spike = RmatOptions::default().spike;
+    let on_surface: BTreeSet<u32> = tets.surface.iter().flatten().copied().collect();
+    let (mut walked, mut kept) = (0, 0);
+    for p in poles {
+        let surface_ball = tets.tets[p.tet as usize].iter().all(|v| on_surface.contains(v));
+        let by_depth = p.radius.is_finite() && inside.kept_by_depth(p.center, p.radius, spike, surface_ball);
+        assert_eq!(p.kept, by_depth, "pole of tetrahedron {}", p.tet);
+        kept += usize::from(p.kept);
+        walked += usize::from(p.kept && inside.walk(&across, p.tet, p.center).is_some());
+    }
+    eprintln!("{} poles, {kept} kept, {walked} by the walk", poles.len());
+    assert!(kept > poles.len() / 2 && walked * 10 > kept * 9, "{kept} kept, {walked} by the walk");
+}
+
+#[test]
+fn the_walk_keeps_the_poles_the_depth_search_keeps() {
+    let f = fixture();
+    poles_as_by_depth(&f.tets, &f.poles);
+    let tunnels = tunnel_points(&TunnelOptions::with_points(12_000));
+    let local: Vec<DVec3> = tunnels.points.iter().map(|p| *p - tunnels.origin).collect();
+    let (mesh, _, _) = closed(&local, &ClosedOptions::default()).unwrap();
+    let tets = tetrahedralize(&mesh, &RmatOptions::default().tets).unwrap();
+    let (_, poles) = reduce(&tets, &RmatOptions::default()).unwrap();
+    poles_as_by_depth(&tets, &poles);
+}
