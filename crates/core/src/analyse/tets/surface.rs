@@ -1,36 +1,10 @@
 //! The protected surface of the refinement: its triangles (subfaces), found by
 //! their corners, and split at edge midpoints so it stays closed and keeps its shape.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+pub use crate::reconstruct::delaunay3::hash::Map;
 
 /// No triangle.
 pub const NONE: u32 = u32::MAX;
-
-/// A multiplicative hash for integer keys (the maps are looked up, never iterated,
-/// so their order cannot reach the output).
-#[derive(Default)]
-pub struct IntHasher(u64);
-
-impl Hasher for IntHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517C_C1B7_2722_0A95);
-    }
-    fn write_u128(&mut self, x: u128) {
-        self.write_u64(x as u64);
-        self.write_u64((x >> 64) as u64);
-    }
-    fn finish(&self) -> u64 {
-        self.0 ^ (self.0 >> 29)
-    }
-}
-
-pub type Map<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// Key of an undirected edge.
 pub fn edge_key(a: u32, b: u32) -> u64 {

@@ -25,6 +25,7 @@
 //! all in a plane) are an error that says which.
 
 mod check;
+pub mod hash;
 pub mod incremental;
 mod insert;
 mod parallel;
@@ -507,20 +508,39 @@ fn unique(points: &[DVec3]) -> (Vec<u32>, Vec<Duplicate>) {
 /// Four points in general position, by internal index, or why there are none.
 /// `pts` are distinct.
 fn first_quad(pts: &[P], input: &[DVec3]) -> Result<[u32; 4], Delaunay3Error> {
-    let n = pts.len();
-    if n < 4 {
-        return Err(Delaunay3Error::TooFewPoints { distinct: n });
+    quad_in(pts, pts.len(), |i| i as u32).map_err(|flat| match flat {
+        Flat::Few => Delaunay3Error::TooFewPoints { distinct: pts.len() },
+        Flat::Line => Delaunay3Error::Collinear { points: input.len() },
+        Flat::Plane([a, b, c]) => {
+            let [pa, pb, pc] = [a, b, c].map(|v| DVec3::from_array(pts[v as usize]));
+            let normal = (pb - pa).cross(pc - pa).normalize_or_zero();
+            Delaunay3Error::Coplanar { points: input.len(), normal }
+        }
+    })
+}
+
+/// Why [`quad_in`] found no four points in general position: fewer than four, all on
+/// a line, all in the plane of these three.
+enum Flat {
+    Few,
+    Line,
+    Plane([u32; 3]),
+}
+
+/// Four of the points `at(0)`, .., `at(len - 1)` in general position: the first two,
+/// the first after them off their line and the first after them off their plane.
+fn quad_in(pts: &[P], len: usize, at: impl Fn(usize) -> u32) -> Result<[u32; 4], Flat> {
+    if len < 4 {
+        return Err(Flat::Few);
     }
-    let (a, b) = (0usize, 1usize);
-    let Some(c) = (2..n).find(|&j| !predicates::collinear(&pts[a], &pts[b], &pts[j])) else {
-        return Err(Delaunay3Error::Collinear { points: input.len() });
-    };
-    let Some(d) = (2..n).find(|&j| predicates::orient(&pts[a], &pts[b], &pts[c], &pts[j]) != 0) else {
-        let (pa, pb, pc) = (DVec3::from_array(pts[a]), DVec3::from_array(pts[b]), DVec3::from_array(pts[c]));
-        let normal = (pb - pa).cross(pc - pa).normalize_or_zero();
-        return Err(Delaunay3Error::Coplanar { points: input.len(), normal });
-    };
-    Ok([a as u32, b as u32, c as u32, d as u32])
+    let p = |v: u32| &pts[v as usize];
+    let (a, b) = (at(0), at(1));
+    let c = (2..len).map(&at).find(|&c| !predicates::collinear(p(a), p(b), p(c))).ok_or(Flat::Line)?;
+    let d = (2..len)
+        .map(&at)
+        .find(|&d| predicates::orient(p(a), p(b), p(c), p(d)) != 0)
+        .ok_or(Flat::Plane([a, b, c]))?;
+    Ok([a, b, c, d])
 }
 
 /// Insert every point but the first four, in order, on one thread.

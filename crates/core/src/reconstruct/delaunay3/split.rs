@@ -37,34 +37,10 @@
 //! `None` then, or when a half or `S` has no volume: the caller uses the locking
 //! scheme ([`super::parallel`]).
 
+use super::hash::{Map, Set};
 use super::insert::{self, FACES, Geometry, INF, NONE, Scratch, VecStore, is_free};
-use super::predicates::{self, P};
+use super::predicates::P;
 use rayon::prelude::*;
-use std::collections::{HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
-
-/// A hasher for the 128-bit keys of tetrahedra and faces (splitmix's finaliser).
-#[derive(Default)]
-struct Mix(u64);
-
-impl Hasher for Mix {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        }
-    }
-    fn write_u128(&mut self, x: u128) {
-        let mut z = (x as u64) ^ ((x >> 64) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        self.0 = z ^ (z >> 31);
-    }
-}
-
-type Build = BuildHasherDefault<Mix>;
 
 /// The most of the sample's points the border may hold (measured: uniform points 8 %
 /// of the 125,000 sampled of 1M, 15 % of 200k's 25,000, 25 % of 50k's, 34 % of 20k's;
@@ -103,7 +79,7 @@ struct Half {
     /// Whether each vertex (internal number) is a corner of a tetrahedron not good.
     mark: Vec<bool>,
     /// The tetrahedra not good, by [`super::sort_key`].
-    bad: HashSet<u128, Build>,
+    bad: Set<u128>,
     dups: Vec<(u32, u32)>,
 }
 
@@ -169,7 +145,7 @@ pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged,
 
     // The border: every corner of a tetrahedron not good, in the global order.
     let border: Vec<u32> = (0..n as u32).filter(|&v| a.mark[v as usize] || b.mark[v as usize]).collect();
-    let quad = quad_of(g, &border)?;
+    let quad = super::quad_in(g.pts, border.len(), |i| border[i]).ok()?;
     let mut store = VecStore::default();
     store.tets.reserve(border.len() * 7 + 16);
     let hint = insert::first_tet(&mut store, g, quad);
@@ -210,7 +186,7 @@ pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged,
     shift(&mut b.tets, off[1]);
     shift(&mut st, off[2]);
     // The kept tetrahedra's faces towards ones left out: each meets a good one.
-    let mut faces: HashMap<u128, (u32, u8), Build> = HashMap::default();
+    let mut faces: Map<u128, (u32, u8)> = Map::default();
     for (t, r) in st.iter().enumerate() {
         if !keep[t] {
             continue;
@@ -277,7 +253,7 @@ struct Partial {
 fn start(g: &Geometry, low: &[bool], side: bool, cut: usize) -> Option<Partial> {
     let n = g.pts.len();
     let list: Vec<u32> = (0..n as u32).filter(|&v| low[v as usize] == side).collect();
-    let quad = quad_of(g, &list)?;
+    let quad = super::quad_in(g.pts, list.len(), |i| list[i]).ok()?;
     let mut store = VecStore::default();
     store.tets.reserve(list.len() * 7 + 16);
     let hint = insert::first_tet(&mut store, g, quad);
@@ -310,11 +286,11 @@ fn classify(
     side: bool,
     k: usize,
     m: f64,
-) -> (Vec<bool>, Vec<u32>, Vec<bool>, HashSet<u128, Build>) {
+) -> (Vec<bool>, Vec<u32>, Vec<bool>, Set<u128>) {
     let mut good = vec![false; tets.len()];
     let mut bad_list = Vec::new();
     let mut mark = vec![false; n];
-    let mut bad = HashSet::default();
+    let mut bad = Set::default();
     for (t, r) in tets.iter().enumerate() {
         if is_free(r) {
             continue;
@@ -366,16 +342,6 @@ fn clear_of_plane(g: &Geometry, tv: [u32; 4], k: usize, m: f64, low: bool) -> bo
     }
     let centre = a[k] + off[k];
     if low { centre + r + err < m } else { centre - r - err > m }
-}
-
-/// Four of `list`'s points (internal numbers) in general position: the first two and
-/// the first ones after them off their line and off their plane.
-fn quad_of(g: &Geometry, list: &[u32]) -> Option<[u32; 4]> {
-    let p = |v: u32| &g.pts[v as usize];
-    let (&a, &b) = (list.first()?, list.get(1)?);
-    let &c = list[2..].iter().find(|&&c| !predicates::collinear(p(a), p(b), p(c)))?;
-    let &d = list[2..].iter().find(|&&d| predicates::orient(p(a), p(b), p(c), p(d)) != 0)?;
-    Some([a, b, c, d])
 }
 
 /// A face's corners (face `f` of record `r`), sorted and packed.
