@@ -133,8 +133,13 @@ export class FileList {
   }
 
   draw() {
+    // A keyboard user in the list keeps the focus where it was: the rows are new
+    // elements, so the one with the same id takes it (or, when that row is gone, the
+    // list's next stop, Add files), never the page's body.
+    const had = this.list.contains(document.activeElement) ? document.activeElement.id : null;
     this.list.replaceChildren(...this.files.map((f, i) => this.row(f, i)));
     this.list.hidden = this.files.length === 0;
+    if (had !== null) (document.getElementById(had) ?? document.getElementById('add'))?.focus();
   }
 
   row(f, i) {

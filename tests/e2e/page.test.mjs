@@ -154,10 +154,16 @@ test('keyboard alone reaches and drives every control, each with a visible focus
     await page.keyboard.press('Enter');
     assert.deepEqual(await camera(page), start, 'Reset view resets the view');
 
-    // Cancel is the stop after Demo mine while a conversion runs.
-    await tabTo(page, 'demo-mine');
+    // New files redraw the file list: a keyboard user on a row's Remove keeps the focus
+    // there (CI 2026-12-17 lost it to the page's body). Cancel comes after the list.
+    await tabTo(page, 'file-0-remove');
     await page.setInputFiles('#files', { name: 'large.xyz', mimeType: 'text/plain', buffer: pitPoints(500) });
+    // Running from the moment the file is given, but its row and Cancel come once it
+    // has been read: wait for both, so that the Tabs below walk the new list.
     await page.waitForSelector('body[data-state=running]');
+    await page.waitForSelector('#file-list li[data-name="large.xyz"]');
+    await page.waitForSelector('#cancel:not([hidden])');
+    assert.equal((await focused(page))?.key, 'file-0-remove', 'the focus stays on the redrawn row');
     // (past the file list's controls: the file just given, its Remove and placement, Add files)
     for (let i = 0; i < 6; i++) {
       await page.keyboard.press('Tab');
