@@ -290,10 +290,10 @@ pub fn delaunay3(points: &[DVec3], opts: &Delaunay3Options) -> Result<Tetrahedra
     let parallel = threads > 1 && points.len() >= Delaunay3Options::DEFAULT_PARALLEL_MIN_POINTS;
     if parallel
         && threads == 2
-        && let Some((merged, dups)) = split::build(&g, &rounds, split::MAX_BORDER)
+        && let Some((merged, placed, dups)) = split::build(&g, &rounds, split::MAX_BORDER)
     {
         duplicates.extend(global(dups));
-        return Ok(finish(points, &ids, &merged, duplicates));
+        return Ok(emit(points, &ids, &merged, placed, duplicates));
     }
     Ok(if parallel {
         let (store, dups) = parallel::build(&g, quad, threads, &rounds);
@@ -636,40 +636,94 @@ fn finish<R: Records + ?Sized>(
     points: &[DVec3],
     ids: &[u32],
     slots: &R,
-    mut duplicates: Vec<Duplicate>,
+    duplicates: Vec<Duplicate>,
 ) -> Tetrahedralization {
-    const CHUNK: usize = 1 << 15;
-    const BLOCK: usize = 1 << 12;
-    let n = ids.len();
     let count = slots.count();
-    let last = |k: u128| (k >> 96) as u32;
     // The slots in a few contiguous parts (more than the threads, so a thread held up
-    // on a busy machine leaves less undone): each part's keys and its histogram of
-    // last corners, in parallel.
+    // on a busy machine leaves less undone).
     let threads = rayon::current_num_threads();
-    let parts = if threads > 1 && count >= 4 * CHUNK { 2 * threads } else { 1 };
-    let per = count.div_ceil(parts).max(1);
+    let parts = if threads > 1 && count >= 4 * FINISH_CHUNK { 2 * threads } else { 1 };
     let mut keys = vec![0u128; count];
-    let mut hists: Vec<Vec<u32>> = keys
-        .par_chunks_mut(per)
+    let hists = key_parts(ids.len(), &mut keys, 0, parts, |t| sort_key(&slots.record(t)));
+    finish_keyed(points, ids, slots, Keyed { keys, hists }, duplicates)
+}
+
+/// Parts of [`finish`]'s slots in parallel.
+const FINISH_CHUNK: usize = 1 << 15;
+
+/// The first pass of [`finish`], made beforehand: every slot's [`sort_key`] (`u128::MAX`
+/// for one left out) and, per contiguous part of the slots, a histogram of last corners.
+pub(crate) struct Keyed {
+    keys: Vec<u128>,
+    /// Each part's first slot, its end and its histogram (one count per vertex).
+    hists: Vec<(usize, usize, Vec<u32>)>,
+}
+
+/// The keys of slots `base..base + keys.len()` (`key(t)` for slot `t`) and the
+/// histograms of their last corners, in `parts` contiguous parts in parallel. `n`:
+/// vertices.
+fn key_parts(
+    n: usize,
+    keys: &mut [u128],
+    base: usize,
+    parts: usize,
+    key: impl Fn(usize) -> u128 + Sync,
+) -> Vec<(usize, usize, Vec<u32>)> {
+    let per = keys.len().div_ceil(parts.max(1)).max(1);
+    keys.par_chunks_mut(per)
         .enumerate()
         .map(|(c, kc)| {
-            let mut h = vec![0u32; n];
-            for (i, k) in kc.iter_mut().enumerate() {
-                *k = sort_key(&slots.record(c * per + i));
-                if last(*k) != NONE {
-                    h[last(*k) as usize] += 1;
-                }
-            }
-            h
+            let first = base + c * per;
+            (first, first + kc.len(), hist_of(n, kc, |i| key(first + i)))
         })
-        .collect();
+        .collect()
+}
+
+/// Fill `keys` (`key(i)` for the `i`-th) and count their last corners (`n` vertices).
+fn hist_of(n: usize, keys: &mut [u128], key: impl Fn(usize) -> u128) -> Vec<u32> {
+    let mut h = vec![0u32; n];
+    for (i, k) in keys.iter_mut().enumerate() {
+        *k = key(i);
+        let last = (*k >> 96) as u32;
+        if last != NONE {
+            h[last as usize] += 1;
+        }
+    }
+    h
+}
+
+/// [`finish`] after its first pass ([`Keyed`], whose parts cover every slot).
+fn finish_keyed<R: Records + ?Sized>(
+    points: &[DVec3],
+    ids: &[u32],
+    slots: &R,
+    keyed: Keyed,
+    duplicates: Vec<Duplicate>,
+) -> Tetrahedralization {
+    emit(points, ids, slots, place(ids.len(), keyed), duplicates)
+}
+
+/// The canonical order of the live slots: `order[i]` is the slot put at `i`,
+/// `remap[t]` the place of slot `t`.
+pub(crate) struct Placed {
+    order: Vec<u32>,
+    remap: Vec<AtomicU32>,
+}
+
+/// The middle of [`finish`]: the canonical order from the keys alone (so it may run
+/// while the neighbours are still being written). `n`: vertices.
+fn place(n: usize, keyed: Keyed) -> Placed {
+    const CHUNK: usize = FINISH_CHUNK;
+    const BLOCK: usize = 1 << 12;
+    let last = |k: u128| (k >> 96) as u32;
+    let Keyed { keys, mut hists } = keyed;
+    let count = keys.len();
     // Vertex v's run starts at `start[v]`; in it, part c's tetrahedra after the
     // earlier parts' (each histogram becomes its part's next free place per vertex).
     let mut start = vec![0u32; n + 1];
     let mut acc = 0u32;
     for v in 0..n {
-        for h in &mut hists {
+        for (.., h) in &mut hists {
             let c = h[v];
             h[v] = acc;
             acc += c;
@@ -679,11 +733,11 @@ fn finish<R: Records + ?Sized>(
     let m = acc as usize;
     let placed: Vec<AtomicU32> =
         (0..m).into_par_iter().with_min_len(CHUNK).map(|_| AtomicU32::new(0)).collect();
-    hists.par_iter_mut().zip(keys.par_chunks(per)).enumerate().for_each(|(c, (fill, kc))| {
-        for (i, &k) in kc.iter().enumerate() {
+    hists.par_iter_mut().for_each(|(first, end, fill)| {
+        for (t, &k) in keys[*first..*end].iter().enumerate() {
             if last(k) != NONE {
                 let f = &mut fill[last(k) as usize];
-                placed[*f as usize].store((c * per + i) as u32, Ordering::Relaxed);
+                placed[*f as usize].store((*first + t) as u32, Ordering::Relaxed);
                 *f += 1;
             }
         }
@@ -719,6 +773,22 @@ fn finish<R: Records + ?Sized>(
     });
     drop(blocks);
     drop(placed);
+    Placed { order, remap }
+}
+
+/// The end of [`finish`]: every live slot's corners (canonical rotation, input indices)
+/// and neighbours (places) at its place.
+fn emit<R: Records + ?Sized>(
+    points: &[DVec3],
+    ids: &[u32],
+    slots: &R,
+    placed: Placed,
+    mut duplicates: Vec<Duplicate>,
+) -> Tetrahedralization {
+    const CHUNK: usize = FINISH_CHUNK;
+    let Placed { order, remap } = placed;
+    debug_assert_eq!(remap.len(), slots.count(), "a place per slot");
+    let m = order.len();
     let mut tets = vec![[0u32; 4]; m];
     let mut neighbours = vec![[0u32; 4]; m];
     let finite: usize = tets

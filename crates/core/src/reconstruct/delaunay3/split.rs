@@ -28,7 +28,10 @@
 //! good there (looked up by their sorted corners). The faces between a good
 //! tetrahedron and one that is not are matched to the kept tetrahedra of `DT(S)` by
 //! their corners. The records go to the canonical `finish` as they are, so the output
-//! is the serial one byte for byte.
+//! is the serial one byte for byte. What of `finish` needs no `DT(S)` runs beside it:
+//! its keys and histograms of the halves while one thread builds `DT(S)`, its ordering
+//! of the tetrahedra (by keys, from the corners alone) while one thread matches the
+//! faces.
 //!
 //! Before the last BRIO round (an eighth of the points, a random sample) both halves
 //! stop and the border of the sample's halves is counted: above [`MAX_BORDER`] of the
@@ -70,6 +73,10 @@ impl super::Records for Merged {
     }
 }
 
+/// What [`build`] gives: the merged records, their canonical order and the repeats
+/// found (internal numbers: the point, the vertex it repeats).
+pub type Built = (Merged, super::Placed, Vec<(u32, u32)>);
+
 /// One half built and sorted into good tetrahedra and the rest.
 struct Half {
     tets: Vec<[u32; 8]>,
@@ -86,7 +93,7 @@ struct Half {
 /// Build on two threads as the module says; `None` when a half or the border has no
 /// volume, or the sample's border holds more than `max_border` of its points
 /// ([`MAX_BORDER`] for [`super::delaunay3`]).
-pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged, Vec<(u32, u32)>)> {
+pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<Built> {
     let n = g.pts.len();
     // The longest axis of the bounding box.
     let (lo, hi) = g
@@ -146,45 +153,56 @@ pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged,
     // The border: every corner of a tetrahedron not good, in the global order.
     let border: Vec<u32> = (0..n as u32).filter(|&v| a.mark[v as usize] || b.mark[v as usize]).collect();
     let quad = super::quad_in(g.pts, border.len(), |i| border[i]).ok()?;
-    let mut store = VecStore::default();
-    store.tets.reserve(border.len() * 7 + 16);
-    let hint = insert::first_tet(&mut store, g, quad);
-    let mut s = Scratch::new(0x2545_F491_4F6C_DD1D);
-    let rest: Vec<u32> = border.into_iter().filter(|v| !quad.contains(v)).collect();
-    let (mut dups, mut refused) = (Vec::new(), Vec::new());
-    insert::insert_all(&mut store, &mut s, g, &rest, hint, &mut dups, &mut refused);
-    debug_assert!(refused.is_empty() && dups.is_empty(), "the border's insertion refused a point");
-    let mut st = store.tets;
-    // Which of DT(S)'s tetrahedra are DT(P)'s.
-    let keep: Vec<bool> = st
-        .par_iter()
-        .with_min_len(1 << 12)
-        .map(|r| {
-            if is_free(r) {
-                return false;
-            }
-            let mut sides = r[..4].iter().filter(|&&x| x != INF).map(|&x| low[x as usize]);
-            let first = sides.next().unwrap_or(true);
-            if sides.any(|l| l != first) {
-                return true;
-            }
-            let key = super::sort_key(r);
-            if first { a.bad.contains(&key) } else { b.bad.contains(&key) }
-        })
-        .collect();
-
     // Neighbours numbered across the three stores.
-    let off = [0, a.tets.len(), a.tets.len() + b.tets.len()];
-    let shift = |tets: &mut Vec<[u32; 8]>, by: usize| {
-        let by = by as u32;
-        tets.par_iter_mut().with_min_len(1 << 12).for_each(|r| {
-            for x in &mut r[4..] {
-                *x = x.wrapping_add(by);
-            }
-        });
-    };
-    shift(&mut b.tets, off[1]);
-    shift(&mut st, off[2]);
+    let (la, lb) = (a.tets.len(), b.tets.len());
+    let off = [0, la, la + lb];
+    // `finish`'s keys and histograms of the halves (the good tetrahedra) on one
+    // thread while the other builds DT(S), which they do not need; room past the
+    // halves for DT(S)'s (calloc: untouched pages cost nothing).
+    let mut keys = vec![0u128; la + lb + border.len() * 8 + 64];
+    let (ka, kb) = keys[..la + lb].split_at_mut(la);
+    let (built, (mut hists, hb)) = rayon::join(
+        || dt_border(g, &border, quad, &low, &a.bad, &b.bad),
+        || {
+            rayon::join(
+                || half_keys(n, &mut a.tets, &a.good, 0, ka, 0),
+                || half_keys(n, &mut b.tets, &b.good, off[1] as u32, kb, off[1]),
+            )
+        },
+    );
+    hists.extend(hb);
+    let (mut st, keep) = built;
+    // Every neighbour in DT(S)'s store shifted past the halves'.
+    let by = off[2] as u32;
+    st.par_iter_mut().with_min_len(1 << 12).for_each(|r| {
+        for x in &mut r[4..] {
+            *x = x.wrapping_add(by);
+        }
+    });
+    // DT(S)'s keys: its kept tetrahedra.
+    let count = off[2] + st.len();
+    if keys.len() < count {
+        keys.resize(count, 0);
+    }
+    keys.truncate(count);
+    let hs =
+        super::hist_of(n, &mut keys[off[2]..], |t| if keep[t] { super::sort_key(&st[t]) } else { u128::MAX });
+    hists.push((off[2], count, hs));
+    // The faces matched on one thread while the others order the tetrahedra by their
+    // keys (the corners, which the matching does not change).
+    let (linked, placed) = rayon::join(
+        || link(&mut a, &mut b, &mut st, &keep, off),
+        || super::place(n, super::Keyed { keys, hists }),
+    );
+    linked?;
+    a.dups.append(&mut b.dups);
+    Some((Merged { parts: [a.tets, b.tets, st], off }, placed, a.dups))
+}
+
+/// Link the kept tetrahedra of `DT(S)` (`st`, where `keep`) to the good ones of the
+/// halves across the faces between them, and leave out (free) the rest; `off`: where
+/// each store starts in the merged numbering. `None` if a face finds no twin.
+fn link(a: &mut Half, b: &mut Half, st: &mut [[u32; 8]], keep: &[bool], off: [usize; 3]) -> Option<()> {
     // The kept tetrahedra's faces towards ones left out: each meets a good one.
     let mut faces: Map<u128, (u32, u8)> = Map::default();
     for (t, r) in st.iter().enumerate() {
@@ -197,7 +215,7 @@ pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged,
             }
         }
     }
-    for (h, o) in [(&mut a, off[0]), (&mut b, off[1])] {
+    for (h, o) in [(&mut *a, off[0]), (&mut *b, off[1])] {
         for &t in &h.bad_list {
             let t = t as usize;
             let r = h.tets[t];
@@ -222,21 +240,90 @@ pub fn build(g: &Geometry, rounds: &[usize], max_border: f64) -> Option<(Merged,
         return None;
     }
     // Leave out what is not DT(P)'s.
-    for h in [&mut a, &mut b] {
+    for h in [a, b] {
         for &t in &h.bad_list {
             let r = &mut h.tets[t as usize];
             r[0] = NONE;
             r[1] = NONE;
         }
     }
-    for (r, &kept) in st.iter_mut().zip(&keep) {
+    for (r, &kept) in st.iter_mut().zip(keep) {
         if !kept {
             r[0] = NONE;
             r[1] = NONE;
         }
     }
-    a.dups.append(&mut b.dups);
-    Some((Merged { parts: [a.tets, b.tets, st], off }, a.dups))
+    Some(())
+}
+
+/// `DT(S)` for the border `border` (its first four `quad`, in general position) and
+/// which of its slots are `DT(P)`'s tetrahedra: those with corners on both sides and
+/// those of one half not good there (in `bad_low`, `bad_high`).
+fn dt_border(
+    g: &Geometry,
+    border: &[u32],
+    quad: [u32; 4],
+    low: &[bool],
+    bad_low: &Set<u128>,
+    bad_high: &Set<u128>,
+) -> (Vec<[u32; 8]>, Vec<bool>) {
+    let mut store = VecStore::default();
+    store.tets.reserve(border.len() * 7 + 16);
+    let hint = insert::first_tet(&mut store, g, quad);
+    let mut s = Scratch::new(0x2545_F491_4F6C_DD1D);
+    let rest: Vec<u32> = border.iter().copied().filter(|v| !quad.contains(v)).collect();
+    let (mut dups, mut refused) = (Vec::new(), Vec::new());
+    insert::insert_all(&mut store, &mut s, g, &rest, hint, &mut dups, &mut refused);
+    debug_assert!(refused.is_empty() && dups.is_empty(), "the border's insertion refused a point");
+    let st = store.tets;
+    let keep = st
+        .par_iter()
+        .with_min_len(1 << 12)
+        .map(|r| {
+            if is_free(r) {
+                return false;
+            }
+            let mut sides = r[..4].iter().filter(|&&x| x != INF).map(|&x| low[x as usize]);
+            let first = sides.next().unwrap_or(true);
+            if sides.any(|l| l != first) {
+                return true;
+            }
+            let key = super::sort_key(r);
+            if first { bad_low.contains(&key) } else { bad_high.contains(&key) }
+        })
+        .collect();
+    (st, keep)
+}
+
+/// A half's part of `finish`'s first pass (`keys`: of its slots, the first `base`):
+/// the good tetrahedra's keys, `u128::MAX` for the rest, histograms of last corners in
+/// two parts in parallel; every neighbour shifted by `by` on the way.
+fn half_keys(
+    n: usize,
+    tets: &mut [[u32; 8]],
+    good: &[bool],
+    by: u32,
+    keys: &mut [u128],
+    base: usize,
+) -> Vec<(usize, usize, Vec<u32>)> {
+    let per = tets.len().div_ceil(2).max(1);
+    tets.par_chunks_mut(per)
+        .zip(keys.par_chunks_mut(per))
+        .zip(good.par_chunks(per))
+        .enumerate()
+        .map(|(c, ((tc, kc), gc))| {
+            if by != 0 {
+                for r in tc.iter_mut() {
+                    for x in &mut r[4..] {
+                        *x = x.wrapping_add(by);
+                    }
+                }
+            }
+            let first = base + c * per;
+            let h = super::hist_of(n, kc, |i| if gc[i] { super::sort_key(&tc[i]) } else { u128::MAX });
+            (first, first + kc.len(), h)
+        })
+        .collect()
 }
 
 /// A half inserted up to the sample's end: the store and what is left to insert.
@@ -292,6 +379,15 @@ fn classify(
     let mut mark = vec![false; n];
     let mut bad = Set::default();
     for (t, r) in tets.iter().enumerate() {
+        // Touch the corners of a tetrahedron a few slots on: their loads (scattered
+        // points) then overlap this one's arithmetic instead of stalling it.
+        if let Some(f) = tets.get(t + AHEAD) {
+            for &x in &f[..4] {
+                if let Some(p) = g.pts.get(x as usize) {
+                    std::hint::black_box(p[0]);
+                }
+            }
+        }
         if is_free(r) {
             continue;
         }
@@ -312,14 +408,18 @@ fn classify(
     (good, bad_list, mark, bad)
 }
 
+/// How far ahead [`classify`] touches the corners it will need.
+const AHEAD: usize = 8;
+
 /// Whether the circumball of finite tetrahedron `tv` lies certainly on its side of the
 /// plane `x_k = m` (below it for `low`), beyond a bound on the floating-point error.
 fn clear_of_plane(g: &Geometry, tv: [u32; 4], k: usize, m: f64, low: bool) -> bool {
     if tv.contains(&INF) {
         return false;
     }
-    let [a, b, c, d] = tv.map(|v| g.pts[v as usize]);
-    let sub = |p: P, q: P| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    // By reference: copies of the points through the stack stall the loads after them.
+    let [a, b, c, d] = tv.map(|v| &g.pts[v as usize]);
+    let sub = |p: &P, q: &P| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
     let cross =
         |p: P, q: P| [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
     let dot = |p: P, q: P| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];

@@ -207,10 +207,11 @@ fn split_and_serial(pts: &[DVec3]) -> (Tetrahedralization, Tetrahedralization) {
         let (order, rounds) = sort::brio(&raw, Delaunay3Options::default().seed);
         let p: Vec<P> = order.iter().map(|&i| raw[i as usize]).collect();
         let ids: Vec<u32> = order.iter().map(|&i| kept[i as usize]).collect();
-        let (merged, dups) = split::build(&Geometry { pts: &p, ids: &ids }, &rounds, 1.0).expect("no split");
+        let (merged, placed, dups) =
+            split::build(&Geometry { pts: &p, ids: &ids }, &rounds, 1.0).expect("no split");
         let global = dups.iter().map(|&(p, w)| Duplicate { point: ids[p as usize], vertex: ids[w as usize] });
         duplicates.extend(global);
-        finish(pts, &ids, &merged, duplicates)
+        emit(pts, &ids, &merged, placed, duplicates)
     });
     (one, two)
 }
