@@ -35,13 +35,8 @@ pub(crate) fn scaled(v: f64) -> i64 {
     // fraction `t - trunc(t)` is exact; above that every double is an integer.
     let i = t as i64;
     let f = t - i as f64;
-    if f >= 0.5 {
-        i + 1
-    } else if f <= -0.5 {
-        i - 1
-    } else {
-        i
-    }
+    // Without branches: a coordinate's fraction is as likely above a half as below.
+    i + i64::from(f >= 0.5) - i64::from(f <= -0.5)
 }
 
 /// The value that [`push_f64`] writes for `v`, as the reader of the text gets it back:

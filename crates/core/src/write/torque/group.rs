@@ -733,7 +733,8 @@ fn cell_of(n: DVec3, cell: f64) -> [i64; 3] {
 #[inline]
 fn floor(x: f64) -> i64 {
     let t = x as i64;
-    if (t as f64) > x { t.saturating_sub(1) } else { t }
+    // Without a branch: half the normals' components are negative.
+    t.saturating_sub(i64::from((t as f64) > x))
 }
 
 /// Components of the normals [`NormalGrid`] bins and is asked about stay within this
@@ -901,8 +902,6 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
         chain.heads.clear();
         chain.heads.resize(slots, u32::MAX);
     }
-    chain.next.clear();
-    chain.next.resize(eqs.len(), u32::MAX);
     chain.local.clear();
     if chain.muls.len() != eqs.len() {
         chain.muls.clear();
@@ -914,20 +913,25 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
     'sides: for (s, e) in eqs.iter().enumerate() {
         // Around the origin, n . (x - o) + d' = 0 with d' = d + n . o.
         let Some(e) = e else {
-            chain.local.push(Local { eq: Eq { n: DVec3::ZERO, d: f64::INFINITY }, bucket: u32::MAX, key: 0 });
+            chain.local.push(Local {
+                eq: Eq { n: DVec3::ZERO, d: f64::INFINITY },
+                bucket: u32::MAX,
+                next: u32::MAX,
+                key: 0,
+            });
             continue;
         };
         let ls = Eq { n: e.n, d: e.d + e.n.dot(origin) };
         let d100 = ls.d.abs() * 100.0;
         let b = rules::bucket_of(chain.muls[s], d100);
         let key = d100 as u64;
-        chain.local.push(Local { eq: ls, bucket: b, key });
+        chain.local.push(Local { eq: ls, bucket: b, next: u32::MAX, key });
         for k in key.saturating_sub(1)..=key.saturating_add(1) {
             let mut t = chain.heads[slot(b, k)];
             while t != u32::MAX {
                 let tu = t as usize;
                 let lt = chain.local[tu];
-                t = chain.next[tu];
+                t = lt.next;
                 if lt.bucket != b || lt.key != k || w.brush_of[s] == w.brush_of[tu] {
                     continue;
                 }
@@ -944,7 +948,7 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
             }
         }
         let h = slot(b, key);
-        chain.next[s] = chain.heads[h];
+        chain.local[s].next = chain.heads[h];
         chain.heads[h] = s as u32;
         inserted.push(h as u32);
     }
@@ -956,23 +960,23 @@ fn chance_merges(w: &Scaled, eqs: &[Option<Eq>], origin: DVec3, bound: usize, ch
 }
 
 /// Scratch of [`chance_merges`]: its sides by bucket and hundredth, and their planes
-/// around the origin.
+/// around the origin (each with its chain's next side, so a walk reads one place a side).
 #[derive(Default)]
 struct Chains {
     heads: Vec<u32>,
-    next: Vec<u32>,
     local: Vec<Local>,
     /// Per side, the first factor of its bucket ([`rules::hash_mul`]), which no origin
     /// changes: computed at the first call for a group's `eqs`.
     muls: Vec<f64>,
 }
 
-/// A side's plane around the origin in [`chance_merges`], with its bucket and its
-/// offset's magnitude in whole hundredths.
+/// A side's plane around the origin in [`chance_merges`], with its bucket, the next
+/// side of its chain and its offset's magnitude in whole hundredths.
 #[derive(Clone, Copy)]
 struct Local {
     eq: Eq,
     bucket: u32,
+    next: u32,
     key: u64,
 }
 

@@ -93,8 +93,13 @@ pub fn shape(sides: &[Side], resolution: DVec3) -> (Aabb, u64) {
         let mut side_free = 0u64;
         for (k, p) in s.points.iter().enumerate() {
             let eps = 1e-6 * (1.0 + p.abs().max_element());
-            let on =
-                planes.iter().enumerate().filter(|&(j, pl)| j != si && pl.distance(*p).abs() <= eps).count();
+            // Two other planes through the point are enough to know it is a corner.
+            let on = planes
+                .iter()
+                .enumerate()
+                .filter(|&(j, pl)| j != si && pl.distance(*p).abs() <= eps)
+                .take(2)
+                .count();
             if on < 2 {
                 side_free |= 1 << k;
             }

@@ -292,18 +292,26 @@ pub fn lightmap_size(points: impl Iterator<Item = DVec3> + Clone, normal: DVec3,
 
 /// The planes of a group in map2dif's buckets (`calcHash`), each bucket a chain
 /// searched newest first as `insertPlaneEQ` does; every plane is stored with its
-/// negation (entries `2i` and `2i + 1`) and the side that wrote it.
+/// negation (entries `2i` and `2i + 1`) and the side that wrote it. An entry's plane,
+/// link and owner are stored together: a chain's walk reads one place an entry.
 #[derive(Clone, Debug)]
 pub struct Table {
     heads: Vec<u32>,
-    next: Vec<u32>,
-    eqs: Vec<Eq>,
-    owner: Vec<u32>,
+    entries: Vec<Entry>,
+}
+
+/// One entry of a [`Table`]: its plane, the next entry of its bucket, the side that
+/// wrote it.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    eq: Eq,
+    next: u32,
+    owner: u32,
 }
 
 impl Default for Table {
     fn default() -> Self {
-        Table { heads: vec![u32::MAX; 1 << 12], next: Vec::new(), eqs: Vec::new(), owner: Vec::new() }
+        Table { heads: vec![u32::MAX; 1 << 12], entries: Vec::new() }
     }
 }
 
@@ -311,7 +319,7 @@ impl Table {
     /// The entry `insertPlaneEQ` returns for `e`, if an earlier plane takes it.
     pub fn lookup(&self, e: &Eq) -> Option<u32> {
         self.chain(bucket(e)).find(|&i| {
-            let q = &self.eqs[i as usize];
+            let q = &self.entries[i as usize].eq;
             e.n.dot(q.n) > PLANE_DOT && (e.d - q.d).abs() < PLANE_DIST
         })
     }
@@ -324,31 +332,29 @@ impl Table {
                 return None;
             }
             let cur = i;
-            i = self.next[i as usize];
+            i = self.entries[i as usize].next;
             Some(cur)
         })
     }
 
     /// Add `e` (and its negation), written by side `owner`.
     pub fn insert(&mut self, e: Eq, owner: u32) {
-        let i = self.eqs.len() as u32;
+        let i = self.entries.len() as u32;
         for (k, eq) in [e, Eq { n: -e.n, d: -e.d }].into_iter().enumerate() {
             let h = bucket(&eq) as usize;
-            self.eqs.push(eq);
-            self.next.push(self.heads[h]);
+            self.entries.push(Entry { eq, next: self.heads[h], owner });
             self.heads[h] = i + k as u32;
-            self.owner.push(owner);
         }
     }
 
     /// The plane of entry `i`.
     pub fn eq(&self, i: u32) -> Eq {
-        self.eqs[i as usize]
+        self.entries[i as usize].eq
     }
 
     /// The side that wrote entry `i`, and whether the entry is its negation.
     pub fn owner(&self, i: u32) -> (u32, bool) {
-        (self.owner[i as usize], i & 1 == 1)
+        (self.entries[i as usize].owner, i & 1 == 1)
     }
 }
 
