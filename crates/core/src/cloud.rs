@@ -211,17 +211,18 @@ pub fn combine(surveys: &[Survey], opts: &CombineOptions) -> Cloud {
     };
     let duplicates_removed = pts.len() - reps.len();
     // Order survivors by distance from the origin (ties by position).
-    let mut order: Vec<u32> = (0..reps.len() as u32).collect();
-    order.par_sort_unstable_by(|&a, &b| {
-        let pa = pts[reps[a as usize] as usize];
-        let pb = pts[reps[b as usize] as usize];
-        pa.length_squared()
-            .total_cmp(&pb.length_squared())
-            .then(pa.x.total_cmp(&pb.x))
-            .then(pa.y.total_cmp(&pb.y))
-            .then(pa.z.total_cmp(&pb.z))
-            .then(a.cmp(&b))
-    });
+    // The keys side by side (f64::total_cmp's order as integers), so the sort reads
+    // them in sequence instead of looking each point up.
+    let total = crate::geom::total_order_key;
+    let mut keyed: Vec<([i64; 4], u32)> = (0..reps.len() as u32)
+        .into_par_iter()
+        .map(|a| {
+            let p = pts[reps[a as usize] as usize];
+            ([total(p.length_squared()), total(p.x), total(p.y), total(p.z)], a)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    let order: Vec<u32> = keyed.into_iter().map(|(_, a)| a).collect();
     let mut rank = vec![0u32; reps.len()];
     for (r, &o) in order.iter().enumerate() {
         rank[o as usize] = r as u32;

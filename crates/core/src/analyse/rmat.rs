@@ -29,7 +29,7 @@
 //!    a dead end).
 
 use crate::analyse::tets::{TetError, TetMesh, TetOptions, tetrahedralize};
-use crate::geom::DVec3;
+use crate::geom::{DVec3, total_order_key};
 use crate::mesh::Mesh;
 use crate::reconstruct::delaunay3::circumcenter;
 use crate::reconstruct::delaunay3::predicates::orient;
@@ -251,8 +251,6 @@ pub struct Interior<'a> {
     pub centroid: Vec<DVec3>,
     /// Volume of each tetrahedron.
     pub volume: Vec<f64>,
-    /// Pairs of tetrahedra sharing a face, ascending.
-    pub adjacent: Vec<(u32, u32)>,
     /// +1 when the surface's triangles face out of the solid, -1 when they face in.
     pub orientation: f64,
 }
@@ -260,7 +258,7 @@ pub struct Interior<'a> {
 impl<'a> Interior<'a> {
     /// Build it.
     pub fn new(mesh: &'a TetMesh) -> Interior<'a> {
-        let surface = TriangleBvh::new(&Mesh::new(mesh.points.clone(), mesh.surface.clone()));
+        let surface = TriangleBvh::from_parts(&mesh.points, &mesh.surface);
         let mut centroid = Vec::with_capacity(mesh.tets.len());
         let mut volume = Vec::with_capacity(mesh.tets.len());
         for t in &mesh.tets {
@@ -268,9 +266,8 @@ impl<'a> Interior<'a> {
             centroid.push((a + b + c + d) * 0.25);
             volume.push((b - a).cross(c - a).dot(d - a) / 6.0);
         }
-        let adjacent = mesh.adjacent.clone();
         let orientation = if mesh.surface_volume() >= 0.0 { 1.0 } else { -1.0 };
-        Interior { mesh, surface, centroid, volume, adjacent, orientation }
+        Interior { mesh, surface, centroid, volume, orientation }
     }
 
     /// Distance from `p` to the surface, negative outside the solid.
@@ -380,7 +377,7 @@ impl<'a> Interior<'a> {
     fn across(&self) -> Vec<[u32; 4]> {
         let m = self.mesh;
         let mut across = vec![[u32::MAX; 4]; m.tets.len()];
-        for &(x, y) in &self.adjacent {
+        for &(x, y) in &m.adjacent {
             let (tx, ty) = (m.tets[x as usize], m.tets[y as usize]);
             if let Some(f) = (0..4).find(|&f| !ty.contains(&tx[f])) {
                 across[x as usize][f] = y;
@@ -398,15 +395,24 @@ impl<'a> Interior<'a> {
     fn walk(&self, across: &[[u32; 4]], mut t: u32, p: DVec3) -> Option<u32> {
         let m = self.mesh;
         let q = p.to_array();
+        // The face the walk came in by: `p` is strictly on this side of it (the
+        // predicate is exact), so it is not tested again.
+        let mut came = usize::MAX;
         for _ in 0..WALK_STEPS {
-            let c = m.tets[t as usize].map(|v| m.points[v as usize].to_array());
+            let corners = m.tets[t as usize];
+            let c = corners.map(|v| m.points[v as usize].to_array());
+            // The side of face f (corners f + 1, f + 2, f + 3) its own corner f is on,
+            // from one orientation of the tetrahedron: (f + 1, f + 2, f + 3, f) is an
+            // odd permutation of (0, 1, 2, 3) for even f, an even one for odd f (the
+            // predicate is exact, so the signs are too).
+            let whole = orient(&c[0], &c[1], &c[2], &c[3]);
+            if whole == 0 {
+                return None;
+            }
             let mut next = None;
-            for f in 0..4 {
+            for f in (0..4).filter(|&f| f != came) {
                 let [i, j, k] = [(f + 1) % 4, (f + 2) % 4, (f + 3) % 4];
-                let own = orient(&c[i], &c[j], &c[k], &c[f]);
-                if own == 0 {
-                    return None;
-                }
+                let own = if f % 2 == 0 { -whole } else { whole };
                 if orient(&c[i], &c[j], &c[k], &q) == -own {
                     next = Some(f);
                     break;
@@ -414,7 +420,12 @@ impl<'a> Interior<'a> {
             }
             match next {
                 None => return Some(t),
-                Some(f) if across[t as usize][f] != u32::MAX => t = across[t as usize][f],
+                Some(f) if across[t as usize][f] != u32::MAX => {
+                    t = across[t as usize][f];
+                    // The shared face is opposite the corner the tetrahedron left lacks.
+                    let next = m.tets[t as usize];
+                    came = (0..4).find(|&g| !corners.contains(&next[g])).unwrap_or(usize::MAX);
+                }
                 Some(_) => return None,
             }
         }
@@ -526,7 +537,7 @@ impl Carrier {
         Carrier {
             pos: inside.centroid.clone(),
             weight: inside.volume.iter().map(|v| v.abs()).collect(),
-            pairs: inside.adjacent.clone(),
+            pairs: inside.mesh.adjacent.clone(),
             dist: None,
         }
     }
@@ -591,7 +602,7 @@ impl Carrier {
                 }
             }
         }
-        for &(x, y) in &inside.adjacent {
+        for &(x, y) in &m.adjacent {
             let (tx, ty) = (&m.tets[x as usize], &m.tets[y as usize]);
             // The shared face's range of slices.
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -643,57 +654,68 @@ impl Carrier {
 
 /// Each point's graph distance from its piece's root along the tetrahedra's edges.
 fn corner_distances(m: &TetMesh) -> Vec<f64> {
-    // The six edges of every tetrahedron filed by corner (no sort of all the edges),
-    // then each point's list sorted and deduplicated in place: the same ascending
-    // lists as sorting the edges.
+    // Each point's tetrahedra (filed by corner), then its neighbours: the other corners
+    // of those, each once (a stamp per point), ascending: the same lists as sorting
+    // the six edges of every tetrahedron, without them.
     let n = m.points.len();
-    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.tets.len() * 6);
-    for t in &m.tets {
-        for (i, j) in super::tets::EDGES {
-            pairs.push((t[i], t[j]));
-        }
-    }
-    let (start, mut nbr) = csr(n, &pairs);
-    drop(pairs);
-    let mut offsets = vec![0u32; n + 1];
-    let mut w = 0usize;
-    for v in 0..n {
-        let (a, b) = (start[v] as usize, start[v + 1] as usize);
-        nbr[a..b].sort_unstable();
-        let mut last = u32::MAX;
-        for k in a..b {
-            let u = nbr[k];
-            if u != last {
-                nbr[w] = u;
-                w += 1;
-                last = u;
+    let (start, around) = file_by(n, m.tets.len() * 4, |put| {
+        for (i, t) in m.tets.iter().enumerate() {
+            for &v in t {
+                put(v, i as u32);
             }
         }
-        offsets[v + 1] = w as u32;
+    });
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0u32);
+    // About 2 (points + tetrahedra) of them (Euler).
+    let mut nbr: Vec<u32> = Vec::with_capacity(2 * (n + m.tets.len()) + 64);
+    let mut stamp = vec![u32::MAX; n];
+    for v in 0..n {
+        let first = nbr.len();
+        for &t in &around[start[v] as usize..start[v + 1] as usize] {
+            for &u in &m.tets[t as usize] {
+                if u as usize != v && stamp[u as usize] != v as u32 {
+                    stamp[u as usize] = v as u32;
+                    nbr.push(u);
+                }
+            }
+        }
+        nbr[first..].sort_unstable();
+        offsets.push(nbr.len() as u32);
     }
-    nbr.truncate(w);
+    drop(around);
     graph_distance(&m.points, |v| &nbr[offsets[v as usize] as usize..offsets[v as usize + 1] as usize])
 }
 
-/// Neighbour lists (CSR offsets and neighbours) of `n` items from pairs.
-fn csr(n: usize, pairs: &[(u32, u32)]) -> (Vec<u32>, Vec<u32>) {
+/// Items filed by key (CSR): offsets per key of `n` and the items, each key's in the
+/// order `each` hands them to `put(key, item)` (`total` of them); `each` runs twice,
+/// counting and filling.
+fn file_by<F>(n: usize, total: usize, each: F) -> (Vec<u32>, Vec<u32>)
+where
+    F: Fn(&mut dyn FnMut(u32, u32)),
+{
     let mut offsets = vec![0u32; n + 1];
-    for &(a, b) in pairs {
-        offsets[a as usize + 1] += 1;
-        offsets[b as usize + 1] += 1;
-    }
+    each(&mut |k, _| offsets[k as usize + 1] += 1);
     for i in 0..n {
         offsets[i + 1] += offsets[i];
     }
     let mut fill = offsets.clone();
-    let mut nbr = vec![0u32; offsets[n] as usize];
-    for &(a, b) in pairs {
-        nbr[fill[a as usize] as usize] = b;
-        fill[a as usize] += 1;
-        nbr[fill[b as usize] as usize] = a;
-        fill[b as usize] += 1;
-    }
-    (offsets, nbr)
+    let mut items = vec![0u32; total];
+    each(&mut |k, x| {
+        items[fill[k as usize] as usize] = x;
+        fill[k as usize] += 1;
+    });
+    (offsets, items)
+}
+
+/// Neighbour lists (CSR offsets and neighbours) of `n` items from pairs.
+fn csr(n: usize, pairs: &[(u32, u32)]) -> (Vec<u32>, Vec<u32>) {
+    file_by(n, pairs.len() * 2, |put| {
+        for &(a, b) in pairs {
+            put(a, b);
+            put(b, a);
+        }
+    })
 }
 
 /// Graph distance from a root per connected piece (the item with the smallest x,
@@ -702,10 +724,10 @@ fn csr(n: usize, pairs: &[(u32, u32)]) -> (Vec<u32>, Vec<u32>) {
 fn graph_distance<'n>(pos: &[DVec3], neighbours: impl Fn(u32) -> &'n [u32]) -> Vec<f64> {
     let n = pos.len();
     let mut dist = vec![f64::INFINITY; n];
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    order.sort_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x).then(a.cmp(&b)));
+    let mut order: Vec<(i64, u32)> = (0..n as u32).map(|a| (total_order_key(pos[a as usize].x), a)).collect();
+    order.sort_unstable();
     let mut heap = BinaryHeap::new();
-    for &root in &order {
+    for &(_, root) in &order {
         if dist[root as usize].is_finite() {
             continue;
         }

@@ -316,13 +316,10 @@ fn delaunay_inside(
     }
     let mut adjacent = Vec::with_capacity(inside.len() * 2);
     for (k, &t) in inside.iter().enumerate() {
-        let mut across: Vec<u32> = dt.neighbours()[t]
-            .iter()
-            .map(|&u| index[u as usize])
-            .filter(|&j| j != u32::MAX && j > k as u32)
-            .collect();
+        // The later inside neighbours, ascending (no list allocated per tetrahedron).
+        let mut across = dt.neighbours()[t].map(|u| index[u as usize]);
         across.sort_unstable();
-        adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+        adjacent.extend(across.into_iter().filter(|&j| j != u32::MAX && j > k as u32).map(|j| (k as u32, j)));
     }
     Ok(TetMesh {
         points,
@@ -442,12 +439,13 @@ fn weld(points: &[DVec3], surface: &[[u32; 3]]) -> Result<Vec<[u32; 3]>, TetErro
         // -0.0 and 0.0 are one point.
         [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
     };
-    let mut order: Vec<u32> = (0..points.len() as u32).collect();
-    order.sort_unstable_by_key(|&i| (key(i), i));
+    // The keys beside the indices, so the sort reads them in sequence.
+    let mut order: Vec<([u64; 3], u32)> = (0..points.len() as u32).map(|i| (key(i), i)).collect();
+    order.sort_unstable();
     let mut to: Vec<u32> = (0..points.len() as u32).collect();
     for w in order.windows(2) {
-        if key(w[0]) == key(w[1]) {
-            to[w[1] as usize] = to[w[0] as usize];
+        if w[0].0 == w[1].0 {
+            to[w[1].1 as usize] = to[w[0].1 as usize];
         }
     }
     let mut out = Vec::with_capacity(surface.len());
@@ -500,14 +498,24 @@ fn walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> (Vec<u8>, bool) {
         fill[a as usize] += 1;
     }
     let mut found = vec![false; surface.len()];
+    let nb = dt.neighbours();
     let mut walls = vec![0u8; dt.tets().len()];
-    for (t, w) in walls.iter_mut().enumerate() {
-        // A hull tetrahedron's finite face may be a surface triangle too.
+    for t in 0..walls.len() {
+        // A hull tetrahedron's finite face may be a surface triangle too. Each face is
+        // looked up once, from the lower-numbered of its two tetrahedra (the
+        // neighbours are symmetric), and marked in both.
         for f in 0..4 {
+            let u = nb[t][f] as usize;
+            if u < t {
+                continue;
+            }
             let [a, b, c] = key3(dt.face(t, f));
             let (lo, hi) = (offsets[a as usize] as usize, offsets[a as usize + 1] as usize);
             if let Some(k) = rest[lo..hi].iter().position(|&r| r == [b, c]) {
-                *w |= 1 << f;
+                walls[t] |= 1 << f;
+                if let Some(g) = nb[u].iter().position(|&x| x as usize == t) {
+                    walls[u] |= 1 << g;
+                }
                 found[lo + k] = true;
             }
         }

@@ -84,6 +84,13 @@ impl Aabb {
     }
 }
 
+/// An integer that orders as [`f64::total_cmp`] orders `x` (its own formula), for
+/// sort keys kept beside the items instead of compared through a lookup.
+pub fn total_order_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
 /// Unnormalised normal of triangle a, b, c (counter-clockwise seen from its front).
 pub fn triangle_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     (b - a).cross(c - a)

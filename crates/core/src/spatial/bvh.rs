@@ -60,21 +60,22 @@ fn node_count(m: usize) -> usize {
     if m <= LEAF_SIZE { 1 } else { 1 + node_count(m / 2) + node_count(m - m / 2) }
 }
 
-fn bounds_of(items: &[u32], boxes: &[Aabb]) -> Aabb {
-    items.iter().fold(Aabb::EMPTY, |b, &i| b.union(&boxes[i as usize]))
+fn bounds_of(items: &[Entry], boxes: &[Aabb]) -> Aabb {
+    items.iter().fold(Aabb::EMPTY, |b, e| b.union(&boxes[e.item as usize]))
+}
+
+/// An item during the build, with its box's centre beside it: the splits read and move
+/// these in sequence instead of looking each centre up.
+#[derive(Clone, Copy)]
+struct Entry {
+    centre: [f64; 3],
+    item: u32,
 }
 
 /// Build the subtree over `items` (which start at `first` in the item order) into
 /// `nodes` (whose first entry is node number `base`); returns its box. Boxes are
 /// gathered bottom-up, so each level costs one pass over its items' centres only.
-fn build(
-    items: &mut [u32],
-    first: u32,
-    nodes: &mut [Node],
-    base: u32,
-    boxes: &[Aabb],
-    centres: &[DVec3],
-) -> Aabb {
+fn build(items: &mut [Entry], first: u32, nodes: &mut [Node], base: u32, boxes: &[Aabb]) -> Aabb {
     let Some((node, rest)) = nodes.split_first_mut() else { return Aabb::EMPTY };
     if items.len() <= LEAF_SIZE {
         let bounds = bounds_of(items, boxes);
@@ -83,8 +84,8 @@ fn build(
     }
     // Split at the median centre along the longest axis of the centres' box.
     let mut cb = Aabb::EMPTY;
-    for &i in items.iter() {
-        cb.extend(centres[i as usize]);
+    for e in items.iter() {
+        cb.extend(DVec3::from_array(e.centre));
     }
     let size = cb.size();
     let axis = if size.x >= size.y && size.x >= size.z {
@@ -95,8 +96,8 @@ fn build(
         2
     };
     let mid = items.len() / 2;
-    items.select_nth_unstable_by(mid, |&a, &b| {
-        centres[a as usize][axis].total_cmp(&centres[b as usize][axis]).then(a.cmp(&b))
+    items.select_nth_unstable_by(mid, |a, b| {
+        a.centre[axis].total_cmp(&b.centre[axis]).then(a.item.cmp(&b.item))
     });
     let left_nodes = node_count(mid);
     let (li, ri) = items.split_at_mut(mid);
@@ -105,14 +106,11 @@ fn build(
     let right_base = base + 1 + left_nodes as u32;
     let (lb, rb) = if li.len() + ri.len() >= PARALLEL_ITEMS {
         rayon::join(
-            || build(li, first, ln, base + 1, boxes, centres),
-            || build(ri, right_first, rn, right_base, boxes, centres),
+            || build(li, first, ln, base + 1, boxes),
+            || build(ri, right_first, rn, right_base, boxes),
         )
     } else {
-        (
-            build(li, first, ln, base + 1, boxes, centres),
-            build(ri, right_first, rn, right_base, boxes, centres),
-        )
+        (build(li, first, ln, base + 1, boxes), build(ri, right_first, rn, right_base, boxes))
     };
     let bounds = lb.union(&rb);
     *node = Node { bounds, index: right_base, count: 0 };
@@ -139,12 +137,18 @@ impl Bvh {
             return Bvh::default();
         }
         assert!(boxes.len() < u32::MAX as usize, "a Bvh holds fewer than 2^32 items");
-        let centres: Vec<DVec3> =
-            boxes.iter().map(|b| if b.is_empty() { DVec3::ZERO } else { b.center() }).collect();
-        let mut items: Vec<u32> = (0..boxes.len() as u32).collect();
+        let mut entries: Vec<Entry> = boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Entry {
+                centre: if b.is_empty() { [0.0; 3] } else { b.center().to_array() },
+                item: i as u32,
+            })
+            .collect();
         let placeholder = Node { bounds: Aabb::EMPTY, index: 0, count: 0 };
         let mut nodes = vec![placeholder; node_count(boxes.len())];
-        build(&mut items, 0, &mut nodes, 0, boxes, &centres);
+        build(&mut entries, 0, &mut nodes, 0, boxes);
+        let items: Vec<u32> = entries.iter().map(|e| e.item).collect();
         let boxes = items.iter().map(|&i| boxes[i as usize]).collect();
         Bvh { nodes, items, boxes }
     }
@@ -194,6 +198,21 @@ impl Bvh {
         F: FnMut(u32) -> ControlFlow<()>,
     {
         self.query_box(&Aabb { min: p, max: p }, visit)
+    }
+
+    /// Whether `hit(slot)` is true for some item whose box comes within `max_dist` of
+    /// `p` (`slot`: its position in [`Bvh::order`]). Stops at the first; the items'
+    /// own boxes are checked before `hit`, and any order will do (no nearest first).
+    pub fn any_within_slots<H>(&self, p: DVec3, max_dist: f64, mut hit: H) -> bool
+    where
+        H: FnMut(u32) -> bool,
+    {
+        let limit = max_dist * max_dist;
+        let found = self.walk(
+            |b| b.distance_squared(p) <= limit,
+            |slot| if hit(slot) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) },
+        );
+        found.is_break()
     }
 
     /// Depth-first walk into nodes whose box passes `enter`, visiting the leaf-order

@@ -140,6 +140,26 @@ fn closest_points_match_brute_force() {
 }
 
 #[test]
+fn within_agrees_with_the_closest_distance() {
+    // `within(p, d)` is `closest(p).distance < d`, also with `d` at that distance
+    // exactly and just above it (the search's boxes are widened, the triangles not).
+    let m = sheet(20);
+    let tree = TriangleBvh::new(&m);
+    let mut s = 31;
+    let (mut near, mut far) = (0, 0);
+    for _ in 0..300 {
+        let p = point(&mut s, 24.0) - DVec3::splat(2.0);
+        let d = tree.closest(p, f64::INFINITY, |_| false).unwrap().distance;
+        for r in [d * 0.5, d, d * (1.0 + 1e-12), d * 2.0, rng(&mut s) * 10.0] {
+            let want = d < r;
+            assert_eq!(tree.within(p, r), want, "{p} within {r} (closest {d})");
+            if want { near += 1 } else { far += 1 }
+        }
+    }
+    assert!(near > 300 && far > 300, "{near} near, {far} far");
+}
+
+#[test]
 fn kd_nearest_and_radius_match_brute_force() {
     let mut s = 17;
     let pts: Vec<DVec3> = (0..5000).map(|_| point(&mut s, 50.0)).collect();

@@ -42,7 +42,8 @@ pub struct Closest {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TriangleBvh {
     bvh: Bvh,
-    corners: Vec<[DVec3; 3]>,
+    /// Each triangle's position in the tree's leaf order.
+    slot: Vec<u32>,
     /// Corners and vertex numbers in the tree's leaf order (read in sequence by queries).
     leaves: Vec<([DVec3; 3], [u32; 3])>,
 }
@@ -73,11 +74,24 @@ pub fn ray_triangle(origin: DVec3, dir: DVec3, [a, b, c]: [DVec3; 3]) -> Option<
 impl TriangleBvh {
     /// Build over every triangle of `mesh` (triangle `t` is item `t`).
     pub fn new(mesh: &Mesh) -> TriangleBvh {
-        let corners: Vec<[DVec3; 3]> = (0..mesh.triangles.len()).map(|t| mesh.corners(t)).collect();
-        let boxes: Vec<Aabb> = corners.iter().map(Aabb::from_points).collect();
+        TriangleBvh::from_parts(&mesh.vertices, &mesh.triangles)
+    }
+
+    /// [`TriangleBvh::new`] on a mesh's vertices and triangles as they are (no mesh
+    /// copied to hold them).
+    pub fn from_parts(vertices: &[DVec3], triangles: &[[u32; 3]]) -> TriangleBvh {
+        let corners = |t: [u32; 3]| t.map(|i| vertices[i as usize]);
+        let boxes: Vec<Aabb> = triangles.iter().map(|&t| Aabb::from_points(&corners(t))).collect();
         let bvh = Bvh::new(&boxes);
-        let leaves = bvh.order().iter().map(|&t| (corners[t as usize], mesh.triangles[t as usize])).collect();
-        TriangleBvh { bvh, corners, leaves }
+        drop(boxes);
+        let mut slot = vec![0u32; triangles.len()];
+        let mut leaves = Vec::with_capacity(triangles.len());
+        for (k, &t) in bvh.order().iter().enumerate() {
+            slot[t as usize] = k as u32;
+            let f = triangles[t as usize];
+            leaves.push((corners(f), f));
+        }
+        TriangleBvh { bvh, slot, leaves }
     }
 
     /// The tree itself, for queries of its own kind.
@@ -87,17 +101,17 @@ impl TriangleBvh {
 
     /// Number of triangles.
     pub fn len(&self) -> usize {
-        self.corners.len()
+        self.leaves.len()
     }
 
     /// True for an empty mesh.
     pub fn is_empty(&self) -> bool {
-        self.corners.is_empty()
+        self.leaves.is_empty()
     }
 
     /// Corners of triangle `t`.
     pub fn corners(&self, t: u32) -> [DVec3; 3] {
-        self.corners[t as usize]
+        self.leaves[self.slot[t as usize] as usize].0
     }
 
     /// Call `visit` with every triangle whose box overlaps `b`, until it returns `Break`.
@@ -132,7 +146,7 @@ impl TriangleBvh {
                 if skip(t) {
                     return None;
                 }
-                ray_triangle(origin, dir, self.corners[t as usize]).filter(|&x| x <= best)
+                ray_triangle(origin, dir, self.corners(t)).filter(|&x| x <= best)
             })
             .map(|(triangle, t)| RayHit { triangle, t })
     }
@@ -141,23 +155,13 @@ impl TriangleBvh {
     /// [`TriangleBvh::closest`] gives it (so `closest(p, ..).distance < dist` exactly
     /// when this is true); the search stops at the first such triangle.
     pub fn within(&self, p: DVec3, dist: f64) -> bool {
-        let mut hit = false;
         // The boxes are searched a little wider, so rounding in a box's distance
-        // cannot skip a triangle just nearer than `dist`.
-        self.bvh.nearest(p, dist * (1.0 + 1e-9), |t, _| {
-            if hit {
-                return None;
-            }
-            let [a, b, c] = self.corners[t as usize];
-            if closest_point_on_triangle(p, a, b, c).distance_squared(p).sqrt() < dist {
-                hit = true;
-                // Nothing can be nearer than 0: the rest of the tree is skipped.
-                Some(0.0)
-            } else {
-                None
-            }
-        });
-        hit
+        // cannot skip a triangle just nearer than `dist`; the triangles are read in
+        // leaf order, beside the tree.
+        self.bvh.any_within_slots(p, dist * (1.0 + 1e-9), |slot| {
+            let [a, b, c] = self.leaves[slot as usize].0;
+            closest_point_on_triangle(p, a, b, c).distance_squared(p).sqrt() < dist
+        })
     }
 
     /// The nearest point of the mesh (on triangles not `skip`ped) within `max_dist` of `p`.
@@ -170,7 +174,7 @@ impl TriangleBvh {
             if skip(t) {
                 return None;
             }
-            let [a, b, c] = self.corners[t as usize];
+            let [a, b, c] = self.corners(t);
             let q = closest_point_on_triangle(p, a, b, c);
             let d = q.distance_squared(p);
             if d <= best {
