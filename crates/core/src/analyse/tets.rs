@@ -498,24 +498,14 @@ fn walls(dt: &Tetrahedralization, surface: &[[u32; 3]]) -> (Vec<u8>, bool) {
         fill[a as usize] += 1;
     }
     let mut found = vec![false; surface.len()];
-    let nb = dt.neighbours();
     let mut walls = vec![0u8; dt.tets().len()];
-    for t in 0..walls.len() {
-        // A hull tetrahedron's finite face may be a surface triangle too. Each face is
-        // looked up once, from the lower-numbered of its two tetrahedra (the
-        // neighbours are symmetric), and marked in both.
+    for (t, w) in walls.iter_mut().enumerate() {
+        // A hull tetrahedron's finite face may be a surface triangle too.
         for f in 0..4 {
-            let u = nb[t][f] as usize;
-            if u < t {
-                continue;
-            }
             let [a, b, c] = key3(dt.face(t, f));
             let (lo, hi) = (offsets[a as usize] as usize, offsets[a as usize + 1] as usize);
             if let Some(k) = rest[lo..hi].iter().position(|&r| r == [b, c]) {
-                walls[t] |= 1 << f;
-                if let Some(g) = nb[u].iter().position(|&x| x as usize == t) {
-                    walls[u] |= 1 << g;
-                }
+                *w |= 1 << f;
                 found[lo + k] = true;
             }
         }
