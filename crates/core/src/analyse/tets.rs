@@ -316,13 +316,10 @@ fn delaunay_inside(
     }
     let mut adjacent = Vec::with_capacity(inside.len() * 2);
     for (k, &t) in inside.iter().enumerate() {
-        let mut across: Vec<u32> = dt.neighbours()[t]
-            .iter()
-            .map(|&u| index[u as usize])
-            .filter(|&j| j != u32::MAX && j > k as u32)
-            .collect();
+        // The later inside neighbours, ascending (no list allocated per tetrahedron).
+        let mut across = dt.neighbours()[t].map(|u| index[u as usize]);
         across.sort_unstable();
-        adjacent.extend(across.into_iter().map(|j| (k as u32, j)));
+        adjacent.extend(across.into_iter().filter(|&j| j != u32::MAX && j > k as u32).map(|j| (k as u32, j)));
     }
     Ok(TetMesh {
         points,
@@ -442,12 +439,13 @@ fn weld(points: &[DVec3], surface: &[[u32; 3]]) -> Result<Vec<[u32; 3]>, TetErro
         // -0.0 and 0.0 are one point.
         [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
     };
-    let mut order: Vec<u32> = (0..points.len() as u32).collect();
-    order.sort_unstable_by_key(|&i| (key(i), i));
+    // The keys beside the indices, so the sort reads them in sequence.
+    let mut order: Vec<([u64; 3], u32)> = (0..points.len() as u32).map(|i| (key(i), i)).collect();
+    order.sort_unstable();
     let mut to: Vec<u32> = (0..points.len() as u32).collect();
     for w in order.windows(2) {
-        if key(w[0]) == key(w[1]) {
-            to[w[1] as usize] = to[w[0] as usize];
+        if w[0].0 == w[1].0 {
+            to[w[1].1 as usize] = to[w[0].1 as usize];
         }
     }
     let mut out = Vec::with_capacity(surface.len());
