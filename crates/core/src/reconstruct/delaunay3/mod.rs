@@ -644,8 +644,8 @@ fn finish<R: Records + ?Sized>(
     let threads = rayon::current_num_threads();
     let parts = if threads > 1 && count >= 4 * FINISH_CHUNK { 2 * threads } else { 1 };
     let mut keys = vec![0u128; count];
-    let hists = key_parts(ids.len(), &mut keys, 0, parts, |t| sort_key(&slots.record(t)));
-    finish_keyed(points, ids, slots, Keyed { keys, hists }, duplicates)
+    let hists = key_parts(ids.len(), &mut keys, parts, |t| sort_key(&slots.record(t)));
+    emit(points, ids, slots, place(ids.len(), Keyed { keys, hists }), duplicates)
 }
 
 /// Parts of [`finish`]'s slots in parallel.
@@ -659,13 +659,11 @@ pub(crate) struct Keyed {
     hists: Vec<(usize, usize, Vec<u32>)>,
 }
 
-/// The keys of slots `base..base + keys.len()` (`key(t)` for slot `t`) and the
-/// histograms of their last corners, in `parts` contiguous parts in parallel. `n`:
-/// vertices.
+/// The keys of the slots (`key(t)` for slot `t`) and the histograms of their last
+/// corners, in `parts` contiguous parts in parallel. `n`: vertices.
 fn key_parts(
     n: usize,
     keys: &mut [u128],
-    base: usize,
     parts: usize,
     key: impl Fn(usize) -> u128 + Sync,
 ) -> Vec<(usize, usize, Vec<u32>)> {
@@ -673,7 +671,7 @@ fn key_parts(
     keys.par_chunks_mut(per)
         .enumerate()
         .map(|(c, kc)| {
-            let first = base + c * per;
+            let first = c * per;
             (first, first + kc.len(), hist_of(n, kc, |i| key(first + i)))
         })
         .collect()
@@ -690,17 +688,6 @@ fn hist_of(n: usize, keys: &mut [u128], key: impl Fn(usize) -> u128) -> Vec<u32>
         }
     }
     h
-}
-
-/// [`finish`] after its first pass ([`Keyed`], whose parts cover every slot).
-fn finish_keyed<R: Records + ?Sized>(
-    points: &[DVec3],
-    ids: &[u32],
-    slots: &R,
-    keyed: Keyed,
-    duplicates: Vec<Duplicate>,
-) -> Tetrahedralization {
-    emit(points, ids, slots, place(ids.len(), keyed), duplicates)
 }
 
 /// The canonical order of the live slots: `order[i]` is the slot put at `i`,
